@@ -1,0 +1,25 @@
+//! Hardware abstraction layer: one small object-safe trait per capability.
+//!
+//! Everything here is plain data and traits; there is no ROS and no MuJoCo in this crate. The
+//! Baxter driver (`drivers/`) and the MuJoCo twin (`sim-backend/`) implement these traits, and
+//! the planner only ever sees `dyn Arm`, `dyn Gripper`, `dyn Camera`, `dyn Speech`, `dyn Clock`.
+//!
+//! Conventions: every trait is `Send + Sync` and takes `&self`, so one device can be shared
+//! between the runtime and a monitor; long commands return a [`MotionHandle`] to wait on or
+//! cancel; errors are [`HalError`] with structured variants.
+
+mod arm;
+mod camera;
+mod clock;
+mod error;
+mod gripper;
+mod safety;
+mod speech;
+
+pub use arm::{Arm, JointLimit, JointState, JointTrajectory, MotionHandle, MotionStatus, TrajectoryPoint};
+pub use camera::{Camera, CameraIntrinsics, ColorEncoding, ColorImage, DepthImage, Frame};
+pub use clock::{Clock, SimClock, Time, WallClock};
+pub use error::HalError;
+pub use gripper::{Gripper, GripperState, GripperStatus};
+pub use safety::SafeArm;
+pub use speech::{Speech, Utterance};

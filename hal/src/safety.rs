@@ -1,0 +1,174 @@
+use crate::{Arm, HalError, JointLimit, JointState, JointTrajectory, MotionHandle};
+
+/// Wraps any [`Arm`] and refuses trajectories that leave the joint limits or exceed the
+/// velocity limits between samples. The check runs before anything reaches the device, so a
+/// bad trajectory never moves the robot. The twin and the real robot get the same wrapper.
+pub struct SafeArm<A> {
+    inner: A,
+    limits: Vec<JointLimit>,
+    /// Allowed overshoot of position limits (rad or m), for round-off in planners.
+    pub position_tolerance: f64,
+    /// Allowed relative overshoot of velocity limits (0.05 = 5 %).
+    pub velocity_tolerance: f64,
+}
+
+impl<A: Arm> SafeArm<A> {
+    pub fn new(inner: A) -> SafeArm<A> {
+        let limits = inner.limits();
+        SafeArm { inner, limits, position_tolerance: 1e-6, velocity_tolerance: 0.05 }
+    }
+
+    pub fn inner(&self) -> &A {
+        &self.inner
+    }
+
+    /// The check `send_trajectory` runs, exposed for planners that want to test a plan.
+    pub fn check(&self, t: &JointTrajectory) -> Result<(), HalError> {
+        t.validate(self.inner.name())?;
+        let limits: Vec<&JointLimit> = t
+            .joint_names
+            .iter()
+            .map(|j| self.limits.iter().find(|l| &l.name == j))
+            .collect::<Option<_>>()
+            .ok_or_else(|| HalError::JointMismatch {
+                device: self.inner.name().to_string(),
+                expected: self.limits.iter().map(|l| l.name.clone()).collect(),
+                got: t.joint_names.clone(),
+            })?;
+        for (i, p) in t.points.iter().enumerate() {
+            for (q, l) in p.positions.iter().zip(&limits) {
+                if !l.contains(*q, self.position_tolerance) {
+                    return Err(HalError::LimitExceeded { joint: l.name.clone(), point: i, value: *q, min: l.lower, max: l.upper });
+                }
+            }
+        }
+        for (i, w) in t.points.windows(2).enumerate() {
+            let dt = (w[1].time_from_start - w[0].time_from_start).as_secs_f64();
+            for ((a, b), l) in w[0].positions.iter().zip(&w[1].positions).zip(&limits) {
+                let v = (b - a).abs() / dt;
+                if l.velocity > 0.0 && v > l.velocity * (1.0 + self.velocity_tolerance) {
+                    return Err(HalError::VelocityExceeded { joint: l.name.clone(), point: i, velocity: v, limit: l.velocity });
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+impl<A: Arm> Arm for SafeArm<A> {
+    fn name(&self) -> &str {
+        self.inner.name()
+    }
+    fn joint_names(&self) -> Vec<String> {
+        self.inner.joint_names()
+    }
+    fn limits(&self) -> Vec<JointLimit> {
+        self.limits.clone()
+    }
+    fn joint_state(&self) -> Result<JointState, HalError> {
+        self.inner.joint_state()
+    }
+    fn send_trajectory(&self, trajectory: JointTrajectory) -> Result<Box<dyn MotionHandle>, HalError> {
+        self.check(&trajectory)?;
+        self.inner.send_trajectory(trajectory)
+    }
+    fn stop(&self) -> Result<(), HalError> {
+        self.inner.stop()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use std::sync::Mutex;
+    use std::time::Duration;
+
+    use super::*;
+    use crate::{MotionStatus, TrajectoryPoint};
+
+    /// Records what reaches the device so the tests can tell a refused trajectory never did.
+    struct RecordingArm {
+        sent: Mutex<usize>,
+    }
+    struct Done;
+    impl MotionHandle for Done {
+        fn status(&self) -> MotionStatus {
+            MotionStatus::Succeeded
+        }
+        fn wait(&self, _: Duration) -> Result<(), HalError> {
+            Ok(())
+        }
+        fn cancel(&self) -> Result<(), HalError> {
+            Ok(())
+        }
+    }
+    impl Arm for RecordingArm {
+        fn name(&self) -> &str {
+            "test"
+        }
+        fn joint_names(&self) -> Vec<String> {
+            vec!["a".into(), "b".into()]
+        }
+        fn limits(&self) -> Vec<JointLimit> {
+            vec![
+                JointLimit { name: "a".into(), lower: -1.0, upper: 1.0, velocity: 2.0, effort: 0.0 },
+                JointLimit { name: "b".into(), lower: 0.0, upper: 3.0, velocity: 1.0, effort: 0.0 },
+            ]
+        }
+        fn joint_state(&self) -> Result<JointState, HalError> {
+            Ok(JointState::default())
+        }
+        fn send_trajectory(&self, _: JointTrajectory) -> Result<Box<dyn MotionHandle>, HalError> {
+            *self.sent.lock().unwrap_or_else(|p| p.into_inner()) += 1;
+            Ok(Box::new(Done))
+        }
+        fn stop(&self) -> Result<(), HalError> {
+            Ok(())
+        }
+    }
+
+    fn traj(points: &[(u64, f64, f64)]) -> JointTrajectory {
+        JointTrajectory {
+            joint_names: vec!["a".into(), "b".into()],
+            points: points
+                .iter()
+                .map(|&(ms, a, b)| TrajectoryPoint {
+                    time_from_start: Duration::from_millis(ms),
+                    positions: vec![a, b],
+                    velocities: vec![],
+                    accelerations: vec![],
+                })
+                .collect(),
+        }
+    }
+
+    #[test]
+    fn within_limits_reaches_the_device() {
+        let arm = SafeArm::new(RecordingArm { sent: Mutex::new(0) });
+        assert!(arm.send_trajectory(traj(&[(100, 0.0, 1.0), (1100, 0.5, 1.5)])).is_ok());
+        assert_eq!(*arm.inner().sent.lock().unwrap_or_else(|p| p.into_inner()), 1);
+    }
+
+    #[test]
+    fn position_outside_limits_is_refused_and_named() {
+        let arm = SafeArm::new(RecordingArm { sent: Mutex::new(0) });
+        let e = arm.send_trajectory(traj(&[(100, 0.0, 1.0), (5000, 0.0, 3.5)])).err();
+        assert_eq!(e, Some(HalError::LimitExceeded { joint: "b".into(), point: 1, value: 3.5, min: 0.0, max: 3.0 }));
+        assert_eq!(*arm.inner().sent.lock().unwrap_or_else(|p| p.into_inner()), 0);
+    }
+
+    #[test]
+    fn too_fast_is_refused() {
+        let arm = SafeArm::new(RecordingArm { sent: Mutex::new(0) });
+        // joint a moves 0.9 rad in 0.1 s = 9 rad/s against a 2 rad/s limit
+        let e = arm.send_trajectory(traj(&[(100, 0.0, 1.0), (200, 0.9, 1.0)])).err();
+        assert!(matches!(e, Some(HalError::VelocityExceeded { ref joint, point: 0, .. }) if joint == "a"), "{e:?}");
+    }
+
+    #[test]
+    fn unknown_joint_is_a_mismatch() {
+        let arm = SafeArm::new(RecordingArm { sent: Mutex::new(0) });
+        let mut t = traj(&[(100, 0.0, 1.0)]);
+        t.joint_names[1] = "zz".into();
+        assert!(matches!(arm.send_trajectory(t), Err(HalError::JointMismatch { .. })));
+    }
+}
