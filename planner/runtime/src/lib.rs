@@ -1,1 +1,31 @@
+//! The team runtime (seed chapters 3–4): every agent keeps its own copy of the task tree, spreads
+//! activation down and status up in one deterministic update loop, exchanges its state with its
+//! peers through a [`Transport`], and takes the next behavior the constraints allow and nobody
+//! else is doing — with a claim protocol whose tie-break is deterministic (activation potential,
+//! then agent id) and which needs no central server.
+//!
+//! - [`Agent`]: one agent's tree copy, node states, peers and status; `tick` is the loop body.
+//! - [`PeerMessage`]: the whole state an agent publishes (idempotent, loss-tolerant).
+//! - [`Transport`], [`InProcNetwork`]: how states travel (ROS 2 lives in `drivers/`).
+//! - [`CollisionHook`]: where a human's claim meets a robot's work (the dialogue).
+//! - [`simulate`]: the abstract team simulation; [`svg`]: timing diagrams.
 
+mod agent;
+mod error;
+mod hooks;
+pub mod invariants;
+mod message;
+mod rng;
+mod sim;
+mod state;
+pub mod svg;
+mod transport;
+
+pub use agent::{Agent, AgentConfig, AgentEvent, Decision, Status};
+pub use error::RuntimeError;
+pub use hooks::{Collision, CollisionHook, CollisionResolution, RobotYields};
+pub use message::{claim_beats, AgentId, AgentKind, BitSet, Claim, PeerMessage};
+pub use rng::Rng;
+pub use sim::{simulate, AgentSummary, DialoguePolicy, Execution, LogLine, Outcome, SimConfig, SimReport};
+pub use state::{NodeState, Timeline};
+pub use transport::{InProcNetwork, InProcTransport, LinkConfig, Transport};

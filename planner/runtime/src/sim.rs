@@ -1,0 +1,482 @@
+//! The abstract team simulation behind `teamtree simulate` and the property tests: agents run
+//! the real runtime over the in-process network; behaviors take random durations; there is no
+//! physics. Simulated humans pick behaviors like a person would (sometimes without looking at
+//! the robot, which makes collisions) and answer collision dialogues by policy. One thread, one
+//! simulated clock, one seed: the same inputs give the same run.
+
+use std::collections::{BTreeMap, BTreeSet};
+use std::sync::Arc;
+use std::time::Duration;
+
+use serde::Serialize;
+use teamtree_hal::{Clock, SimClock, Time};
+use teamtree_tree::{FlatTree, Goal, NodeId};
+
+use crate::agent::{Agent, AgentConfig, AgentEvent, Decision, Status};
+use crate::hooks::{Collision, CollisionHook, CollisionResolution};
+use crate::invariants::check_run;
+use crate::transport::{InProcNetwork, InProcTransport, LinkConfig, Transport};
+use crate::{AgentId, AgentKind, Rng, RuntimeError, Timeline};
+
+/// How a simulated person answers "Should I grab the cup?".
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub enum DialoguePolicy {
+    /// "Yes": the robot goes on, the person moves on.
+    LetRobot,
+    /// "No": the person keeps it.
+    KeepIt,
+    /// "Yes" with this probability.
+    Random(f64),
+}
+
+#[derive(Debug, Clone)]
+pub struct SimConfig {
+    pub seed: u64,
+    /// Update period of every agent.
+    pub tick: Duration,
+    pub link: LinkConfig,
+    /// Behavior durations are drawn uniformly from this range (seconds), per agent and behavior.
+    pub duration: (f64, f64),
+    /// Give up (and report "not completed") after this much simulated time; `None` picks a
+    /// bound from the tree size and durations.
+    pub max_time: Option<Duration>,
+    /// Agents killed (process gone, network cut) at a time.
+    pub kills: Vec<(AgentId, Duration)>,
+    /// Agents see done behaviors in the world (objects at their targets) after this latency.
+    pub perception: Option<Duration>,
+    pub lease: Duration,
+    pub heartbeat: Duration,
+    /// Probability that a person notices a robot already working on what they reach for.
+    pub human_notices: f64,
+    /// Seconds a person takes to decide on the next behavior.
+    pub human_think: f64,
+    pub dialogue: DialoguePolicy,
+    /// SKILL node -> chosen child, as the semantic module would say; others pick child 0.
+    pub skills: Vec<(NodeId, usize)>,
+}
+
+impl Default for SimConfig {
+    fn default() -> Self {
+        SimConfig {
+            seed: 1,
+            tick: Duration::from_millis(100),
+            link: LinkConfig::default(),
+            duration: (2.0, 6.0),
+            max_time: None,
+            kills: Vec::new(),
+            perception: None,
+            lease: Duration::from_secs(4),
+            heartbeat: Duration::from_millis(250),
+            human_notices: 0.7,
+            human_think: 1.0,
+            dialogue: DialoguePolicy::Random(0.5),
+            skills: Vec::new(),
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Outcome {
+    Done,
+    /// Stopped before the end (a dialogue, a lost race after a partition).
+    Aborted,
+    /// The agent died while on it.
+    Killed,
+    /// Still running when the simulation stopped.
+    Unfinished,
+}
+
+/// One agent working one behavior from `start` to `end`.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Execution {
+    pub node: NodeId,
+    pub agent: AgentId,
+    pub start: Time,
+    pub end: Time,
+    pub outcome: Outcome,
+}
+
+/// One line of the readable timeline.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct LogLine {
+    pub at: Time,
+    pub agent: AgentId,
+    pub text: String,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct AgentSummary {
+    pub id: AgentId,
+    pub kind: AgentKind,
+    pub behaviors_done: usize,
+    pub busy_s: f64,
+    pub messages_sent: u64,
+    pub killed_at: Option<f64>,
+}
+
+/// Everything a run produced.
+#[derive(Debug, Clone)]
+pub struct SimReport {
+    pub completed: bool,
+    pub end: Time,
+    pub executions: Vec<Execution>,
+    pub violations: Vec<String>,
+    pub log: Vec<LogLine>,
+    /// Per agent, its timeline changes (time, behavior, state).
+    pub timelines: Vec<(AgentId, Vec<(Time, NodeId, Timeline)>)>,
+    pub agents: Vec<AgentSummary>,
+    pub collisions: Vec<(Collision, CollisionResolution)>,
+    /// (published, delivered, lost) on the network.
+    pub network: (u64, u64, u64),
+    pub ticks: u64,
+}
+
+struct SimDialogue {
+    policy: DialoguePolicy,
+    rng: Rng,
+    answers: BTreeMap<(AgentId, NodeId), CollisionResolution>,
+    /// Humans told to move on: (human, node they were on).
+    told_to_move_on: Vec<(AgentId, NodeId)>,
+}
+
+impl CollisionHook for SimDialogue {
+    fn on_collision(&mut self, c: &Collision) -> CollisionResolution {
+        let key = (c.human.clone(), c.human_node);
+        if let Some(r) = self.answers.get(&key) {
+            return *r;
+        }
+        let yes = match self.policy {
+            DialoguePolicy::LetRobot => true,
+            DialoguePolicy::KeepIt => false,
+            DialoguePolicy::Random(p) => self.rng.chance(p),
+        };
+        let r = if yes { CollisionResolution::RobotContinues } else { CollisionResolution::HumanContinues };
+        if yes {
+            self.told_to_move_on.push(key.clone());
+        }
+        self.answers.insert(key, r);
+        r
+    }
+}
+
+struct Member {
+    agent: Agent,
+    transport: InProcTransport,
+    rng: Rng,
+    durations: Vec<f64>,
+    alive: bool,
+    killed_at: Option<Time>,
+    current: Option<usize>,
+    /// For humans: when they will next decide.
+    next_think: Time,
+    /// For humans: behaviors they were talked out of (they do not go back to them).
+    avoided: BTreeSet<NodeId>,
+    seen_world: usize,
+}
+
+/// Run a team of agents (id, kind) on `tree` until the task is done or time runs out.
+pub fn simulate(tree: &Arc<FlatTree>, agents: &[(AgentId, AgentKind)], cfg: &SimConfig) -> Result<SimReport, RuntimeError> {
+    if agents.is_empty() {
+        return Err(RuntimeError::Config { what: "a team needs at least one agent".into() });
+    }
+    let ids: BTreeSet<&AgentId> = agents.iter().map(|(a, _)| a).collect();
+    if ids.len() != agents.len() {
+        return Err(RuntimeError::Config { what: "agent names must be unique".into() });
+    }
+    if !agents.iter().any(|(_, k)| *k == AgentKind::Robot) && cfg.kills.is_empty() && agents.is_empty() {
+        return Err(RuntimeError::Config { what: "no agents".into() });
+    }
+    for (k, _) in &cfg.kills {
+        if !ids.contains(k) {
+            return Err(RuntimeError::Config { what: format!("cannot kill '{k}': not in the team") });
+        }
+    }
+    if cfg.duration.0 <= 0.0 || cfg.duration.1 < cfg.duration.0 {
+        return Err(RuntimeError::Config { what: format!("duration range {:?} must be positive and ordered", cfg.duration) });
+    }
+    let clock = SimClock::new();
+    let clock_arc: Arc<dyn Clock> = Arc::new(clock.clone());
+    let network = InProcNetwork::new(cfg.link, cfg.seed, clock_arc);
+    let root_rng = Rng::new(cfg.seed);
+    let mut dialogue =
+        SimDialogue { policy: cfg.dialogue, rng: root_rng.fork("dialogue"), answers: BTreeMap::new(), told_to_move_on: Vec::new() };
+    let team: BTreeSet<AgentId> = agents.iter().map(|(a, _)| a.clone()).collect();
+    let mut members: Vec<Member> = agents
+        .iter()
+        .map(|(id, kind)| {
+            let mut c = if *kind == AgentKind::Robot { AgentConfig::robot(id.as_str()) } else { AgentConfig::human(id.as_str()) };
+            c.lease = cfg.lease;
+            c.heartbeat = cfg.heartbeat;
+            c.team = Some(team.clone());
+            let mut agent = Agent::new(c, tree.clone());
+            let mut rng = root_rng.fork(id.as_str());
+            let durations: Vec<f64> = tree.behaviors.iter().map(|_| rng.range_f64(cfg.duration.0, cfg.duration.1)).collect();
+            for (i, b) in tree.behaviors.iter().enumerate() {
+                agent.set_potential(*b, 1.0 / durations[i]);
+            }
+            for (i, n) in tree.nodes.iter().enumerate() {
+                if n.goal() == Some(Goal::Skill) {
+                    let s = NodeId(i as u32);
+                    agent.choose_skill(s, cfg.skills.iter().find(|(k, _)| *k == s).map(|(_, c)| *c).unwrap_or(0));
+                }
+            }
+            Member {
+                transport: network.endpoint(id),
+                agent,
+                rng,
+                durations,
+                alive: true,
+                killed_at: None,
+                current: None,
+                next_think: Time::ZERO,
+                avoided: BTreeSet::new(),
+                seen_world: 0,
+            }
+        })
+        .collect();
+    let max_time = cfg.max_time.unwrap_or_else(|| {
+        let serial: f64 = cfg.duration.1 * tree.behaviors.len() as f64;
+        Duration::from_secs_f64(serial * 2.0 + 120.0)
+    });
+    let bidx: BTreeMap<NodeId, usize> = tree.behaviors.iter().enumerate().map(|(i, b)| (*b, i)).collect();
+    let mut executions: Vec<Execution> = Vec::new();
+    let mut ends: Vec<Option<Time>> = Vec::new();
+    let mut log: Vec<LogLine> = Vec::new();
+    let mut timelines: Vec<Vec<(Time, NodeId, Timeline)>> = vec![Vec::new(); members.len()];
+    let mut world_done: Vec<(Time, NodeId)> = Vec::new();
+    let mut collisions = Vec::new();
+    let mut t = Time::ZERO;
+    let mut ticks = 0u64;
+    let mut completed = false;
+    let say = |log: &mut Vec<LogLine>, at: Time, agent: &AgentId, text: String| log.push(LogLine { at, agent: agent.clone(), text });
+
+    while t <= Time::ZERO + max_time {
+        clock.set(t);
+        ticks += 1;
+        // Kills.
+        for (victim, when) in &cfg.kills {
+            if t >= Time::ZERO + *when {
+                if let Some(m) = members.iter_mut().find(|m| m.agent.id() == victim && m.alive) {
+                    m.alive = false;
+                    m.killed_at = Some(t);
+                    network.set_down(victim, true);
+                    if let Some(e) = m.current.take() {
+                        executions[e].end = t;
+                        executions[e].outcome = Outcome::Killed;
+                    }
+                    say(&mut log, t, victim, "is killed".into());
+                }
+            }
+        }
+        // Humans told to move on by a dialogue stop what they were doing.
+        for (human, node) in std::mem::take(&mut dialogue.told_to_move_on) {
+            if let Some(m) = members.iter_mut().find(|m| *m.agent.id() == human && m.alive) {
+                m.avoided.insert(node);
+                if let (Status::Working { node: w, .. }, Some(e)) = (m.agent.status(), m.current) {
+                    if w == node {
+                        m.agent.stop_observed(t, "the robot takes it");
+                        executions[e].end = t;
+                        executions[e].outcome = Outcome::Aborted;
+                        m.current = None;
+                        ends[e] = None;
+                        m.next_think = t + Duration::from_secs_f64(cfg.human_think);
+                    }
+                }
+            }
+        }
+        // People see each other reach: none picks what another person is on.
+        let mut people_busy: Vec<(AgentId, NodeId)> = members
+            .iter()
+            .filter(|m| m.alive && m.agent.kind() == AgentKind::Human)
+            .filter_map(|m| m.current.map(|e| (m.agent.id().clone(), executions[e].node)))
+            .collect();
+        for (mi, m) in members.iter_mut().enumerate() {
+            if !m.alive {
+                continue;
+            }
+            for msg in m.transport.drain()? {
+                m.agent.receive(msg, t);
+            }
+            // People see the table; robots see it only if the scenario gives them perception.
+            let latency = if m.agent.kind() == AgentKind::Human { Some(Duration::ZERO) } else { cfg.perception };
+            if let Some(lat) = latency {
+                while m.seen_world < world_done.len() && world_done[m.seen_world].0 + lat <= t {
+                    m.agent.observe_done(world_done[m.seen_world].1);
+                    m.seen_world += 1;
+                }
+            }
+            // A person stops when they see that what they reached for is already done.
+            if let (Status::Working { node, .. }, Some(e)) = (m.agent.status(), m.current) {
+                if m.agent.kind() == AgentKind::Human && m.agent.is_done(node) {
+                    m.agent.stop_observed(t, "it is already done");
+                    executions[e].end = t;
+                    executions[e].outcome = Outcome::Aborted;
+                    ends[e] = None;
+                    m.current = None;
+                }
+            }
+            let decisions = m.agent.tick(t, &mut dialogue);
+            for d in decisions {
+                match d {
+                    Decision::Start(node) => {
+                        let dur = if tree.node(node).behavior().is_some_and(|b| b.action == teamtree_tree::Action::Hold) {
+                            f64::INFINITY
+                        } else {
+                            bidx.get(&node).map(|i| m.durations[*i]).unwrap_or(cfg.duration.0)
+                        };
+                        executions.push(Execution { node, agent: m.agent.id().clone(), start: t, end: t, outcome: Outcome::Unfinished });
+                        ends.push(dur.is_finite().then(|| t + Duration::from_secs_f64(dur)));
+                        m.current = Some(executions.len() - 1);
+                    }
+                    Decision::Abort(_) => {
+                        if let Some(e) = m.current.take() {
+                            executions[e].end = t;
+                            executions[e].outcome = Outcome::Aborted;
+                            ends[e] = None;
+                        }
+                    }
+                    Decision::Release(node) => {
+                        if let Some(e) = m.current.take() {
+                            executions[e].end = t;
+                            executions[e].outcome = Outcome::Done;
+                            ends[e] = None;
+                            world_done.push((t, node));
+                        }
+                    }
+                }
+            }
+            // A simulated person decides what to do next.
+            if m.agent.kind() == AgentKind::Human && m.agent.status() == Status::Idle && t >= m.next_think {
+                let others: Vec<NodeId> = people_busy.iter().filter(|(h, _)| h != m.agent.id()).map(|(_, n)| *n).collect();
+                let clear = |b: &NodeId| !m.avoided.contains(b) && !others.iter().any(|o| m.agent.conflicts(*o, *b));
+                let free: Vec<NodeId> = m.agent.eligible().into_iter().filter(clear).collect();
+                let allowed: Vec<NodeId> = m.agent.allowed().into_iter().filter(clear).collect();
+                let pick = if !allowed.is_empty() && m.rng.chance(1.0 - cfg.human_notices) {
+                    Some(allowed[m.rng.below(allowed.len())])
+                } else {
+                    (!free.is_empty()).then(|| free[m.rng.below(free.len())])
+                };
+                if let Some(node) = pick {
+                    m.agent.start_observed(node, t);
+                    let dur = bidx.get(&node).map(|i| m.durations[*i]).unwrap_or(cfg.duration.0);
+                    executions.push(Execution { node, agent: m.agent.id().clone(), start: t, end: t, outcome: Outcome::Unfinished });
+                    ends.push(Some(t + Duration::from_secs_f64(dur)));
+                    m.current = Some(executions.len() - 1);
+                    people_busy.push((m.agent.id().clone(), node));
+                }
+                m.next_think = t + Duration::from_secs_f64(cfg.human_think);
+            }
+            for (at, ev) in m.agent.take_events() {
+                let id = m.agent.id().clone();
+                let text = match ev {
+                    AgentEvent::Claimed { node, potential } => format!("claims   {} (potential {potential:.3})", tree.label(node)),
+                    AgentEvent::Withdrew { node, reason } => format!("withdraws {}: {reason}", tree.label(node)),
+                    AgentEvent::Started { node } => format!("starts   {}", tree.label(node)),
+                    AgentEvent::Finished { node } => format!("finishes {}", tree.label(node)),
+                    AgentEvent::Failed { node, reason } => format!("fails    {}: {reason}", tree.label(node)),
+                    AgentEvent::Aborted { node, reason } => format!("stops    {}: {reason}", tree.label(node)),
+                    AgentEvent::Collision { collision, resolution } => {
+                        let text = format!(
+                            "collision with {} ({} / {}): {}",
+                            collision.human,
+                            tree.label(collision.robot_node),
+                            tree.label(collision.human_node),
+                            match resolution {
+                                CollisionResolution::RobotContinues => "the person lets the robot do it",
+                                CollisionResolution::HumanContinues => "the person keeps it, the robot yields",
+                                CollisionResolution::Pending => "pending",
+                            }
+                        );
+                        collisions.push((collision, resolution));
+                        text
+                    }
+                    AgentEvent::PeerExpired { peer } => format!("lost contact with {peer}: its claims expire"),
+                    AgentEvent::PeerReturned { peer } => format!("hears {peer} again"),
+                    AgentEvent::Refused { from, reason } => format!("refuses state from {from}: {reason}"),
+                };
+                say(&mut log, at, &id, text);
+            }
+            timelines[mi].extend(m.agent.take_changes());
+        }
+        // Behaviors that end now.
+        for m in members.iter_mut().filter(|m| m.alive) {
+            if let Some(e) = m.current {
+                if ends[e].is_some_and(|end| end <= t) {
+                    let node = executions[e].node;
+                    executions[e].end = t;
+                    executions[e].outcome = Outcome::Done;
+                    m.agent.finish(node, t);
+                    world_done.push((t, node));
+                    m.current = None;
+                    if m.agent.kind() == AgentKind::Human {
+                        m.next_think = t + Duration::from_secs_f64(cfg.human_think);
+                    }
+                }
+            }
+        }
+        for m in members.iter_mut().filter(|m| m.alive) {
+            for (at, ev) in m.agent.take_events() {
+                if let AgentEvent::Finished { node } = ev {
+                    say(&mut log, at, m.agent.id(), format!("finishes {}", tree.label(node)));
+                }
+            }
+            if let Some(msg) = m.agent.take_outbox() {
+                m.transport.publish(&msg)?;
+            }
+        }
+        if members.iter().filter(|m| m.alive).all(|m| m.agent.task_done()) {
+            completed = true;
+            break;
+        }
+        if members.iter().all(|m| !m.alive) {
+            break;
+        }
+        t = t + cfg.tick;
+    }
+
+    let skills = chosen_skills(tree, &members);
+    let kinds: BTreeMap<AgentId, AgentKind> = agents.iter().cloned().collect();
+    // Noticing a person takes a delivery: up to ten heartbeats when messages are being lost.
+    let detection = cfg.link.delay_max + cfg.tick * 3 + cfg.heartbeat * 10;
+    let violations = check_run(tree, &executions, &collisions, &skills, &kinds, detection, completed);
+    let agents = members
+        .iter()
+        .map(|m| {
+            let mine = executions.iter().filter(|e| e.agent == *m.agent.id());
+            AgentSummary {
+                id: m.agent.id().clone(),
+                kind: m.agent.kind(),
+                behaviors_done: mine.clone().filter(|e| e.outcome == Outcome::Done).count(),
+                busy_s: mine.map(|e| e.end.saturating_sub(e.start).as_secs_f64()).sum(),
+                messages_sent: m.agent.messages_sent(),
+                killed_at: m.killed_at.map(Time::as_secs_f64),
+            }
+        })
+        .collect();
+    Ok(SimReport {
+        completed,
+        end: t,
+        executions,
+        violations,
+        log,
+        timelines: members.iter().map(|m| m.agent.id().clone()).zip(timelines).collect(),
+        agents,
+        collisions,
+        network: network.stats(),
+        ticks,
+    })
+}
+
+fn chosen_skills(tree: &FlatTree, members: &[Member]) -> BTreeMap<NodeId, usize> {
+    let mut out = BTreeMap::new();
+    for (i, n) in tree.nodes.iter().enumerate() {
+        if n.goal() == Some(Goal::Skill) {
+            let id = NodeId(i as u32);
+            if let Some(c) = members.iter().find_map(|m| m.agent.skill_choice(id)) {
+                out.insert(id, c);
+            }
+        }
+    }
+    out
+}
