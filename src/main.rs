@@ -1,1 +1,56 @@
-fn main() {}
+//! `teamtree`: robots and people working one hierarchical task as teammates.
+
+mod commands;
+
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+#[derive(Parser)]
+#[command(name = "teamtree", version, about = "Robots and people working one THEN/AND/OR task tree as teammates", long_about = None)]
+struct Cli {
+    /// More log output (-v info, -vv debug); logs go to standard error.
+    #[arg(short, long, action = clap::ArgAction::Count, global = true)]
+    verbose: u8,
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Parse and validate a task tree; print its canonical form and a summary.
+    Check(commands::check::CheckArgs),
+    /// Run a team on the abstract runtime (random behavior durations, no physics).
+    Simulate(commands::simulate::SimulateArgs),
+    /// Learn a task tree from good and bad demonstrations (seed chapter 6).
+    Learn(commands::learn::LearnArgs),
+    /// Choose a skill from what a person says, e.g. "I am thirsty" (seed chapter 7).
+    Ask(commands::ask::AskArgs),
+    /// Benchmarks: runtime tick cost, team runs, IK and trajectory timing.
+    Bench(commands::bench::BenchArgs),
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let level = match cli.verbose {
+        0 => "warn",
+        1 => "info",
+        _ => "debug",
+    };
+    let filter = tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| tracing_subscriber::EnvFilter::new(level));
+    tracing_subscriber::fmt().with_env_filter(filter).with_writer(std::io::stderr).init();
+    let result = match &cli.command {
+        Command::Check(a) => commands::check::run(a),
+        Command::Simulate(a) => commands::simulate::run(a),
+        Command::Learn(a) => commands::learn::run(a).map(|()| ExitCode::SUCCESS),
+        Command::Ask(a) => commands::ask::run(a).map(|()| ExitCode::SUCCESS),
+        Command::Bench(a) => commands::bench::run(a),
+    };
+    match result {
+        Ok(code) => code,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(2)
+        }
+    }
+}

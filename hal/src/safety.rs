@@ -22,7 +22,9 @@ impl<A: Arm> SafeArm<A> {
         &self.inner
     }
 
-    /// The check `send_trajectory` runs, exposed for planners that want to test a plan.
+    /// The check `send_trajectory` runs, exposed for planners that want to test a plan: joint
+    /// names, structure, every sample within the position limits, and the speed between
+    /// samples (including from the current position to the first sample) within the limits.
     pub fn check(&self, t: &JointTrajectory) -> Result<(), HalError> {
         t.validate(self.inner.name())?;
         let limits: Vec<&JointLimit> = t
@@ -39,6 +41,19 @@ impl<A: Arm> SafeArm<A> {
             for (q, l) in p.positions.iter().zip(&limits) {
                 if !l.contains(*q, self.position_tolerance) {
                     return Err(HalError::LimitExceeded { joint: l.name.clone(), point: i, value: *q, min: l.lower, max: l.upper });
+                }
+            }
+        }
+        // From where the arm is now to the first sample.
+        let now = self.inner.joint_state()?;
+        if let Some(first) = t.points.first() {
+            let dt = first.time_from_start.as_secs_f64();
+            for (q, l) in first.positions.iter().zip(&limits) {
+                let Some(cur) = now.position(&l.name) else { continue };
+                let jump = (q - cur).abs();
+                let v = if dt > 0.0 { jump / dt } else if jump > 1e-3 { f64::INFINITY } else { 0.0 };
+                if l.velocity > 0.0 && v > l.velocity * (1.0 + self.velocity_tolerance) {
+                    return Err(HalError::VelocityExceeded { joint: l.name.clone(), point: 0, velocity: v, limit: l.velocity });
                 }
             }
         }

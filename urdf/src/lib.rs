@@ -35,7 +35,10 @@ pub const BAXTER_ARMS: [&str; 2] = ["left_gripper", "right_gripper"];
 pub fn baxter() -> RobotModel {
     static MODEL: OnceLock<RobotModel> = OnceLock::new();
     MODEL
-        .get_or_init(|| RobotModel::from_urdf_str(BAXTER_URDF).expect("the bundled baxter.urdf is valid (tested)"))
+        .get_or_init(|| {
+            RobotModel::from_urdf_str(BAXTER_URDF)
+                .expect("the bundled baxter.urdf is valid (tested)")
+        })
         .clone()
 }
 
@@ -43,7 +46,10 @@ pub fn baxter() -> RobotModel {
 pub fn six_axis() -> RobotModel {
     static MODEL: OnceLock<RobotModel> = OnceLock::new();
     MODEL
-        .get_or_init(|| RobotModel::from_urdf_str(SIX_AXIS_URDF).expect("the bundled sixaxis.urdf is valid (tested)"))
+        .get_or_init(|| {
+            RobotModel::from_urdf_str(SIX_AXIS_URDF)
+                .expect("the bundled sixaxis.urdf is valid (tested)")
+        })
         .clone()
 }
 
@@ -76,7 +82,11 @@ mod tests {
         assert_eq!(m.root_link(), "base");
         assert_eq!(m.links().len(), 49);
         assert_eq!(m.joints().len(), 48);
-        let arms: Vec<String> = m.end_effector_chains(3).into_iter().map(|c| c.name).collect();
+        let arms: Vec<String> = m
+            .end_effector_chains(3)
+            .into_iter()
+            .map(|c| c.name)
+            .collect();
         assert_eq!(arms, BAXTER_ARMS.map(String::from).to_vec());
         for side in ["left", "right"] {
             let c = m.arm(&format!("{side}_gripper")).unwrap();
@@ -88,11 +98,16 @@ mod tests {
                 assert_eq!(s.motion, Motion::Revolute);
             }
             let s1 = &c.limits()[1];
-            assert_eq!((s1.lower, s1.upper, s1.velocity, s1.effort), (-2.147, 1.047, 1.5, 100.0));
+            assert_eq!(
+                (s1.lower, s1.upper, s1.velocity, s1.effort),
+                (-2.147, 1.047, 1.5, 100.0)
+            );
             let w2 = &c.limits()[6];
             assert_eq!((w2.lower, w2.upper, w2.velocity), (-3.059, 3.059, 4.0));
             // hand (0.11355) + gripper_base (0) + endpoint (0.025) along z
-            assert!((c.tip_offset.translation.vector - Vector3::new(0.0, 0.0, 0.13855)).norm() < 1e-12);
+            assert!(
+                (c.tip_offset.translation.vector - Vector3::new(0.0, 0.0, 0.13855)).norm() < 1e-12
+            );
         }
     }
 
@@ -109,7 +124,10 @@ mod tests {
             }
         }
         let torso = m.urdf().links.iter().find(|l| l.name == "torso").unwrap();
-        assert!(matches!(torso.collision[0].geometry, urdf_rs::Geometry::Box { .. }));
+        assert!(matches!(
+            torso.collision[0].geometry,
+            urdf_rs::Geometry::Box { .. }
+        ));
     }
 
     #[test]
@@ -129,18 +147,28 @@ mod tests {
 
     #[test]
     fn malformed_xml_reports_line_and_column() {
-        let e = RobotModel::from_urdf_str("<robot name=\"x\">\n  <link name=\"a\">\n</robot>").unwrap_err();
+        let e = RobotModel::from_urdf_str("<robot name=\"x\">\n  <link name=\"a\">\n</robot>")
+            .unwrap_err();
         match e {
             UrdfError::Xml { line, .. } => assert_eq!(line, 3),
             other => panic!("{other:?}"),
         }
-        assert!(matches!(RobotModel::from_urdf_str("<sdf/>"), Err(UrdfError::NotARobot { found }) if found == "sdf"));
+        assert!(
+            matches!(RobotModel::from_urdf_str("<sdf/>"), Err(UrdfError::NotARobot { found }) if found == "sdf")
+        );
     }
 
     #[test]
     fn unknown_joint_type_names_the_joint_and_line() {
         let e = RobotModel::from_urdf_str(&two_link("screw", "")).unwrap_err();
-        assert_eq!(e, UrdfError::UnknownJointType { joint: "j1".into(), line: 4, kind: "screw".into() });
+        assert_eq!(
+            e,
+            UrdfError::UnknownJointType {
+                joint: "j1".into(),
+                line: 4,
+                kind: "screw".into()
+            }
+        );
         assert!(e.to_string().contains("'j1'"));
     }
 
@@ -149,7 +177,11 @@ mod tests {
         let xml = two_link("fixed", "").replace("<child link=\"b\"/>", "<child link=\"nowhere\"/>");
         assert_eq!(
             RobotModel::from_urdf_str(&xml).unwrap_err(),
-            UrdfError::MissingLink { joint: "j1".into(), role: "child", link: "nowhere".into() }
+            UrdfError::MissingLink {
+                joint: "j1".into(),
+                role: "child",
+                link: "nowhere".into()
+            }
         );
         let xml = two_link("fixed", "").replace("<parent link=\"a\"/>", "<parent link=\"ghost\"/>");
         assert!(matches!(
@@ -165,19 +197,44 @@ mod tests {
 
     #[test]
     fn limits_are_checked() {
-        let e = RobotModel::from_urdf_str(&two_link("revolute", r#"<limit lower="1" upper="-1" velocity="1"/>"#));
-        assert_eq!(e.unwrap_err(), UrdfError::InvertedLimits { joint: "j1".into(), lower: 1.0, upper: -1.0 });
-        let e = RobotModel::from_urdf_str(&two_link("prismatic", r#"<limit lower="0" upper="1" velocity="0"/>"#));
-        assert_eq!(e.unwrap_err(), UrdfError::BadVelocity { joint: "j1".into(), velocity: 0.0 });
+        let e = RobotModel::from_urdf_str(&two_link(
+            "revolute",
+            r#"<limit lower="1" upper="-1" velocity="1"/>"#,
+        ));
+        assert_eq!(
+            e.unwrap_err(),
+            UrdfError::InvertedLimits {
+                joint: "j1".into(),
+                lower: 1.0,
+                upper: -1.0
+            }
+        );
+        let e = RobotModel::from_urdf_str(&two_link(
+            "prismatic",
+            r#"<limit lower="0" upper="1" velocity="0"/>"#,
+        ));
+        assert_eq!(
+            e.unwrap_err(),
+            UrdfError::BadVelocity {
+                joint: "j1".into(),
+                velocity: 0.0
+            }
+        );
         let e = RobotModel::from_urdf_str(&two_link("revolute", ""));
         assert!(matches!(e.unwrap_err(), UrdfError::MissingLimit { joint, .. } if joint == "j1"));
         // continuous joints need no limit and get infinite position limits
         let m = RobotModel::from_urdf_str(&two_link("continuous", "")).unwrap();
         let l = &m.joint_limits()[0];
         assert!(l.lower.is_infinite() && l.upper.is_infinite() && l.velocity == 0.0);
-        let e = RobotModel::from_urdf_str(&two_link("revolute", r#"<limit lower="0" upper="1" velocity="1"/>"#).replace("0 0 1", "0 0 0"));
+        let e = RobotModel::from_urdf_str(
+            &two_link("revolute", r#"<limit lower="0" upper="1" velocity="1"/>"#)
+                .replace("0 0 1", "0 0 0"),
+        );
         assert_eq!(e.unwrap_err(), UrdfError::ZeroAxis { joint: "j1".into() });
-        let e = RobotModel::from_urdf_str(&two_link("revolute", r#"<limit lower="zero" upper="1" velocity="1"/>"#));
+        let e = RobotModel::from_urdf_str(&two_link(
+            "revolute",
+            r#"<limit lower="zero" upper="1" velocity="1"/>"#,
+        ));
         assert!(matches!(e.unwrap_err(), UrdfError::Parse { .. }));
     }
 
@@ -202,21 +259,42 @@ mod tests {
 </robot>"#;
         assert_eq!(
             RobotModel::from_urdf_str(two_parents).unwrap_err(),
-            UrdfError::MultipleParents { link: "c".into(), first: "ac".into(), second: "bc".into() }
+            UrdfError::MultipleParents {
+                link: "c".into(),
+                first: "ac".into(),
+                second: "bc".into()
+            }
         );
         let forest = r#"<robot name="f"><link name="a"/><link name="b"/></robot>"#;
-        assert!(matches!(RobotModel::from_urdf_str(forest).unwrap_err(), UrdfError::MultipleRoots { .. }));
+        assert!(matches!(
+            RobotModel::from_urdf_str(forest).unwrap_err(),
+            UrdfError::MultipleRoots { .. }
+        ));
         let dup = r#"<robot name="d"><link name="a"/><link name="a"/></robot>"#;
-        assert_eq!(RobotModel::from_urdf_str(dup).unwrap_err(), UrdfError::Duplicate { what: "link", name: "a".into() });
+        assert_eq!(
+            RobotModel::from_urdf_str(dup).unwrap_err(),
+            UrdfError::Duplicate {
+                what: "link",
+                name: "a".into()
+            }
+        );
     }
 
     #[test]
     fn chains_fail_clearly() {
         let m = baxter();
-        assert!(matches!(m.chain("left_gripper", "base"), Err(UrdfError::NotAChain { .. })));
-        assert!(matches!(m.chain("base", "nope"), Err(UrdfError::UnknownLink { .. })));
+        assert!(matches!(
+            m.chain("left_gripper", "base"),
+            Err(UrdfError::NotAChain { .. })
+        ));
+        assert!(matches!(
+            m.chain("base", "nope"),
+            Err(UrdfError::UnknownLink { .. })
+        ));
         match m.arm("middle_gripper") {
-            Err(UrdfError::UnknownChain { available, .. }) => assert!(available.contains(&"left_gripper".to_string())),
+            Err(UrdfError::UnknownChain { available, .. }) => {
+                assert!(available.contains(&"left_gripper".to_string()))
+            }
             other => panic!("{other:?}"),
         }
     }

@@ -43,7 +43,10 @@ impl JointKind {
 
     /// Revolute, continuous or prismatic: one degree of freedom.
     pub fn is_single_dof(self) -> bool {
-        matches!(self, JointKind::Revolute | JointKind::Continuous | JointKind::Prismatic)
+        matches!(
+            self,
+            JointKind::Revolute | JointKind::Continuous | JointKind::Prismatic
+        )
     }
 }
 
@@ -144,7 +147,9 @@ fn prescan(xml: &str) -> Result<HashMap<String, JointXml>, UrdfError> {
     })?;
     let root = doc.root_element();
     if root.tag_name().name() != "robot" {
-        return Err(UrdfError::NotARobot { found: root.tag_name().name().to_string() });
+        return Err(UrdfError::NotARobot {
+            found: root.tag_name().name().to_string(),
+        });
     }
     let mut joints = HashMap::new();
     for node in root.children().filter(|n| n.is_element()) {
@@ -153,19 +158,23 @@ fn prescan(xml: &str) -> Result<HashMap<String, JointXml>, UrdfError> {
             continue;
         }
         let line = pos_line(&doc, &node);
-        let name = node.attribute("name").ok_or_else(|| UrdfError::MissingAttribute {
-            element: tag.to_string(),
-            line,
-            attribute: "name".into(),
-        })?;
+        let name = node
+            .attribute("name")
+            .ok_or_else(|| UrdfError::MissingAttribute {
+                element: tag.to_string(),
+                line,
+                attribute: "name".into(),
+            })?;
         if tag == "link" {
             continue;
         }
-        let type_str = node.attribute("type").ok_or_else(|| UrdfError::MissingAttribute {
-            element: format!("joint name=\"{name}\""),
-            line,
-            attribute: "type".into(),
-        })?;
+        let type_str = node
+            .attribute("type")
+            .ok_or_else(|| UrdfError::MissingAttribute {
+                element: format!("joint name=\"{name}\""),
+                line,
+                attribute: "type".into(),
+            })?;
         let kind = JointKind::parse(type_str).ok_or_else(|| UrdfError::UnknownJointType {
             joint: name.to_string(),
             line,
@@ -184,14 +193,31 @@ fn prescan(xml: &str) -> Result<HashMap<String, JointXml>, UrdfError> {
                 });
             }
         }
-        let has_limit = node
-            .children()
-            .any(|c| c.is_element() && c.tag_name().name() == "limit" && c.attribute("velocity").is_some());
+        let has_limit = node.children().any(|c| {
+            c.is_element() && c.tag_name().name() == "limit" && c.attribute("velocity").is_some()
+        });
         if matches!(kind, JointKind::Revolute | JointKind::Prismatic) && !has_limit {
-            return Err(UrdfError::MissingLimit { joint: name.to_string(), line, kind: type_str.to_string() });
+            return Err(UrdfError::MissingLimit {
+                joint: name.to_string(),
+                line,
+                kind: type_str.to_string(),
+            });
         }
-        if joints.insert(name.to_string(), JointXml { line, kind, has_limit }).is_some() {
-            return Err(UrdfError::Duplicate { what: "joint", name: name.to_string() });
+        if joints
+            .insert(
+                name.to_string(),
+                JointXml {
+                    line,
+                    kind,
+                    has_limit,
+                },
+            )
+            .is_some()
+        {
+            return Err(UrdfError::Duplicate {
+                what: "joint",
+                name: name.to_string(),
+            });
         }
     }
     Ok(joints)
@@ -200,14 +226,21 @@ fn prescan(xml: &str) -> Result<HashMap<String, JointXml>, UrdfError> {
 fn pose_to_isometry(pose: &urdf_rs::Pose) -> Isometry3<f64> {
     let [x, y, z] = *pose.xyz;
     let [r, p, yaw] = *pose.rpy;
-    Isometry3::from_parts(Translation3::new(x, y, z), UnitQuaternion::from_euler_angles(r, p, yaw))
+    Isometry3::from_parts(
+        Translation3::new(x, y, z),
+        UnitQuaternion::from_euler_angles(r, p, yaw),
+    )
 }
 
 fn finite(joint: &str, what: &'static str, value: f64) -> Result<f64, UrdfError> {
     if value.is_finite() {
         Ok(value)
     } else {
-        Err(UrdfError::NonFinite { joint: joint.to_string(), what, value })
+        Err(UrdfError::NonFinite {
+            joint: joint.to_string(),
+            what,
+            value,
+        })
     }
 }
 
@@ -215,29 +248,43 @@ impl RobotModel {
     /// Parses and validates a URDF document.
     pub fn from_urdf_str(xml: &str) -> Result<RobotModel, UrdfError> {
         let xml_joints = prescan(xml)?;
-        let urdf = urdf_rs::read_from_string(xml).map_err(|e| UrdfError::Parse { message: e.to_string() })?;
+        let urdf = urdf_rs::read_from_string(xml).map_err(|e| UrdfError::Parse {
+            message: e.to_string(),
+        })?;
         RobotModel::from_parsed(urdf, &xml_joints)
     }
 
     /// Reads, parses and validates a URDF file; errors name the file.
     pub fn from_urdf_file(path: &Path) -> Result<RobotModel, UrdfError> {
-        let xml = std::fs::read_to_string(path)
-            .map_err(|e| UrdfError::Io { path: path.to_path_buf(), reason: e.to_string() })?;
-        RobotModel::from_urdf_str(&xml)
-            .map_err(|e| UrdfError::InFile { path: path.to_path_buf(), source: Box::new(e) })
+        let xml = std::fs::read_to_string(path).map_err(|e| UrdfError::Io {
+            path: path.to_path_buf(),
+            reason: e.to_string(),
+        })?;
+        RobotModel::from_urdf_str(&xml).map_err(|e| UrdfError::InFile {
+            path: path.to_path_buf(),
+            source: Box::new(e),
+        })
     }
 
-    fn from_parsed(urdf: urdf_rs::Robot, xml_joints: &HashMap<String, JointXml>) -> Result<RobotModel, UrdfError> {
+    fn from_parsed(
+        urdf: urdf_rs::Robot,
+        xml_joints: &HashMap<String, JointXml>,
+    ) -> Result<RobotModel, UrdfError> {
         let mut link_set = HashSet::new();
         let mut links = Vec::new();
         for l in &urdf.links {
             if !link_set.insert(l.name.clone()) {
-                return Err(UrdfError::Duplicate { what: "link", name: l.name.clone() });
+                return Err(UrdfError::Duplicate {
+                    what: "link",
+                    name: l.name.clone(),
+                });
             }
             links.push(l.name.clone());
         }
         if links.is_empty() {
-            return Err(UrdfError::Empty { robot: urdf.name.clone() });
+            return Err(UrdfError::Empty {
+                robot: urdf.name.clone(),
+            });
         }
         let mut joints = Vec::with_capacity(urdf.joints.len());
         let mut parent_joint: HashMap<String, usize> = HashMap::new();
@@ -247,7 +294,11 @@ impl RobotModel {
             })?;
             for (role, link) in [("parent", &j.parent.link), ("child", &j.child.link)] {
                 if !link_set.contains(link) {
-                    return Err(UrdfError::MissingLink { joint: j.name.clone(), role, link: link.clone() });
+                    return Err(UrdfError::MissingLink {
+                        joint: j.name.clone(),
+                        role,
+                        link: link.clone(),
+                    });
                 }
             }
             if let Some(&first) = parent_joint.get(&j.child.link) {
@@ -260,14 +311,20 @@ impl RobotModel {
             }
             let kind = meta.kind;
             for (what, v) in j.origin.xyz.iter().chain(j.origin.rpy.iter()).enumerate() {
-                finite(&j.name, if what < 3 { "origin xyz" } else { "origin rpy" }, *v)?;
+                finite(
+                    &j.name,
+                    if what < 3 { "origin xyz" } else { "origin rpy" },
+                    *v,
+                )?;
             }
             let axis = if kind.is_single_dof() {
                 let a = Vector3::new(j.axis.xyz[0], j.axis.xyz[1], j.axis.xyz[2]);
                 for v in a.iter() {
                     finite(&j.name, "axis", *v)?;
                 }
-                Unit::try_new(a, 1e-9).ok_or_else(|| UrdfError::ZeroAxis { joint: j.name.clone() })?
+                Unit::try_new(a, 1e-9).ok_or_else(|| UrdfError::ZeroAxis {
+                    joint: j.name.clone(),
+                })?
             } else {
                 Vector3::x_axis()
             };
@@ -277,24 +334,48 @@ impl RobotModel {
                     let lower = finite(&j.name, "lower limit", l.lower)?;
                     let upper = finite(&j.name, "upper limit", l.upper)?;
                     if lower > upper {
-                        return Err(UrdfError::InvertedLimits { joint: j.name.clone(), lower, upper });
+                        return Err(UrdfError::InvertedLimits {
+                            joint: j.name.clone(),
+                            lower,
+                            upper,
+                        });
                     }
                     if !(l.velocity > 0.0 && l.velocity.is_finite()) {
-                        return Err(UrdfError::BadVelocity { joint: j.name.clone(), velocity: l.velocity });
+                        return Err(UrdfError::BadVelocity {
+                            joint: j.name.clone(),
+                            velocity: l.velocity,
+                        });
                     }
-                    Some(JointLimit { name: j.name.clone(), lower, upper, velocity: l.velocity, effort: l.effort.max(0.0) })
+                    Some(JointLimit {
+                        name: j.name.clone(),
+                        lower,
+                        upper,
+                        velocity: l.velocity,
+                        effort: l.effort.max(0.0),
+                    })
                 }
                 JointKind::Continuous => {
-                    let velocity = if meta.has_limit { j.limit.velocity } else { 0.0 };
+                    let velocity = if meta.has_limit {
+                        j.limit.velocity
+                    } else {
+                        0.0
+                    };
                     if !(velocity >= 0.0 && velocity.is_finite()) {
-                        return Err(UrdfError::BadVelocity { joint: j.name.clone(), velocity });
+                        return Err(UrdfError::BadVelocity {
+                            joint: j.name.clone(),
+                            velocity,
+                        });
                     }
                     Some(JointLimit {
                         name: j.name.clone(),
                         lower: f64::NEG_INFINITY,
                         upper: f64::INFINITY,
                         velocity,
-                        effort: if meta.has_limit { j.limit.effort.max(0.0) } else { 0.0 },
+                        effort: if meta.has_limit {
+                            j.limit.effort.max(0.0)
+                        } else {
+                            0.0
+                        },
                     })
                 }
                 _ => None,
@@ -312,10 +393,17 @@ impl RobotModel {
             });
         }
         // One tree: exactly one link without a parent, and every link reachable from it.
-        let roots: Vec<String> = links.iter().filter(|l| !parent_joint.contains_key(*l)).cloned().collect();
+        let roots: Vec<String> = links
+            .iter()
+            .filter(|l| !parent_joint.contains_key(*l))
+            .cloned()
+            .collect();
         let mut children: HashMap<&str, Vec<&str>> = HashMap::new();
         for j in &joints {
-            children.entry(j.parent.as_str()).or_default().push(j.child.as_str());
+            children
+                .entry(j.parent.as_str())
+                .or_default()
+                .push(j.child.as_str());
         }
         let mut seen: HashSet<&str> = HashSet::new();
         let mut stack: Vec<&str> = roots.iter().map(String::as_str).collect();
@@ -325,14 +413,27 @@ impl RobotModel {
             }
         }
         if seen.len() < links.len() {
-            let joints = joints.iter().filter(|j| !seen.contains(j.child.as_str())).map(|j| j.name.clone()).collect();
+            let joints = joints
+                .iter()
+                .filter(|j| !seen.contains(j.child.as_str()))
+                .map(|j| j.name.clone())
+                .collect();
             return Err(UrdfError::Cycle { joints });
         }
         if roots.len() > 1 {
             return Err(UrdfError::MultipleRoots { roots });
         }
-        let root = roots.into_iter().next().ok_or_else(|| UrdfError::Empty { robot: urdf.name.clone() })?;
-        Ok(RobotModel { name: urdf.name.clone(), links, joints, root, parent_joint, urdf })
+        let root = roots.into_iter().next().ok_or_else(|| UrdfError::Empty {
+            robot: urdf.name.clone(),
+        })?;
+        Ok(RobotModel {
+            name: urdf.name.clone(),
+            links,
+            joints,
+            root,
+            parent_joint,
+            urdf,
+        })
     }
 
     pub fn name(&self) -> &str {
@@ -370,7 +471,10 @@ impl RobotModel {
         if self.links.iter().any(|l| l == link) {
             Ok(())
         } else {
-            Err(UrdfError::UnknownLink { link: link.to_string(), robot: self.name.clone() })
+            Err(UrdfError::UnknownLink {
+                link: link.to_string(),
+                robot: self.name.clone(),
+            })
         }
     }
 
@@ -387,7 +491,12 @@ impl RobotModel {
                     path.push(joint);
                     link = &joint.parent;
                 }
-                None => return Err(UrdfError::NotAChain { base: base.to_string(), tip: tip.to_string() }),
+                None => {
+                    return Err(UrdfError::NotAChain {
+                        base: base.to_string(),
+                        tip: tip.to_string(),
+                    })
+                }
             }
         }
         path.reverse();
@@ -412,11 +521,20 @@ impl RobotModel {
                         line: j.line,
                         kind: j.kind.as_str().to_string(),
                     })?;
-                    segments.push(Segment { joint: j.name.clone(), motion, origin: pending * j.origin, axis: j.axis, limit });
+                    segments.push(Segment {
+                        joint: j.name.clone(),
+                        motion,
+                        origin: pending * j.origin,
+                        axis: j.axis,
+                        limit,
+                    });
                     pending = Isometry3::identity();
                 }
                 JointKind::Floating | JointKind::Planar => {
-                    return Err(UrdfError::UnsupportedJoint { joint: j.name.clone(), kind: j.kind.as_str().to_string() })
+                    return Err(UrdfError::UnsupportedJoint {
+                        joint: j.name.clone(),
+                        kind: j.kind.as_str().to_string(),
+                    })
                 }
             }
         }
@@ -438,9 +556,15 @@ impl RobotModel {
         // last movable joint -> (depth, tip name, chain)
         let mut best: HashMap<String, (usize, Chain)> = HashMap::new();
         for leaf in self.links.iter().filter(|l| !parents.contains(l.as_str())) {
-            let Ok(path) = self.path(&self.root, leaf) else { continue };
-            let Ok(chain) = self.chain(&self.root, leaf) else { continue };
-            let Some(last) = chain.segments.last().map(|s| s.joint.clone()) else { continue };
+            let Ok(path) = self.path(&self.root, leaf) else {
+                continue;
+            };
+            let Ok(chain) = self.chain(&self.root, leaf) else {
+                continue;
+            };
+            let Some(last) = chain.segments.last().map(|s| s.joint.clone()) else {
+                continue;
+            };
             let depth = path.len();
             match best.get(&last) {
                 Some((d, c)) if *d > depth || (*d == depth && c.name <= chain.name) => {}
@@ -456,7 +580,10 @@ impl RobotModel {
             .filter(|c| {
                 let mine: HashSet<&str> = c.segments.iter().map(|s| s.joint.as_str()).collect();
                 !chains.iter().any(|o| {
-                    o.dof() > c.dof() && mine.iter().all(|j| o.segments.iter().any(|s| s.joint == *j))
+                    o.dof() > c.dof()
+                        && mine
+                            .iter()
+                            .all(|j| o.segments.iter().any(|s| s.joint == *j))
                 })
             })
             .cloned()
@@ -468,7 +595,11 @@ impl RobotModel {
     /// The end-effector chain named `name` (its tip link), or a chain from the root to the link
     /// `name` when no end-effector chain has that name.
     pub fn arm(&self, name: &str) -> Result<Chain, UrdfError> {
-        if let Some(c) = self.end_effector_chains(1).into_iter().find(|c| c.name == name) {
+        if let Some(c) = self
+            .end_effector_chains(1)
+            .into_iter()
+            .find(|c| c.name == name)
+        {
             return Ok(c);
         }
         if self.links.iter().any(|l| l == name) {
@@ -477,7 +608,11 @@ impl RobotModel {
         Err(UrdfError::UnknownChain {
             robot: self.name.clone(),
             name: name.to_string(),
-            available: self.end_effector_chains(1).into_iter().map(|c| c.name).collect(),
+            available: self
+                .end_effector_chains(1)
+                .into_iter()
+                .map(|c| c.name)
+                .collect(),
         })
     }
 }

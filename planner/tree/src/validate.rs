@@ -3,13 +3,16 @@ use std::collections::HashMap;
 use crate::model::{Action, Goal, Node, NodeKind};
 use crate::{Pos, TreeError};
 
+/// Where each object is used: its position and the SKILL branches (skill id, child) above it.
+type Uses<'a> = HashMap<&'a str, Vec<(Pos, Vec<(usize, usize)>)>>;
+
 /// The structural rules every tree obeys, whatever it was read from:
 /// - a goal has at least two children (a SKILL at least one);
 /// - HOLD appears only as a direct child of WHILE;
 /// - an object is used by one behavior only, except in different children of a SKILL, where
 ///   just one child ever runs.
 pub fn validate(root: &Node) -> Result<(), TreeError> {
-    let mut seen: HashMap<&str, Vec<(Pos, Vec<(usize, usize)>)>> = HashMap::new();
+    let mut seen: Uses = HashMap::new();
     let mut skill_path = Vec::new();
     let mut skill_counter = 0usize;
     walk(root, None, &mut seen, &mut skill_path, &mut skill_counter)
@@ -18,7 +21,7 @@ pub fn validate(root: &Node) -> Result<(), TreeError> {
 fn walk<'a>(
     node: &'a Node,
     parent: Option<Goal>,
-    seen: &mut HashMap<&'a str, Vec<(Pos, Vec<(usize, usize)>)>>,
+    seen: &mut Uses<'a>,
     skill_path: &mut Vec<(usize, usize)>,
     skill_counter: &mut usize,
 ) -> Result<(), TreeError> {

@@ -1,0 +1,202 @@
+//! `teamtree ask "It is hot outside"`: choose a skill from an utterance and the objects on the
+//! table (seed chapter 7), print the tagged words, the word × object score table (like the
+//! seed's Table 7.1), the chosen object and skill, and why. Exit code 2 when no word is known
+//! or no skill can run with the objects given.
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use teamtree_semantic::{
+    choose_skill_with, Aggregation, DialogueOutcome, MemoryConfig, RefineDialogue, SemanticError,
+    SemanticMemory, SkillSet, Turn, DEFAULT_WORDNET_DIR,
+};
+
+/// The skills used when `--skills` is not given.
+const DEFAULT_SKILLS: &str = include_str!("../../examples/skills.yaml");
+
+#[derive(clap::Args, Debug, Clone)]
+pub struct AskArgs {
+    /// What the person said, e.g. "It is hot outside".
+    pub utterance: String,
+    /// Objects on the table, comma-separated (default: every object the skills use).
+    #[arg(long, value_delimiter = ',')]
+    pub objects: Vec<String>,
+    /// Skills file (YAML; default: the built-in copy of examples/skills.yaml).
+    #[arg(long)]
+    pub skills: Option<PathBuf>,
+    /// WordNet 3.0 database directory (Debian package wordnet-base).
+    #[arg(long, default_value = DEFAULT_WORDNET_DIR)]
+    pub wordnet: PathBuf,
+    /// Commonsense relation table replacing the built-in one (`concept -> relation -> concept`).
+    #[arg(long)]
+    pub commonsense: Option<PathBuf>,
+    /// Atom radius around a concept (1: its own atoms; 2: also its neighbours'; 3: two hops).
+    #[arg(long, default_value_t = 3)]
+    pub radius: usize,
+    /// How a skill's score is made from its objects' scores: mean (default) or max (the seed's
+    /// rule: the best object picks its skill).
+    #[arg(long, default_value = "mean", value_parser = ["mean", "max"])]
+    pub aggregate: String,
+    /// Answers for the refinement dialogue, comma-separated (e.g. "yes,no"): runs it and prints
+    /// the resulting tree.
+    #[arg(long, value_delimiter = ',')]
+    pub answers: Option<Vec<String>>,
+    /// Also print the load time and the choice's latency (median and max of 50 runs).
+    #[arg(long)]
+    pub bench: bool,
+}
+
+fn exit_2(e: &SemanticError) -> ! {
+    eprintln!("teamtree ask: {e}");
+    std::process::exit(2)
+}
+
+pub fn run(args: &AskArgs) -> Result<(), String> {
+    let skills = match &args.skills {
+        Some(path) => SkillSet::load(path),
+        None => SkillSet::from_yaml(DEFAULT_SKILLS, "built-in examples/skills.yaml"),
+    }
+    .map_err(|e| e.to_string())?;
+    let config = MemoryConfig {
+        wordnet_dir: args.wordnet.clone(),
+        commonsense: args.commonsense.clone(),
+        radius: args.radius,
+    };
+    let t0 = Instant::now();
+    let memory = SemanticMemory::load(&config).map_err(|e| e.to_string())?;
+    let load_ms = t0.elapsed().as_secs_f64() * 1e3;
+    let objects: Vec<String> = if args.objects.is_empty() {
+        skills.objects()
+    } else {
+        args.objects
+            .iter()
+            .map(|o| o.trim().to_string())
+            .filter(|o| !o.is_empty())
+            .collect()
+    };
+
+    let aggregation = if args.aggregate == "max" {
+        Aggregation::Max
+    } else {
+        Aggregation::Mean
+    };
+    let t1 = Instant::now();
+    let result = choose_skill_with(&memory, &skills, &args.utterance, &objects, aggregation);
+    let first_ms = t1.elapsed().as_secs_f64() * 1e3;
+    let choice = match result {
+        Ok(c) => c,
+        Err(
+            e @ (SemanticError::NoKnownWord { .. }
+            | SemanticError::NoSkillAvailable { .. }
+            | SemanticError::BestSkillLacks { .. }
+            | SemanticError::NoRelation { .. }),
+        ) => exit_2(&e),
+        Err(e) => return Err(e.to_string()),
+    };
+
+    let tagged: Vec<String> = choice
+        .tagged
+        .iter()
+        .map(|w| format!("{}/{}", w.text, w.tag))
+        .collect();
+    println!("tagged: {}", tagged.join(" "));
+    println!("scored words (lemmas): {}", choice.table.words.join(", "));
+    println!();
+    print!("{}", choice.table.render());
+    println!();
+    println!(
+        "skills ({} of their objects on the table; runnable first):",
+        args.aggregate
+    );
+    for r in &choice.ranking {
+        let s = &skills.skills[r.skill];
+        let state = match (&r.tree, r.missing.is_empty()) {
+            (None, _) => format!("cannot run, lacks {}", r.missing.join(", ")),
+            (Some(_), true) => "all objects present".to_string(),
+            (Some(_), false) => format!("runs without {}", r.missing.join(", ")),
+        };
+        println!(
+            "  {:20} {:.5}  (max {:.5} via {:10} mean {:.5})  {state}",
+            s.name,
+            r.score,
+            r.max,
+            r.best_object.as_deref().unwrap_or("-"),
+            r.mean
+        );
+    }
+    let skill = &skills.skills[choice.skill];
+    let ex = &choice.explanation;
+    println!();
+    let top_score = choice.ranking.first().map_or(0.0, |r| r.score);
+    println!(
+        "chosen skill: {} (score {top_score:.5}); winning object: {} ({:.5}, from '{}')",
+        skill.name, choice.object, ex.score, ex.word
+    );
+    println!("tree: {}", choice.tree);
+    println!(
+        "why: '{}' and '{}' share {} atoms ({} around '{}', {} around '{}'); nearest:",
+        ex.word, ex.object, ex.shared, ex.word_atoms, ex.word, ex.object_atoms, ex.object
+    );
+    for a in &ex.atoms {
+        println!("  {a}");
+    }
+
+    if let Some(answers) = &args.answers {
+        println!();
+        let mut dialogue =
+            RefineDialogue::new(skill, &choice.tree, std::slice::from_ref(&choice.object));
+        let mut turn = dialogue.turn();
+        let mut given = answers.iter();
+        loop {
+            match turn {
+                Turn::Ask(q) => {
+                    println!("robot:  {q}");
+                    let Some(a) = given.next() else {
+                        println!("(no more answers given; dialogue stops here)");
+                        break;
+                    };
+                    println!("person: {a}");
+                    turn = dialogue.answer(a);
+                }
+                Turn::Done(DialogueOutcome::Declined) => {
+                    println!("declined: {} will not run", skill.name);
+                    break;
+                }
+                Turn::Done(DialogueOutcome::Run {
+                    tree,
+                    dropped,
+                    chosen,
+                }) => {
+                    if !dropped.is_empty() {
+                        println!("dropped: {}", dropped.join(", "));
+                    }
+                    if !chosen.is_empty() {
+                        println!("chosen: {}", chosen.join(", "));
+                    }
+                    println!("final tree: {tree}");
+                    break;
+                }
+            }
+        }
+    }
+
+    if args.bench {
+        let mut times = Vec::with_capacity(50);
+        for _ in 0..50 {
+            let t = Instant::now();
+            let _ = choose_skill_with(&memory, &skills, &args.utterance, &objects, aggregation);
+            times.push(t.elapsed().as_secs_f64() * 1e3);
+        }
+        times.sort_by(f64::total_cmp);
+        println!();
+        println!(
+            "bench: load {load_ms:.1} ms ({} synsets, {} lemmas, {} commonsense atoms); choice: first {first_ms:.2} ms, median {:.2} ms, max {:.2} ms over 50",
+            memory.wordnet().synset_count(),
+            memory.wordnet().lemma_count(),
+            memory.commonsense_atoms(),
+            times[25],
+            times[49]
+        );
+    }
+    Ok(())
+}

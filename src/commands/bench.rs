@@ -1,0 +1,173 @@
+use std::process::ExitCode;
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use indicatif::{ProgressBar, ProgressStyle};
+use teamtree_hal::Time;
+use teamtree_runtime::{simulate, Agent, AgentConfig, AgentId, AgentKind, RobotYields, SimConfig};
+use teamtree_tree::{FlatTree, Goal, Node};
+
+/// Benchmarks. Figures go to standard output, one line each.
+#[derive(clap::Args)]
+pub struct BenchArgs {
+    #[command(subcommand)]
+    pub what: BenchWhat,
+}
+
+#[derive(clap::Subcommand)]
+pub enum BenchWhat {
+    /// Cost of one agent's update loop against tree size (10 … 10 000 behaviors).
+    Tick {
+        /// Tree sizes in behaviors.
+        #[arg(long, value_delimiter = ',', default_value = "10,100,1000,10000")]
+        sizes: Vec<usize>,
+        /// Ticks measured per size.
+        #[arg(long, default_value_t = 300)]
+        ticks: usize,
+    },
+    /// Teams finishing one tree: wall time, simulated time, messages.
+    Team {
+        #[arg(long, default_value_t = 1000)]
+        behaviors: usize,
+        #[arg(long, value_delimiter = ',', default_value = "2,8")]
+        agents: Vec<usize>,
+        #[arg(long, default_value_t = 0.0)]
+        loss: f64,
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+    },
+    /// IK success and time in the TRAC-IK protocol (one line per arm), and Ruckig timing figures.
+    Ik(super::kinematics::BenchIkArgs),
+}
+
+/// A tree of `n` behaviors: groups of five alternate AND and THEN, and the groups of a level
+/// alternate too, so activation spreads through every kind of node.
+pub fn bench_tree(n: usize) -> Node {
+    let mut level: Vec<Node> = (0..n.max(2)).map(|i| Node::place(&format!("obj{i}"))).collect();
+    let mut depth = 0;
+    while level.len() > 1 {
+        let goal = if depth % 2 == 0 { Goal::And } else { Goal::Then };
+        let mut next = Vec::new();
+        let mut it = level.into_iter().peekable();
+        while it.peek().is_some() {
+            let mut group: Vec<Node> = it.by_ref().take(5).collect();
+            if group.len() == 1 {
+                if let Some(last) = next.pop() {
+                    match last {
+                        Node { kind: teamtree_tree::NodeKind::Goal { goal: g, mut children }, pos } => {
+                            children.append(&mut group);
+                            next.push(Node { kind: teamtree_tree::NodeKind::Goal { goal: g, children }, pos });
+                        }
+                        other => {
+                            group.insert(0, other);
+                            next.push(Node::goal(goal, group));
+                        }
+                    }
+                } else {
+                    next.push(group.remove(0));
+                }
+            } else {
+                next.push(Node::goal(goal, group));
+            }
+        }
+        level = next;
+        depth += 1;
+    }
+    level.remove(0)
+}
+
+pub fn run(a: &BenchArgs) -> Result<ExitCode, String> {
+    match &a.what {
+        BenchWhat::Tick { sizes, ticks } => bench_tick(sizes, *ticks),
+        BenchWhat::Team { behaviors, agents, loss, seed } => bench_team(*behaviors, agents, *loss, *seed),
+        BenchWhat::Ik(a) => super::kinematics::bench_ik(a).map(|()| ExitCode::SUCCESS).map_err(|e| e.to_string()),
+    }
+}
+
+fn bench_tick(sizes: &[usize], ticks: usize) -> Result<ExitCode, String> {
+    let mut base: Option<(usize, f64)> = None;
+    for &n in sizes {
+        let tree = Arc::new(FlatTree::new(&bench_tree(n)));
+        let mut me = Agent::new(AgentConfig { team: None, discovery: Duration::ZERO, ..AgentConfig::robot("robot1") }, tree.clone());
+        let mut peer = Agent::new(AgentConfig { team: None, discovery: Duration::ZERO, ..AgentConfig::robot("robot2") }, tree.clone());
+        let mut hook = RobotYields;
+        // Warm up into a realistic state: a peer working, this agent claiming.
+        let mut t = Time::ZERO;
+        for _ in 0..5 {
+            peer.tick(t, &mut hook);
+            if let Some(m) = peer.take_outbox() {
+                me.receive(m, t);
+            }
+            me.tick(t, &mut hook);
+            if let Some(m) = me.take_outbox() {
+                peer.receive(m, t);
+            }
+            t = t + Duration::from_millis(100);
+        }
+        let mut samples = Vec::with_capacity(ticks);
+        for _ in 0..ticks {
+            if let Some(m) = peer.take_outbox() {
+                me.receive(m, t);
+            }
+            let start = Instant::now();
+            std::hint::black_box(me.tick(t, &mut hook));
+            samples.push(start.elapsed().as_secs_f64() * 1e6);
+            me.take_changes();
+            me.take_events();
+            me.take_outbox();
+            peer.tick(t, &mut hook);
+            t = t + Duration::from_millis(100);
+        }
+        samples.sort_by(f64::total_cmp);
+        let mean = samples.iter().sum::<f64>() / samples.len().max(1) as f64;
+        let median = samples.get(samples.len() / 2).copied().unwrap_or(0.0);
+        let per = base.map(|(bn, bm)| format!(", {:.2}x the {bn}-behavior cost per behavior", (mean / n as f64) / (bm / bn as f64))).unwrap_or_default();
+        println!("tick {n} behaviors ({} nodes): mean {mean:.1} us, median {median:.1} us ({ticks} ticks){per}", tree.len());
+        base.get_or_insert((n, mean));
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+fn bench_team(behaviors: usize, agents: &[usize], loss: f64, seed: u64) -> Result<ExitCode, String> {
+    let tree = Arc::new(FlatTree::new(&bench_tree(behaviors)));
+    let pb = ProgressBar::new(agents.len() as u64);
+    pb.set_style(ProgressStyle::with_template("{spinner} team runs {pos}/{len} {elapsed}").map_err(|e| e.to_string())?);
+    let mut lines = Vec::new();
+    for &n in agents {
+        let team: Vec<(AgentId, AgentKind)> = (1..=n).map(|i| (AgentId(format!("robot{i}")), AgentKind::Robot)).collect();
+        let cfg = SimConfig { seed, link: teamtree_runtime::LinkConfig { loss, ..Default::default() }, ..SimConfig::default() };
+        let start = Instant::now();
+        let r = simulate(&tree, &team, &cfg).map_err(|e| e.to_string())?;
+        let wall = start.elapsed().as_secs_f64();
+        pb.inc(1);
+        lines.push(format!(
+            "team {n} agents, {behaviors} behaviors: {} in {:.1} s simulated, {wall:.2} s wall, {} ticks, {} messages published ({:.1} per agent per simulated s), {} delivered, violations {}",
+            if r.completed { "completed" } else { "NOT completed" },
+            r.end.as_secs_f64(),
+            r.ticks,
+            r.network.0,
+            r.network.0 as f64 / n as f64 / r.end.as_secs_f64().max(1e-9),
+            r.network.1,
+            r.violations.len()
+        ));
+    }
+    pb.finish_and_clear();
+    for l in lines {
+        println!("{l}");
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn bench_trees_have_the_asked_size_and_are_valid() {
+        for n in [2, 10, 11, 100, 1001] {
+            let t = bench_tree(n);
+            assert_eq!(t.behaviors().len(), n);
+            assert_eq!(teamtree_tree::validate(&t), Ok(()));
+        }
+    }
+}

@@ -1,0 +1,85 @@
+//! CLI glue for the kinematics crate: `teamtree bench ik` (IK in the TRAC-IK protocol, plus the
+//! Ruckig timing figures).
+
+use std::path::PathBuf;
+
+use indicatif::{ProgressBar, ProgressStyle};
+
+/// Benchmark IK in the TRAC-IK protocol: random configurations within the joint limits, FK to a
+/// pose, solve from the mid-limit seed with tolerance 1e-5 and a 5 ms timeout. Prints one line
+/// per arm: success rate, and mean and median time over all attempts (failures count with the
+/// time they took). Then the Ruckig timing cost per 7-DoF trajectory. Build with --release.
+#[derive(Debug, Clone, clap::Args)]
+pub struct BenchIkArgs {
+    /// URDF file to benchmark (every end-effector chain with 3 or more joints); Baxter's two
+    /// arms when left out.
+    #[arg(long)]
+    pub urdf: Option<PathBuf>,
+    /// Random poses per arm.
+    #[arg(long, default_value_t = 10_000)]
+    pub samples: usize,
+    /// Seed of the random poses (the same seed gives the same poses).
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Skip the timing (Ruckig) benchmark.
+    #[arg(long)]
+    pub no_timing: bool,
+}
+
+fn bar(total: u64) -> ProgressBar {
+    let pb = ProgressBar::new(total);
+    if let Ok(style) = ProgressStyle::with_template("{msg:>16} [{bar:40}] {pos}/{len} ({eta})") {
+        pb.set_style(style.progress_chars("=> "));
+    }
+    pb
+}
+
+/// Runs the benchmark and prints `ik <chain>: success <S>% mean <M> ms median <D> ms (<N> samples)`
+/// per arm on stdout, with a progress bar on stderr.
+pub fn bench_ik(args: &BenchIkArgs) -> Result<(), Box<dyn std::error::Error>> {
+    let arms = teamtree_kinematics::bench::bench_arms(args.urdf.as_deref())?.len() as u64;
+    let pb = bar(arms * args.samples as u64);
+    let mut done_before = 0u64;
+    let mut last_chain = String::new();
+    let mut progress = |chain: &str, done: usize, _total: usize| {
+        if chain != last_chain {
+            if !last_chain.is_empty() {
+                done_before += args.samples as u64;
+            }
+            last_chain = chain.to_string();
+            pb.set_message(format!("ik {chain}"));
+        }
+        pb.set_position(done_before + done as u64);
+    };
+    let lines = teamtree_kinematics::bench_ik(
+        args.urdf.as_deref(),
+        args.samples,
+        args.seed,
+        &mut progress,
+    )?;
+    pb.finish_and_clear();
+    for line in &lines {
+        println!("{line}");
+    }
+    if !args.no_timing {
+        let samples = args.samples.min(2_000);
+        let pb = bar(arms * 2 * samples as u64);
+        pb.set_message("timing");
+        let mut n = 0u64;
+        let mut progress = |_: &str, _: usize, _: usize| {
+            n += 100.min(samples as u64);
+            pb.set_position(n);
+        };
+        let lines = teamtree_kinematics::bench_timing(
+            args.urdf.as_deref(),
+            samples,
+            args.seed,
+            &mut progress,
+        )?;
+        pb.finish_and_clear();
+        for line in &lines {
+            println!("{line}");
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,138 @@
+//! `teamtree learn DEMOS.yaml`: learn a task tree from good and bad demonstrations (seed
+//! chapter 6). The learned tree, in canonical notation, is the last line of standard output;
+//! progress goes to standard error. With `--truth TREE --runs N`, learn under N seeds and report
+//! how many trees accept exactly the complete sequences TREE accepts.
+
+use std::path::PathBuf;
+
+use indicatif::{ProgressBar, ProgressStyle};
+use teamtree_learn::{compare_runs, learn, load_tree_file, Demos, GaConfig, Method};
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum LearnMethod {
+    /// Constraint inference: the most specific tree that accepts every good and no bad
+    /// demonstration (deterministic).
+    Infer,
+    /// The seed's genetic algorithm (Algorithms 1 and 2, fitness eq. 6.1/6.2).
+    SeedGa,
+}
+
+#[derive(Debug, Clone, clap::Args)]
+pub struct LearnArgs {
+    /// YAML file with `good:` (and optionally `bad:`) lists of object sequences.
+    pub demos: PathBuf,
+    /// Seed of the first run (each run is reproducible from its seed).
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// GA generations (seed-ga; default 100).
+    #[arg(long)]
+    pub generations: Option<usize>,
+    /// GA population (seed-ga; default 100).
+    #[arg(long)]
+    pub population: Option<usize>,
+    #[arg(long, value_enum, default_value_t = LearnMethod::Infer)]
+    pub method: LearnMethod,
+    /// seed-ga: score 0 for chromosomes that miss a good demonstration (not in the seed).
+    #[arg(long)]
+    pub all_good: bool,
+    /// Ground-truth tree file (notation or YAML; `#` lines are comments) to compare with.
+    #[arg(long)]
+    pub truth: Option<PathBuf>,
+    /// With --truth: number of runs, seeds --seed, --seed + 1, ...
+    #[arg(long, default_value_t = 1, requires = "truth")]
+    pub runs: usize,
+}
+
+fn bar(total: u64, what: &str) -> ProgressBar {
+    let pb = ProgressBar::new(total);
+    let style = ProgressStyle::with_template(&format!("{what} {{bar:40}} {{pos}}/{{len}} {{msg}}"))
+        .unwrap_or_else(|_| ProgressStyle::default_bar());
+    pb.set_style(style);
+    pb
+}
+
+pub fn run(args: &LearnArgs) -> Result<(), String> {
+    let demos = Demos::load(&args.demos).map_err(|e| e.to_string())?;
+    let defaults = GaConfig::default();
+    let config = GaConfig {
+        generations: args.generations.unwrap_or(defaults.generations),
+        population: args.population.unwrap_or(defaults.population),
+        all_good_required: args.all_good,
+        ..defaults
+    };
+    config.check().map_err(|e| e.to_string())?;
+    let method = match args.method {
+        LearnMethod::Infer => Method::Infer,
+        LearnMethod::SeedGa => Method::SeedGa,
+    };
+    match &args.truth {
+        None => {
+            let total = if method == Method::SeedGa {
+                config.generations as u64
+            } else {
+                1
+            };
+            let pb = bar(total, "learning");
+            let learned = learn(&demos, method, &config, args.seed, &mut |p| {
+                pb.set_position(p.step as u64);
+                pb.set_message(format!("best fitness {}", p.best_fitness));
+            })
+            .map_err(|e| e.to_string())?;
+            pb.finish_and_clear();
+            println!("method: {}, seed {}", method.name(), args.seed);
+            println!(
+                "accepts {}/{} good and {}/{} bad demonstrations; {} complete sequences; fitness (eq. 6.1) {}",
+                learned.good_accepted,
+                demos.good.len(),
+                learned.bad_accepted,
+                demos.bad.len(),
+                learned.language_size,
+                learned.fitness
+            );
+            println!("{}", learned.tree);
+        }
+        Some(path) => {
+            if args.runs == 0 {
+                return Err("--runs must be at least 1".to_string());
+            }
+            let truth = load_tree_file(path).map_err(|e| e.to_string())?;
+            let pb = bar(args.runs as u64, "runs");
+            let report = compare_runs(
+                &demos,
+                &truth,
+                method,
+                &config,
+                args.seed,
+                args.runs,
+                &mut |done, _| pb.set_position(done as u64),
+            )
+            .map_err(|e| e.to_string())?;
+            pb.finish_and_clear();
+            let secs = report.total_time.as_secs_f64();
+            println!(
+                "method: {}, seeds {}..{}",
+                method.name(),
+                args.seed,
+                args.seed.wrapping_add(args.runs as u64)
+            );
+            println!(
+                "time per run: mean {:.3} ms, max {:.3} ms",
+                secs * 1000.0 / report.runs as f64,
+                report.max_time.as_secs_f64() * 1000.0
+            );
+            for (seed, tree) in report.wrong.iter().take(5) {
+                println!("seed {seed}: different language: {tree}");
+            }
+            if report.wrong.len() > 5 {
+                println!("... and {} more", report.wrong.len() - 5);
+            }
+            println!(
+                "{}/{} runs learned the language of {}",
+                report.correct,
+                report.runs,
+                path.display()
+            );
+        }
+    }
+    Ok(())
+}

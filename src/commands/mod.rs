@@ -1,0 +1,21 @@
+//! One file per subcommand. Each `run` returns the exit code, or an error message (exit 2).
+
+pub mod ask;
+pub mod bench;
+pub mod check;
+pub mod kinematics;
+pub mod learn;
+pub mod simulate;
+
+/// Read a tree given as notation on the command line or as a file (notation or YAML).
+pub fn load_tree(arg: &str) -> Result<teamtree_tree::Node, String> {
+    let path = std::path::Path::new(arg);
+    if !arg.trim_start().starts_with('(') && path.exists() {
+        let text = std::fs::read_to_string(path).map_err(|e| format!("cannot read {arg}: {e}"))?;
+        teamtree_tree::load(&text, arg).map_err(|e| e.to_string())
+    } else if arg.trim_start().starts_with('(') {
+        teamtree_tree::load(arg, "<argument>").map_err(|e| e.to_string())
+    } else {
+        Err(format!("'{arg}' is neither a file nor a tree in notation (a tree starts with '(')"))
+    }
+}
