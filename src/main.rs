@@ -22,10 +22,14 @@ enum Command {
     Check(commands::check::CheckArgs),
     /// Run a team on the abstract runtime (random behavior durations, no physics).
     Simulate(commands::simulate::SimulateArgs),
+    /// Run one agent as its own process, exchanging peer state over DDS (ROS 2).
+    Agent(commands::agent::AgentArgs),
     /// Learn a task tree from good and bad demonstrations (seed chapter 6).
     Learn(commands::learn::LearnArgs),
     /// Choose a skill from what a person says, e.g. "I am thirsty" (seed chapter 7).
     Ask(commands::ask::AskArgs),
+    /// Calibrate the table and camera frames from observations into a frames.yaml.
+    Calibrate(commands::kinematics::CalibrateArgs),
     /// Benchmarks: runtime tick cost, team runs, IK and trajectory timing.
     Bench(commands::bench::BenchArgs),
 }
@@ -37,13 +41,21 @@ fn main() -> ExitCode {
         1 => "info",
         _ => "debug",
     };
-    let filter = tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| tracing_subscriber::EnvFilter::new(level));
-    tracing_subscriber::fmt().with_env_filter(filter).with_writer(std::io::stderr).init();
+    let filter = tracing_subscriber::EnvFilter::try_from_default_env()
+        .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new(level));
+    tracing_subscriber::fmt()
+        .with_env_filter(filter)
+        .with_writer(std::io::stderr)
+        .init();
     let result = match &cli.command {
         Command::Check(a) => commands::check::run(a),
         Command::Simulate(a) => commands::simulate::run(a),
+        Command::Agent(a) => commands::agent::run(a),
         Command::Learn(a) => commands::learn::run(a).map(|()| ExitCode::SUCCESS),
         Command::Ask(a) => commands::ask::run(a).map(|()| ExitCode::SUCCESS),
+        Command::Calibrate(a) => commands::kinematics::calibrate(a)
+            .map(|()| ExitCode::SUCCESS)
+            .map_err(|e| e.to_string()),
         Command::Bench(a) => commands::bench::run(a),
     };
     match result {

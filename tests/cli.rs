@@ -3,7 +3,11 @@
 use std::process::{Command, Output};
 
 fn teamtree(args: &[&str]) -> Output {
-    match Command::new(env!("CARGO_BIN_EXE_teamtree")).args(args).current_dir(env!("CARGO_MANIFEST_DIR")).output() {
+    match Command::new(env!("CARGO_BIN_EXE_teamtree"))
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+    {
         Ok(o) => o,
         Err(e) => panic!("cannot run teamtree: {e}"),
     }
@@ -30,7 +34,12 @@ fn check_prints_the_canonical_form_and_a_summary() {
 #[test]
 fn check_reads_yaml_files_and_draws() {
     let o = teamtree(&["check", "examples/tabletop.yaml", "--draw"]);
-    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
     let out = stdout(&o);
     assert!(out.starts_with("(((PLACE blue_leg)AND(PLACE green_leg))THEN((PLACE yellow_bar)AND(PLACE pink_bar))THEN((PLACE orange_top)OR(PLACE purple_top)))\n"), "{out}");
     assert!(out.contains("└── OR\n"), "{out}");
@@ -40,28 +49,68 @@ fn check_reads_yaml_files_and_draws() {
 fn check_rejects_bad_trees_with_the_position_and_exit_2() {
     let o = teamtree(&["check", "((PLACE a)THEN(PLACE b)))"]);
     assert_eq!(o.status.code(), Some(2));
-    assert_eq!(String::from_utf8_lossy(&o.stderr).trim(), "error: <argument>:1:25: ')' has no matching '('");
+    assert_eq!(
+        String::from_utf8_lossy(&o.stderr).trim(),
+        "error: <argument>:1:25: ')' has no matching '('"
+    );
     let o = teamtree(&["check", "no_such_file.yaml"]);
     assert_eq!(o.status.code(), Some(2));
 }
 
 #[test]
 fn simulate_json_reports_every_behavior_once_in_order() {
-    let o = teamtree(&["simulate", "examples/tea_table.tree", "--agents", "robot1,robot2", "--json", "--seed", "3"]);
-    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    let o = teamtree(&[
+        "simulate",
+        "examples/tea_table.tree",
+        "--agents",
+        "robot1,robot2",
+        "--json",
+        "--seed",
+        "3",
+    ]);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
     let v = json(&o);
     assert_eq!(v["completed"], true);
     assert_eq!(v["violations"].as_array().map(Vec::len), Some(0));
     let b = v["behaviors"].as_array().cloned().unwrap_or_default();
     let mut nodes: Vec<&str> = b.iter().filter_map(|x| x["node"].as_str()).collect();
     nodes.sort();
-    assert_eq!(nodes, ["PLACE apple", "PLACE burger", "PLACE cup", "PLACE teapot"]);
-    let end_of = |n: &str| b.iter().find(|x| x["node"] == n).and_then(|x| x["end"].as_f64()).unwrap_or(f64::NAN);
-    let start_of = |n: &str| b.iter().find(|x| x["node"] == n).and_then(|x| x["start"].as_f64()).unwrap_or(f64::NAN);
+    assert_eq!(
+        nodes,
+        ["PLACE apple", "PLACE burger", "PLACE cup", "PLACE teapot"]
+    );
+    let end_of = |n: &str| {
+        b.iter()
+            .find(|x| x["node"] == n)
+            .and_then(|x| x["end"].as_f64())
+            .unwrap_or(f64::NAN)
+    };
+    let start_of = |n: &str| {
+        b.iter()
+            .find(|x| x["node"] == n)
+            .and_then(|x| x["start"].as_f64())
+            .unwrap_or(f64::NAN)
+    };
     let first = end_of("PLACE cup").max(end_of("PLACE teapot"));
-    assert!(start_of("PLACE apple") >= first && start_of("PLACE burger") >= first, "THEN order: {b:?}");
+    assert!(
+        start_of("PLACE apple") >= first && start_of("PLACE burger") >= first,
+        "THEN order: {b:?}"
+    );
     // Same seed, same run.
-    let again = teamtree(&["simulate", "examples/tea_table.tree", "--agents", "robot1,robot2", "--json", "--seed", "3"]);
+    let again = teamtree(&[
+        "simulate",
+        "examples/tea_table.tree",
+        "--agents",
+        "robot1,robot2",
+        "--json",
+        "--seed",
+        "3",
+    ]);
     assert_eq!(stdout(&o), stdout(&again));
 }
 
@@ -71,14 +120,37 @@ fn simulate_with_a_person_and_a_timing_diagram() {
     let _ = std::fs::create_dir_all(&dir);
     let svg = dir.join("timeline.svg");
     let svg_s = svg.to_string_lossy().to_string();
-    let o = teamtree(&["simulate", "examples/tea_table.tree", "--agents", "robot1,human1", "--notice", "0", "--dialogue", "keep-it", "--svg", &svg_s]);
-    assert_eq!(o.status.code(), Some(0), "{}{}", stdout(&o), String::from_utf8_lossy(&o.stderr));
+    let o = teamtree(&[
+        "simulate",
+        "examples/tea_table.tree",
+        "--agents",
+        "robot1,human1",
+        "--notice",
+        "0",
+        "--dialogue",
+        "keep-it",
+        "--svg",
+        &svg_s,
+    ]);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}{}",
+        stdout(&o),
+        String::from_utf8_lossy(&o.stderr)
+    );
     let out = stdout(&o);
     assert!(out.contains("completed in"), "{out}");
     assert!(out.contains("invariants: all hold"), "{out}");
     let drawing = std::fs::read_to_string(&svg).unwrap_or_default();
-    assert!(drawing.starts_with("<svg") && drawing.contains(">robot1<") && drawing.contains(">human1<"));
-    assert_eq!(drawing.matches(">PLACE apple<").count(), 2, "one row per behavior in each agent's panel");
+    assert!(
+        drawing.starts_with("<svg") && drawing.contains(">robot1<") && drawing.contains(">human1<")
+    );
+    assert_eq!(
+        drawing.matches(">PLACE apple<").count(),
+        2,
+        "one row per behavior in each agent's panel"
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }
 

@@ -1,1 +1,30 @@
-//! (being written)
+//! teamtree's ROS 2 side, without a ROS install.
+//!
+//! - [`msg`]: parse ROS 2 `.msg` definitions; a registry with the types shipped in
+//!   `drivers/msg/` (std_msgs/Header, builtin_interfaces/Time, sensor_msgs/JointState,
+//!   baxter_core_msgs/JointCommand, teamtree_msgs/PeerState) and MCAP `ros2msg` schema text.
+//! - [`cdr`]: a CDR codec (little-endian, XCDR1 alignment as rmw uses it, optional 4-byte
+//!   encapsulation header `00 01 00 00`) driven by those definitions; truncated or garbled
+//!   bytes are a [`DriverError`] naming the field, never a panic.
+//! - [`types`]: hand-written serde structs for the types the code uses, with conversions to and
+//!   from the runtime's [`teamtree_runtime::PeerMessage`].
+//! - [`dds`]: [`DdsTransport`], the runtime's `Transport` over DDS (ros2-client on RustDDS):
+//!   topic `rt/teamtree/peer_state`, type `teamtree_msgs::msg::dds_::PeerState_`, reliable,
+//!   keep-last 10, transient-local.
+//! - [`runner`]: one agent on a real clock over any transport (behind `teamtree agent`).
+//!
+//! Not here yet: the Baxter arm and gripper driver, cameras, speech topics, MCAP record/replay.
+//!
+//! Every test or demo that starts DDS keeps its traffic on this machine: the DDS tests re-run
+//! themselves inside a loopback-only network namespace (see `tests/dds.rs`).
+
+pub mod cdr;
+pub mod dds;
+mod error;
+pub mod msg;
+pub mod runner;
+pub mod types;
+
+pub use dds::{DdsConfig, DdsStats, DdsTransport};
+pub use error::DriverError;
+pub use runner::{run_agent, RunReport, RunnerConfig};

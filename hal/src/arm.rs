@@ -36,7 +36,10 @@ pub struct JointState {
 
 impl JointState {
     pub fn position(&self, joint: &str) -> Option<f64> {
-        self.names.iter().position(|n| n == joint).and_then(|i| self.positions.get(i).copied())
+        self.names
+            .iter()
+            .position(|n| n == joint)
+            .and_then(|i| self.positions.get(i).copied())
     }
 }
 
@@ -61,13 +64,19 @@ pub struct JointTrajectory {
 
 impl JointTrajectory {
     pub fn duration(&self) -> Duration {
-        self.points.last().map(|p| p.time_from_start).unwrap_or_default()
+        self.points
+            .last()
+            .map(|p| p.time_from_start)
+            .unwrap_or_default()
     }
 
     /// Structural checks every consumer needs: joints named, every point the right width,
     /// times strictly increasing.
     pub fn validate(&self, device: &str) -> Result<(), HalError> {
-        let bad = |reason: String| HalError::InvalidTrajectory { device: device.to_string(), reason };
+        let bad = |reason: String| HalError::InvalidTrajectory {
+            device: device.to_string(),
+            reason,
+        };
         if self.joint_names.is_empty() {
             return Err(bad("no joint names".into()));
         }
@@ -78,17 +87,30 @@ impl JointTrajectory {
         let mut last: Option<Duration> = None;
         for (i, p) in self.points.iter().enumerate() {
             if p.positions.len() != n {
-                return Err(bad(format!("point {i} has {} positions for {n} joints", p.positions.len())));
+                return Err(bad(format!(
+                    "point {i} has {} positions for {n} joints",
+                    p.positions.len()
+                )));
             }
             if !p.velocities.is_empty() && p.velocities.len() != n {
-                return Err(bad(format!("point {i} has {} velocities for {n} joints", p.velocities.len())));
+                return Err(bad(format!(
+                    "point {i} has {} velocities for {n} joints",
+                    p.velocities.len()
+                )));
             }
-            if p.positions.iter().chain(&p.velocities).any(|v| !v.is_finite()) {
+            if p.positions
+                .iter()
+                .chain(&p.velocities)
+                .any(|v| !v.is_finite())
+            {
                 return Err(bad(format!("point {i} holds a non-finite value")));
             }
             if let Some(prev) = last {
                 if p.time_from_start <= prev {
-                    return Err(bad(format!("point {i} time {:?} is not after {:?}", p.time_from_start, prev)));
+                    return Err(bad(format!(
+                        "point {i} time {:?} is not after {:?}",
+                        p.time_from_start, prev
+                    )));
                 }
             }
             last = Some(p.time_from_start);
@@ -130,7 +152,10 @@ pub trait Arm: Send + Sync {
     fn limits(&self) -> Vec<JointLimit>;
     fn joint_state(&self) -> Result<JointState, HalError>;
     /// Start following `trajectory`; returns at once with a handle.
-    fn send_trajectory(&self, trajectory: JointTrajectory) -> Result<Box<dyn MotionHandle>, HalError>;
+    fn send_trajectory(
+        &self,
+        trajectory: JointTrajectory,
+    ) -> Result<Box<dyn MotionHandle>, HalError>;
     /// Stop all motion and hold position.
     fn stop(&self) -> Result<(), HalError>;
 }

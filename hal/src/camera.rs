@@ -22,7 +22,12 @@ impl CameraIntrinsics {
     }
     /// Project a point in the optical frame to pixel coordinates; `None` behind the camera.
     pub fn project(&self, p: [f64; 3]) -> Option<(f64, f64)> {
-        (p[2] > 0.0).then(|| (self.fx * p[0] / p[2] + self.cx, self.fy * p[1] / p[2] + self.cy))
+        (p[2] > 0.0).then(|| {
+            (
+                self.fx * p[0] / p[2] + self.cx,
+                self.fy * p[1] / p[2] + self.cy,
+            )
+        })
     }
 }
 
@@ -74,11 +79,20 @@ pub struct Frame {
 impl Frame {
     /// Sizes agree with the encoding and the intrinsics.
     pub fn validate(&self, camera: &str) -> Result<(), HalError> {
-        let bad = |reason: String| HalError::BadFrame { camera: camera.to_string(), reason };
+        let bad = |reason: String| HalError::BadFrame {
+            camera: camera.to_string(),
+            reason,
+        };
         let c = &self.color;
         let want = c.width as usize * c.height as usize * c.encoding.channels();
         if c.data.len() != want {
-            return Err(bad(format!("color {}x{} {:?} needs {want} bytes, has {}", c.width, c.height, c.encoding, c.data.len())));
+            return Err(bad(format!(
+                "color {}x{} {:?} needs {want} bytes, has {}",
+                c.width,
+                c.height,
+                c.encoding,
+                c.data.len()
+            )));
         }
         if (c.width, c.height) != (self.intrinsics.width, self.intrinsics.height) {
             return Err(bad(format!(
@@ -88,10 +102,18 @@ impl Frame {
         }
         if let Some(d) = &self.depth {
             if d.data.len() != d.width as usize * d.height as usize {
-                return Err(bad(format!("depth {}x{} has {} values", d.width, d.height, d.data.len())));
+                return Err(bad(format!(
+                    "depth {}x{} has {} values",
+                    d.width,
+                    d.height,
+                    d.data.len()
+                )));
             }
             if (d.width, d.height) != (c.width, c.height) {
-                return Err(bad(format!("depth {}x{} is not registered to color {}x{}", d.width, d.height, c.width, c.height)));
+                return Err(bad(format!(
+                    "depth {}x{} is not registered to color {}x{}",
+                    d.width, d.height, c.width, c.height
+                )));
             }
         }
         Ok(())
@@ -113,7 +135,14 @@ mod tests {
 
     #[test]
     fn project_inverts_deproject() {
-        let k = CameraIntrinsics { width: 640, height: 480, fx: 525.0, fy: 525.0, cx: 319.5, cy: 239.5 };
+        let k = CameraIntrinsics {
+            width: 640,
+            height: 480,
+            fx: 525.0,
+            fy: 525.0,
+            cx: 319.5,
+            cy: 239.5,
+        };
         let p = k.deproject(100.0, 400.0, 1.25);
         let (u, v) = k.project(p).expect("in front");
         assert!((u - 100.0).abs() < 1e-9 && (v - 400.0).abs() < 1e-9);
@@ -122,11 +151,23 @@ mod tests {
 
     #[test]
     fn frame_with_wrong_size_is_rejected_with_reason() {
-        let k = CameraIntrinsics { width: 2, height: 2, fx: 1.0, fy: 1.0, cx: 1.0, cy: 1.0 };
+        let k = CameraIntrinsics {
+            width: 2,
+            height: 2,
+            fx: 1.0,
+            fy: 1.0,
+            cx: 1.0,
+            cy: 1.0,
+        };
         let f = Frame {
             stamp: Time::ZERO,
             frame_id: "cam".into(),
-            color: ColorImage { width: 2, height: 2, encoding: ColorEncoding::Bgr8, data: vec![0; 11] },
+            color: ColorImage {
+                width: 2,
+                height: 2,
+                encoding: ColorEncoding::Bgr8,
+                data: vec![0; 11],
+            },
             depth: None,
             intrinsics: k,
         };

@@ -4,7 +4,19 @@ use std::time::{Duration, Instant};
 use crate::HalError;
 
 /// A point in time, in nanoseconds since the clock's epoch (the start of a run).
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, PartialOrd, Ord, Hash, serde::Serialize, serde::Deserialize)]
+#[derive(
+    Debug,
+    Clone,
+    Copy,
+    Default,
+    PartialEq,
+    Eq,
+    PartialOrd,
+    Ord,
+    Hash,
+    serde::Serialize,
+    serde::Deserialize,
+)]
 pub struct Time(pub u64);
 
 impl Time {
@@ -53,7 +65,9 @@ pub struct WallClock {
 
 impl WallClock {
     pub fn new() -> WallClock {
-        WallClock { start: Instant::now() }
+        WallClock {
+            start: Instant::now(),
+        }
     }
 }
 
@@ -88,7 +102,10 @@ pub struct SimClock {
 
 impl SimClock {
     pub fn new() -> SimClock {
-        SimClock { inner: Arc::new((Mutex::new(Time::ZERO), Condvar::new())), wall_timeout: Duration::from_secs(30) }
+        SimClock {
+            inner: Arc::new((Mutex::new(Time::ZERO), Condvar::new())),
+            wall_timeout: Duration::from_secs(30),
+        }
     }
     pub fn with_wall_timeout(mut self, d: Duration) -> SimClock {
         self.wall_timeout = d;
@@ -129,9 +146,15 @@ impl Clock for SimClock {
         while *t < target {
             let waited = start.elapsed();
             if waited >= self.wall_timeout {
-                return Err(HalError::Timeout { what: format!("simulated time {target}"), after: waited });
+                return Err(HalError::Timeout {
+                    what: format!("simulated time {target}"),
+                    after: waited,
+                });
             }
-            t = cv.wait_timeout(t, self.wall_timeout - waited).unwrap_or_else(|p| p.into_inner()).0;
+            t = cv
+                .wait_timeout(t, self.wall_timeout - waited)
+                .unwrap_or_else(|p| p.into_inner())
+                .0;
         }
         Ok(())
     }

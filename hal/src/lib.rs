@@ -16,7 +16,9 @@ mod gripper;
 mod safety;
 mod speech;
 
-pub use arm::{Arm, JointLimit, JointState, JointTrajectory, MotionHandle, MotionStatus, TrajectoryPoint};
+pub use arm::{
+    Arm, JointLimit, JointState, JointTrajectory, MotionHandle, MotionStatus, TrajectoryPoint,
+};
 pub use camera::{Camera, CameraIntrinsics, ColorEncoding, ColorImage, DepthImage, Frame};
 pub use clock::{Clock, SimClock, Time, WallClock};
 pub use error::HalError;

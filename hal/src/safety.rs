@@ -15,7 +15,12 @@ pub struct SafeArm<A> {
 impl<A: Arm> SafeArm<A> {
     pub fn new(inner: A) -> SafeArm<A> {
         let limits = inner.limits();
-        SafeArm { inner, limits, position_tolerance: 1e-6, velocity_tolerance: 0.05 }
+        SafeArm {
+            inner,
+            limits,
+            position_tolerance: 1e-6,
+            velocity_tolerance: 0.05,
+        }
     }
 
     pub fn inner(&self) -> &A {
@@ -40,7 +45,13 @@ impl<A: Arm> SafeArm<A> {
         for (i, p) in t.points.iter().enumerate() {
             for (q, l) in p.positions.iter().zip(&limits) {
                 if !l.contains(*q, self.position_tolerance) {
-                    return Err(HalError::LimitExceeded { joint: l.name.clone(), point: i, value: *q, min: l.lower, max: l.upper });
+                    return Err(HalError::LimitExceeded {
+                        joint: l.name.clone(),
+                        point: i,
+                        value: *q,
+                        min: l.lower,
+                        max: l.upper,
+                    });
                 }
             }
         }
@@ -49,11 +60,24 @@ impl<A: Arm> SafeArm<A> {
         if let Some(first) = t.points.first() {
             let dt = first.time_from_start.as_secs_f64();
             for (q, l) in first.positions.iter().zip(&limits) {
-                let Some(cur) = now.position(&l.name) else { continue };
+                let Some(cur) = now.position(&l.name) else {
+                    continue;
+                };
                 let jump = (q - cur).abs();
-                let v = if dt > 0.0 { jump / dt } else if jump > 1e-3 { f64::INFINITY } else { 0.0 };
+                let v = if dt > 0.0 {
+                    jump / dt
+                } else if jump > 1e-3 {
+                    f64::INFINITY
+                } else {
+                    0.0
+                };
                 if l.velocity > 0.0 && v > l.velocity * (1.0 + self.velocity_tolerance) {
-                    return Err(HalError::VelocityExceeded { joint: l.name.clone(), point: 0, velocity: v, limit: l.velocity });
+                    return Err(HalError::VelocityExceeded {
+                        joint: l.name.clone(),
+                        point: 0,
+                        velocity: v,
+                        limit: l.velocity,
+                    });
                 }
             }
         }
@@ -62,7 +86,12 @@ impl<A: Arm> SafeArm<A> {
             for ((a, b), l) in w[0].positions.iter().zip(&w[1].positions).zip(&limits) {
                 let v = (b - a).abs() / dt;
                 if l.velocity > 0.0 && v > l.velocity * (1.0 + self.velocity_tolerance) {
-                    return Err(HalError::VelocityExceeded { joint: l.name.clone(), point: i, velocity: v, limit: l.velocity });
+                    return Err(HalError::VelocityExceeded {
+                        joint: l.name.clone(),
+                        point: i,
+                        velocity: v,
+                        limit: l.velocity,
+                    });
                 }
             }
         }
@@ -83,7 +112,10 @@ impl<A: Arm> Arm for SafeArm<A> {
     fn joint_state(&self) -> Result<JointState, HalError> {
         self.inner.joint_state()
     }
-    fn send_trajectory(&self, trajectory: JointTrajectory) -> Result<Box<dyn MotionHandle>, HalError> {
+    fn send_trajectory(
+        &self,
+        trajectory: JointTrajectory,
+    ) -> Result<Box<dyn MotionHandle>, HalError> {
         self.check(&trajectory)?;
         self.inner.send_trajectory(trajectory)
     }
@@ -125,8 +157,20 @@ mod tests {
         }
         fn limits(&self) -> Vec<JointLimit> {
             vec![
-                JointLimit { name: "a".into(), lower: -1.0, upper: 1.0, velocity: 2.0, effort: 0.0 },
-                JointLimit { name: "b".into(), lower: 0.0, upper: 3.0, velocity: 1.0, effort: 0.0 },
+                JointLimit {
+                    name: "a".into(),
+                    lower: -1.0,
+                    upper: 1.0,
+                    velocity: 2.0,
+                    effort: 0.0,
+                },
+                JointLimit {
+                    name: "b".into(),
+                    lower: 0.0,
+                    upper: 3.0,
+                    velocity: 1.0,
+                    effort: 0.0,
+                },
             ]
         }
         fn joint_state(&self) -> Result<JointState, HalError> {
@@ -158,32 +202,67 @@ mod tests {
 
     #[test]
     fn within_limits_reaches_the_device() {
-        let arm = SafeArm::new(RecordingArm { sent: Mutex::new(0) });
-        assert!(arm.send_trajectory(traj(&[(100, 0.0, 1.0), (1100, 0.5, 1.5)])).is_ok());
-        assert_eq!(*arm.inner().sent.lock().unwrap_or_else(|p| p.into_inner()), 1);
+        let arm = SafeArm::new(RecordingArm {
+            sent: Mutex::new(0),
+        });
+        assert!(arm
+            .send_trajectory(traj(&[(100, 0.0, 1.0), (1100, 0.5, 1.5)]))
+            .is_ok());
+        assert_eq!(
+            *arm.inner().sent.lock().unwrap_or_else(|p| p.into_inner()),
+            1
+        );
     }
 
     #[test]
     fn position_outside_limits_is_refused_and_named() {
-        let arm = SafeArm::new(RecordingArm { sent: Mutex::new(0) });
-        let e = arm.send_trajectory(traj(&[(100, 0.0, 1.0), (5000, 0.0, 3.5)])).err();
-        assert_eq!(e, Some(HalError::LimitExceeded { joint: "b".into(), point: 1, value: 3.5, min: 0.0, max: 3.0 }));
-        assert_eq!(*arm.inner().sent.lock().unwrap_or_else(|p| p.into_inner()), 0);
+        let arm = SafeArm::new(RecordingArm {
+            sent: Mutex::new(0),
+        });
+        let e = arm
+            .send_trajectory(traj(&[(100, 0.0, 1.0), (5000, 0.0, 3.5)]))
+            .err();
+        assert_eq!(
+            e,
+            Some(HalError::LimitExceeded {
+                joint: "b".into(),
+                point: 1,
+                value: 3.5,
+                min: 0.0,
+                max: 3.0
+            })
+        );
+        assert_eq!(
+            *arm.inner().sent.lock().unwrap_or_else(|p| p.into_inner()),
+            0
+        );
     }
 
     #[test]
     fn too_fast_is_refused() {
-        let arm = SafeArm::new(RecordingArm { sent: Mutex::new(0) });
+        let arm = SafeArm::new(RecordingArm {
+            sent: Mutex::new(0),
+        });
         // joint a moves 0.9 rad in 0.1 s = 9 rad/s against a 2 rad/s limit
-        let e = arm.send_trajectory(traj(&[(100, 0.0, 1.0), (200, 0.9, 1.0)])).err();
-        assert!(matches!(e, Some(HalError::VelocityExceeded { ref joint, point: 0, .. }) if joint == "a"), "{e:?}");
+        let e = arm
+            .send_trajectory(traj(&[(100, 0.0, 1.0), (200, 0.9, 1.0)]))
+            .err();
+        assert!(
+            matches!(e, Some(HalError::VelocityExceeded { ref joint, point: 0, .. }) if joint == "a"),
+            "{e:?}"
+        );
     }
 
     #[test]
     fn unknown_joint_is_a_mismatch() {
-        let arm = SafeArm::new(RecordingArm { sent: Mutex::new(0) });
+        let arm = SafeArm::new(RecordingArm {
+            sent: Mutex::new(0),
+        });
         let mut t = traj(&[(100, 0.0, 1.0)]);
         t.joint_names[1] = "zz".into();
-        assert!(matches!(arm.send_trajectory(t), Err(HalError::JointMismatch { .. })));
+        assert!(matches!(
+            arm.send_trajectory(t),
+            Err(HalError::JointMismatch { .. })
+        ));
     }
 }

@@ -1,7 +1,9 @@
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
-use teamtree_hal::{Arm, Clock, HalError, JointLimit, JointState, JointTrajectory, MotionHandle, MotionStatus, Time};
+use teamtree_hal::{
+    Arm, Clock, HalError, JointLimit, JointState, JointTrajectory, MotionHandle, MotionStatus, Time,
+};
 
 struct Motion {
     id: u64,
@@ -33,7 +35,9 @@ fn sample(m: &Motion, now: Time) -> (Vec<f64>, bool) {
     }
     let t = now.saturating_sub(m.start);
     let pts = &m.traj.points;
-    let Some(last) = pts.last() else { return (m.from.clone(), true) };
+    let Some(last) = pts.last() else {
+        return (m.from.clone(), true);
+    };
     if t >= last.time_from_start {
         return (last.positions.clone(), true);
     }
@@ -42,8 +46,18 @@ fn sample(m: &Motion, now: Time) -> (Vec<f64>, bool) {
     for p in pts {
         if t < p.time_from_start {
             let span = (p.time_from_start - t0).as_secs_f64();
-            let s = if span > 0.0 { (t - t0).as_secs_f64() / span } else { 1.0 };
-            return (q0.iter().zip(&p.positions).map(|(a, b)| a + (b - a) * s).collect(), false);
+            let s = if span > 0.0 {
+                (t - t0).as_secs_f64() / span
+            } else {
+                1.0
+            };
+            return (
+                q0.iter()
+                    .zip(&p.positions)
+                    .map(|(a, b)| a + (b - a) * s)
+                    .collect(),
+                false,
+            );
         }
         t0 = p.time_from_start;
         q0 = &p.positions;
@@ -53,7 +67,12 @@ fn sample(m: &Motion, now: Time) -> (Vec<f64>, bool) {
 
 impl KinematicArm {
     /// An arm at `initial` positions (clamped into the limits).
-    pub fn new(name: &str, limits: Vec<JointLimit>, initial: &[f64], clock: Arc<dyn Clock>) -> Result<KinematicArm, HalError> {
+    pub fn new(
+        name: &str,
+        limits: Vec<JointLimit>,
+        initial: &[f64],
+        clock: Arc<dyn Clock>,
+    ) -> Result<KinematicArm, HalError> {
         if initial.len() != limits.len() {
             return Err(HalError::JointMismatch {
                 device: name.to_string(),
@@ -61,8 +80,21 @@ impl KinematicArm {
                 got: vec![format!("{} initial positions", initial.len())],
             });
         }
-        let positions = initial.iter().zip(&limits).map(|(q, l)| q.clamp(l.lower, l.upper)).collect();
-        Ok(KinematicArm { name: name.to_string(), limits, clock, inner: Arc::new(Mutex::new(Inner { positions, motion: None, next_id: 1 })) })
+        let positions = initial
+            .iter()
+            .zip(&limits)
+            .map(|(q, l)| q.clamp(l.lower, l.upper))
+            .collect();
+        Ok(KinematicArm {
+            name: name.to_string(),
+            limits,
+            clock,
+            inner: Arc::new(Mutex::new(Inner {
+                positions,
+                motion: None,
+                next_id: 1,
+            })),
+        })
     }
 
     fn lock(&self) -> std::sync::MutexGuard<'_, Inner> {
@@ -73,7 +105,9 @@ impl KinematicArm {
     fn settle(&self, id: Option<u64>) -> Option<MotionStatus> {
         let now = self.clock.now();
         let mut g = self.lock();
-        let Some(m) = &g.motion else { return id.map(|_| MotionStatus::Succeeded) };
+        let Some(m) = &g.motion else {
+            return id.map(|_| MotionStatus::Succeeded);
+        };
         let (q, finished) = sample(m, now);
         let cancelled = m.frozen.is_some();
         let mid = m.id;
@@ -117,16 +151,23 @@ struct Handle {
 
 impl MotionHandle for Handle {
     fn status(&self) -> MotionStatus {
-        self.arm.settle(Some(self.id)).unwrap_or(MotionStatus::Succeeded)
+        self.arm
+            .settle(Some(self.id))
+            .unwrap_or(MotionStatus::Succeeded)
     }
     fn wait(&self, timeout: Duration) -> Result<(), HalError> {
         let deadline = self.arm.clock.now() + timeout;
         self.arm.clock.sleep_until(self.end.min(deadline))?;
         match self.status() {
             MotionStatus::Succeeded => Ok(()),
-            MotionStatus::Cancelled => Err(HalError::Cancelled { what: self.what.clone() }),
+            MotionStatus::Cancelled => Err(HalError::Cancelled {
+                what: self.what.clone(),
+            }),
             MotionStatus::Failed(e) => Err(e),
-            MotionStatus::Running => Err(HalError::Timeout { what: self.what.clone(), after: timeout }),
+            MotionStatus::Running => Err(HalError::Timeout {
+                what: self.what.clone(),
+                after: timeout,
+            }),
         }
     }
     fn cancel(&self) -> Result<(), HalError> {
@@ -153,14 +194,25 @@ impl Arm for KinematicArm {
             stamp: self.clock.now(),
             names: self.joint_names(),
             positions: g.positions.clone(),
-            velocities: if moving { Vec::new() } else { vec![0.0; g.positions.len()] },
+            velocities: if moving {
+                Vec::new()
+            } else {
+                vec![0.0; g.positions.len()]
+            },
             efforts: Vec::new(),
         })
     }
-    fn send_trajectory(&self, trajectory: JointTrajectory) -> Result<Box<dyn MotionHandle>, HalError> {
+    fn send_trajectory(
+        &self,
+        trajectory: JointTrajectory,
+    ) -> Result<Box<dyn MotionHandle>, HalError> {
         trajectory.validate(&self.name)?;
         if trajectory.joint_names != self.joint_names() {
-            return Err(HalError::JointMismatch { device: self.name.clone(), expected: self.joint_names(), got: trajectory.joint_names });
+            return Err(HalError::JointMismatch {
+                device: self.name.clone(),
+                expected: self.joint_names(),
+                got: trajectory.joint_names,
+            });
         }
         self.settle(None);
         let now = self.clock.now();
@@ -169,9 +221,20 @@ impl Arm for KinematicArm {
         let id = g.next_id;
         g.next_id += 1;
         let from = g.positions.clone();
-        g.motion = Some(Motion { id, from, traj: trajectory, start: now, frozen: None });
+        g.motion = Some(Motion {
+            id,
+            from,
+            traj: trajectory,
+            start: now,
+            frozen: None,
+        });
         drop(g);
-        Ok(Box::new(Handle { arm: self.clone(), id, end, what: format!("trajectory {id} on arm '{}'", self.name) }))
+        Ok(Box::new(Handle {
+            arm: self.clone(),
+            id,
+            end,
+            what: format!("trajectory {id} on arm '{}'", self.name),
+        }))
     }
     fn stop(&self) -> Result<(), HalError> {
         self.freeze(None);
@@ -185,7 +248,16 @@ mod tests {
     use teamtree_hal::{SafeArm, SimClock, TrajectoryPoint};
 
     fn limits() -> Vec<JointLimit> {
-        ["j1", "j2"].iter().map(|n| JointLimit { name: n.to_string(), lower: -2.0, upper: 2.0, velocity: 1.0, effort: 0.0 }).collect()
+        ["j1", "j2"]
+            .iter()
+            .map(|n| JointLimit {
+                name: n.to_string(),
+                lower: -2.0,
+                upper: 2.0,
+                velocity: 1.0,
+                effort: 0.0,
+            })
+            .collect()
     }
 
     fn traj(points: &[(u64, [f64; 2])]) -> JointTrajectory {
@@ -193,7 +265,12 @@ mod tests {
             joint_names: vec!["j1".into(), "j2".into()],
             points: points
                 .iter()
-                .map(|(ms, q)| TrajectoryPoint { time_from_start: Duration::from_millis(*ms), positions: q.to_vec(), velocities: vec![], accelerations: vec![] })
+                .map(|(ms, q)| TrajectoryPoint {
+                    time_from_start: Duration::from_millis(*ms),
+                    positions: q.to_vec(),
+                    velocities: vec![],
+                    accelerations: vec![],
+                })
                 .collect(),
         }
     }
@@ -201,11 +278,17 @@ mod tests {
     #[test]
     fn follows_the_trajectory_in_simulated_time() {
         let clock = SimClock::new();
-        let arm = KinematicArm::new("left", limits(), &[0.0, 0.0], Arc::new(clock.clone())).expect("arm");
-        let h = arm.send_trajectory(traj(&[(1000, [1.0, -0.5]), (2000, [1.0, 0.5])])).expect("accepted");
+        let arm =
+            KinematicArm::new("left", limits(), &[0.0, 0.0], Arc::new(clock.clone())).expect("arm");
+        let h = arm
+            .send_trajectory(traj(&[(1000, [1.0, -0.5]), (2000, [1.0, 0.5])]))
+            .expect("accepted");
         clock.advance(Duration::from_millis(500));
         let q = arm.joint_state().expect("state").positions;
-        assert!((q[0] - 0.5).abs() < 1e-9 && (q[1] + 0.25).abs() < 1e-9, "{q:?}");
+        assert!(
+            (q[0] - 0.5).abs() < 1e-9 && (q[1] + 0.25).abs() < 1e-9,
+            "{q:?}"
+        );
         assert_eq!(h.status(), MotionStatus::Running);
         clock.advance(Duration::from_millis(1500));
         assert_eq!(h.status(), MotionStatus::Succeeded);
@@ -215,20 +298,34 @@ mod tests {
     #[test]
     fn cancel_freezes_where_it_is() {
         let clock = SimClock::new();
-        let arm = KinematicArm::new("left", limits(), &[0.0, 0.0], Arc::new(clock.clone())).expect("arm");
-        let h = arm.send_trajectory(traj(&[(1000, [1.0, 1.0])])).expect("accepted");
+        let arm =
+            KinematicArm::new("left", limits(), &[0.0, 0.0], Arc::new(clock.clone())).expect("arm");
+        let h = arm
+            .send_trajectory(traj(&[(1000, [1.0, 1.0])]))
+            .expect("accepted");
         clock.advance(Duration::from_millis(250));
         h.cancel().expect("cancel");
         clock.advance(Duration::from_secs(5));
-        assert_eq!(arm.joint_state().expect("state").positions, vec![0.25, 0.25]);
-        assert_eq!(h.wait(Duration::from_secs(1)), Err(HalError::Cancelled { what: "trajectory 1 on arm 'left'".into() }));
+        assert_eq!(
+            arm.joint_state().expect("state").positions,
+            vec![0.25, 0.25]
+        );
+        assert_eq!(
+            h.wait(Duration::from_secs(1)),
+            Err(HalError::Cancelled {
+                what: "trajectory 1 on arm 'left'".into()
+            })
+        );
     }
 
     #[test]
     fn wait_returns_when_another_thread_drives_time() {
         let clock = SimClock::new();
-        let arm = KinematicArm::new("left", limits(), &[0.0, 0.0], Arc::new(clock.clone())).expect("arm");
-        let h = arm.send_trajectory(traj(&[(300, [0.1, 0.1])])).expect("accepted");
+        let arm =
+            KinematicArm::new("left", limits(), &[0.0, 0.0], Arc::new(clock.clone())).expect("arm");
+        let h = arm
+            .send_trajectory(traj(&[(300, [0.1, 0.1])]))
+            .expect("accepted");
         let driver = std::thread::spawn(move || {
             for _ in 0..10 {
                 clock.advance(Duration::from_millis(50));
@@ -241,9 +338,17 @@ mod tests {
     #[test]
     fn the_safety_wrapper_refuses_before_anything_moves() {
         let clock = SimClock::new();
-        let arm = SafeArm::new(KinematicArm::new("left", limits(), &[0.0, 0.0], Arc::new(clock.clone())).expect("arm"));
-        assert!(matches!(arm.send_trajectory(traj(&[(100, [0.05, 3.0])])), Err(HalError::LimitExceeded { .. })));
-        assert!(matches!(arm.send_trajectory(traj(&[(100, [1.0, 0.0])])), Err(HalError::VelocityExceeded { .. })));
+        let arm = SafeArm::new(
+            KinematicArm::new("left", limits(), &[0.0, 0.0], Arc::new(clock.clone())).expect("arm"),
+        );
+        assert!(matches!(
+            arm.send_trajectory(traj(&[(100, [0.05, 3.0])])),
+            Err(HalError::LimitExceeded { .. })
+        ));
+        assert!(matches!(
+            arm.send_trajectory(traj(&[(100, [1.0, 0.0])])),
+            Err(HalError::VelocityExceeded { .. })
+        ));
         clock.advance(Duration::from_secs(1));
         assert_eq!(arm.joint_state().expect("state").positions, vec![0.0, 0.0]);
     }
@@ -254,6 +359,9 @@ mod tests {
         let arm = KinematicArm::new("left", limits(), &[0.0, 0.0], Arc::new(clock)).expect("arm");
         let mut t = traj(&[(100, [0.0, 0.0])]);
         t.joint_names.reverse();
-        assert!(matches!(arm.send_trajectory(t), Err(HalError::JointMismatch { .. })));
+        assert!(matches!(
+            arm.send_trajectory(t),
+            Err(HalError::JointMismatch { .. })
+        ));
     }
 }

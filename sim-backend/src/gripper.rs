@@ -1,7 +1,9 @@
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
-use teamtree_hal::{Clock, Gripper, GripperState, GripperStatus, HalError, MotionHandle, MotionStatus, Time};
+use teamtree_hal::{
+    Clock, Gripper, GripperState, GripperStatus, HalError, MotionHandle, MotionStatus, Time,
+};
 
 /// Asks the scene what is between the fingers right now (an object name), if anything.
 pub type ObjectProbe = Arc<dyn Fn() -> Option<String> + Send + Sync>;
@@ -31,14 +33,24 @@ pub struct SimGripper {
 }
 
 impl SimGripper {
-    pub fn new(name: &str, travel: Duration, clock: Arc<dyn Clock>, probe: ObjectProbe) -> SimGripper {
+    pub fn new(
+        name: &str,
+        travel: Duration,
+        clock: Arc<dyn Clock>,
+        probe: ObjectProbe,
+    ) -> SimGripper {
         let now = clock.now();
         SimGripper {
             name: name.to_string(),
             travel,
             clock,
             probe,
-            inner: Arc::new(Mutex::new(Inner { target: Target::Open, since: now, from: 1.0, held: None })),
+            inner: Arc::new(Mutex::new(Inner {
+                target: Target::Open,
+                since: now,
+                from: 1.0,
+                held: None,
+            })),
         }
     }
 
@@ -52,7 +64,11 @@ impl SimGripper {
     }
 
     fn opening(&self, g: &Inner, now: Time) -> (f64, bool) {
-        let frac = if self.travel.is_zero() { 1.0 } else { now.saturating_sub(g.since).as_secs_f64() / self.travel.as_secs_f64() };
+        let frac = if self.travel.is_zero() {
+            1.0
+        } else {
+            now.saturating_sub(g.since).as_secs_f64() / self.travel.as_secs_f64()
+        };
         match g.target {
             Target::Open => ((g.from + frac).min(1.0), g.from + frac >= 1.0),
             Target::Close { .. } => ((g.from - frac).max(0.0), g.from - frac <= 0.0),
@@ -81,7 +97,15 @@ impl SimGripper {
             (Target::Close { force }, GripperStatus::Gripping) => force,
             _ => 0.0,
         };
-        (GripperState { stamp: now, opening, force, status }, g.held.clone())
+        (
+            GripperState {
+                stamp: now,
+                opening,
+                force,
+                status,
+            },
+            g.held.clone(),
+        )
     }
 
     fn command(&self, target: Target) -> Box<dyn MotionHandle> {
@@ -95,7 +119,10 @@ impl SimGripper {
         g.since = now;
         g.from = opening;
         let end = now + self.travel;
-        Box::new(GripHandle { gripper: self.clone(), end })
+        Box::new(GripHandle {
+            gripper: self.clone(),
+            end,
+        })
     }
 }
 
@@ -117,11 +144,17 @@ impl MotionHandle for GripHandle {
         self.gripper.clock.sleep_until(self.end.min(deadline))?;
         match self.status() {
             MotionStatus::Succeeded => Ok(()),
-            _ => Err(HalError::Timeout { what: format!("gripper '{}'", self.gripper.name), after: timeout }),
+            _ => Err(HalError::Timeout {
+                what: format!("gripper '{}'", self.gripper.name),
+                after: timeout,
+            }),
         }
     }
     fn cancel(&self) -> Result<(), HalError> {
-        Err(HalError::Unsupported { device: self.gripper.name.clone(), what: "cancelling a gripper command".into() })
+        Err(HalError::Unsupported {
+            device: self.gripper.name.clone(),
+            what: "cancelling a gripper command".into(),
+        })
     }
 }
 
@@ -134,7 +167,10 @@ impl Gripper for SimGripper {
     }
     fn grip(&self, force: f64) -> Result<Box<dyn MotionHandle>, HalError> {
         if !(force.is_finite() && force > 0.0) {
-            return Err(HalError::Device { device: self.name.clone(), reason: format!("grip force {force} N must be positive") });
+            return Err(HalError::Device {
+                device: self.name.clone(),
+                reason: format!("grip force {force} N must be positive"),
+            });
         }
         Ok(self.command(Target::Close { force }))
     }
@@ -149,7 +185,12 @@ mod tests {
     use teamtree_hal::SimClock;
 
     fn gripper(clock: &SimClock, object: Option<&'static str>) -> SimGripper {
-        SimGripper::new("left_gripper", Duration::from_millis(500), Arc::new(clock.clone()), Arc::new(move || object.map(str::to_string)))
+        SimGripper::new(
+            "left_gripper",
+            Duration::from_millis(500),
+            Arc::new(clock.clone()),
+            Arc::new(move || object.map(str::to_string)),
+        )
     }
 
     #[test]

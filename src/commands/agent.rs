@@ -19,10 +19,12 @@ use teamtree_tree::FlatTree;
 /// anything that speaks teamtree_msgs/PeerState on the team topic). Behaviors are "executed" by
 /// waiting a random duration (no robot yet). Exits 0 once the whole task is done.
 #[derive(clap::Args, Debug, Clone)]
-#[command(after_help = "Keep DDS on this machine while trying it: --only-network 127.0.0.1, or run inside a \
+#[command(
+    after_help = "Keep DDS on this machine while trying it: --only-network 127.0.0.1, or run inside a \
 loopback-only network namespace.\n\nExample (two terminals):\n  \
 teamtree agent --name robot1 --team robot1,robot2 --tree '((PLACE cup)THEN((PLACE tea)AND(PLACE sugar)))' --only-network 127.0.0.1\n  \
-teamtree agent --name robot2 --team robot1,robot2 --tree '((PLACE cup)THEN((PLACE tea)AND(PLACE sugar)))' --only-network 127.0.0.1")]
+teamtree agent --name robot2 --team robot1,robot2 --tree '((PLACE cup)THEN((PLACE tea)AND(PLACE sugar)))' --only-network 127.0.0.1"
+)]
 pub struct AgentArgs {
     /// This agent's name (unique in the team).
     #[arg(long)]
@@ -57,9 +59,17 @@ pub struct AgentArgs {
 }
 
 fn parse_range(s: &str) -> Result<(f64, f64), String> {
-    let (a, b) = s.split_once("..").ok_or_else(|| format!("'{s}' is not MIN..MAX"))?;
-    let a: f64 = a.trim().parse().map_err(|_| format!("'{a}' is not a number"))?;
-    let b: f64 = b.trim().parse().map_err(|_| format!("'{b}' is not a number"))?;
+    let (a, b) = s
+        .split_once("..")
+        .ok_or_else(|| format!("'{s}' is not MIN..MAX"))?;
+    let a: f64 = a
+        .trim()
+        .parse()
+        .map_err(|_| format!("'{a}' is not a number"))?;
+    let b: f64 = b
+        .trim()
+        .parse()
+        .map_err(|_| format!("'{b}' is not a number"))?;
     if !(a >= 0.0 && b >= a && b.is_finite()) {
         return Err(format!("range {a}..{b} must be non-negative and ordered"));
     }
@@ -70,7 +80,8 @@ fn load_tree(arg: &str) -> Result<teamtree_tree::Node, String> {
     if arg.trim_start().starts_with('(') {
         return teamtree_tree::load(arg, "<argument>").map_err(|e| e.to_string());
     }
-    let text = std::fs::read_to_string(arg).map_err(|e| format!("cannot read tree file {arg}: {e}"))?;
+    let text =
+        std::fs::read_to_string(arg).map_err(|e| format!("cannot read tree file {arg}: {e}"))?;
     teamtree_tree::load(&text, arg).map_err(|e| e.to_string())
 }
 
@@ -80,17 +91,29 @@ pub fn run(args: &AgentArgs) -> Result<ExitCode, String> {
         return Err("--name is empty".into());
     }
     if !(args.linger >= 0.0 && args.linger.is_finite()) {
-        return Err(format!("--linger {} must be a non-negative number of seconds", args.linger));
+        return Err(format!(
+            "--linger {} must be a non-negative number of seconds",
+            args.linger
+        ));
     }
     if let Some(m) = args.max_time {
         if !(m > 0.0 && m.is_finite()) {
-            return Err(format!("--max-time {m} must be a positive number of seconds"));
+            return Err(format!(
+                "--max-time {m} must be a positive number of seconds"
+            ));
         }
     }
     let node = load_tree(&args.tree)?;
     let tree = Arc::new(FlatTree::new(&node));
     let mut cfg = AgentConfig::robot(name);
-    let team: BTreeSet<AgentId> = args.team.iter().map(|n| n.trim()).filter(|n| !n.is_empty()).map(AgentId::new).chain([AgentId::new(name)]).collect();
+    let team: BTreeSet<AgentId> = args
+        .team
+        .iter()
+        .map(|n| n.trim())
+        .filter(|n| !n.is_empty())
+        .map(AgentId::new)
+        .chain([AgentId::new(name)])
+        .collect();
     if !args.team.is_empty() {
         cfg.team = Some(team);
     }
@@ -112,7 +135,13 @@ pub fn run(args: &AgentArgs) -> Result<ExitCode, String> {
     };
     let clock = WallClock::new();
     let stdout = std::io::stdout();
-    println!("0.000 {name} up: tree {:016x} ({} behaviors), domain {}, topic rt/{}", tree.hash, tree.behaviors.len(), args.domain, args.topic.trim_start_matches('/'));
+    println!(
+        "0.000 {name} up: tree {:016x} ({} behaviors), domain {}, topic rt/{}",
+        tree.hash,
+        tree.behaviors.len(),
+        args.domain,
+        args.topic.trim_start_matches('/')
+    );
     let report = run_agent(&mut agent, &mut transport, &clock, &rc, &mut |line| {
         let mut out = stdout.lock();
         // A closed stdout must not stop the robot: the line is lost, the run goes on.
@@ -132,5 +161,9 @@ pub fn run(args: &AgentArgs) -> Result<ExitCode, String> {
         stats.rejected,
         report.ticks
     );
-    Ok(if report.completed { ExitCode::SUCCESS } else { ExitCode::from(1) })
+    Ok(if report.completed {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(1)
+    })
 }

@@ -43,10 +43,16 @@ pub enum BenchWhat {
 /// A tree of `n` behaviors: groups of five alternate AND and THEN, and the groups of a level
 /// alternate too, so activation spreads through every kind of node.
 pub fn bench_tree(n: usize) -> Node {
-    let mut level: Vec<Node> = (0..n.max(2)).map(|i| Node::place(&format!("obj{i}"))).collect();
+    let mut level: Vec<Node> = (0..n.max(2))
+        .map(|i| Node::place(&format!("obj{i}")))
+        .collect();
     let mut depth = 0;
     while level.len() > 1 {
-        let goal = if depth % 2 == 0 { Goal::And } else { Goal::Then };
+        let goal = if depth % 2 == 0 {
+            Goal::And
+        } else {
+            Goal::Then
+        };
         let mut next = Vec::new();
         let mut it = level.into_iter().peekable();
         while it.peek().is_some() {
@@ -54,9 +60,19 @@ pub fn bench_tree(n: usize) -> Node {
             if group.len() == 1 {
                 if let Some(last) = next.pop() {
                     match last {
-                        Node { kind: teamtree_tree::NodeKind::Goal { goal: g, mut children }, pos } => {
+                        Node {
+                            kind:
+                                teamtree_tree::NodeKind::Goal {
+                                    goal: g,
+                                    mut children,
+                                },
+                            pos,
+                        } => {
                             children.append(&mut group);
-                            next.push(Node { kind: teamtree_tree::NodeKind::Goal { goal: g, children }, pos });
+                            next.push(Node {
+                                kind: teamtree_tree::NodeKind::Goal { goal: g, children },
+                                pos,
+                            });
                         }
                         other => {
                             group.insert(0, other);
@@ -79,8 +95,15 @@ pub fn bench_tree(n: usize) -> Node {
 pub fn run(a: &BenchArgs) -> Result<ExitCode, String> {
     match &a.what {
         BenchWhat::Tick { sizes, ticks } => bench_tick(sizes, *ticks),
-        BenchWhat::Team { behaviors, agents, loss, seed } => bench_team(*behaviors, agents, *loss, *seed),
-        BenchWhat::Ik(a) => super::kinematics::bench_ik(a).map(|()| ExitCode::SUCCESS).map_err(|e| e.to_string()),
+        BenchWhat::Team {
+            behaviors,
+            agents,
+            loss,
+            seed,
+        } => bench_team(*behaviors, agents, *loss, *seed),
+        BenchWhat::Ik(a) => super::kinematics::bench_ik(a)
+            .map(|()| ExitCode::SUCCESS)
+            .map_err(|e| e.to_string()),
     }
 }
 
@@ -88,8 +111,22 @@ fn bench_tick(sizes: &[usize], ticks: usize) -> Result<ExitCode, String> {
     let mut base: Option<(usize, f64)> = None;
     for &n in sizes {
         let tree = Arc::new(FlatTree::new(&bench_tree(n)));
-        let mut me = Agent::new(AgentConfig { team: None, discovery: Duration::ZERO, ..AgentConfig::robot("robot1") }, tree.clone());
-        let mut peer = Agent::new(AgentConfig { team: None, discovery: Duration::ZERO, ..AgentConfig::robot("robot2") }, tree.clone());
+        let mut me = Agent::new(
+            AgentConfig {
+                team: None,
+                discovery: Duration::ZERO,
+                ..AgentConfig::robot("robot1")
+            },
+            tree.clone(),
+        );
+        let mut peer = Agent::new(
+            AgentConfig {
+                team: None,
+                discovery: Duration::ZERO,
+                ..AgentConfig::robot("robot2")
+            },
+            tree.clone(),
+        );
         let mut hook = RobotYields;
         // Warm up into a realistic state: a peer working, this agent claiming.
         let mut t = Time::ZERO;
@@ -121,21 +158,45 @@ fn bench_tick(sizes: &[usize], ticks: usize) -> Result<ExitCode, String> {
         samples.sort_by(f64::total_cmp);
         let mean = samples.iter().sum::<f64>() / samples.len().max(1) as f64;
         let median = samples.get(samples.len() / 2).copied().unwrap_or(0.0);
-        let per = base.map(|(bn, bm)| format!(", {:.2}x the {bn}-behavior cost per behavior", (mean / n as f64) / (bm / bn as f64))).unwrap_or_default();
+        let per = base
+            .map(|(bn, bm)| {
+                format!(
+                    ", {:.2}x the {bn}-behavior cost per behavior",
+                    (mean / n as f64) / (bm / bn as f64)
+                )
+            })
+            .unwrap_or_default();
         println!("tick {n} behaviors ({} nodes): mean {mean:.1} us, median {median:.1} us ({ticks} ticks){per}", tree.len());
         base.get_or_insert((n, mean));
     }
     Ok(ExitCode::SUCCESS)
 }
 
-fn bench_team(behaviors: usize, agents: &[usize], loss: f64, seed: u64) -> Result<ExitCode, String> {
+fn bench_team(
+    behaviors: usize,
+    agents: &[usize],
+    loss: f64,
+    seed: u64,
+) -> Result<ExitCode, String> {
     let tree = Arc::new(FlatTree::new(&bench_tree(behaviors)));
     let pb = ProgressBar::new(agents.len() as u64);
-    pb.set_style(ProgressStyle::with_template("{spinner} team runs {pos}/{len} {elapsed}").map_err(|e| e.to_string())?);
+    pb.set_style(
+        ProgressStyle::with_template("{spinner} team runs {pos}/{len} {elapsed}")
+            .map_err(|e| e.to_string())?,
+    );
     let mut lines = Vec::new();
     for &n in agents {
-        let team: Vec<(AgentId, AgentKind)> = (1..=n).map(|i| (AgentId(format!("robot{i}")), AgentKind::Robot)).collect();
-        let cfg = SimConfig { seed, link: teamtree_runtime::LinkConfig { loss, ..Default::default() }, ..SimConfig::default() };
+        let team: Vec<(AgentId, AgentKind)> = (1..=n)
+            .map(|i| (AgentId(format!("robot{i}")), AgentKind::Robot))
+            .collect();
+        let cfg = SimConfig {
+            seed,
+            link: teamtree_runtime::LinkConfig {
+                loss,
+                ..Default::default()
+            },
+            ..SimConfig::default()
+        };
         let start = Instant::now();
         let r = simulate(&tree, &team, &cfg).map_err(|e| e.to_string())?;
         let wall = start.elapsed().as_secs_f64();

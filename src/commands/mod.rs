@@ -1,5 +1,6 @@
 //! One file per subcommand. Each `run` returns the exit code, or an error message (exit 2).
 
+pub mod agent;
 pub mod ask;
 pub mod bench;
 pub mod check;
@@ -16,6 +17,8 @@ pub fn load_tree(arg: &str) -> Result<teamtree_tree::Node, String> {
     } else if arg.trim_start().starts_with('(') {
         teamtree_tree::load(arg, "<argument>").map_err(|e| e.to_string())
     } else {
-        Err(format!("'{arg}' is neither a file nor a tree in notation (a tree starts with '(')"))
+        Err(format!(
+            "'{arg}' is neither a file nor a tree in notation (a tree starts with '(')"
+        ))
     }
 }

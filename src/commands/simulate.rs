@@ -2,17 +2,21 @@ use std::process::ExitCode;
 use std::sync::Arc;
 use std::time::Duration;
 
-use teamtree_runtime::{simulate, svg, AgentId, AgentKind, DialoguePolicy, LinkConfig, Outcome, SimConfig, SimReport};
+use teamtree_runtime::{
+    simulate, svg, AgentId, AgentKind, DialoguePolicy, LinkConfig, Outcome, SimConfig, SimReport,
+};
 use teamtree_tree::FlatTree;
 
 /// Run a team on the abstract runtime: every agent runs its own copy of the tree and the real
 /// claim protocol over an in-process network; behaviors take random durations; no physics.
 #[derive(clap::Args)]
-#[command(after_help = "Agents whose name starts with 'human' are simulated people: they pick behaviors \
+#[command(
+    after_help = "Agents whose name starts with 'human' are simulated people: they pick behaviors \
 themselves (sometimes without looking at the robot), and the robot settles each collision by dialogue.\n\n\
 Examples:\n  teamtree simulate '((PLACE cup)THEN((PLACE tea)AND(PLACE sugar)))' --agents robot1,robot2\n  \
 teamtree simulate examples/tea_table.tree --agents robot1,human1 --svg timeline.svg\n  \
-teamtree simulate examples/tabletop.tree --agents robot1,robot2,robot3 --loss 0.3 --kill robot1@5 --json")]
+teamtree simulate examples/tabletop.tree --agents robot1,robot2,robot3 --loss 0.3 --kill robot1@5 --json"
+)]
 pub struct SimulateArgs {
     /// The task tree: notation or a file.
     pub tree: String,
@@ -55,9 +59,17 @@ pub struct SimulateArgs {
 }
 
 fn parse_range(s: &str) -> Result<(f64, f64), String> {
-    let (a, b) = s.split_once("..").ok_or_else(|| format!("'{s}' is not MIN..MAX"))?;
-    let a: f64 = a.trim().parse().map_err(|_| format!("'{a}' is not a number"))?;
-    let b: f64 = b.trim().parse().map_err(|_| format!("'{b}' is not a number"))?;
+    let (a, b) = s
+        .split_once("..")
+        .ok_or_else(|| format!("'{s}' is not MIN..MAX"))?;
+    let a: f64 = a
+        .trim()
+        .parse()
+        .map_err(|_| format!("'{a}' is not a number"))?;
+    let b: f64 = b
+        .trim()
+        .parse()
+        .map_err(|_| format!("'{b}' is not a number"))?;
     if !(a >= 0.0 && b >= a) {
         return Err(format!("range {a}..{b} must be non-negative and ordered"));
     }
@@ -65,8 +77,12 @@ fn parse_range(s: &str) -> Result<(f64, f64), String> {
 }
 
 fn parse_kill(s: &str) -> Result<(String, f64), String> {
-    let (n, t) = s.split_once('@').ok_or_else(|| format!("'{s}' is not NAME@SECONDS"))?;
-    let t: f64 = t.parse().map_err(|_| format!("'{t}' is not a number of seconds"))?;
+    let (n, t) = s
+        .split_once('@')
+        .ok_or_else(|| format!("'{s}' is not NAME@SECONDS"))?;
+    let t: f64 = t
+        .parse()
+        .map_err(|_| format!("'{t}' is not a number of seconds"))?;
     if t < 0.0 {
         return Err("kill time must be non-negative".into());
     }
@@ -79,7 +95,9 @@ fn parse_dialogue(s: &str) -> Result<DialoguePolicy, String> {
         "keep-it" | "no" => Ok(DialoguePolicy::KeepIt),
         p => match p.parse::<f64>() {
             Ok(x) if (0.0..=1.0).contains(&x) => Ok(DialoguePolicy::Random(x)),
-            _ => Err(format!("'{s}' is not let-robot, keep-it or a probability 0..1")),
+            _ => Err(format!(
+                "'{s}' is not let-robot, keep-it or a probability 0..1"
+            )),
         },
     }
 }
@@ -98,7 +116,16 @@ pub fn run(a: &SimulateArgs) -> Result<ExitCode, String> {
         .iter()
         .map(|n| n.trim())
         .filter(|n| !n.is_empty())
-        .map(|n| (AgentId::new(n), if n.starts_with("human") { AgentKind::Human } else { AgentKind::Robot }))
+        .map(|n| {
+            (
+                AgentId::new(n),
+                if n.starts_with("human") {
+                    AgentKind::Human
+                } else {
+                    AgentKind::Robot
+                },
+            )
+        })
         .collect();
     if !agents.iter().any(|(_, k)| *k == AgentKind::Robot) && agents.is_empty() {
         return Err("--agents names no agent".into());
@@ -112,7 +139,11 @@ pub fn run(a: &SimulateArgs) -> Result<ExitCode, String> {
         },
         duration: a.durations,
         max_time: a.max_time.map(Duration::from_secs_f64),
-        kills: a.kill.iter().map(|(n, t)| (AgentId::new(n), Duration::from_secs_f64(*t))).collect(),
+        kills: a
+            .kill
+            .iter()
+            .map(|(n, t)| (AgentId::new(n), Duration::from_secs_f64(*t)))
+            .collect(),
         perception: a.perception_ms.map(Duration::from_millis),
         dialogue: a.dialogue,
         human_notices: a.notice,
@@ -131,7 +162,11 @@ pub fn run(a: &SimulateArgs) -> Result<ExitCode, String> {
             println!("timing diagram: {}", path.display());
         }
     }
-    Ok(if report.completed && report.violations.is_empty() { ExitCode::SUCCESS } else { ExitCode::from(1) })
+    Ok(if report.completed && report.violations.is_empty() {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(1)
+    })
 }
 
 fn to_json(tree: &FlatTree, r: &SimReport) -> serde_json::Value {
@@ -174,18 +209,32 @@ fn round(x: f64) -> f64 {
 
 fn print_readable(tree: &FlatTree, r: &SimReport) {
     println!("{}", tree.canonical);
-    let width = r.agents.iter().map(|a| a.id.as_str().len()).max().unwrap_or(6);
+    let width = r
+        .agents
+        .iter()
+        .map(|a| a.id.as_str().len())
+        .max()
+        .unwrap_or(6);
     for l in &r.log {
         // Claims and withdrawals are protocol chatter; the timeline shows what people would see.
         if l.text.starts_with("claims") || l.text.starts_with("withdraws") {
             continue;
         }
-        println!("{:>8.2}s  {:<width$}  {}", l.at.as_secs_f64(), l.agent.as_str(), l.text);
+        println!(
+            "{:>8.2}s  {:<width$}  {}",
+            l.at.as_secs_f64(),
+            l.agent.as_str(),
+            l.text
+        );
     }
     println!();
     println!(
         "{} in {:.2} s of simulated time ({} ticks)",
-        if r.completed { "completed" } else { "NOT completed" },
+        if r.completed {
+            "completed"
+        } else {
+            "NOT completed"
+        },
         r.end.as_secs_f64(),
         r.ticks
     );
@@ -194,7 +243,10 @@ fn print_readable(tree: &FlatTree, r: &SimReport) {
             AgentKind::Robot => "robot",
             AgentKind::Human => "human",
         };
-        let killed = a.killed_at.map(|t| format!(", killed at {t:.2} s")).unwrap_or_default();
+        let killed = a
+            .killed_at
+            .map(|t| format!(", killed at {t:.2} s"))
+            .unwrap_or_default();
         println!(
             "  {:<width$}  {kind}  {} behaviors, busy {:.2} s, {} messages{killed}",
             a.id.as_str(),
@@ -203,7 +255,13 @@ fn print_readable(tree: &FlatTree, r: &SimReport) {
             a.messages_sent
         );
     }
-    println!("  collisions: {}; messages published {}, delivered {}, lost {}", r.collisions.len(), r.network.0, r.network.1, r.network.2);
+    println!(
+        "  collisions: {}; messages published {}, delivered {}, lost {}",
+        r.collisions.len(),
+        r.network.0,
+        r.network.1,
+        r.network.2
+    );
     if r.violations.is_empty() {
         println!("  invariants: all hold");
     } else {

@@ -57,7 +57,10 @@ impl AgentConfig {
         }
     }
     pub fn human(id: &str) -> AgentConfig {
-        AgentConfig { kind: AgentKind::Human, ..AgentConfig::robot(id) }
+        AgentConfig {
+            kind: AgentKind::Human,
+            ..AgentConfig::robot(id)
+        }
     }
 }
 
@@ -83,16 +86,42 @@ pub enum Decision {
 /// Things worth a log line, in the order they happened.
 #[derive(Debug, Clone, PartialEq)]
 pub enum AgentEvent {
-    Claimed { node: NodeId, potential: f64 },
-    Withdrew { node: NodeId, reason: String },
-    Started { node: NodeId },
-    Finished { node: NodeId },
-    Failed { node: NodeId, reason: String },
-    Aborted { node: NodeId, reason: String },
-    Collision { collision: Collision, resolution: CollisionResolution },
-    PeerExpired { peer: AgentId },
-    PeerReturned { peer: AgentId },
-    Refused { from: AgentId, reason: String },
+    Claimed {
+        node: NodeId,
+        potential: f64,
+    },
+    Withdrew {
+        node: NodeId,
+        reason: String,
+    },
+    Started {
+        node: NodeId,
+    },
+    Finished {
+        node: NodeId,
+    },
+    Failed {
+        node: NodeId,
+        reason: String,
+    },
+    Aborted {
+        node: NodeId,
+        reason: String,
+    },
+    Collision {
+        collision: Collision,
+        resolution: CollisionResolution,
+    },
+    PeerExpired {
+        peer: AgentId,
+    },
+    PeerReturned {
+        peer: AgentId,
+    },
+    Refused {
+        from: AgentId,
+        reason: String,
+    },
 }
 
 #[derive(Debug, Clone)]
@@ -139,7 +168,10 @@ impl Agent {
         let mut is_hold = vec![false; n];
         for (i, b) in tree.behaviors.iter().enumerate() {
             bidx[b.index()] = i as u32;
-            is_hold[b.index()] = tree.node(*b).behavior().is_some_and(|x| x.action == Action::Hold);
+            is_hold[b.index()] = tree
+                .node(*b)
+                .behavior()
+                .is_some_and(|x| x.action == Action::Hold);
         }
         let nb = tree.behaviors.len();
         Agent {
@@ -211,7 +243,9 @@ impl Agent {
 
     /// Choose the child a SKILL node runs (from the semantic module). Shared with peers.
     pub fn choose_skill(&mut self, skill: NodeId, child: usize) {
-        if self.tree.node(skill).goal() == Some(Goal::Skill) && child < self.tree.node(skill).children.len() {
+        if self.tree.node(skill).goal() == Some(Goal::Skill)
+            && child < self.tree.node(skill).children.len()
+        {
             self.skills.insert(skill, child as u32);
             self.dirty = true;
         }
@@ -234,7 +268,9 @@ impl Agent {
     }
 
     fn behavior_index(&self, node: NodeId) -> Option<usize> {
-        self.bidx.get(node.index()).and_then(|b| (*b != u32::MAX).then_some(*b as usize))
+        self.bidx
+            .get(node.index())
+            .and_then(|b| (*b != u32::MAX).then_some(*b as usize))
     }
 
     /// Take a peer's message (any order, any number of times).
@@ -243,12 +279,27 @@ impl Agent {
             return;
         }
         if msg.tree_hash != self.tree.hash {
-            self.events.push((now, AgentEvent::Refused { from: msg.from.clone(), reason: format!("tree hash {:016x} is not ours ({:016x})", msg.tree_hash, self.tree.hash) }));
+            self.events.push((
+                now,
+                AgentEvent::Refused {
+                    from: msg.from.clone(),
+                    reason: format!(
+                        "tree hash {:016x} is not ours ({:016x})",
+                        msg.tree_hash, self.tree.hash
+                    ),
+                },
+            ));
             return;
         }
         if let Some(team) = &self.cfg.team {
             if !team.contains(&msg.from) {
-                self.events.push((now, AgentEvent::Refused { from: msg.from.clone(), reason: "not in this team".into() }));
+                self.events.push((
+                    now,
+                    AgentEvent::Refused {
+                        from: msg.from.clone(),
+                        reason: "not in this team".into(),
+                    },
+                ));
                 return;
             }
         }
@@ -268,14 +319,26 @@ impl Agent {
             Some(p) if msg.seq <= p.latest.seq => {}
             Some(p) => {
                 if !p.live {
-                    self.events.push((now, AgentEvent::PeerReturned { peer: msg.from.clone() }));
+                    self.events.push((
+                        now,
+                        AgentEvent::PeerReturned {
+                            peer: msg.from.clone(),
+                        },
+                    ));
                 }
                 p.heard_at = now;
                 p.live = true;
                 p.latest = msg;
             }
             None => {
-                self.peers.insert(msg.from.clone(), PeerView { latest: msg, heard_at: now, live: true });
+                self.peers.insert(
+                    msg.from.clone(),
+                    PeerView {
+                        latest: msg,
+                        heard_at: now,
+                        live: true,
+                    },
+                );
             }
         }
     }
@@ -321,7 +384,13 @@ impl Agent {
     pub fn fail(&mut self, node: NodeId, reason: &str, now: Time) {
         if matches!(self.status, Status::Working { node: w, .. } if w == node) {
             self.status = Status::Idle;
-            self.events.push((now, AgentEvent::Failed { node, reason: reason.to_string() }));
+            self.events.push((
+                now,
+                AgentEvent::Failed {
+                    node,
+                    reason: reason.to_string(),
+                },
+            ));
             self.dirty = true;
         }
     }
@@ -336,7 +405,13 @@ impl Agent {
     /// Stop working without finishing (a human who changed their mind).
     pub fn stop_observed(&mut self, now: Time, reason: &str) {
         if let Status::Working { node, .. } = self.status {
-            self.events.push((now, AgentEvent::Aborted { node, reason: reason.to_string() }));
+            self.events.push((
+                now,
+                AgentEvent::Aborted {
+                    node,
+                    reason: reason.to_string(),
+                },
+            ));
         }
         self.status = Status::Idle;
         self.dirty = true;
@@ -360,18 +435,29 @@ impl Agent {
     /// Behaviors that are eligible for this agent now (activation above threshold, not done,
     /// nobody else on them), best first.
     pub fn eligible(&self) -> Vec<NodeId> {
-        let mut v: Vec<NodeId> = self.tree.behaviors.iter().copied().filter(|b| self.is_candidate(*b)).collect();
+        let mut v: Vec<NodeId> = self
+            .tree
+            .behaviors
+            .iter()
+            .copied()
+            .filter(|b| self.is_candidate(*b))
+            .collect();
         v.sort_by(|a, b| self.pot(*b).total_cmp(&self.pot(*a)).then(a.cmp(b)));
         v
     }
 
     fn pot(&self, b: NodeId) -> f64 {
-        self.behavior_index(b).map(|i| self.potentials[i]).unwrap_or(0.0)
+        self.behavior_index(b)
+            .map(|i| self.potentials[i])
+            .unwrap_or(0.0)
     }
 
     fn is_candidate(&self, b: NodeId) -> bool {
         let s = &self.state[b.index()];
-        s.activation_level > self.cfg.threshold && !s.done && !self.blocked[b.index()] && self.pot(b) > 0.0
+        s.activation_level > self.cfg.threshold
+            && !s.done
+            && !self.blocked[b.index()]
+            && self.pot(b) > 0.0
     }
 
     /// One update cycle at time `now`. Returns what the executor must do.
@@ -389,7 +475,10 @@ impl Agent {
             if let Status::Claiming(c) = self.status {
                 self.try_start(c, now, &mut decisions);
             }
-            let listening = self.cfg.team.is_none() && self.started.is_some_and(|s| now.saturating_sub(s) < self.cfg.discovery);
+            let listening = self.cfg.team.is_none()
+                && self
+                    .started
+                    .is_some_and(|s| now.saturating_sub(s) < self.cfg.discovery);
             if self.status == Status::Idle && !listening {
                 self.pick(now);
             }
@@ -405,7 +494,9 @@ impl Agent {
     /// Until a roster member is heard from, assume it is a robot that has seen nothing: claims
     /// wait for it, for at most one lease.
     fn presume_roster(&mut self, now: Time) {
-        let Some(team) = self.cfg.team.clone() else { return };
+        let Some(team) = self.cfg.team.clone() else {
+            return;
+        };
         for id in team.into_iter().filter(|id| *id != self.cfg.id) {
             self.peers.entry(id.clone()).or_insert_with(|| PeerView {
                 latest: PeerMessage {
@@ -430,7 +521,8 @@ impl Agent {
         for (id, p) in self.peers.iter_mut() {
             if p.live && now.saturating_sub(p.heard_at) > self.cfg.lease {
                 p.live = false;
-                self.events.push((now, AgentEvent::PeerExpired { peer: id.clone() }));
+                self.events
+                    .push((now, AgentEvent::PeerExpired { peer: id.clone() }));
                 self.dirty = true;
             }
         }
@@ -486,15 +578,21 @@ impl Agent {
                 FlatKind::Goal(g) => {
                     let ch = &node.children;
                     let done = match g {
-                        Goal::Then | Goal::And | Goal::While => ch.iter().all(|c| self.state[c.index()].done),
+                        Goal::Then | Goal::And | Goal::While => {
+                            ch.iter().all(|c| self.state[c.index()].done)
+                        }
                         Goal::Or => ch.iter().any(|c| self.state[c.index()].done),
                         Goal::Skill => self.skills.get(&NodeId(i as u32)).is_some_and(|c| {
-                            ch.get(*c as usize).is_some_and(|c| self.state[c.index()].done)
+                            ch.get(*c as usize)
+                                .is_some_and(|c| self.state[c.index()].done)
                         }),
                     };
                     let active = ch.iter().any(|c| self.state[c.index()].active);
                     let peer_active = ch.iter().any(|c| self.state[c.index()].peer_active);
-                    let peer_done = done && ch.iter().all(|c| self.state[c.index()].peer_done || !self.state[c.index()].done);
+                    let peer_done = done
+                        && ch.iter().all(|c| {
+                            self.state[c.index()].peer_done || !self.state[c.index()].done
+                        });
                     let touched = ch.iter().any(|c| self.touched[c.index()]);
                     let st = &mut self.state[i];
                     st.done = done;
@@ -522,7 +620,9 @@ impl Agent {
             let level = self.state[i].activation_level;
             let blocked = self.blocked[i];
             let node = tree.node(NodeId(i as u32));
-            let FlatKind::Goal(g) = node.kind else { continue };
+            let FlatKind::Goal(g) = node.kind else {
+                continue;
+            };
             let ch = &node.children;
             for c in ch {
                 self.blocked[c.index()] = blocked || blocked_at[c.index()];
@@ -547,7 +647,11 @@ impl Agent {
                     None => ch.iter().for_each(|c| give(self, *c)),
                 },
                 Goal::While => {
-                    let holds: Vec<NodeId> = ch.iter().copied().filter(|c| self.is_hold[c.index()]).collect();
+                    let holds: Vec<NodeId> = ch
+                        .iter()
+                        .copied()
+                        .filter(|c| self.is_hold[c.index()])
+                        .collect();
                     let held = holds.iter().all(|h| self.touched[h.index()]);
                     for c in ch {
                         if self.is_hold[c.index()] || held {
@@ -556,7 +660,11 @@ impl Agent {
                     }
                 }
                 Goal::Skill => {
-                    if let Some(c) = self.skills.get(&NodeId(i as u32)).and_then(|c| ch.get(*c as usize)) {
+                    if let Some(c) = self
+                        .skills
+                        .get(&NodeId(i as u32))
+                        .and_then(|c| ch.get(*c as usize))
+                    {
                         give(self, *c);
                     }
                 }
@@ -624,8 +732,15 @@ impl Agent {
     }
 
     /// Collisions with humans, and double work found after a partition heals.
-    fn check_working(&mut self, now: Time, hook: &mut dyn CollisionHook, decisions: &mut Vec<Decision>) {
-        let Status::Working { node, .. } = self.status else { return };
+    fn check_working(
+        &mut self,
+        now: Time,
+        hook: &mut dyn CollisionHook,
+        decisions: &mut Vec<Decision>,
+    ) {
+        let Status::Working { node, .. } = self.status else {
+            return;
+        };
         let others: Vec<(AgentId, NodeId, AgentKind)> = self
             .peers
             .iter()
@@ -636,22 +751,46 @@ impl Agent {
         for (peer, w, kind) in others {
             match kind {
                 AgentKind::Human => {
-                    let collision = Collision { at: now, robot: self.cfg.id.clone(), robot_node: node, human: peer.clone(), human_node: w };
+                    let collision = Collision {
+                        at: now,
+                        robot: self.cfg.id.clone(),
+                        robot_node: node,
+                        human: peer.clone(),
+                        human_node: w,
+                    };
                     let resolution = hook.on_collision(&collision);
                     let key = (peer.clone(), node, w);
-                    if resolution != CollisionResolution::Pending && self.collisions_seen.insert(key) {
-                        self.events.push((now, AgentEvent::Collision { collision, resolution }));
+                    if resolution != CollisionResolution::Pending
+                        && self.collisions_seen.insert(key)
+                    {
+                        self.events.push((
+                            now,
+                            AgentEvent::Collision {
+                                collision,
+                                resolution,
+                            },
+                        ));
                     }
                     if resolution == CollisionResolution::HumanContinues {
                         self.yielded.insert(node);
-                        self.abort(node, now, &format!("{peer} continues (dialogue)"), decisions);
+                        self.abort(
+                            node,
+                            now,
+                            &format!("{peer} continues (dialogue)"),
+                            decisions,
+                        );
                         return;
                     }
                 }
                 AgentKind::Robot => {
                     // Only after a healed partition: the smaller id keeps the work.
                     if peer < self.cfg.id {
-                        self.abort(node, now, &format!("{peer} was already working on it"), decisions);
+                        self.abort(
+                            node,
+                            now,
+                            &format!("{peer} was already working on it"),
+                            decisions,
+                        );
                         return;
                     }
                 }
@@ -661,19 +800,35 @@ impl Agent {
 
     fn abort(&mut self, node: NodeId, now: Time, reason: &str, decisions: &mut Vec<Decision>) {
         self.status = Status::Idle;
-        self.events.push((now, AgentEvent::Aborted { node, reason: reason.to_string() }));
+        self.events.push((
+            now,
+            AgentEvent::Aborted {
+                node,
+                reason: reason.to_string(),
+            },
+        ));
         decisions.push(Decision::Abort(node));
         self.dirty = true;
     }
 
     /// A HOLD is done when every other child of its WHILE is done.
     fn release_holds(&mut self, now: Time, decisions: &mut Vec<Decision>) {
-        let Status::Working { node, .. } = self.status else { return };
+        let Status::Working { node, .. } = self.status else {
+            return;
+        };
         if !self.is_hold[node.index()] {
             return;
         }
-        let Some(parent) = self.tree.node(node).parent else { return };
-        let siblings_done = self.tree.node(parent).children.iter().filter(|c| !self.is_hold[c.index()]).all(|c| self.state[c.index()].done);
+        let Some(parent) = self.tree.node(node).parent else {
+            return;
+        };
+        let siblings_done = self
+            .tree
+            .node(parent)
+            .children
+            .iter()
+            .filter(|c| !self.is_hold[c.index()])
+            .all(|c| self.state[c.index()].done);
         if siblings_done {
             self.finish(node, now);
             decisions.push(Decision::Release(node));
@@ -691,7 +846,8 @@ impl Agent {
         let st = self.state[node.index()];
         let withdraw = |this: &mut Agent, reason: String| {
             this.status = Status::Idle;
-            this.events.push((now, AgentEvent::Withdrew { node, reason }));
+            this.events
+                .push((now, AgentEvent::Withdrew { node, reason }));
             this.dirty = true;
         };
         if st.done || st.activation_level <= self.cfg.threshold {
@@ -711,8 +867,14 @@ impl Agent {
                 continue;
             }
             if let Some(c) = m.claim {
-                if c.node.index() < self.tree.len() && self.conflicts(node, c.node) && claim_beats((id, &c), (&self.cfg.id, &claim)) {
-                    loss = Some(format!("{id} has the better claim ({:.3} vs {:.3})", c.potential, claim.potential));
+                if c.node.index() < self.tree.len()
+                    && self.conflicts(node, c.node)
+                    && claim_beats((id, &c), (&self.cfg.id, &claim))
+                {
+                    loss = Some(format!(
+                        "{id} has the better claim ({:.3} vs {:.3})",
+                        c.potential, claim.potential
+                    ));
                     break;
                 }
             }
@@ -733,10 +895,16 @@ impl Agent {
 
     fn pick(&mut self, now: Time) {
         let mut best: Option<(f64, NodeId)> = None;
-        let live_robots = 1 + self.peers.values().filter(|p| p.live && p.latest.kind == AgentKind::Robot).count();
+        let live_robots = 1 + self
+            .peers
+            .values()
+            .filter(|p| p.live && p.latest.kind == AgentKind::Robot)
+            .count();
         let mut hold_fallback: Option<(f64, NodeId)> = None;
         for &b in &self.tree.behaviors {
-            if !self.is_candidate(b) || self.yielded.contains(&b) && self.state[b.index()].peer_active {
+            if !self.is_candidate(b)
+                || self.yielded.contains(&b) && self.state[b.index()].peer_active
+            {
                 continue;
             }
             let p = self.pot(b);
@@ -753,9 +921,14 @@ impl Agent {
             }
         }
         if let Some((potential, node)) = best.or(hold_fallback) {
-            let claim = Claim { node, potential, seq: self.seq + 1 };
+            let claim = Claim {
+                node,
+                potential,
+                seq: self.seq + 1,
+            };
             self.status = Status::Claiming(claim);
-            self.events.push((now, AgentEvent::Claimed { node, potential }));
+            self.events
+                .push((now, AgentEvent::Claimed { node, potential }));
             self.dirty = true;
         }
     }
@@ -793,7 +966,9 @@ impl Agent {
             }
         }
         let claiming = matches!(self.status, Status::Claiming(_));
-        let heartbeat_due = self.last_sent.is_none_or(|t| now.saturating_sub(t) >= self.cfg.heartbeat);
+        let heartbeat_due = self
+            .last_sent
+            .is_none_or(|t| now.saturating_sub(t) >= self.cfg.heartbeat);
         if !(self.dirty || claiming || heartbeat_due) {
             return;
         }
@@ -803,7 +978,11 @@ impl Agent {
             Status::Claiming(c) => (Some(c), None),
             Status::Working { node, .. } => (None, Some(node)),
         };
-        let seen: Vec<(AgentId, u64)> = self.peers.iter().map(|(id, p)| (id.clone(), p.latest.seq)).collect();
+        let seen: Vec<(AgentId, u64)> = self
+            .peers
+            .iter()
+            .map(|(id, p)| (id.clone(), p.latest.seq))
+            .collect();
         for (id, p) in &self.peers {
             if let Some(c) = p.latest.claim {
                 self.acked.insert(id.clone(), c.seq.max(p.latest.seq));

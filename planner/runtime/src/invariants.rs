@@ -64,7 +64,11 @@ pub fn check_run(
                     })
                     .collect();
                 if with_done.len() > 1 {
-                    v.push(format!("{} completed work in {} alternatives", tree.label(n), with_done.len()));
+                    v.push(format!(
+                        "{} completed work in {} alternatives",
+                        tree.label(n),
+                        with_done.len()
+                    ));
                 }
                 if let Some(c) = with_done.first() {
                     stack.push(*c);
@@ -85,7 +89,10 @@ pub fn check_run(
         if required[b.index()] && completed && n != 1 {
             v.push(format!("{} done {n} times (required once)", tree.label(b)));
         } else if !required[b.index()] && n > 0 {
-            v.push(format!("{} done {n} times but was not required", tree.label(b)));
+            v.push(format!(
+                "{} done {n} times but was not required",
+                tree.label(b)
+            ));
         } else if required[b.index()] && n > 1 {
             v.push(format!("{} done {n} times", tree.label(b)));
         }
@@ -99,8 +106,11 @@ pub fn check_run(
         for c in &node.children {
             let mut bs = Vec::new();
             behaviors_under(tree, *c, &mut bs);
-            let first_start =
-                bs.iter().flat_map(|b| started.get(b).into_iter().flatten()).map(|e| e.start.as_secs_f64()).fold(f64::INFINITY, f64::min);
+            let first_start = bs
+                .iter()
+                .flat_map(|b| started.get(b).into_iter().flatten())
+                .map(|e| e.start.as_secs_f64())
+                .fold(f64::INFINITY, f64::min);
             if first_start < finished_by - 1e-9 {
                 v.push(format!(
                     "THEN#{i}: work under {} started at {first_start:.2}s before the previous step finished at {finished_by:.2}s",
@@ -165,15 +175,23 @@ pub fn check_run(
             .map(|c| {
                 let mut bs = Vec::new();
                 behaviors_under(tree, *c, &mut bs);
-                bs.iter().flat_map(|b| started.get(b).into_iter().flatten().copied()).collect()
+                bs.iter()
+                    .flat_map(|b| started.get(b).into_iter().flatten().copied())
+                    .collect()
             })
             .collect();
         for (x, ex) in per_child.iter().enumerate() {
             for ey in &per_child[x + 1..] {
                 for a in ex {
                     for b in ey {
-                        if a.agent != b.agent && overlap(a, b) && !(kind(a) != kind(b) && resolved(a, b)) {
-                            v.push(format!("OR#{i}: {} and {} worked two alternatives at once", a.agent, b.agent));
+                        if a.agent != b.agent
+                            && overlap(a, b)
+                            && !(kind(a) != kind(b) && resolved(a, b))
+                        {
+                            v.push(format!(
+                                "OR#{i}: {} and {} worked two alternatives at once",
+                                a.agent, b.agent
+                            ));
                         }
                     }
                 }

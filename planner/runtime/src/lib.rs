@@ -26,6 +26,9 @@ pub use error::RuntimeError;
 pub use hooks::{Collision, CollisionHook, CollisionResolution, RobotYields};
 pub use message::{claim_beats, AgentId, AgentKind, BitSet, Claim, PeerMessage};
 pub use rng::Rng;
-pub use sim::{simulate, AgentSummary, DialoguePolicy, Execution, LogLine, Outcome, SimConfig, SimReport};
+pub use sim::{
+    simulate, AgentSummary, AgentTimeline, DialoguePolicy, Execution, LogLine, Outcome, SimConfig,
+    SimReport,
+};
 pub use state::{NodeState, Timeline};
 pub use transport::{InProcNetwork, InProcTransport, LinkConfig, Transport};

@@ -72,7 +72,11 @@ pub struct PeerMessage {
 
 impl PeerMessage {
     pub fn seen_of(&self, agent: &AgentId) -> u64 {
-        self.seen.iter().find(|(a, _)| a == agent).map(|(_, s)| *s).unwrap_or(0)
+        self.seen
+            .iter()
+            .find(|(a, _)| a == agent)
+            .map(|(_, s)| *s)
+            .unwrap_or(0)
     }
 }
 
@@ -84,13 +88,19 @@ pub struct BitSet {
 
 impl BitSet {
     pub fn new(len: usize) -> BitSet {
-        BitSet { words: vec![0; len.div_ceil(64)] }
+        BitSet {
+            words: vec![0; len.div_ceil(64)],
+        }
     }
     pub fn get(&self, i: usize) -> bool {
-        self.words.get(i / 64).is_some_and(|w| w >> (i % 64) & 1 == 1)
+        self.words
+            .get(i / 64)
+            .is_some_and(|w| w >> (i % 64) & 1 == 1)
     }
     pub fn set(&mut self, i: usize) -> bool {
-        let Some(w) = self.words.get_mut(i / 64) else { return false };
+        let Some(w) = self.words.get_mut(i / 64) else {
+            return false;
+        };
         let was = *w >> (i % 64) & 1 == 1;
         *w |= 1 << (i % 64);
         !was

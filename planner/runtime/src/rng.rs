@@ -15,12 +15,16 @@ impl Rng {
             z = (z ^ (z >> 27)).wrapping_mul(0x94D049BB133111EB);
             z ^ (z >> 31)
         };
-        Rng { s: [next(), next(), next(), next()] }
+        Rng {
+            s: [next(), next(), next(), next()],
+        }
     }
 
     /// An independent stream derived from this seed and a label (e.g. an agent id).
     pub fn fork(&self, label: &str) -> Rng {
-        let h = label.bytes().fold(self.s[0] ^ 0xcbf29ce484222325, |h, b| (h ^ b as u64).wrapping_mul(0x100000001b3));
+        let h = label.bytes().fold(self.s[0] ^ 0xcbf29ce484222325, |h, b| {
+            (h ^ b as u64).wrapping_mul(0x100000001b3)
+        });
         Rng::new(h)
     }
 

@@ -115,6 +115,9 @@ pub struct AgentSummary {
     pub killed_at: Option<f64>,
 }
 
+/// One agent's timeline: (time, behavior, state) at every change.
+pub type AgentTimeline = (AgentId, Vec<(Time, NodeId, Timeline)>);
+
 /// Everything a run produced.
 #[derive(Debug, Clone)]
 pub struct SimReport {
@@ -124,7 +127,7 @@ pub struct SimReport {
     pub violations: Vec<String>,
     pub log: Vec<LogLine>,
     /// Per agent, its timeline changes (time, behavior, state).
-    pub timelines: Vec<(AgentId, Vec<(Time, NodeId, Timeline)>)>,
+    pub timelines: Vec<AgentTimeline>,
     pub agents: Vec<AgentSummary>,
     pub collisions: Vec<(Collision, CollisionResolution)>,
     /// (published, delivered, lost) on the network.
@@ -151,7 +154,11 @@ impl CollisionHook for SimDialogue {
             DialoguePolicy::KeepIt => false,
             DialoguePolicy::Random(p) => self.rng.chance(p),
         };
-        let r = if yes { CollisionResolution::RobotContinues } else { CollisionResolution::HumanContinues };
+        let r = if yes {
+            CollisionResolution::RobotContinues
+        } else {
+            CollisionResolution::HumanContinues
+        };
         if yes {
             self.told_to_move_on.push(key.clone());
         }
@@ -176,49 +183,88 @@ struct Member {
 }
 
 /// Run a team of agents (id, kind) on `tree` until the task is done or time runs out.
-pub fn simulate(tree: &Arc<FlatTree>, agents: &[(AgentId, AgentKind)], cfg: &SimConfig) -> Result<SimReport, RuntimeError> {
+pub fn simulate(
+    tree: &Arc<FlatTree>,
+    agents: &[(AgentId, AgentKind)],
+    cfg: &SimConfig,
+) -> Result<SimReport, RuntimeError> {
     if agents.is_empty() {
-        return Err(RuntimeError::Config { what: "a team needs at least one agent".into() });
+        return Err(RuntimeError::Config {
+            what: "a team needs at least one agent".into(),
+        });
     }
     let ids: BTreeSet<&AgentId> = agents.iter().map(|(a, _)| a).collect();
     if ids.len() != agents.len() {
-        return Err(RuntimeError::Config { what: "agent names must be unique".into() });
+        return Err(RuntimeError::Config {
+            what: "agent names must be unique".into(),
+        });
     }
-    if !agents.iter().any(|(_, k)| *k == AgentKind::Robot) && cfg.kills.is_empty() && agents.is_empty() {
-        return Err(RuntimeError::Config { what: "no agents".into() });
+    if !agents.iter().any(|(_, k)| *k == AgentKind::Robot)
+        && cfg.kills.is_empty()
+        && agents.is_empty()
+    {
+        return Err(RuntimeError::Config {
+            what: "no agents".into(),
+        });
     }
     for (k, _) in &cfg.kills {
         if !ids.contains(k) {
-            return Err(RuntimeError::Config { what: format!("cannot kill '{k}': not in the team") });
+            return Err(RuntimeError::Config {
+                what: format!("cannot kill '{k}': not in the team"),
+            });
         }
     }
     if cfg.duration.0 <= 0.0 || cfg.duration.1 < cfg.duration.0 {
-        return Err(RuntimeError::Config { what: format!("duration range {:?} must be positive and ordered", cfg.duration) });
+        return Err(RuntimeError::Config {
+            what: format!(
+                "duration range {:?} must be positive and ordered",
+                cfg.duration
+            ),
+        });
     }
     let clock = SimClock::new();
     let clock_arc: Arc<dyn Clock> = Arc::new(clock.clone());
     let network = InProcNetwork::new(cfg.link, cfg.seed, clock_arc);
     let root_rng = Rng::new(cfg.seed);
-    let mut dialogue =
-        SimDialogue { policy: cfg.dialogue, rng: root_rng.fork("dialogue"), answers: BTreeMap::new(), told_to_move_on: Vec::new() };
+    let mut dialogue = SimDialogue {
+        policy: cfg.dialogue,
+        rng: root_rng.fork("dialogue"),
+        answers: BTreeMap::new(),
+        told_to_move_on: Vec::new(),
+    };
     let team: BTreeSet<AgentId> = agents.iter().map(|(a, _)| a.clone()).collect();
     let mut members: Vec<Member> = agents
         .iter()
         .map(|(id, kind)| {
-            let mut c = if *kind == AgentKind::Robot { AgentConfig::robot(id.as_str()) } else { AgentConfig::human(id.as_str()) };
+            let mut c = if *kind == AgentKind::Robot {
+                AgentConfig::robot(id.as_str())
+            } else {
+                AgentConfig::human(id.as_str())
+            };
             c.lease = cfg.lease;
             c.heartbeat = cfg.heartbeat;
             c.team = Some(team.clone());
             let mut agent = Agent::new(c, tree.clone());
             let mut rng = root_rng.fork(id.as_str());
-            let durations: Vec<f64> = tree.behaviors.iter().map(|_| rng.range_f64(cfg.duration.0, cfg.duration.1)).collect();
+            let durations: Vec<f64> = tree
+                .behaviors
+                .iter()
+                .map(|_| rng.range_f64(cfg.duration.0, cfg.duration.1))
+                .collect();
             for (i, b) in tree.behaviors.iter().enumerate() {
                 agent.set_potential(*b, 1.0 / durations[i]);
             }
             for (i, n) in tree.nodes.iter().enumerate() {
                 if n.goal() == Some(Goal::Skill) {
                     let s = NodeId(i as u32);
-                    agent.choose_skill(s, cfg.skills.iter().find(|(k, _)| *k == s).map(|(_, c)| *c).unwrap_or(0));
+                    agent.choose_skill(
+                        s,
+                        cfg.skills
+                            .iter()
+                            .find(|(k, _)| *k == s)
+                            .map(|(_, c)| *c)
+                            .unwrap_or(0),
+                    );
                 }
             }
             Member {
@@ -239,7 +285,12 @@ pub fn simulate(tree: &Arc<FlatTree>, agents: &[(AgentId, AgentKind)], cfg: &Sim
         let serial: f64 = cfg.duration.1 * tree.behaviors.len() as f64;
         Duration::from_secs_f64(serial * 2.0 + 120.0)
     });
-    let bidx: BTreeMap<NodeId, usize> = tree.behaviors.iter().enumerate().map(|(i, b)| (*b, i)).collect();
+    let bidx: BTreeMap<NodeId, usize> = tree
+        .behaviors
+        .iter()
+        .enumerate()
+        .map(|(i, b)| (*b, i))
+        .collect();
     let mut executions: Vec<Execution> = Vec::new();
     let mut ends: Vec<Option<Time>> = Vec::new();
     let mut log: Vec<LogLine> = Vec::new();
@@ -249,7 +300,13 @@ pub fn simulate(tree: &Arc<FlatTree>, agents: &[(AgentId, AgentKind)], cfg: &Sim
     let mut t = Time::ZERO;
     let mut ticks = 0u64;
     let mut completed = false;
-    let say = |log: &mut Vec<LogLine>, at: Time, agent: &AgentId, text: String| log.push(LogLine { at, agent: agent.clone(), text });
+    let say = |log: &mut Vec<LogLine>, at: Time, agent: &AgentId, text: String| {
+        log.push(LogLine {
+            at,
+            agent: agent.clone(),
+            text,
+        })
+    };
 
     while t <= Time::ZERO + max_time {
         clock.set(t);
@@ -257,7 +314,10 @@ pub fn simulate(tree: &Arc<FlatTree>, agents: &[(AgentId, AgentKind)], cfg: &Sim
         // Kills.
         for (victim, when) in &cfg.kills {
             if t >= Time::ZERO + *when {
-                if let Some(m) = members.iter_mut().find(|m| m.agent.id() == victim && m.alive) {
+                if let Some(m) = members
+                    .iter_mut()
+                    .find(|m| m.agent.id() == victim && m.alive)
+                {
                     m.alive = false;
                     m.killed_at = Some(t);
                     network.set_down(victim, true);
@@ -271,7 +331,10 @@ pub fn simulate(tree: &Arc<FlatTree>, agents: &[(AgentId, AgentKind)], cfg: &Sim
         }
         // Humans told to move on by a dialogue stop what they were doing.
         for (human, node) in std::mem::take(&mut dialogue.told_to_move_on) {
-            if let Some(m) = members.iter_mut().find(|m| *m.agent.id() == human && m.alive) {
+            if let Some(m) = members
+                .iter_mut()
+                .find(|m| *m.agent.id() == human && m.alive)
+            {
                 m.avoided.insert(node);
                 if let (Status::Working { node: w, .. }, Some(e)) = (m.agent.status(), m.current) {
                     if w == node {
@@ -289,7 +352,10 @@ pub fn simulate(tree: &Arc<FlatTree>, agents: &[(AgentId, AgentKind)], cfg: &Sim
         let mut people_busy: Vec<(AgentId, NodeId)> = members
             .iter()
             .filter(|m| m.alive && m.agent.kind() == AgentKind::Human)
-            .filter_map(|m| m.current.map(|e| (m.agent.id().clone(), executions[e].node)))
+            .filter_map(|m| {
+                m.current
+                    .map(|e| (m.agent.id().clone(), executions[e].node))
+            })
             .collect();
         for (mi, m) in members.iter_mut().enumerate() {
             if !m.alive {
@@ -299,7 +365,11 @@ pub fn simulate(tree: &Arc<FlatTree>, agents: &[(AgentId, AgentKind)], cfg: &Sim
                 m.agent.receive(msg, t);
             }
             // People see the table; robots see it only if the scenario gives them perception.
-            let latency = if m.agent.kind() == AgentKind::Human { Some(Duration::ZERO) } else { cfg.perception };
+            let latency = if m.agent.kind() == AgentKind::Human {
+                Some(Duration::ZERO)
+            } else {
+                cfg.perception
+            };
             if let Some(lat) = latency {
                 while m.seen_world < world_done.len() && world_done[m.seen_world].0 + lat <= t {
                     m.agent.observe_done(world_done[m.seen_world].1);
@@ -320,12 +390,24 @@ pub fn simulate(tree: &Arc<FlatTree>, agents: &[(AgentId, AgentKind)], cfg: &Sim
             for d in decisions {
                 match d {
                     Decision::Start(node) => {
-                        let dur = if tree.node(node).behavior().is_some_and(|b| b.action == teamtree_tree::Action::Hold) {
+                        let dur = if tree
+                            .node(node)
+                            .behavior()
+                            .is_some_and(|b| b.action == teamtree_tree::Action::Hold)
+                        {
                             f64::INFINITY
                         } else {
-                            bidx.get(&node).map(|i| m.durations[*i]).unwrap_or(cfg.duration.0)
+                            bidx.get(&node)
+                                .map(|i| m.durations[*i])
+                                .unwrap_or(cfg.duration.0)
                         };
-                        executions.push(Execution { node, agent: m.agent.id().clone(), start: t, end: t, outcome: Outcome::Unfinished });
+                        executions.push(Execution {
+                            node,
+                            agent: m.agent.id().clone(),
+                            start: t,
+                            end: t,
+                            outcome: Outcome::Unfinished,
+                        });
                         ends.push(dur.is_finite().then(|| t + Duration::from_secs_f64(dur)));
                         m.current = Some(executions.len() - 1);
                     }
@@ -347,9 +429,18 @@ pub fn simulate(tree: &Arc<FlatTree>, agents: &[(AgentId, AgentKind)], cfg: &Sim
                 }
             }
             // A simulated person decides what to do next.
-            if m.agent.kind() == AgentKind::Human && m.agent.status() == Status::Idle && t >= m.next_think {
-                let others: Vec<NodeId> = people_busy.iter().filter(|(h, _)| h != m.agent.id()).map(|(_, n)| *n).collect();
-                let clear = |b: &NodeId| !m.avoided.contains(b) && !others.iter().any(|o| m.agent.conflicts(*o, *b));
+            if m.agent.kind() == AgentKind::Human
+                && m.agent.status() == Status::Idle
+                && t >= m.next_think
+            {
+                let others: Vec<NodeId> = people_busy
+                    .iter()
+                    .filter(|(h, _)| h != m.agent.id())
+                    .map(|(_, n)| *n)
+                    .collect();
+                let clear = |b: &NodeId| {
+                    !m.avoided.contains(b) && !others.iter().any(|o| m.agent.conflicts(*o, *b))
+                };
                 let free: Vec<NodeId> = m.agent.eligible().into_iter().filter(clear).collect();
                 let allowed: Vec<NodeId> = m.agent.allowed().into_iter().filter(clear).collect();
                 let pick = if !allowed.is_empty() && m.rng.chance(1.0 - cfg.human_notices) {
@@ -359,8 +450,17 @@ pub fn simulate(tree: &Arc<FlatTree>, agents: &[(AgentId, AgentKind)], cfg: &Sim
                 };
                 if let Some(node) = pick {
                     m.agent.start_observed(node, t);
-                    let dur = bidx.get(&node).map(|i| m.durations[*i]).unwrap_or(cfg.duration.0);
-                    executions.push(Execution { node, agent: m.agent.id().clone(), start: t, end: t, outcome: Outcome::Unfinished });
+                    let dur = bidx
+                        .get(&node)
+                        .map(|i| m.durations[*i])
+                        .unwrap_or(cfg.duration.0);
+                    executions.push(Execution {
+                        node,
+                        agent: m.agent.id().clone(),
+                        start: t,
+                        end: t,
+                        outcome: Outcome::Unfinished,
+                    });
                     ends.push(Some(t + Duration::from_secs_f64(dur)));
                     m.current = Some(executions.len() - 1);
                     people_busy.push((m.agent.id().clone(), node));
@@ -370,30 +470,47 @@ pub fn simulate(tree: &Arc<FlatTree>, agents: &[(AgentId, AgentKind)], cfg: &Sim
             for (at, ev) in m.agent.take_events() {
                 let id = m.agent.id().clone();
                 let text = match ev {
-                    AgentEvent::Claimed { node, potential } => format!("claims   {} (potential {potential:.3})", tree.label(node)),
-                    AgentEvent::Withdrew { node, reason } => format!("withdraws {}: {reason}", tree.label(node)),
+                    AgentEvent::Claimed { node, potential } => {
+                        format!("claims   {} (potential {potential:.3})", tree.label(node))
+                    }
+                    AgentEvent::Withdrew { node, reason } => {
+                        format!("withdraws {}: {reason}", tree.label(node))
+                    }
                     AgentEvent::Started { node } => format!("starts   {}", tree.label(node)),
                     AgentEvent::Finished { node } => format!("finishes {}", tree.label(node)),
-                    AgentEvent::Failed { node, reason } => format!("fails    {}: {reason}", tree.label(node)),
-                    AgentEvent::Aborted { node, reason } => format!("stops    {}: {reason}", tree.label(node)),
-                    AgentEvent::Collision { collision, resolution } => {
+                    AgentEvent::Failed { node, reason } => {
+                        format!("fails    {}: {reason}", tree.label(node))
+                    }
+                    AgentEvent::Aborted { node, reason } => {
+                        format!("stops    {}: {reason}", tree.label(node))
+                    }
+                    AgentEvent::Collision {
+                        collision,
+                        resolution,
+                    } => {
                         let text = format!(
                             "collision with {} ({} / {}): {}",
                             collision.human,
                             tree.label(collision.robot_node),
                             tree.label(collision.human_node),
                             match resolution {
-                                CollisionResolution::RobotContinues => "the person lets the robot do it",
-                                CollisionResolution::HumanContinues => "the person keeps it, the robot yields",
+                                CollisionResolution::RobotContinues =>
+                                    "the person lets the robot do it",
+                                CollisionResolution::HumanContinues =>
+                                    "the person keeps it, the robot yields",
                                 CollisionResolution::Pending => "pending",
                             }
                         );
                         collisions.push((collision, resolution));
                         text
                     }
-                    AgentEvent::PeerExpired { peer } => format!("lost contact with {peer}: its claims expire"),
+                    AgentEvent::PeerExpired { peer } => {
+                        format!("lost contact with {peer}: its claims expire")
+                    }
                     AgentEvent::PeerReturned { peer } => format!("hears {peer} again"),
-                    AgentEvent::Refused { from, reason } => format!("refuses state from {from}: {reason}"),
+                    AgentEvent::Refused { from, reason } => {
+                        format!("refuses state from {from}: {reason}")
+                    }
                 };
                 say(&mut log, at, &id, text);
             }
@@ -418,14 +535,23 @@ pub fn simulate(tree: &Arc<FlatTree>, agents: &[(AgentId, AgentKind)], cfg: &Sim
         for m in members.iter_mut().filter(|m| m.alive) {
             for (at, ev) in m.agent.take_events() {
                 if let AgentEvent::Finished { node } = ev {
-                    say(&mut log, at, m.agent.id(), format!("finishes {}", tree.label(node)));
+                    say(
+                        &mut log,
+                        at,
+                        m.agent.id(),
+                        format!("finishes {}", tree.label(node)),
+                    );
                 }
             }
             if let Some(msg) = m.agent.take_outbox() {
                 m.transport.publish(&msg)?;
             }
         }
-        if members.iter().filter(|m| m.alive).all(|m| m.agent.task_done()) {
+        if members
+            .iter()
+            .filter(|m| m.alive)
+            .all(|m| m.agent.task_done())
+        {
             completed = true;
             break;
         }
@@ -439,7 +565,15 @@ pub fn simulate(tree: &Arc<FlatTree>, agents: &[(AgentId, AgentKind)], cfg: &Sim
     let kinds: BTreeMap<AgentId, AgentKind> = agents.iter().cloned().collect();
     // Noticing a person takes a delivery: up to ten heartbeats when messages are being lost.
     let detection = cfg.link.delay_max + cfg.tick * 3 + cfg.heartbeat * 10;
-    let violations = check_run(tree, &executions, &collisions, &skills, &kinds, detection, completed);
+    let violations = check_run(
+        tree,
+        &executions,
+        &collisions,
+        &skills,
+        &kinds,
+        detection,
+        completed,
+    );
     let agents = members
         .iter()
         .map(|m| {
@@ -448,7 +582,9 @@ pub fn simulate(tree: &Arc<FlatTree>, agents: &[(AgentId, AgentKind)], cfg: &Sim
                 id: m.agent.id().clone(),
                 kind: m.agent.kind(),
                 behaviors_done: mine.clone().filter(|e| e.outcome == Outcome::Done).count(),
-                busy_s: mine.map(|e| e.end.saturating_sub(e.start).as_secs_f64()).sum(),
+                busy_s: mine
+                    .map(|e| e.end.saturating_sub(e.start).as_secs_f64())
+                    .sum(),
                 messages_sent: m.agent.messages_sent(),
                 killed_at: m.killed_at.map(Time::as_secs_f64),
             }
@@ -460,7 +596,11 @@ pub fn simulate(tree: &Arc<FlatTree>, agents: &[(AgentId, AgentKind)], cfg: &Sim
         executions,
         violations,
         log,
-        timelines: members.iter().map(|m| m.agent.id().clone()).zip(timelines).collect(),
+        timelines: members
+            .iter()
+            .map(|m| m.agent.id().clone())
+            .zip(timelines)
+            .collect(),
         agents,
         collisions,
         network: network.stats(),

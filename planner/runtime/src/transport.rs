@@ -29,7 +29,11 @@ pub struct LinkConfig {
 
 impl Default for LinkConfig {
     fn default() -> Self {
-        LinkConfig { delay_min: Duration::from_millis(1), delay_max: Duration::from_millis(20), loss: 0.0 }
+        LinkConfig {
+            delay_min: Duration::from_millis(1),
+            delay_max: Duration::from_millis(20),
+            loss: 0.0,
+        }
     }
 }
 
@@ -66,7 +70,7 @@ impl InProcNetwork {
     pub fn new(link: LinkConfig, seed: u64, clock: Arc<dyn Clock>) -> InProcNetwork {
         let net = Net {
             link,
-            rng: Rng::new(seed ^ 0x6e65_7477_6f72_6b),
+            rng: Rng::new(seed ^ 0x006e_6574_776f_726b),
             counter: 0,
             store: Vec::new(),
             queues: BTreeMap::new(),
@@ -75,12 +79,18 @@ impl InProcNetwork {
             delivered: 0,
             lost: 0,
         };
-        InProcNetwork { net: Arc::new(Mutex::new(net)), clock }
+        InProcNetwork {
+            net: Arc::new(Mutex::new(net)),
+            clock,
+        }
     }
 
     pub fn endpoint(&self, id: &AgentId) -> InProcTransport {
         self.lock().queues.entry(id.clone()).or_default();
-        InProcTransport { id: id.clone(), network: self.clone() }
+        InProcTransport {
+            id: id.clone(),
+            network: self.clone(),
+        }
     }
 
     /// Cut (`true`) or restore an endpoint: nothing in or out while cut.
@@ -119,7 +129,12 @@ impl Transport for InProcTransport {
             return Ok(());
         }
         n.sent += 1;
-        let receivers: Vec<AgentId> = n.queues.keys().filter(|k| **k != self.id).cloned().collect();
+        let receivers: Vec<AgentId> = n
+            .queues
+            .keys()
+            .filter(|k| **k != self.id)
+            .cloned()
+            .collect();
         let idx = n.store.len();
         let mut any = false;
         for r in receivers {
@@ -132,7 +147,10 @@ impl Transport for InProcTransport {
             n.counter += 1;
             let key = (now + delay, n.counter);
             if let Some(q) = n.queues.get_mut(&r) {
-                q.push(Pending { at: std::cmp::Reverse(key), idx });
+                q.push(Pending {
+                    at: std::cmp::Reverse(key),
+                    idx,
+                });
                 any = true;
             }
         }
@@ -146,7 +164,9 @@ impl Transport for InProcTransport {
         let n = &mut *guard;
         let down = n.down.contains(&self.id);
         let mut out = Vec::new();
-        let Some(q) = n.queues.get_mut(&self.id) else { return Ok(out) };
+        let Some(q) = n.queues.get_mut(&self.id) else {
+            return Ok(out);
+        };
         while q.peek().is_some_and(|p| p.at.0 .0 <= now) {
             let Some(p) = q.pop() else { break };
             if down {
@@ -185,7 +205,11 @@ mod tests {
     #[test]
     fn delivers_after_delay_to_others_only() {
         let clock = SimClock::new();
-        let link = LinkConfig { delay_min: Duration::from_millis(10), delay_max: Duration::from_millis(10), loss: 0.0 };
+        let link = LinkConfig {
+            delay_min: Duration::from_millis(10),
+            delay_max: Duration::from_millis(10),
+            loss: 0.0,
+        };
         let net = InProcNetwork::new(link, 1, Arc::new(clock.clone()));
         let mut a = net.endpoint(&AgentId::new("a"));
         let mut b = net.endpoint(&AgentId::new("b"));
@@ -194,13 +218,20 @@ mod tests {
         clock.advance(Duration::from_millis(10));
         let got = b.drain().expect("drain");
         assert_eq!(got.iter().map(|m| m.seq).collect::<Vec<_>>(), vec![1]);
-        assert!(a.drain().expect("drain").is_empty(), "no echo to the sender");
+        assert!(
+            a.drain().expect("drain").is_empty(),
+            "no echo to the sender"
+        );
     }
 
     #[test]
     fn loss_and_reordering_happen_at_the_configured_rate() {
         let clock = SimClock::new();
-        let link = LinkConfig { delay_min: Duration::from_millis(1), delay_max: Duration::from_millis(50), loss: 0.3 };
+        let link = LinkConfig {
+            delay_min: Duration::from_millis(1),
+            delay_max: Duration::from_millis(50),
+            loss: 0.3,
+        };
         let net = InProcNetwork::new(link, 42, Arc::new(clock.clone()));
         let mut a = net.endpoint(&AgentId::new("a"));
         let mut b = net.endpoint(&AgentId::new("b"));

@@ -8,19 +8,30 @@ use std::sync::Arc;
 use std::time::Duration;
 
 use proptest::prelude::*;
-use teamtree_runtime::{simulate, AgentId, AgentKind, DialoguePolicy, LinkConfig, Outcome, SimConfig};
+use teamtree_runtime::{
+    simulate, AgentId, AgentKind, DialoguePolicy, LinkConfig, Outcome, SimConfig,
+};
 use teamtree_tree::{validate, Action, FlatTree, Goal, Node, NodeKind};
 
 /// Random THEN/AND/OR trees (optionally one WHILE with a HOLD) with unique objects.
 fn arb_tree(allow_while: bool) -> impl Strategy<Value = Node> {
     let leaf = Just(Node::place("x"));
     let tree = leaf.prop_recursive(3, 24, 4, |inner| {
-        (prop_oneof![3 => Just(Goal::Then), 3 => Just(Goal::And), 2 => Just(Goal::Or)], prop::collection::vec(inner, 2..4))
+        (
+            prop_oneof![3 => Just(Goal::Then), 3 => Just(Goal::And), 2 => Just(Goal::Or)],
+            prop::collection::vec(inner, 2..4),
+        )
             .prop_map(|(g, c)| Node::goal(g, c))
     });
     (tree, any::<bool>()).prop_map(move |(t, add_while)| {
         let t = if allow_while && add_while {
-            Node::goal(Goal::And, vec![Node::goal(Goal::While, vec![Node::behavior(Action::Hold, "x"), t]), Node::place("x")])
+            Node::goal(
+                Goal::And,
+                vec![
+                    Node::goal(Goal::While, vec![Node::behavior(Action::Hold, "x"), t]),
+                    Node::place("x"),
+                ],
+            )
         } else {
             t
         };
@@ -52,11 +63,16 @@ fn link() -> impl Strategy<Value = LinkConfig> {
 
 /// 400 cases per property (1 200 runs) unless PROPTEST_CASES says otherwise.
 fn cases() -> u32 {
-    std::env::var("PROPTEST_CASES").ok().and_then(|s| s.parse().ok()).unwrap_or(400)
+    std::env::var("PROPTEST_CASES")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(400)
 }
 
 fn robots(n: usize) -> Vec<(AgentId, AgentKind)> {
-    (1..=n).map(|i| (AgentId(format!("robot{i}")), AgentKind::Robot)).collect()
+    (1..=n)
+        .map(|i| (AgentId(format!("robot{i}")), AgentKind::Robot))
+        .collect()
 }
 
 proptest! {

@@ -3,7 +3,9 @@
 use std::sync::Arc;
 use std::time::Duration;
 
-use teamtree_runtime::{simulate, AgentId, AgentKind, DialoguePolicy, LinkConfig, Outcome, SimConfig, SimReport};
+use teamtree_runtime::{
+    simulate, AgentId, AgentKind, DialoguePolicy, LinkConfig, Outcome, SimConfig, SimReport,
+};
 use teamtree_tree::{parse, FlatTree};
 
 fn tree(s: &str) -> Arc<FlatTree> {
@@ -11,12 +13,19 @@ fn tree(s: &str) -> Arc<FlatTree> {
 }
 
 fn robots(n: usize) -> Vec<(AgentId, AgentKind)> {
-    (1..=n).map(|i| (AgentId(format!("robot{i}")), AgentKind::Robot)).collect()
+    (1..=n)
+        .map(|i| (AgentId(format!("robot{i}")), AgentKind::Robot))
+        .collect()
 }
 
 fn run(t: &Arc<FlatTree>, agents: &[(AgentId, AgentKind)], cfg: &SimConfig) -> SimReport {
     let r = simulate(t, agents, cfg).expect("valid team");
-    assert!(r.violations.is_empty(), "violations: {:#?}\nlog: {:#?}", r.violations, r.log);
+    assert!(
+        r.violations.is_empty(),
+        "violations: {:#?}\nlog: {:#?}",
+        r.violations,
+        r.log
+    );
     r
 }
 
@@ -27,17 +36,40 @@ fn two_robots_share_the_tea_task_in_order() {
     let t = tree(TEA);
     let r = run(&t, &robots(2), &SimConfig::default());
     assert!(r.completed);
-    let done: Vec<_> = r.executions.iter().filter(|e| e.outcome == Outcome::Done).collect();
+    let done: Vec<_> = r
+        .executions
+        .iter()
+        .filter(|e| e.outcome == Outcome::Done)
+        .collect();
     assert_eq!(done.len(), 4);
-    let cup = done.iter().find(|e| t.label(e.node) == "PLACE cup").expect("cup placed");
-    assert!(done.iter().filter(|e| e.node != cup.node).all(|e| e.start >= cup.end), "THEN: cup first");
-    assert!(r.agents.iter().all(|a| a.behaviors_done >= 1), "no fixed allocation, both work: {:?}", r.agents);
+    let cup = done
+        .iter()
+        .find(|e| t.label(e.node) == "PLACE cup")
+        .expect("cup placed");
+    assert!(
+        done.iter()
+            .filter(|e| e.node != cup.node)
+            .all(|e| e.start >= cup.end),
+        "THEN: cup first"
+    );
+    assert!(
+        r.agents.iter().all(|a| a.behaviors_done >= 1),
+        "no fixed allocation, both work: {:?}",
+        r.agents
+    );
 }
 
 #[test]
 fn the_same_seed_gives_the_same_run() {
     let t = tree(TEA);
-    let cfg = SimConfig { link: LinkConfig { loss: 0.2, ..LinkConfig::default() }, seed: 9, ..SimConfig::default() };
+    let cfg = SimConfig {
+        link: LinkConfig {
+            loss: 0.2,
+            ..LinkConfig::default()
+        },
+        seed: 9,
+        ..SimConfig::default()
+    };
     let a = run(&t, &robots(3), &cfg);
     let b = run(&t, &robots(3), &cfg);
     assert_eq!(a.executions, b.executions);
@@ -50,11 +82,31 @@ fn the_same_seed_gives_the_same_run() {
 fn an_or_completes_exactly_one_alternative_across_the_team() {
     let t = tree("(((PLACE a)THEN(PLACE b))OR((PLACE c)AND(PLACE d))OR(PLACE e))");
     for seed in 0..20 {
-        let r = run(&t, &robots(3), &SimConfig { seed, ..SimConfig::default() });
+        let r = run(
+            &t,
+            &robots(3),
+            &SimConfig {
+                seed,
+                ..SimConfig::default()
+            },
+        );
         assert!(r.completed);
-        let done: Vec<String> = r.executions.iter().filter(|e| e.outcome == Outcome::Done).map(|e| t.label(e.node)).collect();
-        let alternatives = [done.contains(&"PLACE a".to_string()), done.contains(&"PLACE c".to_string()), done.contains(&"PLACE e".to_string())];
-        assert_eq!(alternatives.iter().filter(|x| **x).count(), 1, "seed {seed}: {done:?}");
+        let done: Vec<String> = r
+            .executions
+            .iter()
+            .filter(|e| e.outcome == Outcome::Done)
+            .map(|e| t.label(e.node))
+            .collect();
+        let alternatives = [
+            done.contains(&"PLACE a".to_string()),
+            done.contains(&"PLACE c".to_string()),
+            done.contains(&"PLACE e".to_string()),
+        ];
+        assert_eq!(
+            alternatives.iter().filter(|x| **x).count(),
+            1,
+            "seed {seed}: {done:?}"
+        );
     }
 }
 
@@ -63,9 +115,23 @@ fn a_hold_lasts_until_its_siblings_are_done() {
     let t = tree("((HOLD frame)WHILE((PLACE leg1)THEN(PLACE leg2)))");
     let r = run(&t, &robots(2), &SimConfig::default());
     assert!(r.completed);
-    let hold = r.executions.iter().find(|e| t.label(e.node) == "HOLD frame" && e.outcome == Outcome::Done).expect("held");
-    let legs: Vec<_> = r.executions.iter().filter(|e| t.label(e.node).starts_with("PLACE leg")).collect();
-    assert!(legs.iter().all(|l| l.agent != hold.agent && l.start >= hold.start && l.end <= hold.end), "{:?} {:?}", hold, legs);
+    let hold = r
+        .executions
+        .iter()
+        .find(|e| t.label(e.node) == "HOLD frame" && e.outcome == Outcome::Done)
+        .expect("held");
+    let legs: Vec<_> = r
+        .executions
+        .iter()
+        .filter(|e| t.label(e.node).starts_with("PLACE leg"))
+        .collect();
+    assert!(
+        legs.iter()
+            .all(|l| l.agent != hold.agent && l.start >= hold.start && l.end <= hold.end),
+        "{:?} {:?}",
+        hold,
+        legs
+    );
 }
 
 #[test]
@@ -79,19 +145,42 @@ fn a_killed_robots_unfinished_work_is_done_by_the_others() {
     };
     let r = run(&t, &robots(3), &cfg);
     assert!(r.completed);
-    let killed: Vec<_> = r.executions.iter().filter(|e| e.outcome == Outcome::Killed).collect();
+    let killed: Vec<_> = r
+        .executions
+        .iter()
+        .filter(|e| e.outcome == Outcome::Killed)
+        .collect();
     assert_eq!(killed.len(), 1, "robot1 was mid-behavior at 3 s");
-    let redone = r.executions.iter().find(|e| e.node == killed[0].node && e.outcome == Outcome::Done).expect("someone finished it");
+    let redone = r
+        .executions
+        .iter()
+        .find(|e| e.node == killed[0].node && e.outcome == Outcome::Done)
+        .expect("someone finished it");
     assert_ne!(redone.agent, AgentId::new("robot1"));
-    assert!(r.log.iter().any(|l| l.text.contains("lost contact with robot1")));
+    assert!(r
+        .log
+        .iter()
+        .any(|l| l.text.contains("lost contact with robot1")));
 }
 
 #[test]
 fn heavy_loss_and_reordering_break_no_invariant() {
     let t = tree("(((PLACE a)AND(PLACE b))THEN((PLACE c)OR(PLACE d))THEN((PLACE e)AND(PLACE f)AND(PLACE g)))");
-    let link = LinkConfig { delay_min: Duration::from_millis(5), delay_max: Duration::from_millis(400), loss: 0.3 };
+    let link = LinkConfig {
+        delay_min: Duration::from_millis(5),
+        delay_max: Duration::from_millis(400),
+        loss: 0.3,
+    };
     for seed in 0..10 {
-        let r = run(&t, &robots(4), &SimConfig { seed, link, ..SimConfig::default() });
+        let r = run(
+            &t,
+            &robots(4),
+            &SimConfig {
+                seed,
+                link,
+                ..SimConfig::default()
+            },
+        );
         assert!(r.completed, "seed {seed}");
     }
 }
@@ -99,33 +188,65 @@ fn heavy_loss_and_reordering_break_no_invariant() {
 #[test]
 fn a_person_who_keeps_the_object_makes_the_robot_yield() {
     let t = tree("((PLACE cup)AND(PLACE teapot)AND(PLACE apple)AND(PLACE burger)AND(PLACE plate)AND(PLACE fork))");
-    let agents = vec![(AgentId::new("robot1"), AgentKind::Robot), (AgentId::new("human1"), AgentKind::Human)];
+    let agents = vec![
+        (AgentId::new("robot1"), AgentKind::Robot),
+        (AgentId::new("human1"), AgentKind::Human),
+    ];
     let mut any = 0;
     for seed in 0..30 {
-        let cfg = SimConfig { seed, human_notices: 0.0, dialogue: DialoguePolicy::KeepIt, ..SimConfig::default() };
+        let cfg = SimConfig {
+            seed,
+            human_notices: 0.0,
+            dialogue: DialoguePolicy::KeepIt,
+            ..SimConfig::default()
+        };
         let r = run(&t, &agents, &cfg);
         assert!(r.completed);
         for (c, _) in &r.collisions {
             any += 1;
-            let robot_exec = r.executions.iter().find(|e| e.agent == c.robot && e.node == c.robot_node && e.end >= c.at).expect("robot was on it");
+            let robot_exec = r
+                .executions
+                .iter()
+                .find(|e| e.agent == c.robot && e.node == c.robot_node && e.end >= c.at)
+                .expect("robot was on it");
             assert_eq!(robot_exec.outcome, Outcome::Aborted, "the robot yields");
-            assert!(r.executions.iter().any(|e| e.agent == c.human && e.node == c.human_node && e.outcome == Outcome::Done), "the person finishes it");
+            assert!(
+                r.executions.iter().any(|e| e.agent == c.human
+                    && e.node == c.human_node
+                    && e.outcome == Outcome::Done),
+                "the person finishes it"
+            );
         }
     }
-    assert!(any > 0, "people who never look at the robot collide with it");
+    assert!(
+        any > 0,
+        "people who never look at the robot collide with it"
+    );
 }
 
 #[test]
 fn a_person_who_says_yes_moves_on() {
     let t = tree("((PLACE cup)AND(PLACE teapot)AND(PLACE apple)AND(PLACE burger)AND(PLACE plate)AND(PLACE fork))");
-    let agents = vec![(AgentId::new("robot1"), AgentKind::Robot), (AgentId::new("human1"), AgentKind::Human)];
+    let agents = vec![
+        (AgentId::new("robot1"), AgentKind::Robot),
+        (AgentId::new("human1"), AgentKind::Human),
+    ];
     let mut any = 0;
     for seed in 0..30 {
-        let cfg = SimConfig { seed, human_notices: 0.0, dialogue: DialoguePolicy::LetRobot, ..SimConfig::default() };
+        let cfg = SimConfig {
+            seed,
+            human_notices: 0.0,
+            dialogue: DialoguePolicy::LetRobot,
+            ..SimConfig::default()
+        };
         let r = run(&t, &agents, &cfg);
         for (c, _) in &r.collisions {
             any += 1;
-            let done = r.executions.iter().find(|e| e.node == c.robot_node && e.outcome == Outcome::Done).expect("done");
+            let done = r
+                .executions
+                .iter()
+                .find(|e| e.node == c.robot_node && e.outcome == Outcome::Done)
+                .expect("done");
             assert_eq!(done.agent, c.robot, "the robot places it");
         }
     }

@@ -20,17 +20,34 @@ pub enum TreeError {
     #[error("{pos}: unknown constraint '{word}' (expected THEN, AND, OR, WHILE or SKILL)")]
     UnknownConstraint { pos: Pos, word: String },
     #[error("{pos}: unknown behavior '{word}' (expected one of {known})")]
-    UnknownBehavior { pos: Pos, word: String, known: String },
+    UnknownBehavior {
+        pos: Pos,
+        word: String,
+        known: String,
+    },
     #[error("{pos}: empty node '()'")]
     EmptyNode { pos: Pos },
     #[error("{pos}: {what}")]
     Malformed { pos: Pos, what: String },
     #[error("{pos}: mixed operators {first} and {second} in one group; add parentheses to say which binds first")]
-    MixedOperators { pos: Pos, first: String, second: String },
+    MixedOperators {
+        pos: Pos,
+        first: String,
+        second: String,
+    },
     #[error("{pos}: {kind} needs at least {min} children, has {got}")]
-    TooFewChildren { pos: Pos, kind: String, min: usize, got: usize },
+    TooFewChildren {
+        pos: Pos,
+        kind: String,
+        min: usize,
+        got: usize,
+    },
     #[error("{pos}: object '{object}' is used twice (first at {first})")]
-    DuplicateObject { pos: Pos, object: String, first: Pos },
+    DuplicateObject {
+        pos: Pos,
+        object: String,
+        first: Pos,
+    },
     #[error("{pos}: HOLD {object} must be a direct child of WHILE")]
     HoldOutsideWhile { pos: Pos, object: String },
     #[error("{pos}: {what}")]
@@ -69,7 +86,10 @@ impl TreeError {
     pub fn in_source(self, source: &str) -> TreeError {
         match self {
             TreeError::InSource { .. } => self,
-            other => TreeError::InSource { source: source.to_string(), inner: Box::new(other) },
+            other => TreeError::InSource {
+                source: source.to_string(),
+                inner: Box::new(other),
+            },
         }
     }
 }

@@ -2,7 +2,9 @@ use crate::model::{Behavior, Goal, Node, NodeKind};
 
 /// Index of a node in a [`FlatTree`]: its position in pre-order. Every agent that holds the
 /// same tree numbers it the same way, so peers can name nodes by id.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, serde::Serialize, serde::Deserialize)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, serde::Serialize, serde::Deserialize,
+)]
 pub struct NodeId(pub u32);
 
 impl NodeId {
@@ -55,13 +57,24 @@ pub struct FlatTree {
 
 impl FlatTree {
     pub fn new(root: &Node) -> FlatTree {
-        let mut t = FlatTree { nodes: Vec::with_capacity(root.count_nodes()), behaviors: Vec::new(), hash: 0, canonical: root.to_string() };
+        let mut t = FlatTree {
+            nodes: Vec::with_capacity(root.count_nodes()),
+            behaviors: Vec::new(),
+            hash: 0,
+            canonical: root.to_string(),
+        };
         t.push(root, None, 0, 0);
         t.hash = fnv1a(t.canonical.as_bytes());
         t
     }
 
-    fn push(&mut self, n: &Node, parent: Option<NodeId>, child_index: usize, depth: usize) -> NodeId {
+    fn push(
+        &mut self,
+        n: &Node,
+        parent: Option<NodeId>,
+        child_index: usize,
+        depth: usize,
+    ) -> NodeId {
         let id = NodeId(self.nodes.len() as u32);
         let kind = match &n.kind {
             NodeKind::Goal { goal, .. } => FlatKind::Goal(*goal),
@@ -70,7 +83,13 @@ impl FlatTree {
                 FlatKind::Behavior(b.clone())
             }
         };
-        self.nodes.push(FlatNode { kind, parent, children: Vec::new(), child_index, depth });
+        self.nodes.push(FlatNode {
+            kind,
+            parent,
+            children: Vec::new(),
+            child_index,
+            depth,
+        });
         for (i, c) in n.children().iter().enumerate() {
             let cid = self.push(c, Some(id), i, depth + 1);
             self.nodes[id.index()].children.push(cid);
@@ -96,7 +115,10 @@ impl FlatTree {
 
     /// The behavior on `object`, if any (the first, when SKILL alternatives share it).
     pub fn find_object(&self, object: &str) -> Option<NodeId> {
-        self.behaviors.iter().copied().find(|b| self.node(*b).behavior().is_some_and(|x| x.object == object))
+        self.behaviors
+            .iter()
+            .copied()
+            .find(|b| self.node(*b).behavior().is_some_and(|x| x.object == object))
     }
 
     /// "PLACE cup" for a behavior, "THEN#3" for a goal.
@@ -112,13 +134,17 @@ impl FlatTree {
         let n = self.node(id);
         match &n.kind {
             FlatKind::Behavior(b) => Node::behavior(b.action, &b.object),
-            FlatKind::Goal(g) => Node::goal(*g, n.children.iter().map(|c| self.to_node(*c)).collect()),
+            FlatKind::Goal(g) => {
+                Node::goal(*g, n.children.iter().map(|c| self.to_node(*c)).collect())
+            }
         }
     }
 }
 
 fn fnv1a(bytes: &[u8]) -> u64 {
-    bytes.iter().fold(0xcbf29ce484222325u64, |h, b| (h ^ *b as u64).wrapping_mul(0x100000001b3))
+    bytes.iter().fold(0xcbf29ce484222325u64, |h, b| {
+        (h ^ *b as u64).wrapping_mul(0x100000001b3)
+    })
 }
 
 #[cfg(test)]
@@ -136,7 +162,9 @@ mod tests {
         assert_eq!(f.label(NodeId(3)), "PLACE tea");
         assert_eq!(f.find_object("sugar"), Some(NodeId(4)));
         assert_eq!(f.to_node(f.root()), t);
-        let g = FlatTree::new(&crate::parse("((PLACE cup)THEN((PLACE tea)OR(PLACE sugar)))").expect("valid"));
+        let g = FlatTree::new(
+            &crate::parse("((PLACE cup)THEN((PLACE tea)OR(PLACE sugar)))").expect("valid"),
+        );
         assert_ne!(f.hash, g.hash);
     }
 }

@@ -25,6 +25,10 @@ pub use validate::validate;
 /// Read a tree from text that is either notation or a YAML file body (decided by the first
 /// non-blank character: `(` means notation). `source` names the input in errors.
 pub fn load(text: &str, source: &str) -> Result<Node, TreeError> {
-    let node = if text.trim_start().starts_with('(') { parse(text) } else { yaml::from_yaml(text) };
+    let node = if text.trim_start().starts_with('(') {
+        parse(text)
+    } else {
+        yaml::from_yaml(text)
+    };
     node.map_err(|e| e.in_source(source))
 }

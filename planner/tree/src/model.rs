@@ -31,7 +31,9 @@ impl Goal {
     }
 
     pub fn from_keyword(word: &str) -> Option<Goal> {
-        Goal::ALL.into_iter().find(|g| g.keyword().eq_ignore_ascii_case(word))
+        Goal::ALL
+            .into_iter()
+            .find(|g| g.keyword().eq_ignore_ascii_case(word))
     }
 
     /// Fewest children that make sense: a SKILL may offer a single skill.
@@ -63,7 +65,14 @@ pub enum Action {
 }
 
 impl Action {
-    pub const ALL: [Action; 6] = [Action::Place, Action::Pick, Action::PickAndPlace, Action::Hold, Action::Pour, Action::Handover];
+    pub const ALL: [Action; 6] = [
+        Action::Place,
+        Action::Pick,
+        Action::PickAndPlace,
+        Action::Hold,
+        Action::Pour,
+        Action::Handover,
+    ];
 
     pub fn keyword(self) -> &'static str {
         match self {
@@ -77,7 +86,9 @@ impl Action {
     }
 
     pub fn from_keyword(word: &str) -> Option<Action> {
-        Action::ALL.into_iter().find(|a| a.keyword().eq_ignore_ascii_case(word))
+        Action::ALL
+            .into_iter()
+            .find(|a| a.keyword().eq_ignore_ascii_case(word))
     }
 
     pub fn known() -> String {
@@ -128,11 +139,20 @@ const ORIGIN: Pos = Pos { line: 1, col: 1 };
 
 impl Node {
     pub fn goal(goal: Goal, children: Vec<Node>) -> Node {
-        Node { kind: NodeKind::Goal { goal, children }, pos: ORIGIN }
+        Node {
+            kind: NodeKind::Goal { goal, children },
+            pos: ORIGIN,
+        }
     }
 
     pub fn behavior(action: Action, object: &str) -> Node {
-        Node { kind: NodeKind::Behavior(Behavior { action, object: object.to_ascii_lowercase() }), pos: ORIGIN }
+        Node {
+            kind: NodeKind::Behavior(Behavior {
+                action,
+                object: object.to_ascii_lowercase(),
+            }),
+            pos: ORIGIN,
+        }
     }
 
     pub fn place(object: &str) -> Node {
@@ -200,8 +220,16 @@ impl Node {
             "{b} behavior{}, {} goal node{} ({}), depth {}",
             if b == 1 { "" } else { "s" },
             counts.values().sum::<usize>(),
-            if counts.values().sum::<usize>() == 1 { "" } else { "s" },
-            if goals.is_empty() { "none".to_string() } else { goals.join(", ") },
+            if counts.values().sum::<usize>() == 1 {
+                ""
+            } else {
+                "s"
+            },
+            if goals.is_empty() {
+                "none".to_string()
+            } else {
+                goals.join(", ")
+            },
             self.depth()
         )
     }
@@ -214,7 +242,9 @@ impl fmt::Display for Node {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match &self.kind {
             NodeKind::Behavior(b) => write!(f, "({b})"),
-            NodeKind::Goal { goal, children } if children.len() == 1 => write!(f, "({goal}{})", children[0]),
+            NodeKind::Goal { goal, children } if children.len() == 1 => {
+                write!(f, "({goal}{})", children[0])
+            }
             NodeKind::Goal { goal, children } => {
                 f.write_str("(")?;
                 for (i, c) in children.iter().enumerate() {

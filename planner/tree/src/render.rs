@@ -27,7 +27,11 @@ fn line(node: &Node, prefix: &str, last: bool, root: bool, out: &mut String) {
         out.push_str(&label);
     }
     out.push('\n');
-    let child_prefix = if root { String::new() } else { format!("{prefix}{}", if last { "    " } else { "│   " }) };
+    let child_prefix = if root {
+        String::new()
+    } else {
+        format!("{prefix}{}", if last { "    " } else { "│   " })
+    };
     let n = node.children().len();
     for (i, c) in node.children().iter().enumerate() {
         line(c, &child_prefix, i + 1 == n, false, out);
@@ -41,6 +45,9 @@ mod tests {
     #[test]
     fn draws_the_tea_tree() {
         let t = crate::parse("((Place Cup)THEN((Place Tea)AND(Place Sugar)))").expect("valid");
-        assert_eq!(render_ascii(&t), "THEN\n├── PLACE cup\n└── AND\n    ├── PLACE tea\n    └── PLACE sugar\n");
+        assert_eq!(
+            render_ascii(&t),
+            "THEN\n├── PLACE cup\n└── AND\n    ├── PLACE tea\n    └── PLACE sugar\n"
+        );
     }
 }

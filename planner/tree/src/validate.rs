@@ -28,12 +28,19 @@ fn walk<'a>(
     match &node.kind {
         NodeKind::Behavior(b) => {
             if b.action == Action::Hold && parent != Some(Goal::While) {
-                return Err(TreeError::HoldOutsideWhile { pos: node.pos, object: b.object.clone() });
+                return Err(TreeError::HoldOutsideWhile {
+                    pos: node.pos,
+                    object: b.object.clone(),
+                });
             }
             let uses = seen.entry(b.object.as_str()).or_default();
             for (first, path) in uses.iter() {
                 if !in_different_skills(path, skill_path) {
-                    return Err(TreeError::DuplicateObject { pos: node.pos, object: b.object.clone(), first: *first });
+                    return Err(TreeError::DuplicateObject {
+                        pos: node.pos,
+                        object: b.object.clone(),
+                        first: *first,
+                    });
                 }
             }
             uses.push((node.pos, skill_path.clone()));
@@ -68,5 +75,6 @@ fn walk<'a>(
 
 /// True when the two places sit under different children of one SKILL node.
 fn in_different_skills(a: &[(usize, usize)], b: &[(usize, usize)]) -> bool {
-    a.iter().any(|(sa, ca)| b.iter().any(|(sb, cb)| sa == sb && ca != cb))
+    a.iter()
+        .any(|(sa, ca)| b.iter().any(|(sb, cb)| sa == sb && ca != cb))
 }

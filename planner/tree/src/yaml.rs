@@ -56,21 +56,38 @@ fn yaml_error(msg: &str) -> TreeError {
     // serde-saphyr reports "line N column M"; keep the position when it gives one.
     let num_after = |key: &str| -> Option<usize> {
         let i = msg.find(key)? + key.len();
-        msg[i..].trim_start().chars().take_while(char::is_ascii_digit).collect::<String>().parse().ok()
+        msg[i..]
+            .trim_start()
+            .chars()
+            .take_while(char::is_ascii_digit)
+            .collect::<String>()
+            .parse()
+            .ok()
     };
-    let pos = Pos { line: num_after("line").unwrap_or(1), col: num_after("column").unwrap_or(1) };
-    TreeError::Yaml { pos, what: msg.to_string() }
+    let pos = Pos {
+        line: num_after("line").unwrap_or(1),
+        col: num_after("column").unwrap_or(1),
+    };
+    TreeError::Yaml {
+        pos,
+        what: msg.to_string(),
+    }
 }
 
 /// Convert (without the whole-tree checks) a YAML node; `path` names it in errors.
 pub fn to_node(y: &YamlNode, path: &str) -> Result<Node, TreeError> {
-    let err = |what: String| TreeError::YamlNode { path: path.to_string(), what };
+    let err = |what: String| TreeError::YamlNode {
+        path: path.to_string(),
+        what,
+    };
     match y {
         YamlNode::Text(s) => parse(s).map_err(|e| err(format!("in '{s}': {e}"))),
         YamlNode::Map(m) => {
             if m.len() != 1 {
                 let keys: Vec<&str> = m.keys().map(String::as_str).collect();
-                return Err(err(format!("a node is a mapping with exactly one key, found {keys:?}")));
+                return Err(err(format!(
+                    "a node is a mapping with exactly one key, found {keys:?}"
+                )));
             }
             let Some((key, value)) = m.iter().next() else {
                 return Err(err("empty mapping".into()));
@@ -90,7 +107,9 @@ pub fn to_node(y: &YamlNode, path: &str) -> Result<Node, TreeError> {
                 Ok(Node::goal(goal, children))
             } else if let Some(action) = Action::from_keyword(key) {
                 match value {
-                    YamlValue::Word(object) if !object.trim().is_empty() && !object.contains(char::is_whitespace) => {
+                    YamlValue::Word(object)
+                        if !object.trim().is_empty() && !object.contains(char::is_whitespace) =>
+                    {
                         Ok(Node::behavior(action, object.trim()))
                     }
                     _ => Err(err(format!("'{key}' takes one object name"))),
@@ -115,7 +134,11 @@ pub fn to_yaml(root: &Node) -> String {
 fn emit(node: &Node, indent: usize, out: &mut String) {
     let pad = " ".repeat(indent);
     match &node.kind {
-        NodeKind::Behavior(b) => out.push_str(&format!("{}: {}\n", b.action.keyword().to_ascii_lowercase(), b.object)),
+        NodeKind::Behavior(b) => out.push_str(&format!(
+            "{}: {}\n",
+            b.action.keyword().to_ascii_lowercase(),
+            b.object
+        )),
         NodeKind::Goal { goal, children } => {
             out.push_str(&format!("{}:\n", goal.keyword().to_ascii_lowercase()));
             for c in children {
@@ -134,7 +157,10 @@ mod tests {
     fn structured_and_string_nodes_mix() {
         let y = "then:\n  - place: Cup\n  - and:\n      - place: tea\n      - \"(PLACE sugar)\"\n";
         let t = from_yaml(y).expect("valid");
-        assert_eq!(t.to_string(), "((PLACE cup)THEN((PLACE tea)AND(PLACE sugar)))");
+        assert_eq!(
+            t.to_string(),
+            "((PLACE cup)THEN((PLACE tea)AND(PLACE sugar)))"
+        );
         let w = from_yaml("tree: \"((PLACE a)OR(PLACE b))\"\n").expect("valid");
         assert_eq!(w.to_string(), "((PLACE a)OR(PLACE b))");
     }
@@ -149,7 +175,10 @@ mod tests {
     #[test]
     fn errors_name_the_node() {
         let e = from_yaml("then:\n  - place: a\n  - xor:\n      - place: b\n").expect_err("xor");
-        assert!(matches!(&e, TreeError::YamlNode { path, .. } if path == "tree.then[1]"), "{e}");
+        assert!(
+            matches!(&e, TreeError::YamlNode { path, .. } if path == "tree.then[1]"),
+            "{e}"
+        );
         let e = from_yaml("then:\n  - place: a\n  - place: a\n").expect_err("dup");
         assert!(matches!(e, TreeError::DuplicateObject { .. }), "{e}");
         let e = from_yaml("then: [\n").expect_err("broken yaml");

@@ -4,10 +4,23 @@ use proptest::prelude::*;
 use teamtree_tree::{parse, yaml, Action, Goal, Node};
 
 fn arb_tree() -> impl Strategy<Value = Node> {
-    let leaf = prop_oneof![Just(Action::Place), Just(Action::Pick), Just(Action::PickAndPlace), Just(Action::Pour)]
-        .prop_map(|a| Node::behavior(a, "x"));
+    let leaf = prop_oneof![
+        Just(Action::Place),
+        Just(Action::Pick),
+        Just(Action::PickAndPlace),
+        Just(Action::Pour)
+    ]
+    .prop_map(|a| Node::behavior(a, "x"));
     leaf.prop_recursive(4, 40, 5, |inner| {
-        (prop_oneof![Just(Goal::Then), Just(Goal::And), Just(Goal::Or), Just(Goal::While)], prop::collection::vec(inner, 2..5))
+        (
+            prop_oneof![
+                Just(Goal::Then),
+                Just(Goal::And),
+                Just(Goal::Or),
+                Just(Goal::While)
+            ],
+            prop::collection::vec(inner, 2..5),
+        )
             .prop_map(|(g, c)| Node::goal(g, c))
     })
     .prop_map(number_objects)
@@ -21,7 +34,9 @@ fn number_objects(mut n: Node) -> Node {
                 b.object = format!("obj{k}");
                 *k += 1;
             }
-            teamtree_tree::NodeKind::Goal { children, .. } => children.iter_mut().for_each(|c| go(c, k)),
+            teamtree_tree::NodeKind::Goal { children, .. } => {
+                children.iter_mut().for_each(|c| go(c, k))
+            }
         }
     }
     go(&mut n, &mut 0);

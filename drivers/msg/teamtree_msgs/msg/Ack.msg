@@ -1,0 +1,3 @@
+# The highest sequence number one agent has received from a peer.
+string agent
+uint64 seq

@@ -1,0 +1,27 @@
+# The whole state one teamtree agent publishes about itself, every time it changes and on every
+# heartbeat (mirrors teamtree_runtime::PeerMessage). Peers keep only the newest by seq; the done
+# set only grows, so lost, repeated or reordered messages are harmless.
+
+uint8 KIND_ROBOT=0
+uint8 KIND_HUMAN=1
+
+# The agent's name, unique in the team ("robot1").
+string from
+# KIND_ROBOT or KIND_HUMAN.
+uint8 kind
+# FNV-1a of the tree's canonical notation: messages about another tree are refused.
+uint64 tree_hash
+# Sequence number of this message (grows by one per message).
+uint64 seq
+# Sender's clock, nanoseconds since the sender started.
+uint64 stamp
+# Highest seq received from each peer: the acknowledgement of their claims.
+teamtree_msgs/Ack[] seen
+# The behavior this agent bids for, if any.
+teamtree_msgs/Claim[<=1] claim
+# The behavior (node id, pre-order index in the tree) this agent works on, if any.
+uint32[<=1] working
+# Done behaviors as a bit set over the tree's behavior list (bit i of word i/64 = behavior i).
+uint64[] done
+# SKILL choices the sender knows.
+teamtree_msgs/SkillChoice[] skills

@@ -1,0 +1,524 @@
+//! Hand-written message structs for the types the code uses. Fields are in `.msg` order, so
+//! serde's CDR (what ros2-client puts on the wire) gives the same bytes as [`crate::cdr`]; the
+//! [`RosMessage`] conversions go through the definition-driven codec, whose errors name fields.
+
+use serde::{Deserialize, Serialize};
+use teamtree_runtime::{AgentId, AgentKind, Claim, PeerMessage};
+use teamtree_tree::NodeId;
+
+use crate::cdr::{self, Value};
+use crate::msg::MsgRegistry;
+use crate::DriverError;
+
+/// A message type with a `.msg` definition in the registry.
+pub trait RosMessage: Sized {
+    /// `pkg/Type`.
+    const TYPE: &'static str;
+    fn to_value(&self) -> Value;
+    fn from_value(v: &Value) -> Result<Self, DriverError>;
+
+    /// CDR payload with the encapsulation header (for MCAP and DDS).
+    fn to_payload(&self, reg: &MsgRegistry) -> Result<Vec<u8>, DriverError> {
+        cdr::encode_payload(reg, Self::TYPE, &self.to_value())
+    }
+    fn from_payload(reg: &MsgRegistry, bytes: &[u8]) -> Result<Self, DriverError> {
+        Self::from_value(&cdr::decode_payload(reg, Self::TYPE, bytes)?)
+    }
+}
+
+// ---- helpers to read a decoded struct -------------------------------------------------------
+
+fn get<'a>(v: &'a Value, name: &str) -> Result<&'a Value, DriverError> {
+    v.field(name).ok_or_else(|| DriverError::Convert {
+        field: name.into(),
+        what: "missing".into(),
+    })
+}
+
+fn wrong(name: &str, want: &str, got: &Value) -> DriverError {
+    DriverError::Convert {
+        field: name.into(),
+        what: format!("expected {want}, got {got:?}"),
+    }
+}
+
+macro_rules! getter {
+    ($fn:ident, $variant:ident, $t:ty) => {
+        fn $fn(v: &Value, name: &str) -> Result<$t, DriverError> {
+            match get(v, name)? {
+                Value::$variant(x) => Ok(*x),
+                other => Err(wrong(name, stringify!($t), other)),
+            }
+        }
+    };
+}
+getter!(get_i32, I32, i32);
+getter!(get_u32, U32, u32);
+getter!(get_u64, U64, u64);
+getter!(get_u8, U8, u8);
+getter!(get_f64, F64, f64);
+
+fn get_string(v: &Value, name: &str) -> Result<String, DriverError> {
+    match get(v, name)? {
+        Value::String(x) => Ok(x.clone()),
+        other => Err(wrong(name, "string", other)),
+    }
+}
+
+/// Convert each element of the array `name`; errors are prefixed with `name[i]`.
+fn each<T>(
+    v: &Value,
+    name: &str,
+    f: impl Fn(&Value) -> Result<T, DriverError>,
+) -> Result<Vec<T>, DriverError> {
+    get_array(v, name)?
+        .iter()
+        .enumerate()
+        .map(|(i, x)| f(x).map_err(|e| prefix(&format!("{name}[{i}]"), e)))
+        .collect()
+}
+
+fn get_array<'a>(v: &'a Value, name: &str) -> Result<&'a [Value], DriverError> {
+    match get(v, name)? {
+        Value::Array(a) => Ok(a),
+        other => Err(wrong(name, "an array", other)),
+    }
+}
+
+fn map_array<T>(
+    v: &Value,
+    name: &str,
+    f: impl Fn(&Value) -> Option<T>,
+    want: &str,
+) -> Result<Vec<T>, DriverError> {
+    get_array(v, name)?
+        .iter()
+        .enumerate()
+        .map(|(i, x)| f(x).ok_or_else(|| wrong(&format!("{name}[{i}]"), want, x)))
+        .collect()
+}
+
+fn nested<T: RosMessage>(v: &Value, name: &str) -> Result<T, DriverError> {
+    T::from_value(get(v, name)?).map_err(|e| prefix(name, e))
+}
+
+fn prefix(name: &str, e: DriverError) -> DriverError {
+    match e {
+        DriverError::Convert { field, what } => DriverError::Convert {
+            field: format!("{name}.{field}"),
+            what,
+        },
+        other => other,
+    }
+}
+
+fn s(fields: Vec<(&str, Value)>) -> Value {
+    Value::Struct(
+        fields
+            .into_iter()
+            .map(|(n, v)| (n.to_string(), v))
+            .collect(),
+    )
+}
+
+fn arr<T>(xs: &[T], f: impl Fn(&T) -> Value) -> Value {
+    Value::Array(xs.iter().map(f).collect())
+}
+
+// ---- builtin_interfaces / std_msgs ------------------------------------------------------------
+
+/// builtin_interfaces/Time.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Time {
+    pub sec: i32,
+    pub nanosec: u32,
+}
+
+impl Time {
+    /// From nanoseconds (saturating at i32::MAX seconds).
+    pub fn from_nanos(ns: u64) -> Time {
+        Time {
+            sec: i32::try_from(ns / 1_000_000_000).unwrap_or(i32::MAX),
+            nanosec: (ns % 1_000_000_000) as u32,
+        }
+    }
+}
+
+impl RosMessage for Time {
+    const TYPE: &'static str = "builtin_interfaces/Time";
+    fn to_value(&self) -> Value {
+        s(vec![
+            ("sec", Value::I32(self.sec)),
+            ("nanosec", Value::U32(self.nanosec)),
+        ])
+    }
+    fn from_value(v: &Value) -> Result<Self, DriverError> {
+        Ok(Time {
+            sec: get_i32(v, "sec")?,
+            nanosec: get_u32(v, "nanosec")?,
+        })
+    }
+}
+
+/// std_msgs/Header.
+#[derive(Debug, Clone, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Header {
+    pub stamp: Time,
+    pub frame_id: String,
+}
+
+impl RosMessage for Header {
+    const TYPE: &'static str = "std_msgs/Header";
+    fn to_value(&self) -> Value {
+        s(vec![
+            ("stamp", self.stamp.to_value()),
+            ("frame_id", Value::String(self.frame_id.clone())),
+        ])
+    }
+    fn from_value(v: &Value) -> Result<Self, DriverError> {
+        Ok(Header {
+            stamp: nested(v, "stamp")?,
+            frame_id: get_string(v, "frame_id")?,
+        })
+    }
+}
+
+// ---- sensor_msgs / baxter_core_msgs -----------------------------------------------------------
+
+/// sensor_msgs/JointState.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct JointState {
+    pub header: Header,
+    pub name: Vec<String>,
+    pub position: Vec<f64>,
+    pub velocity: Vec<f64>,
+    pub effort: Vec<f64>,
+}
+
+fn f64s(v: &Value, name: &str) -> Result<Vec<f64>, DriverError> {
+    map_array(
+        v,
+        name,
+        |x| {
+            if let Value::F64(f) = x {
+                Some(*f)
+            } else {
+                None
+            }
+        },
+        "f64",
+    )
+}
+fn strings(v: &Value, name: &str) -> Result<Vec<String>, DriverError> {
+    map_array(
+        v,
+        name,
+        |x| {
+            if let Value::String(s) = x {
+                Some(s.clone())
+            } else {
+                None
+            }
+        },
+        "string",
+    )
+}
+
+impl RosMessage for JointState {
+    const TYPE: &'static str = "sensor_msgs/JointState";
+    fn to_value(&self) -> Value {
+        s(vec![
+            ("header", self.header.to_value()),
+            ("name", arr(&self.name, |x| Value::String(x.clone()))),
+            ("position", arr(&self.position, |x| Value::F64(*x))),
+            ("velocity", arr(&self.velocity, |x| Value::F64(*x))),
+            ("effort", arr(&self.effort, |x| Value::F64(*x))),
+        ])
+    }
+    fn from_value(v: &Value) -> Result<Self, DriverError> {
+        Ok(JointState {
+            header: nested(v, "header")?,
+            name: strings(v, "name")?,
+            position: f64s(v, "position")?,
+            velocity: f64s(v, "velocity")?,
+            effort: f64s(v, "effort")?,
+        })
+    }
+}
+
+/// baxter_core_msgs/JointCommand (the Baxter SDK's arm command).
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct JointCommand {
+    pub mode: i32,
+    pub command: Vec<f64>,
+    pub names: Vec<String>,
+}
+
+impl JointCommand {
+    pub const POSITION_MODE: i32 = 1;
+    pub const VELOCITY_MODE: i32 = 2;
+    pub const TORQUE_MODE: i32 = 3;
+    pub const RAW_POSITION_MODE: i32 = 4;
+}
+
+impl RosMessage for JointCommand {
+    const TYPE: &'static str = "baxter_core_msgs/JointCommand";
+    fn to_value(&self) -> Value {
+        s(vec![
+            ("mode", Value::I32(self.mode)),
+            ("command", arr(&self.command, |x| Value::F64(*x))),
+            ("names", arr(&self.names, |x| Value::String(x.clone()))),
+        ])
+    }
+    fn from_value(v: &Value) -> Result<Self, DriverError> {
+        Ok(JointCommand {
+            mode: get_i32(v, "mode")?,
+            command: f64s(v, "command")?,
+            names: strings(v, "names")?,
+        })
+    }
+}
+
+// ---- teamtree_msgs -----------------------------------------------------------------------------
+
+/// teamtree_msgs/Ack.
+#[derive(Debug, Clone, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Ack {
+    pub agent: String,
+    pub seq: u64,
+}
+
+/// teamtree_msgs/Claim.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct ClaimMsg {
+    pub node: u32,
+    pub potential: f64,
+    pub seq: u64,
+}
+
+/// teamtree_msgs/SkillChoice.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct SkillChoice {
+    pub node: u32,
+    pub child: u32,
+}
+
+/// teamtree_msgs/PeerState: [`PeerMessage`] on the wire.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct PeerState {
+    pub from: String,
+    pub kind: u8,
+    pub tree_hash: u64,
+    pub seq: u64,
+    pub stamp: u64,
+    pub seen: Vec<Ack>,
+    /// At most one.
+    pub claim: Vec<ClaimMsg>,
+    /// At most one.
+    pub working: Vec<u32>,
+    pub done: Vec<u64>,
+    pub skills: Vec<SkillChoice>,
+}
+
+impl PeerState {
+    pub const KIND_ROBOT: u8 = 0;
+    pub const KIND_HUMAN: u8 = 1;
+}
+
+impl From<&PeerMessage> for PeerState {
+    fn from(m: &PeerMessage) -> PeerState {
+        PeerState {
+            from: m.from.0.clone(),
+            kind: match m.kind {
+                AgentKind::Robot => PeerState::KIND_ROBOT,
+                AgentKind::Human => PeerState::KIND_HUMAN,
+            },
+            tree_hash: m.tree_hash,
+            seq: m.seq,
+            stamp: m.stamp,
+            seen: m
+                .seen
+                .iter()
+                .map(|(a, s)| Ack {
+                    agent: a.0.clone(),
+                    seq: *s,
+                })
+                .collect(),
+            claim: m
+                .claim
+                .iter()
+                .map(|c| ClaimMsg {
+                    node: c.node.0,
+                    potential: c.potential,
+                    seq: c.seq,
+                })
+                .collect(),
+            working: m.working.iter().map(|n| n.0).collect(),
+            done: m.done.clone(),
+            skills: m
+                .skills
+                .iter()
+                .map(|(n, c)| SkillChoice {
+                    node: n.0,
+                    child: *c,
+                })
+                .collect(),
+        }
+    }
+}
+
+impl TryFrom<&PeerState> for PeerMessage {
+    type Error = DriverError;
+    fn try_from(p: &PeerState) -> Result<PeerMessage, DriverError> {
+        let bad = |field: &str, what: String| DriverError::Convert {
+            field: field.into(),
+            what,
+        };
+        let kind = match p.kind {
+            PeerState::KIND_ROBOT => AgentKind::Robot,
+            PeerState::KIND_HUMAN => AgentKind::Human,
+            k => {
+                return Err(bad(
+                    "kind",
+                    format!("{k} is neither KIND_ROBOT (0) nor KIND_HUMAN (1)"),
+                ))
+            }
+        };
+        if p.from.is_empty() {
+            return Err(bad("from", "empty agent name".into()));
+        }
+        if p.claim.len() > 1 {
+            return Err(bad("claim", format!("{} claims, at most 1", p.claim.len())));
+        }
+        if p.working.len() > 1 {
+            return Err(bad(
+                "working",
+                format!("{} nodes, at most 1", p.working.len()),
+            ));
+        }
+        if let Some(c) = p.claim.first().filter(|c| !c.potential.is_finite()) {
+            return Err(bad(
+                "claim[0].potential",
+                format!("{} is not finite", c.potential),
+            ));
+        }
+        Ok(PeerMessage {
+            from: AgentId(p.from.clone()),
+            kind,
+            tree_hash: p.tree_hash,
+            seq: p.seq,
+            stamp: p.stamp,
+            seen: p
+                .seen
+                .iter()
+                .map(|a| (AgentId(a.agent.clone()), a.seq))
+                .collect(),
+            claim: p.claim.first().map(|c| Claim {
+                node: NodeId(c.node),
+                potential: c.potential,
+                seq: c.seq,
+            }),
+            working: p.working.first().map(|n| NodeId(*n)),
+            done: p.done.clone(),
+            skills: p.skills.iter().map(|s| (NodeId(s.node), s.child)).collect(),
+        })
+    }
+}
+
+impl RosMessage for PeerState {
+    const TYPE: &'static str = "teamtree_msgs/PeerState";
+    fn to_value(&self) -> Value {
+        s(vec![
+            ("from", Value::String(self.from.clone())),
+            ("kind", Value::U8(self.kind)),
+            ("tree_hash", Value::U64(self.tree_hash)),
+            ("seq", Value::U64(self.seq)),
+            ("stamp", Value::U64(self.stamp)),
+            (
+                "seen",
+                arr(&self.seen, |a| {
+                    s(vec![
+                        ("agent", Value::String(a.agent.clone())),
+                        ("seq", Value::U64(a.seq)),
+                    ])
+                }),
+            ),
+            (
+                "claim",
+                arr(&self.claim, |c| {
+                    s(vec![
+                        ("node", Value::U32(c.node)),
+                        ("potential", Value::F64(c.potential)),
+                        ("seq", Value::U64(c.seq)),
+                    ])
+                }),
+            ),
+            ("working", arr(&self.working, |n| Value::U32(*n))),
+            ("done", arr(&self.done, |w| Value::U64(*w))),
+            (
+                "skills",
+                arr(&self.skills, |k| {
+                    s(vec![
+                        ("node", Value::U32(k.node)),
+                        ("child", Value::U32(k.child)),
+                    ])
+                }),
+            ),
+        ])
+    }
+    fn from_value(v: &Value) -> Result<Self, DriverError> {
+        let seen = each(v, "seen", |a| {
+            Ok(Ack {
+                agent: get_string(a, "agent")?,
+                seq: get_u64(a, "seq")?,
+            })
+        })?;
+        let claim = each(v, "claim", |c| {
+            Ok(ClaimMsg {
+                node: get_u32(c, "node")?,
+                potential: get_f64(c, "potential")?,
+                seq: get_u64(c, "seq")?,
+            })
+        })?;
+        let skills = each(v, "skills", |k| {
+            Ok(SkillChoice {
+                node: get_u32(k, "node")?,
+                child: get_u32(k, "child")?,
+            })
+        })?;
+        Ok(PeerState {
+            from: get_string(v, "from")?,
+            kind: get_u8(v, "kind")?,
+            tree_hash: get_u64(v, "tree_hash")?,
+            seq: get_u64(v, "seq")?,
+            stamp: get_u64(v, "stamp")?,
+            seen,
+            claim,
+            working: map_array(
+                v,
+                "working",
+                |x| {
+                    if let Value::U32(n) = x {
+                        Some(*n)
+                    } else {
+                        None
+                    }
+                },
+                "u32",
+            )?,
+            done: map_array(
+                v,
+                "done",
+                |x| {
+                    if let Value::U64(n) = x {
+                        Some(*n)
+                    } else {
+                        None
+                    }
+                },
+                "u64",
+            )?,
+            skills,
+        })
+    }
+}

@@ -1,0 +1,284 @@
+//! DDS tests: two participants in one process, a late joiner, and three `teamtree agent`
+//! processes finishing a task together.
+//!
+//! Network rule: DDS discovery multicasts on every interface, so each test here first makes sure
+//! it runs in a network namespace that has only `lo`. If it is not in one already (under
+//! `shared/scripts/netns-run`, say), it re-runs itself inside a fresh one made with
+//! `unshare --net` (root, util-linux and iproute2 needed) and passes or fails with that run.
+//! Every participant is also restricted to 127.0.0.1 (`only_networks`).
+//!
+//! Waiting for DDS delivery polls with a generous deadline; no test asserts a duration.
+
+use std::collections::BTreeMap;
+use std::net::{IpAddr, Ipv4Addr};
+use std::process::Command;
+use std::time::{Duration, Instant};
+
+use teamtree_drivers::types::PeerState;
+use teamtree_drivers::{DdsConfig, DdsTransport};
+use teamtree_runtime::{AgentId, AgentKind, Claim, PeerMessage, Transport};
+use teamtree_tree::NodeId;
+
+fn interfaces() -> Vec<String> {
+    let text = std::fs::read_to_string("/proc/self/net/dev").unwrap_or_default();
+    text.lines()
+        .skip(2)
+        .filter_map(|l| l.split(':').next())
+        .map(|s| s.trim().to_string())
+        .collect()
+}
+
+/// `true`: run the test body in this process (only `lo` here). `false`: the body already ran,
+/// and passed, in a child inside a fresh loopback-only namespace.
+fn isolate(test: &str) -> bool {
+    let ifs = interfaces();
+    if !ifs.is_empty() && ifs.iter().all(|i| i == "lo") {
+        return true;
+    }
+    assert!(
+        std::env::var_os("TEAMTREE_NETNS_CHILD").is_none(),
+        "re-run in a new namespace but it has interfaces {ifs:?}"
+    );
+    let exe = std::env::current_exe().expect("test binary path");
+    let script = "ip link set lo up && ip link set lo multicast on && ip route add 224.0.0.0/4 dev lo && exec \"$0\" \"$@\"";
+    let out = Command::new("unshare")
+        .args(["--net", "--", "sh", "-c", script])
+        .arg(&exe)
+        .args([test, "--exact", "--nocapture", "--test-threads=1"])
+        .env("TEAMTREE_NETNS_CHILD", "1")
+        .output()
+        .expect(
+            "cannot run unshare (util-linux); DDS tests need a loopback-only network namespace",
+        );
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    println!("--- {test} in a loopback-only namespace ---\n{stdout}");
+    eprintln!("{stderr}");
+    assert!(
+        out.status.success(),
+        "{test} failed inside the namespace (needs root for `unshare --net`, or run the tests under shared/scripts/netns-run)"
+    );
+    assert!(
+        stdout.contains("1 passed"),
+        "{test} did not run inside the namespace"
+    );
+    false
+}
+
+fn loopback(domain: u16, name: &str) -> DdsConfig {
+    DdsConfig {
+        domain_id: domain,
+        node_name: name.into(),
+        only_networks: vec![IpAddr::V4(Ipv4Addr::LOCALHOST)],
+        ..DdsConfig::default()
+    }
+}
+
+fn msg(from: &str, seq: u64) -> PeerMessage {
+    PeerMessage {
+        from: AgentId::new(from),
+        kind: AgentKind::Robot,
+        tree_hash: 0xfeed,
+        seq,
+        stamp: seq * 1000,
+        seen: vec![(AgentId::new("b"), 2)],
+        claim: Some(Claim {
+            node: NodeId(3),
+            potential: 0.75,
+            seq,
+        }),
+        working: None,
+        done: vec![0b11],
+        skills: vec![(NodeId(1), 0)],
+    }
+}
+
+/// Drain `t` until `want` says yes or 20 s pass; returns everything received.
+fn drain_until(t: &mut DdsTransport, want: impl Fn(&[PeerMessage]) -> bool) -> Vec<PeerMessage> {
+    let deadline = Instant::now() + Duration::from_secs(20);
+    let mut got = Vec::new();
+    while Instant::now() < deadline {
+        got.extend(t.drain().expect("drain"));
+        if want(&got) {
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    got
+}
+
+#[test]
+fn two_participants_exchange_peer_state() {
+    if !isolate("two_participants_exchange_peer_state") {
+        return;
+    }
+    let mut a = DdsTransport::new(&loopback(41, "a")).expect("participant a");
+    let mut b = DdsTransport::new(&loopback(41, "b")).expect("participant b");
+    // b publishes first so it knows its own name and drops its own samples.
+    b.publish(&msg("b", 1)).expect("publish b");
+    // Keep publishing (like the heartbeat) until b has seen a's state 5 or later.
+    let deadline = Instant::now() + Duration::from_secs(20);
+    let mut got = Vec::new();
+    let mut seq = 0;
+    while Instant::now() < deadline && !got.iter().any(|m: &PeerMessage| m.seq >= 5) {
+        seq += 1;
+        a.publish(&msg("a", seq)).expect("publish a");
+        got.extend(b.drain().expect("drain b"));
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    let last = got
+        .iter()
+        .filter(|m| m.from.as_str() == "a")
+        .max_by_key(|m| m.seq)
+        .expect("b heard a");
+    assert_eq!(last, &msg("a", last.seq), "the message arrives unchanged");
+    assert!(
+        got.iter().all(|m| m.from.as_str() == "a"),
+        "b does not hear itself: {got:?}"
+    );
+
+    // A garbled state on the wire (kind 7) is rejected and counted, not delivered.
+    let before = b.stats().rejected;
+    let mut bad = PeerState::from(&msg("a", 1000));
+    bad.kind = 7;
+    a.publish_state(bad).expect("publish bad");
+    a.publish(&msg("a", 1001)).expect("publish good");
+    let got = drain_until(&mut b, |g| g.iter().any(|m| m.seq == 1001));
+    assert!(
+        got.iter().any(|m| m.seq == 1001),
+        "the good state after the bad one arrives"
+    );
+    assert!(
+        got.iter().all(|m| m.seq != 1000),
+        "the bad state is not delivered"
+    );
+    assert_eq!(b.stats().rejected, before + 1);
+}
+
+#[test]
+fn late_joiner_gets_the_current_state() {
+    if !isolate("late_joiner_gets_the_current_state") {
+        return;
+    }
+    let mut a = DdsTransport::new(&loopback(42, "a")).expect("participant a");
+    for seq in 1..=3 {
+        a.publish(&msg("a", seq)).expect("publish");
+    }
+    // b joins after a published and a publishes nothing more: transient-local delivers.
+    let mut b = DdsTransport::new(&loopback(42, "b")).expect("participant b");
+    let got = drain_until(&mut b, |g| g.iter().any(|m| m.seq == 3));
+    assert!(
+        got.iter().any(|m| m.seq == 3),
+        "late joiner did not get a's latest state: {got:?}"
+    );
+}
+
+#[test]
+fn three_agent_processes_finish_the_task_once_each() {
+    if !isolate("three_agent_processes_finish_the_task_once_each") {
+        return;
+    }
+    let tree = "((PLACE cup)THEN((PLACE tea)AND(PLACE sugar)AND(PLACE milk)AND(PLACE spoon))THEN(PLACE tray))";
+    let names = ["robot1", "robot2", "robot3"];
+    let started = Instant::now();
+    let children: Vec<_> = names
+        .iter()
+        .enumerate()
+        .map(|(i, n)| {
+            Command::new(env!("CARGO_BIN_EXE_teamtree-drivers-agent"))
+                .args([
+                    "--name",
+                    n,
+                    "--tree",
+                    tree,
+                    "--domain",
+                    "43",
+                    "--only-network",
+                    "127.0.0.1",
+                    "--team",
+                    &names.join(","),
+                ])
+                .args([
+                    "--durations",
+                    "0.5..1.5",
+                    "--seed",
+                    &(i + 1).to_string(),
+                    "--max-time",
+                    "90",
+                    "--linger",
+                    "2",
+                ])
+                .stdout(std::process::Stdio::piped())
+                .stderr(std::process::Stdio::piped())
+                .spawn()
+                .expect("spawn agent")
+        })
+        .collect();
+    let outputs: Vec<_> = children
+        .into_iter()
+        .map(|c| c.wait_with_output().expect("agent output"))
+        .collect();
+    let wall = started.elapsed();
+    let mut finished: BTreeMap<String, Vec<String>> = BTreeMap::new();
+    let mut started_by: BTreeMap<String, Vec<String>> = BTreeMap::new();
+    for (n, o) in names.iter().zip(&outputs) {
+        let text = String::from_utf8_lossy(&o.stdout);
+        println!(
+            "--- {n} (exit {:?}) ---\n{text}{}",
+            o.status.code(),
+            String::from_utf8_lossy(&o.stderr)
+        );
+        assert!(o.status.success(), "{n} did not finish the task");
+        assert!(
+            text.lines().any(|l| l.ends_with(&format!("{n} task done"))),
+            "{n} never saw the task done"
+        );
+        for l in text.lines() {
+            let mut parts = l.splitn(3, ' ');
+            let (_, who, rest) = (
+                parts.next(),
+                parts.next().unwrap_or(""),
+                parts.next().unwrap_or(""),
+            );
+            if let Some(b) = rest.strip_prefix("finished ") {
+                finished
+                    .entry(b.to_string())
+                    .or_default()
+                    .push(who.to_string());
+            }
+            if let Some(b) = rest.strip_prefix("started ") {
+                started_by
+                    .entry(b.to_string())
+                    .or_default()
+                    .push(who.to_string());
+            }
+        }
+    }
+    let behaviors = [
+        "PLACE cup",
+        "PLACE tea",
+        "PLACE sugar",
+        "PLACE milk",
+        "PLACE spoon",
+        "PLACE tray",
+    ];
+    for b in behaviors {
+        assert_eq!(
+            finished.get(b).map(|v| v.len()),
+            Some(1),
+            "{b} finished by {:?}",
+            finished.get(b)
+        );
+        assert_eq!(
+            started_by.get(b).map(|v| v.len()),
+            Some(1),
+            "{b} started by {:?}",
+            started_by.get(b)
+        );
+    }
+    assert_eq!(finished.len(), behaviors.len());
+    println!(
+        "FIGURES: wall {:.2} s for 3 processes (incl. 2 s linger); finished by: {finished:?}",
+        wall.as_secs_f64()
+    );
+}

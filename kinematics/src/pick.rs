@@ -1,0 +1,567 @@
+//! Pick and place: from an object pose and a target pose in the table frame, the approach,
+//! grasp, lift, transport, place, release and retreat waypoints; IK along straight Cartesian
+//! segments with continuity (warm start, no joint flips); one timed, limit-checked trajectory.
+
+use std::time::Duration;
+
+use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
+use teamtree_hal::JointTrajectory;
+
+use crate::ik::{IkOptions, PosturePreference};
+use crate::timing::{check_trajectory, concat, time_path, TimingConfig};
+use crate::{ArmKinematics, KinematicsError, UnreachableReason};
+
+/// The steps of a pick and place, in order.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Phase {
+    Approach,
+    Grasp,
+    Lift,
+    Transport,
+    Place,
+    Release,
+    Retreat,
+}
+
+impl Phase {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Phase::Approach => "approach",
+            Phase::Grasp => "grasp",
+            Phase::Lift => "lift",
+            Phase::Transport => "transport",
+            Phase::Place => "place",
+            Phase::Release => "release",
+            Phase::Retreat => "retreat",
+        }
+    }
+}
+
+/// Distances and solver settings of a pick and place.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PickPlaceConfig {
+    /// How far above the grasp (along the table's z) the approach starts (m).
+    pub approach_distance: f64,
+    /// How high the object is lifted before transport (m).
+    pub lift_height: f64,
+    /// How far the gripper backs off upwards after release (m).
+    pub retreat_distance: f64,
+    /// Pose of the gripper (tip link) in the object frame when grasping. Default: 0, rotated
+    /// 180 degrees about x, so the gripper's z (its approach axis) points down onto the object.
+    pub grasp_in_object: Isometry3<f64>,
+    /// Spacing of IK points along straight Cartesian segments (m).
+    pub cartesian_step: f64,
+    /// Largest joint change between neighbouring IK points before it counts as a flip (rad).
+    pub max_joint_step: f64,
+    /// Every n-th IK point is handed to Ruckig as a pass-through waypoint.
+    pub waypoint_stride: usize,
+    pub ik: IkOptions,
+    pub timing: TimingConfig,
+    /// Null-space preference for the first solve (Baxter: elbow up); None for none.
+    pub posture: Option<PosturePreference>,
+}
+
+impl Default for PickPlaceConfig {
+    fn default() -> Self {
+        PickPlaceConfig {
+            approach_distance: 0.10,
+            lift_height: 0.10,
+            retreat_distance: 0.10,
+            grasp_in_object: Isometry3::from_parts(
+                Translation3::identity(),
+                UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI),
+            ),
+            cartesian_step: 0.01,
+            max_joint_step: 0.25,
+            waypoint_stride: 4,
+            ik: IkOptions {
+                timeout: Duration::from_millis(50),
+                ..IkOptions::default()
+            },
+            timing: TimingConfig::default(),
+            posture: Some(PosturePreference::baxter_elbow_up(None)),
+        }
+    }
+}
+
+/// One named waypoint of the plan, in the arm's base frame.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Waypoint {
+    pub phase: Phase,
+    pub pose: Isometry3<f64>,
+    pub q: Vec<f64>,
+    /// When the trajectory reaches this waypoint.
+    pub time: Duration,
+}
+
+/// A planned pick and place.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PickPlacePlan {
+    /// Approach, grasp, lift, transport, place, release, retreat, in that order.
+    pub waypoints: Vec<Waypoint>,
+    /// The whole motion from the current state, 100 Hz, checked against the limits. The arm
+    /// stands still at the grasp (close the gripper at `grasp_time`) and at the place (open
+    /// it at `release_time`).
+    pub trajectory: JointTrajectory,
+    pub grasp_time: Duration,
+    pub release_time: Duration,
+}
+
+impl PickPlacePlan {
+    pub fn waypoint(&self, phase: Phase) -> Option<&Waypoint> {
+        self.waypoints.iter().find(|w| w.phase == phase)
+    }
+}
+
+/// An upper bound of how far the tip can be from the first joint's origin.
+pub fn reach(arm: &ArmKinematics) -> f64 {
+    arm.segs
+        .iter()
+        .skip(1)
+        .map(|s| s.origin.translation.vector.norm())
+        .sum::<f64>()
+        + tip_offset_norm(arm)
+}
+
+fn tip_offset_norm(arm: &ArmKinematics) -> f64 {
+    let q = vec![0.0; arm.dof()];
+    let last = arm
+        .joint_frame(&q, arm.dof() - 1)
+        .map(|f| f.translation.vector)
+        .unwrap_or_default();
+    (arm.fk_unchecked(&q).translation.vector - last).norm()
+}
+
+/// Why `target` cannot be reached: out of the workspace, only past a joint limit, or no
+/// solution found.
+pub fn diagnose(
+    arm: &ArmKinematics,
+    target: &Isometry3<f64>,
+    seed: &[f64],
+    opts: &IkOptions,
+) -> UnreachableReason {
+    let q = vec![0.0; arm.dof()];
+    let shoulder = arm
+        .joint_frame(&q, 0)
+        .map(|f| f.translation.vector)
+        .unwrap_or_default();
+    let distance = (target.translation.vector - shoulder).norm();
+    let reach = reach(arm);
+    if distance > reach {
+        return UnreachableReason::OutOfWorkspace { distance, reach };
+    }
+    let free = IkOptions {
+        respect_limits: false,
+        timeout: opts.timeout.max(Duration::from_millis(20)),
+        ..opts.clone()
+    };
+    match arm.ik(target, seed, &free) {
+        Ok(sol) => match arm.first_violation(&sol.q, 1e-9) {
+            Some((i, value)) => {
+                let l = &arm.limits()[i];
+                UnreachableReason::JointLimit {
+                    joint: l.name.clone(),
+                    value,
+                    lower: l.lower,
+                    upper: l.upper,
+                }
+            }
+            None => UnreachableReason::NoSolution {
+                position_error: 0.0,
+                rotation_error: 0.0,
+            },
+        },
+        Err(f) => UnreachableReason::NoSolution {
+            position_error: f.position_error,
+            rotation_error: f.rotation_error,
+        },
+    }
+}
+
+fn solve_pose(
+    arm: &ArmKinematics,
+    what: &str,
+    target: &Isometry3<f64>,
+    seed: &[f64],
+    cfg: &PickPlaceConfig,
+    posture: Option<&PosturePreference>,
+) -> Result<Vec<f64>, KinematicsError> {
+    let r = match posture {
+        Some(p) => arm.ik_with_preference(target, seed, &cfg.ik, p),
+        None => arm.ik(target, seed, &cfg.ik),
+    };
+    r.map(|s| s.q).map_err(|_| KinematicsError::Unreachable {
+        what: what.to_string(),
+        reason: diagnose(arm, target, seed, &cfg.ik),
+    })
+}
+
+fn interpolate(a: &Isometry3<f64>, b: &Isometry3<f64>, t: f64) -> Isometry3<f64> {
+    let p = a.translation.vector.lerp(&b.translation.vector, t);
+    let r = a
+        .rotation
+        .try_slerp(&b.rotation, t, 1e-9)
+        .unwrap_or(b.rotation);
+    Isometry3::from_parts(Translation3::from(p), r)
+}
+
+/// IK along the straight line (position) and slerp (rotation) from `from` (solved as `q0`) to
+/// `to`, warm-starting each point from the last; returns the configurations after `q0`.
+fn cartesian_segment(
+    arm: &ArmKinematics,
+    what: &str,
+    from: &Isometry3<f64>,
+    to: &Isometry3<f64>,
+    q0: &[f64],
+    cfg: &PickPlaceConfig,
+) -> Result<Vec<Vec<f64>>, KinematicsError> {
+    let dist = (to.translation.vector - from.translation.vector).norm();
+    let angle = from.rotation.angle_to(&to.rotation);
+    let steps = ((dist / cfg.cartesian_step).max(angle / 0.05).ceil() as usize).max(1);
+    let local = IkOptions {
+        max_restarts: 0,
+        ..cfg.ik.clone()
+    };
+    let mut out = Vec::with_capacity(steps);
+    let mut q = q0.to_vec();
+    for k in 1..=steps {
+        let pose = interpolate(from, to, k as f64 / steps as f64);
+        let sol = arm
+            .ik(&pose, &q, &local)
+            .or_else(|_| arm.ik(&pose, &q, &cfg.ik))
+            .map_err(|_| KinematicsError::Unreachable {
+                what: what.to_string(),
+                reason: diagnose(arm, &pose, &q, &cfg.ik),
+            })?;
+        if let Some((j, jump)) = sol
+            .q
+            .iter()
+            .zip(&q)
+            .map(|(a, b)| (a - b).abs())
+            .enumerate()
+            .max_by(|a, b| a.1.total_cmp(&b.1))
+            .filter(|(_, jump)| *jump > cfg.max_joint_step)
+        {
+            return Err(KinematicsError::Unreachable {
+                what: what.to_string(),
+                reason: UnreachableReason::Discontinuity {
+                    joint: arm.joint_names()[j].clone(),
+                    jump,
+                },
+            });
+        }
+        q = sol.q;
+        out.push(q.clone());
+    }
+    Ok(out)
+}
+
+/// Every `stride`-th configuration plus the last one.
+fn thin(path: Vec<Vec<f64>>, stride: usize) -> Vec<Vec<f64>> {
+    let n = path.len();
+    path.into_iter()
+        .enumerate()
+        .filter(|(i, _)| (i + 1) % stride.max(1) == 0 || i + 1 == n)
+        .map(|(_, q)| q)
+        .collect()
+}
+
+/// Plans a pick and place for `arm`. `table` is the table frame's pose in the arm's base frame;
+/// `object` and `target` are poses in the table frame (`target` is where the object goes);
+/// `current` is the arm's joint state. An object that cannot be reached gives
+/// [`KinematicsError::Unreachable`] with the phase and the reason.
+pub fn plan_pick_and_place(
+    arm: &ArmKinematics,
+    table: &Isometry3<f64>,
+    object: &Isometry3<f64>,
+    target: &Isometry3<f64>,
+    current: &[f64],
+    cfg: &PickPlaceConfig,
+) -> Result<PickPlacePlan, KinematicsError> {
+    arm.check_len(current)?;
+    if let Some((i, v)) = arm.first_violation(current, 1e-6) {
+        let l = &arm.limits()[i];
+        return Err(teamtree_hal::HalError::LimitExceeded {
+            joint: l.name.clone(),
+            point: 0,
+            value: v,
+            min: l.lower,
+            max: l.upper,
+        }
+        .into());
+    }
+    let up = table.rotation * Vector3::z();
+    let shift = |p: &Isometry3<f64>, d: f64| {
+        Isometry3::from_parts(
+            Translation3::from(p.translation.vector + up * d),
+            p.rotation,
+        )
+    };
+    let grasp = table * object * cfg.grasp_in_object;
+    let place = table * target * cfg.grasp_in_object;
+    let approach = shift(&grasp, cfg.approach_distance);
+    let lift = shift(&grasp, cfg.lift_height);
+    let transport = shift(&place, cfg.lift_height);
+    let retreat = shift(&place, cfg.retreat_distance);
+
+    // Check the key poses first so that the error names the first unreachable one.
+    let posture = cfg.posture.as_ref().map(|p| PosturePreference {
+        rest: Some(current.to_vec()),
+        ..p.clone()
+    });
+    let q_approach = solve_pose(
+        arm,
+        "the approach above the object",
+        &approach,
+        current,
+        cfg,
+        posture.as_ref(),
+    )?;
+    let to_grasp = cartesian_segment(arm, "the object", &approach, &grasp, &q_approach, cfg)?;
+    let q_grasp = to_grasp
+        .last()
+        .cloned()
+        .unwrap_or_else(|| q_approach.clone());
+    let to_lift = cartesian_segment(arm, "the lift", &grasp, &lift, &q_grasp, cfg)?;
+    let q_lift = to_lift.last().cloned().unwrap_or_else(|| q_grasp.clone());
+    let to_transport = cartesian_segment(
+        arm,
+        "the place above the target",
+        &lift,
+        &transport,
+        &q_lift,
+        cfg,
+    )?;
+    let q_transport = to_transport
+        .last()
+        .cloned()
+        .unwrap_or_else(|| q_lift.clone());
+    let to_place = cartesian_segment(arm, "the target", &transport, &place, &q_transport, cfg)?;
+    let q_place = to_place
+        .last()
+        .cloned()
+        .unwrap_or_else(|| q_transport.clone());
+    let to_retreat = cartesian_segment(arm, "the retreat", &place, &retreat, &q_place, cfg)?;
+    let q_retreat = to_retreat
+        .last()
+        .cloned()
+        .unwrap_or_else(|| q_place.clone());
+
+    let stride = cfg.waypoint_stride;
+    let mut traj = time_path(arm, &[current.to_vec(), q_approach.clone()], &cfg.timing)?;
+    let t_approach = traj.duration();
+    let mut path = vec![q_approach.clone()];
+    path.extend(thin(to_grasp, stride));
+    concat(&mut traj, &time_path(arm, &path, &cfg.timing)?);
+    let t_grasp = traj.duration();
+    // grasp -> lift -> transport -> place without stopping, except the lift corner
+    let mut path = vec![q_grasp.clone()];
+    path.extend(thin(to_lift, stride));
+    concat(&mut traj, &time_path(arm, &path, &cfg.timing)?);
+    let t_lift = traj.duration();
+    let mut path = vec![q_lift.clone()];
+    path.extend(thin(to_transport, stride));
+    concat(&mut traj, &time_path(arm, &path, &cfg.timing)?);
+    let t_transport = traj.duration();
+    let mut path = vec![q_transport.clone()];
+    path.extend(thin(to_place, stride));
+    concat(&mut traj, &time_path(arm, &path, &cfg.timing)?);
+    let t_place = traj.duration();
+    let mut path = vec![q_place.clone()];
+    path.extend(thin(to_retreat, stride));
+    concat(&mut traj, &time_path(arm, &path, &cfg.timing)?);
+    let t_retreat = traj.duration();
+    check_trajectory(arm, &traj, &cfg.timing)?;
+
+    let wp = |phase, pose, q: &Vec<f64>, time| Waypoint {
+        phase,
+        pose,
+        q: q.clone(),
+        time,
+    };
+    Ok(PickPlacePlan {
+        waypoints: vec![
+            wp(Phase::Approach, approach, &q_approach, t_approach),
+            wp(Phase::Grasp, grasp, &q_grasp, t_grasp),
+            wp(Phase::Lift, lift, &q_lift, t_lift),
+            wp(Phase::Transport, transport, &q_transport, t_transport),
+            wp(Phase::Place, place, &q_place, t_place),
+            wp(Phase::Release, place, &q_place, t_place),
+            wp(Phase::Retreat, retreat, &q_retreat, t_retreat),
+        ],
+        trajectory: traj,
+        grasp_time: t_grasp,
+        release_time: t_place,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use teamtree_urdf::baxter;
+
+    fn left() -> ArmKinematics {
+        ArmKinematics::from_model(&baxter(), "left_gripper").unwrap()
+    }
+
+    /// A table 0.65 m in front of Baxter, 0.2 m below the base frame, x forward.
+    fn table() -> Isometry3<f64> {
+        Isometry3::translation(0.65, 0.25, -0.20)
+    }
+
+    fn on_table(x: f64, y: f64) -> Isometry3<f64> {
+        Isometry3::translation(x, y, 0.04)
+    }
+
+    fn tuck() -> Vec<f64> {
+        vec![-0.08, -1.0, -1.19, 1.94, 0.67, 1.03, -0.5]
+    }
+
+    #[test]
+    fn pick_and_place_reaches_every_waypoint_in_order_within_limits() {
+        let arm = left();
+        let cfg = PickPlaceConfig::default();
+        let plan = plan_pick_and_place(
+            &arm,
+            &table(),
+            &on_table(0.0, 0.0),
+            &on_table(0.05, 0.2),
+            &tuck(),
+            &cfg,
+        )
+        .unwrap();
+        let phases: Vec<Phase> = plan.waypoints.iter().map(|w| w.phase).collect();
+        use Phase::*;
+        assert_eq!(
+            phases,
+            vec![Approach, Grasp, Lift, Transport, Place, Release, Retreat]
+        );
+        for w in &plan.waypoints {
+            let fk = arm.fk(&w.q).unwrap();
+            assert!(
+                (fk.translation.vector - w.pose.translation.vector).norm() < 1e-4,
+                "{:?}",
+                w.phase
+            );
+            assert!(fk.rotation.angle_to(&w.pose.rotation) < 1e-4);
+            // gripper z points down at every waypoint
+            assert!((fk.rotation * Vector3::z()).z < -0.999);
+        }
+        let grasp = plan.waypoint(Grasp).unwrap();
+        assert!((grasp.pose.translation.vector - Vector3::new(0.65, 0.25, -0.16)).norm() < 1e-12);
+        assert!(plan.waypoint(Lift).unwrap().pose.translation.z > grasp.pose.translation.z + 0.099);
+        assert!(plan.grasp_time < plan.release_time);
+        let t = &plan.trajectory;
+        check_trajectory(&arm, t, &cfg.timing).unwrap();
+        assert_eq!(t.points[0].positions, tuck());
+        assert_eq!(
+            t.points.last().unwrap().positions,
+            plan.waypoint(Retreat).unwrap().q
+        );
+        // the arm is at the grasp configuration and at rest when the gripper closes
+        let at = t
+            .points
+            .iter()
+            .find(|p| p.time_from_start == plan.grasp_time)
+            .unwrap();
+        assert!(at
+            .positions
+            .iter()
+            .zip(&grasp.q)
+            .all(|(a, b)| (a - b).abs() < 1e-9));
+        assert!(at.velocities.iter().all(|v| v.abs() < 1e-9));
+        // no flips: neighbouring samples differ by at most v_max * 10 ms
+        for w in t.points.windows(2) {
+            for (a, b) in w[0].positions.iter().zip(&w[1].positions) {
+                assert!((a - b).abs() <= 4.0 * 0.0105);
+            }
+        }
+        // the straight descent stays on the vertical line above the object
+        let samples: Vec<_> = t
+            .points
+            .iter()
+            .filter(|p| {
+                p.time_from_start <= plan.grasp_time && p.time_from_start >= plan.waypoints[0].time
+            })
+            .collect();
+        for p in samples {
+            let x = arm.fk(&p.positions).unwrap().translation.vector;
+            assert!(
+                ((x.x - 0.65).powi(2) + (x.y - 0.25).powi(2)).sqrt() < 0.005,
+                "{x:?}"
+            );
+        }
+        // elbow up at the approach: e1 origin above the s0 origin
+        let z = |i| {
+            arm.joint_frame(&plan.waypoints[0].q, i)
+                .unwrap()
+                .translation
+                .z
+        };
+        assert!(z(3) > z(0));
+    }
+
+    #[test]
+    fn object_out_of_reach_says_so() {
+        let arm = left();
+        let err = plan_pick_and_place(
+            &arm,
+            &table(),
+            &on_table(1.5, 0.0),
+            &on_table(0.0, 0.0),
+            &tuck(),
+            &PickPlaceConfig::default(),
+        )
+        .unwrap_err();
+        match &err {
+            KinematicsError::Unreachable {
+                reason: UnreachableReason::OutOfWorkspace { distance, reach },
+                ..
+            } => {
+                assert!(distance > reach)
+            }
+            other => panic!("{other:?}"),
+        }
+        assert!(err.to_string().contains("out of my reach"), "{err}");
+    }
+
+    #[test]
+    fn pose_only_reachable_past_a_limit_names_the_limit() {
+        let arm = left();
+        // Stretched out behind the robot: only s0 = 2.5 (limit 1.70) points there.
+        let target = arm.fk(&[2.5, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]).unwrap();
+        let reason = diagnose(
+            &arm,
+            &target,
+            &arm.mid_limits(),
+            &IkOptions {
+                timeout: Duration::from_millis(200),
+                ..IkOptions::default()
+            },
+        );
+        assert!(
+            matches!(reason, UnreachableReason::JointLimit { .. }),
+            "{reason:?}"
+        );
+    }
+
+    #[test]
+    fn current_state_outside_limits_is_refused() {
+        let arm = left();
+        let mut q = tuck();
+        q[3] = 3.0;
+        assert!(matches!(
+            plan_pick_and_place(
+                &arm,
+                &table(),
+                &on_table(0.0, 0.0),
+                &on_table(0.0, 0.1),
+                &q,
+                &PickPlaceConfig::default()
+            ),
+            Err(KinematicsError::Limits(
+                teamtree_hal::HalError::LimitExceeded { .. }
+            ))
+        ));
+    }
+}
