@@ -460,6 +460,13 @@ impl Agent {
             && self.pot(b) > 0.0
     }
 
+    /// Bring node states and the timeline up to date without deciding or publishing (for a
+    /// final snapshot when a run ends).
+    pub fn refresh(&mut self, now: Time) {
+        self.propagate(now);
+        self.record_timeline(now);
+    }
+
     /// One update cycle at time `now`. Returns what the executor must do.
     pub fn tick(&mut self, now: Time, hook: &mut dyn CollisionHook) -> Vec<Decision> {
         if self.started.is_none() {

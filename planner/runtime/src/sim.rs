@@ -561,6 +561,12 @@ pub fn simulate(
         t = t + cfg.tick;
     }
 
+    for (mi, m) in members.iter_mut().enumerate() {
+        if m.alive {
+            m.agent.refresh(t);
+            timelines[mi].extend(m.agent.take_changes());
+        }
+    }
     let skills = chosen_skills(tree, &members);
     let kinds: BTreeMap<AgentId, AgentKind> = agents.iter().cloned().collect();
     // Noticing a person takes a delivery: up to ten heartbeats when messages are being lost.
