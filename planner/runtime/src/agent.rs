@@ -422,7 +422,7 @@ impl Agent {
         std::mem::take(&mut self.events)
     }
 
-    /// Timeline changes since the last call.
+    /// Timeline changes (every node, goals included) since the last call.
     pub fn take_changes(&mut self) -> Vec<(Time, NodeId, Timeline)> {
         std::mem::take(&mut self.changes)
     }
@@ -945,11 +945,12 @@ impl Agent {
             Status::Working { node, .. } => Some(node),
             _ => None,
         };
-        for &b in &self.tree.behaviors {
-            let i = b.index();
+        // Every node, goals included: a goal is working while this agent works below it.
+        for i in 0..self.tree.len() {
+            let b = NodeId(i as u32);
             let t = if self.state[i].done {
                 Timeline::Done
-            } else if my_work == Some(b) {
+            } else if my_work == Some(b) || (self.bidx[i] == u32::MAX && self.state[i].active) {
                 Timeline::Working
             } else if self.state[i].activation_level > self.cfg.threshold && !self.blocked[i] {
                 Timeline::Active

@@ -252,3 +252,39 @@ fn a_person_who_says_yes_moves_on() {
     }
     assert!(any > 0);
 }
+
+#[test]
+fn every_agent_records_every_nodes_timeline_ending_done() {
+    let t = tree(TEA);
+    let r = run(&t, &robots(2), &SimConfig::default());
+    for (agent, changes) in &r.timelines {
+        for id in 0..t.len() {
+            let node = teamtree_tree::NodeId(id as u32);
+            let mine: Vec<_> = changes
+                .iter()
+                .filter(|(_, n, _)| *n == node)
+                .map(|(_, _, s)| *s)
+                .collect();
+            assert_eq!(
+                mine.last(),
+                Some(&teamtree_runtime::Timeline::Done),
+                "{agent}: {} ends {mine:?}",
+                t.label(node)
+            );
+            assert!(
+                mine.windows(2).all(|w| w[0] != w[1]),
+                "only changes are recorded"
+            );
+        }
+        // The root goal shows working while this agent works anywhere below it.
+        let root: Vec<_> = changes
+            .iter()
+            .filter(|(_, n, _)| n.0 == 0)
+            .map(|(_, _, s)| *s)
+            .collect();
+        assert!(
+            root.contains(&teamtree_runtime::Timeline::Working),
+            "{agent}: {root:?}"
+        );
+    }
+}
