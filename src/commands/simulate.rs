@@ -127,7 +127,7 @@ pub fn run(a: &SimulateArgs) -> Result<ExitCode, String> {
             )
         })
         .collect();
-    if !agents.iter().any(|(_, k)| *k == AgentKind::Robot) && agents.is_empty() {
+    if agents.is_empty() {
         return Err("--agents names no agent".into());
     }
     let cfg = SimConfig {

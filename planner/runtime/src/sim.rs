@@ -199,14 +199,6 @@ pub fn simulate(
             what: "agent names must be unique".into(),
         });
     }
-    if !agents.iter().any(|(_, k)| *k == AgentKind::Robot)
-        && cfg.kills.is_empty()
-        && agents.is_empty()
-    {
-        return Err(RuntimeError::Config {
-            what: "no agents".into(),
-        });
-    }
     for (k, _) in &cfg.kills {
         if !ids.contains(k) {
             return Err(RuntimeError::Config {
