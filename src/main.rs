@@ -1,6 +1,7 @@
 //! `teamtree`: robots and people working one hierarchical task as teammates.
 
 mod commands;
+mod run;
 
 use std::process::ExitCode;
 
@@ -20,6 +21,8 @@ struct Cli {
 enum Command {
     /// Parse and validate a task tree; print its canonical form and a summary.
     Check(commands::check::CheckArgs),
+    /// Run a whole scenario on the twin (robots and simulated people), headless.
+    Run(commands::run::RunArgs),
     /// Run a team on the abstract runtime (random behavior durations, no physics).
     Simulate(commands::simulate::SimulateArgs),
     /// Run one agent as its own process, exchanging peer state over DDS (ROS 2).
@@ -49,6 +52,7 @@ fn main() -> ExitCode {
         .init();
     let result = match &cli.command {
         Command::Check(a) => commands::check::run(a),
+        Command::Run(a) => commands::run::run(a),
         Command::Simulate(a) => commands::simulate::run(a),
         Command::Agent(a) => commands::agent::run(a),
         Command::Learn(a) => commands::learn::run(a).map(|()| ExitCode::SUCCESS),

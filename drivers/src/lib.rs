@@ -18,13 +18,21 @@
 //! Every test or demo that starts DDS keeps its traffic on this machine: the DDS tests re-run
 //! themselves inside a loopback-only network namespace (see `tests/dds.rs`).
 
+pub mod bag;
+pub mod baxter;
+pub mod camera;
 pub mod cdr;
 pub mod dds;
+pub mod emulator;
 mod error;
 pub mod msg;
 pub mod runner;
+pub mod speech;
 pub mod types;
 
+pub use bag::{bag_info, read_bag, BagInfo, BagOptions, BagWriter};
+pub use camera::{CameraTopics, RosCamera, RosLink};
 pub use dds::{DdsConfig, DdsStats, DdsTransport};
 pub use error::DriverError;
 pub use runner::{run_agent, RunReport, RunnerConfig};
+pub use speech::{RosSpeech, SpeechTopics};

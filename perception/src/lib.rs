@@ -1,1 +1,24 @@
-//! (being written)
+//! Perception for teamtree on any HAL camera frame ([`teamtree_hal::Frame`]), with OpenCV.
+//!
+//! - [`HandDetector`]: the seed's hand detection (Fig. 4.2) — skin segmentation in YCrCb, the
+//!   largest skin contour, its pixel centroid and, with depth and intrinsics, its 3D position in
+//!   the camera frame ([`HandDetection::point_in`] maps it into the table frame with an
+//!   isometry from a `teamtree_kinematics::FrameTree`). Its output feeds
+//!   `teamtree_intent::IntentTracker`.
+//! - [`MarkerDetector`]: ArUco marker poses from the camera intrinsics.
+//! - [`ColorBlobTracker`]: colored objects, and whether one has been moved.
+//! - [`synth`]: synthetic frames with known answers (tests, benchmark); [`bench`]: per-frame
+//!   timing.
+
+pub mod bench;
+mod blobs;
+mod error;
+mod hand;
+pub mod image;
+mod markers;
+pub mod synth;
+
+pub use blobs::{BlobObservation, BlobSpec, ColorBlobTracker};
+pub use error::PerceptionError;
+pub use hand::{HandConfig, HandDetection, HandDetector};
+pub use markers::{MarkerDetector, MarkerDictionary, MarkerPose};

@@ -6,11 +6,23 @@
 //! - [`SimGripper`]: closes in a fixed time and reports `Gripping` if the scene says an object
 //!   is between the fingers, `Missed` otherwise.
 //!
+//! - [`Twin`]: the whole workcell (clock, both arms and grippers, objects in the table frame,
+//!   simulated people's hands, `step`), implemented here by [`KinematicTwin`] and with physics
+//!   by the MuJoCo twin (crate `teamtree-mujoco`).
+//! - [`HandTask`]: a simulated person's hand doing one pick-and-place (reach, take, carry, let
+//!   go, return).
+//!
 //! These are kinematic: no dynamics, no contacts. The MuJoCo twin (physics, rendering) will
 //! implement the same traits beside them.
 
 mod arm;
 mod gripper;
+mod human;
+mod twin;
+mod world;
 
 pub use arm::KinematicArm;
 pub use gripper::{ObjectProbe, SimGripper};
+pub use human::{HandPhase, HandTask};
+pub use twin::{HandState, Point, Side, Twin, TwinError};
+pub use world::{KinematicTwin, ObjectSpec, TwinConfig};

@@ -6,6 +6,7 @@ pub mod bench;
 pub mod check;
 pub mod kinematics;
 pub mod learn;
+pub mod run;
 pub mod simulate;
 
 /// Read a tree given as notation on the command line or as a file (notation or YAML).

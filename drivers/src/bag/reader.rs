@@ -1,0 +1,431 @@
+//! Reading MCAP files record by record, so that a file without its summary and footer (a
+//! recorder that was killed) or with a damaged chunk still gives every message that is intact.
+//!
+//! The reader never trusts the summary section: it walks the data section from the magic,
+//! collecting schemas, channels and messages, in and outside of chunks. Problems are
+//! [`DriverError`]s in [`BagScan::problems`], each naming the file offset:
+//! - a record cut short (the file ends inside it): the scan stops there;
+//! - a chunk whose CRC does not match, whose compression this reader lacks (only uncompressed
+//!   chunks, which [`crate::bag::BagWriter`] writes), or whose records do not parse: the chunk
+//!   is skipped and counted, the scan goes on after it;
+//! - a message on a channel nobody declared: skipped and counted.
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use crate::DriverError;
+
+use super::bag_error;
+
+/// The 8-byte MCAP magic (`\x89MCAP0\r\n`).
+pub const MAGIC: [u8; 8] = [0x89, b'M', b'C', b'A', b'P', b'0', b'\r', b'\n'];
+
+const OP_HEADER: u8 = 0x01;
+const OP_FOOTER: u8 = 0x02;
+const OP_SCHEMA: u8 = 0x03;
+const OP_CHANNEL: u8 = 0x04;
+const OP_MESSAGE: u8 = 0x05;
+const OP_CHUNK: u8 = 0x06;
+const OP_DATA_END: u8 = 0x0F;
+
+/// A schema record.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct SchemaInfo {
+    pub id: u16,
+    /// `pkg/Type` for ROS 2 bags.
+    pub name: String,
+    /// `ros2msg` for ROS 2 bags.
+    pub encoding: String,
+    pub data: Vec<u8>,
+}
+
+/// A channel record.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct ChannelInfo {
+    pub id: u16,
+    pub schema_id: u16,
+    pub topic: String,
+    pub message_encoding: String,
+    pub metadata: BTreeMap<String, String>,
+}
+
+/// One message.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct BagMessage {
+    pub channel_id: u16,
+    pub sequence: u32,
+    /// Nanoseconds.
+    pub log_time: u64,
+    pub publish_time: u64,
+    pub data: Vec<u8>,
+}
+
+/// What a scan found besides the messages.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct BagScan {
+    /// The header's profile (`ros2`), if the header was read.
+    pub profile: Option<String>,
+    pub library: Option<String>,
+    pub schemas: BTreeMap<u16, SchemaInfo>,
+    pub channels: BTreeMap<u16, ChannelInfo>,
+    /// Messages handed to the callback.
+    pub messages: u64,
+    /// Chunks read / skipped because they were damaged or unsupported.
+    pub chunks: u64,
+    pub chunks_skipped: u64,
+    /// Messages skipped (unknown channel, bad record).
+    pub messages_skipped: u64,
+    /// The data section ended properly (a DataEnd or Footer record was reached).
+    pub complete: bool,
+    /// Everything that was wrong, in file order.
+    pub problems: Vec<DriverError>,
+}
+
+impl BagScan {
+    /// The schema of a channel.
+    pub fn schema_of(&self, channel_id: u16) -> Option<&SchemaInfo> {
+        let ch = self.channels.get(&channel_id)?;
+        self.schemas.get(&ch.schema_id)
+    }
+}
+
+/// A little-endian cursor over one record's content; errors name the record and field.
+struct Fields<'a> {
+    buf: &'a [u8],
+    pos: usize,
+    /// File offset of `buf[0]`.
+    base: usize,
+    record: &'static str,
+}
+
+impl<'a> Fields<'a> {
+    fn take(&mut self, n: usize, field: &str) -> Result<&'a [u8], DriverError> {
+        let have = self.buf.len() - self.pos;
+        if n > have {
+            return Err(DriverError::Truncated {
+                field: format!("mcap {} {field}", self.record),
+                offset: self.base + self.pos,
+                need: n,
+                have,
+            });
+        }
+        let s = &self.buf[self.pos..self.pos + n];
+        self.pos += n;
+        Ok(s)
+    }
+    fn u16(&mut self, f: &str) -> Result<u16, DriverError> {
+        let b = self.take(2, f)?;
+        Ok(u16::from_le_bytes([b[0], b[1]]))
+    }
+    fn u32(&mut self, f: &str) -> Result<u32, DriverError> {
+        let b = self.take(4, f)?;
+        Ok(u32::from_le_bytes([b[0], b[1], b[2], b[3]]))
+    }
+    fn u64(&mut self, f: &str) -> Result<u64, DriverError> {
+        let b = self.take(8, f)?;
+        let mut a = [0u8; 8];
+        a.copy_from_slice(b);
+        Ok(u64::from_le_bytes(a))
+    }
+    fn len_u32(&mut self, f: &str) -> Result<&'a [u8], DriverError> {
+        let n = self.u32(f)? as usize;
+        self.take(n, f)
+    }
+    fn string(&mut self, f: &str) -> Result<String, DriverError> {
+        let offset = self.base + self.pos;
+        let b = self.len_u32(f)?;
+        String::from_utf8(b.to_vec()).map_err(|_| DriverError::Invalid {
+            field: format!("mcap {} {f}", self.record),
+            offset,
+            what: "not UTF-8".into(),
+        })
+    }
+    fn rest(&mut self) -> &'a [u8] {
+        let s = &self.buf[self.pos..];
+        self.pos = self.buf.len();
+        s
+    }
+}
+
+fn record_name(op: u8) -> &'static str {
+    match op {
+        OP_HEADER => "Header",
+        OP_FOOTER => "Footer",
+        OP_SCHEMA => "Schema",
+        OP_CHANNEL => "Channel",
+        OP_MESSAGE => "Message",
+        OP_CHUNK => "Chunk",
+        OP_DATA_END => "DataEnd",
+        _ => "record",
+    }
+}
+
+/// Split `buf` (starting at file offset `base`) into records: `Ok((op, content, content
+/// offset))` or the error of a record cut short, after which nothing more can be read.
+fn next_record(
+    buf: &[u8],
+    pos: usize,
+    base: usize,
+) -> Option<Result<(u8, &[u8], usize), DriverError>> {
+    if pos >= buf.len() {
+        return None;
+    }
+    let have = buf.len() - pos;
+    if have < 9 {
+        return Some(Err(DriverError::Truncated {
+            field: "mcap record header".into(),
+            offset: base + pos,
+            need: 9,
+            have,
+        }));
+    }
+    let op = buf[pos];
+    let mut a = [0u8; 8];
+    a.copy_from_slice(&buf[pos + 1..pos + 9]);
+    let len = u64::from_le_bytes(a);
+    let left = (have - 9) as u64;
+    if len > left {
+        return Some(Err(DriverError::Truncated {
+            field: format!("mcap {} (opcode 0x{op:02x})", record_name(op)),
+            offset: base + pos,
+            need: usize::try_from(len).unwrap_or(usize::MAX),
+            have: have - 9,
+        }));
+    }
+    let start = pos + 9;
+    Some(Ok((op, &buf[start..start + len as usize], base + start)))
+}
+
+/// What a record in the data section means for the scan.
+enum Step {
+    Go,
+    End,
+}
+
+/// Walk an MCAP file in memory; `on_message` gets each message with its channel.
+pub fn scan_bytes(
+    bytes: &[u8],
+    mut on_message: impl FnMut(&ChannelInfo, &BagMessage),
+) -> Result<BagScan, DriverError> {
+    if bytes.len() < MAGIC.len() || bytes[..MAGIC.len()] != MAGIC {
+        return Err(DriverError::Invalid {
+            field: "mcap magic".into(),
+            offset: 0,
+            what: format!(
+                "file starts with {:02x?}, not the MCAP magic",
+                &bytes[..bytes.len().min(8)]
+            ),
+        });
+    }
+    let mut scan = BagScan::default();
+    let mut pos = MAGIC.len();
+    while let Some(rec) = next_record(bytes, pos, 0) {
+        let (op, content, at) = match rec {
+            Ok(r) => r,
+            Err(e) => {
+                scan.problems.push(e);
+                break;
+            }
+        };
+        pos = at + content.len();
+        if op == OP_CHUNK {
+            match read_chunk(content, at) {
+                Ok(records) => {
+                    scan.chunks += 1;
+                    let mut p = 0;
+                    let cbase = at + (content.len() - records.len());
+                    while let Some(inner) = next_record(records, p, cbase) {
+                        match inner {
+                            Ok((iop, icontent, iat)) => {
+                                p = iat - cbase + icontent.len();
+                                if let Err(e) =
+                                    apply(&mut scan, iop, icontent, iat, &mut on_message)
+                                {
+                                    scan.messages_skipped += u64::from(iop == OP_MESSAGE);
+                                    scan.problems.push(e);
+                                }
+                            }
+                            Err(e) => {
+                                scan.problems.push(e);
+                                break;
+                            }
+                        }
+                    }
+                }
+                Err(e) => {
+                    scan.chunks_skipped += 1;
+                    scan.problems.push(e);
+                }
+            }
+            continue;
+        }
+        match apply(&mut scan, op, content, at, &mut on_message) {
+            Ok(Step::Go) => {}
+            Ok(Step::End) => {
+                scan.complete = true;
+                break;
+            }
+            Err(e) => {
+                scan.messages_skipped += u64::from(op == OP_MESSAGE);
+                scan.problems.push(e);
+            }
+        }
+    }
+    if !scan.complete && !matches!(scan.problems.last(), Some(DriverError::Truncated { .. })) {
+        // Cut at a record boundary: nothing is half-written, but the file was not closed.
+        scan.problems.push(DriverError::Truncated {
+            field: "mcap data section (no DataEnd record)".into(),
+            offset: bytes.len(),
+            need: 9,
+            have: 0,
+        });
+    }
+    Ok(scan)
+}
+
+/// The records of an uncompressed chunk whose CRC (if set) matches.
+fn read_chunk(content: &[u8], at: usize) -> Result<&[u8], DriverError> {
+    let mut f = Fields {
+        buf: content,
+        pos: 0,
+        base: at,
+        record: "Chunk",
+    };
+    let _start = f.u64("message_start_time")?;
+    let _end = f.u64("message_end_time")?;
+    let size = f.u64("uncompressed_size")?;
+    let crc = f.u32("uncompressed_crc")?;
+    let compression = f.string("compression")?;
+    let len_at = at + f.pos;
+    let n = f.u64("records length")?;
+    let records = f.take(usize::try_from(n).unwrap_or(usize::MAX), "records")?;
+    if !compression.is_empty() {
+        return Err(DriverError::Invalid {
+            field: "mcap Chunk compression".into(),
+            offset: at,
+            what: format!("'{compression}' chunks are not supported (uncompressed only)"),
+        });
+    }
+    if size != n {
+        return Err(DriverError::Invalid {
+            field: "mcap Chunk uncompressed_size".into(),
+            offset: len_at,
+            what: format!("says {size} bytes, records hold {n}"),
+        });
+    }
+    if crc != 0 {
+        let got = crc32fast::hash(records);
+        if got != crc {
+            return Err(DriverError::Invalid {
+                field: "mcap Chunk records".into(),
+                offset: at,
+                what: format!("CRC {got:08x} does not match the recorded {crc:08x}"),
+            });
+        }
+    }
+    Ok(records)
+}
+
+fn apply(
+    scan: &mut BagScan,
+    op: u8,
+    content: &[u8],
+    at: usize,
+    on_message: &mut impl FnMut(&ChannelInfo, &BagMessage),
+) -> Result<Step, DriverError> {
+    let mut f = Fields {
+        buf: content,
+        pos: 0,
+        base: at,
+        record: record_name(op),
+    };
+    match op {
+        OP_HEADER => {
+            scan.profile = Some(f.string("profile")?);
+            scan.library = Some(f.string("library")?);
+        }
+        OP_SCHEMA => {
+            let id = f.u16("id")?;
+            let name = f.string("name")?;
+            let encoding = f.string("encoding")?;
+            let data = f.len_u32("data")?.to_vec();
+            scan.schemas.insert(
+                id,
+                SchemaInfo {
+                    id,
+                    name,
+                    encoding,
+                    data,
+                },
+            );
+        }
+        OP_CHANNEL => {
+            let id = f.u16("id")?;
+            let schema_id = f.u16("schema_id")?;
+            let topic = f.string("topic")?;
+            let message_encoding = f.string("message_encoding")?;
+            let map = f.len_u32("metadata")?;
+            let mut m = Fields {
+                buf: map,
+                pos: 0,
+                base: at + f.pos - map.len(),
+                record: "Channel metadata",
+            };
+            let mut metadata = BTreeMap::new();
+            while m.pos < map.len() {
+                let k = m.string("key")?;
+                let v = m.string("value")?;
+                metadata.insert(k, v);
+            }
+            scan.channels.insert(
+                id,
+                ChannelInfo {
+                    id,
+                    schema_id,
+                    topic,
+                    message_encoding,
+                    metadata,
+                },
+            );
+        }
+        OP_MESSAGE => {
+            let msg = BagMessage {
+                channel_id: f.u16("channel_id")?,
+                sequence: f.u32("sequence")?,
+                log_time: f.u64("log_time")?,
+                publish_time: f.u64("publish_time")?,
+                data: f.rest().to_vec(),
+            };
+            let Some(ch) = scan.channels.get(&msg.channel_id) else {
+                return Err(DriverError::Invalid {
+                    field: "mcap Message channel_id".into(),
+                    offset: at,
+                    what: format!("channel {} was never declared", msg.channel_id),
+                });
+            };
+            on_message(ch, &msg);
+            scan.messages += 1;
+        }
+        OP_DATA_END | OP_FOOTER => return Ok(Step::End),
+        // Indexes, attachments, metadata, statistics: not needed to read the messages.
+        _ => {}
+    }
+    Ok(Step::Go)
+}
+
+/// Read a file from disk and scan it (see [`scan_bytes`]).
+pub fn scan_file(
+    path: &Path,
+    on_message: impl FnMut(&ChannelInfo, &BagMessage),
+) -> Result<BagScan, DriverError> {
+    let bytes =
+        std::fs::read(path).map_err(|e| bag_error(path, format!("cannot read: {e}")))?;
+    scan_bytes(&bytes, on_message).map_err(|e| bag_error(path, e.to_string()))
+}
+
+/// Every message of a file, in file order, with the scan.
+pub fn read_bag(path: &Path) -> Result<(BagScan, Vec<BagMessage>), DriverError> {
+    let mut out = Vec::new();
+    let scan = scan_file(path, |_, m| out.push(m.clone()))?;
+    Ok((scan, out))
+}

@@ -1,0 +1,360 @@
+//! The Baxter driver against the emulator over DDS, on loopback only.
+//!
+//! Network rule (as in `tests/dds.rs`): each test re-runs itself inside a fresh network
+//! namespace that has only `lo` (`unshare --net`, root needed) unless it already is in one, and
+//! every participant is restricted to 127.0.0.1 as well.
+//!
+//! Waits poll with generous deadlines; assertions are on values, counts and states. The one
+//! timing figure (command period median/p99 seen by the emulator) is printed, and only checked
+//! to be near 10 ms at the median as the definition of "streams at 100 Hz".
+
+use std::net::{IpAddr, Ipv4Addr};
+use std::process::Command;
+use std::time::{Duration, Instant};
+
+use teamtree_drivers::baxter::{BaxterConfig, BaxterDds, BaxterRobot, Side};
+use teamtree_drivers::emulator::{Emulator, EmulatorConfig, PeriodStats};
+use teamtree_hal::{
+    Arm, Gripper, GripperStatus, HalError, JointTrajectory, MotionHandle, TrajectoryPoint,
+};
+
+fn interfaces() -> Vec<String> {
+    let text = std::fs::read_to_string("/proc/self/net/dev").unwrap_or_default();
+    text.lines()
+        .skip(2)
+        .filter_map(|l| l.split(':').next())
+        .map(|s| s.trim().to_string())
+        .collect()
+}
+
+/// `true`: run the body here (only `lo`). `false`: it already ran, and passed, in a child
+/// inside a fresh loopback-only namespace.
+fn isolate(test: &str) -> bool {
+    let ifs = interfaces();
+    if !ifs.is_empty() && ifs.iter().all(|i| i == "lo") {
+        return true;
+    }
+    assert!(
+        std::env::var_os("TEAMTREE_NETNS_CHILD").is_none(),
+        "re-run in a new namespace but it has interfaces {ifs:?}"
+    );
+    let exe = std::env::current_exe().expect("test binary path");
+    let script = "ip link set lo up && ip link set lo multicast on && ip route add 224.0.0.0/4 dev lo && exec \"$0\" \"$@\"";
+    let out = Command::new("unshare")
+        .args(["--net", "--", "sh", "-c", script])
+        .arg(&exe)
+        .args([
+            test,
+            "--exact",
+            "--include-ignored",
+            "--nocapture",
+            "--test-threads=1",
+        ])
+        .env("TEAMTREE_NETNS_CHILD", "1")
+        .output()
+        .expect("cannot run unshare (util-linux); DDS tests need a loopback-only namespace");
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    println!("--- {test} in a loopback-only namespace ---\n{stdout}");
+    eprintln!("{}", String::from_utf8_lossy(&out.stderr));
+    assert!(out.status.success(), "{test} failed inside the namespace");
+    assert!(
+        stdout.contains("1 passed"),
+        "{test} did not run inside the namespace"
+    );
+    false
+}
+
+fn dds(domain: u16) -> BaxterDds {
+    BaxterDds {
+        domain_id: domain,
+        only_networks: vec![IpAddr::V4(Ipv4Addr::LOCALHOST)],
+    }
+}
+
+/// An emulator and a connected, enabled robot on `domain`.
+fn setup(domain: u16, emu: EmulatorConfig) -> (Emulator, BaxterRobot) {
+    let emulator = Emulator::spawn(EmulatorConfig {
+        dds: dds(domain),
+        ..emu
+    })
+    .expect("emulator");
+    let robot = BaxterRobot::connect(BaxterConfig {
+        dds: dds(domain),
+        ..BaxterConfig::default()
+    })
+    .expect("driver");
+    robot
+        .wait_for_robot(Duration::from_secs(20))
+        .expect("robot state and joint states arrive");
+    robot.enable(Duration::from_secs(10)).expect("enable");
+    (emulator, robot)
+}
+
+/// From the arm's current position by `delta` over `secs`, in `n` linear steps.
+fn trajectory(arm: &dyn Arm, delta: &[f64], secs: f64, n: usize) -> JointTrajectory {
+    let now = arm.joint_state().expect("joint state");
+    JointTrajectory {
+        joint_names: now.names.clone(),
+        points: (1..=n)
+            .map(|i| {
+                let a = i as f64 / n as f64;
+                TrajectoryPoint {
+                    time_from_start: Duration::from_secs_f64(secs * a),
+                    positions: now
+                        .positions
+                        .iter()
+                        .zip(delta)
+                        .map(|(q, d)| q + a * d)
+                        .collect(),
+                    velocities: vec![],
+                    accelerations: vec![],
+                }
+            })
+            .collect(),
+    }
+}
+
+fn poll(timeout: Duration, f: impl Fn() -> bool) -> bool {
+    let deadline = Instant::now() + timeout;
+    while Instant::now() < deadline {
+        if f() {
+            return true;
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    f()
+}
+
+const DELTA: [f64; 7] = [0.3, -0.2, 0.2, 0.4, -0.3, 0.3, 0.5];
+
+#[test]
+fn trajectory_reaches_its_target_streaming_at_100_hz() {
+    if !isolate("trajectory_reaches_its_target_streaming_at_100_hz") {
+        return;
+    }
+    let (emu, robot) = setup(51, EmulatorConfig::default());
+    let arm = robot.arm(Side::Left);
+    let t = trajectory(&arm, &DELTA, 2.0, 20);
+    let target = t.points.last().expect("points").positions.clone();
+    emu.reset_stats();
+    let h = arm.send_trajectory(t).expect("accepted");
+    h.wait(Duration::from_secs(20)).expect("motion succeeds");
+    let js = arm.joint_state().expect("joint state");
+    for ((n, q), want) in js.names.iter().zip(&js.positions).zip(&target) {
+        assert!((q - want).abs() <= 0.01, "{n} at {q}, target {want}");
+    }
+    // Every command the driver published arrived, all of them inside the limits, none on
+    // the other limb.
+    let sent = robot.state().commands_published[0];
+    assert!(
+        poll(Duration::from_secs(5), || emu.stats().limbs[0].commands
+            == sent),
+        "emulator got {} of {sent}",
+        emu.stats().limbs[0].commands
+    );
+    let st = emu.stats();
+    let left = &st.limbs[0];
+    assert_eq!(left.applied, sent);
+    assert_eq!(left.out_of_limits, 0);
+    assert_eq!(st.limbs[1].commands, 0);
+    // A 2 s trajectory at 100 Hz is about 200 commands (it streams until settled; a late
+    // tick is skipped, never made up in a burst, so a loaded machine may send a few fewer).
+    assert!(
+        (160..=400).contains(&sent),
+        "{sent} commands for a 2 s trajectory"
+    );
+    let p = PeriodStats::of(&left.periods_ns).expect("periods");
+    println!(
+        "FIGURES: JointCommand stream, emulator side: {} periods, median {:.3} ms, p99 {:.3} ms, max {:.3} ms",
+        p.count,
+        p.median.as_secs_f64() * 1e3,
+        p.p99.as_secs_f64() * 1e3,
+        p.max.as_secs_f64() * 1e3
+    );
+    assert!(
+        (0.008..=0.012).contains(&p.median.as_secs_f64()),
+        "median period {:?} is not 100 Hz",
+        p.median
+    );
+}
+
+#[test]
+fn out_of_limit_trajectory_is_refused_before_publishing() {
+    if !isolate("out_of_limit_trajectory_is_refused_before_publishing") {
+        return;
+    }
+    let (emu, robot) = setup(52, EmulatorConfig::default());
+    for arm in [
+        Box::new(robot.arm(Side::Left)) as Box<dyn Arm>,
+        Box::new(robot.raw_arm(Side::Left)),
+    ] {
+        let mut t = trajectory(arm.as_ref(), &[0.0; 7], 1.0, 4);
+        // left_e1 is limited to [-0.05, 2.618] rad.
+        t.points[2].positions[3] = 3.5;
+        match arm.send_trajectory(t) {
+            Err(HalError::LimitExceeded {
+                joint,
+                point,
+                value,
+                ..
+            }) => {
+                assert_eq!((joint.as_str(), point, value), ("left_e1", 2, 3.5));
+            }
+            Err(e) => panic!("wrong error {e}"),
+            Ok(_) => panic!("out-of-limit trajectory accepted"),
+        }
+    }
+    // Nothing went out: the driver counted no command, and the emulator received none.
+    std::thread::sleep(Duration::from_millis(300));
+    assert_eq!(robot.state().commands_published, [0, 0]);
+    assert_eq!(emu.stats().limbs[0].commands, 0);
+}
+
+#[test]
+fn gripper_grip_and_miss_by_sequence_numbers() {
+    if !isolate("gripper_grip_and_miss_by_sequence_numbers") {
+        return;
+    }
+    let (emu, robot) = setup(53, EmulatorConfig::default());
+    let g = robot.gripper(Side::Right);
+    assert!(
+        poll(Duration::from_secs(10), || g.state().is_ok()),
+        "gripper state arrives"
+    );
+    assert_eq!(g.state().expect("state").status, GripperStatus::Open);
+
+    let h = g
+        .command("grip", serde_json::json!({ "holding_force": 40.0 }))
+        .expect("grip sent");
+    assert_eq!(h.sequence(), 1);
+    h.wait(Duration::from_secs(10)).expect("grip done");
+    let s = g.state().expect("state");
+    assert_eq!(s.status, GripperStatus::Gripping);
+    assert!((s.opening - 0.30).abs() < 1e-6, "opening {}", s.opening);
+
+    g.open()
+        .expect("open sent")
+        .wait(Duration::from_secs(10))
+        .expect("open done");
+    assert_eq!(g.state().expect("state").status, GripperStatus::Open);
+
+    emu.control().gripper_miss(true);
+    g.grip(10.0)
+        .expect("grip sent")
+        .wait(Duration::from_secs(10))
+        .expect("a missed grip still completes");
+    let s = g.state().expect("state");
+    assert_eq!(s.status, GripperStatus::Missed);
+    assert_eq!(s.opening, 0.0);
+
+    // The emulator saw the three commands in order with increasing sequence numbers, and
+    // nothing on the left gripper.
+    let st = emu.stats();
+    assert_eq!(
+        st.gripper_commands[1],
+        vec![("grip".into(), 1), ("go".into(), 2), ("grip".into(), 3)]
+    );
+    assert!(st.gripper_commands[0].is_empty());
+}
+
+#[test]
+fn estop_disables_the_arm() {
+    if !isolate("estop_disables_the_arm") {
+        return;
+    }
+    let (emu, robot) = setup(54, EmulatorConfig::default());
+    let arm = robot.arm(Side::Left);
+    let h = arm
+        .inner()
+        .start(trajectory(&arm, &DELTA, 4.0, 40))
+        .expect("accepted");
+    assert!(poll(Duration::from_secs(10), || emu.stats().limbs[0]
+        .applied
+        > 20));
+    emu.control().estop();
+    match h.wait(Duration::from_secs(10)) {
+        Err(HalError::Disabled { device, reason }) => {
+            assert_eq!(device, "left");
+            assert!(reason.contains("e-stop"), "{reason}");
+        }
+        other => panic!("expected Disabled, got {other:?}"),
+    }
+    // While stopped, new motions are refused before anything is published, and enabling fails.
+    let before = h.streamed();
+    assert!(poll(Duration::from_secs(5), || robot
+        .state()
+        .commands_published[0]
+        == before));
+    let again = arm.send_trajectory(trajectory(&arm, &[0.0; 7], 1.0, 2));
+    assert!(
+        matches!(again, Err(HalError::Disabled { .. })),
+        "{:?}",
+        again.err()
+    );
+    assert_eq!(robot.state().commands_published[0], before);
+    assert!(matches!(
+        robot.enable(Duration::from_millis(500)),
+        Err(HalError::Disabled { .. })
+    ));
+}
+
+#[test]
+fn stalled_joint_states_trip_the_watchdog() {
+    if !isolate("stalled_joint_states_trip_the_watchdog") {
+        return;
+    }
+    let (emu, robot) = setup(55, EmulatorConfig::default());
+    let arm = robot.raw_arm(Side::Left);
+    let h = arm
+        .start(trajectory(&arm, &DELTA, 4.0, 40))
+        .expect("accepted");
+    assert!(poll(Duration::from_secs(10), || emu.stats().limbs[0]
+        .applied
+        > 20));
+    emu.control().stall_joint_states(true);
+    match h.wait(Duration::from_secs(10)) {
+        Err(HalError::Timeout { what, .. }) => assert!(what.contains("joint states"), "{what}"),
+        other => panic!("expected the watchdog's Timeout, got {other:?}"),
+    }
+    // Streaming stopped: everything the motion streamed (its last command a hold) was
+    // published and arrived, and nothing follows.
+    let streamed = h.streamed();
+    assert!(streamed > 20, "{streamed}");
+    assert!(poll(Duration::from_secs(5), || {
+        robot.state().commands_published[0] == streamed && emu.stats().limbs[0].commands == streamed
+    }));
+    std::thread::sleep(Duration::from_millis(300));
+    assert_eq!(h.streamed(), streamed);
+    assert_eq!(robot.state().commands_published[0], streamed);
+    assert_eq!(emu.stats().limbs[0].commands, streamed);
+}
+
+/// Benchmark (not part of the normal run): a 10 s trajectory, command periods as the emulator
+/// saw them. `cargo test -p teamtree-drivers --test baxter -- --ignored --nocapture`.
+#[test]
+#[ignore = "benchmark: prints the JointCommand jitter figure"]
+fn bench_command_stream_jitter() {
+    if !isolate("bench_command_stream_jitter") {
+        return;
+    }
+    let (emu, robot) = setup(56, EmulatorConfig::default());
+    let arm = robot.arm(Side::Right);
+    let t = trajectory(&arm, &[0.5, 0.3, -0.4, 0.6, 0.4, -0.3, 0.8], 10.0, 100);
+    emu.reset_stats();
+    arm.send_trajectory(t)
+        .expect("accepted")
+        .wait(Duration::from_secs(30))
+        .expect("motion succeeds");
+    let sent = robot.state().commands_published[1];
+    assert!(poll(Duration::from_secs(5), || emu.stats().limbs[1]
+        .commands
+        == sent));
+    let p = PeriodStats::of(&emu.stats().limbs[1].periods_ns).expect("periods");
+    println!(
+        "FIGURES: 10 s at 100 Hz, emulator side: {sent} commands, {} periods, median {:.3} ms, p99 {:.3} ms, max {:.3} ms",
+        p.count,
+        p.median.as_secs_f64() * 1e3,
+        p.p99.as_secs_f64() * 1e3,
+        p.max.as_secs_f64() * 1e3
+    );
+}

@@ -1,0 +1,117 @@
+//! HAL frames to OpenCV matrices, and intrinsics to the camera matrix.
+
+use opencv::core::{Mat, MatTraitConst, CV_64F};
+use opencv::imgproc;
+use opencv::prelude::*;
+use teamtree_hal::{CameraIntrinsics, ColorEncoding, Frame};
+
+use crate::error::Stage;
+use crate::PerceptionError;
+
+/// The frame's color image as a BGR `Mat` (copied once; `Mono8` has no color and is refused).
+pub fn frame_to_bgr(frame: &Frame) -> Result<Mat, PerceptionError> {
+    frame.validate(&frame.frame_id)?;
+    let c = &frame.color;
+    let flat = Mat::from_slice(&c.data).at("wrap color data")?;
+    let channels = c.encoding.channels() as i32;
+    let shaped = flat
+        .reshape(channels, c.height as i32)
+        .at("reshape color data")?;
+    let mut out = Mat::default();
+    let code = match c.encoding {
+        ColorEncoding::Bgr8 => return shaped.try_clone().at("copy bgr"),
+        ColorEncoding::Rgb8 => imgproc::COLOR_RGB2BGR,
+        ColorEncoding::Bgra8 => imgproc::COLOR_BGRA2BGR,
+        ColorEncoding::Mono8 => {
+            return Err(PerceptionError::UnsupportedEncoding {
+                frame_id: frame.frame_id.clone(),
+                encoding: c.encoding,
+            })
+        }
+    };
+    imgproc::cvt_color(&shaped, &mut out, code, 0).at("convert to bgr")?;
+    Ok(out)
+}
+
+/// The frame's color image converted straight to YCrCb (one pass, no intermediate BGR copy).
+pub fn frame_to_ycrcb(frame: &Frame) -> Result<Mat, PerceptionError> {
+    frame.validate(&frame.frame_id)?;
+    let c = &frame.color;
+    let code = match c.encoding {
+        ColorEncoding::Bgr8 => imgproc::COLOR_BGR2YCrCb,
+        ColorEncoding::Rgb8 => imgproc::COLOR_RGB2YCrCb,
+        ColorEncoding::Bgra8 => {
+            let bgr = frame_to_bgr(frame)?;
+            let mut out = Mat::default();
+            imgproc::cvt_color(&bgr, &mut out, imgproc::COLOR_BGR2YCrCb, 0).at("to ycrcb")?;
+            return Ok(out);
+        }
+        ColorEncoding::Mono8 => {
+            return Err(PerceptionError::UnsupportedEncoding {
+                frame_id: frame.frame_id.clone(),
+                encoding: c.encoding,
+            })
+        }
+    };
+    let flat = Mat::from_slice(&c.data).at("wrap color data")?;
+    let shaped = flat.reshape(3, c.height as i32).at("reshape color data")?;
+    let mut out = Mat::default();
+    imgproc::cvt_color(&shaped, &mut out, code, 0).at("to ycrcb")?;
+    Ok(out)
+}
+
+/// A BGR `Mat` back into a HAL color image (bgr8).
+pub fn bgr_to_color(mat: &Mat) -> Result<teamtree_hal::ColorImage, PerceptionError> {
+    let data = if mat.is_continuous() {
+        mat.data_bytes().at("read bgr")?.to_vec()
+    } else {
+        mat.try_clone()
+            .at("compact bgr")?
+            .data_bytes()
+            .at("read bgr")?
+            .to_vec()
+    };
+    Ok(teamtree_hal::ColorImage {
+        width: mat.cols() as u32,
+        height: mat.rows() as u32,
+        encoding: ColorEncoding::Bgr8,
+        data,
+    })
+}
+
+/// The 3×3 pinhole camera matrix K.
+pub fn camera_matrix(k: &CameraIntrinsics) -> Result<Mat, PerceptionError> {
+    let m = Mat::from_slice_2d(&[[k.fx, 0.0, k.cx], [0.0, k.fy, k.cy], [0.0, 0.0, 1.0]])
+        .at("camera matrix")?;
+    debug_assert_eq!(m.typ(), CV_64F);
+    Ok(m)
+}
+
+/// Median depth in metres of the pixels in a `(2r+1)²` window around (u, v) that are set in
+/// `mask` (if given) and have a reading; `None` when there is none.
+pub fn depth_at(
+    depth: &teamtree_hal::DepthImage,
+    mask: Option<&[u8]>,
+    u: f64,
+    v: f64,
+    r: i64,
+) -> Option<f64> {
+    let (w, h) = (depth.width as i64, depth.height as i64);
+    let (cu, cv) = (u.round() as i64, v.round() as i64);
+    let mut vals: Vec<u16> = Vec::new();
+    for y in (cv - r).max(0)..=(cv + r).min(h - 1) {
+        for x in (cu - r).max(0)..=(cu + r).min(w - 1) {
+            let i = (y * w + x) as usize;
+            let d = depth.data.get(i).copied().unwrap_or(0);
+            let in_mask = mask.is_none_or(|m| m.get(i).copied().unwrap_or(0) != 0);
+            if d > 0 && in_mask {
+                vals.push(d);
+            }
+        }
+    }
+    if vals.is_empty() {
+        return None;
+    }
+    vals.sort_unstable();
+    Some(vals[vals.len() / 2] as f64 / 1000.0)
+}

@@ -1,0 +1,178 @@
+//! ArUco marker poses in the camera frame from the camera intrinsics.
+
+use opencv::aruco;
+use opencv::calib3d;
+use opencv::core::{Mat, Point2f, Point3f, Ptr, Vector};
+use opencv::prelude::*;
+use serde::Serialize;
+use teamtree_hal::Frame;
+use teamtree_kinematics::nalgebra::{Isometry3, Matrix3, Rotation3, Translation3, UnitQuaternion};
+
+use crate::error::Stage;
+use crate::image::{camera_matrix, frame_to_bgr};
+use crate::PerceptionError;
+
+/// The dictionaries this crate names (OpenCV has more; these cover the usual printed sets).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub enum MarkerDictionary {
+    Dict4x4_50,
+    Dict5x5_100,
+    Dict6x6_250,
+    AprilTag36h11,
+}
+
+impl MarkerDictionary {
+    fn opencv(self) -> aruco::PREDEFINED_DICTIONARY_NAME {
+        use aruco::PREDEFINED_DICTIONARY_NAME as P;
+        match self {
+            MarkerDictionary::Dict4x4_50 => P::DICT_4X4_50,
+            MarkerDictionary::Dict5x5_100 => P::DICT_5X5_100,
+            MarkerDictionary::Dict6x6_250 => P::DICT_6X6_250,
+            MarkerDictionary::AprilTag36h11 => P::DICT_APRILTAG_36h11,
+        }
+    }
+
+    pub(crate) fn get(self) -> Result<Ptr<aruco::Dictionary>, PerceptionError> {
+        aruco::get_predefined_dictionary(self.opencv()).at("aruco dictionary")
+    }
+}
+
+/// One marker seen in a frame.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MarkerPose {
+    pub id: i32,
+    /// Image corners (top-left, top-right, bottom-right, bottom-left of the marker).
+    pub corners: [(f64, f64); 4],
+    /// The marker's pose in the camera's optical frame: x right, y up on the marker, z out of
+    /// it toward the viewer; origin at the marker centre.
+    pub camera_from_marker: Isometry3<f64>,
+    /// RMS reprojection error of the four corners (pixels).
+    pub reprojection_px: f64,
+}
+
+impl MarkerPose {
+    /// The marker centre in the camera frame (metres).
+    pub fn position(&self) -> [f64; 3] {
+        let t = self.camera_from_marker.translation.vector;
+        [t.x, t.y, t.z]
+    }
+}
+
+/// Detects markers of one dictionary and one printed size.
+pub struct MarkerDetector {
+    dictionary: Ptr<aruco::Dictionary>,
+    params: Ptr<aruco::DetectorParameters>,
+    /// Side of the marker's black square, metres.
+    marker_length: f64,
+}
+
+impl MarkerDetector {
+    pub fn new(
+        dictionary: MarkerDictionary,
+        marker_length: f64,
+    ) -> Result<MarkerDetector, PerceptionError> {
+        if !(marker_length.is_finite() && marker_length > 0.0) {
+            return Err(PerceptionError::BadConfig {
+                field: "marker_length".into(),
+                reason: format!("{marker_length} m is not a positive length"),
+            });
+        }
+        let mut params = aruco::DetectorParameters::create().at("aruco parameters")?;
+        params.set_corner_refinement_method(aruco::CORNER_REFINE_SUBPIX);
+        Ok(MarkerDetector {
+            dictionary: dictionary.get()?,
+            params,
+            marker_length,
+        })
+    }
+
+    fn object_points(&self) -> Vector<Point3f> {
+        let h = (self.marker_length / 2.0) as f32;
+        Vector::from_iter([
+            Point3f::new(-h, h, 0.0),
+            Point3f::new(h, h, 0.0),
+            Point3f::new(h, -h, 0.0),
+            Point3f::new(-h, -h, 0.0),
+        ])
+    }
+
+    /// Every marker in the frame with its pose, in increasing id order.
+    pub fn detect(&self, frame: &Frame) -> Result<Vec<MarkerPose>, PerceptionError> {
+        let bgr = frame_to_bgr(frame)?;
+        let mut corners: Vector<Vector<Point2f>> = Vector::new();
+        let mut ids: Vector<i32> = Vector::new();
+        let mut rejected: Vector<Vector<Point2f>> = Vector::new();
+        aruco::detect_markers(
+            &bgr,
+            &self.dictionary,
+            &mut corners,
+            &mut ids,
+            &self.params,
+            &mut rejected,
+        )
+        .at("detect markers")?;
+        let k = camera_matrix(&frame.intrinsics)?;
+        let dist = Mat::default();
+        let object = self.object_points();
+        let mut out = Vec::with_capacity(ids.len());
+        for (id, c) in ids.iter().zip(corners.iter()) {
+            let mut rvec = Mat::default();
+            let mut tvec = Mat::default();
+            let ok = calib3d::solve_pnp(
+                &object,
+                &c,
+                &k,
+                &dist,
+                &mut rvec,
+                &mut tvec,
+                false,
+                calib3d::SOLVEPNP_IPPE_SQUARE,
+            )
+            .at("marker pose")?;
+            if !ok {
+                continue;
+            }
+            let mut projected: Vector<Point2f> = Vector::new();
+            calib3d::project_points_def(&object, &rvec, &tvec, &k, &dist, &mut projected)
+                .at("reprojection")?;
+            let mut sq = 0.0;
+            for (p, q) in projected.iter().zip(c.iter()) {
+                sq += ((p.x - q.x) as f64).powi(2) + ((p.y - q.y) as f64).powi(2);
+            }
+            let mut rot = Mat::default();
+            calib3d::rodrigues_def(&rvec, &mut rot).at("rotation")?;
+            let r = |i: i32, j: i32| -> Result<f64, PerceptionError> {
+                rot.at_2d::<f64>(i, j).copied().at("read rotation")
+            };
+            let m = Matrix3::new(
+                r(0, 0)?,
+                r(0, 1)?,
+                r(0, 2)?,
+                r(1, 0)?,
+                r(1, 1)?,
+                r(1, 2)?,
+                r(2, 0)?,
+                r(2, 1)?,
+                r(2, 2)?,
+            );
+            let t = |i: i32| -> Result<f64, PerceptionError> {
+                tvec.at::<f64>(i).copied().at("read translation")
+            };
+            let rotation =
+                UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(m));
+            let pts: Vec<(f64, f64)> = c.iter().map(|p| (p.x as f64, p.y as f64)).collect();
+            let corner = |i: usize| pts.get(i).copied().unwrap_or((f64::NAN, f64::NAN));
+            out.push(MarkerPose {
+                id,
+                corners: [corner(0), corner(1), corner(2), corner(3)],
+                camera_from_marker: Isometry3::from_parts(
+                    Translation3::new(t(0)?, t(1)?, t(2)?),
+                    rotation,
+                ),
+                reprojection_px: (sq / 4.0).sqrt(),
+            });
+        }
+        out.sort_by_key(|m| m.id);
+        Ok(out)
+    }
+}

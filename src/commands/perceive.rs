@@ -1,0 +1,114 @@
+//! `teamtree bench perception` and `teamtree bench intent`: per-frame perception timing on
+//! synthetic frames, and intent inference over simulated reaches.
+
+use std::process::ExitCode;
+
+use teamtree_intent::reach::{run_reaches, ReachConfig};
+use teamtree_intent::IntentConfig;
+use teamtree_perception::bench::{bench_all, set_opencv_threads};
+use teamtree_perception::HandConfig;
+
+/// Hand detection, color-blob tracking and ArUco per frame. Build with --release.
+#[derive(Debug, Clone, clap::Args)]
+pub struct BenchPerceptionArgs {
+    /// Frame sizes, WIDTHxHEIGHT.
+    #[arg(long, value_delimiter = ',', default_value = "640x480,1920x1080")]
+    pub sizes: Vec<String>,
+    /// Frames timed per pipeline and size.
+    #[arg(long, default_value_t = 200)]
+    pub frames: usize,
+    /// OpenCV threads (the goals are for one core).
+    #[arg(long, default_value_t = 1)]
+    pub threads: i32,
+    /// Hand detection on an image shrunk by this factor.
+    #[arg(long, default_value_t = 1)]
+    pub downscale: u32,
+}
+
+/// How often and how early the intent system infers the right object.
+#[derive(Debug, Clone, clap::Args)]
+pub struct BenchIntentArgs {
+    /// Hand noise levels (metres, one sigma), one line each.
+    #[arg(long, value_delimiter = ',', default_value = "0,0.005,0.01,0.02,0.03")]
+    pub noise: Vec<f64>,
+    #[arg(long, default_value_t = 100)]
+    pub reaches: usize,
+    /// Hand samples (frames) along each reach.
+    #[arg(long, default_value_t = 30)]
+    pub samples: usize,
+    #[arg(long, default_value_t = 7)]
+    pub seed: u64,
+    /// Started needs a Chance lead of at least this.
+    #[arg(long, default_value_t = IntentConfig::default().started_lead)]
+    pub started_lead: u32,
+    /// Started needs a SimScore of at least this.
+    #[arg(long, default_value_t = IntentConfig::default().started_sim)]
+    pub started_sim: f64,
+}
+
+fn parse_size(s: &str) -> Result<(u32, u32), String> {
+    let bad = || format!("--sizes: '{s}' is not WIDTHxHEIGHT");
+    let (w, h) = s.split_once(['x', 'X']).ok_or_else(bad)?;
+    let w: u32 = w.trim().parse().map_err(|_| bad())?;
+    let h: u32 = h.trim().parse().map_err(|_| bad())?;
+    if w < 64 || h < 64 {
+        return Err(format!("--sizes: '{s}' is smaller than 64x64"));
+    }
+    Ok((w, h))
+}
+
+pub fn bench_perception(a: &BenchPerceptionArgs) -> Result<ExitCode, String> {
+    let sizes = a
+        .sizes
+        .iter()
+        .map(|s| parse_size(s))
+        .collect::<Result<Vec<_>, _>>()?;
+    set_opencv_threads(a.threads).map_err(|e| e.to_string())?;
+    let hand = HandConfig {
+        downscale: a.downscale,
+        ..HandConfig::default()
+    };
+    println!("OpenCV threads {}, {} frames each", a.threads, a.frames);
+    for (w, h) in sizes {
+        for f in bench_all(w, h, a.frames.max(1), hand.clone()).map_err(|e| e.to_string())? {
+            println!(
+                "perception {:<9} {}x{}: median {:.3} ms, p90 {:.3} ms, mean {:.3} ms",
+                f.pipeline, f.width, f.height, f.median_ms, f.p90_ms, f.mean_ms
+            );
+        }
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+pub fn bench_intent(a: &BenchIntentArgs) -> Result<ExitCode, String> {
+    let intent = IntentConfig {
+        started_lead: a.started_lead,
+        started_sim: a.started_sim,
+        ..IntentConfig::default()
+    };
+    for &noise in &a.noise {
+        if !(noise.is_finite() && noise >= 0.0) {
+            return Err(format!("--noise: {noise} is not a non-negative number"));
+        }
+        let cfg = ReachConfig {
+            reaches: a.reaches,
+            samples: a.samples,
+            seed: a.seed,
+            noise,
+            ..ReachConfig::default()
+        };
+        let (s, _) = run_reaches(&cfg, intent).map_err(|e| e.to_string())?;
+        let f = |x: Option<f64>| x.map_or("-".to_string(), |v| format!("{v:.3}"));
+        println!(
+            "intent noise {noise} m: {}/{} right, {} wrong, {} none; reach covered when inferred: median {}, p90 {}, mean {}",
+            s.correct,
+            s.reaches,
+            s.wrong,
+            s.none,
+            f(s.median_fraction),
+            f(s.p90_fraction),
+            f(s.mean_fraction)
+        );
+    }
+    Ok(ExitCode::SUCCESS)
+}

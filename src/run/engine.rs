@@ -1,0 +1,658 @@
+//! The run loop: every robot arm and every simulated person is its own
+//! `teamtree_runtime::Agent` over the in-process network; each tick merges peer states,
+//! decides, executes on the twin, and steps the twin.
+
+use std::collections::{BTreeMap, BTreeSet};
+use std::sync::Arc;
+use std::time::Duration;
+
+use teamtree_hal::{Clock, JointState, JointTrajectory, Time};
+use teamtree_intent::{IntentConfig, IntentTracker};
+use teamtree_kinematics::ArmKinematics;
+use teamtree_runtime::{
+    Agent, AgentConfig, AgentEvent, AgentId, CollisionResolution, Decision, InProcNetwork,
+    InProcTransport, LinkConfig, PeerMessage, Rng, Transport,
+};
+use teamtree_sim::{KinematicTwin, ObjectSpec, Point, Side, Twin, TwinConfig};
+use teamtree_tree::{FlatTree, NodeId};
+
+use super::dialogue::DialogueHook;
+use super::error::RunError;
+use super::person::{Person, PersonEvent};
+use super::report::{
+    AgentReport, CollisionReport, ExecOutcome, Execution, FaultReport, Line, ObjectReport,
+    RunReport,
+};
+use super::robot::{JobEnd, RobotExec, PLACED_WITHIN};
+use super::scenario::{Backend, CameraMode, FaultKind, Scenario};
+
+/// Watches a run as it goes: progress lines, and what `--record` writes.
+pub trait Observer {
+    fn line(&mut self, _line: &Line) {}
+    fn joint_state(&mut self, _robot: &str, _state: &JointState) -> Result<(), String> {
+        Ok(())
+    }
+    fn command(&mut self, _robot: &str, _at: Time, _t: &JointTrajectory) -> Result<(), String> {
+        Ok(())
+    }
+    fn peer_state(&mut self, _at: Time, _msg: &PeerMessage) -> Result<(), String> {
+        Ok(())
+    }
+}
+
+enum Role {
+    Robot(Box<RobotExec>),
+    Person(Box<Person>),
+}
+
+struct Member {
+    agent: Agent,
+    transport: InProcTransport,
+    role: Role,
+    alive: bool,
+    /// Index into the executions of what this member is on.
+    current: Option<usize>,
+}
+
+fn dist(a: Point, b: Point) -> f64 {
+    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
+}
+
+fn object_of(tree: &FlatTree, node: NodeId) -> String {
+    tree.node(node)
+        .behavior()
+        .map(|b| b.object.clone())
+        .unwrap_or_default()
+}
+
+fn secs(t: Time) -> f64 {
+    t.as_secs_f64()
+}
+
+struct Log<'a> {
+    lines: Vec<Line>,
+    observer: &'a mut dyn Observer,
+}
+
+impl Log<'_> {
+    fn say(&mut self, at: Time, agent: &str, text: String) {
+        let line = Line {
+            at: secs(at),
+            agent: agent.to_string(),
+            text,
+        };
+        self.observer.line(&line);
+        self.lines.push(line);
+    }
+}
+
+/// Build the twin the scenario asks for.
+fn make_twin(s: &Scenario) -> Result<KinematicTwin, RunError> {
+    match s.file.backend {
+        Backend::Kinematic => {}
+        Backend::Mujoco => {
+            return Err(RunError::NotAvailable {
+                what: "backend: mujoco".into(),
+                reason: "`teamtree run` drives the kinematic twin only so far".into(),
+            })
+        }
+    }
+    Ok(KinematicTwin::baxter(TwinConfig {
+        table_origin: s.file.table,
+        objects: s
+            .file
+            .objects
+            .iter()
+            .map(|o| ObjectSpec {
+                name: o.name.clone(),
+                position: o.pose,
+            })
+            .collect(),
+        ..TwinConfig::default()
+    })?)
+}
+
+/// Run a scenario to the end (task done or `max_time`), headless. `seed` overrides the
+/// scenario's.
+pub fn run_scenario(
+    s: &Scenario,
+    seed: Option<u64>,
+    observer: &mut dyn Observer,
+) -> Result<RunReport, RunError> {
+    let twin = make_twin(s)?;
+    run_on_twin(s, &twin, seed, observer)
+}
+
+/// Run a scenario on a twin built by the caller (e.g. the MuJoCo twin, which implements the
+/// same [`Twin`] trait); its objects must be the scenario's, at their start poses.
+pub fn run_on_twin(
+    s: &Scenario,
+    twin: &dyn Twin,
+    seed: Option<u64>,
+    observer: &mut dyn Observer,
+) -> Result<RunReport, RunError> {
+    let seed = seed.unwrap_or(s.file.seed);
+    for o in &s.file.objects {
+        twin.object(&o.name)?;
+    }
+    let clock = twin.clock();
+    let clock_arc: Arc<dyn Clock> = Arc::new(clock.clone());
+    let net = InProcNetwork::new(LinkConfig::default(), seed, clock_arc);
+    let tree = Arc::new(s.tree.clone());
+    let model = teamtree_urdf::baxter();
+    let team: BTreeSet<AgentId> = s
+        .sides
+        .iter()
+        .map(|(n, _)| AgentId::new(n))
+        .chain(s.file.agents.humans.iter().map(|h| AgentId::new(&h.name)))
+        .collect();
+    let targets: BTreeMap<String, Point> = s
+        .file
+        .objects
+        .iter()
+        .map(|o| (o.name.clone(), o.target))
+        .collect();
+    let rng = Rng::new(seed);
+    let mut members = Vec::new();
+    for (name, side) in &s.sides {
+        let kin = ArmKinematics::from_model(&model, &format!("{side}_gripper")).map_err(|e| {
+            RunError::Device {
+                agent: name.clone(),
+                reason: e.to_string(),
+            }
+        })?;
+        let mut agent = Agent::new(
+            AgentConfig {
+                team: Some(team.clone()),
+                ..AgentConfig::robot(name)
+            },
+            tree.clone(),
+        );
+        // Activation potential: the nearer arm is the better one for an object.
+        let shoulder_y = if *side == Side::Left { 0.25 } else { -0.25 };
+        for b in &tree.behaviors {
+            let p = twin
+                .object(&object_of(&tree, *b))
+                .map(|p| 1.0 / (0.1 + (p[1] - shoulder_y).abs()))
+                .unwrap_or(0.0);
+            agent.set_potential(*b, p);
+        }
+        members.push(Member {
+            transport: net.endpoint(agent.id()),
+            agent,
+            role: Role::Robot(Box::new(RobotExec::new(name, kin, *side, twin))),
+            alive: true,
+            current: None,
+        });
+    }
+    for h in &s.file.agents.humans {
+        twin.add_hand(&h.name, h.rest)?;
+        let tracker = match s.file.camera.mode {
+            CameraMode::Target => None,
+            CameraMode::Oracle => {
+                let objects: Vec<(String, Point)> = twin.objects().into_iter().collect();
+                let mut tr =
+                    IntentTracker::new(&objects, IntentConfig::default()).map_err(|e| {
+                        RunError::Scenario {
+                            source_name: s.source.clone(),
+                            field: "objects".into(),
+                            reason: format!("the intent system refuses them: {e}"),
+                        }
+                    })?;
+                for (name, g) in &targets {
+                    tr.set_target(name, *g).map_err(|e| RunError::Scenario {
+                        source_name: s.source.clone(),
+                        field: "objects".into(),
+                        reason: format!("the intent system refuses the target of '{name}': {e}"),
+                    })?;
+                }
+                Some(tr)
+            }
+        };
+        let agent = Agent::new(
+            AgentConfig {
+                team: Some(team.clone()),
+                ..AgentConfig::human(&h.name)
+            },
+            tree.clone(),
+        );
+        members.push(Member {
+            transport: net.endpoint(agent.id()),
+            agent,
+            role: Role::Person(Box::new(Person::new(h, rng.fork(&h.name), tracker))),
+            alive: true,
+            current: None,
+        });
+    }
+    let mut hook = DialogueHook::new(tree.clone(), s.file.dialogue, &s.file.agents.humans);
+    let mut faults: Vec<_> = s.file.faults.iter().map(|f| (f.clone(), false)).collect();
+    let tick = Duration::from_secs_f64(s.file.tick);
+    let notice = Duration::from_secs_f64(s.file.camera.notice);
+    let max_time = Time::from_secs_f64(s.file.max_time);
+    let mut log = Log {
+        lines: Vec::new(),
+        observer,
+    };
+    let mut executions: Vec<Execution> = Vec::new();
+    let mut collisions = Vec::new();
+    let mut fault_reports = Vec::new();
+    let mut timelines: Vec<(AgentId, Vec<_>)> = members
+        .iter()
+        .map(|m| (m.agent.id().clone(), Vec::new()))
+        .collect();
+    let mut completed = false;
+    let mut ticks = 0u64;
+    let mut t = clock.now();
+    let target_of = |o: &str| targets.get(o).copied();
+
+    loop {
+        ticks += 1;
+        // Injected faults.
+        for (f, fired) in faults.iter_mut() {
+            if *fired || t < Time::from_secs_f64(f.at) {
+                continue;
+            }
+            *fired = true;
+            let Some(m) = members
+                .iter_mut()
+                .find(|m| m.agent.id().as_str() == f.agent)
+            else {
+                continue;
+            };
+            let Role::Robot(r) = &mut m.role else {
+                continue;
+            };
+            let what = match f.kind {
+                FaultKind::Kill => {
+                    m.alive = false;
+                    net.set_down(m.agent.id(), true);
+                    r.abort().map_err(|e| RunError::Device {
+                        agent: f.agent.clone(),
+                        reason: e.to_string(),
+                    })?;
+                    if let Some(e) = m.current.take() {
+                        executions[e].end = secs(t);
+                        executions[e].outcome = ExecOutcome::Killed;
+                    }
+                    "killed (injected): its arm stops and it goes silent".to_string()
+                }
+                FaultKind::Drop => {
+                    r.drop_object().map_err(|e| RunError::Device {
+                        agent: f.agent.clone(),
+                        reason: e.to_string(),
+                    })?;
+                    "the gripper lets go (injected)".to_string()
+                }
+            };
+            log.say(t, &f.agent, format!("FAULT: {what}"));
+            fault_reports.push(FaultReport {
+                at: secs(t),
+                agent: f.agent.clone(),
+                what,
+            });
+        }
+        // The table as the cameras see it (oracle): objects resting at their targets.
+        let busy_objects: BTreeSet<String> = members
+            .iter()
+            .filter(|m| m.alive)
+            .filter_map(|m| match &m.role {
+                Role::Robot(r) => r.busy(),
+                Role::Person(p) => p.busy(),
+            })
+            .map(|n| object_of(&tree, n))
+            .collect();
+        let objects = twin.objects();
+        let world_done: Vec<NodeId> = tree
+            .behaviors
+            .iter()
+            .copied()
+            .filter(|b| {
+                let o = object_of(&tree, *b);
+                !busy_objects.contains(&o)
+                    && match (objects.get(&o), targets.get(&o)) {
+                        (Some(p), Some(g)) => dist(*p, *g) <= PLACED_WITHIN,
+                        _ => false,
+                    }
+            })
+            .collect();
+        // People told to move on by a dialogue.
+        for (human, node) in std::mem::take(&mut hook.told_to_move_on) {
+            if let Some(m) = members.iter_mut().find(|m| *m.agent.id() == human) {
+                if let Role::Person(p) = &mut m.role {
+                    p.avoided.insert(node);
+                    if p.busy() == Some(node) {
+                        if let Some(PersonEvent::GaveUp(n, why)) =
+                            p.give_up(&mut m.agent, twin, t, "the robot takes it")?
+                        {
+                            log.say(
+                                t,
+                                &p.name,
+                                format!("moves on from the {}: {why}", object_of(&tree, n)),
+                            );
+                        }
+                        if let Some(e) = m.current.take() {
+                            executions[e].end = secs(t);
+                            executions[e].outcome = ExecOutcome::GaveUp;
+                        }
+                    }
+                }
+            }
+        }
+        let people_busy: Vec<(AgentId, NodeId)> = members
+            .iter()
+            .filter_map(|m| match &m.role {
+                Role::Person(p) => p.busy().map(|n| (m.agent.id().clone(), n)),
+                Role::Robot(_) => None,
+            })
+            .collect();
+        for (mi, m) in members.iter_mut().enumerate() {
+            if !m.alive {
+                continue;
+            }
+            let id = m.agent.id().clone();
+            for msg in m
+                .transport
+                .drain()
+                .map_err(|e| RunError::Network(e.to_string()))?
+            {
+                m.agent.receive(msg, t);
+            }
+            for n in &world_done {
+                m.agent.observe_done(*n);
+            }
+            let decisions = m.agent.tick(t, &mut hook);
+            for spoken in hook.take_lines() {
+                log.say(
+                    spoken.at,
+                    &spoken.speaker,
+                    format!("says \"{}\"", spoken.text),
+                );
+            }
+            match &mut m.role {
+                Role::Robot(r) => {
+                    for d in decisions {
+                        match d {
+                            Decision::Start(node) => {
+                                let object = object_of(&tree, node);
+                                let Some(target) = targets.get(&object).copied() else {
+                                    continue;
+                                };
+                                match r.start(node, &object, twin, target, t) {
+                                    Ok(traj) => {
+                                        log.say(t, id.as_str(), format!("takes the {object}"));
+                                        log.observer
+                                            .command(id.as_str(), t, &traj)
+                                            .map_err(RunError::Record)?;
+                                        executions.push(Execution {
+                                            agent: id.to_string(),
+                                            object,
+                                            start: secs(t),
+                                            end: secs(t),
+                                            outcome: ExecOutcome::Unfinished,
+                                        });
+                                        m.current = Some(executions.len() - 1);
+                                    }
+                                    Err(reason) => {
+                                        // Unreachable: report it, and leave it to the others.
+                                        m.agent.set_potential(node, 0.0);
+                                        m.agent.fail(node, &reason, t);
+                                        log.say(t, id.as_str(), format!("FAULT: {reason}"));
+                                        fault_reports.push(FaultReport {
+                                            at: secs(t),
+                                            agent: id.to_string(),
+                                            what: reason,
+                                        });
+                                    }
+                                }
+                            }
+                            Decision::Abort(node) => {
+                                r.abort().map_err(|e| RunError::Device {
+                                    agent: id.to_string(),
+                                    reason: e.to_string(),
+                                })?;
+                                log.say(
+                                    t,
+                                    id.as_str(),
+                                    format!("stops and leaves the {}", object_of(&tree, node)),
+                                );
+                                if let Some(e) = m.current.take() {
+                                    executions[e].end = secs(t);
+                                    executions[e].outcome = ExecOutcome::Yielded;
+                                }
+                            }
+                            Decision::Release(_) => {}
+                        }
+                    }
+                }
+                Role::Person(p) => {
+                    let others: Vec<NodeId> = people_busy
+                        .iter()
+                        .filter(|(h, _)| *h != id)
+                        .map(|(_, n)| *n)
+                        .collect();
+                    let events =
+                        p.update(&mut m.agent, &tree, twin, &target_of, &others, notice, t)?;
+                    for ev in events {
+                        match ev {
+                            PersonEvent::Reaches(n) => {
+                                let object = object_of(&tree, n);
+                                log.say(t, id.as_str(), format!("reaches for the {object}"));
+                                executions.push(Execution {
+                                    agent: id.to_string(),
+                                    object,
+                                    start: secs(t),
+                                    end: secs(t),
+                                    outcome: ExecOutcome::Unfinished,
+                                });
+                                m.current = Some(executions.len() - 1);
+                            }
+                            PersonEvent::Started(n) => log.say(
+                                t,
+                                id.as_str(),
+                                format!(
+                                    "is seen going for the {} (intent: Started)",
+                                    object_of(&tree, n)
+                                ),
+                            ),
+                            PersonEvent::Done(n) => log.say(
+                                t,
+                                id.as_str(),
+                                format!(
+                                    "is seen placing the {} (intent: Done)",
+                                    object_of(&tree, n)
+                                ),
+                            ),
+                            PersonEvent::Placed(n) => {
+                                log.say(
+                                    t,
+                                    id.as_str(),
+                                    format!("places the {}", object_of(&tree, n)),
+                                );
+                                if let Some(e) = m.current.take() {
+                                    executions[e].end = secs(t);
+                                    executions[e].outcome = ExecOutcome::Placed;
+                                }
+                            }
+                            PersonEvent::GaveUp(n, why) => {
+                                log.say(
+                                    t,
+                                    id.as_str(),
+                                    format!("moves on from the {}: {why}", object_of(&tree, n)),
+                                );
+                                if let Some(e) = m.current.take() {
+                                    executions[e].end = secs(t);
+                                    executions[e].outcome = ExecOutcome::GaveUp;
+                                }
+                            }
+                        }
+                    }
+                }
+            }
+            for (at, ev) in m.agent.take_events() {
+                match ev {
+                    AgentEvent::Collision {
+                        collision,
+                        resolution,
+                    } => {
+                        let object = object_of(&tree, collision.robot_node);
+                        let res = match resolution {
+                            CollisionResolution::RobotContinues => "robot-continues",
+                            CollisionResolution::HumanContinues => "human-continues",
+                            CollisionResolution::Pending => "pending",
+                        };
+                        log.say(
+                            at,
+                            id.as_str(),
+                            format!("COLLISION with {} on the {object}: {res}", collision.human),
+                        );
+                        collisions.push(CollisionReport {
+                            at: secs(at),
+                            robot: collision.robot.to_string(),
+                            human: collision.human.to_string(),
+                            object,
+                            resolution: res.to_string(),
+                        });
+                    }
+                    AgentEvent::Failed { node, reason } => log.say(
+                        at,
+                        id.as_str(),
+                        format!("gives up the {} for now: {reason}", object_of(&tree, node)),
+                    ),
+                    AgentEvent::PeerExpired { peer } => log.say(
+                        at,
+                        id.as_str(),
+                        format!("lost contact with {peer}: its claims expire"),
+                    ),
+                    _ => {}
+                }
+            }
+            timelines[mi].1.extend(m.agent.take_changes());
+            if let Some(msg) = m.agent.take_outbox() {
+                log.observer.peer_state(t, &msg).map_err(RunError::Record)?;
+                m.transport
+                    .publish(&msg)
+                    .map_err(|e| RunError::Network(e.to_string()))?;
+            }
+        }
+        // Done when every agent's tree is done and no hand still carries an object.
+        if members.iter().filter(|m| m.alive).all(|m| {
+            m.agent.task_done()
+                && match &m.role {
+                    Role::Person(p) => p.busy().is_none(),
+                    Role::Robot(r) => r.busy().is_none(),
+                }
+        }) {
+            completed = true;
+            break;
+        }
+        if t >= max_time || members.iter().all(|m| !m.alive) {
+            break;
+        }
+        twin.step(tick)?;
+        t = clock.now();
+        // The robots' devices ran on: grasp, carry, release, check.
+        for m in members.iter_mut().filter(|m| m.alive) {
+            let id = m.agent.id().clone();
+            let Role::Robot(r) = &mut m.role else {
+                continue;
+            };
+            let end = r.update(twin, t).map_err(|e| RunError::Device {
+                agent: id.to_string(),
+                reason: e.to_string(),
+            })?;
+            match end {
+                Some(JobEnd::Placed(node)) => {
+                    m.agent.finish(node, t);
+                    log.say(
+                        t,
+                        id.as_str(),
+                        format!("placed the {}", object_of(&tree, node)),
+                    );
+                    if let Some(e) = m.current.take() {
+                        executions[e].end = secs(t);
+                        executions[e].outcome = ExecOutcome::Placed;
+                    }
+                }
+                Some(JobEnd::Failed(node, reason)) => {
+                    m.agent.fail(node, &reason, t);
+                    log.say(t, id.as_str(), format!("FAULT: {reason}"));
+                    fault_reports.push(FaultReport {
+                        at: secs(t),
+                        agent: id.to_string(),
+                        what: reason,
+                    });
+                    if let Some(e) = m.current.take() {
+                        executions[e].end = secs(t);
+                        executions[e].outcome = ExecOutcome::Failed;
+                    }
+                }
+                None => {}
+            }
+            let js = r.joint_state().map_err(|e| RunError::Device {
+                agent: id.to_string(),
+                reason: e.to_string(),
+            })?;
+            log.observer
+                .joint_state(id.as_str(), &js)
+                .map_err(RunError::Record)?;
+        }
+    }
+    for (mi, m) in members.iter_mut().enumerate() {
+        m.agent.refresh(t);
+        timelines[mi].1.extend(m.agent.take_changes());
+    }
+    let end = secs(t);
+    for e in executions.iter_mut() {
+        if e.outcome == ExecOutcome::Unfinished {
+            e.end = end;
+        }
+    }
+    let agents = members
+        .iter()
+        .map(|m| {
+            let name = m.agent.id().to_string();
+            let mine = || executions.iter().filter(|e| e.agent == name);
+            let busy: f64 = mine().map(|e| e.end - e.start).sum();
+            AgentReport {
+                kind: match m.role {
+                    Role::Robot(_) => "robot".into(),
+                    Role::Person(_) => "human".into(),
+                },
+                done: mine()
+                    .filter(|e| e.outcome == ExecOutcome::Placed)
+                    .map(|e| e.object.clone())
+                    .collect(),
+                busy_s: busy,
+                idle_s: (end - busy).max(0.0),
+                name,
+            }
+        })
+        .collect();
+    let objects = twin
+        .objects()
+        .into_iter()
+        .filter_map(|(name, p)| {
+            let g = *targets.get(&name)?;
+            Some(ObjectReport {
+                error_m: dist(p, g),
+                name,
+                position: p,
+                target: g,
+            })
+        })
+        .collect();
+    Ok(RunReport {
+        name: s.file.name.clone().unwrap_or_else(|| s.source.clone()),
+        seed,
+        completed,
+        time_s: end,
+        ticks,
+        lines: log.lines,
+        executions,
+        agents,
+        collisions,
+        faults: fault_reports,
+        objects,
+        timelines,
+    })
+}

@@ -1,0 +1,29 @@
+//! `teamtree run`: a whole scenario on the twin, headless. Baxter's arms are robot agents and
+//! simulated people are human agents, each its own `teamtree_runtime::Agent` over the
+//! in-process network; PLACE behaviors become IK-planned trajectories on the twin's arms through
+//! the safety wrapper; collisions are settled by the seed's dialogue.
+//!
+//! - [`Scenario`]: the YAML file, checked (fields named in errors).
+//! - [`run_scenario`]: the run loop on the kinematic twin ([`run_on_twin`] on any
+//!   `teamtree_sim::Twin`); an [`Observer`] sees progress lines and what to record.
+//! - [`RunReport`]: what happened (executions, collisions, faults, object errors, timelines).
+
+mod dialogue;
+mod engine;
+mod error;
+mod person;
+mod report;
+mod robot;
+mod scenario;
+
+// For a caller-built twin (the MuJoCo twin implements the same trait).
+#[allow(unused_imports)]
+pub use engine::run_on_twin;
+pub use engine::{run_scenario, Observer};
+pub use report::Line;
+// What tests/tests/scenarios.rs checks (it compiles this module from the same source).
+#[allow(unused_imports)]
+pub use report::RunReport;
+#[allow(unused_imports)]
+pub use robot::PLACED_WITHIN;
+pub use scenario::Scenario;

@@ -1,0 +1,288 @@
+//! A simulated person: the decision policy (what to reach for next, what to answer the robot)
+//! over the hand motion of `teamtree_sim::HandTask`, and the robots' model of the person — a
+//! Human agent whose behavior becomes active when the intent system says Started and done
+//! when Done.
+
+use std::collections::BTreeSet;
+use std::time::Duration;
+
+use teamtree_hal::Time;
+use teamtree_intent::IntentTracker;
+use teamtree_runtime::{Agent, Rng};
+use teamtree_sim::{HandPhase, HandTask, Point, Twin, TwinError};
+use teamtree_tree::{FlatTree, NodeId};
+
+use super::scenario::{Answer, HumanFile, Policy};
+
+/// What happened to a person this tick, for the log.
+#[derive(Debug, Clone, PartialEq)]
+pub enum PersonEvent {
+    Reaches(NodeId),
+    /// The intent system (oracle: the hand's true target) says Started.
+    Started(NodeId),
+    Placed(NodeId),
+    /// The intent system says Done (the object is within its tolerance of the target).
+    Done(NodeId),
+    /// Gave up on a behavior (why).
+    GaveUp(NodeId, String),
+}
+
+pub struct Person {
+    pub name: String,
+    pub spec: HumanFile,
+    speed: f64,
+    think: f64,
+    task: Option<(NodeId, HandTask)>,
+    /// When the robots' intent model will say Started for the current task (`target` mode).
+    started_at: Option<Time>,
+    /// The seed's intent system on the person's hand (`oracle` mode: true hand and object
+    /// positions from the twin).
+    tracker: Option<IntentTracker>,
+    /// What the robots' model of the person says they are on (the Human agent's work).
+    model: Option<NodeId>,
+    next_think: Time,
+    /// Behaviors a dialogue talked this person out of.
+    pub avoided: BTreeSet<NodeId>,
+    rng: Rng,
+}
+
+/// What a person with `spec` answers to "Should I grab the `object`?".
+pub fn answer_of(spec: &HumanFile, object: &str) -> Answer {
+    if let Some(a) = spec.answers.get(object) {
+        return *a;
+    }
+    match spec.policy {
+        Policy::Stubborn => Answer::No,
+        Policy::Greedy | Policy::FollowScript | Policy::Slow => Answer::Yes,
+    }
+}
+
+fn dist(a: Point, b: Point) -> f64 {
+    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
+}
+
+impl Person {
+    /// A person; `tracker` is the intent system watching their hand (`None`: the robots are told
+    /// the hand's true target after the scenario's `notice`).
+    pub fn new(spec: &HumanFile, rng: Rng, tracker: Option<IntentTracker>) -> Person {
+        let slow = spec.policy == Policy::Slow;
+        Person {
+            tracker,
+            model: None,
+            name: spec.name.clone(),
+            speed: if slow { spec.speed * 0.5 } else { spec.speed },
+            think: if slow { spec.think * 2.0 } else { spec.think },
+            task: None,
+            started_at: None,
+            next_think: Time::from_secs_f64(spec.start_after),
+            avoided: BTreeSet::new(),
+            spec: spec.clone(),
+            rng,
+        }
+    }
+
+    /// The behavior the person is on, if any.
+    pub fn busy(&self) -> Option<NodeId> {
+        self.task.as_ref().map(|(n, _)| *n)
+    }
+
+    /// A short pause, drawn around the policy's thinking time.
+    fn pause(&mut self) -> Duration {
+        Duration::from_secs_f64(self.think * self.rng.range_f64(0.8, 1.2))
+    }
+
+    /// Choose the next behavior, or `None` to wait. `others` are behaviors other people are on.
+    fn choose(
+        &self,
+        agent: &Agent,
+        tree: &FlatTree,
+        twin: &dyn Twin,
+        others: &[NodeId],
+    ) -> Result<Option<NodeId>, TwinError> {
+        let clear = |b: &NodeId| {
+            !self.avoided.contains(b) && !others.iter().any(|o| agent.conflicts(*o, *b))
+        };
+        if self.spec.policy == Policy::FollowScript {
+            let next = self
+                .spec
+                .script
+                .iter()
+                .filter_map(|o| tree.find_object(o))
+                .find(|n| !agent.is_done(*n) && !self.avoided.contains(n));
+            // The script's next object, whoever is on it, once the constraints allow it;
+            // until then, like greedy.
+            if let Some(n) = next.filter(|n| agent.allowed().contains(n) && clear(n)) {
+                return Ok(Some(n));
+            }
+        }
+        let hand = twin.hand(&self.name)?.position;
+        let objects = twin.objects();
+        let mut best: Option<(f64, NodeId)> = None;
+        for n in agent.eligible().into_iter().filter(clear) {
+            let Some(p) = tree.node(n).behavior().and_then(|b| objects.get(&b.object)) else {
+                continue;
+            };
+            let d = dist(*p, hand);
+            if best.is_none_or(|(bd, bn)| d < bd || (d == bd && n < bn)) {
+                best = Some((d, n));
+            }
+        }
+        Ok(best.map(|(_, n)| n))
+    }
+
+    /// Stop the current behavior (told to move on, or it is done already).
+    pub fn give_up(
+        &mut self,
+        agent: &mut Agent,
+        twin: &dyn Twin,
+        now: Time,
+        why: &str,
+    ) -> Result<Option<PersonEvent>, TwinError> {
+        let Some((node, mut task)) = self.task.take() else {
+            return Ok(None);
+        };
+        task.abandon(twin)?;
+        if self.model.take().is_some() {
+            agent.stop_observed(now, why);
+        }
+        self.started_at = None;
+        self.next_think = now + self.pause();
+        Ok(Some(PersonEvent::GaveUp(node, why.to_string())))
+    }
+
+    /// One tick: decide, declare Started after `notice`, follow the hand, declare Done.
+    #[allow(clippy::too_many_arguments)]
+    pub fn update(
+        &mut self,
+        agent: &mut Agent,
+        tree: &FlatTree,
+        twin: &dyn Twin,
+        targets: &dyn Fn(&str) -> Option<Point>,
+        others: &[NodeId],
+        notice: Duration,
+        now: Time,
+    ) -> Result<Vec<PersonEvent>, TwinError> {
+        let mut events = Vec::new();
+        if let Some((node, task)) = &self.task {
+            // Someone else did it while the person was reaching (not what they carry).
+            if agent.is_done(*node) && *task.phase() == HandPhase::Reaching {
+                events.extend(self.give_up(agent, twin, now, "it is already done")?);
+            }
+        }
+        if self.task.is_none() && now >= self.next_think {
+            if let Some(node) = self.choose(agent, tree, twin, others)? {
+                let object = tree
+                    .node(node)
+                    .behavior()
+                    .map(|b| b.object.clone())
+                    .unwrap_or_default();
+                if let Some(target) = targets(&object) {
+                    let task = HandTask::start(
+                        twin,
+                        &self.name,
+                        &object,
+                        target,
+                        self.speed,
+                        self.spec.rest,
+                    )?;
+                    self.task = Some((node, task));
+                    self.started_at = Some(now + notice);
+                    if let Some(tr) = self.tracker.as_mut() {
+                        tr.begin_reach(twin.hand(&self.name)?.position);
+                    }
+                    events.push(PersonEvent::Reaches(node));
+                }
+            }
+        }
+        events.extend(self.infer(agent, tree, twin, now)?);
+        let Some((node, task)) = self.task.as_mut() else {
+            return Ok(events);
+        };
+        let node = *node;
+        let was_placed = task.placed();
+        match task.update(twin) {
+            Ok(_) => {}
+            Err(TwinError::CannotAttach { reason, .. }) => {
+                events.extend(self.give_up(
+                    agent,
+                    twin,
+                    now,
+                    &format!("cannot take it: {reason}"),
+                )?);
+                return Ok(events);
+            }
+            Err(e) => return Err(e),
+        }
+        if task.placed() && !was_placed {
+            // Done: the object is at its target.
+            if self.model.is_some() && self.model != Some(node) {
+                agent.stop_observed(now, "it was the other object");
+            }
+            if !agent.is_done(node) {
+                if self.model != Some(node) {
+                    agent.start_observed(node, now);
+                    events.push(PersonEvent::Started(node));
+                }
+                agent.finish(node, now);
+            } else if self.model == Some(node) {
+                agent.finish(node, now);
+            }
+            events.push(PersonEvent::Placed(node));
+            self.model = None;
+            self.started_at = None;
+            // A person does not wait to be back at rest before choosing again.
+            self.task = None;
+            self.next_think = now + self.pause();
+        }
+        Ok(events)
+    }
+
+    /// The robots' model of the person: which behavior the intent system says Started.
+    fn infer(
+        &mut self,
+        agent: &mut Agent,
+        tree: &FlatTree,
+        twin: &dyn Twin,
+        now: Time,
+    ) -> Result<Vec<PersonEvent>, TwinError> {
+        let reaching = self.task.as_ref().map(|(n, _)| *n);
+        let mut events = Vec::new();
+        let inferred = match self.tracker.as_mut() {
+            Some(tr) => {
+                for (name, p) in twin.objects() {
+                    let done = tr.move_object(&name, p).map_err(|e| TwinError::BadValue {
+                        what: format!("intent system, object '{name}'"),
+                        value: e.to_string(),
+                    })?;
+                    // Done: the object the model had the person on reached its target.
+                    if let Some(m) = self
+                        .model
+                        .filter(|m| done && tree.find_object(&name) == Some(*m))
+                    {
+                        agent.finish(m, now);
+                        events.push(PersonEvent::Done(m));
+                        self.model = None;
+                    }
+                }
+                if reaching.is_some() {
+                    tr.update(twin.hand(&self.name)?.position);
+                    tr.started().and_then(|o| tree.find_object(o))
+                } else {
+                    None
+                }
+            }
+            None => reaching.filter(|_| self.started_at.is_some_and(|s| now >= s)),
+        };
+        if inferred != self.model {
+            if self.model.is_some() {
+                agent.stop_observed(now, "the intent system changed its mind");
+            }
+            if let Some(n) = inferred {
+                agent.start_observed(n, now);
+                events.push(PersonEvent::Started(n));
+            }
+            self.model = inferred;
+        }
+        Ok(events)
+    }
+}

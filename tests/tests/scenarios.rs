@@ -1,0 +1,241 @@
+//! `teamtree run` scenarios end to end on the kinematic twin: Baxter's arms and simulated
+//! people as agents over the in-process network, real IK-planned motions, the seed's dialogue.
+//!
+//! The runner is a module of the `teamtree` binary (src/run/); it is compiled into this test
+//! from the same source.
+
+#[allow(dead_code, unused_imports)]
+#[path = "../../src/run/mod.rs"]
+mod run;
+
+use std::path::PathBuf;
+
+use run::{run_scenario, Observer, RunReport, Scenario, PLACED_WITHIN};
+
+/// An observer that keeps nothing.
+struct Quiet;
+
+impl Observer for Quiet {}
+
+fn example(name: &str) -> Scenario {
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../examples")
+        .join(name);
+    Scenario::load(&path).unwrap_or_else(|e| panic!("{e}"))
+}
+
+fn run(s: &Scenario, seed: Option<u64>) -> RunReport {
+    run_scenario(s, seed, &mut Quiet).unwrap_or_else(|e| panic!("{e}"))
+}
+
+fn transcript(r: &RunReport) -> String {
+    r.lines
+        .iter()
+        .map(|l| l.to_string())
+        .collect::<Vec<_>>()
+        .join("\n")
+}
+
+fn assert_all_placed(r: &RunReport) {
+    assert!(r.completed, "not done:\n{}", transcript(r));
+    for o in &r.objects {
+        assert!(
+            o.error_m <= PLACED_WITHIN,
+            "{} ended {:.3} m from its target\n{}",
+            o.name,
+            o.error_m,
+            transcript(r)
+        );
+    }
+}
+
+#[test]
+fn tea_table_has_both_collisions_of_fig_4_5() {
+    let r = run(&example("tea_table.scenario.yaml"), None);
+    assert_all_placed(&r);
+    let got: Vec<(&str, &str, &str)> = r
+        .collisions
+        .iter()
+        .map(|c| (c.object.as_str(), c.human.as_str(), c.resolution.as_str()))
+        .collect();
+    assert_eq!(
+        got,
+        vec![
+            ("cup", "human1", "robot-continues"),
+            ("apple", "human1", "human-continues")
+        ],
+        "{}",
+        transcript(&r)
+    );
+    let who = |object: &str| -> Vec<String> {
+        r.agents
+            .iter()
+            .filter(|a| a.done.iter().any(|d| d == object))
+            .map(|a| a.name.clone())
+            .collect()
+    };
+    assert_eq!(who("cup"), vec!["left"], "the robot finished the cup");
+    assert_eq!(who("apple"), vec!["human1"], "the person kept the apple");
+    let said: Vec<&str> = r
+        .lines
+        .iter()
+        .filter(|l| l.text.starts_with("says"))
+        .map(|l| l.text.as_str())
+        .collect();
+    assert_eq!(
+        said,
+        vec![
+            "says \"It appears that you are going to grab the cup. Should I grab the cup?\"",
+            "says \"Yes\"",
+            "says \"Alright I will place the cup.\"",
+            "says \"It appears that you are going to grab the apple. Should I grab the apple?\"",
+            "says \"No\"",
+            "says \"Okay, then please place the apple. Thank you.\"",
+        ]
+    );
+}
+
+/// Every object is within 2 cm of its target, except the unchosen alternatives of an OR, which
+/// stay where they started.
+fn assert_placed_or_untouched(s: &Scenario, r: &RunReport) {
+    assert!(r.completed, "not done:\n{}", transcript(r));
+    for o in &r.objects {
+        if o.error_m <= PLACED_WITHIN {
+            continue;
+        }
+        let start = s
+            .file
+            .objects
+            .iter()
+            .find(|x| x.name == o.name)
+            .map(|x| x.pose)
+            .unwrap_or_else(|| panic!("no object {}", o.name));
+        assert_eq!(
+            o.position,
+            start,
+            "{} is neither at its target nor untouched\n{}",
+            o.name,
+            transcript(r)
+        );
+    }
+}
+
+#[test]
+fn every_example_scenario_completes_with_its_objects_placed() {
+    for name in [
+        "tea_table.scenario.yaml",
+        "tea_making.scenario.yaml",
+        "sandwich.scenario.yaml",
+        "tabletop.scenario.yaml",
+    ] {
+        let s = example(name);
+        let r = run(&s, None);
+        assert_placed_or_untouched(&s, &r);
+    }
+}
+
+#[test]
+fn the_same_seed_gives_the_same_run() {
+    let s = example("tabletop.scenario.yaml");
+    let a = run(&s, Some(5));
+    let b = run(&s, Some(5));
+    assert_eq!(a.lines, b.lines);
+    assert_eq!(a.executions, b.executions);
+    assert_eq!(a.collisions, b.collisions);
+    assert_eq!(a.objects, b.objects);
+    assert_eq!(a.time_s, b.time_s);
+}
+
+fn inline(yaml: &str) -> Scenario {
+    Scenario::parse(yaml, "inline").unwrap_or_else(|e| panic!("{e}"))
+}
+
+#[test]
+fn an_unreachable_object_is_reported_and_left_to_the_others() {
+    // The right arm cannot reach this far to the left; the person takes it.
+    let s = inline(
+        r#"
+tree: "(PLACE tea)"
+agents:
+  robots: [{ name: right, arm: right }]
+  humans: [{ name: human1, start_after: 2.0 }]
+objects:
+  - { name: tea, pose: [0.05, 0.30, 0.04], target: [-0.10, 0.10, 0.04] }
+"#,
+    );
+    let r = run(&s, None);
+    assert_all_placed(&r);
+    assert_eq!(r.faults.len(), 1, "{}", transcript(&r));
+    assert_eq!(r.faults[0].agent, "right");
+    assert!(
+        r.faults[0].what.starts_with("cannot reach the tea"),
+        "{}",
+        r.faults[0].what
+    );
+    let done: Vec<(&str, Vec<String>)> = r
+        .agents
+        .iter()
+        .map(|a| (a.name.as_str(), a.done.clone()))
+        .collect();
+    assert_eq!(
+        done,
+        vec![("right", vec![]), ("human1", vec!["tea".to_string()])],
+        "{}",
+        transcript(&r)
+    );
+}
+
+#[test]
+fn a_killed_arm_is_replaced_by_the_other() {
+    let s = inline(
+        r#"
+tree: "((PLACE cup)AND(PLACE sugar))"
+objects:
+  - { name: cup, pose: [0.0, 0.05, 0.04], target: [-0.10, 0.0, 0.04] }
+  - { name: sugar, pose: [0.0, -0.25, 0.04], target: [-0.10, -0.15, 0.04] }
+faults:
+  - { at: 1.0, agent: left, kind: kill }
+"#,
+    );
+    let r = run(&s, None);
+    assert_all_placed(&r);
+    let right = r
+        .agents
+        .iter()
+        .find(|a| a.name == "right")
+        .unwrap_or_else(|| panic!("no right arm"));
+    let mut done = right.done.clone();
+    done.sort();
+    assert_eq!(done, vec!["cup", "sugar"], "{}", transcript(&r));
+    assert_eq!(r.faults[0].agent, "left");
+}
+
+#[test]
+fn bad_scenarios_are_refused_naming_the_field() {
+    let base = r#"tree: "(PLACE cup)"
+objects:
+  - { name: cup, pose: [0.0, 0.25, 0.04], target: [-0.10, 0.10, 0.04] }
+"#;
+    let err = |yaml: &str| match Scenario::parse(yaml, "bad.yaml") {
+        Ok(_) => panic!("accepted:\n{yaml}"),
+        Err(e) => e.to_string(),
+    };
+    let e = err(&format!("{base}colour: red\n"));
+    assert!(e.starts_with("bad.yaml: ") && e.contains("colour"), "{e}");
+    let e = err(&format!(
+        "{base}agents:\n  robots: [{{ name: a, arm: middle }}]\n"
+    ));
+    assert!(e.contains("agents.robots[0].arm"), "{e}");
+    let e = err(&format!(
+        "{base}agents:\n  humans: [{{ name: h, policy: follow-script }}]\n"
+    ));
+    assert!(e.contains("agents.humans[0].script"), "{e}");
+    let e = err(&format!(
+        "{base}faults: [{{ at: 1, agent: nobody, kind: kill }}]\n"
+    ));
+    assert!(e.contains("faults[0].agent"), "{e}");
+    let e = err(r#"tree: "(PLACE cup)"
+objects: []
+"#);
+    assert!(e.contains("no object 'cup'"), "{e}");
+}
