@@ -27,6 +27,10 @@ enum Command {
     Simulate(commands::simulate::SimulateArgs),
     /// Run one agent as its own process, exchanging peer state over DDS (ROS 2).
     Agent(commands::agent::AgentArgs),
+    /// Record, inspect and replay MCAP bags with ROS 2 schemas.
+    Bag(commands::bag::BagArgs),
+    /// Emulate a Baxter on DDS (joint commands, joint states, grippers, faults) for tests and demos.
+    BaxterEmulator(commands::baxter::BaxterEmulatorArgs),
     /// Learn a task tree from good and bad demonstrations (seed chapter 6).
     Learn(commands::learn::LearnArgs),
     /// Choose a skill from what a person says, e.g. "I am thirsty" (seed chapter 7).
@@ -55,6 +59,8 @@ fn main() -> ExitCode {
         Command::Run(a) => commands::run::run(a),
         Command::Simulate(a) => commands::simulate::run(a),
         Command::Agent(a) => commands::agent::run(a),
+        Command::Bag(a) => commands::bag::run(a),
+        Command::BaxterEmulator(a) => commands::baxter::run(a),
         Command::Learn(a) => commands::learn::run(a).map(|()| ExitCode::SUCCESS),
         Command::Ask(a) => commands::ask::run(a).map(|()| ExitCode::SUCCESS),
         Command::Calibrate(a) => commands::kinematics::calibrate(a)

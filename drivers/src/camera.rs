@@ -15,7 +15,8 @@ use ros2_client::{
 };
 use serde::{Deserialize, Serialize};
 use teamtree_hal::{
-    Camera, CameraIntrinsics, ColorEncoding, ColorImage, DepthImage, Frame, HalError, Time as HalTime,
+    Camera, CameraIntrinsics, ColorEncoding, ColorImage, DepthImage, Frame, HalError,
+    Time as HalTime,
 };
 
 use crate::types::Header;
@@ -76,15 +77,23 @@ fn unpad(camera: &str, img: &ImageMsg, row_bytes: usize) -> Result<Vec<u8>, HalE
     let step = img.step as usize;
     let h = img.height as usize;
     if img.width == 0 || img.height == 0 {
-        return Err(bad(camera, format!("empty image {}x{}", img.width, img.height)));
+        return Err(bad(
+            camera,
+            format!("empty image {}x{}", img.width, img.height),
+        ));
     }
     if step < row_bytes {
         return Err(bad(
             camera,
-            format!("step {step} is less than a row of {row_bytes} bytes ({})", img.encoding),
+            format!(
+                "step {step} is less than a row of {row_bytes} bytes ({})",
+                img.encoding
+            ),
         ));
     }
-    let need = step.checked_mul(h - 1).and_then(|x| x.checked_add(row_bytes));
+    let need = step
+        .checked_mul(h - 1)
+        .and_then(|x| x.checked_add(row_bytes));
     if need.is_none_or(|n| img.data.len() < n) || img.data.len() > step.saturating_mul(h) {
         return Err(bad(
             camera,
@@ -158,10 +167,16 @@ pub fn depth_from_image(camera: &str, img: &ImageMsg) -> Result<DepthImage, HalE
 }
 
 /// Pinhole intrinsics from a CameraInfo's `k` matrix.
-pub fn intrinsics_from_info(camera: &str, info: &CameraInfoMsg) -> Result<CameraIntrinsics, HalError> {
+pub fn intrinsics_from_info(
+    camera: &str,
+    info: &CameraInfoMsg,
+) -> Result<CameraIntrinsics, HalError> {
     let k = info.k;
     if !(k[0] > 0.0 && k[4] > 0.0) || k.iter().any(|x| !x.is_finite()) {
-        return Err(bad(camera, format!("camera_info K {k:?} has no positive focal lengths")));
+        return Err(bad(
+            camera,
+            format!("camera_info K {k:?} has no positive focal lengths"),
+        ));
     }
     if info.width == 0 || info.height == 0 {
         return Err(bad(
@@ -377,7 +392,13 @@ impl RosCamera {
         let qos = sensor_qos(5);
         let color = subscribe(&mut node, &topics.color, "sensor_msgs", "Image", &qos)?;
         let depth = match &topics.depth {
-            Some(t) => Some(Mutex::new(subscribe(&mut node, t, "sensor_msgs", "Image", &qos)?)),
+            Some(t) => Some(Mutex::new(subscribe(
+                &mut node,
+                t,
+                "sensor_msgs",
+                "Image",
+                &qos,
+            )?)),
             None => None,
         };
         let info = subscribe(&mut node, &topics.info, "sensor_msgs", "CameraInfo", &qos)?;
@@ -454,7 +475,7 @@ impl RosCamera {
                 }
             }
         }
-        let Some(intrinsics) = st.intrinsics.clone() else {
+        let Some(intrinsics) = st.intrinsics else {
             return Ok(None);
         };
         let Some((stamp, frame_id, _)) = &st.pending else {
@@ -502,7 +523,7 @@ impl Camera for RosCamera {
     fn intrinsics(&self) -> Result<CameraIntrinsics, HalError> {
         self.poll()?;
         let st = self.state.lock().map_err(|_| self.conn("state"))?;
-        st.intrinsics.clone().ok_or_else(|| HalError::Device {
+        st.intrinsics.ok_or_else(|| HalError::Device {
             device: self.name.clone(),
             reason: "no camera_info received yet".into(),
         })

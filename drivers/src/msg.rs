@@ -321,6 +321,38 @@ const BUILTIN: &[(&str, &str)] = &[
         "teamtree_msgs/PeerState",
         include_str!("../msg/teamtree_msgs/msg/PeerState.msg"),
     ),
+    (
+        "baxter_core_msgs/AssemblyState",
+        include_str!("../msg/baxter_core_msgs/msg/AssemblyState.msg"),
+    ),
+    (
+        "baxter_core_msgs/EndEffectorCommand",
+        include_str!("../msg/baxter_core_msgs/msg/EndEffectorCommand.msg"),
+    ),
+    (
+        "baxter_core_msgs/EndEffectorState",
+        include_str!("../msg/baxter_core_msgs/msg/EndEffectorState.msg"),
+    ),
+    (
+        "sensor_msgs/Image",
+        include_str!("../msg/sensor_msgs/msg/Image.msg"),
+    ),
+    (
+        "sensor_msgs/RegionOfInterest",
+        include_str!("../msg/sensor_msgs/msg/RegionOfInterest.msg"),
+    ),
+    (
+        "sensor_msgs/CameraInfo",
+        include_str!("../msg/sensor_msgs/msg/CameraInfo.msg"),
+    ),
+    (
+        "std_msgs/String",
+        include_str!("../msg/std_msgs/msg/String.msg"),
+    ),
+    (
+        "sound_play/SoundRequest",
+        include_str!("../msg/sound_play/msg/SoundRequest.msg"),
+    ),
 ];
 
 impl MsgRegistry {

@@ -94,7 +94,11 @@ impl RosSpeech {
         let qos = speech_qos();
         let name = crate::dds::topic_name(&topics.say)?;
         let t = node
-            .create_topic(&name, MessageTypeName::new("sound_play", "SoundRequest"), &qos)
+            .create_topic(
+                &name,
+                MessageTypeName::new("sound_play", "SoundRequest"),
+                &qos,
+            )
             .map_err(|e| DriverError::Dds {
                 what: format!("creating topic {}", topics.say),
                 reason: e.to_string(),

@@ -113,10 +113,7 @@ fn round_trip_keeps_payloads_schemas_and_order() {
     // The schema in the bag is enough to decode the payload again.
     let reg = registry_from_schema(&schema.name, &text).expect("schema parses");
     let v = cdr::decode_payload(&reg, "sensor_msgs/JointState", &msgs[0].data).expect("decode");
-    assert_eq!(
-        JointState::from_value(&v).expect("convert"),
-        joint_state(0)
-    );
+    assert_eq!(JointState::from_value(&v).expect("convert"), joint_state(0));
     let seqs: Vec<u32> = msgs
         .iter()
         .filter(|m| m.channel_id == js_ch.id)
@@ -208,8 +205,10 @@ fn truncated_files_give_every_complete_chunk() {
     let mut saw_partial = false;
     for cut in (MAGIC.len()..bytes.len()).step_by(97) {
         let mut got = Vec::new();
-        let scan = scan_bytes(&bytes[..cut], |ch, m| got.push((ch.topic.clone(), m.data.clone())))
-            .expect("magic is intact");
+        let scan = scan_bytes(&bytes[..cut], |ch, m| {
+            got.push((ch.topic.clone(), m.data.clone()))
+        })
+        .expect("magic is intact");
         if scan.complete {
             assert_eq!(got.len(), sent.len(), "cut at {cut} after the data end");
         }
@@ -241,11 +240,15 @@ fn a_corrupt_chunk_is_skipped_and_counted() {
     let at = bytes.len() / 3;
     bytes[at] ^= 0xFF;
     let mut got = Vec::new();
-    let scan = scan_bytes(&bytes, |ch, m| got.push((ch.topic.clone(), m.data.clone())))
-        .expect("scan");
+    let scan =
+        scan_bytes(&bytes, |ch, m| got.push((ch.topic.clone(), m.data.clone()))).expect("scan");
     assert_eq!(scan.chunks_skipped, 1, "{:?}", scan.problems);
     assert!(scan.complete);
-    assert!(scan.problems[0].to_string().contains("CRC"), "{:?}", scan.problems);
+    assert!(
+        scan.problems[0].to_string().contains("CRC"),
+        "{:?}",
+        scan.problems
+    );
     assert!(got.len() < sent.len() && got.len() > sent.len() / 2);
     // Every message read is one that was written, in order.
     let mut it = sent.iter();
@@ -261,7 +264,8 @@ fn malformed_payloads_are_counted_not_fatal() {
     w.add_topic("/js", "sensor_msgs/JointState").expect("topic");
     let good = joint_state(1).to_payload(w.registry()).expect("encode");
     w.write_raw("/js", 1, 1, &good).expect("good");
-    w.write_raw("/js", 2, 2, &good[..good.len() - 9]).expect("truncated");
+    w.write_raw("/js", 2, 2, &good[..good.len() - 9])
+        .expect("truncated");
     w.write_raw("/js", 3, 3, &good).expect("good");
     assert!(
         w.write_raw("/js", 4, 4, &[0x01, 0x00]).is_err(),
@@ -274,7 +278,9 @@ fn malformed_payloads_are_counted_not_fatal() {
     assert_eq!(info.messages, 3);
     assert_eq!(info.malformed, 1);
     assert!(
-        info.problems.iter().any(|p| p.contains("/js seq 1") && p.contains("truncated")),
+        info.problems
+            .iter()
+            .any(|p| p.contains("/js seq 1") && p.contains("truncated")),
         "{:?}",
         info.problems
     );
@@ -441,7 +447,10 @@ fn isolate(test: &str) -> bool {
     println!("--- {test} in a loopback-only namespace ---\n{stdout}");
     eprintln!("{stderr}");
     assert!(out.status.success(), "{test} failed inside the namespace");
-    assert!(stdout.contains("1 passed"), "{test} did not run inside the namespace");
+    assert!(
+        stdout.contains("1 passed"),
+        "{test} did not run inside the namespace"
+    );
     false
 }
 
@@ -486,7 +495,17 @@ fn play_then_record_over_dds_gives_the_same_payloads() {
         })
     };
     let deadline = std::time::Instant::now() + Duration::from_secs(30);
-    while rec.stats().messages < sent.len() as u64 && std::time::Instant::now() < deadline && !(player.is_finished() && rec.poll(&mut bag).expect("poll") == 0) {
+    while rec.stats().messages < sent.len() as u64
+        && std::time::Instant::now() < deadline
+        && !(player.is_finished() && rec.poll(&mut bag).expect("poll") == 0)
+    {
+        if rec.poll(&mut bag).expect("poll") == 0 {
+            std::thread::sleep(Duration::from_millis(5));
+        }
+    }
+    // Samples still in flight after the player returned: keep taking for a grace period.
+    let grace = std::time::Instant::now() + Duration::from_secs(2);
+    while rec.stats().messages < sent.len() as u64 && std::time::Instant::now() < grace {
         if rec.poll(&mut bag).expect("poll") == 0 {
             std::thread::sleep(Duration::from_millis(5));
         }
@@ -500,7 +519,10 @@ fn play_then_record_over_dds_gives_the_same_payloads() {
         .map(|m| (scan.channels[&m.channel_id].topic.clone(), m.data.clone()))
         .collect();
     let per_topic = |v: &[(String, Vec<u8>)], t: &str| -> Vec<Vec<u8>> {
-        v.iter().filter(|(x, _)| x == t).map(|(_, d)| d.clone()).collect()
+        v.iter()
+            .filter(|(x, _)| x == t)
+            .map(|(_, d)| d.clone())
+            .collect()
     };
     for t in ["/robot/joint_states", PEER_STATE_TOPIC] {
         let (g, s) = (per_topic(&got, t), per_topic(&sent, t));
@@ -510,20 +532,36 @@ fn play_then_record_over_dds_gives_the_same_payloads() {
         let mut missing = Vec::new();
         for x in &g {
             loop {
-                let (i, y) = it.next().expect("a recorded payload that was never sent, or out of order");
+                let (i, y) = it
+                    .next()
+                    .expect("a recorded payload that was never sent, or out of order");
                 if y == x {
                     break;
                 }
                 missing.push(i);
             }
         }
-        println!("topic {t}: recorded {} of {}, missing {missing:?}", g.len(), s.len());
-        assert!(g.len() * 100 >= s.len() * 95, "topic {t}: recorded {} of {}; {:?}", g.len(), s.len(), rec.stats());
+        missing.extend(it.map(|(i, _)| i));
+        println!(
+            "topic {t}: recorded {} of {}, missing {missing:?}",
+            g.len(),
+            s.len()
+        );
+        assert!(
+            g.len() * 100 >= s.len() * 95,
+            "topic {t}: recorded {} of {}; {:?}",
+            g.len(),
+            s.len(),
+            rec.stats()
+        );
     }
     let types: Vec<String> = scan
         .channels
         .values()
         .filter_map(|c| scan.schema_of(c.id).map(|s| s.name.clone()))
         .collect();
-    assert!(types.contains(&"teamtree_msgs/PeerState".to_string()), "{types:?}");
+    assert!(
+        types.contains(&"teamtree_msgs/PeerState".to_string()),
+        "{types:?}"
+    );
 }

@@ -358,3 +358,51 @@ fn bench_command_stream_jitter() {
         p.max.as_secs_f64() * 1e3
     );
 }
+
+#[test]
+fn stop_cancels_the_motion_and_holds() {
+    if !isolate("stop_cancels_the_motion_and_holds") {
+        return;
+    }
+    let (emu, robot) = setup(57, EmulatorConfig::default());
+    let arm = robot.arm(Side::Left);
+    let start = arm.joint_state().expect("joint state").positions;
+    let h = arm
+        .inner()
+        .start(trajectory(&arm, &DELTA, 4.0, 40))
+        .expect("accepted");
+    assert!(poll(Duration::from_secs(10), || emu.stats().limbs[0]
+        .applied
+        > 50));
+    arm.stop().expect("stop");
+    assert!(matches!(
+        h.wait(Duration::from_secs(5)),
+        Err(HalError::Cancelled { .. })
+    ));
+    let streamed = h.streamed();
+    assert!(poll(Duration::from_secs(5), || emu.stats().limbs[0]
+        .commands
+        == streamed));
+    // The arm moved, then holds: half a second later it is where it stopped.
+    let stopped = arm.joint_state().expect("joint state").positions;
+    std::thread::sleep(Duration::from_millis(500));
+    let later = arm.joint_state().expect("joint state").positions;
+    assert!(
+        start
+            .iter()
+            .zip(&stopped)
+            .any(|(a, b)| (a - b).abs() > 0.05),
+        "the arm moved before the stop: {start:?} -> {stopped:?}"
+    );
+    for (a, b) in stopped.iter().zip(&later) {
+        assert!(
+            (a - b).abs() <= 0.02,
+            "moved after stop: {stopped:?} -> {later:?}"
+        );
+    }
+    assert_eq!(
+        emu.stats().limbs[0].commands,
+        streamed,
+        "nothing streamed after the hold"
+    );
+}

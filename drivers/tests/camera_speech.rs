@@ -58,11 +58,20 @@ fn wrong_encoding_or_size_is_bad_frame() {
         "{e}"
     );
     let e = color_from_image("hand", &image("bgr8", 4, 4, 12, vec![0; 47], 0)).expect_err("short");
-    assert!(matches!(&e, HalError::BadFrame { reason, .. } if reason.contains("has 47")), "{e}");
+    assert!(
+        matches!(&e, HalError::BadFrame { reason, .. } if reason.contains("has 47")),
+        "{e}"
+    );
     let e = color_from_image("hand", &image("bgr8", 4, 4, 8, vec![0; 48], 0)).expect_err("step");
-    assert!(matches!(&e, HalError::BadFrame { reason, .. } if reason.contains("step 8")), "{e}");
+    assert!(
+        matches!(&e, HalError::BadFrame { reason, .. } if reason.contains("step 8")),
+        "{e}"
+    );
     let e = depth_from_image("k", &image("32FC1", 1, 1, 4, vec![0; 4], 0)).expect_err("depth");
-    assert!(matches!(&e, HalError::BadFrame { reason, .. } if reason.contains("32FC1")), "{e}");
+    assert!(
+        matches!(&e, HalError::BadFrame { reason, .. } if reason.contains("32FC1")),
+        "{e}"
+    );
     let e = color_from_image("k", &image("bgr8", 0, 0, 0, vec![], 0)).expect_err("empty");
     assert!(matches!(e, HalError::BadFrame { .. }));
     let info = CameraInfoMsg::default();
@@ -74,8 +83,11 @@ fn wrong_encoding_or_size_is_bad_frame() {
 
 #[test]
 fn depth_16uc1_in_both_byte_orders() {
-    let le = depth_from_image("k", &image("16UC1", 2, 1, 4, vec![0xE8, 0x03, 0x01, 0x00], 0))
-        .expect("le");
+    let le = depth_from_image(
+        "k",
+        &image("16UC1", 2, 1, 4, vec![0xE8, 0x03, 0x01, 0x00], 0),
+    )
+    .expect("le");
     assert_eq!(le.data, [1000, 1]);
     let mut img = image("16UC1", 2, 1, 4, vec![0x03, 0xE8, 0x00, 0x01], 0);
     img.is_bigendian = 1;
@@ -107,7 +119,10 @@ fn camera_presets_use_the_drivers_topic_names() {
     assert_eq!(k2.color, "/kinect2/qhd/image_color_rect");
     assert_eq!(k2.depth.as_deref(), Some("/kinect2/qhd/image_depth_rect"));
     let k1 = CameraTopics::kinect1();
-    assert_eq!(k1.depth.as_deref(), Some("/camera/depth_registered/image_raw"));
+    assert_eq!(
+        k1.depth.as_deref(),
+        Some("/camera/depth_registered/image_raw")
+    );
     let hand = CameraTopics::baxter_hand("left_hand_camera");
     assert_eq!(hand.color, "/cameras/left_hand_camera/image");
     assert_eq!(hand.depth, None);
@@ -148,7 +163,10 @@ fn isolate(test: &str) -> bool {
     println!("--- {test} in a loopback-only namespace ---\n{stdout}");
     eprintln!("{stderr}");
     assert!(out.status.success(), "{test} failed inside the namespace");
-    assert!(stdout.contains("1 passed"), "{test} did not run inside the namespace");
+    assert!(
+        stdout.contains("1 passed"),
+        "{test} did not run inside the namespace"
+    );
     false
 }
 
@@ -185,8 +203,13 @@ fn ros_camera_pairs_kinect2_color_and_depth() {
         return;
     }
     let topics = CameraTopics::kinect2(Kinect2Quality::Sd, false);
-    let cam = RosCamera::new("kinect2", &topics, &link(41, "cam"), Duration::from_millis(5))
-        .expect("camera");
+    let cam = RosCamera::new(
+        "kinect2",
+        &topics,
+        &link(41, "cam"),
+        Duration::from_millis(5),
+    )
+    .expect("camera");
     let (_ctx, mut node) = peer_node(41);
     let qos = sensor_qos(5);
     let mk = |node: &mut ros2_client::Node, t: &str, ty: &str| {
@@ -198,7 +221,9 @@ fn ros_camera_pairs_kinect2_color_and_depth() {
     let it = mk(&mut node, &topics.info, "CameraInfo");
     let color_pub = node.create_publisher::<ImageMsg>(&ct, None).expect("pub");
     let depth_pub = node.create_publisher::<ImageMsg>(&dt, None).expect("pub");
-    let info_pub = node.create_publisher::<CameraInfoMsg>(&it, None).expect("pub");
+    let info_pub = node
+        .create_publisher::<CameraInfoMsg>(&it, None)
+        .expect("pub");
     let info = CameraInfoMsg {
         width: 4,
         height: 2,

@@ -119,9 +119,10 @@ mod tests {
             .detect(&f)
             .expect("ok")
             .expect("the bench hand");
-        // Hand disk at (20s, 12s) with s = 10; the glare spot and objects are not skin.
+        // Hand disk at (20s, 12s) with s = 10. The wooden box is skin-colored in YCrCb too (as
+        // wood is in real scenes) but smaller; the glare and the blue/red objects are not skin.
         assert!((h.pixel.0 - 200.0).abs() < 0.5 && (h.pixel.1 - 120.0).abs() < 0.5);
-        assert_eq!(h.candidates, 1);
+        assert_eq!(h.candidates, 2);
         let pose = Isometry3::from_parts(
             Translation3::new(0.1, 0.05, 0.8),
             UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI),

@@ -55,7 +55,7 @@ fn secs(flag: &str, v: Option<f64>) -> Result<Option<Duration>, String> {
     }
 }
 
-pub fn run(a: BaxterEmulatorArgs) -> Result<ExitCode, String> {
+pub fn run(a: &BaxterEmulatorArgs) -> Result<ExitCode, String> {
     if !(a.rate.is_finite() && a.rate > 0.0 && a.rate <= 1000.0) {
         return Err(format!(
             "--rate {}: expected a rate in (0, 1000] Hz",

@@ -38,6 +38,10 @@ pub enum BenchWhat {
     },
     /// IK success and time in the TRAC-IK protocol (one line per arm), and Ruckig timing figures.
     Ik(super::kinematics::BenchIkArgs),
+    /// Perception per frame (hand, color blobs, ArUco) on synthetic frames, OpenCV on one thread.
+    Perception(super::perceive::BenchPerceptionArgs),
+    /// Intent inference over simulated reaches: how often and how early the right object is found.
+    Intent(super::perceive::BenchIntentArgs),
 }
 
 /// A tree of `n` behaviors: groups of five alternate AND and THEN, and the groups of a level
@@ -101,6 +105,8 @@ pub fn run(a: &BenchArgs) -> Result<ExitCode, String> {
             loss,
             seed,
         } => bench_team(*behaviors, agents, *loss, *seed),
+        BenchWhat::Perception(a) => super::perceive::bench_perception(a),
+        BenchWhat::Intent(a) => super::perceive::bench_intent(a),
         BenchWhat::Ik(a) => super::kinematics::bench_ik(a)
             .map(|()| ExitCode::SUCCESS)
             .map_err(|e| e.to_string()),

@@ -2,10 +2,13 @@
 
 pub mod agent;
 pub mod ask;
+pub mod bag;
+pub mod baxter;
 pub mod bench;
 pub mod check;
 pub mod kinematics;
 pub mod learn;
+pub mod perceive;
 pub mod run;
 pub mod simulate;
 

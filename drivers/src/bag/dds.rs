@@ -176,7 +176,9 @@ pub fn ros_topic(name: &str) -> Result<(String, String), DriverError> {
     let t = name.trim().trim_start_matches('/');
     let ok = !t.is_empty()
         && t.split('/').all(|p| {
-            p.chars().next().is_some_and(|c| c.is_ascii_alphabetic() || c == '_')
+            p.chars()
+                .next()
+                .is_some_and(|c| c.is_ascii_alphabetic() || c == '_')
                 && p.chars().all(|c| c.is_ascii_alphanumeric() || c == '_')
         });
     if !ok {
@@ -340,7 +342,10 @@ impl Recorder {
                 match sub.reader.take_next_sample() {
                     Ok(Some(sample)) => {
                         let now = ns_since_epoch();
-                        let publish = sample.sample_info().source_timestamp().map_or(now, timestamp_ns);
+                        let publish = sample
+                            .sample_info()
+                            .source_timestamp()
+                            .map_or(now, timestamp_ns);
                         let payload = sample.into_value().to_payload();
                         bag.write_raw(&sub.topic, now, publish, &payload)?;
                         n += 1;
@@ -501,5 +506,8 @@ pub fn play(
     for w in writers.values() {
         let _ = w.wait_for_acknowledgments(Duration::from_secs(2));
     }
+    // Keep the writers alive a little longer: a reader that missed the tail asks for it on the
+    // next heartbeat exchange, which needs the writer still there.
+    std::thread::sleep(options.lead_in.min(Duration::from_secs(1)));
     Ok(stats)
 }

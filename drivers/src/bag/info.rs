@@ -200,7 +200,11 @@ impl fmt::Display for BagInfo {
                 "no data end (recovered by scanning)"
             }
         )?;
-        writeln!(f, "messages:  {} ({} malformed)", self.messages, self.malformed)?;
+        writeln!(
+            f,
+            "messages:  {} ({} malformed)",
+            self.messages, self.malformed
+        )?;
         match (self.start, self.end) {
             (Some(s), Some(e)) => writeln!(
                 f,

@@ -3,6 +3,7 @@
 //! summary or with damaged chunks, [`bag_info`] summarises, and [`dds`] records from and plays
 //! back to live DDS topics (`teamtree bag record|info|play`).
 
+pub mod bench;
 pub mod dds;
 mod info;
 mod reader;

@@ -160,13 +160,12 @@ fn record_name(op: u8) -> &'static str {
     }
 }
 
+/// One record: opcode, content, file offset of the content.
+type RawRecord<'a> = (u8, &'a [u8], usize);
+
 /// Split `buf` (starting at file offset `base`) into records: `Ok((op, content, content
 /// offset))` or the error of a record cut short, after which nothing more can be read.
-fn next_record(
-    buf: &[u8],
-    pos: usize,
-    base: usize,
-) -> Option<Result<(u8, &[u8], usize), DriverError>> {
+fn next_record(buf: &[u8], pos: usize, base: usize) -> Option<Result<RawRecord<'_>, DriverError>> {
     if pos >= buf.len() {
         return None;
     }
@@ -418,8 +417,7 @@ pub fn scan_file(
     path: &Path,
     on_message: impl FnMut(&ChannelInfo, &BagMessage),
 ) -> Result<BagScan, DriverError> {
-    let bytes =
-        std::fs::read(path).map_err(|e| bag_error(path, format!("cannot read: {e}")))?;
+    let bytes = std::fs::read(path).map_err(|e| bag_error(path, format!("cannot read: {e}")))?;
     scan_bytes(&bytes, on_message).map_err(|e| bag_error(path, e.to_string()))
 }
 

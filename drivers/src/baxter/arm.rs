@@ -415,6 +415,8 @@ impl Arm for BaxterArm {
     fn limits(&self) -> Vec<JointLimit> {
         self.limits.clone()
     }
+    /// The latest measured positions of this limb's seven joints; the stamp is the arrival
+    /// time on this machine, since the arm handle was made.
     fn joint_state(&self) -> Result<JointState, HalError> {
         let st = self.shared.lock();
         let names = self.joint_names();

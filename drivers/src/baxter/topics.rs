@@ -74,7 +74,6 @@ pub struct BaxterDds {
     pub only_networks: Vec<IpAddr>,
 }
 
-
 /// The QoS of every Baxter topic: what ros1_bridge's ROS 2 side uses (rclcpp defaults:
 /// reliable, volatile, keep-last 10). Publishing never blocks a 100 Hz loop: a full send window
 /// fails the write, which the caller counts.

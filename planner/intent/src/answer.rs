@@ -58,7 +58,7 @@ pub trait AnswerSource {
 #[derive(Debug, Clone, Default)]
 pub struct ScriptedAnswers {
     replies: VecDeque<String>,
-    /// The questions asked, in order.
+    /// Every question this source was polled with, in order (a re-poll appears again).
     pub asked: Vec<String>,
 }
 
