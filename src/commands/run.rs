@@ -113,6 +113,12 @@ pub fn run(a: &RunArgs) -> Result<ExitCode, String> {
         bag,
     };
     let wall = Instant::now();
+    for (who, text) in scenario.conversation.iter().filter(|_| !a.json) {
+        println!("{:>8.2}s  {who:<8} says \"{text}\"", 0.0);
+    }
+    if !scenario.conversation.is_empty() && !a.json {
+        println!("{:>8.2}s  robot    runs {}", 0.0, scenario.tree.canonical);
+    }
     let report = run_scenario(&scenario, a.seed, &mut console).map_err(|e| e.to_string())?;
     let wall_s = wall.elapsed().as_secs_f64();
     if let Some(bag) = console.bag.take() {

@@ -16,8 +16,13 @@ pub struct ScenarioFile {
     /// A title for the summary.
     #[serde(default)]
     pub name: Option<String>,
-    /// The task tree: notation or a YAML node.
-    pub tree: YamlNode,
+    /// The task tree: notation or a YAML node. Leave it out when a `request` chooses the skill.
+    #[serde(default)]
+    pub tree: Option<YamlNode>,
+    /// A spoken request ("I am thirsty") that chooses and refines a skill (seed chapter 7)
+    /// instead of a fixed tree.
+    #[serde(default)]
+    pub request: Option<RequestFile>,
     #[serde(default)]
     pub agents: AgentsFile,
     pub objects: Vec<ObjectFile>,
@@ -42,6 +47,27 @@ pub struct ScenarioFile {
     /// The table frame's origin in Baxter's base frame, metres.
     #[serde(default = "default_table")]
     pub table: Point,
+}
+
+/// What a person asks for, and how they answer the robot's follow-up questions.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RequestFile {
+    /// Who speaks.
+    #[serde(default = "default_requester")]
+    pub by: String,
+    /// The utterance, e.g. "I am thirsty".
+    pub utterance: String,
+    /// The skills file (see examples/skills.yaml), relative to this scenario file.
+    pub skills: String,
+    /// Answers to the robot's questions, in order ("yes", "no", ...); when they run out the
+    /// robot takes its default.
+    #[serde(default)]
+    pub answers: Vec<String>,
+}
+
+fn default_requester() -> String {
+    "human1".to_string()
 }
 
 fn one() -> u64 {
@@ -267,6 +293,8 @@ pub struct Scenario {
     pub sides: Vec<(String, Side)>,
     /// Where the scenario came from, for errors.
     pub source: String,
+    /// The request dialogue that chose the tree, if any: (speaker, text).
+    pub conversation: Vec<(String, String)>,
 }
 
 impl Scenario {
@@ -294,9 +322,29 @@ impl Scenario {
             field,
             reason,
         };
-        let root = teamtree_tree::yaml::to_node(&file.tree, "tree")
-            .and_then(|n| teamtree_tree::validate(&n).map(|()| n))
-            .map_err(|e| bad("tree".into(), e.to_string()))?;
+        let mut conversation = Vec::new();
+        let root = match (&file.tree, &file.request) {
+            (Some(t), None) => teamtree_tree::yaml::to_node(t, "tree")
+                .and_then(|n| teamtree_tree::validate(&n).map(|()| n))
+                .map_err(|e| bad("tree".into(), e.to_string()))?,
+            (None, Some(r)) => {
+                let objects: Vec<String> = file.objects.iter().map(|o| o.name.clone()).collect();
+                choose_from_request(r, &objects, source, &mut conversation)
+                    .map_err(|e| bad("request".into(), e))?
+            }
+            (Some(_), Some(_)) => {
+                return Err(bad(
+                    "request".into(),
+                    "give either a tree or a request, not both".into(),
+                ))
+            }
+            (None, None) => {
+                return Err(bad(
+                    "tree".into(),
+                    "a scenario needs a tree or a request".into(),
+                ))
+            }
+        };
         let tree = FlatTree::new(&root);
         let positive = |field: &str, v: f64| -> Result<(), RunError> {
             if v.is_finite() && v > 0.0 {
@@ -452,6 +500,7 @@ impl Scenario {
             tree,
             sides,
             source: source.to_string(),
+            conversation,
         })
     }
 
@@ -474,4 +523,54 @@ impl Scenario {
         file.faults.retain(|f| keep.contains(&f.agent));
         Scenario::check(file, &self.source)
     }
+}
+
+/// Choose a skill for the request with the semantic memory, then refine it with the person's
+/// answers (seed chapter 7 and its future work): the tree that comes out is what runs.
+fn choose_from_request(
+    r: &RequestFile,
+    objects: &[String],
+    source: &str,
+    conversation: &mut Vec<(String, String)>,
+) -> Result<teamtree_tree::Node, String> {
+    use teamtree_semantic::{
+        choose_skill, DialogueOutcome, MemoryConfig, RefineDialogue, SemanticMemory, SkillSet, Turn,
+    };
+    let base = std::path::Path::new(source)
+        .parent()
+        .unwrap_or(std::path::Path::new("."));
+    let path = base.join(&r.skills);
+    let skills = SkillSet::load(&path).map_err(|e| e.to_string())?;
+    let memory = SemanticMemory::load(&MemoryConfig::default()).map_err(|e| e.to_string())?;
+    conversation.push((r.by.clone(), r.utterance.clone()));
+    let choice =
+        choose_skill(&memory, &skills, &r.utterance, objects).map_err(|e| e.to_string())?;
+    let skill = skills
+        .skills
+        .get(choice.skill)
+        .ok_or_else(|| format!("skill {} is not in {}", choice.skill, path.display()))?;
+    let mut dialogue =
+        RefineDialogue::new(skill, &choice.tree, std::slice::from_ref(&choice.object));
+    let mut answers = r.answers.iter();
+    let mut turn = dialogue.turn();
+    for _ in 0..32 {
+        match turn {
+            Turn::Ask(q) => {
+                conversation.push(("robot".into(), q));
+                let a = answers.next().cloned().unwrap_or_default();
+                conversation.push((
+                    r.by.clone(),
+                    if a.is_empty() {
+                        "(no answer)".into()
+                    } else {
+                        a.clone()
+                    },
+                ));
+                turn = dialogue.answer(&a);
+            }
+            Turn::Done(DialogueOutcome::Run { tree, .. }) => return Ok(tree),
+            Turn::Done(other) => return Err(format!("the person declined: {other:?}")),
+        }
+    }
+    Err("the refinement dialogue did not end".into())
 }

@@ -127,6 +127,7 @@ fn every_example_scenario_completes_with_its_objects_placed() {
         "tea_making.scenario.yaml",
         "sandwich.scenario.yaml",
         "tabletop.scenario.yaml",
+        "thirsty.scenario.yaml",
     ] {
         let s = example(name);
         let r = run(&s, None);
@@ -238,4 +239,39 @@ objects:
 objects: []
 "#);
     assert!(e.contains("no object 'cup'"), "{e}");
+}
+
+#[test]
+fn i_am_thirsty_makes_tea_without_sugar() {
+    let s = example("thirsty.scenario.yaml");
+    // The request chose tea making and the answers ("yes", "no") dropped the sugar.
+    assert_eq!(s.tree.canonical, "((PLACE cup)THEN(PLACE tea))");
+    let said: Vec<&str> = s.conversation.iter().map(|(_, t)| t.as_str()).collect();
+    assert_eq!(
+        said,
+        [
+            "I am thirsty",
+            "Do you want tea?",
+            "yes",
+            "Perfect! Do you want sugar in your tea?",
+            "no"
+        ]
+    );
+    let r = run(&s, None);
+    assert_placed_or_untouched(&s, &r);
+    let moved: Vec<&str> = r
+        .objects
+        .iter()
+        .filter(|o| {
+            let start = s
+                .file
+                .objects
+                .iter()
+                .find(|x| x.name == o.name)
+                .map(|x| x.pose);
+            start != Some(o.position)
+        })
+        .map(|o| o.name.as_str())
+        .collect();
+    assert_eq!(moved, ["cup", "tea"], "only the cup and the tea are placed");
 }
