@@ -35,6 +35,10 @@ pub struct RunArgs {
     /// Print one JSON object (the report) instead of the progress lines and summary.
     #[arg(long)]
     pub json: bool,
+    /// Override the scenario's backend: kinematic (no physics, the default) or mujoco (MuJoCo
+    /// physics; experimental: its grasps still miss often, see the issue notes).
+    #[arg(long, value_parser = ["kinematic", "mujoco"])]
+    pub backend: Option<String>,
 }
 
 struct Console {
@@ -103,6 +107,11 @@ pub fn run(a: &RunArgs) -> Result<ExitCode, String> {
     let mut scenario = Scenario::load(&a.scenario).map_err(|e| e.to_string())?;
     if !a.only.is_empty() {
         scenario = scenario.with_only(&a.only).map_err(|e| e.to_string())?;
+    }
+    match a.backend.as_deref() {
+        Some("mujoco") => scenario.file.backend = crate::run::Backend::Mujoco,
+        Some("kinematic") => scenario.file.backend = crate::run::Backend::Kinematic,
+        _ => {}
     }
     let bag = match &a.record {
         Some(p) => Some(BagWriter::create(p, BagOptions::default()).map_err(|e| e.to_string())?),

@@ -86,17 +86,8 @@ impl Log<'_> {
     }
 }
 
-/// Build the twin the scenario asks for.
-fn make_twin(s: &Scenario) -> Result<KinematicTwin, RunError> {
-    match s.file.backend {
-        Backend::Kinematic => {}
-        Backend::Mujoco => {
-            return Err(RunError::NotAvailable {
-                what: "backend: mujoco".into(),
-                reason: "`teamtree run` drives the kinematic twin only so far".into(),
-            })
-        }
-    }
+/// The kinematic twin for the scenario.
+fn kinematic_twin(s: &Scenario) -> Result<KinematicTwin, RunError> {
     Ok(KinematicTwin::baxter(TwinConfig {
         table_origin: s.file.table,
         objects: s
@@ -112,6 +103,50 @@ fn make_twin(s: &Scenario) -> Result<KinematicTwin, RunError> {
     })?)
 }
 
+/// The MuJoCo twin for the scenario: the same table and objects, as boxes standing on the
+/// table. The twin's fingers open 6.2 cm, so an object is modelled at most 5 cm wide where it
+/// is grasped; its height is kept.
+fn mujoco_twin(s: &Scenario) -> Result<teamtree_mujoco::MujocoTwin, RunError> {
+    use teamtree_mujoco::{CameraMode, HandSpec, SceneSpec, Shape, TableSpec};
+    let humans = s.file.agents.humans.len();
+    let scene = SceneSpec {
+        table: TableSpec {
+            top_center: s.file.table,
+            ..TableSpec::default()
+        },
+        objects: s
+            .file
+            .objects
+            .iter()
+            .map(|o| {
+                teamtree_mujoco::ObjectSpec::new(
+                    &o.name,
+                    Shape::Box {
+                        size: [o.size[0].min(0.05), o.size[1].min(0.05), o.size[2]],
+                    },
+                    [0.8, 0.5, 0.3, 1.0],
+                    [o.pose[0], o.pose[1], 0.0],
+                )
+            })
+            .collect(),
+        hands: HandSpec {
+            slots: humans.max(1),
+            ..HandSpec::default()
+        },
+        ..SceneSpec::default()
+    };
+    teamtree_mujoco::MujocoTwin::new(
+        scene,
+        &teamtree_urdf::baxter(),
+        &teamtree_urdf::BAXTER_ARMS,
+        CameraMode::Oracle,
+    )
+    .map_err(|e| RunError::NotAvailable {
+        what: "backend: mujoco".into(),
+        reason: e.to_string(),
+    })
+}
+
 /// Run a scenario to the end (task done or `max_time`), headless. `seed` overrides the
 /// scenario's.
 pub fn run_scenario(
@@ -119,8 +154,10 @@ pub fn run_scenario(
     seed: Option<u64>,
     observer: &mut dyn Observer,
 ) -> Result<RunReport, RunError> {
-    let twin = make_twin(s)?;
-    run_on_twin(s, &twin, seed, observer)
+    match s.file.backend {
+        Backend::Kinematic => run_on_twin(s, &kinematic_twin(s)?, seed, observer),
+        Backend::Mujoco => run_on_twin(s, &mujoco_twin(s)?, seed, observer),
+    }
 }
 
 /// Run a scenario on a twin built by the caller (e.g. the MuJoCo twin, which implements the

@@ -26,4 +26,4 @@ pub use report::Line;
 pub use report::RunReport;
 #[allow(unused_imports)]
 pub use robot::PLACED_WITHIN;
-pub use scenario::Scenario;
+pub use scenario::{Backend, Scenario};
