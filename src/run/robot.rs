@@ -3,6 +3,7 @@
 //! gripper at the grasp, open it at the release, and check where the object ended.
 
 use std::sync::Arc;
+use std::time::Duration;
 
 use teamtree_hal::{
     Arm, Gripper, GripperStatus, HalError, JointLimit, JointState, JointTrajectory, MotionHandle,
@@ -43,16 +44,48 @@ impl Arm for SharedArm {
     }
 }
 
+/// Where a pick and place stands. The arm stops at the grasp and at the release while the
+/// fingers move (a physics twin needs the time), then goes on with the next segment.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Phase {
+    ToGrasp,
+    Closing,
+    Carrying,
+    Opening,
+    Away,
+}
+
 struct Job {
     node: NodeId,
     object: String,
     target: Point,
-    grasp: Time,
-    release: Time,
+    phase: Phase,
     motion: Box<dyn MotionHandle>,
-    gripped: bool,
-    released: bool,
+    /// The segment after the grasp and the one after the release.
+    carry: Option<JointTrajectory>,
+    away: Option<JointTrajectory>,
 }
+
+/// The samples of `t` from `from` to `to`, re-timed to start at zero.
+fn segment(t: &JointTrajectory, from: Duration, to: Duration) -> JointTrajectory {
+    let points: Vec<_> = t
+        .points
+        .iter()
+        .filter(|p| p.time_from_start > from && p.time_from_start <= to)
+        .map(|p| teamtree_hal::TrajectoryPoint {
+            time_from_start: p.time_from_start - from,
+            ..p.clone()
+        })
+        .collect();
+    JointTrajectory {
+        joint_names: t.joint_names.clone(),
+        points,
+    }
+}
+
+/// The fingers close this far above the object's reference point (its centre on a physics
+/// twin), so the pads sit on the object rather than below its middle.
+const GRASP_LIFT: f64 = 0.01;
 
 /// How a job ended.
 #[derive(Debug, Clone, PartialEq)]
@@ -111,29 +144,34 @@ impl RobotExec {
         let from = twin.object(object).map_err(|e| e.to_string())?;
         let q = self.arm.joint_state().map_err(|e| e.to_string())?.positions;
         let origin = twin.table_origin();
+        let lifted = |p: Point| at([p[0], p[1], p[2] + GRASP_LIFT]);
         let plan = plan_pick_and_place(
             &self.kin,
             &at(origin),
-            &at(from),
-            &at(target),
+            &lifted(from),
+            &lifted(target),
             &q,
             &self.cfg,
         )
         .map_err(|e| format!("cannot reach the {object}: {e}"))?;
+        let t = &plan.trajectory;
+        let to_grasp = segment(t, Duration::ZERO, plan.grasp_time);
+        let carry = segment(t, plan.grasp_time, plan.release_time);
+        let away = segment(t, plan.release_time, t.duration());
         let motion = self
             .arm
-            .send_trajectory(plan.trajectory.clone())
+            .send_trajectory(to_grasp)
             .map_err(|e| format!("the safety wrapper refused the {object} motion: {e}"))?;
         self.gripper.open().map_err(|e| format!("gripper: {e}"))?;
+        let _ = now;
         self.job = Some(Job {
             node,
             object: object.to_string(),
             target,
-            grasp: now + plan.grasp_time,
-            release: now + plan.release_time,
+            phase: Phase::ToGrasp,
             motion,
-            gripped: false,
-            released: false,
+            carry: (!carry.points.is_empty()).then_some(carry),
+            away: (!away.points.is_empty()).then_some(away),
         });
         Ok(plan.trajectory)
     }
@@ -156,48 +194,68 @@ impl RobotExec {
 
     /// Progress the job after the twin stepped to `now`.
     pub fn update(&mut self, twin: &dyn Twin, now: Time) -> Result<Option<JobEnd>, HalError> {
+        let _ = now;
         let Some(job) = self.job.as_mut() else {
             return Ok(None);
         };
-        if !job.gripped && now >= job.grasp {
-            self.gripper.grip(GRIP_FORCE)?;
-            job.gripped = true;
-        }
         let mut failed = None;
-        if job.gripped && !job.released {
-            let status = self.gripper.state()?.status;
-            if status == GripperStatus::Missed {
-                failed = Some(format!("the grasp of the {} missed", job.object));
-            } else if now >= job.release {
-                self.gripper.open()?;
-                job.released = true;
-            }
-        }
         match job.motion.status() {
             MotionStatus::Failed(e) => failed = Some(format!("the arm failed: {e}")),
             MotionStatus::Cancelled => failed = Some("the motion was cancelled".into()),
-            MotionStatus::Running | MotionStatus::Succeeded => {}
+            MotionStatus::Running => {}
+            MotionStatus::Succeeded => match job.phase {
+                Phase::ToGrasp => {
+                    job.motion = self.gripper.grip(GRIP_FORCE)?;
+                    job.phase = Phase::Closing;
+                }
+                Phase::Closing => match self.gripper.state()?.status {
+                    GripperStatus::Missed => {
+                        failed = Some(format!("the grasp of the {} missed", job.object))
+                    }
+                    GripperStatus::Moving => {}
+                    _ => {
+                        job.motion = match job.carry.take() {
+                            Some(t) => self.arm.send_trajectory(t)?,
+                            None => self.gripper.open()?,
+                        };
+                        job.phase = Phase::Carrying;
+                    }
+                },
+                Phase::Carrying => {
+                    job.motion = self.gripper.open()?;
+                    job.phase = Phase::Opening;
+                }
+                Phase::Opening => {
+                    if self.gripper.state()?.status != GripperStatus::Moving {
+                        job.motion = match job.away.take() {
+                            Some(t) => self.arm.send_trajectory(t)?,
+                            None => self.gripper.open()?,
+                        };
+                        job.phase = Phase::Away;
+                    }
+                }
+                Phase::Away => {
+                    let node = job.node;
+                    let object = job.object.clone();
+                    let target = job.target;
+                    self.job = None;
+                    let placed = twin.object(&object).map_err(|e| HalError::Device {
+                        device: self.name.clone(),
+                        reason: e.to_string(),
+                    })?;
+                    let d = dist(placed, target);
+                    return Ok(Some(if d <= PLACED_WITHIN {
+                        JobEnd::Placed(node)
+                    } else {
+                        JobEnd::Failed(node, format!("the {object} ended {d:.3} m from its target"))
+                    }));
+                }
+            },
         }
         if let Some(reason) = failed {
             let node = job.node;
             self.abort()?;
             return Ok(Some(JobEnd::Failed(node, reason)));
-        }
-        if job.released && job.motion.status() == MotionStatus::Succeeded {
-            let node = job.node;
-            let object = job.object.clone();
-            let target = job.target;
-            self.job = None;
-            let placed = twin.object(&object).map_err(|e| HalError::Device {
-                device: self.name.clone(),
-                reason: e.to_string(),
-            })?;
-            let d = dist(placed, target);
-            return Ok(Some(if d <= PLACED_WITHIN {
-                JobEnd::Placed(node)
-            } else {
-                JobEnd::Failed(node, format!("the {object} ended {d:.3} m from its target"))
-            }));
         }
         Ok(None)
     }
