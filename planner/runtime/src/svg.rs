@@ -31,7 +31,8 @@ pub fn timing_diagram(tree: &FlatTree, timelines: &[AgentTimeline], end: Time) -
     let panel_h = rows as f64 * row_h + gap;
     let height = top + panel_h * timelines.len() as f64 + 40.0;
     let width = label_w + plot_w + 20.0;
-    let span = end.as_secs_f64().max(1e-3);
+    // A little past the end, so states that change at the very end still show.
+    let span = (end.as_secs_f64() * 1.03).max(1e-3);
     let x = |t: f64| label_w + plot_w * (t / span).clamp(0.0, 1.0);
     let mut s = String::new();
     let _ = writeln!(
