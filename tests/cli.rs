@@ -163,3 +163,66 @@ fn simulate_rejects_bad_options_clearly() {
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("cannot kill 'robot9'"));
 }
+
+#[test]
+fn learn_confirm_then_execute_runs_the_confirmed_tree_or_learns_again() {
+    use std::io::Write;
+    let run_with = |answers: &str| -> Output {
+        let mut child = match Command::new(env!("CARGO_BIN_EXE_teamtree"))
+            .args([
+                "learn",
+                "examples/fig6_2_demos.yaml",
+                "--confirm",
+                "--agents",
+                "robot1,robot2",
+            ])
+            .current_dir(env!("CARGO_MANIFEST_DIR"))
+            .stdin(std::process::Stdio::piped())
+            .stdout(std::process::Stdio::piped())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+        {
+            Ok(c) => c,
+            Err(e) => panic!("cannot run teamtree: {e}"),
+        };
+        if let Some(mut stdin) = child.stdin.take() {
+            let _ = stdin.write_all(answers.as_bytes());
+        }
+        match child.wait_with_output() {
+            Ok(o) => o,
+            Err(e) => panic!("teamtree did not finish: {e}"),
+        }
+    };
+    let truth = "((((PLACE blue_leg)AND(PLACE green_leg))THEN((PLACE yellow_bar)AND(PLACE pink_bar)))THEN((PLACE orange_top)OR(PLACE purple_top)))";
+    let o = run_with("yes\n");
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}{}",
+        stdout(&o),
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let out = stdout(&o);
+    assert!(
+        out.contains(&format!("{truth}\nrobot: Is this the task you showed me?")),
+        "{out}"
+    );
+    assert!(
+        out.contains("robot: Alright, let's do it.") && out.contains("invariants: all hold"),
+        "{out}"
+    );
+    // "No" learns again (another method, the next seed) before anything runs.
+    let o = run_with("no\nyes\n");
+    let out = stdout(&o);
+    assert_eq!(
+        out.matches("robot: Is this the task you showed me?")
+            .count(),
+        2,
+        "{out}"
+    );
+    assert!(out.contains("learned (seed-ga, seed 1)"), "{out}");
+    // No answer at all: nothing runs, exit 2.
+    let o = run_with("");
+    assert_eq!(o.status.code(), Some(2));
+    assert!(!stdout(&o).contains("Alright"));
+}

@@ -41,6 +41,82 @@ pub struct LearnArgs {
     /// With --truth: number of runs, seeds --seed, --seed + 1, ...
     #[arg(long, default_value_t = 1, requires = "truth")]
     pub runs: usize,
+    /// Show the learned tree and ask (on standard input) whether it is the task; "yes" runs it
+    /// with the team runtime (--agents), "no" learns again (the seed's GA, next seed), up to 3 times.
+    #[arg(long, conflicts_with = "truth")]
+    pub confirm: bool,
+    /// With --confirm: the team that executes the confirmed tree (names starting with "human"
+    /// are simulated people).
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_value = "robot1,robot2",
+        requires = "confirm"
+    )]
+    pub agents: Vec<String>,
+}
+
+/// Read one answer line and classify it; `None` at end of input.
+fn ask(question: &str, input: &mut dyn std::io::BufRead) -> Result<Option<bool>, String> {
+    for attempt in 0..2 {
+        println!("robot: {question}");
+        let mut line = String::new();
+        let n = input
+            .read_line(&mut line)
+            .map_err(|e| format!("cannot read the answer: {e}"))?;
+        if n == 0 {
+            return Ok(None);
+        }
+        println!("person: {}", line.trim());
+        match teamtree_semantic::classify_answer(line.trim()) {
+            teamtree_semantic::Answer::Yes => return Ok(Some(true)),
+            teamtree_semantic::Answer::No => return Ok(Some(false)),
+            teamtree_semantic::Answer::Unknown if attempt == 0 => {
+                println!("robot: Sorry, I did not understand. Please answer \"Yes\" or \"No\".")
+            }
+            teamtree_semantic::Answer::Unknown => {}
+        }
+    }
+    Ok(Some(false))
+}
+
+/// Confirm, then execute (seed chapter 6): show the tree, ask, and run it or learn again.
+fn confirm_and_run(
+    args: &LearnArgs,
+    demos: &Demos,
+    config: &GaConfig,
+    first: Method,
+) -> Result<(), String> {
+    let stdin = std::io::stdin();
+    let mut input = stdin.lock();
+    let mut method = first;
+    for attempt in 0..3u64 {
+        let seed = args.seed.wrapping_add(attempt);
+        let learned = learn(demos, method, config, seed, &mut |_| {}).map_err(|e| e.to_string())?;
+        println!("learned ({}, seed {seed}):", method.name());
+        print!("{}", teamtree_tree::render_ascii(&learned.tree));
+        println!("{}", learned.tree);
+        match ask(
+            "Is this the task you showed me? Please answer \"Yes\" or \"No\".",
+            &mut input,
+        )? {
+            Some(true) => {
+                let sim = super::simulate::SimulateArgs::for_tree(
+                    &learned.tree.to_string(),
+                    &args.agents,
+                    args.seed,
+                );
+                println!("robot: Alright, let's do it.");
+                return super::simulate::run(&sim).map(|_| ());
+            }
+            Some(false) => {
+                println!("robot: Let me think again.");
+                method = Method::SeedGa;
+            }
+            None => return Err("no answer on standard input".into()),
+        }
+    }
+    Err("no learned tree was confirmed after 3 tries".into())
 }
 
 fn bar(total: u64, what: &str) -> ProgressBar {
@@ -65,6 +141,9 @@ pub fn run(args: &LearnArgs) -> Result<(), String> {
         LearnMethod::Infer => Method::Infer,
         LearnMethod::SeedGa => Method::SeedGa,
     };
+    if args.confirm {
+        return confirm_and_run(args, &demos, &config, method);
+    }
     match &args.truth {
         None => {
             let total = if method == Method::SeedGa {

@@ -58,6 +58,27 @@ pub struct SimulateArgs {
     pub json: bool,
 }
 
+impl SimulateArgs {
+    /// The defaults of the command line for `tree` and `agents`.
+    pub fn for_tree(tree: &str, agents: &[String], seed: u64) -> SimulateArgs {
+        SimulateArgs {
+            tree: tree.to_string(),
+            agents: agents.to_vec(),
+            seed,
+            loss: 0.0,
+            delay_ms: (1.0, 20.0),
+            durations: (2.0, 6.0),
+            kill: Vec::new(),
+            perception_ms: None,
+            dialogue: DialoguePolicy::Random(0.5),
+            notice: 0.7,
+            max_time: None,
+            svg: None,
+            json: false,
+        }
+    }
+}
+
 fn parse_range(s: &str) -> Result<(f64, f64), String> {
     let (a, b) = s
         .split_once("..")
