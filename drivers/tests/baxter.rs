@@ -8,8 +8,10 @@
 //! timing figure (command period median/p99 seen by the emulator) is printed, and only checked
 //! to be near 10 ms at the median as the definition of "streams at 100 Hz".
 
+mod common;
+use common::isolate;
+
 use std::net::{IpAddr, Ipv4Addr};
-use std::process::Command;
 use std::time::{Duration, Instant};
 
 use teamtree_drivers::baxter::{BaxterConfig, BaxterDds, BaxterRobot, Side};
@@ -17,52 +19,6 @@ use teamtree_drivers::emulator::{Emulator, EmulatorConfig, PeriodStats};
 use teamtree_hal::{
     Arm, Gripper, GripperStatus, HalError, JointTrajectory, MotionHandle, TrajectoryPoint,
 };
-
-fn interfaces() -> Vec<String> {
-    let text = std::fs::read_to_string("/proc/self/net/dev").unwrap_or_default();
-    text.lines()
-        .skip(2)
-        .filter_map(|l| l.split(':').next())
-        .map(|s| s.trim().to_string())
-        .collect()
-}
-
-/// `true`: run the body here (only `lo`). `false`: it already ran, and passed, in a child
-/// inside a fresh loopback-only namespace.
-fn isolate(test: &str) -> bool {
-    let ifs = interfaces();
-    if !ifs.is_empty() && ifs.iter().all(|i| i == "lo") {
-        return true;
-    }
-    assert!(
-        std::env::var_os("TEAMTREE_NETNS_CHILD").is_none(),
-        "re-run in a new namespace but it has interfaces {ifs:?}"
-    );
-    let exe = std::env::current_exe().expect("test binary path");
-    let script = "ip link set lo up && ip link set lo multicast on && ip route add 224.0.0.0/4 dev lo && exec \"$0\" \"$@\"";
-    let out = Command::new("unshare")
-        .args(["--net", "--", "sh", "-c", script])
-        .arg(&exe)
-        .args([
-            test,
-            "--exact",
-            "--include-ignored",
-            "--nocapture",
-            "--test-threads=1",
-        ])
-        .env("TEAMTREE_NETNS_CHILD", "1")
-        .output()
-        .expect("cannot run unshare (util-linux); DDS tests need a loopback-only namespace");
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    println!("--- {test} in a loopback-only namespace ---\n{stdout}");
-    eprintln!("{}", String::from_utf8_lossy(&out.stderr));
-    assert!(out.status.success(), "{test} failed inside the namespace");
-    assert!(
-        stdout.contains("1 passed"),
-        "{test} did not run inside the namespace"
-    );
-    false
-}
 
 fn dds(domain: u16) -> BaxterDds {
     BaxterDds {

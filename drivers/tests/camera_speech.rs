@@ -3,8 +3,10 @@
 //! RosCamera reading a published Kinect v2 stream and RosSpeech talking to sound_play and a
 //! recogniser topic.
 
+mod common;
+use common::isolate;
+
 use std::net::{IpAddr, Ipv4Addr};
-use std::process::Command;
 use std::time::{Duration, Instant};
 
 use ros2_client::{Context, MessageTypeName, Name, NodeName, NodeOptions};
@@ -129,46 +131,6 @@ fn camera_presets_use_the_drivers_topic_names() {
 }
 
 // ---- over DDS ----------------------------------------------------------------------------
-
-fn interfaces() -> Vec<String> {
-    let text = std::fs::read_to_string("/proc/self/net/dev").unwrap_or_default();
-    text.lines()
-        .skip(2)
-        .filter_map(|l| l.split(':').next())
-        .map(|s| s.trim().to_string())
-        .collect()
-}
-
-/// See tests/dds.rs.
-fn isolate(test: &str) -> bool {
-    let ifs = interfaces();
-    if !ifs.is_empty() && ifs.iter().all(|i| i == "lo") {
-        return true;
-    }
-    assert!(
-        std::env::var_os("TEAMTREE_NETNS_CHILD").is_none(),
-        "re-run in a new namespace but it has interfaces {ifs:?}"
-    );
-    let exe = std::env::current_exe().expect("test binary path");
-    let script = "ip link set lo up && ip link set lo multicast on && ip route add 224.0.0.0/4 dev lo && exec \"$0\" \"$@\"";
-    let out = Command::new("unshare")
-        .args(["--net", "--", "sh", "-c", script])
-        .arg(&exe)
-        .args([test, "--exact", "--nocapture", "--test-threads=1"])
-        .env("TEAMTREE_NETNS_CHILD", "1")
-        .output()
-        .expect("cannot run unshare (util-linux); DDS tests need a loopback-only namespace");
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    println!("--- {test} in a loopback-only namespace ---\n{stdout}");
-    eprintln!("{stderr}");
-    assert!(out.status.success(), "{test} failed inside the namespace");
-    assert!(
-        stdout.contains("1 passed"),
-        "{test} did not run inside the namespace"
-    );
-    false
-}
 
 fn link(domain: u16, name: &str) -> RosLink {
     RosLink {

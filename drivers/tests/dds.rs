@@ -9,6 +9,9 @@
 //!
 //! Waiting for DDS delivery polls with a generous deadline; no test asserts a duration.
 
+mod common;
+use common::isolate;
+
 use std::collections::BTreeMap;
 use std::net::{IpAddr, Ipv4Addr};
 use std::process::Command;
@@ -18,52 +21,6 @@ use teamtree_drivers::types::PeerState;
 use teamtree_drivers::{DdsConfig, DdsTransport};
 use teamtree_runtime::{AgentId, AgentKind, Claim, PeerMessage, Transport};
 use teamtree_tree::NodeId;
-
-fn interfaces() -> Vec<String> {
-    let text = std::fs::read_to_string("/proc/self/net/dev").unwrap_or_default();
-    text.lines()
-        .skip(2)
-        .filter_map(|l| l.split(':').next())
-        .map(|s| s.trim().to_string())
-        .collect()
-}
-
-/// `true`: run the test body in this process (only `lo` here). `false`: the body already ran,
-/// and passed, in a child inside a fresh loopback-only namespace.
-fn isolate(test: &str) -> bool {
-    let ifs = interfaces();
-    if !ifs.is_empty() && ifs.iter().all(|i| i == "lo") {
-        return true;
-    }
-    assert!(
-        std::env::var_os("TEAMTREE_NETNS_CHILD").is_none(),
-        "re-run in a new namespace but it has interfaces {ifs:?}"
-    );
-    let exe = std::env::current_exe().expect("test binary path");
-    let script = "ip link set lo up && ip link set lo multicast on && ip route add 224.0.0.0/4 dev lo && exec \"$0\" \"$@\"";
-    let out = Command::new("unshare")
-        .args(["--net", "--", "sh", "-c", script])
-        .arg(&exe)
-        .args([test, "--exact", "--nocapture", "--test-threads=1"])
-        .env("TEAMTREE_NETNS_CHILD", "1")
-        .output()
-        .expect(
-            "cannot run unshare (util-linux); DDS tests need a loopback-only network namespace",
-        );
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    println!("--- {test} in a loopback-only namespace ---\n{stdout}");
-    eprintln!("{stderr}");
-    assert!(
-        out.status.success(),
-        "{test} failed inside the namespace (needs root for `unshare --net`, or run the tests under shared/scripts/netns-run)"
-    );
-    assert!(
-        stdout.contains("1 passed"),
-        "{test} did not run inside the namespace"
-    );
-    false
-}
 
 fn loopback(domain: u16, name: &str) -> DdsConfig {
     DdsConfig {
