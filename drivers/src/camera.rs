@@ -5,20 +5,19 @@
 //! [`HalError::BadFrame`], never a panic. Depth is paired with colour by stamp.
 
 use std::collections::VecDeque;
-use std::net::IpAddr;
 use std::sync::Mutex;
 use std::time::{Duration, Instant};
 
 use ros2_client::qos::{Durability, History, Reliability};
-use ros2_client::{
-    Context, MessageTypeName, Node, NodeName, NodeOptions, QosProfile, Subscription,
-};
+use ros2_client::{Context, MessageTypeName, Node, QosProfile, Subscription};
 use serde::{Deserialize, Serialize};
 use teamtree_hal::{
     Camera, CameraIntrinsics, ColorEncoding, ColorImage, DepthImage, Frame, HalError,
     Time as HalTime,
 };
 
+use crate::node::open_node;
+pub use crate::node::RosLink;
 use crate::types::Header;
 use crate::DriverError;
 
@@ -282,50 +281,6 @@ impl CameraTopics {
             info: format!("/cameras/{name}/camera_info"),
         }
     }
-}
-
-/// How to reach the ROS graph (the same fields as the team transport).
-#[derive(Debug, Clone, PartialEq, Default)]
-pub struct RosLink {
-    pub domain_id: u16,
-    pub only_networks: Vec<IpAddr>,
-    /// ROS node name (letters, digits, `_`).
-    pub node_name: String,
-}
-
-pub(crate) fn open_node(link: &RosLink) -> Result<(Context, Node), DriverError> {
-    if link.domain_id > 232 {
-        return Err(DriverError::Config {
-            what: format!("domain id {} is above 232", link.domain_id),
-        });
-    }
-    let mut b = ros2_client::dds::rustdds::DomainParticipantBuilder::new(link.domain_id);
-    if !link.only_networks.is_empty() {
-        b = b.with_only_networks(link.only_networks.iter().copied());
-    }
-    let participant = b.build().map_err(|e| DriverError::Dds {
-        what: "creating the participant".into(),
-        reason: format!("{e:?}"),
-    })?;
-    let context = Context::from_domain_participant(participant).map_err(|e| DriverError::Dds {
-        what: "creating the context".into(),
-        reason: e.to_string(),
-    })?;
-    let name = NodeName::new("/teamtree", &link.node_name).map_err(|e| DriverError::Config {
-        what: format!("node name '{}': {e}", link.node_name),
-    })?;
-    let node = context
-        .new_node(
-            name,
-            NodeOptions::new()
-                .enable_rosout(false)
-                .start_parameter_services(false),
-        )
-        .map_err(|e| DriverError::Dds {
-            what: "creating the node".into(),
-            reason: format!("{e:?}"),
-        })?;
-    Ok((context, node))
 }
 
 /// Sensor-data QoS as image publishers use it: best effort (a best-effort reader hears both

@@ -15,12 +15,10 @@
 use std::net::IpAddr;
 
 use ros2_client::qos::{Durability, History, WhenFull};
-use ros2_client::{
-    Context, MessageTypeName, Name, Node, NodeName, NodeOptions, Publisher, QosProfile,
-    Subscription,
-};
+use ros2_client::{Context, MessageTypeName, Name, Node, Publisher, QosProfile, Subscription};
 use teamtree_runtime::{PeerMessage, RuntimeError, Transport};
 
+use crate::node::{open_node, RosLink};
 use crate::types::PeerState;
 use crate::DriverError;
 
@@ -122,38 +120,12 @@ impl DdsTransport {
                 reason: e.to_string(),
             }
         };
-        if config.domain_id > 232 {
-            return Err(DriverError::Config {
-                what: format!("domain id {} is above 232", config.domain_id),
-            });
-        }
         let topic = topic_name(&config.topic)?;
-        let mut builder =
-            ros2_client::dds::rustdds::DomainParticipantBuilder::new(config.domain_id);
-        if !config.only_networks.is_empty() {
-            builder = builder.with_only_networks(config.only_networks.iter().copied());
-        }
-        let participant = builder.build().map_err(|e| DriverError::Dds {
-            what: "creating the participant".into(),
-            reason: format!("{e:?}"),
+        let (context, mut node) = open_node(&RosLink {
+            domain_id: config.domain_id,
+            only_networks: config.only_networks.clone(),
+            node_name: node_name(&config.node_name),
         })?;
-        let context =
-            Context::from_domain_participant(participant).map_err(dds("creating the context"))?;
-        let nn = node_name(&config.node_name);
-        let name = NodeName::new("/teamtree", &nn).map_err(|e| DriverError::Config {
-            what: format!("node name '{nn}': {e}"),
-        })?;
-        let mut node = context
-            .new_node(
-                name,
-                NodeOptions::new()
-                    .enable_rosout(false)
-                    .start_parameter_services(false),
-            )
-            .map_err(|e| DriverError::Dds {
-                what: "creating the node".into(),
-                reason: format!("{e:?}"),
-            })?;
         let qos = peer_state_qos(config.depth);
         let t = node
             .create_topic(

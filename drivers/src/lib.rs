@@ -26,13 +26,15 @@ pub mod dds;
 pub mod emulator;
 mod error;
 pub mod msg;
+mod node;
 pub mod runner;
 pub mod speech;
 pub mod types;
 
 pub use bag::{bag_info, read_bag, BagInfo, BagOptions, BagWriter};
-pub use camera::{CameraTopics, RosCamera, RosLink};
+pub use camera::{CameraTopics, RosCamera};
 pub use dds::{DdsConfig, DdsStats, DdsTransport};
 pub use error::DriverError;
+pub use node::RosLink;
 pub use runner::{run_agent, RunReport, RunnerConfig};
 pub use speech::{RosSpeech, SpeechTopics};

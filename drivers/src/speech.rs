@@ -11,7 +11,8 @@ use ros2_client::{MessageTypeName, Node, Publisher, QosProfile, Subscription};
 use serde::{Deserialize, Serialize};
 use teamtree_hal::{HalError, Speech, Time as HalTime, Utterance};
 
-use crate::camera::{open_node, subscribe, RosLink};
+use crate::camera::subscribe;
+use crate::node::{open_node, RosLink};
 use crate::DriverError;
 
 /// sound_play/SoundRequest.

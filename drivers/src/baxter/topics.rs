@@ -4,12 +4,11 @@
 use std::net::IpAddr;
 
 use ros2_client::qos::{Durability, History, WhenFull};
-use ros2_client::{
-    Context, MessageTypeName, Node, NodeName, NodeOptions, Publisher, QosProfile, Subscription,
-};
+use ros2_client::{Context, MessageTypeName, Node, Publisher, QosProfile, Subscription};
 use serde::{de::DeserializeOwned, Serialize};
 
 use crate::dds::topic_name;
+use crate::node::{open_node, RosLink};
 use crate::DriverError;
 
 /// One of Baxter's two limbs.
@@ -100,35 +99,11 @@ fn dds_err(what: &str) -> impl Fn(ros2_client::CreateError) -> DriverError + '_ 
 
 impl Endpoints {
     pub fn open(cfg: &BaxterDds, node: &str) -> Result<Endpoints, DriverError> {
-        if cfg.domain_id > 232 {
-            return Err(DriverError::Config {
-                what: format!("domain id {} is above 232", cfg.domain_id),
-            });
-        }
-        let mut builder = ros2_client::dds::rustdds::DomainParticipantBuilder::new(cfg.domain_id);
-        if !cfg.only_networks.is_empty() {
-            builder = builder.with_only_networks(cfg.only_networks.iter().copied());
-        }
-        let participant = builder.build().map_err(|e| DriverError::Dds {
-            what: "creating the participant".into(),
-            reason: format!("{e:?}"),
+        let (context, node) = open_node(&RosLink {
+            domain_id: cfg.domain_id,
+            only_networks: cfg.only_networks.clone(),
+            node_name: node.to_string(),
         })?;
-        let context = Context::from_domain_participant(participant)
-            .map_err(dds_err("creating the context"))?;
-        let name = NodeName::new("/teamtree", node).map_err(|e| DriverError::Config {
-            what: format!("node name '{node}': {e}"),
-        })?;
-        let node = context
-            .new_node(
-                name,
-                NodeOptions::new()
-                    .enable_rosout(false)
-                    .start_parameter_services(false),
-            )
-            .map_err(|e| DriverError::Dds {
-                what: "creating the node".into(),
-                reason: format!("{e:?}"),
-            })?;
         Ok(Endpoints {
             node,
             _context: context,
