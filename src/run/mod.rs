@@ -8,6 +8,7 @@
 //!   `teamtree_sim::Twin`); an [`Observer`] sees progress lines and what to record.
 //! - [`RunReport`]: what happened (executions, collisions, faults, object errors, timelines).
 
+mod backend;
 mod dialogue;
 mod engine;
 mod error;
