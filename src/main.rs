@@ -1,7 +1,6 @@
 //! `teamtree`: robots and people working one hierarchical task as teammates.
 
 mod commands;
-mod run;
 
 use std::process::ExitCode;
 

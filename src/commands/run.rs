@@ -7,7 +7,7 @@ use teamtree_drivers::{BagOptions, BagWriter};
 use teamtree_hal::{JointState, JointTrajectory, Time};
 use teamtree_runtime::{svg, PeerMessage};
 
-use crate::run::{run_scenario, Line, Observer, Scenario};
+use teamtree::run::{run_scenario, Line, Observer, Scenario};
 
 /// Run a whole scenario on the twin, headless: Baxter's arms and simulated people as agents,
 /// real IK-planned motions, collisions settled by dialogue.
@@ -109,8 +109,8 @@ pub fn run(a: &RunArgs) -> Result<ExitCode, String> {
         scenario = scenario.with_only(&a.only).map_err(|e| e.to_string())?;
     }
     match a.backend.as_deref() {
-        Some("mujoco") => scenario.file.backend = crate::run::Backend::Mujoco,
-        Some("kinematic") => scenario.file.backend = crate::run::Backend::Kinematic,
+        Some("mujoco") => scenario.file.backend = teamtree::run::Backend::Mujoco,
+        Some("kinematic") => scenario.file.backend = teamtree::run::Backend::Kinematic,
         _ => {}
     }
     let bag = match &a.record {

@@ -66,4 +66,3 @@ pub fn mujoco_twin(s: &Scenario) -> Result<teamtree_mujoco::MujocoTwin, RunError
         reason: e.to_string(),
     })
 }
-

@@ -18,13 +18,9 @@ mod robot;
 mod scenario;
 
 // For a caller-built twin (the MuJoCo twin implements the same trait).
-#[allow(unused_imports)]
 pub use engine::run_on_twin;
 pub use engine::{run_scenario, Observer};
 pub use report::Line;
-// What tests/tests/scenarios.rs checks (it compiles this module from the same source).
-#[allow(unused_imports)]
 pub use report::RunReport;
-#[allow(unused_imports)]
 pub use robot::PLACED_WITHIN;
 pub use scenario::{Backend, Scenario};

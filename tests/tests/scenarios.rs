@@ -1,16 +1,9 @@
 //! `teamtree run` scenarios end to end on the kinematic twin: Baxter's arms and simulated
 //! people as agents over the in-process network, real IK-planned motions, the seed's dialogue.
 //!
-//! The runner is a module of the `teamtree` binary (src/run/); it is compiled into this test
-//! from the same source.
-
-#[allow(dead_code, unused_imports)]
-#[path = "../../src/run/mod.rs"]
-mod run;
-
 use std::path::PathBuf;
 
-use run::{run_scenario, Observer, RunReport, Scenario, PLACED_WITHIN};
+use teamtree::run::{run_scenario, Observer, RunReport, Scenario, PLACED_WITHIN};
 
 /// An observer that keeps nothing.
 struct Quiet;

@@ -3,7 +3,7 @@
 //! drawn sequences (swapping two objects, adding one from another OR branch, cutting short),
 //! each checked to be no prefix of any sequence of the truth.
 //!
-//! `cargo run --release -p teamtree-learn --example bench` prints the table.
+//! `cargo run --release -p teamtree-learn --example bench_learn` prints the table.
 
 use std::time::{Duration, Instant};
 

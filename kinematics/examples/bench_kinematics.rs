@@ -1,4 +1,4 @@
-//! `cargo run --release -p teamtree-kinematics --example bench -- [samples] [seed] [urdf]`:
+//! `cargo run --release -p teamtree-kinematics --example bench_kinematics -- [samples] [seed] [urdf]`:
 //! the IK benchmark (TRAC-IK protocol) and the Ruckig timing benchmark, one line per arm.
 
 use std::path::PathBuf;

@@ -1,7 +1,7 @@
 //! The numbers for the report: Fig. 6.2 over 100 seeds per method, then how correctness and
 //! time scale with objects and demonstrations on random truths.
 //!
-//! cargo run --release -p teamtree-learn --example bench [-- --quick]
+//! cargo run --release -p teamtree-learn --example bench_learn [-- --quick]
 
 use std::path::PathBuf;
 
