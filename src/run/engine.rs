@@ -7,24 +7,27 @@ use std::sync::Arc;
 use std::time::Duration;
 
 use teamtree_hal::{Clock, JointState, JointTrajectory, Time};
-use teamtree_intent::{IntentConfig, IntentTracker};
+use teamtree_intent::{
+    Fault, FaultKind as SeedFault, FaultResolution, IntentConfig, IntentTracker,
+};
 use teamtree_kinematics::ArmKinematics;
 use teamtree_runtime::{
     Agent, AgentConfig, AgentEvent, AgentId, CollisionResolution, Decision, InProcNetwork,
     InProcTransport, LinkConfig, PeerMessage, Rng, Transport,
 };
-use teamtree_sim::{Point, Side, Twin};
+use teamtree_sim::{Point, Twin};
 use teamtree_tree::{FlatTree, NodeId};
 
 use super::backend::{kinematic_twin, mujoco_twin};
 use super::dialogue::DialogueHook;
 use super::error::RunError;
-use super::person::{Person, PersonEvent};
+use super::faults::settle_fault;
+use super::person::{Errand, ErrandKind, Person, PersonEvent};
 use super::report::{
     AgentReport, CollisionReport, ExecOutcome, Execution, FaultReport, Line, ObjectReport,
     RunReport,
 };
-use super::robot::{JobEnd, RobotExec, PLACED_WITHIN};
+use super::robot::{JobEnd, RobotExec, StartError, PLACED_WITHIN};
 use super::scenario::{Backend, CameraMode, FaultKind, Scenario};
 
 /// Watches a run as it goes: progress lines, and what `--record` writes.
@@ -131,6 +134,9 @@ pub fn run_on_twin(
         .collect();
     let rng = Rng::new(seed);
     let mut members = Vec::new();
+    // Each robot's activation potential per behavior, to restore after a retry pause.
+    let mut base_potential: BTreeMap<(usize, NodeId), f64> = BTreeMap::new();
+    let starts: BTreeMap<String, Point> = twin.objects();
     for (name, side) in &s.sides {
         let kin = ArmKinematics::from_model(&model, &format!("{side}_gripper")).map_err(|e| {
             RunError::Device {
@@ -146,13 +152,14 @@ pub fn run_on_twin(
             tree.clone(),
         );
         // Activation potential: the nearer arm is the better one for an object.
-        let shoulder_y = if *side == Side::Left { 0.25 } else { -0.25 };
+        let shoulder_y = RobotExec::shoulder_of(*side);
         for b in &tree.behaviors {
             let p = twin
                 .object(&object_of(&tree, *b))
                 .map(|p| 1.0 / (0.1 + (p[1] - shoulder_y).abs()))
                 .unwrap_or(0.0);
             agent.set_potential(*b, p);
+            base_potential.insert((members.len(), *b), p);
         }
         members.push(Member {
             transport: net.endpoint(agent.id()),
@@ -219,11 +226,27 @@ pub fn run_on_twin(
         .collect();
     let mut completed = false;
     let mut ticks = 0u64;
+    // Injected perception errors waiting for a robot's next grasp.
+    let mut pending_miss: BTreeMap<String, Point> = BTreeMap::new();
+    // Faults detected this tick, settled once every member has ticked.
+    let mut raised: Vec<(usize, NodeId, Fault)> = Vec::new();
+    // robot_retry: (when, robot member, behavior) its potential comes back.
+    let mut retries: Vec<(Time, usize, NodeId)> = Vec::new();
     let mut t = clock.now();
     let target_of = |o: &str| targets.get(o).copied();
 
     loop {
         ticks += 1;
+        // robot_retry: the pause is over, the robot may take the behavior again.
+        retries.retain(|(when, mi, node)| {
+            if *when > t {
+                return true;
+            }
+            if let Some(p) = base_potential.get(&(*mi, *node)) {
+                members[*mi].agent.set_potential(*node, *p);
+            }
+            false
+        });
         // Injected faults.
         for (f, fired) in faults.iter_mut() {
             if *fired || t < Time::from_secs_f64(f.at) {
@@ -260,12 +283,21 @@ pub fn run_on_twin(
                     })?;
                     "the gripper lets go (injected)".to_string()
                 }
+                FaultKind::Miss => {
+                    pending_miss.insert(f.agent.clone(), f.offset);
+                    let o = f.offset;
+                    format!(
+                        "its view of the next object it takes is off by {:.0} mm (injected)",
+                        (o[0] * o[0] + o[1] * o[1] + o[2] * o[2]).sqrt() * 1e3
+                    )
+                }
             };
             log.say(t, &f.agent, format!("FAULT: {what}"));
             fault_reports.push(FaultReport {
                 at: secs(t),
                 agent: f.agent.clone(),
                 what,
+                resolution: None,
             });
         }
         // The table as the cameras see it (oracle): objects resting at their targets.
@@ -322,6 +354,7 @@ pub fn run_on_twin(
                 Role::Robot(_) => None,
             })
             .collect();
+        let mut errands_done: Vec<(Errand, Option<AgentId>)> = Vec::new();
         for (mi, m) in members.iter_mut().enumerate() {
             if !m.alive {
                 continue;
@@ -354,7 +387,8 @@ pub fn run_on_twin(
                                 let Some(target) = targets.get(&object).copied() else {
                                     continue;
                                 };
-                                match r.start(node, &object, twin, target, t) {
+                                let offset = pending_miss.remove(id.as_str()).unwrap_or([0.0; 3]);
+                                match r.start(node, &object, twin, target, offset) {
                                     Ok(traj) => {
                                         log.say(t, id.as_str(), format!("takes the {object}"));
                                         log.observer
@@ -369,8 +403,11 @@ pub fn run_on_twin(
                                         });
                                         m.current = Some(executions.len() - 1);
                                     }
-                                    Err(reason) => {
-                                        // Unreachable: report it, and leave it to the others.
+                                    Err(StartError::Unreachable(fault)) => {
+                                        raised.push((mi, node, fault));
+                                    }
+                                    Err(StartError::Other(reason)) => {
+                                        // Cannot start: report it, and leave it to the others.
                                         m.agent.set_potential(node, 0.0);
                                         m.agent.fail(node, &reason, t);
                                         log.say(t, id.as_str(), format!("FAULT: {reason}"));
@@ -378,6 +415,7 @@ pub fn run_on_twin(
                                             at: secs(t),
                                             agent: id.to_string(),
                                             what: reason,
+                                            resolution: None,
                                         });
                                     }
                                 }
@@ -461,6 +499,37 @@ pub fn run_on_twin(
                                     executions[e].outcome = ExecOutcome::GaveUp;
                                 }
                             }
+                            PersonEvent::ErrandBegun(e) => {
+                                log.say(t, id.as_str(), errand_text(&e, false));
+                                executions.push(Execution {
+                                    agent: id.to_string(),
+                                    object: e.object.clone(),
+                                    start: secs(t),
+                                    end: secs(t),
+                                    outcome: ExecOutcome::Unfinished,
+                                });
+                                m.current = Some(executions.len() - 1);
+                            }
+                            PersonEvent::ErrandDone(e) => {
+                                log.say(t, id.as_str(), errand_text(&e, true));
+                                if let Some(x) = m.current.take() {
+                                    executions[x].end = secs(t);
+                                    executions[x].outcome = ExecOutcome::Helped;
+                                }
+                                errands_done.push((e, None));
+                            }
+                            PersonEvent::ErrandFailed(e, why) => {
+                                log.say(
+                                    t,
+                                    id.as_str(),
+                                    format!("cannot {}: {why}", errand_text(&e, false)),
+                                );
+                                if let Some(x) = m.current.take() {
+                                    executions[x].end = secs(t);
+                                    executions[x].outcome = ExecOutcome::Failed;
+                                }
+                                errands_done.push((e, Some(id.clone())));
+                            }
                         }
                     }
                 }
@@ -511,11 +580,48 @@ pub fn run_on_twin(
                     .map_err(|e| RunError::Network(e.to_string()))?;
             }
         }
+        // Errands the fault dialogues asked for, done or not.
+        for (e, failed_by) in errands_done {
+            let Some(ri) = members
+                .iter()
+                .position(|m| m.agent.id().as_str() == e.robot)
+            else {
+                continue;
+            };
+            match (e.kind, failed_by) {
+                // The object is within the robot's reach now: it takes it first.
+                (ErrandKind::HandOver, None) => members[ri].agent.set_potential(e.node, 1e3),
+                // The person could not bring it: they do it themselves if they can.
+                (ErrandKind::HandOver, Some(p)) => {
+                    if let Some(Role::Person(p)) = members
+                        .iter_mut()
+                        .find(|m| *m.agent.id() == p)
+                        .map(|m| &mut m.role)
+                    {
+                        p.assigned.insert(e.node);
+                    }
+                }
+                _ => {}
+            }
+        }
+        settle_raised(
+            std::mem::take(&mut raised),
+            &mut members,
+            twin,
+            &FaultCx {
+                targets: &targets,
+                starts: &starts,
+            },
+            &mut log,
+            &mut fault_reports,
+            &mut retries,
+            t,
+        )?;
         // Done when every agent's tree is done and no hand still carries an object.
         if members.iter().filter(|m| m.alive).all(|m| {
             m.agent.task_done()
                 && match &m.role {
-                    Role::Person(p) => p.busy().is_none(),
+                    Role::Person(p) => p.busy().is_none() && !p.has_errands(),
                     Role::Robot(r) => r.busy().is_none(),
                 }
         }) {
@@ -528,7 +634,7 @@ pub fn run_on_twin(
         twin.step(tick)?;
         t = clock.now();
         // The robots' devices ran on: grasp, carry, release, check.
-        for m in members.iter_mut().filter(|m| m.alive) {
+        for (mi, m) in members.iter_mut().enumerate().filter(|(_, m)| m.alive) {
             let id = m.agent.id().clone();
             let Role::Robot(r) = &mut m.role else {
                 continue;
@@ -557,7 +663,15 @@ pub fn run_on_twin(
                         at: secs(t),
                         agent: id.to_string(),
                         what: reason,
+                        resolution: None,
                     });
+                    if let Some(e) = m.current.take() {
+                        executions[e].end = secs(t);
+                        executions[e].outcome = ExecOutcome::Failed;
+                    }
+                }
+                Some(JobEnd::Fault(node, fault)) => {
+                    raised.push((mi, node, fault));
                     if let Some(e) = m.current.take() {
                         executions[e].end = secs(t);
                         executions[e].outcome = ExecOutcome::Failed;
@@ -589,7 +703,7 @@ pub fn run_on_twin(
         .map(|m| {
             let name = m.agent.id().to_string();
             let mine = || executions.iter().filter(|e| e.agent == name);
-            let busy: f64 = mine().map(|e| e.end - e.start).sum();
+            let busy: f64 = mine().map(|e| e.end - e.start).sum::<f64>() + 0.0;
             AgentReport {
                 kind: match m.role {
                     Role::Robot(_) => "robot".into(),
@@ -632,4 +746,195 @@ pub fn run_on_twin(
         objects,
         timelines,
     })
+}
+
+/// A robot waits this long after robot_retry before it takes the behavior again.
+const RETRY_AFTER: Duration = Duration::from_secs(3);
+
+/// What settling a fault needs to know about the task.
+struct FaultCx<'a> {
+    targets: &'a BTreeMap<String, Point>,
+    /// Where each object stood at the start ("its original position").
+    starts: &'a BTreeMap<String, Point>,
+}
+
+fn errand_text(e: &Errand, done: bool) -> String {
+    match (e.kind, done) {
+        (ErrandKind::PutBack, false) => format!("puts the {} back where it was", e.object),
+        (ErrandKind::PutBack, true) => format!("has put the {} back", e.object),
+        (ErrandKind::HandOver, false) => format!("brings the {} to {}", e.object, e.robot),
+        (ErrandKind::HandOver, true) => {
+            format!("has brought the {} within {}'s reach", e.object, e.robot)
+        }
+        (ErrandKind::Nudge, false) => format!("helps {} place the {}", e.robot, e.object),
+        (ErrandKind::Nudge, true) => format!("has placed the {} on its target", e.object),
+    }
+}
+
+fn fault_word(k: SeedFault) -> &'static str {
+    match k {
+        SeedFault::Missed => "missed",
+        SeedFault::Dropped => "dropped",
+        SeedFault::Unreachable => "unreachable",
+        SeedFault::Positioning => "positioning",
+    }
+}
+
+/// A point on the way from `from` towards the robot's shoulder that `robot` can take the
+/// object from and still place it at `target`: where a person hands it over.
+fn handover_point(
+    robot: &RobotExec,
+    twin: &dyn Twin,
+    side_y: f64,
+    from: Point,
+    target: Point,
+) -> Option<Point> {
+    let o = twin.table_origin();
+    // The shoulder in the table frame (the table's pose is a translation from the base).
+    let shoulder = [-o[0], side_y - o[1]];
+    (1..=8).map(|k| f64::from(k) / 9.0).find_map(|f| {
+        let p = [
+            from[0] + f * (shoulder[0] - from[0]),
+            from[1] + f * (shoulder[1] - from[1]),
+            from[2],
+        ];
+        robot.can_plan(twin, p, target).then_some(p)
+    })
+}
+
+/// Settle the faults detected this tick (seed 3.3): an unreachable object goes to another arm
+/// that can reach it; otherwise the robot asks a person, whose policy answers, and the
+/// resolution decides who finishes: robot_retry (the robot pauses the behavior and tries it
+/// again later; the person puts a moved object back first), human_finish (the person does
+/// it), robot_finish (the person brings an out-of-reach object within reach, the robot
+/// finishes), collab_finish (the person moves a badly placed object onto its target).
+#[allow(clippy::too_many_arguments)]
+fn settle_raised(
+    raised: Vec<(usize, NodeId, Fault)>,
+    members: &mut [Member],
+    twin: &dyn Twin,
+    cx: &FaultCx,
+    log: &mut Log,
+    reports: &mut Vec<FaultReport>,
+    retries: &mut Vec<(Time, usize, NodeId)>,
+    t: Time,
+) -> Result<(), RunError> {
+    for (ri, node, fault) in raised {
+        let robot = members[ri].agent.id().to_string();
+        let what = format!(
+            "{} the {}: {}",
+            fault_word(fault.kind),
+            fault.object,
+            fault.detail
+        );
+        log.say(t, &robot, format!("FAULT: {what}"));
+        members[ri].agent.fail(node, &what, t);
+        let mut report = FaultReport {
+            at: secs(t),
+            agent: robot.clone(),
+            what,
+            resolution: None,
+        };
+        let (Some(target), Ok(now_at)) = (
+            cx.targets.get(&fault.object).copied(),
+            twin.object(&fault.object),
+        ) else {
+            reports.push(report);
+            continue;
+        };
+        if fault.kind == SeedFault::Unreachable {
+            members[ri].agent.set_potential(node, 0.0);
+            let other = members.iter().enumerate().find_map(|(i, m)| match &m.role {
+                Role::Robot(r) if i != ri && m.alive && r.can_plan(twin, now_at, target) => {
+                    Some(m.agent.id().to_string())
+                }
+                _ => None,
+            });
+            if let Some(other) = other {
+                log.say(t, &robot, format!("leaves the {} to {other}", fault.object));
+                report.resolution = Some(format!("another arm ({other})"));
+                reports.push(report);
+                continue;
+            }
+        }
+        let Some(pi) = members
+            .iter()
+            .position(|m| m.alive && matches!(m.role, Role::Person(_)))
+        else {
+            // Nobody to ask: try again later (an unreachable object stays out of reach).
+            if fault.kind != SeedFault::Unreachable {
+                members[ri].agent.set_potential(node, 0.0);
+                retries.push((t + RETRY_AFTER, ri, node));
+                report.resolution = Some("robot_retry (nobody to ask)".into());
+            }
+            reports.push(report);
+            continue;
+        };
+        let Role::Person(p) = &members[pi].role else {
+            continue;
+        };
+        let spec = p.spec.clone();
+        let settled = settle_fault(&fault, &robot, &spec, t)?;
+        for (who, text) in &settled.turns {
+            log.say(t, who, format!("says \"{text}\""));
+        }
+        let res = settled.resolution;
+        report.resolution = Some(res.as_str().to_string());
+        log.say(t, &robot, format!("fault settled: {}", res.as_str()));
+        reports.push(report);
+        // The robot leaves the behavior alone until the resolution says otherwise.
+        members[ri].agent.set_potential(node, 0.0);
+        let side_y = match &members[ri].role {
+            Role::Robot(r) => r.shoulder_y(),
+            Role::Person(_) => 0.0,
+        };
+        let handover = match (&members[ri].role, res) {
+            (Role::Robot(r), FaultResolution::RobotFinish) => {
+                handover_point(r, twin, side_y, now_at, target)
+            }
+            _ => None,
+        };
+        let errand = |kind, to| Errand {
+            kind,
+            node,
+            robot: robot.clone(),
+            object: fault.object.clone(),
+            to,
+        };
+        let Role::Person(p) = &mut members[pi].role else {
+            continue;
+        };
+        match res {
+            FaultResolution::RobotRetry => {
+                retries.push((t + RETRY_AFTER, ri, node));
+                let start = cx.starts.get(&fault.object).copied();
+                let said_yes = settled
+                    .turns
+                    .iter()
+                    .any(|(w, x)| *w == spec.name && x == "yes");
+                if let Some(s) = start.filter(|s| said_yes && dist(*s, now_at) > PLACED_WITHIN) {
+                    p.ask_errand(errand(ErrandKind::PutBack, s));
+                }
+            }
+            FaultResolution::HumanFinish => {
+                p.assigned.insert(node);
+            }
+            FaultResolution::RobotFinish => match handover {
+                Some(h) => p.ask_errand(errand(ErrandKind::HandOver, h)),
+                None => {
+                    log.say(
+                        t,
+                        &robot,
+                        format!(
+                            "finds no place within its reach for the {}: the person places it",
+                            fault.object
+                        ),
+                    );
+                    p.assigned.insert(node);
+                }
+            },
+            FaultResolution::CollabFinish => p.ask_errand(errand(ErrandKind::Nudge, target)),
+        }
+    }
+    Ok(())
 }

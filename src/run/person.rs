@@ -3,7 +3,7 @@
 //! Human agent whose behavior becomes active when the intent system says Started and done
 //! when Done.
 
-use std::collections::BTreeSet;
+use std::collections::{BTreeSet, VecDeque};
 use std::time::Duration;
 
 use teamtree_hal::Time;
@@ -25,6 +25,34 @@ pub enum PersonEvent {
     Done(NodeId),
     /// Gave up on a behavior (why).
     GaveUp(NodeId, String),
+    /// Began an errand a fault dialogue asked for.
+    ErrandBegun(Errand),
+    /// Finished an errand: the object is where it was asked to go.
+    ErrandDone(Errand),
+    /// Could not do the errand (why).
+    ErrandFailed(Errand, String),
+}
+
+/// What a fault dialogue asked the person to do with an object (seed 3.3).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ErrandKind {
+    /// Missed / Dropped, "Please place the X in its original position": the robot retries.
+    PutBack,
+    /// Unreachable, "Can you please bring me the X?": put it where the robot can reach it.
+    HandOver,
+    /// Positioning, "Can you please help me place the X?": move it onto its target.
+    Nudge,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct Errand {
+    pub kind: ErrandKind,
+    /// The behavior it helps with, and the robot that asked.
+    pub node: NodeId,
+    pub robot: String,
+    pub object: String,
+    /// Where the object must go, table frame.
+    pub to: Point,
 }
 
 pub struct Person {
@@ -43,6 +71,12 @@ pub struct Person {
     next_think: Time,
     /// Behaviors a dialogue talked this person out of.
     pub avoided: BTreeSet<NodeId>,
+    /// Behaviors a fault dialogue gave to this person ("Will you place it?" yes): chosen before
+    /// anything else once the constraints allow them.
+    pub assigned: BTreeSet<NodeId>,
+    /// Errands asked for by fault dialogues, in order; the one under way.
+    errands: VecDeque<Errand>,
+    errand: Option<(Errand, HandTask)>,
     rng: Rng,
 }
 
@@ -54,6 +88,19 @@ pub fn answer_of(spec: &HumanFile, object: &str) -> Answer {
     match spec.policy {
         Policy::Stubborn => Answer::No,
         Policy::Greedy | Policy::FollowScript | Policy::Slow => Answer::Yes,
+    }
+}
+
+/// What a person with `spec` answers, in order, in a fault dialogue about `object`: the
+/// scenario's `fault_answers`, else "yes" (helpful), or "no, yes" for a stubborn person (will
+/// not help the robot, would rather do it).
+pub fn fault_answers_of(spec: &HumanFile, object: &str) -> Vec<Answer> {
+    if let Some(a) = spec.fault_answers.get(object) {
+        return a.clone();
+    }
+    match spec.policy {
+        Policy::Stubborn => vec![Answer::No, Answer::Yes],
+        Policy::Greedy | Policy::FollowScript | Policy::Slow => vec![Answer::Yes],
     }
 }
 
@@ -76,14 +123,34 @@ impl Person {
             started_at: None,
             next_think: Time::from_secs_f64(spec.start_after),
             avoided: BTreeSet::new(),
+            assigned: BTreeSet::new(),
+            errands: VecDeque::new(),
+            errand: None,
             spec: spec.clone(),
             rng,
         }
     }
 
-    /// The behavior the person is on, if any.
+    /// The behavior the person is on (or helps with on an errand), if any.
     pub fn busy(&self) -> Option<NodeId> {
-        self.task.as_ref().map(|(n, _)| *n)
+        self.task
+            .as_ref()
+            .map(|(n, _)| *n)
+            .or_else(|| self.errand.as_ref().map(|(e, _)| e.node))
+    }
+
+    /// Whether an errand is under way or waiting.
+    pub fn has_errands(&self) -> bool {
+        self.errand.is_some() || !self.errands.is_empty()
+    }
+
+    /// A fault dialogue asked for this; done after the current behavior, before choosing again.
+    pub fn ask_errand(&mut self, errand: Errand) {
+        // "I will try picking it up later": the robot keeps that behavior.
+        if errand.kind == ErrandKind::PutBack {
+            self.avoided.insert(errand.node);
+        }
+        self.errands.push_back(errand);
     }
 
     /// A short pause, drawn around the policy's thinking time.
@@ -102,6 +169,15 @@ impl Person {
         let clear = |b: &NodeId| {
             !self.avoided.contains(b) && !others.iter().any(|o| agent.conflicts(*o, *b))
         };
+        // What a fault dialogue gave to this person comes first.
+        if let Some(n) = self
+            .assigned
+            .iter()
+            .copied()
+            .find(|n| !agent.is_done(*n) && agent.eligible().contains(n) && clear(n))
+        {
+            return Ok(Some(n));
+        }
         if self.spec.policy == Policy::FollowScript {
             let next = self
                 .spec
@@ -169,7 +245,8 @@ impl Person {
                 events.extend(self.give_up(agent, twin, now, "it is already done")?);
             }
         }
-        if self.task.is_none() && now >= self.next_think {
+        events.extend(self.run_errand(twin, now)?);
+        if self.task.is_none() && self.errand.is_none() && now >= self.next_think {
             if let Some(node) = self.choose(agent, tree, twin, others)? {
                 let object = tree
                     .node(node)
@@ -233,6 +310,51 @@ impl Person {
             // A person does not wait to be back at rest before choosing again.
             self.task = None;
             self.next_think = now + self.pause();
+        }
+        Ok(events)
+    }
+
+    /// Start the next errand when the hands are free; follow the one under way.
+    fn run_errand(&mut self, twin: &dyn Twin, now: Time) -> Result<Vec<PersonEvent>, TwinError> {
+        let mut events = Vec::new();
+        if self.errand.is_none() && self.task.is_none() {
+            if let Some(e) = self.errands.pop_front() {
+                match HandTask::start(
+                    twin,
+                    &self.name,
+                    &e.object,
+                    e.to,
+                    self.speed,
+                    self.spec.rest,
+                ) {
+                    Ok(task) => {
+                        events.push(PersonEvent::ErrandBegun(e.clone()));
+                        self.errand = Some((e, task));
+                    }
+                    Err(err) => events.push(PersonEvent::ErrandFailed(e, err.to_string())),
+                }
+            }
+        }
+        let Some((_, task)) = self.errand.as_mut() else {
+            return Ok(events);
+        };
+        let outcome = task.update(twin).map(|_| ());
+        let placed = task.placed();
+        match outcome {
+            Ok(()) if placed => {
+                if let Some((e, _)) = self.errand.take() {
+                    events.push(PersonEvent::ErrandDone(e));
+                }
+                self.next_think = self.next_think.max(now + self.pause());
+            }
+            Ok(()) => {}
+            Err(TwinError::CannotAttach { reason, .. }) => {
+                if let Some((e, mut task)) = self.errand.take() {
+                    task.abandon(twin)?;
+                    events.push(PersonEvent::ErrandFailed(e, reason));
+                }
+            }
+            Err(err) => return Err(err),
         }
         Ok(events)
     }

@@ -33,6 +33,8 @@ pub enum ExecOutcome {
     /// A fault: unreachable, missed grasp, object not at the target.
     Failed,
     Killed,
+    /// A person's errand for a fault dialogue (put back, hand over, help place).
+    Helped,
     Unfinished,
 }
 
@@ -60,6 +62,9 @@ pub struct FaultReport {
     pub at: f64,
     pub agent: String,
     pub what: String,
+    /// How its dialogue ended (seed 3.3: human_finish, robot_finish, collab_finish,
+    /// robot_retry), or how it was settled without one.
+    pub resolution: Option<String>,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -140,7 +145,17 @@ impl RunReport {
             );
         }
         for f in &self.faults {
-            let _ = writeln!(s, "fault     {:.2}s {}: {}", f.at, f.agent, f.what);
+            let _ = writeln!(
+                s,
+                "fault     {:.2}s {}: {}{}",
+                f.at,
+                f.agent,
+                f.what,
+                f.resolution
+                    .as_ref()
+                    .map(|r| format!(" -> {r}"))
+                    .unwrap_or_default()
+            );
         }
         let worst = self
             .objects

@@ -9,6 +9,9 @@ use teamtree_hal::{
     Arm, Gripper, GripperStatus, HalError, JointLimit, JointState, JointTrajectory, MotionHandle,
     MotionStatus, SafeArm, Time,
 };
+use teamtree_intent::{
+    detect_dropped, detect_missed, detect_positioning, detect_unreachable, Fault,
+};
 use teamtree_kinematics::nalgebra::Isometry3;
 use teamtree_kinematics::{plan_pick_and_place, ArmKinematics, PickPlaceConfig};
 use teamtree_sim::{Point, Side, Twin};
@@ -91,7 +94,31 @@ const GRASP_LIFT: f64 = 0.01;
 #[derive(Debug, Clone, PartialEq)]
 pub enum JobEnd {
     Placed(NodeId),
+    /// One of the seed's faults, detected from the device signals (gripper state, where the
+    /// object ended); the engine opens its dialogue.
+    Fault(NodeId, Fault),
+    /// Anything else (the arm failed, the motion was cancelled).
     Failed(NodeId, String),
+}
+
+/// Why a job could not start. Nothing moved.
+#[derive(Debug, Clone, PartialEq)]
+pub enum StartError {
+    /// Kinematics found no way to the object or its target (seed fault Unreachable).
+    Unreachable(Fault),
+    /// Anything else (the safety wrapper refused, a device error).
+    Other(String),
+}
+
+impl std::fmt::Display for StartError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            StartError::Unreachable(fault) => {
+                write!(f, "cannot reach the {}: {}", fault.object, fault.detail)
+            }
+            StartError::Other(reason) => f.write_str(reason),
+        }
+    }
 }
 
 pub struct RobotExec {
@@ -101,10 +128,7 @@ pub struct RobotExec {
     gripper: Arc<dyn Gripper>,
     cfg: PickPlaceConfig,
     job: Option<Job>,
-}
-
-fn dist(a: Point, b: Point) -> f64 {
-    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
+    side: Side,
 }
 
 fn at(p: Point) -> Isometry3<f64> {
@@ -120,6 +144,19 @@ impl RobotExec {
             gripper: twin.gripper(side),
             cfg: PickPlaceConfig::default(),
             job: None,
+            side,
+        }
+    }
+
+    /// Where this arm's shoulder is across the table (base frame y, metres).
+    pub fn shoulder_y(&self) -> f64 {
+        RobotExec::shoulder_of(self.side)
+    }
+
+    pub fn shoulder_of(side: Side) -> f64 {
+        match side {
+            Side::Left => 0.25,
+            Side::Right => -0.25,
         }
     }
 
@@ -131,18 +168,45 @@ impl RobotExec {
         self.arm.joint_state()
     }
 
-    /// Plan and start moving `object` to `target`. `Err` says why the arm cannot (unreachable,
-    /// refused by the safety wrapper); nothing moves then.
+    /// Whether this arm, from where it is now, can plan moving an object from `from` to
+    /// `target` (for choosing a handover point, and whether another arm can take over).
+    pub fn can_plan(&self, twin: &dyn Twin, from: Point, target: Point) -> bool {
+        let Ok(q) = self.arm.joint_state().map(|s| s.positions) else {
+            return false;
+        };
+        let origin = twin.table_origin();
+        let lifted = |p: Point| at([p[0], p[1], p[2] + GRASP_LIFT]);
+        plan_pick_and_place(
+            &self.kin,
+            &at(origin),
+            &lifted(from),
+            &lifted(target),
+            &q,
+            &self.cfg,
+        )
+        .is_ok()
+    }
+
+    /// Plan and start moving `object` to `target`. `seen_offset` is how far off the arm's view
+    /// of the object is (zero, or an injected perception error that makes the grasp miss).
+    /// `Err` says why the arm cannot (unreachable, refused by the safety wrapper); nothing
+    /// moves then.
     pub fn start(
         &mut self,
         node: NodeId,
         object: &str,
         twin: &dyn Twin,
         target: Point,
-        now: Time,
-    ) -> Result<JointTrajectory, String> {
-        let from = twin.object(object).map_err(|e| e.to_string())?;
-        let q = self.arm.joint_state().map_err(|e| e.to_string())?.positions;
+        seen_offset: Point,
+    ) -> Result<JointTrajectory, StartError> {
+        let other = |e: &dyn std::fmt::Display| StartError::Other(e.to_string());
+        let true_pos = twin.object(object).map_err(|e| other(&e))?;
+        let from = [
+            true_pos[0] + seen_offset[0],
+            true_pos[1] + seen_offset[1],
+            true_pos[2] + seen_offset[2],
+        ];
+        let q = self.arm.joint_state().map_err(|e| other(&e))?.positions;
         let origin = twin.table_origin();
         let lifted = |p: Point| at([p[0], p[1], p[2] + GRASP_LIFT]);
         let plan = plan_pick_and_place(
@@ -153,17 +217,22 @@ impl RobotExec {
             &q,
             &self.cfg,
         )
-        .map_err(|e| format!("cannot reach the {object}: {e}"))?;
+        .map_err(|e| match detect_unreachable(object, &e) {
+            Some(fault) => StartError::Unreachable(fault),
+            None => StartError::Other(format!("cannot plan the {object}: {e}")),
+        })?;
         let t = &plan.trajectory;
         let to_grasp = segment(t, Duration::ZERO, plan.grasp_time);
         let carry = segment(t, plan.grasp_time, plan.release_time);
         let away = segment(t, plan.release_time, t.duration());
-        let motion = self
-            .arm
-            .send_trajectory(to_grasp)
-            .map_err(|e| format!("the safety wrapper refused the {object} motion: {e}"))?;
-        self.gripper.open().map_err(|e| format!("gripper: {e}"))?;
-        let _ = now;
+        let motion = self.arm.send_trajectory(to_grasp).map_err(|e| {
+            StartError::Other(format!(
+                "the safety wrapper refused the {object} motion: {e}"
+            ))
+        })?;
+        self.gripper
+            .open()
+            .map_err(|e| StartError::Other(format!("gripper: {e}")))?;
         self.job = Some(Job {
             node,
             object: object.to_string(),
@@ -182,7 +251,10 @@ impl RobotExec {
         let Some(job) = self.job.take() else {
             return Ok(None);
         };
-        job.motion.cancel()?;
+        // A finger motion cannot be cancelled; opening the gripper replaces it.
+        if !matches!(job.phase, Phase::Closing | Phase::Opening) {
+            job.motion.cancel()?;
+        }
         self.gripper.open()?;
         Ok(Some(job.node))
     }
@@ -199,7 +271,13 @@ impl RobotExec {
             return Ok(None);
         };
         let mut failed = None;
+        let mut fault = None;
+        // Carrying: the gripper must still hold the object (seed fault Dropped).
+        if job.phase == Phase::Carrying {
+            fault = detect_dropped(&job.object, &self.gripper.state()?, [0.0; 3], None, 0.0);
+        }
         match job.motion.status() {
+            _ if fault.is_some() => {}
             MotionStatus::Failed(e) => failed = Some(format!("the arm failed: {e}")),
             MotionStatus::Cancelled => failed = Some("the motion was cancelled".into()),
             MotionStatus::Running => {}
@@ -208,11 +286,11 @@ impl RobotExec {
                     job.motion = self.gripper.grip(GRIP_FORCE)?;
                     job.phase = Phase::Closing;
                 }
-                Phase::Closing => match self.gripper.state()?.status {
-                    GripperStatus::Missed => {
-                        failed = Some(format!("the grasp of the {} missed", job.object))
+                Phase::Closing => match self.gripper.state()? {
+                    s if s.status == GripperStatus::Missed => {
+                        fault = detect_missed(&job.object, &s);
                     }
-                    GripperStatus::Moving => {}
+                    s if s.status == GripperStatus::Moving => {}
                     _ => {
                         job.motion = match job.carry.take() {
                             Some(t) => self.arm.send_trajectory(t)?,
@@ -243,14 +321,19 @@ impl RobotExec {
                         device: self.name.clone(),
                         reason: e.to_string(),
                     })?;
-                    let d = dist(placed, target);
-                    return Ok(Some(if d <= PLACED_WITHIN {
-                        JobEnd::Placed(node)
-                    } else {
-                        JobEnd::Failed(node, format!("the {object} ended {d:.3} m from its target"))
-                    }));
+                    return Ok(Some(
+                        match detect_positioning(&object, placed, target, PLACED_WITHIN) {
+                            None => JobEnd::Placed(node),
+                            Some(f) => JobEnd::Fault(node, f),
+                        },
+                    ));
                 }
             },
+        }
+        if let Some(f) = fault {
+            let node = job.node;
+            self.abort()?;
+            return Ok(Some(JobEnd::Fault(node, f)));
         }
         if let Some(reason) = failed {
             let node = job.node;

@@ -160,6 +160,12 @@ pub struct HumanFile {
     /// Answers by object; the policy's answer for the others.
     #[serde(default)]
     pub answers: BTreeMap<String, Answer>,
+    /// Answers to the robot's fault dialogues (seed 3.3), in order, by object: e.g.
+    /// `cup: [yes]` ("Can we try again?" yes: put it back, the robot retries) or
+    /// `cup: [no, yes]` (no, but "Will you place it?" yes: the person does it). Unlisted:
+    /// `[yes]`, or `[no, yes]` for a stubborn person.
+    #[serde(default)]
+    pub fault_answers: BTreeMap<String, Vec<Answer>>,
     /// Seconds before the person first reaches for anything.
     #[serde(default)]
     pub start_after: f64,
@@ -272,6 +278,9 @@ pub enum FaultKind {
     Kill,
     /// The robot's gripper lets go of whatever it holds.
     Drop,
+    /// The robot's next grasp misses: its view of the object is off by `offset` (a perception
+    /// error), so the fingers close on nothing and the gripper reports it.
+    Miss,
 }
 
 #[derive(Debug, Clone, Deserialize)]
@@ -282,6 +291,13 @@ pub struct FaultFile {
     /// A robot's name.
     pub agent: String,
     pub kind: FaultKind,
+    /// `miss`: how far off the robot's view of the object is, metres (table frame).
+    #[serde(default = "default_miss_offset")]
+    pub offset: Point,
+}
+
+fn default_miss_offset() -> Point {
+    [0.0, 0.08, 0.0]
 }
 
 /// A checked scenario.
@@ -479,6 +495,18 @@ impl Scenario {
                     return Err(bad(format!("{f}.answers.{o}"), format!("no object '{o}'")));
                 }
             }
+            for (o, a) in &h.fault_answers {
+                let field = format!("{f}.fault_answers.{o}");
+                if !names.contains(o) {
+                    return Err(bad(field, format!("no object '{o}'")));
+                }
+                if a.is_empty() || a.len() > 3 {
+                    return Err(bad(
+                        field,
+                        format!("{} answers: give 1 to 3 (yes/no)", a.len()),
+                    ));
+                }
+            }
         }
         for (i, flt) in file.faults.iter().enumerate() {
             let f = format!("faults[{i}]");
@@ -494,6 +522,7 @@ impl Scenario {
                     format!("no robot '{}'", flt.agent),
                 ));
             }
+            finite(format!("{f}.offset"), &flt.offset)?;
         }
         Ok(Scenario {
             file,

@@ -3,7 +3,7 @@
 //!
 use std::path::PathBuf;
 
-use teamtree::run::{run_scenario, Observer, RunReport, Scenario, PLACED_WITHIN};
+use teamtree::run::{run_scenario, ExecOutcome, Observer, RunReport, Scenario, PLACED_WITHIN};
 
 /// An observer that keeps nothing.
 struct Quiet;
@@ -144,9 +144,30 @@ fn inline(yaml: &str) -> Scenario {
     Scenario::parse(yaml, "inline").unwrap_or_else(|e| panic!("{e}"))
 }
 
+fn said(r: &RunReport, agent: &str) -> Vec<String> {
+    r.lines
+        .iter()
+        .filter(|l| l.agent == agent)
+        .filter_map(|l| {
+            l.text
+                .strip_prefix("says \"")
+                .and_then(|t| t.strip_suffix('"'))
+                .map(str::to_string)
+        })
+        .collect()
+}
+
+fn done_by(r: &RunReport) -> Vec<(String, Vec<String>)> {
+    r.agents
+        .iter()
+        .map(|a| (a.name.clone(), a.done.clone()))
+        .collect()
+}
+
 #[test]
-fn an_unreachable_object_is_reported_and_left_to_the_others() {
-    // The right arm cannot reach this far to the left; the person takes it.
+fn an_unreachable_object_is_handed_over_by_the_person() {
+    // The right arm cannot reach this far to the left; no other arm can. It asks the person,
+    // who brings the tea within reach; the arm finishes (seed 3.3, robot_finish).
     let s = inline(
         r#"
 tree: "(PLACE tea)"
@@ -162,21 +183,202 @@ objects:
     assert_eq!(r.faults.len(), 1, "{}", transcript(&r));
     assert_eq!(r.faults[0].agent, "right");
     assert!(
-        r.faults[0].what.starts_with("cannot reach the tea"),
+        r.faults[0].what.starts_with("unreachable the tea"),
         "{}",
         r.faults[0].what
     );
-    let done: Vec<(&str, Vec<String>)> = r
-        .agents
-        .iter()
-        .map(|a| (a.name.as_str(), a.done.clone()))
-        .collect();
+    assert_eq!(r.faults[0].resolution.as_deref(), Some("robot_finish"));
     assert_eq!(
-        done,
-        vec![("right", vec![]), ("human1", vec!["tea".to_string()])],
+        said(&r, "right"),
+        vec![
+            "Can you please bring me the tea? It is out of my reach.",
+            "Thank you. I will take the tea from you and finish the task."
+        ],
         "{}",
         transcript(&r)
     );
+    assert_eq!(said(&r, "human1"), vec!["yes"]);
+    assert_eq!(
+        done_by(&r),
+        vec![
+            ("right".to_string(), vec!["tea".to_string()]),
+            ("human1".to_string(), vec![])
+        ],
+        "{}",
+        transcript(&r)
+    );
+    // The person's errand: from the tea's start to a point the right arm reaches.
+    let helped: Vec<_> = r
+        .executions
+        .iter()
+        .filter(|e| e.agent == "human1")
+        .map(|e| (e.object.as_str(), e.outcome))
+        .collect();
+    assert_eq!(helped, vec![("tea", ExecOutcome::Helped)]);
+}
+
+#[test]
+fn an_unreachable_object_goes_to_the_other_arm_before_anyone_is_asked() {
+    let s = inline(
+        r#"
+tree: "(PLACE tea)"
+agents:
+  robots: [{ name: right, arm: right }, { name: left, arm: left }]
+  humans: [{ name: human1, start_after: 30.0 }]
+objects:
+  - { name: tea, pose: [0.05, 0.30, 0.04], target: [0.0, 0.20, 0.04] }
+"#,
+    );
+    let mut s = s;
+    // Make the right arm the first choice, so that it is the one that finds it unreachable.
+    s.file.agents.robots.swap(0, 1);
+    let r = run(&s, None);
+    assert_all_placed(&r);
+    assert!(said(&r, "right").is_empty() && said(&r, "left").is_empty());
+    let got: Vec<_> = done_by(&r)
+        .into_iter()
+        .filter(|(_, d)| !d.is_empty())
+        .collect();
+    assert_eq!(got, vec![("left".to_string(), vec!["tea".to_string()])]);
+}
+
+#[test]
+fn a_forced_miss_is_talked_over_and_retried_by_the_robot() {
+    // The left arm's view of the cup is off by 8 cm: the fingers close on nothing, the gripper
+    // says so, the robot asks, the person says yes, and the arm tries again (robot_retry).
+    let s = inline(
+        r#"
+tree: "(PLACE cup)"
+agents:
+  robots: [{ name: left, arm: left }]
+  humans: [{ name: human1, start_after: 60.0 }]
+objects:
+  - { name: cup, pose: [0.0, 0.10, 0.04], target: [-0.10, 0.05, 0.04] }
+faults:
+  - { at: 0.0, agent: left, kind: miss }
+max_time: 60
+"#,
+    );
+    let r = run(&s, None);
+    assert_all_placed(&r);
+    let faults: Vec<_> = r
+        .faults
+        .iter()
+        .map(|f| {
+            (
+                f.what.split(':').next().unwrap_or("").to_string(),
+                f.resolution.clone(),
+            )
+        })
+        .collect();
+    assert_eq!(
+        faults,
+        vec![
+            (
+                "its view of the next object it takes is off by 80 mm (injected)".to_string(),
+                None
+            ),
+            (
+                "missed the cup".to_string(),
+                Some("robot_retry".to_string())
+            ),
+        ],
+        "{}",
+        transcript(&r)
+    );
+    assert_eq!(
+        said(&r, "left"),
+        vec![
+            "I missed the cup. Can we try again?",
+            "Please place the cup in its original position on the table. I will try picking it up later."
+        ]
+    );
+    // The arm took the cup twice: the miss, then the retry that placed it.
+    let tries: Vec<_> = r
+        .executions
+        .iter()
+        .filter(|e| e.agent == "left")
+        .map(|e| e.outcome)
+        .collect();
+    assert_eq!(tries, vec![ExecOutcome::Failed, ExecOutcome::Placed]);
+    assert_eq!(
+        done_by(&r),
+        vec![
+            ("left".to_string(), vec!["cup".to_string()]),
+            ("human1".to_string(), vec![])
+        ]
+    );
+}
+
+#[test]
+fn a_stubborn_person_places_a_missed_object_herself() {
+    let s = inline(
+        r#"
+tree: "(PLACE cup)"
+agents:
+  robots: [{ name: left, arm: left }]
+  humans: [{ name: human1, policy: stubborn, start_after: 60.0 }]
+objects:
+  - { name: cup, pose: [0.0, 0.10, 0.04], target: [-0.10, 0.05, 0.04] }
+faults:
+  - { at: 0.0, agent: left, kind: miss }
+max_time: 90
+"#,
+    );
+    let r = run(&s, None);
+    assert_all_placed(&r);
+    assert_eq!(said(&r, "human1"), vec!["no", "yes"]);
+    assert_eq!(
+        r.faults.last().and_then(|f| f.resolution.as_deref()),
+        Some("human_finish")
+    );
+    assert_eq!(
+        done_by(&r),
+        vec![
+            ("left".to_string(), vec![]),
+            ("human1".to_string(), vec!["cup".to_string()])
+        ],
+        "{}",
+        transcript(&r)
+    );
+}
+
+#[test]
+fn a_dropped_object_is_put_back_and_retried() {
+    // The gripper lets go while carrying (injected); the gripper signal shows it, the person
+    // puts the cup back where it was, and the arm tries again.
+    let s = inline(
+        r#"
+tree: "(PLACE cup)"
+agents:
+  robots: [{ name: left, arm: left }]
+  humans: [{ name: human1, start_after: 60.0 }]
+objects:
+  - { name: cup, pose: [0.0, 0.10, 0.04], target: [-0.15, 0.0, 0.04] }
+faults:
+  - { at: 6.0, agent: left, kind: drop }
+max_time: 60
+"#,
+    );
+    let r = run(&s, None);
+    assert_all_placed(&r);
+    let dropped = r
+        .faults
+        .iter()
+        .find(|f| f.what.starts_with("dropped the cup"))
+        .unwrap_or_else(|| panic!("no dropped fault\n{}", transcript(&r)));
+    assert_eq!(dropped.resolution.as_deref(), Some("robot_retry"));
+    assert_eq!(
+        said(&r, "left").first().map(String::as_str),
+        Some("I dropped the cup. Can we try again?")
+    );
+    let helped: Vec<_> = r
+        .executions
+        .iter()
+        .filter(|e| e.agent == "human1")
+        .map(|e| e.outcome)
+        .collect();
+    assert_eq!(helped, vec![ExecOutcome::Helped], "{}", transcript(&r));
 }
 
 #[test]
