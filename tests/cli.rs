@@ -226,3 +226,36 @@ fn learn_confirm_then_execute_runs_the_confirmed_tree_or_learns_again() {
     assert_eq!(o.status.code(), Some(2));
     assert!(!stdout(&o).contains("Alright"));
 }
+
+#[test]
+fn run_records_dialogue_turns_and_object_status_in_the_bag() {
+    let dir = std::env::temp_dir().join(format!("teamtree-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let bag = dir.join("tea_table.mcap");
+    let bag_s = bag.to_string_lossy().to_string();
+    let o = teamtree(&[
+        "run",
+        "examples/tea_table.scenario.yaml",
+        "--record",
+        &bag_s,
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let info = stdout(&teamtree(&["bag", "info", &bag_s]));
+    let count = |topic: &str, ty: &str| -> usize {
+        let line = info
+            .lines()
+            .find(|l| l.split_whitespace().nth(1) == Some(topic))
+            .unwrap_or_else(|| panic!("no channel {topic} in\n{info}"));
+        assert_eq!(line.split_whitespace().nth(2), Some(ty), "{line}");
+        line.split_whitespace()
+            .nth(3)
+            .and_then(|n| n.parse().ok())
+            .unwrap_or_else(|| panic!("no count in {line}"))
+    };
+    // Fig. 4.5's two collisions, three turns each: question, answer, reply.
+    assert_eq!(count("/teamtree/dialogue", "teamtree_msgs/DialogueTurn"), 6);
+    assert!(count("/teamtree/object_status", "teamtree_msgs/ObjectStatus") > 10);
+    assert!(count("/teamtree/left/joint_states", "sensor_msgs/JointState") > 100);
+    assert!(info.contains("(0 malformed)"), "{info}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -25,6 +25,7 @@ pub mod cdr;
 pub mod dds;
 pub mod emulator;
 mod error;
+pub mod intent_topics;
 pub mod msg;
 mod node;
 pub mod runner;

@@ -322,6 +322,14 @@ const BUILTIN: &[(&str, &str)] = &[
         include_str!("../msg/teamtree_msgs/msg/PeerState.msg"),
     ),
     (
+        "teamtree_msgs/ObjectStatus",
+        include_str!("../msg/teamtree_msgs/msg/ObjectStatus.msg"),
+    ),
+    (
+        "teamtree_msgs/DialogueTurn",
+        include_str!("../msg/teamtree_msgs/msg/DialogueTurn.msg"),
+    ),
+    (
         "baxter_core_msgs/AssemblyState",
         include_str!("../msg/baxter_core_msgs/msg/AssemblyState.msg"),
     ),

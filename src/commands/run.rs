@@ -2,12 +2,17 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Instant;
 
+use teamtree_drivers::intent_topics::{
+    DialogueTurn, IntentPublisher, ObjectStatus as RosObjectStatus, DIALOGUE_TOPIC,
+    OBJECT_STATUS_TOPIC,
+};
 use teamtree_drivers::types::{Header, JointCommand, JointState as RosJointState, Time as RosTime};
-use teamtree_drivers::{BagOptions, BagWriter};
+use teamtree_drivers::{BagOptions, BagWriter, RosLink};
 use teamtree_hal::{JointState, JointTrajectory, Time};
+use teamtree_intent::ObjectStatus;
 use teamtree_runtime::{svg, PeerMessage};
 
-use teamtree::run::{run_scenario, Line, Observer, Scenario};
+use teamtree::run::{run_scenario, Line, Observer, Scenario, Turn};
 
 /// Run a whole scenario on the twin, headless: Baxter's arms and simulated people as agents,
 /// real IK-planned motions, collisions settled by dialogue.
@@ -20,7 +25,8 @@ teamtree run examples/tea_table.scenario.yaml --only left,right   # the robots a
 pub struct RunArgs {
     /// The scenario file (YAML).
     pub scenario: PathBuf,
-    /// Record joint states, commands and node states to an MCAP bag.
+    /// Record joint states, commands, node states, object status and dialogue turns to an
+    /// MCAP bag (ROS 2 schemas, readable by Foxglove and the mcap tools).
     #[arg(long)]
     pub record: Option<PathBuf>,
     /// Write a timing diagram (one panel per agent, like the seed's Fig. 4.5).
@@ -39,11 +45,23 @@ pub struct RunArgs {
     /// physics; experimental: its grasps still miss often, see the issue notes).
     #[arg(long, value_parser = ["kinematic", "mujoco"])]
     pub backend: Option<String>,
+    /// Also publish the intent system's object status (teamtree_msgs/ObjectStatus on
+    /// /teamtree/object_status) and every dialogue turn (teamtree_msgs/DialogueTurn on
+    /// /teamtree/dialogue) live on this ROS 2 domain, for rviz/Foxglove/ros2 topic echo.
+    #[arg(long, value_name = "DOMAIN")]
+    pub ros_domain: Option<u16>,
+    /// With --ros-domain: use only the interface with this address (e.g. 127.0.0.1);
+    /// repeatable. Default: every interface, as ROS 2 does.
+    #[arg(long, value_name = "ADDR", requires = "ros_domain")]
+    pub only_network: Vec<std::net::IpAddr>,
 }
 
 struct Console {
     print: bool,
     bag: Option<BagWriter>,
+    ros: Option<IntentPublisher>,
+    /// The robots that watch the people (the `observer` of object status).
+    observer: String,
 }
 
 fn stamp(t: Time) -> RosTime {
@@ -97,6 +115,45 @@ impl Observer for Console {
         };
         bag.write_peer(at.0, msg).map_err(|e| e.to_string())
     }
+    fn dialogue(&mut self, turn: &Turn) -> Result<(), String> {
+        let at = Time::from_secs_f64(turn.at);
+        let msg = DialogueTurn {
+            stamp: stamp(at),
+            topic: turn.topic.clone(),
+            speaker: turn.speaker.clone(),
+            text: turn.text.clone(),
+            object: turn.object.clone(),
+            resolution: turn.resolution.clone().unwrap_or_default(),
+        };
+        if let Some(bag) = self.bag.as_mut() {
+            bag.write(DIALOGUE_TOPIC, at.0, &msg)
+                .map_err(|e| e.to_string())?;
+        }
+        if let Some(ros) = &self.ros {
+            ros.dialogue(msg).map_err(|e| e.to_string())?;
+        }
+        Ok(())
+    }
+    fn object_status(&mut self, at: Time, person: &str, s: &ObjectStatus) -> Result<(), String> {
+        let msg = RosObjectStatus {
+            stamp: stamp(at),
+            observer: self.observer.clone(),
+            person: person.to_string(),
+            object: s.object.clone(),
+            sim_score: s.sim_score,
+            chance: s.chance,
+            started: s.started,
+            done: s.done,
+        };
+        if let Some(bag) = self.bag.as_mut() {
+            bag.write(OBJECT_STATUS_TOPIC, at.0, &msg)
+                .map_err(|e| e.to_string())?;
+        }
+        if let Some(ros) = &self.ros {
+            ros.object_status(msg).map_err(|e| e.to_string())?;
+        }
+        Ok(())
+    }
 }
 
 fn write_file(path: &Path, text: &str) -> Result<(), String> {
@@ -117,9 +174,28 @@ pub fn run(a: &RunArgs) -> Result<ExitCode, String> {
         Some(p) => Some(BagWriter::create(p, BagOptions::default()).map_err(|e| e.to_string())?),
         None => None,
     };
+    let ros = match a.ros_domain {
+        Some(domain_id) => Some(
+            IntentPublisher::new(&RosLink {
+                domain_id,
+                only_networks: a.only_network.clone(),
+                node_name: "run".into(),
+                ..RosLink::default()
+            })
+            .map_err(|e| format!("--ros-domain {domain_id}: {e}"))?,
+        ),
+        None => None,
+    };
     let mut console = Console {
         print: !a.json,
         bag,
+        ros,
+        observer: scenario
+            .sides
+            .iter()
+            .map(|(n, _)| n.as_str())
+            .collect::<Vec<_>>()
+            .join(","),
     };
     let wall = Instant::now();
     for (who, text) in scenario.conversation.iter().filter(|_| !a.json) {

@@ -17,6 +17,10 @@ pub struct Spoken {
     pub at: Time,
     pub speaker: String,
     pub text: String,
+    /// The object the dialogue is about.
+    pub object: String,
+    /// On the last turn: how it ended (robot-continues / human-continues).
+    pub resolution: Option<String>,
 }
 
 /// The robot's question: the person reaches for `theirs` while the robot is on `mine` (the
@@ -90,6 +94,8 @@ impl CollisionHook for DialogueHook {
             at: c.at,
             speaker: speaker.to_string(),
             text,
+            object: theirs.clone(),
+            resolution: None,
         };
         self.lines
             .push(say(c.robot.as_str(), question(&theirs, &mine)));
@@ -100,8 +106,16 @@ impl CollisionHook for DialogueHook {
                 Answer::No => "No".into(),
             },
         ));
-        self.lines
-            .push(say(c.robot.as_str(), reply(&theirs, &mine, answer)));
+        self.lines.push(Spoken {
+            resolution: Some(
+                match answer {
+                    Answer::Yes => "robot-continues",
+                    Answer::No => "human-continues",
+                }
+                .into(),
+            ),
+            ..say(c.robot.as_str(), reply(&theirs, &mine, answer))
+        });
         let r = match answer {
             Answer::Yes => {
                 self.told_to_move_on.push(key.clone());

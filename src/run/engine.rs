@@ -8,7 +8,7 @@ use std::time::Duration;
 
 use teamtree_hal::{Clock, JointState, JointTrajectory, Time};
 use teamtree_intent::{
-    Fault, FaultKind as SeedFault, FaultResolution, IntentConfig, IntentTracker,
+    Fault, FaultKind as SeedFault, FaultResolution, IntentConfig, IntentTracker, ObjectStatus,
 };
 use teamtree_kinematics::ArmKinematics;
 use teamtree_runtime::{
@@ -25,7 +25,7 @@ use super::faults::settle_fault;
 use super::person::{Errand, ErrandKind, Person, PersonEvent};
 use super::report::{
     AgentReport, CollisionReport, ExecOutcome, Execution, FaultReport, Line, ObjectReport,
-    RunReport,
+    RunReport, Turn,
 };
 use super::robot::{JobEnd, RobotExec, StartError, PLACED_WITHIN};
 use super::scenario::{Backend, CameraMode, FaultKind, Scenario};
@@ -40,6 +40,19 @@ pub trait Observer {
         Ok(())
     }
     fn peer_state(&mut self, _at: Time, _msg: &PeerMessage) -> Result<(), String> {
+        Ok(())
+    }
+    /// A dialogue turn (collision or fault).
+    fn dialogue(&mut self, _turn: &Turn) -> Result<(), String> {
+        Ok(())
+    }
+    /// The intent system's belief about one object for the person `person`, when it changes.
+    fn object_status(
+        &mut self,
+        _at: Time,
+        _person: &str,
+        _status: &ObjectStatus,
+    ) -> Result<(), String> {
         Ok(())
     }
 }
@@ -75,10 +88,35 @@ fn secs(t: Time) -> f64 {
 
 struct Log<'a> {
     lines: Vec<Line>,
+    turns: Vec<Turn>,
     observer: &'a mut dyn Observer,
 }
 
 impl Log<'_> {
+    /// A dialogue turn: a progress line, the report, and the observer (bag, ROS 2).
+    fn turn(
+        &mut self,
+        at: Time,
+        topic: &str,
+        speaker: &str,
+        text: &str,
+        object: &str,
+        resolution: Option<String>,
+    ) -> Result<(), RunError> {
+        self.say(at, speaker, format!("says \"{text}\""));
+        let turn = Turn {
+            at: secs(at),
+            topic: topic.to_string(),
+            speaker: speaker.to_string(),
+            text: text.to_string(),
+            object: object.to_string(),
+            resolution,
+        };
+        self.observer.dialogue(&turn).map_err(RunError::Record)?;
+        self.turns.push(turn);
+        Ok(())
+    }
+
     fn say(&mut self, at: Time, agent: &str, text: String) {
         let line = Line {
             at: secs(at),
@@ -215,6 +253,7 @@ pub fn run_on_twin(
     let max_time = Time::from_secs_f64(s.file.max_time);
     let mut log = Log {
         lines: Vec::new(),
+        turns: Vec::new(),
         observer,
     };
     let mut executions: Vec<Execution> = Vec::new();
@@ -372,11 +411,14 @@ pub fn run_on_twin(
             }
             let decisions = m.agent.tick(t, &mut hook);
             for spoken in hook.take_lines() {
-                log.say(
+                log.turn(
                     spoken.at,
+                    "collision",
                     &spoken.speaker,
-                    format!("says \"{}\"", spoken.text),
-                );
+                    &spoken.text,
+                    &spoken.object,
+                    spoken.resolution,
+                )?;
             }
             match &mut m.role {
                 Role::Robot(r) => {
@@ -447,6 +489,11 @@ pub fn run_on_twin(
                         .collect();
                     let events =
                         p.update(&mut m.agent, &tree, twin, &target_of, &others, notice, t)?;
+                    for status in p.take_statuses() {
+                        log.observer
+                            .object_status(t, &p.name, &status)
+                            .map_err(RunError::Record)?;
+                    }
                     for ev in events {
                         match ev {
                             PersonEvent::Reaches(n) => {
@@ -743,6 +790,7 @@ pub fn run_on_twin(
         agents,
         collisions,
         faults: fault_reports,
+        dialogue: log.turns,
         objects,
         timelines,
     })
@@ -875,10 +923,12 @@ fn settle_raised(
         };
         let spec = p.spec.clone();
         let settled = settle_fault(&fault, &robot, &spec, t)?;
-        for (who, text) in &settled.turns {
-            log.say(t, who, format!("says \"{text}\""));
-        }
         let res = settled.resolution;
+        let last = settled.turns.len().saturating_sub(1);
+        for (i, (who, text)) in settled.turns.iter().enumerate() {
+            let end = (i == last).then(|| res.as_str().to_string());
+            log.turn(t, "fault", who, text, &fault.object, end)?;
+        }
         report.resolution = Some(res.as_str().to_string());
         log.say(t, &robot, format!("fault settled: {}", res.as_str()));
         reports.push(report);

@@ -22,6 +22,6 @@ mod scenario;
 pub use engine::run_on_twin;
 pub use engine::{run_scenario, Observer};
 pub use report::Line;
-pub use report::{ExecOutcome, RunReport};
+pub use report::{ExecOutcome, RunReport, Turn};
 pub use robot::PLACED_WITHIN;
 pub use scenario::{Backend, Scenario};

@@ -7,7 +7,7 @@ use std::collections::{BTreeSet, VecDeque};
 use std::time::Duration;
 
 use teamtree_hal::Time;
-use teamtree_intent::IntentTracker;
+use teamtree_intent::{IntentTracker, ObjectStatus};
 use teamtree_runtime::{Agent, Rng};
 use teamtree_sim::{HandPhase, HandTask, Point, Twin, TwinError};
 use teamtree_tree::{FlatTree, NodeId};
@@ -77,6 +77,9 @@ pub struct Person {
     /// Errands asked for by fault dialogues, in order; the one under way.
     errands: VecDeque<Errand>,
     errand: Option<(Errand, HandTask)>,
+    /// The intent system's last reported belief per object, and what changed since.
+    last_status: std::collections::BTreeMap<String, ObjectStatus>,
+    statuses: Vec<ObjectStatus>,
     rng: Rng,
 }
 
@@ -104,6 +107,10 @@ pub fn fault_answers_of(spec: &HumanFile, object: &str) -> Vec<Answer> {
     }
 }
 
+/// An object's status is reported again when its SimScore moved by more than this (or its
+/// Chance, Started or Done changed).
+const STATUS_SIM_STEP: f64 = 0.05;
+
 fn dist(a: Point, b: Point) -> f64 {
     ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
 }
@@ -126,6 +133,8 @@ impl Person {
             assigned: BTreeSet::new(),
             errands: VecDeque::new(),
             errand: None,
+            last_status: std::collections::BTreeMap::new(),
+            statuses: Vec::new(),
             spec: spec.clone(),
             rng,
         }
@@ -142,6 +151,11 @@ impl Person {
     /// Whether an errand is under way or waiting.
     pub fn has_errands(&self) -> bool {
         self.errand.is_some() || !self.errands.is_empty()
+    }
+
+    /// The intent system's beliefs that changed since the last call (for the bag and ROS 2).
+    pub fn take_statuses(&mut self) -> Vec<ObjectStatus> {
+        std::mem::take(&mut self.statuses)
     }
 
     /// A fault dialogue asked for this; done after the current behavior, before choosing again.
@@ -387,7 +401,16 @@ impl Person {
                     }
                 }
                 if reaching.is_some() {
-                    tr.update(twin.hand(&self.name)?.position);
+                    for s in tr.update(twin.hand(&self.name)?.position) {
+                        let changed = self.last_status.get(&s.object).is_none_or(|l| {
+                            (l.chance, l.started, l.done) != (s.chance, s.started, s.done)
+                                || (l.sim_score - s.sim_score).abs() > STATUS_SIM_STEP
+                        });
+                        if changed {
+                            self.last_status.insert(s.object.clone(), s.clone());
+                            self.statuses.push(s);
+                        }
+                    }
                     tr.started().and_then(|o| tree.find_object(o))
                 } else {
                     None

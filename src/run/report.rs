@@ -57,6 +57,19 @@ pub struct CollisionReport {
     pub resolution: String,
 }
 
+/// One dialogue turn (collision or fault), as recorded and published.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Turn {
+    pub at: f64,
+    /// "collision" or "fault".
+    pub topic: String,
+    pub speaker: String,
+    pub text: String,
+    pub object: String,
+    /// On the last turn of a dialogue: how it ended.
+    pub resolution: Option<String>,
+}
+
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct FaultReport {
     pub at: f64,
@@ -101,6 +114,8 @@ pub struct RunReport {
     pub agents: Vec<AgentReport>,
     pub collisions: Vec<CollisionReport>,
     pub faults: Vec<FaultReport>,
+    /// Every dialogue turn, in order.
+    pub dialogue: Vec<Turn>,
     pub objects: Vec<ObjectReport>,
     #[serde(skip)]
     pub timelines: Vec<AgentTimeline>,
