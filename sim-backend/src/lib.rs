@@ -11,6 +11,8 @@
 //!   by the MuJoCo twin (crate `teamtree-mujoco`).
 //! - [`HandTask`]: a simulated person's hand doing one pick-and-place (reach, take, carry, let
 //!   go, return).
+//! - [`SpeechRoom`] / [`SimSpeech`]: the robot's `Speech` on the twin; simulated people answer
+//!   by policy, as text or as real audio (espeak-ng speaks, pocketsphinx hears).
 //!
 //! These are kinematic: no dynamics, no contacts. The MuJoCo twin (physics, rendering) will
 //! implement the same traits beside them.
@@ -18,11 +20,13 @@
 mod arm;
 mod gripper;
 mod human;
+mod speech;
 mod twin;
 mod world;
 
 pub use arm::KinematicArm;
 pub use gripper::{ObjectProbe, SimGripper};
 pub use human::{HandPhase, HandTask};
+pub use speech::{Said, SimSpeech, SpeechMode, SpeechRoom, GRAMMAR_WORDS};
 pub use twin::{HandState, Point, Side, Twin, TwinError};
 pub use world::{KinematicTwin, ObjectSpec, TwinConfig};

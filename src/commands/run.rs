@@ -12,7 +12,7 @@ use teamtree_hal::{JointState, JointTrajectory, Time};
 use teamtree_intent::ObjectStatus;
 use teamtree_runtime::{svg, PeerMessage};
 
-use teamtree::run::{run_scenario, Line, Observer, Scenario, Turn};
+use teamtree::run::{run_scenario, Line, Observer, Scenario, SpeechFile, Turn};
 
 /// Run a whole scenario on the twin, headless: Baxter's arms and simulated people as agents,
 /// real IK-planned motions, collisions settled by dialogue.
@@ -54,6 +54,11 @@ pub struct RunArgs {
     /// repeatable. Default: every interface, as ROS 2 does.
     #[arg(long, value_name = "ADDR", requires = "ros_domain")]
     pub only_network: Vec<std::net::IpAddr>,
+    /// Speak the dialogues aloud: espeak-ng writes every line to a WAV in this folder and the
+    /// robot hears the simulated person's answers through pocketsphinx (a yes/no grammar),
+    /// as it would on the robot. Default: the scenario's `speech` (text).
+    #[arg(long, value_name = "DIR")]
+    pub speech_audio: Option<PathBuf>,
 }
 
 struct Console {
@@ -169,6 +174,9 @@ pub fn run(a: &RunArgs) -> Result<ExitCode, String> {
         Some("mujoco") => scenario.file.backend = teamtree::run::Backend::Mujoco,
         Some("kinematic") => scenario.file.backend = teamtree::run::Backend::Kinematic,
         _ => {}
+    }
+    if let Some(dir) = &a.speech_audio {
+        scenario.file.speech = SpeechFile::Audio { dir: dir.clone() };
     }
     let bag = match &a.record {
         Some(p) => Some(BagWriter::create(p, BagOptions::default()).map_err(|e| e.to_string())?),

@@ -15,7 +15,7 @@ use teamtree_runtime::{
     Agent, AgentConfig, AgentEvent, AgentId, CollisionResolution, Decision, InProcNetwork,
     InProcTransport, LinkConfig, PeerMessage, Rng, Transport,
 };
-use teamtree_sim::{Point, Twin};
+use teamtree_sim::{Point, SpeechMode, SpeechRoom, Twin};
 use teamtree_tree::{FlatTree, NodeId};
 
 use super::backend::{kinematic_twin, mujoco_twin};
@@ -28,7 +28,8 @@ use super::report::{
     RunReport, Turn,
 };
 use super::robot::{JobEnd, RobotExec, StartError, PLACED_WITHIN};
-use super::scenario::{Backend, CameraMode, FaultKind, Scenario};
+use super::scenario::{Backend, CameraMode, FaultKind, Scenario, SpeechFile};
+use super::voice::Voice;
 
 /// Watches a run as it goes: progress lines, and what `--record` writes.
 pub trait Observer {
@@ -94,16 +95,21 @@ struct Log<'a> {
 
 impl Log<'_> {
     /// A dialogue turn: a progress line, the report, and the observer (bag, ROS 2).
+    #[allow(clippy::too_many_arguments)]
     fn turn(
         &mut self,
         at: Time,
         topic: &str,
         speaker: &str,
         text: &str,
+        heard: Option<&str>,
         object: &str,
         resolution: Option<String>,
     ) -> Result<(), RunError> {
-        self.say(at, speaker, format!("says \"{text}\""));
+        let heard = heard
+            .map(|h| format!(" (heard \"{h}\")"))
+            .unwrap_or_default();
+        self.say(at, speaker, format!("says \"{text}\"{heard}"));
         let turn = Turn {
             at: secs(at),
             topic: topic.to_string(),
@@ -150,6 +156,10 @@ pub fn run_on_twin(
     observer: &mut dyn Observer,
 ) -> Result<RunReport, RunError> {
     let seed = seed.unwrap_or(s.file.seed);
+    let speech = match &s.file.speech {
+        SpeechFile::Text => SpeechMode::Text,
+        SpeechFile::Audio { dir } => SpeechMode::Audio(dir.clone()),
+    };
     for o in &s.file.objects {
         twin.object(&o.name)?;
     }
@@ -246,7 +256,17 @@ pub fn run_on_twin(
             current: None,
         });
     }
-    let mut hook = DialogueHook::new(tree.clone(), s.file.dialogue, &s.file.agents.humans);
+    let room = SpeechRoom::new(clock.clone(), speech, "robot").map_err(|e| RunError::Device {
+        agent: "speech".into(),
+        reason: e.to_string(),
+    })?;
+    let voice = Voice::new(room);
+    let mut hook = DialogueHook::new(
+        tree.clone(),
+        s.file.dialogue,
+        &s.file.agents.humans,
+        voice.clone(),
+    )?;
     let mut faults: Vec<_> = s.file.faults.iter().map(|f| (f.clone(), false)).collect();
     let tick = Duration::from_secs_f64(s.file.tick);
     let notice = Duration::from_secs_f64(s.file.camera.notice);
@@ -416,9 +436,13 @@ pub fn run_on_twin(
                     "collision",
                     &spoken.speaker,
                     &spoken.text,
+                    spoken.heard.as_deref(),
                     &spoken.object,
                     spoken.resolution,
                 )?;
+            }
+            for e in voice.take_errors() {
+                log.say(t, id.as_str(), format!("SPEECH: {e}"));
             }
             match &mut m.role {
                 Role::Robot(r) => {
@@ -662,6 +686,7 @@ pub fn run_on_twin(
             &mut log,
             &mut fault_reports,
             &mut retries,
+            &voice,
             t,
         )?;
         // Done when every agent's tree is done and no hand still carries an object.
@@ -865,6 +890,7 @@ fn settle_raised(
     log: &mut Log,
     reports: &mut Vec<FaultReport>,
     retries: &mut Vec<(Time, usize, NodeId)>,
+    voice: &Voice,
     t: Time,
 ) -> Result<(), RunError> {
     for (ri, node, fault) in raised {
@@ -922,12 +948,12 @@ fn settle_raised(
             continue;
         };
         let spec = p.spec.clone();
-        let settled = settle_fault(&fault, &robot, &spec, t)?;
+        let settled = settle_fault(&fault, &robot, &spec, voice, t)?;
         let res = settled.resolution;
         let last = settled.turns.len().saturating_sub(1);
-        for (i, (who, text)) in settled.turns.iter().enumerate() {
+        for (i, (who, text, heard)) in settled.turns.iter().enumerate() {
             let end = (i == last).then(|| res.as_str().to_string());
-            log.turn(t, "fault", who, text, &fault.object, end)?;
+            log.turn(t, "fault", who, text, heard.as_deref(), &fault.object, end)?;
         }
         report.resolution = Some(res.as_str().to_string());
         log.say(t, &robot, format!("fault settled: {}", res.as_str()));
@@ -961,7 +987,7 @@ fn settle_raised(
                 let said_yes = settled
                     .turns
                     .iter()
-                    .any(|(w, x)| *w == spec.name && x == "yes");
+                    .any(|(w, x, _)| *w == spec.name && x == "yes");
                 if let Some(s) = start.filter(|s| said_yes && dist(*s, now_at) > PLACED_WITHIN) {
                     p.ask_errand(errand(ErrandKind::PutBack, s));
                 }

@@ -2,55 +2,60 @@
 //! answers (`fault_answers`), and the resolution says who finishes the behavior.
 
 use teamtree_hal::Time;
-use teamtree_intent::{
-    AnswerWords, EventKind, Fault, FaultHandler, FaultPhrases, FaultResolution, ScriptedAnswers,
-};
+use teamtree_intent::{AnswerWords, EventKind, Fault, FaultHandler, FaultPhrases, FaultResolution};
 
 use super::error::RunError;
 use super::person::fault_answers_of;
 use super::scenario::{Answer, HumanFile};
+use super::voice::{Asked, Voice};
 
 /// How a fault dialogue went.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Settled {
     pub resolution: FaultResolution,
-    /// (speaker, text), in order.
-    pub turns: Vec<(String, String)>,
+    /// (speaker, text, what the robot heard if it differs), in order.
+    pub turns: Vec<(String, String, Option<String>)>,
 }
 
-/// Run the dialogue about `fault` between `robot` and the person `spec` to its end. Speech
-/// takes no simulated time here; every turn is returned for the log and the bag.
+/// Run the dialogue about `fault` between `robot` and the person `spec` to its end, through
+/// the robot's speech device. The dialogue takes no simulated time; a person who says nothing
+/// understandable gets one re-ask, then the seed's default (robot_retry).
 pub fn settle_fault(
     fault: &Fault,
     robot: &str,
     spec: &HumanFile,
+    voice: &Voice,
     at: Time,
 ) -> Result<Settled, RunError> {
     let replies = fault_answers_of(spec, &fault.object)
         .into_iter()
         .map(|a| match a {
-            Answer::Yes => "yes",
-            Answer::No => "no",
+            Answer::Yes => "yes".to_string(),
+            Answer::No => "no".to_string(),
         });
+    voice.ask(Asked::new(
+        &format!("fault {robot} {} {}", fault.object, at.0),
+        robot,
+        &spec.name,
+        replies,
+    ));
     let dialogue_error = |e: teamtree_intent::IntentError| RunError::Device {
         agent: robot.to_string(),
         reason: format!("fault dialogue: {e}"),
     };
     let mut h = FaultHandler::new(
-        ScriptedAnswers::new(replies),
+        voice.answers(),
         FaultPhrases::default(),
         AnswerWords::default(),
     )
     .map_err(dialogue_error)?;
     h.report(fault.clone(), at).map_err(dialogue_error)?;
-    // Each poll hears at most one reply; a dialogue has at most a handful of turns. The
-    // scripted person never stays silent, so running out means the dialogue is broken.
+    // Each poll hears at most one reply, and a silent person times out (answer_timeout) into
+    // a re-ask, then the default; a dialogue has a handful of turns.
+    let step = h.answer_timeout / 4;
     let mut resolution = None;
-    for k in 1..=32 {
-        if let Some(r) = h
-            .poll(at + std::time::Duration::from_millis(k))
-            .map_err(dialogue_error)?
-        {
+    for k in 1..=64u32 {
+        if let Some(r) = h.poll(at + step * k).map_err(dialogue_error)? {
             resolution = Some(r);
             break;
         }
@@ -59,14 +64,18 @@ pub fn settle_fault(
         agent: robot.to_string(),
         reason: format!("the fault dialogue about the {} did not end", fault.object),
     })?;
-    let turns = h
-        .log
-        .events
-        .iter()
-        .filter_map(|e| match &e.kind {
-            EventKind::Said { text } => Some((robot.to_string(), text.clone())),
-            EventKind::Heard { text, .. } => Some((spec.name.clone(), text.clone())),
-            _ => None,
+    // The robot's closing lines go through the device too (poll said the questions).
+    for e in &h.log.events {
+        if let EventKind::Said { text } = &e.kind {
+            voice.say_line(text);
+        }
+    }
+    let turns = voice
+        .take_said()
+        .into_iter()
+        .map(|s| {
+            let heard = s.heard.filter(|h| !h.eq_ignore_ascii_case(&s.text));
+            (s.speaker, s.text, heard)
         })
         .collect();
     Ok(Settled { resolution, turns })
@@ -78,6 +87,23 @@ mod tests {
     use crate::run::scenario::Policy;
     use std::collections::BTreeMap;
     use teamtree_intent::FaultKind;
+
+    fn voice() -> Voice {
+        let room = teamtree_sim::SpeechRoom::new(
+            teamtree_hal::SimClock::new(),
+            teamtree_sim::SpeechMode::Text,
+            "robot",
+        )
+        .expect("room");
+        Voice::new(room)
+    }
+
+    fn said(s: &Settled) -> Vec<(String, String)> {
+        s.turns
+            .iter()
+            .map(|(w, t, _)| (w.clone(), t.clone()))
+            .collect()
+    }
 
     fn person(policy: Policy, answers: &[(&str, Vec<Answer>)]) -> HumanFile {
         HumanFile {
@@ -110,12 +136,13 @@ mod tests {
             &fault(FaultKind::Missed),
             "left",
             &person(Policy::Greedy, &[]),
+            &voice(),
             Time::ZERO,
         )
         .expect("settles");
         assert_eq!(s.resolution, FaultResolution::RobotRetry);
         assert_eq!(
-            s.turns,
+            said(&s),
             vec![
                 ("left".into(), "I missed the cup. Can we try again?".into()),
                 ("human".into(), "yes".into()),
@@ -130,18 +157,20 @@ mod tests {
             &fault(FaultKind::Unreachable),
             "left",
             &person(Policy::Greedy, &[]),
+            &voice(),
             Time::ZERO,
         )
         .expect("settles");
         assert_eq!(helpful.resolution, FaultResolution::RobotFinish);
         assert_eq!(
-            helpful.turns[0].1,
+            said(&helpful)[0].1,
             "Can you please bring me the cup? It is out of my reach."
         );
         let stubborn = settle_fault(
             &fault(FaultKind::Unreachable),
             "left",
             &person(Policy::Stubborn, &[]),
+            &voice(),
             Time::ZERO,
         )
         .expect("settles");
@@ -150,12 +179,13 @@ mod tests {
             &fault(FaultKind::Missed),
             "left",
             &person(Policy::Greedy, &[("cup", vec![Answer::No, Answer::No])]),
+            &voice(),
             Time::ZERO,
         )
         .expect("settles");
         assert_eq!(scripted.resolution, FaultResolution::RobotRetry);
         assert_eq!(
-            scripted.turns.last().map(|t| t.1.as_str()),
+            said(&scripted).last().map(|t| t.1.as_str()),
             Some("Okay, I will try the cup again later.")
         );
     }

@@ -17,6 +17,7 @@ mod person;
 mod report;
 mod robot;
 mod scenario;
+mod voice;
 
 // For a caller-built twin (the MuJoCo twin implements the same trait).
 pub use engine::run_on_twin;
@@ -24,4 +25,4 @@ pub use engine::{run_scenario, Observer};
 pub use report::Line;
 pub use report::{ExecOutcome, RunReport, Turn};
 pub use robot::PLACED_WITHIN;
-pub use scenario::{Backend, Scenario};
+pub use scenario::{Backend, Scenario, SpeechFile};

@@ -35,6 +35,10 @@ pub struct ScenarioFile {
     pub camera: CameraFile,
     #[serde(default)]
     pub faults: Vec<FaultFile>,
+    /// How the robot talks to people: `text` (default), or `{ audio: { dir: DIR } }`:
+    /// espeak-ng speaks every line into a WAV under DIR and pocketsphinx hears the answers.
+    #[serde(default)]
+    pub speech: SpeechFile,
     /// Seed of the network delays and the people's reaction times (`--seed` overrides it).
     #[serde(default = "one")]
     pub seed: u64,
@@ -269,6 +273,17 @@ impl Default for CameraFile {
 
 fn default_notice() -> f64 {
     0.3
+}
+
+/// The twin's speech (see `teamtree_sim::SpeechMode`).
+#[derive(Debug, Clone, PartialEq, Eq, Default, Deserialize, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum SpeechFile {
+    #[default]
+    Text,
+    Audio {
+        dir: std::path::PathBuf,
+    },
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, serde::Serialize)]

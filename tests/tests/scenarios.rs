@@ -470,3 +470,37 @@ fn i_am_thirsty_makes_tea_without_sugar() {
         .collect();
     assert_eq!(moved, ["cup", "tea"], "only the cup and the tea are placed");
 }
+
+#[test]
+fn tea_table_spoken_aloud_settles_the_same_collisions() {
+    // espeak-ng speaks every line into a WAV; the robot hears the person through pocketsphinx
+    // (scripts/setup installs both). Same outcome as the text dialogue.
+    let dir = std::env::temp_dir().join(format!("teamtree-voice-{}", std::process::id()));
+    let mut s = example("tea_table.scenario.yaml");
+    s.file.speech = teamtree::run::SpeechFile::Audio { dir: dir.clone() };
+    let r = run(&s, None);
+    assert_all_placed(&r);
+    let got: Vec<(&str, &str)> = r
+        .collisions
+        .iter()
+        .map(|c| (c.object.as_str(), c.resolution.as_str()))
+        .collect();
+    assert_eq!(
+        got,
+        vec![("cup", "robot-continues"), ("apple", "human-continues")],
+        "{}",
+        transcript(&r)
+    );
+    assert_eq!(said(&r, "human1"), vec!["Yes", "No"]);
+    let wavs = std::fs::read_dir(&dir)
+        .map(|d| {
+            d.filter_map(Result::ok)
+                .filter(|e| e.file_name().to_string_lossy().ends_with(".wav"))
+                .filter(|e| !e.file_name().to_string_lossy().ends_with(".16k.wav"))
+                .count()
+        })
+        .unwrap_or(0);
+    // Two collisions, three utterances each.
+    assert_eq!(wavs, 6);
+    let _ = std::fs::remove_dir_all(&dir);
+}
