@@ -384,6 +384,46 @@ pub fn run_on_twin(
             })
             .collect();
         // People told to move on by a dialogue.
+        // OR collisions: the loser's alternative is taken back if it was moved already.
+        for (who, undo) in std::mem::take(&mut hook.undos) {
+            let (Some(start), Ok(now_at)) =
+                (starts.get(&undo.object).copied(), twin.object(&undo.object))
+            else {
+                continue;
+            };
+            if dist(start, now_at) <= PLACED_WITHIN {
+                continue;
+            }
+            let Some(node) = tree.find_object(&undo.object) else {
+                continue;
+            };
+            let robot = members
+                .iter()
+                .find(|m| matches!(m.role, Role::Robot(_)))
+                .map(|m| m.agent.id().to_string())
+                .unwrap_or_default();
+            match members
+                .iter_mut()
+                .find(|m| *m.agent.id() == who)
+                .map(|m| &mut m.role)
+            {
+                Some(Role::Person(p)) => p.ask_errand(Errand {
+                    kind: ErrandKind::PutBack,
+                    node,
+                    robot,
+                    object: undo.object.clone(),
+                    to: start,
+                }),
+                _ => log.say(
+                    t,
+                    who.as_str(),
+                    format!(
+                        "leaves the {} where it is: a robot does not yet put an OR alternative back",
+                        undo.object
+                    ),
+                ),
+            }
+        }
         for (human, node) in std::mem::take(&mut hook.told_to_move_on) {
             if let Some(m) = members.iter_mut().find(|m| *m.agent.id() == human) {
                 if let Role::Person(p) = &mut m.role {

@@ -504,3 +504,45 @@ fn tea_table_spoken_aloud_settles_the_same_collisions() {
     assert_eq!(wavs, 6);
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn an_or_collision_lets_only_one_alternative_go_on() {
+    // The person reaches for the tea while the robot takes the coffee: two children of one OR.
+    // The robot asks; "yes": it places the coffee, the person leaves the tea, and the tea stays
+    // where it was (the OR is done with one child).
+    let s = inline(
+        r#"
+tree: "((PLACE tea)OR(PLACE coffee))"
+agents:
+  robots: [{ name: left, arm: left }]
+  humans: [{ name: human1, policy: follow-script, script: [tea], answers: { tea: yes } }]
+objects:
+  - { name: tea, pose: [0.10, -0.20, 0.04], target: [-0.05, -0.25, 0.04] }
+  - { name: coffee, pose: [0.0, 0.15, 0.04], target: [-0.10, 0.10, 0.04] }
+"#,
+    );
+    let r = run(&s, None);
+    assert!(r.completed, "{}", transcript(&r));
+    assert_eq!(r.collisions.len(), 1, "{}", transcript(&r));
+    assert_eq!(r.collisions[0].resolution, "robot-continues");
+    assert_eq!(
+        said(&r, "left"),
+        vec![
+            "It appears that you are going to grab the tea. Should I grab the coffee?",
+            "Alright I will place the coffee. Please put the tea back."
+        ]
+    );
+    let placed: Vec<_> = r
+        .objects
+        .iter()
+        .filter(|o| o.error_m <= PLACED_WITHIN)
+        .map(|o| o.name.as_str())
+        .collect();
+    assert_eq!(placed, vec!["coffee"]);
+    let tea = r
+        .objects
+        .iter()
+        .find(|o| o.name == "tea")
+        .map(|o| o.position);
+    assert_eq!(tea, Some([0.10, -0.20, 0.04]), "{}", transcript(&r));
+}
