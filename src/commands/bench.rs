@@ -42,6 +42,9 @@ pub enum BenchWhat {
     Perception(super::perceive::BenchPerceptionArgs),
     /// Intent inference over simulated reaches: how often and how early the right object is found.
     Intent(super::perceive::BenchIntentArgs),
+    /// The example scenarios on the twin: team vs robots alone vs people alone, idle time,
+    /// collisions per sub-task, twin speed per backend and camera mode.
+    Scenarios(super::bench_scenarios::BenchScenariosArgs),
 }
 
 /// A tree of `n` behaviors: groups of five alternate AND and THEN, and the groups of a level
@@ -107,6 +110,7 @@ pub fn run(a: &BenchArgs) -> Result<ExitCode, String> {
         } => bench_team(*behaviors, agents, *loss, *seed),
         BenchWhat::Perception(a) => super::perceive::bench_perception(a),
         BenchWhat::Intent(a) => super::perceive::bench_intent(a),
+        BenchWhat::Scenarios(a) => super::bench_scenarios::bench_scenarios(a),
         BenchWhat::Ik(a) => super::kinematics::bench_ik(a)
             .map(|()| ExitCode::SUCCESS)
             .map_err(|e| e.to_string()),

@@ -25,4 +25,4 @@ pub use engine::{run_scenario, Observer};
 pub use report::Line;
 pub use report::{ExecOutcome, RunReport, Turn};
 pub use robot::PLACED_WITHIN;
-pub use scenario::{Backend, Scenario, SpeechFile};
+pub use scenario::{Backend, CameraMode, Scenario, SpeechFile};
