@@ -255,6 +255,8 @@ fn run_records_dialogue_turns_and_object_status_in_the_bag() {
     // Fig. 4.5's two collisions, three turns each: question, answer, reply.
     assert_eq!(count("/teamtree/dialogue", "teamtree_msgs/DialogueTurn"), 6);
     assert!(count("/teamtree/object_status", "teamtree_msgs/ObjectStatus") > 10);
+    // Every progress line, collisions included.
+    assert!(count("/teamtree/events", "teamtree_msgs/RunEvent") > 20);
     assert!(count("/teamtree/left/joint_states", "sensor_msgs/JointState") > 100);
     assert!(info.contains("(0 malformed)"), "{info}");
     let _ = std::fs::remove_dir_all(&dir);

@@ -16,9 +16,48 @@ use crate::node::{open_node, RosLink};
 use crate::types::{RosMessage, Time};
 use crate::DriverError;
 
-/// ROS names of the two topics.
+/// ROS names of the topics.
 pub const OBJECT_STATUS_TOPIC: &str = "/teamtree/object_status";
 pub const DIALOGUE_TOPIC: &str = "/teamtree/dialogue";
+/// Where `teamtree run --record` keeps every progress line (teamtree_msgs/RunEvent).
+pub const EVENTS_TOPIC: &str = "/teamtree/events";
+
+/// teamtree_msgs/RunEvent.
+#[derive(Debug, Clone, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct RunEvent {
+    pub stamp: Time,
+    pub agent: String,
+    pub kind: String,
+    pub text: String,
+}
+
+impl RunEvent {
+    pub const KIND_PROGRESS: &'static str = "progress";
+    pub const KIND_COLLISION: &'static str = "collision";
+    pub const KIND_FAULT: &'static str = "fault";
+    pub const KIND_DIALOGUE: &'static str = "dialogue";
+}
+
+impl RosMessage for RunEvent {
+    const TYPE: &'static str = "teamtree_msgs/RunEvent";
+    fn to_value(&self) -> Value {
+        let mut f = vec![("stamp".to_string(), self.stamp.to_value())];
+        f.extend(strings(&[
+            ("agent", &self.agent),
+            ("kind", &self.kind),
+            ("text", &self.text),
+        ]));
+        Value::Struct(f)
+    }
+    fn from_value(v: &Value) -> Result<Self, DriverError> {
+        Ok(RunEvent {
+            stamp: stamp(v)?,
+            agent: string(v, "agent")?,
+            kind: string(v, "kind")?,
+            text: string(v, "text")?,
+        })
+    }
+}
 
 /// teamtree_msgs/ObjectStatus.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
@@ -270,6 +309,14 @@ mod tests {
             DialogueTurn::from_payload(&reg, &bytes).expect("decodes"),
             d
         );
+        let e = RunEvent {
+            stamp: Time { sec: 4, nanosec: 7 },
+            agent: "left".into(),
+            kind: RunEvent::KIND_FAULT.into(),
+            text: "FAULT: missed the cup".into(),
+        };
+        let bytes = e.to_payload(&reg).expect("encodes");
+        assert_eq!(RunEvent::from_payload(&reg, &bytes).expect("decodes"), e);
     }
 
     #[test]

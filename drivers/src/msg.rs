@@ -330,6 +330,10 @@ const BUILTIN: &[(&str, &str)] = &[
         include_str!("../msg/teamtree_msgs/msg/DialogueTurn.msg"),
     ),
     (
+        "teamtree_msgs/RunEvent",
+        include_str!("../msg/teamtree_msgs/msg/RunEvent.msg"),
+    ),
+    (
         "baxter_core_msgs/AssemblyState",
         include_str!("../msg/baxter_core_msgs/msg/AssemblyState.msg"),
     ),

@@ -3,8 +3,8 @@ use std::process::ExitCode;
 use std::time::Instant;
 
 use teamtree_drivers::intent_topics::{
-    DialogueTurn, IntentPublisher, ObjectStatus as RosObjectStatus, DIALOGUE_TOPIC,
-    OBJECT_STATUS_TOPIC,
+    DialogueTurn, IntentPublisher, ObjectStatus as RosObjectStatus, RunEvent, DIALOGUE_TOPIC,
+    EVENTS_TOPIC, OBJECT_STATUS_TOPIC,
 };
 use teamtree_drivers::types::{Header, JointCommand, JointState as RosJointState, Time as RosTime};
 use teamtree_drivers::{BagOptions, BagWriter, RosLink};
@@ -67,6 +67,8 @@ struct Console {
     ros: Option<IntentPublisher>,
     /// The robots that watch the people (the `observer` of object status).
     observer: String,
+    /// Progress lines that could not be written to the bag.
+    record_errors: Vec<String>,
 }
 
 fn stamp(t: Time) -> RosTime {
@@ -77,6 +79,29 @@ impl Observer for Console {
     fn line(&mut self, line: &Line) {
         if self.print {
             println!("{line}");
+        }
+        let Some(bag) = self.bag.as_mut() else {
+            return;
+        };
+        let kind = if line.text.starts_with("FAULT") {
+            RunEvent::KIND_FAULT
+        } else if line.text.starts_with("COLLISION") {
+            RunEvent::KIND_COLLISION
+        } else if line.text.starts_with("says") {
+            RunEvent::KIND_DIALOGUE
+        } else {
+            RunEvent::KIND_PROGRESS
+        };
+        let at = Time::from_secs_f64(line.at);
+        let msg = RunEvent {
+            stamp: stamp(at),
+            agent: line.agent.clone(),
+            kind: kind.into(),
+            text: line.text.clone(),
+        };
+        // A line that cannot be recorded is reported at the end.
+        if let Err(e) = bag.write(EVENTS_TOPIC, at.0, &msg) {
+            self.record_errors.push(e.to_string());
         }
     }
     fn joint_state(&mut self, robot: &str, s: &JointState) -> Result<(), String> {
@@ -204,6 +229,7 @@ pub fn run(a: &RunArgs) -> Result<ExitCode, String> {
             .map(|(n, _)| n.as_str())
             .collect::<Vec<_>>()
             .join(","),
+        record_errors: Vec::new(),
     };
     let wall = Instant::now();
     for (who, text) in scenario.conversation.iter().filter(|_| !a.json) {
@@ -221,6 +247,12 @@ pub fn run(a: &RunArgs) -> Result<ExitCode, String> {
                 println!("recorded {} messages to {}", stats.messages, p.display());
             }
         }
+    }
+    if let Some(e) = console.record_errors.first() {
+        return Err(format!(
+            "{} progress line(s) could not be recorded, the first: {e}",
+            console.record_errors.len()
+        ));
     }
     if let Some(p) = &a.svg {
         let end = Time::from_secs_f64(report.time_s);
