@@ -546,3 +546,58 @@ objects:
         .map(|o| o.position);
     assert_eq!(tea, Some([0.10, -0.20, 0.04]), "{}", transcript(&r));
 }
+
+#[test]
+fn two_people_and_two_arms_settle_each_pair_by_its_own_dialogue() {
+    // Anna goes for the cup the left arm is taking and lets it finish; Ben goes for the
+    // teapot the right arm is taking and keeps it.
+    let s = inline(
+        r#"
+tree: "((PLACE cup)AND(PLACE teapot))"
+agents:
+  robots:
+    - { name: left, arm: left }
+    - { name: right, arm: right }
+  humans:
+    - { name: anna, policy: follow-script, script: [cup], answers: { cup: yes }, start_after: 2.0, rest: [0.45, 0.25, 0.10] }
+    - { name: ben, policy: follow-script, script: [teapot], answers: { teapot: no }, start_after: 2.0, rest: [0.45, -0.25, 0.10] }
+objects:
+  - { name: cup, pose: [0.0, 0.30, 0.04], target: [-0.10, 0.15, 0.04] }
+  - { name: teapot, pose: [0.05, -0.30, 0.04], target: [-0.10, -0.15, 0.04] }
+"#,
+    );
+    let r = run(&s, None);
+    assert_all_placed(&r);
+    let pairs: Vec<(&str, &str, &str, &str)> = r
+        .collisions
+        .iter()
+        .map(|c| {
+            (
+                c.robot.as_str(),
+                c.human.as_str(),
+                c.object.as_str(),
+                c.resolution.as_str(),
+            )
+        })
+        .collect();
+    assert_eq!(
+        pairs,
+        vec![
+            ("left", "anna", "cup", "robot-continues"),
+            ("right", "ben", "teapot", "human-continues")
+        ],
+        "{}",
+        transcript(&r)
+    );
+    assert_eq!(said(&r, "anna"), vec!["Yes"]);
+    assert_eq!(said(&r, "ben"), vec!["No"]);
+    assert_eq!(
+        done_by(&r),
+        vec![
+            ("left".to_string(), vec!["cup".to_string()]),
+            ("right".to_string(), vec![]),
+            ("anna".to_string(), vec![]),
+            ("ben".to_string(), vec!["teapot".to_string()])
+        ]
+    );
+}
