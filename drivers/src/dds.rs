@@ -13,6 +13,7 @@
 //!   ([`WhenFull::Fail`]); the next heartbeat carries the same state.
 
 use std::net::IpAddr;
+use std::path::PathBuf;
 
 use ros2_client::qos::{Durability, History, WhenFull};
 use ros2_client::{Context, MessageTypeName, Name, Node, Publisher, QosProfile, Subscription};
@@ -36,6 +37,8 @@ pub struct DdsConfig {
     pub only_networks: Vec<IpAddr>,
     /// History depth of reader and writer (>= 1).
     pub depth: usize,
+    /// DDS Security directory (see [`crate::SECURITY_FILES`]); `None`: plain DDS.
+    pub security: Option<PathBuf>,
 }
 
 impl Default for DdsConfig {
@@ -46,6 +49,7 @@ impl Default for DdsConfig {
             node_name: "teamtree".into(),
             only_networks: Vec::new(),
             depth: 10,
+            security: None,
         }
     }
 }
@@ -125,6 +129,7 @@ impl DdsTransport {
             domain_id: config.domain_id,
             only_networks: config.only_networks.clone(),
             node_name: node_name(&config.node_name),
+            security: config.security.clone(),
         })?;
         let qos = peer_state_qos(config.depth);
         let t = node

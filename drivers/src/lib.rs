@@ -12,6 +12,9 @@
 //!   topic `rt/teamtree/peer_state`, type `teamtree_msgs::msg::dds_::PeerState_`, reliable,
 //!   keep-last 10, transient-local.
 //! - [`runner`]: one agent on a real clock over any transport (behind `teamtree agent`).
+//! - [`latency`]: peer-state latency between two processes (behind `teamtree bench peer-latency`).
+//! - DDS Security for every participant ([`RosLink::security`], [`DdsConfig::security`]): a
+//!   directory of SROS2-named files ([`SECURITY_FILES`]); needs the cargo feature `security`.
 //!
 //! Not here yet: the Baxter arm and gripper driver, cameras, speech topics, MCAP record/replay.
 //!
@@ -26,6 +29,7 @@ pub mod dds;
 pub mod emulator;
 mod error;
 pub mod intent_topics;
+pub mod latency;
 pub mod msg;
 mod node;
 pub mod runner;
@@ -36,6 +40,6 @@ pub use bag::{bag_info, read_bag, BagInfo, BagOptions, BagWriter};
 pub use camera::{CameraTopics, RosCamera};
 pub use dds::{DdsConfig, DdsStats, DdsTransport};
 pub use error::DriverError;
-pub use node::RosLink;
+pub use node::{check_security_dir, RosLink, SECURITY_BUILT_IN, SECURITY_FILES};
 pub use runner::{run_agent, RunReport, RunnerConfig};
 pub use speech::{RosSpeech, SpeechTopics};

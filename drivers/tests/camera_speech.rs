@@ -137,6 +137,7 @@ fn link(domain: u16, name: &str) -> RosLink {
         domain_id: domain,
         only_networks: vec![IpAddr::V4(Ipv4Addr::LOCALHOST)],
         node_name: name.into(),
+        security: None,
     }
 }
 

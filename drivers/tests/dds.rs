@@ -239,3 +239,33 @@ fn three_agent_processes_finish_the_task_once_each() {
         wall.as_secs_f64()
     );
 }
+
+#[test]
+fn peer_latency_bench_measures_every_sample_between_two_processes() {
+    if !isolate("peer_latency_bench_measures_every_sample_between_two_processes") {
+        return;
+    }
+    let out = Command::new(env!("CARGO_BIN_EXE_teamtree-drivers-peer-latency"))
+        .args(["--count", "100", "--rate", "50", "--warmup", "1"])
+        .args(["--domain", "44", "--only-network", "127.0.0.1", "--json"])
+        .output()
+        .expect("run the benchmark");
+    let text = String::from_utf8_lossy(&out.stdout);
+    println!("{text}{}", String::from_utf8_lossy(&out.stderr));
+    assert!(out.status.success(), "benchmark failed");
+    let report: teamtree_drivers::latency::LatencyReport =
+        serde_json::from_str(text.lines().last().expect("a figures line")).expect("JSON figures");
+    assert_eq!(report.expected, 100);
+    assert_eq!(
+        report.received, 100,
+        "a reliable topic at 50 Hz loses nothing"
+    );
+    assert_eq!(report.duplicates, 0);
+    assert!(
+        report.min_us > 0.0
+            && report.min_us <= report.median_us
+            && report.median_us <= report.p99_us
+            && report.p99_us <= report.max_us,
+        "{report:?}"
+    );
+}

@@ -78,7 +78,10 @@ fn object_status_and_dialogue_turns_reach_a_ros_subscriber() {
         done: false,
     };
     let turn = DialogueTurn {
-        stamp: Time { sec: 2, nanosec: 600 },
+        stamp: Time {
+            sec: 2,
+            nanosec: 600,
+        },
         topic: DialogueTurn::TOPIC_COLLISION.into(),
         speaker: "left".into(),
         text: "It appears that you are going to grab the apple. Should I grab the apple?".into(),
@@ -89,7 +92,9 @@ fn object_status_and_dialogue_turns_reach_a_ros_subscriber() {
     let (mut got_status, mut got_turn) = (None, None);
     while got_status.is_none() || got_turn.is_none() {
         // Discovery takes a moment: publish until the subscriber has both.
-        publisher.object_status(status.clone()).expect("publish status");
+        publisher
+            .object_status(status.clone())
+            .expect("publish status");
         publisher.dialogue(turn.clone()).expect("publish turn");
         std::thread::sleep(Duration::from_millis(20));
         if let Ok(Some((m, _))) = status_sub.take() {

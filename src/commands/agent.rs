@@ -47,7 +47,7 @@ pub struct AgentArgs {
     pub durations: (f64, f64),
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
-    /// The ROS topic of the team (DDS name rt/<topic>).
+    /// The ROS topic of the team (DDS name `rt/<topic>`).
     #[arg(long, default_value = teamtree_drivers::dds::DEFAULT_TOPIC)]
     pub topic: String,
     /// Give up (exit 1) after this many seconds.
@@ -56,6 +56,12 @@ pub struct AgentArgs {
     /// Seconds to keep publishing after the task is done, so peers hear the final state.
     #[arg(long, default_value_t = 2.0)]
     pub linger: f64,
+    /// DDS Security (authenticated, access-controlled, encrypted participants): a directory
+    /// with identity_ca.cert.pem, cert.pem, key.pem (unencrypted), permissions_ca.cert.pem,
+    /// governance.p7s and permissions.p7s, as for an SROS2 enclave. Needs a build with the
+    /// `security` feature of teamtree-drivers.
+    #[arg(long, value_name = "DIR")]
+    pub security: Option<std::path::PathBuf>,
 }
 
 fn parse_range(s: &str) -> Result<(f64, f64), String> {
@@ -123,6 +129,7 @@ pub fn run(args: &AgentArgs) -> Result<ExitCode, String> {
         topic: args.topic.clone(),
         node_name: name.to_string(),
         only_networks: args.only_network.clone(),
+        security: args.security.clone(),
         ..DdsConfig::default()
     };
     let mut transport = DdsTransport::new(&dds).map_err(|e| e.to_string())?;
@@ -134,13 +141,23 @@ pub fn run(args: &AgentArgs) -> Result<ExitCode, String> {
         ..RunnerConfig::default()
     };
     let clock = WallClock::new();
+    // The clock's zero on the kernel's real-time clock, so that the lines of several agents
+    // (several processes, several hosts with synchronised clocks) can be put on one time line.
+    let epoch = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map(|d| d.as_secs_f64())
+        .unwrap_or(0.0);
     let stdout = std::io::stdout();
     println!(
-        "0.000 {name} up: tree {:016x} ({} behaviors), domain {}, topic rt/{}",
+        "0.000 {name} up: tree {:016x} ({} behaviors), domain {}, topic rt/{}, security {}, epoch {epoch:.6}",
         tree.hash,
         tree.behaviors.len(),
         args.domain,
-        args.topic.trim_start_matches('/')
+        args.topic.trim_start_matches('/'),
+        match &args.security {
+            Some(d) => d.display().to_string(),
+            None => "off".into(),
+        }
     );
     let report = run_agent(&mut agent, &mut transport, &clock, &rc, &mut |line| {
         let mut out = stdout.lock();

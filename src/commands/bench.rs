@@ -45,6 +45,8 @@ pub enum BenchWhat {
     /// The example scenarios on the twin: team vs robots alone vs people alone, idle time,
     /// collisions per sub-task, twin speed per backend and camera mode.
     Scenarios(super::bench_scenarios::BenchScenariosArgs),
+    /// Peer-state latency between two processes over DDS (median, p99).
+    PeerLatency(super::bench_peer::PeerLatencyArgs),
 }
 
 /// A tree of `n` behaviors: groups of five alternate AND and THEN, and the groups of a level
@@ -111,6 +113,7 @@ pub fn run(a: &BenchArgs) -> Result<ExitCode, String> {
         BenchWhat::Perception(a) => super::perceive::bench_perception(a),
         BenchWhat::Intent(a) => super::perceive::bench_intent(a),
         BenchWhat::Scenarios(a) => super::bench_scenarios::bench_scenarios(a),
+        BenchWhat::PeerLatency(a) => super::bench_peer::run(a, &["bench", "peer-latency"]),
         BenchWhat::Ik(a) => super::kinematics::bench_ik(a)
             .map(|()| ExitCode::SUCCESS)
             .map_err(|e| e.to_string()),

@@ -5,6 +5,7 @@ pub mod ask;
 pub mod bag;
 pub mod baxter;
 pub mod bench;
+pub mod bench_peer;
 pub mod bench_scenarios;
 pub mod check;
 pub mod kinematics;

@@ -103,6 +103,7 @@ impl Endpoints {
             domain_id: cfg.domain_id,
             only_networks: cfg.only_networks.clone(),
             node_name: node.to_string(),
+            security: None,
         })?;
         Ok(Endpoints {
             node,

@@ -1,0 +1,303 @@
+//! `teamtree agent` processes for the multi-process DDS tests: start them (optionally through a
+//! prefix such as `ip netns exec h1`), collect every stdout line as it comes with the time it
+//! arrived, and check what they did against the team invariants
+//! ([`teamtree_runtime::invariants::check_run`]) on one time line.
+//!
+//! Every agent prints `0.000 <name> up: … epoch <unix seconds>`; its other lines carry seconds
+//! since that epoch, so `epoch + t` puts all agents of one machine on one clock.
+
+#![allow(dead_code)] // each test binary uses its own part
+
+use std::collections::BTreeMap;
+use std::io::{BufRead, BufReader};
+use std::process::{Child, Command, Stdio};
+use std::sync::mpsc;
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use teamtree_hal::Time;
+use teamtree_runtime::invariants::check_run;
+use teamtree_runtime::{AgentId, AgentKind, Execution, Outcome};
+use teamtree_tree::{FlatTree, NodeId};
+
+/// One line of one agent, with when the test read it.
+#[derive(Debug, Clone)]
+pub struct Line {
+    pub at: Instant,
+    pub agent: usize,
+    pub text: String,
+}
+
+/// A team of agent processes.
+pub struct Team {
+    pub names: Vec<String>,
+    children: Vec<Option<Child>>,
+    rx: mpsc::Receiver<Line>,
+    pub lines: Vec<Line>,
+    /// When each agent was killed by [`Team::kill`] (its last moment on the time line).
+    pub killed: BTreeMap<usize, f64>,
+}
+
+/// How to start one agent.
+#[derive(Debug, Clone)]
+pub struct Spec {
+    pub name: String,
+    /// Put before the agent's executable (e.g. `["ip", "netns", "exec", "h1"]`).
+    pub prefix: Vec<String>,
+    pub args: Vec<String>,
+}
+
+impl Team {
+    pub fn start(specs: &[Spec]) -> Team {
+        let (tx, rx) = mpsc::channel();
+        let mut children = Vec::new();
+        for (i, s) in specs.iter().enumerate() {
+            let exe = env!("CARGO_BIN_EXE_teamtree-drivers-agent");
+            let mut cmd = match s.prefix.split_first() {
+                Some((first, rest)) => {
+                    let mut c = Command::new(first);
+                    c.args(rest).arg(exe);
+                    c
+                }
+                None => Command::new(exe),
+            };
+            let mut child = cmd
+                .args(["--name", &s.name])
+                .args(&s.args)
+                .stdout(Stdio::piped())
+                .stderr(Stdio::piped())
+                .spawn()
+                .expect("spawn agent");
+            let out = child.stdout.take().expect("agent stdout");
+            let err = child.stderr.take().expect("agent stderr");
+            let tx_out = tx.clone();
+            std::thread::spawn(move || {
+                for l in BufReader::new(out).lines().map_while(Result::ok) {
+                    let line = Line {
+                        at: Instant::now(),
+                        agent: i,
+                        text: l,
+                    };
+                    if tx_out.send(line).is_err() {
+                        break;
+                    }
+                }
+            });
+            let tx_err = tx.clone();
+            std::thread::spawn(move || {
+                for l in BufReader::new(err).lines().map_while(Result::ok) {
+                    let line = Line {
+                        at: Instant::now(),
+                        agent: i,
+                        text: format!("stderr: {l}"),
+                    };
+                    if tx_err.send(line).is_err() {
+                        break;
+                    }
+                }
+            });
+            children.push(Some(child));
+        }
+        Team {
+            names: specs.iter().map(|s| s.name.clone()).collect(),
+            children,
+            rx,
+            lines: Vec::new(),
+            killed: BTreeMap::new(),
+        }
+    }
+
+    /// Wait (at most `timeout`) for a line that `want` accepts; returns it. Every line read on
+    /// the way is kept in `lines`.
+    pub fn wait_for(&mut self, timeout: Duration, want: impl Fn(&Line) -> bool) -> Option<Line> {
+        let deadline = Instant::now() + timeout;
+        loop {
+            let left = deadline.checked_duration_since(Instant::now())?;
+            match self.rx.recv_timeout(left) {
+                Ok(l) => {
+                    self.lines.push(l.clone());
+                    if want(&l) {
+                        return Some(l);
+                    }
+                }
+                Err(_) => return None,
+            }
+        }
+    }
+
+    /// SIGKILL agent `i` now; returns the moment on the agents' time line (Unix seconds).
+    pub fn kill(&mut self, i: usize) -> f64 {
+        let at = unix_now();
+        if let Some(mut c) = self.children[i].take() {
+            c.kill().expect("SIGKILL the agent");
+            let _ = c.wait();
+        }
+        self.killed.insert(i, at);
+        at
+    }
+
+    /// Wait for every live agent to exit (at most `timeout` overall; stragglers are killed and
+    /// count as failures); returns the exit codes (`None` for killed ones) and keeps every line.
+    pub fn finish(&mut self, timeout: Duration) -> Vec<Option<i32>> {
+        let deadline = Instant::now() + timeout;
+        let mut codes = vec![None; self.children.len()];
+        for (i, slot) in self.children.iter_mut().enumerate() {
+            let Some(c) = slot.as_mut() else { continue };
+            loop {
+                match c.try_wait().expect("agent status") {
+                    Some(s) => {
+                        codes[i] = s.code();
+                        break;
+                    }
+                    None if Instant::now() > deadline => {
+                        let _ = c.kill();
+                        let _ = c.wait();
+                        codes[i] = Some(-9);
+                        break;
+                    }
+                    None => std::thread::sleep(Duration::from_millis(50)),
+                }
+            }
+            *slot = None;
+        }
+        // The reader threads end with the processes; take what is left.
+        while let Ok(l) = self.rx.recv_timeout(Duration::from_millis(300)) {
+            self.lines.push(l);
+        }
+        codes
+    }
+
+    pub fn dump(&self) {
+        for l in &self.lines {
+            println!("[{}] {}", self.names[l.agent], l.text);
+        }
+    }
+
+    /// Lines of agent `i`, in order.
+    pub fn lines_of(&self, i: usize) -> impl Iterator<Item = &str> {
+        self.lines
+            .iter()
+            .filter(move |l| l.agent == i)
+            .map(|l| l.text.as_str())
+    }
+}
+
+pub fn unix_now() -> f64 {
+    std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map(|d| d.as_secs_f64())
+        .unwrap_or(0.0)
+}
+
+/// `<seconds> <agent> <rest>` -> (seconds, rest), for lines of agent `name`.
+pub fn parse<'a>(text: &'a str, name: &str) -> Option<(f64, &'a str)> {
+    let mut parts = text.splitn(3, ' ');
+    let t: f64 = parts.next()?.parse().ok()?;
+    (parts.next()? == name).then_some(())?;
+    Some((t, parts.next()?))
+}
+
+/// The epoch an agent printed on its `up` line.
+pub fn epoch_of(team: &Team, i: usize) -> Option<f64> {
+    team.lines_of(i)
+        .filter_map(|l| parse(l, &team.names[i]))
+        .find_map(|(_, rest)| rest.rsplit_once("epoch ")?.1.trim().parse().ok())
+}
+
+/// Every behavior run by every agent, on one time line (seconds since `t0`, Unix seconds):
+/// `started` to `finished` (Done) or `aborted` (Aborted); a start with no end is Killed at the
+/// kill time (or Unfinished at the agent's last line).
+pub fn executions(team: &Team, tree: &FlatTree, t0: f64) -> Vec<Execution> {
+    let by_label: BTreeMap<String, NodeId> = tree
+        .behaviors
+        .iter()
+        .map(|b| (tree.label(*b), *b))
+        .collect();
+    let at = |s: f64| Time::from_secs_f64((s - t0).max(0.0));
+    let mut out = Vec::new();
+    for (i, name) in team.names.iter().enumerate() {
+        let epoch = epoch_of(team, i).expect("agent printed its epoch");
+        let mut open: Option<(NodeId, f64)> = None;
+        let mut last = epoch;
+        for (t, rest) in team.lines_of(i).filter_map(|l| parse(l, name)) {
+            let t = epoch + t;
+            last = t;
+            let label = |p: &str| -> Option<NodeId> {
+                let what = rest.strip_prefix(p)?;
+                let what = what.split(" (").next().unwrap_or(what);
+                by_label.get(what).copied()
+            };
+            if let Some(n) = label("started ") {
+                open = Some((n, t));
+            } else if let Some(n) = label("finished ") {
+                let (node, start) = open.take().filter(|(o, _)| *o == n).unwrap_or((n, t));
+                out.push(Execution {
+                    node,
+                    agent: AgentId::new(name),
+                    start: at(start),
+                    end: at(t),
+                    outcome: Outcome::Done,
+                });
+            } else if let Some(n) = label("aborted ") {
+                if let Some((node, start)) = open.take().filter(|(o, _)| *o == n) {
+                    out.push(Execution {
+                        node,
+                        agent: AgentId::new(name),
+                        start: at(start),
+                        end: at(t),
+                        outcome: Outcome::Aborted,
+                    });
+                }
+            }
+        }
+        if let Some((node, start)) = open {
+            let (end, outcome) = match team.killed.get(&i) {
+                Some(k) => (*k, Outcome::Killed),
+                None => (last, Outcome::Unfinished),
+            };
+            out.push(Execution {
+                node,
+                agent: AgentId::new(name),
+                start: at(start),
+                end: at(end),
+                outcome,
+            });
+        }
+    }
+    out
+}
+
+/// The invariant violations of what the team did (`completed`: every survivor said task done).
+pub fn violations(team: &Team, tree: &Arc<FlatTree>, completed: bool) -> Vec<String> {
+    let t0 = (0..team.names.len())
+        .filter_map(|i| epoch_of(team, i))
+        .fold(f64::INFINITY, f64::min);
+    let execs = executions(team, tree, t0);
+    let kinds: BTreeMap<AgentId, AgentKind> = team
+        .names
+        .iter()
+        .map(|n| (AgentId::new(n), AgentKind::Robot))
+        .collect();
+    check_run(
+        tree,
+        &execs,
+        &[],
+        &BTreeMap::new(),
+        &kinds,
+        Duration::ZERO,
+        completed,
+    )
+}
+
+/// How many times each behavior was finished, by label.
+pub fn finished_counts(team: &Team) -> BTreeMap<String, Vec<String>> {
+    let mut out: BTreeMap<String, Vec<String>> = BTreeMap::new();
+    for (i, name) in team.names.iter().enumerate() {
+        for (_, rest) in team.lines_of(i).filter_map(|l| parse(l, name)) {
+            if let Some(b) = rest.strip_prefix("finished ") {
+                out.entry(b.to_string()).or_default().push(name.clone());
+            }
+        }
+    }
+    out
+}
