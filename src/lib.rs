@@ -2,5 +2,8 @@
 //! tests (crate teamtree-e2e) drive directly.
 //!
 //! - [`run`]: `teamtree run`, a whole scenario on the twin (robots and simulated people).
+//! - [`demo`]: `teamtree demo` and `teamtree learn --execute`, demonstration capture on the
+//!   twin and the learned tree confirmed and executed (seed chapter 6.3).
 
+pub mod demo;
 pub mod run;

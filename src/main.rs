@@ -30,6 +30,9 @@ enum Command {
     Bag(commands::bag::BagArgs),
     /// Emulate a Baxter on DDS (joint commands, joint states, grippers, faults) for tests and demos.
     BaxterEmulator(commands::baxter::BaxterEmulatorArgs),
+    /// Capture demonstrations on the twin: the robot asks, a simulated person demonstrates,
+    /// the robot records the order it saw the objects move (seed chapter 6.3).
+    Demo(commands::demo::DemoArgs),
     /// Learn a task tree from good and bad demonstrations (seed chapter 6).
     Learn(commands::learn::LearnArgs),
     /// Choose a skill from what a person says, e.g. "I am thirsty" (seed chapter 7).
@@ -60,6 +63,7 @@ fn main() -> ExitCode {
         Command::Agent(a) => commands::agent::run(a),
         Command::Bag(a) => commands::bag::run(a),
         Command::BaxterEmulator(a) => commands::baxter::run(a),
+        Command::Demo(a) => commands::demo::run(a),
         Command::Learn(a) => commands::learn::run(a).map(|()| ExitCode::SUCCESS),
         Command::Ask(a) => commands::ask::run(a).map(|()| ExitCode::SUCCESS),
         Command::Calibrate(a) => commands::kinematics::calibrate(a)

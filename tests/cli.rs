@@ -261,3 +261,32 @@ fn run_records_dialogue_turns_and_object_status_in_the_bag() {
     assert!(info.contains("(0 malformed)"), "{info}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn demo_captures_the_fig_6_2_demonstrations_on_the_twin() {
+    let dir = std::env::temp_dir().join(format!("teamtree-cli-demo-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let out = dir.join("demos.yaml");
+    let out_s = out.to_string_lossy().to_string();
+    let o = teamtree(&[
+        "demo",
+        "examples/tabletop_demo.scenario.yaml",
+        "--script",
+        "examples/tabletop_demo.script.yaml",
+        "--out",
+        &out_s,
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(stdout(&o).contains("1 skipped"), "{}", stdout(&o));
+    let lines = |text: &str| -> Vec<String> {
+        text.lines()
+            .map(str::trim_end)
+            .filter(|l| !l.trim_start().starts_with('#') && !l.trim().is_empty())
+            .map(str::to_string)
+            .collect()
+    };
+    let got = std::fs::read_to_string(&out).expect("written");
+    let want = std::fs::read_to_string("examples/fig6_2_demos.yaml").expect("example");
+    assert_eq!(lines(&got), lines(&want));
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -1,11 +1,15 @@
 //! `teamtree learn DEMOS.yaml`: learn a task tree from good and bad demonstrations (seed
 //! chapter 6). The learned tree, in canonical notation, is the last line of standard output;
 //! progress goes to standard error. With `--truth TREE --runs N`, learn under N seeds and report
-//! how many trees accept exactly the complete sequences TREE accepts.
+//! how many trees accept exactly the complete sequences TREE accepts. With `--confirm` the
+//! robot shows the tree and asks; `--execute SCENARIO` then runs it on the twin.
 
+use std::io::BufRead;
 use std::path::PathBuf;
 
 use indicatif::{ProgressBar, ProgressStyle};
+use teamtree::demo::{execute, learn_and_confirm, unassembled, DemoError, LearnSettings};
+use teamtree::run::{Line, Observer, Scenario};
 use teamtree_learn::{compare_runs, learn, load_tree_file, Demos, GaConfig, Method};
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -42,7 +46,8 @@ pub struct LearnArgs {
     #[arg(long, default_value_t = 1, requires = "truth")]
     pub runs: usize,
     /// Show the learned tree and ask (on standard input) whether it is the task; "yes" runs it
-    /// with the team runtime (--agents), "no" learns again (the seed's GA, next seed), up to 3 times.
+    /// with the team runtime (on the twin with --execute, else --agents on the abstract
+    /// runtime), "no" learns again (the seed's GA, next seed), up to 3 times.
     #[arg(long, conflicts_with = "truth")]
     pub confirm: bool,
     /// With --confirm: the team that executes the confirmed tree (names starting with "human"
@@ -54,69 +59,93 @@ pub struct LearnArgs {
         requires = "confirm"
     )]
     pub agents: Vec<String>,
+    /// With --confirm: on "yes", run the learned tree on the twin in this scenario (its tree
+    /// replaced by the learned one): robots and simulated people, progress lines and summary.
+    #[arg(long, requires = "confirm", value_name = "SCENARIO")]
+    pub execute: Option<PathBuf>,
+    /// With --execute: what the task is, for "Please help me to ..." (default: the scenario's
+    /// name).
+    #[arg(long, requires = "execute")]
+    pub task: Option<String>,
 }
 
-/// Read one answer line and classify it; `None` at end of input.
-fn ask(question: &str, input: &mut dyn std::io::BufRead) -> Result<Option<bool>, String> {
-    for attempt in 0..2 {
-        println!("robot: {question}");
-        let mut line = String::new();
-        let n = input
-            .read_line(&mut line)
-            .map_err(|e| format!("cannot read the answer: {e}"))?;
-        if n == 0 {
-            return Ok(None);
-        }
-        println!("person: {}", line.trim());
-        match teamtree_semantic::classify_answer(line.trim()) {
-            teamtree_semantic::Answer::Yes => return Ok(Some(true)),
-            teamtree_semantic::Answer::No => return Ok(Some(false)),
-            teamtree_semantic::Answer::Unknown if attempt == 0 => {
-                println!("robot: Sorry, I did not understand. Please answer \"Yes\" or \"No\".")
-            }
-            teamtree_semantic::Answer::Unknown => {}
-        }
-    }
-    Ok(Some(false))
-}
-
-/// Confirm, then execute (seed chapter 6): show the tree, ask, and run it or learn again.
+/// Confirm, then execute (seed 6.3.2-6.3.3): show the tree, ask on standard input, and on
+/// "yes" run it (on the twin with --execute, else on the abstract runtime); "no" learns again.
 fn confirm_and_run(
     args: &LearnArgs,
     demos: &Demos,
     config: &GaConfig,
     first: Method,
 ) -> Result<(), String> {
+    // Check the scenario before asking anything.
+    let scenario = match &args.execute {
+        Some(p) => Some(Scenario::load(p).map_err(|e| e.to_string())?),
+        None => None,
+    };
     let stdin = std::io::stdin();
     let mut input = stdin.lock();
-    let mut method = first;
-    for attempt in 0..3u64 {
-        let seed = args.seed.wrapping_add(attempt);
-        let learned = learn(demos, method, config, seed, &mut |_| {}).map_err(|e| e.to_string())?;
-        println!("learned ({}, seed {seed}):", method.name());
-        print!("{}", teamtree_tree::render_ascii(&learned.tree));
-        println!("{}", learned.tree);
-        match ask(
-            "Is this the task you showed me? Please answer \"Yes\" or \"No\".",
-            &mut input,
-        )? {
-            Some(true) => {
-                let sim = super::simulate::SimulateArgs::for_tree(
-                    &learned.tree.to_string(),
-                    &args.agents,
-                    args.seed,
-                );
-                println!("robot: Alright, let's do it.");
-                return super::simulate::run(&sim).map(|_| ());
-            }
-            Some(false) => {
-                println!("robot: Let me think again.");
-                method = Method::SeedGa;
-            }
-            None => return Err("no answer on standard input".into()),
+    let settings = LearnSettings {
+        method: first,
+        config: config.clone(),
+        seed: args.seed,
+        tries: 3,
+    };
+    let mut ask = |_: &str| -> Result<Option<String>, DemoError> {
+        let mut line = String::new();
+        let n = input.read_line(&mut line).map_err(|e| DemoError::Io {
+            path: "standard input".into(),
+            reason: e.to_string(),
+        })?;
+        Ok((n > 0).then_some(line))
+    };
+    let mut say = |who: &str, text: &str| {
+        if text.contains('\n') {
+            println!("{text}");
+        } else {
+            println!("{who}: {text}");
         }
+    };
+    let confirmed =
+        learn_and_confirm(demos, &settings, &mut ask, &mut say).map_err(|e| e.to_string())?;
+    let tree = &confirmed.learned.tree;
+    let Some(scenario) = scenario else {
+        let sim =
+            super::simulate::SimulateArgs::for_tree(&tree.to_string(), &args.agents, args.seed);
+        println!("robot: Alright, let's do it.");
+        return super::simulate::run(&sim).map(|_| ());
+    };
+    let task = match &args.task {
+        Some(t) => format!("to {t}"),
+        None => format!(
+            "with the {}",
+            scenario.file.name.clone().unwrap_or_else(|| "task".into())
+        ),
+    };
+    println!("robot: Thank you. Please help me {task}.");
+    println!("robot    runs {tree}");
+    let mut console = Console;
+    let report = execute(&scenario, tree, None, &mut console).map_err(|e| e.to_string())?;
+    print!("{}", report.summary());
+    let problems = unassembled(&scenario, &report);
+    if problems.is_empty() {
+        println!("assembled: every object at its target or, if unused, where it started");
+        Ok(())
+    } else {
+        Err(format!(
+            "the learned tree ran in {} but the task is not assembled: {}",
+            scenario.source,
+            problems.join("; ")
+        ))
     }
-    Err("no learned tree was confirmed after 3 tries".into())
+}
+
+/// Prints the run's progress lines.
+struct Console;
+
+impl Observer for Console {
+    fn line(&mut self, line: &Line) {
+        println!("{line}");
+    }
 }
 
 fn bar(total: u64, what: &str) -> ProgressBar {

@@ -8,6 +8,7 @@ pub mod bench;
 pub mod bench_peer;
 pub mod bench_scenarios;
 pub mod check;
+pub mod demo;
 pub mod kinematics;
 pub mod learn;
 pub mod perceive;

@@ -22,6 +22,7 @@ mod voice;
 // For a caller-built twin (the MuJoCo twin implements the same trait).
 pub use engine::run_on_twin;
 pub use engine::{run_scenario, Observer};
+pub use error::RunError;
 pub use report::Line;
 pub use report::{ExecOutcome, RunReport, Turn};
 pub use robot::PLACED_WITHIN;

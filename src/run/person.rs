@@ -180,8 +180,14 @@ impl Person {
         twin: &dyn Twin,
         others: &[NodeId],
     ) -> Result<Option<NodeId>, TwinError> {
+        let errand_for = |b: &NodeId| {
+            self.errands.iter().any(|e| e.node == *b)
+                || self.errand.as_ref().is_some_and(|(e, _)| e.node == *b)
+        };
         let clear = |b: &NodeId| {
-            !self.avoided.contains(b) && !others.iter().any(|o| agent.conflicts(*o, *b))
+            !self.avoided.contains(b)
+                && !errand_for(b)
+                && !others.iter().any(|o| agent.conflicts(*o, *b))
         };
         // What a fault dialogue gave to this person comes first.
         if let Some(n) = self
@@ -259,7 +265,7 @@ impl Person {
                 events.extend(self.give_up(agent, twin, now, "it is already done")?);
             }
         }
-        events.extend(self.run_errand(twin, now)?);
+        events.extend(self.run_errand(agent, twin, now)?);
         if self.task.is_none() && self.errand.is_none() && now >= self.next_think {
             if let Some(node) = self.choose(agent, tree, twin, others)? {
                 let object = tree
@@ -329,8 +335,21 @@ impl Person {
     }
 
     /// Start the next errand when the hands are free; follow the one under way.
-    fn run_errand(&mut self, twin: &dyn Twin, now: Time) -> Result<Vec<PersonEvent>, TwinError> {
+    fn run_errand(
+        &mut self,
+        agent: &Agent,
+        twin: &dyn Twin,
+        now: Time,
+    ) -> Result<Vec<PersonEvent>, TwinError> {
         let mut events = Vec::new();
+        // An errand for a behavior that got done meanwhile (by anyone), or that the constraints
+        // no longer allow (its OR sibling is done), is no longer wanted; putting back an OR
+        // loser's object still is.
+        let wanted = |e: &Errand| {
+            !agent.is_done(e.node)
+                && (e.kind == ErrandKind::PutBack || agent.allowed().contains(&e.node))
+        };
+        self.errands.retain(|e| wanted(e));
         if self.errand.is_none() && self.task.is_none() {
             if let Some(e) = self.errands.pop_front() {
                 match HandTask::start(

@@ -1,0 +1,188 @@
+//! Confirm, then execute (seed 6.3.2–6.3.3): learn a tree from the demonstrations, show it,
+//! ask whether it is the task; "no" learns again (the seed's GA under the next seed), "yes"
+//! runs it with the team runtime on the twin — the scenario with its tree replaced by the
+//! learned one, through `teamtree::run::run_scenario`.
+
+use teamtree_learn::{learn, Demos, GaConfig, Learned, Method};
+use teamtree_semantic::{classify_answer, Answer};
+use teamtree_tree::{yaml::YamlNode, Node};
+
+use super::error::DemoError;
+use crate::run::{run_scenario, Observer, RunReport, Scenario, PLACED_WITHIN};
+
+/// The question after showing the learned tree.
+pub const CONFIRM_QUESTION: &str =
+    "Is this the task you showed me? Please answer \"Yes\" or \"No\".";
+
+/// How to learn, and how often to try.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LearnSettings {
+    /// The first try's method; tries after a "no" use the seed's GA (inference is
+    /// deterministic and would give the same tree again).
+    pub method: Method,
+    pub config: GaConfig,
+    /// Seed of the first try; try `k` uses `seed + k`.
+    pub seed: u64,
+    /// Give up after this many "no"s.
+    pub tries: usize,
+}
+
+impl Default for LearnSettings {
+    fn default() -> Self {
+        LearnSettings {
+            method: Method::Infer,
+            config: GaConfig::default(),
+            seed: 0,
+            tries: 3,
+        }
+    }
+}
+
+/// A tree the person said yes to.
+#[derive(Debug, Clone)]
+pub struct Confirmed {
+    pub learned: Learned,
+    pub method: Method,
+    pub seed: u64,
+    /// Which try (0 = the first).
+    pub attempt: usize,
+}
+
+/// Learn, show (`say`), ask (`ask` returns the person's answer, `None` when there is none),
+/// and learn again on "no". An answer that is neither yes nor no is asked once more, then
+/// taken as "no".
+pub fn learn_and_confirm(
+    demos: &Demos,
+    settings: &LearnSettings,
+    ask: &mut dyn FnMut(&str) -> Result<Option<String>, DemoError>,
+    say: &mut dyn FnMut(&str, &str),
+) -> Result<Confirmed, DemoError> {
+    let mut method = settings.method;
+    for attempt in 0..settings.tries {
+        let seed = settings.seed.wrapping_add(attempt as u64);
+        let learned = learn(demos, method, &settings.config, seed, &mut |_| {}).map_err(|e| {
+            DemoError::Learn {
+                reason: e.to_string(),
+            }
+        })?;
+        say(
+            "robot",
+            &format!(
+                "learned ({}, seed {seed}):\n{}{}",
+                method.name(),
+                teamtree_tree::render_ascii(&learned.tree),
+                learned.tree
+            ),
+        );
+        let mut yes = false;
+        for round in 0..2 {
+            say("robot", CONFIRM_QUESTION);
+            let answer = ask(CONFIRM_QUESTION)?.ok_or_else(|| DemoError::NoAnswer {
+                question: CONFIRM_QUESTION.to_string(),
+            })?;
+            say("person", answer.trim());
+            match classify_answer(&answer) {
+                Answer::Yes => {
+                    yes = true;
+                    break;
+                }
+                Answer::No => break,
+                Answer::Unknown if round == 0 => say(
+                    "robot",
+                    "Sorry, I did not understand. Please answer \"Yes\" or \"No\".",
+                ),
+                Answer::Unknown => {}
+            }
+        }
+        if yes {
+            return Ok(Confirmed {
+                learned,
+                method,
+                seed,
+                attempt,
+            });
+        }
+        say("robot", "Let me think again.");
+        method = Method::SeedGa;
+    }
+    Err(DemoError::NotConfirmed {
+        tries: settings.tries,
+    })
+}
+
+/// The scenario with its tree replaced by `tree`, checked as a scenario file would be (every
+/// object the tree names must be on the table, PLACE behaviors only).
+pub fn with_tree(s: &Scenario, tree: &Node) -> Result<Scenario, DemoError> {
+    let mut changed = s.clone();
+    changed.file.tree = Some(YamlNode::Text(tree.to_string()));
+    changed.file.request = None;
+    changed.conversation.clear();
+    let everyone: Vec<String> = s
+        .file
+        .agents
+        .robots
+        .iter()
+        .map(|r| r.name.clone())
+        .chain(s.file.agents.humans.iter().map(|h| h.name.clone()))
+        .collect();
+    changed
+        .with_only(&everyone)
+        .map_err(|e| DemoError::TreeDoesNotFit {
+            scenario: s.source.clone(),
+            reason: e.to_string(),
+        })
+}
+
+/// Run `tree` in the scenario on the twin (the scenario's backend), with the team runtime.
+pub fn execute(
+    s: &Scenario,
+    tree: &Node,
+    seed: Option<u64>,
+    observer: &mut dyn Observer,
+) -> Result<RunReport, DemoError> {
+    let scenario = with_tree(s, tree)?;
+    run_scenario(&scenario, seed, observer).map_err(|e| DemoError::Run {
+        reason: e.to_string(),
+    })
+}
+
+/// What keeps a run from counting as done with its objects assembled: not completed, or an
+/// object neither at its target (within [`PLACED_WITHIN`]) nor where it started (an unchosen
+/// alternative of an OR stays there). Empty when assembled.
+pub fn unassembled(s: &Scenario, r: &RunReport) -> Vec<String> {
+    let mut out = Vec::new();
+    if !r.completed {
+        out.push(format!("the run did not complete in {:.1} s", r.time_s));
+    }
+    for o in &r.objects {
+        if o.error_m <= PLACED_WITHIN {
+            continue;
+        }
+        let Some(start) = s
+            .file
+            .objects
+            .iter()
+            .find(|x| x.name == o.name)
+            .map(|x| x.pose)
+        else {
+            out.push(format!(
+                "the twin has an object '{}' the scenario lacks",
+                o.name
+            ));
+            continue;
+        };
+        let moved = (0..3)
+            .map(|k| (o.position[k] - start[k]).powi(2))
+            .sum::<f64>()
+            .sqrt();
+        if moved > PLACED_WITHIN {
+            out.push(format!(
+                "the {} is {:.0} mm from its target and {:.0} mm from where it started",
+                o.name,
+                o.error_m * 1e3,
+                moved * 1e3
+            ));
+        }
+    }
+    out
+}
