@@ -255,6 +255,11 @@ fn run_records_dialogue_turns_and_object_status_in_the_bag() {
     // Fig. 4.5's two collisions, three turns each: question, answer, reply.
     assert_eq!(count("/teamtree/dialogue", "teamtree_msgs/DialogueTurn"), 6);
     assert!(count("/teamtree/object_status", "teamtree_msgs/ObjectStatus") > 10);
+    assert_eq!(
+        count("/teamtree/left/joint_trajectory", "trajectory_msgs/JointTrajectory"),
+        count("/teamtree/left/joint_command", "baxter_core_msgs/JointCommand")
+    );
+    assert!(count("/teamtree/objects/cup/pose", "geometry_msgs/PoseStamped") > 100);
     // Every progress line, collisions included.
     assert!(count("/teamtree/events", "teamtree_msgs/RunEvent") > 20);
     assert!(count("/teamtree/left/joint_states", "sensor_msgs/JointState") > 100);

@@ -334,6 +334,42 @@ const BUILTIN: &[(&str, &str)] = &[
         include_str!("../msg/teamtree_msgs/msg/RunEvent.msg"),
     ),
     (
+        "geometry_msgs/Point",
+        include_str!("../msg/geometry_msgs/msg/Point.msg"),
+    ),
+    (
+        "geometry_msgs/Quaternion",
+        include_str!("../msg/geometry_msgs/msg/Quaternion.msg"),
+    ),
+    (
+        "geometry_msgs/Pose",
+        include_str!("../msg/geometry_msgs/msg/Pose.msg"),
+    ),
+    (
+        "geometry_msgs/PoseStamped",
+        include_str!("../msg/geometry_msgs/msg/PoseStamped.msg"),
+    ),
+    (
+        "geometry_msgs/Vector3",
+        include_str!("../msg/geometry_msgs/msg/Vector3.msg"),
+    ),
+    (
+        "geometry_msgs/Transform",
+        include_str!("../msg/geometry_msgs/msg/Transform.msg"),
+    ),
+    (
+        "geometry_msgs/TransformStamped",
+        include_str!("../msg/geometry_msgs/msg/TransformStamped.msg"),
+    ),
+    (
+        "trajectory_msgs/JointTrajectoryPoint",
+        include_str!("../msg/trajectory_msgs/msg/JointTrajectoryPoint.msg"),
+    ),
+    (
+        "trajectory_msgs/JointTrajectory",
+        include_str!("../msg/trajectory_msgs/msg/JointTrajectory.msg"),
+    ),
+    (
         "baxter_core_msgs/AssemblyState",
         include_str!("../msg/baxter_core_msgs/msg/AssemblyState.msg"),
     ),

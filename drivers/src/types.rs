@@ -279,6 +279,198 @@ impl RosMessage for JointCommand {
     }
 }
 
+// ---- geometry_msgs / trajectory_msgs -----------------------------------------------------------
+
+/// builtin_interfaces/Duration.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct RosDuration {
+    pub sec: i32,
+    pub nanosec: u32,
+}
+
+impl RosDuration {
+    /// From nanoseconds (saturating at i32::MAX seconds).
+    pub fn from_nanos(ns: u64) -> RosDuration {
+        RosDuration {
+            sec: i32::try_from(ns / 1_000_000_000).unwrap_or(i32::MAX),
+            nanosec: (ns % 1_000_000_000) as u32,
+        }
+    }
+}
+
+impl RosMessage for RosDuration {
+    const TYPE: &'static str = "builtin_interfaces/Duration";
+    fn to_value(&self) -> Value {
+        s(vec![
+            ("sec", Value::I32(self.sec)),
+            ("nanosec", Value::U32(self.nanosec)),
+        ])
+    }
+    fn from_value(v: &Value) -> Result<Self, DriverError> {
+        Ok(RosDuration {
+            sec: get_i32(v, "sec")?,
+            nanosec: get_u32(v, "nanosec")?,
+        })
+    }
+}
+
+/// geometry_msgs/Point.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct Point {
+    pub x: f64,
+    pub y: f64,
+    pub z: f64,
+}
+
+/// geometry_msgs/Quaternion (identity by default, as in the .msg).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Quaternion {
+    pub x: f64,
+    pub y: f64,
+    pub z: f64,
+    pub w: f64,
+}
+
+impl Default for Quaternion {
+    fn default() -> Quaternion {
+        Quaternion {
+            x: 0.0,
+            y: 0.0,
+            z: 0.0,
+            w: 1.0,
+        }
+    }
+}
+
+/// geometry_msgs/Pose.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct Pose {
+    pub position: Point,
+    pub orientation: Quaternion,
+}
+
+/// geometry_msgs/PoseStamped.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct PoseStamped {
+    pub header: Header,
+    pub pose: Pose,
+}
+
+fn xyz(v: &Value, name: &str) -> Result<[f64; 3], DriverError> {
+    let p = get(v, name)?;
+    let f = |k: &str| get_f64(p, k).map_err(|e| prefix(name, e));
+    Ok([f("x")?, f("y")?, f("z")?])
+}
+
+impl RosMessage for PoseStamped {
+    const TYPE: &'static str = "geometry_msgs/PoseStamped";
+    fn to_value(&self) -> Value {
+        let p = &self.pose;
+        s(vec![
+            ("header", self.header.to_value()),
+            (
+                "pose",
+                s(vec![
+                    (
+                        "position",
+                        s(vec![
+                            ("x", Value::F64(p.position.x)),
+                            ("y", Value::F64(p.position.y)),
+                            ("z", Value::F64(p.position.z)),
+                        ]),
+                    ),
+                    (
+                        "orientation",
+                        s(vec![
+                            ("x", Value::F64(p.orientation.x)),
+                            ("y", Value::F64(p.orientation.y)),
+                            ("z", Value::F64(p.orientation.z)),
+                            ("w", Value::F64(p.orientation.w)),
+                        ]),
+                    ),
+                ]),
+            ),
+        ])
+    }
+    fn from_value(v: &Value) -> Result<Self, DriverError> {
+        let pose = get(v, "pose")?;
+        let [x, y, z] = xyz(pose, "position").map_err(|e| prefix("pose", e))?;
+        let o = get(pose, "orientation").map_err(|e| prefix("pose", e))?;
+        let q = |k: &str| get_f64(o, k).map_err(|e| prefix("pose.orientation", e));
+        Ok(PoseStamped {
+            header: nested(v, "header")?,
+            pose: Pose {
+                position: Point { x, y, z },
+                orientation: Quaternion {
+                    x: q("x")?,
+                    y: q("y")?,
+                    z: q("z")?,
+                    w: q("w")?,
+                },
+            },
+        })
+    }
+}
+
+/// trajectory_msgs/JointTrajectoryPoint.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct JointTrajectoryPoint {
+    pub positions: Vec<f64>,
+    pub velocities: Vec<f64>,
+    pub accelerations: Vec<f64>,
+    pub effort: Vec<f64>,
+    pub time_from_start: RosDuration,
+}
+
+/// trajectory_msgs/JointTrajectory.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct JointTrajectory {
+    pub header: Header,
+    pub joint_names: Vec<String>,
+    pub points: Vec<JointTrajectoryPoint>,
+}
+
+impl RosMessage for JointTrajectory {
+    const TYPE: &'static str = "trajectory_msgs/JointTrajectory";
+    fn to_value(&self) -> Value {
+        let f = |x: &f64| Value::F64(*x);
+        s(vec![
+            ("header", self.header.to_value()),
+            (
+                "joint_names",
+                arr(&self.joint_names, |n| Value::String(n.clone())),
+            ),
+            (
+                "points",
+                arr(&self.points, |p| {
+                    s(vec![
+                        ("positions", arr(&p.positions, f)),
+                        ("velocities", arr(&p.velocities, f)),
+                        ("accelerations", arr(&p.accelerations, f)),
+                        ("effort", arr(&p.effort, f)),
+                        ("time_from_start", p.time_from_start.to_value()),
+                    ])
+                }),
+            ),
+        ])
+    }
+    fn from_value(v: &Value) -> Result<Self, DriverError> {
+        Ok(JointTrajectory {
+            header: nested(v, "header")?,
+            joint_names: strings(v, "joint_names")?,
+            points: each(v, "points", |p| {
+                Ok(JointTrajectoryPoint {
+                    positions: f64s(p, "positions")?,
+                    velocities: f64s(p, "velocities")?,
+                    accelerations: f64s(p, "accelerations")?,
+                    effort: f64s(p, "effort")?,
+                    time_from_start: nested(p, "time_from_start")?,
+                })
+            })?,
+        })
+    }
+}
+
 // ---- teamtree_msgs -----------------------------------------------------------------------------
 
 /// teamtree_msgs/Ack.
@@ -520,5 +712,69 @@ impl RosMessage for PeerState {
             )?,
             skills,
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::msg::MsgRegistry;
+
+    fn wire<T: Serialize>(v: &T) -> Vec<u8> {
+        rustdds::cdr_encoding::to_vec::<_, byteorder::LittleEndian>(v).expect("serde CDR")
+    }
+
+    #[test]
+    fn joint_trajectory_and_pose_stamped_match_the_wire_format_and_round_trip() {
+        let reg = MsgRegistry::builtin().expect("built-in definitions");
+        let t = JointTrajectory {
+            header: Header {
+                stamp: Time::from_nanos(1_500_000_000),
+                frame_id: "base".into(),
+            },
+            joint_names: vec!["left_s0".into(), "left_s1".into()],
+            points: vec![
+                JointTrajectoryPoint {
+                    positions: vec![0.1, -0.2],
+                    velocities: vec![0.0, 0.5],
+                    accelerations: vec![],
+                    effort: vec![],
+                    time_from_start: RosDuration::from_nanos(20_000_000),
+                },
+                JointTrajectoryPoint {
+                    positions: vec![0.2, -0.1],
+                    velocities: vec![0.0, 0.0],
+                    accelerations: vec![1.0, 1.0],
+                    effort: vec![],
+                    time_from_start: RosDuration::from_nanos(1_020_000_000),
+                },
+            ],
+        };
+        let bytes = t.to_payload(&reg).expect("encodes");
+        assert_eq!(&bytes[4..], &wire(&t)[..]);
+        assert_eq!(
+            JointTrajectory::from_payload(&reg, &bytes).expect("decodes"),
+            t
+        );
+        // Truncated inside the last point: the error names the field.
+        let e = JointTrajectory::from_payload(&reg, &bytes[..bytes.len() - 6]).expect_err("short");
+        assert!(e.to_string().contains("time_from_start"), "{e}");
+        let p = PoseStamped {
+            header: Header {
+                stamp: Time::from_nanos(7),
+                frame_id: "table".into(),
+            },
+            pose: Pose {
+                position: Point {
+                    x: 0.1,
+                    y: 0.2,
+                    z: 0.04,
+                },
+                orientation: Quaternion::default(),
+            },
+        };
+        let bytes = p.to_payload(&reg).expect("encodes");
+        assert_eq!(&bytes[4..], &wire(&p)[..]);
+        assert_eq!(PoseStamped::from_payload(&reg, &bytes).expect("decodes"), p);
     }
 }

@@ -6,7 +6,10 @@ use teamtree_drivers::intent_topics::{
     DialogueTurn, IntentPublisher, ObjectStatus as RosObjectStatus, RunEvent, DIALOGUE_TOPIC,
     EVENTS_TOPIC, OBJECT_STATUS_TOPIC,
 };
-use teamtree_drivers::types::{Header, JointCommand, JointState as RosJointState, Time as RosTime};
+use teamtree_drivers::types::{
+    Header, JointCommand, JointState as RosJointState, JointTrajectory as RosTrajectory,
+    JointTrajectoryPoint, Point, Pose, PoseStamped, Quaternion, RosDuration, Time as RosTime,
+};
 use teamtree_drivers::{BagOptions, BagWriter, RosLink};
 use teamtree_hal::{JointState, JointTrajectory, Time};
 use teamtree_intent::ObjectStatus;
@@ -137,7 +140,58 @@ impl Observer for Console {
             names: t.joint_names.clone(),
         };
         bag.write(&format!("/teamtree/{robot}/joint_command"), at.0, &msg)
+            .map_err(|e| e.to_string())?;
+        // The whole planned trajectory, for plotting.
+        let traj = RosTrajectory {
+            header: Header {
+                stamp: stamp(at),
+                frame_id: String::new(),
+            },
+            joint_names: t.joint_names.clone(),
+            points: t
+                .points
+                .iter()
+                .map(|p| JointTrajectoryPoint {
+                    positions: p.positions.clone(),
+                    velocities: p.velocities.clone(),
+                    accelerations: p.accelerations.clone(),
+                    effort: Vec::new(),
+                    time_from_start: RosDuration::from_nanos(
+                        u64::try_from(p.time_from_start.as_nanos()).unwrap_or(u64::MAX),
+                    ),
+                })
+                .collect(),
+        };
+        bag.write(&format!("/teamtree/{robot}/joint_trajectory"), at.0, &traj)
             .map_err(|e| e.to_string())
+    }
+    fn object_poses(
+        &mut self,
+        at: Time,
+        poses: &std::collections::BTreeMap<String, [f64; 3]>,
+    ) -> Result<(), String> {
+        let Some(bag) = self.bag.as_mut() else {
+            return Ok(());
+        };
+        for (name, p) in poses {
+            let msg = PoseStamped {
+                header: Header {
+                    stamp: stamp(at),
+                    frame_id: "table".into(),
+                },
+                pose: Pose {
+                    position: Point {
+                        x: p[0],
+                        y: p[1],
+                        z: p[2],
+                    },
+                    orientation: Quaternion::default(),
+                },
+            };
+            bag.write(&format!("/teamtree/objects/{name}/pose"), at.0, &msg)
+                .map_err(|e| e.to_string())?;
+        }
+        Ok(())
     }
     fn peer_state(&mut self, at: Time, msg: &PeerMessage) -> Result<(), String> {
         let Some(bag) = self.bag.as_mut() else {

@@ -47,6 +47,10 @@ pub trait Observer {
     fn dialogue(&mut self, _turn: &Turn) -> Result<(), String> {
         Ok(())
     }
+    /// Where every object is (table frame), ten times a simulated second.
+    fn object_poses(&mut self, _at: Time, _poses: &BTreeMap<String, Point>) -> Result<(), String> {
+        Ok(())
+    }
     /// The intent system's belief about one object for the person `person`, when it changes.
     fn object_status(
         &mut self,
@@ -285,6 +289,7 @@ pub fn run_on_twin(
         .collect();
     let mut completed = false;
     let mut ticks = 0u64;
+    let mut next_poses = Time::ZERO;
     // Injected perception errors waiting for a robot's next grasp.
     let mut pending_miss: BTreeMap<String, Point> = BTreeMap::new();
     // Faults detected this tick, settled once every member has ticked.
@@ -745,6 +750,12 @@ pub fn run_on_twin(
         }
         twin.step(tick)?;
         t = clock.now();
+        if t >= next_poses {
+            log.observer
+                .object_poses(t, &twin.objects())
+                .map_err(RunError::Record)?;
+            next_poses = t + POSES_EVERY;
+        }
         // The robots' devices ran on: grasp, carry, release, check.
         for (mi, m) in members.iter_mut().enumerate().filter(|(_, m)| m.alive) {
             let id = m.agent.id().clone();
@@ -860,6 +871,9 @@ pub fn run_on_twin(
         timelines,
     })
 }
+
+/// How often the observer is given the objects' poses.
+const POSES_EVERY: Duration = Duration::from_millis(100);
 
 /// A robot waits this long after robot_retry before it takes the behavior again.
 const RETRY_AFTER: Duration = Duration::from_secs(3);
