@@ -1,14 +1,20 @@
 //! Color-blob object tracking: each object has a color range; the tracker finds its largest
 //! blob every frame and notices when it has moved from where it was first (or last settled).
+//!
+//! Large frames are searched on a copy shrunk by an integer factor (at most
+//! [`ColorBlobTracker::max_work_width`] wide); each blob found there is then measured again at
+//! full resolution inside its box (plus a margin), so centroids and areas keep full-size
+//! accuracy while the whole-image passes (colour conversion, threshold, contours) run on a
+//! ninth of the pixels at 1080p.
 
-use opencv::core::{self, Mat, Point, Scalar, Vector};
+use opencv::core::{self, Mat, Point, Rect, Scalar, Size, Vector};
 use opencv::imgproc;
 use opencv::prelude::*;
 use serde::Serialize;
 use teamtree_hal::Frame;
 
 use crate::error::Stage;
-use crate::image::{depth_at, frame_to_bgr};
+use crate::image::{depth_at, frame_view, shrink_factor, to_hsv, MaskWindow};
 use crate::PerceptionError;
 
 /// One tracked object's color. Hue is OpenCV's 0–179; `hsv_low[0] > hsv_high[0]` means the
@@ -53,9 +59,77 @@ pub struct ColorBlobTracker {
     pub move_threshold_px: f64,
     /// …or metres (with depth at both positions).
     pub move_threshold_m: f64,
+    /// Search frames wider than this on a copy shrunk by an integer factor, then measure each
+    /// blob at full resolution in its box; 0 = always work at full size. Blobs thinner than
+    /// the factor (3 px at 1080p with the default 640) can be missed.
+    pub max_work_width: u32,
+    small: Mat,
+    scratch: Mat,
     hsv: Mat,
     mask: Mat,
-    mask2: Mat,
+    part_a: Mat,
+    part_b: Mat,
+    roi_hsv: Mat,
+    roi_mask: Mat,
+}
+
+/// Pixels where `hsv` is inside [lo, hi] (hue wrapping through 0 when lo > hi) into `mask`.
+fn threshold(
+    hsv: &Mat,
+    lo: [u8; 3],
+    hi: [u8; 3],
+    mask: &mut Mat,
+    part_a: &mut Mat,
+    part_b: &mut Mat,
+) -> Result<(), PerceptionError> {
+    let s = |v: [u8; 3]| Scalar::new(v[0] as f64, v[1] as f64, v[2] as f64, 0.0);
+    if lo[0] <= hi[0] {
+        core::in_range(hsv, &s(lo), &s(hi), mask).at("blob threshold")?;
+    } else {
+        core::in_range(hsv, &s(lo), &s([179, hi[1], hi[2]]), part_a).at("blob threshold")?;
+        core::in_range(hsv, &s([0, lo[1], lo[2]]), &s(hi), part_b).at("blob threshold")?;
+        core::bitwise_or_def(part_a, part_b, mask).at("blob mask")?;
+    }
+    Ok(())
+}
+
+/// The largest external contour of `mask` with at least `min_area` pixels (points shifted
+/// by `offset`).
+fn largest(
+    mask: &Mat,
+    min_area: f64,
+    offset: Point,
+) -> Result<Option<(f64, Vector<Point>)>, PerceptionError> {
+    let mut contours: Vector<Vector<Point>> = Vector::new();
+    imgproc::find_contours(
+        mask,
+        &mut contours,
+        imgproc::RETR_EXTERNAL,
+        imgproc::CHAIN_APPROX_SIMPLE,
+        offset,
+    )
+    .at("blob contours")?;
+    let mut best: Option<(f64, Vector<Point>)> = None;
+    for c in contours.iter() {
+        let a = imgproc::contour_area(&c, false).at("blob area")?;
+        if a >= min_area && a > 0.0 && best.as_ref().is_none_or(|(b, _)| a > *b) {
+            best = Some((a, c));
+        }
+    }
+    Ok(best)
+}
+
+fn window(mask: &Mat, x0: i32, y0: i32) -> Result<Option<MaskWindow<'_>>, PerceptionError> {
+    if !mask.is_continuous() {
+        return Ok(None);
+    }
+    Ok(Some(MaskWindow {
+        data: mask.data_bytes().at("read blob mask")?,
+        x0: x0 as i64,
+        y0: y0 as i64,
+        width: mask.cols() as i64,
+        height: mask.rows() as i64,
+    }))
 }
 
 impl ColorBlobTracker {
@@ -95,9 +169,15 @@ impl ColorBlobTracker {
             references: vec![None; n],
             move_threshold_px: 15.0,
             move_threshold_m: 0.03,
+            max_work_width: 640,
+            small: Mat::default(),
+            scratch: Mat::default(),
             hsv: Mat::default(),
             mask: Mat::default(),
-            mask2: Mat::default(),
+            part_a: Mat::default(),
+            part_b: Mat::default(),
+            roi_hsv: Mat::default(),
+            roi_mask: Mat::default(),
         })
     }
 
@@ -115,52 +195,94 @@ impl ColorBlobTracker {
         Ok(())
     }
 
-    fn threshold(&mut self, lo: [u8; 3], hi: [u8; 3]) -> Result<(), PerceptionError> {
-        let s = |v: [u8; 3]| Scalar::new(v[0] as f64, v[1] as f64, v[2] as f64, 0.0);
-        if lo[0] <= hi[0] {
-            core::in_range(&self.hsv, &s(lo), &s(hi), &mut self.mask).at("blob threshold")?;
-        } else {
-            core::in_range(&self.hsv, &s(lo), &s([179, hi[1], hi[2]]), &mut self.mask)
-                .at("blob threshold")?;
-            core::in_range(&self.hsv, &s([0, lo[1], lo[2]]), &s(hi), &mut self.mask2)
-                .at("blob threshold")?;
-            let a = self.mask.try_clone().at("blob mask")?;
-            core::bitwise_or_def(&a, &self.mask2, &mut self.mask).at("blob mask")?;
-        }
-        Ok(())
-    }
-
     /// Every object's observation in this frame, in the order given to `new`. The first
     /// sighting of an object (or the first after [`ColorBlobTracker::settle`]) becomes its
     /// reference.
     pub fn observe(&mut self, frame: &Frame) -> Result<Vec<BlobObservation>, PerceptionError> {
-        let bgr = frame_to_bgr(frame)?;
-        imgproc::cvt_color(&bgr, &mut self.hsv, imgproc::COLOR_BGR2HSV, 0).at("to hsv")?;
+        let (view, encoding) = frame_view(frame)?;
+        let (w, h) = (view.cols(), view.rows());
+        let s = shrink_factor(frame.color.width, self.max_work_width);
+        if s > 1 {
+            imgproc::resize(
+                &view,
+                &mut self.small,
+                Size::new(w / s, h / s),
+                0.0,
+                0.0,
+                imgproc::INTER_NEAREST,
+            )
+            .at("shrink for blobs")?;
+            to_hsv(&self.small, encoding, &mut self.scratch, &mut self.hsv)?;
+        } else {
+            to_hsv(&view, encoding, &mut self.scratch, &mut self.hsv)?;
+        }
+        // Shrunk pixels per full-size pixel, per axis (exactly s unless the size is not a
+        // multiple of s).
+        let (sx, sy) = (
+            w as f64 / self.hsv.cols().max(1) as f64,
+            h as f64 / self.hsv.rows().max(1) as f64,
+        );
         let mut out = Vec::with_capacity(self.specs.len());
         for i in 0..self.specs.len() {
             let (lo, hi, min_area) = {
                 let s = &self.specs[i];
                 (s.hsv_low, s.hsv_high, s.min_area_px)
             };
-            self.threshold(lo, hi)?;
-            let mut contours: Vector<Vector<Point>> = Vector::new();
-            imgproc::find_contours(
-                &self.mask,
-                &mut contours,
-                imgproc::RETR_EXTERNAL,
-                imgproc::CHAIN_APPROX_SIMPLE,
-                Point::new(0, 0),
-            )
-            .at("blob contours")?;
-            let mut best: Option<(f64, Vector<Point>)> = None;
-            for c in contours.iter() {
-                let a = imgproc::contour_area(&c, false).at("blob area")?;
-                if a >= min_area && best.as_ref().is_none_or(|(b, _)| a > *b) {
-                    best = Some((a, c));
+            threshold(
+                &self.hsv,
+                lo,
+                hi,
+                &mut self.mask,
+                &mut self.part_a,
+                &mut self.part_b,
+            )?;
+            // At the shrunk size (nearest-neighbour samples) a blob's area is about 1/(sx*sy)
+            // of its full area, give or take its edge: admit candidates at half the minimum and
+            // apply the minimum to the full-size measurement.
+            let coarse_min = if s > 1 {
+                0.5 * min_area / (sx * sy)
+            } else {
+                min_area
+            };
+            let best = largest(&self.mask, coarse_min, Point::new(0, 0))?;
+            let measured = match best {
+                None => None,
+                Some((area, contour)) if s == 1 => {
+                    let m = imgproc::moments(&contour, false).at("blob moments")?;
+                    let pixel = (m.m10 / m.m00, m.m01 / m.m00);
+                    let mask = window(&self.mask, 0, 0)?;
+                    Some((area, pixel, mask.map(|_| Rect::new(0, 0, w, h))))
                 }
-            }
+                Some((_, contour)) => {
+                    // The blob's box at full size, with a margin for the shrink's rounding.
+                    let r = imgproc::bounding_rect(&contour).at("blob box")?;
+                    let margin = 2 * s;
+                    let x0 = ((r.x as f64 * sx).floor() as i32 - margin).max(0);
+                    let y0 = ((r.y as f64 * sy).floor() as i32 - margin).max(0);
+                    let x1 = (((r.x + r.width) as f64 * sx).ceil() as i32 + margin).min(w);
+                    let y1 = (((r.y + r.height) as f64 * sy).ceil() as i32 + margin).min(h);
+                    let roi = Rect::new(x0, y0, x1 - x0, y1 - y0);
+                    let patch = Mat::roi(&view, roi).at("blob box")?;
+                    to_hsv(&patch, encoding, &mut self.scratch, &mut self.roi_hsv)?;
+                    threshold(
+                        &self.roi_hsv,
+                        lo,
+                        hi,
+                        &mut self.roi_mask,
+                        &mut self.part_a,
+                        &mut self.part_b,
+                    )?;
+                    match largest(&self.roi_mask, min_area, Point::new(x0, y0))? {
+                        None => None,
+                        Some((area, contour)) => {
+                            let m = imgproc::moments(&contour, false).at("blob moments")?;
+                            Some((area, (m.m10 / m.m00, m.m01 / m.m00), Some(roi)))
+                        }
+                    }
+                }
+            };
             let object = self.specs[i].object.clone();
-            let Some((area, contour)) = best.filter(|(a, _)| *a > 0.0) else {
+            let Some((area, pixel, mask_rect)) = measured else {
                 out.push(BlobObservation {
                     object,
                     pixel: None,
@@ -172,16 +294,14 @@ impl ColorBlobTracker {
                 });
                 continue;
             };
-            let m = imgproc::moments(&contour, false).at("blob moments")?;
-            let pixel = (m.m10 / m.m00, m.m01 / m.m00);
             let camera_point = match &frame.depth {
                 Some(d) => {
-                    let bytes = if self.mask.is_continuous() {
-                        Some(self.mask.data_bytes().at("read blob mask")?)
-                    } else {
-                        None
+                    let mask = match mask_rect {
+                        Some(r) if s == 1 => window(&self.mask, r.x, r.y)?,
+                        Some(r) => window(&self.roi_mask, r.x, r.y)?,
+                        None => None,
                     };
-                    depth_at(d, bytes, pixel.0, pixel.1, 5)
+                    depth_at(d, mask, pixel.0, pixel.1, 5)
                         .map(|z| frame.intrinsics.deproject(pixel.0, pixel.1, z))
                 }
                 None => None,

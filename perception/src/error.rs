@@ -18,6 +18,8 @@ pub enum PerceptionError {
     BadFrame(#[from] HalError),
     #[error("perception config: {field}: {reason}")]
     BadConfig { field: String, reason: String },
+    #[error("frame '{frame_id}': {reason}")]
+    DepthMismatch { frame_id: String, reason: String },
     #[error("unknown object '{object}'")]
     UnknownObject { object: String },
 }

@@ -1,15 +1,20 @@
 //! Hand detection (seed Fig. 4.2): skin segmentation in YCrCb, the largest skin contour, its
 //! pixel centroid and, with depth and intrinsics, its 3D position.
+//!
+//! Wood and other skin-toned surfaces (the twin's table among them) pass the skin threshold
+//! too. With a background depth image of the empty scene ([`HandDetector::set_background`]),
+//! skin pixels count only where something is in front of that background, as Kinect hand
+//! trackers do.
 
 use opencv::core::{self, Mat, Point, Scalar, Size, Vector};
 use opencv::imgproc;
 use opencv::prelude::*;
 use serde::Serialize;
-use teamtree_hal::Frame;
+use teamtree_hal::{DepthImage, Frame};
 use teamtree_kinematics::nalgebra::{Isometry3, Point3};
 
 use crate::error::Stage;
-use crate::image::{depth_at, frame_to_ycrcb};
+use crate::image::{depth_at, frame_to_ycrcb, MaskWindow};
 use crate::PerceptionError;
 
 /// Skin thresholds and filters.
@@ -27,6 +32,9 @@ pub struct HandConfig {
     pub downscale: u32,
     /// Half-size of the depth window around the centroid (full-size pixels).
     pub depth_window: i64,
+    /// With a background depth image set, a pixel is foreground when it is at least this much
+    /// nearer than the background (metres), or has a reading where the background has none.
+    pub min_foreground_m: f64,
 }
 
 impl Default for HandConfig {
@@ -38,6 +46,7 @@ impl Default for HandConfig {
             open_kernel: 3,
             downscale: 1,
             depth_window: 7,
+            min_foreground_m: 0.02,
         }
     }
 }
@@ -75,6 +84,12 @@ impl HandConfig {
         }
         if self.downscale == 0 || self.downscale > 16 {
             return bad("downscale", format!("{} is not in 1..=16", self.downscale));
+        }
+        if !(self.min_foreground_m.is_finite() && self.min_foreground_m > 0.0) {
+            return bad(
+                "min_foreground_m",
+                format!("{} is not a positive distance", self.min_foreground_m),
+            );
         }
         if self.depth_window < 0 {
             return bad("depth_window", format!("{} is negative", self.depth_window));
@@ -117,6 +132,10 @@ pub struct HandDetector {
     small: Mat,
     mask: Mat,
     opened: Mat,
+    background: Option<DepthImage>,
+    foreground: Vec<u8>,
+    fg_small: Mat,
+    skin: Mat,
 }
 
 impl HandDetector {
@@ -135,11 +154,81 @@ impl HandDetector {
             small: Mat::default(),
             mask: Mat::default(),
             opened: Mat::default(),
+            background: None,
+            foreground: Vec::new(),
+            fg_small: Mat::default(),
+            skin: Mat::default(),
         })
     }
 
     pub fn config(&self) -> &HandConfig {
         &self.cfg
+    }
+
+    /// The depth of the empty scene (no hand) from this camera: from now on only skin in front
+    /// of it counts. Frames must then carry depth of the same size.
+    pub fn set_background(&mut self, depth: &DepthImage) -> Result<(), PerceptionError> {
+        if depth.data.len() != depth.width as usize * depth.height as usize {
+            return Err(PerceptionError::DepthMismatch {
+                frame_id: "background".into(),
+                reason: format!(
+                    "{} depth values for {}x{}",
+                    depth.data.len(),
+                    depth.width,
+                    depth.height
+                ),
+            });
+        }
+        self.background = Some(depth.clone());
+        Ok(())
+    }
+
+    /// Forget the background: every skin pixel counts again.
+    pub fn clear_background(&mut self) {
+        self.background = None;
+    }
+
+    pub fn has_background(&self) -> bool {
+        self.background.is_some()
+    }
+
+    /// 255 where the frame's depth is in front of the background, at full size.
+    fn foreground(&mut self, frame: &Frame) -> Result<Option<Mat>, PerceptionError> {
+        let Some(bg) = &self.background else {
+            return Ok(None);
+        };
+        let mismatch = |reason: String| PerceptionError::DepthMismatch {
+            frame_id: frame.frame_id.clone(),
+            reason,
+        };
+        let d = frame.depth.as_ref().ok_or_else(|| {
+            mismatch("no depth image, but the hand detector has a background".into())
+        })?;
+        if (d.width, d.height) != (bg.width, bg.height)
+            || (d.width, d.height) != (frame.color.width, frame.color.height)
+        {
+            return Err(mismatch(format!(
+                "depth {}x{}, background {}x{}, color {}x{}",
+                d.width, d.height, bg.width, bg.height, frame.color.width, frame.color.height
+            )));
+        }
+        let margin = (self.cfg.min_foreground_m * 1000.0).round() as i32;
+        self.foreground.clear();
+        self.foreground
+            .extend(d.data.iter().zip(bg.data.iter()).map(|(&z, &b)| {
+                let front = z > 0 && (b == 0 || b as i32 - z as i32 >= margin);
+                if front {
+                    255u8
+                } else {
+                    0
+                }
+            }));
+        let m =
+            Mat::new_rows_cols_with_bytes::<u8>(d.height as i32, d.width as i32, &self.foreground)
+                .at("wrap foreground")?
+                .try_clone()
+                .at("copy foreground")?;
+        Ok(Some(m))
     }
 
     /// The skin mask of the last frame (255 = skin), at the working size.
@@ -178,6 +267,24 @@ impl HandDetector {
             &mut self.mask,
         )
         .at("skin threshold")?;
+        if let Some(fg) = self.foreground(frame)? {
+            let fg = if s > 1 {
+                imgproc::resize(
+                    &fg,
+                    &mut self.fg_small,
+                    Size::new(self.mask.cols(), self.mask.rows()),
+                    0.0,
+                    0.0,
+                    imgproc::INTER_NEAREST,
+                )
+                .at("downscale foreground")?;
+                &self.fg_small
+            } else {
+                &fg
+            };
+            core::bitwise_and_def(&self.mask, fg, &mut self.skin).at("skin in front")?;
+            std::mem::swap(&mut self.mask, &mut self.skin);
+        }
         if self.cfg.open_kernel > 1 {
             imgproc::morphology_ex(
                 &self.mask,
@@ -233,7 +340,13 @@ impl HandDetector {
         let camera_point = match &frame.depth {
             Some(d) => {
                 let mask_bytes = if s == 1 && mask.is_continuous() {
-                    Some(mask.data_bytes().at("read mask")?)
+                    Some(MaskWindow {
+                        data: mask.data_bytes().at("read mask")?,
+                        x0: 0,
+                        y0: 0,
+                        width: mask.cols() as i64,
+                        height: mask.rows() as i64,
+                    })
                 } else {
                     None
                 };

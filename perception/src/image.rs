@@ -1,6 +1,7 @@
 //! HAL frames to OpenCV matrices, and intrinsics to the camera matrix.
 
-use opencv::core::{Mat, MatTraitConst, CV_64F};
+use opencv::boxed_ref::BoxedRef;
+use opencv::core::{Mat, MatTraitConst, Vec3b, Vec4b, CV_64F};
 use opencv::imgproc;
 use opencv::prelude::*;
 use teamtree_hal::{CameraIntrinsics, ColorEncoding, Frame};
@@ -31,6 +32,103 @@ pub fn frame_to_bgr(frame: &Frame) -> Result<Mat, PerceptionError> {
     };
     imgproc::cvt_color(&shaped, &mut out, code, 0).at("convert to bgr")?;
     Ok(out)
+}
+
+/// The frame's color image as a `Mat` that borrows its bytes (no copy), with its encoding;
+/// `Mono8` has no color and is refused.
+pub fn frame_view(frame: &Frame) -> Result<(BoxedRef<'_, Mat>, ColorEncoding), PerceptionError> {
+    frame.validate(&frame.frame_id)?;
+    let c = &frame.color;
+    let (rows, cols) = (c.height as i32, c.width as i32);
+    let m = match c.encoding {
+        ColorEncoding::Bgr8 | ColorEncoding::Rgb8 => {
+            Mat::new_rows_cols_with_bytes::<Vec3b>(rows, cols, &c.data)
+        }
+        ColorEncoding::Bgra8 => Mat::new_rows_cols_with_bytes::<Vec4b>(rows, cols, &c.data),
+        ColorEncoding::Mono8 => {
+            return Err(PerceptionError::UnsupportedEncoding {
+                frame_id: frame.frame_id.clone(),
+                encoding: c.encoding,
+            })
+        }
+    }
+    .at("wrap color data")?;
+    Ok((m, c.encoding))
+}
+
+/// Convert a (sub)image of a frame with `encoding` to HSV (OpenCV's hue 0–179).
+pub fn to_hsv(
+    src: &impl opencv::core::ToInputArray,
+    encoding: ColorEncoding,
+    scratch: &mut Mat,
+    out: &mut Mat,
+) -> Result<(), PerceptionError> {
+    match encoding {
+        ColorEncoding::Bgr8 => imgproc::cvt_color(src, out, imgproc::COLOR_BGR2HSV, 0),
+        ColorEncoding::Rgb8 => imgproc::cvt_color(src, out, imgproc::COLOR_RGB2HSV, 0),
+        ColorEncoding::Bgra8 => imgproc::cvt_color(src, scratch, imgproc::COLOR_BGRA2BGR, 0)
+            .and_then(|()| imgproc::cvt_color(&*scratch, out, imgproc::COLOR_BGR2HSV, 0)),
+        ColorEncoding::Mono8 => {
+            return Err(PerceptionError::BadConfig {
+                field: "frame encoding".into(),
+                reason: "mono8 has no color".into(),
+            })
+        }
+    }
+    .at("to hsv")
+}
+
+/// Convert a (sub)image of a frame with `encoding` to 8-bit gray.
+pub fn to_gray(
+    src: &impl opencv::core::ToInputArray,
+    encoding: ColorEncoding,
+    out: &mut Mat,
+) -> Result<(), PerceptionError> {
+    let code = match encoding {
+        ColorEncoding::Bgr8 => imgproc::COLOR_BGR2GRAY,
+        ColorEncoding::Rgb8 => imgproc::COLOR_RGB2GRAY,
+        ColorEncoding::Bgra8 => imgproc::COLOR_BGRA2GRAY,
+        ColorEncoding::Mono8 => {
+            return Err(PerceptionError::BadConfig {
+                field: "frame encoding".into(),
+                reason: "mono8 has no color".into(),
+            })
+        }
+    };
+    imgproc::cvt_color(src, out, code, 0).at("to gray")
+}
+
+/// The integer factor that shrinks `width` to at most `max_width` (1 = full size; 0 = never
+/// shrink).
+pub fn shrink_factor(width: u32, max_width: u32) -> i32 {
+    if max_width == 0 || width <= max_width {
+        1
+    } else {
+        width.div_ceil(max_width) as i32
+    }
+}
+
+/// A mask covering a window of the full image: `data` is `width` bytes a row, its top-left
+/// pixel is (`x0`, `y0`) of the image.
+#[derive(Debug, Clone, Copy)]
+pub struct MaskWindow<'a> {
+    pub data: &'a [u8],
+    pub x0: i64,
+    pub y0: i64,
+    pub width: i64,
+    pub height: i64,
+}
+
+impl MaskWindow<'_> {
+    fn set(&self, x: i64, y: i64) -> bool {
+        let (lx, ly) = (x - self.x0, y - self.y0);
+        if lx < 0 || ly < 0 || lx >= self.width || ly >= self.height {
+            return false;
+        }
+        self.data
+            .get((ly * self.width + lx) as usize)
+            .is_some_and(|&b| b != 0)
+    }
 }
 
 /// The frame's color image converted straight to YCrCb (one pass, no intermediate BGR copy).
@@ -91,7 +189,7 @@ pub fn camera_matrix(k: &CameraIntrinsics) -> Result<Mat, PerceptionError> {
 /// `mask` (if given) and have a reading; `None` when there is none.
 pub fn depth_at(
     depth: &teamtree_hal::DepthImage,
-    mask: Option<&[u8]>,
+    mask: Option<MaskWindow<'_>>,
     u: f64,
     v: f64,
     r: i64,
@@ -103,7 +201,7 @@ pub fn depth_at(
         for x in (cu - r).max(0)..=(cu + r).min(w - 1) {
             let i = (y * w + x) as usize;
             let d = depth.data.get(i).copied().unwrap_or(0);
-            let in_mask = mask.is_none_or(|m| m.get(i).copied().unwrap_or(0) != 0);
+            let in_mask = mask.is_none_or(|m| m.set(x, y));
             if d > 0 && in_mask {
                 vals.push(d);
             }

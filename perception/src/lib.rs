@@ -4,11 +4,17 @@
 //!   largest skin contour, its pixel centroid and, with depth and intrinsics, its 3D position in
 //!   the camera frame ([`HandDetection::point_in`] maps it into the table frame with an
 //!   isometry from a `teamtree_kinematics::FrameTree`). Its output feeds
-//!   `teamtree_intent::IntentTracker`.
+//!   `teamtree_intent::IntentTracker`. With a background depth image of the empty scene it
+//!   counts only skin in front of it (wooden tables are skin-toned).
 //! - [`MarkerDetector`]: ArUco marker poses from the camera intrinsics.
 //! - [`ColorBlobTracker`]: colored objects, and whether one has been moved.
 //! - [`synth`]: synthetic frames with known answers (tests, benchmark); [`bench`]: per-frame
 //!   timing.
+//!
+//! Frames wider than a working width (960 px for markers, 640 px for blobs) are searched on a
+//! copy shrunk by an integer factor and measured again at full resolution where something was
+//! found (marker corners by `cornerSubPix`, blobs inside their box), which keeps 1080p under
+//! 10 ms per frame on one core with full-size accuracy.
 
 pub mod bench;
 mod blobs;

@@ -2,14 +2,15 @@
 
 use opencv::aruco;
 use opencv::calib3d;
-use opencv::core::{Mat, Point2f, Point3f, Ptr, Vector};
+use opencv::core::{Mat, Point2f, Point3f, Ptr, Size, TermCriteria, Vector};
+use opencv::imgproc;
 use opencv::prelude::*;
 use serde::Serialize;
 use teamtree_hal::Frame;
 use teamtree_kinematics::nalgebra::{Isometry3, Matrix3, Rotation3, Translation3, UnitQuaternion};
 
 use crate::error::Stage;
-use crate::image::{camera_matrix, frame_to_bgr};
+use crate::image::{camera_matrix, frame_view, shrink_factor, to_gray};
 use crate::PerceptionError;
 
 /// The dictionaries this crate names (OpenCV has more; these cover the usual printed sets).
@@ -29,6 +30,15 @@ impl MarkerDictionary {
             MarkerDictionary::Dict5x5_100 => P::DICT_5X5_100,
             MarkerDictionary::Dict6x6_250 => P::DICT_6X6_250,
             MarkerDictionary::AprilTag36h11 => P::DICT_APRILTAG_36h11,
+        }
+    }
+
+    /// Bits along a marker's side (without the black border).
+    fn bits(self) -> i32 {
+        match self {
+            MarkerDictionary::Dict4x4_50 => 4,
+            MarkerDictionary::Dict5x5_100 => 5,
+            MarkerDictionary::Dict6x6_250 | MarkerDictionary::AprilTag36h11 => 6,
         }
     }
 
@@ -59,11 +69,24 @@ impl MarkerPose {
 }
 
 /// Detects markers of one dictionary and one printed size.
+///
+/// Frames wider than [`MarkerDetector::max_work_width`] are searched on a gray copy shrunk by
+/// an integer factor (area averaging); the corners found there are scaled back and refined
+/// with `cornerSubPix` on the full-resolution gray image before the pose is solved, so the
+/// pose keeps full-size accuracy while the candidate search (adaptive thresholds, contours,
+/// bit decoding) runs on a quarter of the pixels at 1080p.
 pub struct MarkerDetector {
     dictionary: Ptr<aruco::Dictionary>,
+    /// Corner refinement by the detector itself (frames searched at full size).
     params: Ptr<aruco::DetectorParameters>,
+    /// No refinement in the detector (shrunk frames: refined at full size here).
+    coarse_params: Ptr<aruco::DetectorParameters>,
+    bits: i32,
     /// Side of the marker's black square, metres.
     marker_length: f64,
+    /// Search frames wider than this on a shrunk copy (0 = always full size). A marker whose
+    /// bit cells are only a few pixels wide at the shrunk size may then be missed.
+    pub max_work_width: u32,
 }
 
 impl MarkerDetector {
@@ -79,10 +102,15 @@ impl MarkerDetector {
         }
         let mut params = aruco::DetectorParameters::create().at("aruco parameters")?;
         params.set_corner_refinement_method(aruco::CORNER_REFINE_SUBPIX);
+        let mut coarse_params = aruco::DetectorParameters::create().at("aruco parameters")?;
+        coarse_params.set_corner_refinement_method(aruco::CORNER_REFINE_NONE);
         Ok(MarkerDetector {
             dictionary: dictionary.get()?,
             params,
+            coarse_params,
+            bits: dictionary.bits(),
             marker_length,
+            max_work_width: 960,
         })
     }
 
@@ -96,21 +124,95 @@ impl MarkerDetector {
         ])
     }
 
+    /// Corners found on `small` (shrunk by about `s`) in full-size pixels, refined on `gray`.
+    fn refine(
+        &self,
+        gray: &Mat,
+        small: &Mat,
+        s: i32,
+        corners: &mut Vector<Vector<Point2f>>,
+    ) -> Result<(), PerceptionError> {
+        // Shrunk pixel i covers full-size pixels [i*f, (i+1)*f) with f = s when the size is a
+        // multiple of s: its centre is at i*f + (f-1)/2.
+        let fx = gray.cols() as f32 / small.cols().max(1) as f32;
+        let fy = gray.rows() as f32 / small.rows().max(1) as f32;
+        let criteria = TermCriteria::new(
+            opencv::core::TermCriteria_COUNT + opencv::core::TermCriteria_EPS,
+            30,
+            0.01,
+        )
+        .at("subpixel criteria")?;
+        for i in 0..corners.len() {
+            let c = corners.get(i).at("read corners")?;
+            let mut full: Vector<Point2f> = c
+                .iter()
+                .map(|p| Point2f::new(p.x * fx + (fx - 1.0) / 2.0, p.y * fy + (fy - 1.0) / 2.0))
+                .collect();
+            // Search about the shrink's uncertainty, but stay inside one module (bit cell) of
+            // the marker so the window never reaches an inner corner.
+            let perimeter: f32 = (0..4)
+                .map(|k| {
+                    let a = full.get(k).unwrap_or_default();
+                    let b = full.get((k + 1) % 4).unwrap_or_default();
+                    ((a.x - b.x).powi(2) + (a.y - b.y).powi(2)).sqrt()
+                })
+                .sum();
+            let module = perimeter / 4.0 / (self.bits + 2) as f32;
+            let win = ((2 * s + 1) as f32).min(module * 0.45).max(2.0) as i32;
+            imgproc::corner_sub_pix(
+                gray,
+                &mut full,
+                Size::new(win, win),
+                Size::new(-1, -1),
+                criteria,
+            )
+            .at("refine corners")?;
+            corners.set(i, full).at("store corners")?;
+        }
+        Ok(())
+    }
+
     /// Every marker in the frame with its pose, in increasing id order.
     pub fn detect(&self, frame: &Frame) -> Result<Vec<MarkerPose>, PerceptionError> {
-        let bgr = frame_to_bgr(frame)?;
+        let (view, encoding) = frame_view(frame)?;
+        let mut gray = Mat::default();
+        to_gray(&view, encoding, &mut gray)?;
+        let s = shrink_factor(frame.color.width, self.max_work_width);
         let mut corners: Vector<Vector<Point2f>> = Vector::new();
         let mut ids: Vector<i32> = Vector::new();
         let mut rejected: Vector<Vector<Point2f>> = Vector::new();
-        aruco::detect_markers(
-            &bgr,
-            &self.dictionary,
-            &mut corners,
-            &mut ids,
-            &self.params,
-            &mut rejected,
-        )
-        .at("detect markers")?;
+        if s > 1 {
+            let mut small = Mat::default();
+            imgproc::resize(
+                &gray,
+                &mut small,
+                Size::new(gray.cols() / s, gray.rows() / s),
+                0.0,
+                0.0,
+                imgproc::INTER_AREA,
+            )
+            .at("shrink for markers")?;
+            aruco::detect_markers(
+                &small,
+                &self.dictionary,
+                &mut corners,
+                &mut ids,
+                &self.coarse_params,
+                &mut rejected,
+            )
+            .at("detect markers")?;
+            self.refine(&gray, &small, s, &mut corners)?;
+        } else {
+            aruco::detect_markers(
+                &gray,
+                &self.dictionary,
+                &mut corners,
+                &mut ids,
+                &self.params,
+                &mut rejected,
+            )
+            .at("detect markers")?;
+        }
         let k = camera_matrix(&frame.intrinsics)?;
         let dist = Mat::default();
         let object = self.object_points();

@@ -252,3 +252,161 @@ fn blob_tracker_uses_metres_with_depth() {
     let dup = ColorBlobTracker::new(vec![red_cup(), red_cup()]);
     assert!(matches!(dup, Err(PerceptionError::BadConfig { .. })));
 }
+
+#[test]
+fn aruco_at_1080p_searched_shrunk_keeps_full_size_accuracy() {
+    let truth = Isometry3::from_parts(
+        // The pose of aruco_marker_pose_is_recovered, seen at 1080p (3x the pixels per metre).
+        Translation3::new(0.05, -0.03, 0.6),
+        UnitQuaternion::from_euler_angles(0.35, -0.25, 0.4)
+            * UnitQuaternion::from_axis_angle(&Vector3::x_axis(), PI),
+    );
+    let mut f = blank_frame(1920, 1080, [235, 235, 235], None);
+    draw_marker(&mut f, MarkerDictionary::Dict4x4_50, 3, 0.1, &truth).expect("draw");
+    let mut d = MarkerDetector::new(MarkerDictionary::Dict4x4_50, 0.1).expect("valid");
+    assert_eq!(d.max_work_width, 960, "1080p is searched at half size");
+    let shrunk = d.detect(&f).expect("ok");
+    d.max_work_width = 0;
+    let full = d.detect(&f).expect("ok");
+    for found in [&shrunk, &full] {
+        assert_eq!(found.iter().map(|m| m.id).collect::<Vec<_>>(), [3]);
+        let m = &found[0];
+        let p = m.position();
+        let t = truth.translation.vector;
+        let err = ((p[0] - t.x).powi(2) + (p[1] - t.y).powi(2) + (p[2] - t.z).powi(2)).sqrt();
+        assert!(err < 0.005, "position off by {err} m: {p:?}");
+        let angle = m.camera_from_marker.rotation.angle_to(&truth.rotation);
+        assert!(angle < 2f64.to_radians(), "{} deg", angle.to_degrees());
+        assert!(m.reprojection_px < 1.0, "{}", m.reprojection_px);
+    }
+    let (a, b) = (shrunk[0].position(), full[0].position());
+    let gap = ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt();
+    assert!(gap < 0.001, "shrunk search moved the pose by {gap} m");
+    // The refined corners agree with the full-size detector's to a fraction of a pixel.
+    for (a, b) in shrunk[0].corners.iter().zip(full[0].corners.iter()) {
+        let e = ((a.0 - b.0).powi(2) + (a.1 - b.1).powi(2)).sqrt();
+        assert!(e < 0.5, "corner {a:?} vs {b:?}");
+    }
+}
+
+#[test]
+fn blobs_at_1080p_are_measured_at_full_size() {
+    let scene = |cup: (i32, i32)| {
+        let mut f = blank_frame(1920, 1080, TABLE, None);
+        draw_disk(&mut f, cup, 60, [30, 30, 200], None).expect("draw");
+        draw_rect(&mut f, (1200, 700, 150, 100), [200, 60, 30]).expect("draw");
+        // A thin red line (2 px) too small to be the cup.
+        draw_rect(&mut f, (100, 1000, 400, 2), [30, 30, 200]).expect("draw");
+        f
+    };
+    let specs = || {
+        vec![
+            BlobSpec {
+                min_area_px: 400.0,
+                ..red_cup()
+            },
+            BlobSpec {
+                object: "blue_box".into(),
+                hsv_low: [100, 120, 70],
+                hsv_high: [130, 255, 255],
+                min_area_px: 400.0,
+            },
+        ]
+    };
+    let mut shrunk = ColorBlobTracker::new(specs()).expect("valid");
+    assert_eq!(shrunk.max_work_width, 640);
+    let mut full = ColorBlobTracker::new(specs()).expect("valid");
+    full.max_work_width = 0;
+    let f = scene((301, 250));
+    let a = shrunk.observe(&f).expect("ok");
+    let b = full.observe(&f).expect("ok");
+    for (x, y) in a.iter().zip(b.iter()) {
+        assert_eq!(x.pixel, y.pixel, "{} centroid", x.object);
+        assert_eq!(x.area_px, y.area_px, "{} area", x.object);
+    }
+    let p = a[0].pixel.expect("cup");
+    assert!(
+        (p.0 - 301.0).abs() < 0.5 && (p.1 - 250.0).abs() < 0.5,
+        "{p:?}"
+    );
+    let disk = PI * 60.0 * 60.0;
+    assert!(
+        (a[0].area_px - disk).abs() / disk < 0.03,
+        "{}",
+        a[0].area_px
+    );
+    let q = a[1].pixel.expect("box");
+    assert!(
+        (q.0 - 1274.5).abs() < 0.5 && (q.1 - 749.5).abs() < 0.5,
+        "{q:?}"
+    );
+    // Moving the cup 40 px is noticed; the box stays put.
+    let o = shrunk.observe(&scene((341, 250))).expect("ok");
+    assert!(o[0].moved && !o[1].moved, "{o:?}");
+    assert!(
+        (o[0].displacement - 40.0).abs() < 0.5,
+        "{}",
+        o[0].displacement
+    );
+}
+
+#[test]
+fn a_skin_toned_table_is_background_once_its_depth_is_known() {
+    // A wooden table fills the view (skin-toned in YCrCb); the hand is 0.3 m in front of it.
+    let wood = [40, 90, 150];
+    let empty = blank_frame(640, 480, wood, Some(1200));
+    let mut f = empty.clone();
+    draw_disk(&mut f, (420, 200), 40, SKIN_BGR, Some(900)).expect("draw");
+    let mut d = detector();
+    let h = d.detect(&f).expect("ok").expect("skin");
+    assert!(h.area_px > 0.9 * 640.0 * 480.0, "the table is skin: {h:?}");
+    d.set_background(empty.depth.as_ref().expect("depth"))
+        .expect("same size");
+    assert!(d.has_background());
+    let h = d.detect(&f).expect("ok").expect("the hand");
+    assert!(
+        (h.pixel.0 - 420.0).abs() < 0.5 && (h.pixel.1 - 200.0).abs() < 0.5,
+        "{h:?}"
+    );
+    let disk = PI * 40.0 * 40.0;
+    assert!((h.area_px - disk).abs() / disk < 0.03, "{}", h.area_px);
+    let p = h.camera_point.expect("depth");
+    assert!((p[2] - 0.9).abs() < 1e-9);
+    // The empty table alone: no hand. A hand resting 1 cm above the table is below the 2 cm
+    // margin and does not count either.
+    assert_eq!(d.detect(&empty).expect("ok"), None);
+    let mut flat = empty.clone();
+    draw_disk(&mut flat, (420, 200), 40, SKIN_BGR, Some(1190)).expect("draw");
+    assert_eq!(d.detect(&flat).expect("ok"), None);
+    // Downscaled work finds the same hand.
+    let mut half = HandDetector::new(HandConfig {
+        downscale: 2,
+        ..HandConfig::default()
+    })
+    .expect("valid");
+    half.set_background(empty.depth.as_ref().expect("depth"))
+        .expect("same size");
+    let h = half.detect(&f).expect("ok").expect("hand");
+    assert!(
+        (h.pixel.0 - 420.0).abs() < 1.5 && (h.pixel.1 - 200.0).abs() < 1.5,
+        "{h:?}"
+    );
+    // A frame without depth, or of another size, is refused and named.
+    let mut no_depth = f.clone();
+    no_depth.depth = None;
+    no_depth.frame_id = "kinect2_rgb".into();
+    let e = d.detect(&no_depth).expect_err("needs depth");
+    assert!(matches!(e, PerceptionError::DepthMismatch { .. }), "{e}");
+    assert!(e.to_string().contains("kinect2_rgb"), "{e}");
+    let e = d
+        .detect(&blank_frame(320, 240, wood, Some(1200)))
+        .expect_err("size");
+    assert!(e.to_string().contains("320x240"), "{e}");
+    d.clear_background();
+    assert!(d.detect(&f).expect("ok").expect("skin").area_px > 0.9 * 640.0 * 480.0);
+    assert!(HandDetector::new(HandConfig {
+        min_foreground_m: 0.0,
+        ..HandConfig::default()
+    })
+    .is_err());
+}

@@ -1,8 +1,12 @@
 //! `teamtree bench perception` and `teamtree bench intent`: per-frame perception timing on
-//! synthetic frames, and intent inference over simulated reaches.
+//! synthetic frames, and intent inference over simulated reaches (straight lines, or on the
+//! MuJoCo twin with `--twin`).
+
+mod twin_reach;
 
 use std::process::ExitCode;
 
+use indicatif::{ProgressBar, ProgressStyle};
 use teamtree_intent::reach::{run_reaches, ReachConfig};
 use teamtree_intent::IntentConfig;
 use teamtree_perception::bench::{bench_all, set_opencv_threads};
@@ -44,6 +48,24 @@ pub struct BenchIntentArgs {
     /// Started needs a SimScore of at least this.
     #[arg(long, default_value_t = IntentConfig::default().started_sim)]
     pub started_sim: f64,
+    /// Reach on the MuJoCo twin: the simulated person's hand moves at --hand-speed to a random
+    /// one of 4-6 objects; the tracker gets its position every camera frame (--noise and
+    /// --samples do not apply).
+    #[arg(long)]
+    pub twin: bool,
+    /// With --twin: the hand position comes from the rendered camera through the hand
+    /// detector (depth + intrinsics + camera pose), not from the twin's truth.
+    #[arg(long, requires = "twin")]
+    pub render: bool,
+    /// With --twin: hand speed, m/s.
+    #[arg(long, default_value_t = 0.5)]
+    pub hand_speed: f64,
+    /// With --twin: camera frames per second.
+    #[arg(long, default_value_t = 30.0)]
+    pub fps: f64,
+    /// With --twin --render: camera resolution, WIDTHxHEIGHT.
+    #[arg(long, default_value = "320x240")]
+    pub camera: String,
 }
 
 fn parse_size(s: &str) -> Result<(u32, u32), String> {
@@ -86,6 +108,9 @@ pub fn bench_intent(a: &BenchIntentArgs) -> Result<ExitCode, String> {
         started_sim: a.started_sim,
         ..IntentConfig::default()
     };
+    if a.twin {
+        return bench_intent_twin(a, intent);
+    }
     for &noise in &a.noise {
         if !(noise.is_finite() && noise >= 0.0) {
             return Err(format!("--noise: {noise} is not a non-negative number"));
@@ -110,5 +135,49 @@ pub fn bench_intent(a: &BenchIntentArgs) -> Result<ExitCode, String> {
             f(s.mean_fraction)
         );
     }
+    Ok(ExitCode::SUCCESS)
+}
+
+fn bench_intent_twin(a: &BenchIntentArgs, intent: IntentConfig) -> Result<ExitCode, String> {
+    let (width, height) = parse_size(&a.camera).map_err(|e| e.replace("--sizes", "--camera"))?;
+    let cfg = twin_reach::TwinReachConfig {
+        reaches: a.reaches,
+        seed: a.seed,
+        hand_speed: a.hand_speed,
+        fps: a.fps,
+        render: a.render,
+        width,
+        height,
+        ..twin_reach::TwinReachConfig::default()
+    };
+    let bar = ProgressBar::new(a.reaches as u64);
+    bar.set_style(
+        ProgressStyle::with_template("{bar:30} twin reaches {pos}/{len} {elapsed} (eta {eta})")
+            .map_err(|e| e.to_string())?,
+    );
+    let (outcomes, wall) = twin_reach::run_twin_reaches(&cfg, intent, &bar)?;
+    bar.finish_and_clear();
+    let s = twin_reach::summarize(&outcomes);
+    let frames: usize = outcomes.iter().map(|o| o.frames).sum();
+    let hand_frames: usize = outcomes.iter().map(|o| o.hand_frames).sum();
+    let source = if a.render {
+        format!("rendered {width}x{height} camera + hand detector")
+    } else {
+        "true hand position".to_string()
+    };
+    let f = |x: Option<f64>| x.map_or("-".to_string(), |v| format!("{v:.3}"));
+    println!(
+        "intent twin ({source}, hand {} m/s, {} fps): {}/{} right, {} wrong, {} none; reach covered when inferred: median {}, p90 {}, mean {}; hand found in {hand_frames}/{frames} frames; wall {:.1} s",
+        a.hand_speed,
+        a.fps,
+        s.correct,
+        s.reaches,
+        s.wrong,
+        s.none,
+        f(s.median_fraction),
+        f(s.p90_fraction),
+        f(s.mean_fraction),
+        wall.as_secs_f64()
+    );
     Ok(ExitCode::SUCCESS)
 }
