@@ -20,11 +20,12 @@ agents:
   humans:
     - { name: human1, policy: stubborn, speed: 0.35, start_after: 1.0, rest: [0.45, 0.0, 0.10] }
 objects:
-  - { name: blue_leg, color: blue, pose: [0.05, 0.30, 0.04], target: [-0.10, 0.05, 0.04] }
-  - { name: green_leg, color: green, pose: [0.05, -0.30, 0.04], target: [-0.10, -0.05, 0.04] }
-  - { name: yellow_bar, color: yellow, pose: [0.0, 0.25, 0.04], target: [-0.05, 0.0, 0.06] }
-  - { name: pink_bar, color: pink, pose: [0.0, -0.25, 0.04], target: [-0.15, 0.0, 0.06] }
-  - { name: orange_top, color: orange, pose: [-0.05, 0.30, 0.04], target: [-0.10, 0.0, 0.10] }
-  - { name: purple_top, color: purple, pose: [-0.05, -0.30, 0.04], target: [-0.10, 0.0, 0.10] }
+  # Stacked so that physics can hold it: each bar lies on a leg, the top on both bars.
+  - { name: blue_leg, color: blue, size: [0.05, 0.04, 0.04], pose: [0.05, 0.30, 0.04], target: [-0.14, 0.0, 0.04] }
+  - { name: green_leg, color: green, size: [0.05, 0.04, 0.04], pose: [0.05, -0.30, 0.04], target: [-0.06, 0.0, 0.04] }
+  - { name: yellow_bar, color: yellow, size: [0.05, 0.04, 0.02], pose: [0.0, 0.22, 0.04], target: [-0.14, 0.0, 0.08] }
+  - { name: pink_bar, color: pink, size: [0.05, 0.04, 0.02], pose: [0.0, -0.22, 0.04], target: [-0.06, 0.0, 0.08] }
+  - { name: orange_top, color: orange, size: [0.15, 0.04, 0.02], pose: [-0.10, 0.30, 0.04], target: [-0.10, 0.0, 0.10] }
+  - { name: purple_top, color: purple, size: [0.15, 0.04, 0.02], pose: [-0.10, -0.30, 0.04], target: [-0.10, 0.0, 0.10] }
 faults:
   - { at: 6.0, agent: left, kind: drop }

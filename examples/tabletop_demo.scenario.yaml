@@ -7,7 +7,11 @@
 #   echo yes | teamtree learn demos.yaml --confirm --execute examples/tabletop_demo.scenario.yaml
 # The two tops lie at the far edge of the table, out of both arms' reach (as in Fig. 6.3i-k,
 # where the robot asks the person to bring them).
+# Execution runs on the kinematic twin: the parts' targets are the seed's layout, not a stack
+# that physics can hold (see examples/tabletop.scenario.yaml for one that it can). Capture
+# works on both (`teamtree demo ... --backend mujoco [--camera render]`).
 name: tabletop assembly
+backend: kinematic
 tree: "((((PLACE green_leg)AND(PLACE blue_leg))THEN((PLACE yellow_bar)AND(PLACE pink_bar)))THEN((PLACE orange_top)OR(PLACE purple_top)))"
 agents:
   robots:

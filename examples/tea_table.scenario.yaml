@@ -22,6 +22,6 @@ objects:
   - { name: apple, color: red, size: [0.07, 0.07, 0.07], pose: [-0.05, 0.20, 0.04], target: [0.05, 0.35, 0.04] }
   - { name: burger, color: brown, size: [0.10, 0.10, 0.06], pose: [0.0, -0.20, 0.04], target: [0.05, -0.35, 0.04] }
 dialogue: human
-backend: kinematic
+backend: mujoco
 camera: { mode: oracle, notice: 0.3 }
 seed: 1

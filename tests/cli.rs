@@ -229,7 +229,7 @@ fn learn_confirm_then_execute_runs_the_confirmed_tree_or_learns_again() {
 
 #[test]
 fn run_records_dialogue_turns_and_object_status_in_the_bag() {
-    let dir = std::env::temp_dir().join(format!("teamtree-cli-{}", std::process::id()));
+    let dir = std::env::temp_dir().join(format!("teamtree-cli-bag-{}", std::process::id()));
     std::fs::create_dir_all(&dir).expect("temp dir");
     let bag = dir.join("tea_table.mcap");
     let bag_s = bag.to_string_lossy().to_string();
@@ -240,7 +240,13 @@ fn run_records_dialogue_turns_and_object_status_in_the_bag() {
         &bag_s,
     ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let info = stdout(&teamtree(&["bag", "info", &bag_s]));
+    let info_out = teamtree(&["bag", "info", &bag_s]);
+    assert!(
+        info_out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&info_out.stderr)
+    );
+    let info = stdout(&info_out);
     let count = |topic: &str, ty: &str| -> usize {
         let line = info
             .lines()
@@ -256,8 +262,14 @@ fn run_records_dialogue_turns_and_object_status_in_the_bag() {
     assert_eq!(count("/teamtree/dialogue", "teamtree_msgs/DialogueTurn"), 6);
     assert!(count("/teamtree/object_status", "teamtree_msgs/ObjectStatus") > 10);
     assert_eq!(
-        count("/teamtree/left/joint_trajectory", "trajectory_msgs/JointTrajectory"),
-        count("/teamtree/left/joint_command", "baxter_core_msgs/JointCommand")
+        count(
+            "/teamtree/left/joint_trajectory",
+            "trajectory_msgs/JointTrajectory"
+        ),
+        count(
+            "/teamtree/left/joint_command",
+            "baxter_core_msgs/JointCommand"
+        )
     );
     assert!(count("/teamtree/objects/cup/pose", "geometry_msgs/PoseStamped") > 100);
     // Every progress line, collisions included.

@@ -44,8 +44,9 @@ pub struct RunArgs {
     /// Print one JSON object (the report) instead of the progress lines and summary.
     #[arg(long)]
     pub json: bool,
-    /// Override the scenario's backend: kinematic (no physics, the default) or mujoco (MuJoCo
-    /// physics; experimental: its grasps still miss often, see the issue notes).
+    /// Override the scenario's backend: mujoco (MuJoCo physics, the default; objects are
+    /// modelled as boxes at most 5 cm across the fingers and 7 cm tall) or kinematic (no
+    /// physics, fast: objects follow the gripper exactly).
     #[arg(long, value_parser = ["kinematic", "mujoco"])]
     pub backend: Option<String>,
     /// Also publish the intent system's object status (teamtree_msgs/ObjectStatus on

@@ -12,7 +12,7 @@ use teamtree_hal::{
 use teamtree_intent::{
     detect_dropped, detect_missed, detect_positioning, detect_unreachable, Fault,
 };
-use teamtree_kinematics::nalgebra::Isometry3;
+use teamtree_kinematics::nalgebra::{Isometry3, Vector3};
 use teamtree_kinematics::{plan_pick_and_place, ArmKinematics, PickPlaceConfig};
 use teamtree_sim::{Point, Side, Twin};
 use teamtree_tree::NodeId;
@@ -86,9 +86,59 @@ fn segment(t: &JointTrajectory, from: Duration, to: Duration) -> JointTrajectory
     }
 }
 
-/// The fingers close this far above the object's reference point (its centre on a physics
-/// twin), so the pads sit on the object rather than below its middle.
-const GRASP_LIFT: f64 = 0.01;
+/// The fingers close this far above the object's point (the point the scenario's poses
+/// give; on the MuJoCo twin that point of the body, see backend.rs), so the pads sit on the
+/// object rather than below its middle.
+pub const GRASP_LIFT: f64 = 0.01;
+
+/// How high (m) above its grasp an object is carried: clear of the objects standing between
+/// its start and its target (the MuJoCo twin models none taller than 7 cm), with the arm's
+/// tracking lag and the transport's joint-space dip on the way. At the default 0.10 the
+/// MuJoCo twin's left arm dragged the sugar through the cup in tea_making.
+const CARRY_HEIGHT: f64 = 0.15;
+
+/// How far past a joint limit a measured start position may be and still be planned from
+/// (rad): it is clamped into the limits first. A physics twin's joint limits are soft
+/// constraints, so an arm that ended a motion at a limit reads a hair past it, and the
+/// planner refuses a start outside the limits; anything further out than this is a real
+/// fault and is still refused.
+const START_LIMIT_SLACK: f64 = 0.01;
+
+/// Clamp a measured joint position into the limits when it is at most
+/// [`START_LIMIT_SLACK`] outside them (see there); further out it is left for the planner
+/// to refuse.
+fn clamp_start(q: &[f64], limits: &[JointLimit]) -> Vec<f64> {
+    q.iter()
+        .zip(limits)
+        .map(|(&v, l)| {
+            if l.contains(v, START_LIMIT_SLACK) {
+                v.clamp(l.lower, l.upper)
+            } else {
+                v
+            }
+        })
+        .collect()
+}
+
+/// The smallest distance of any joint of `t` from its limits over the whole motion (rad).
+fn limit_margin(t: &JointTrajectory, limits: &[JointLimit]) -> f64 {
+    let mut margin = f64::INFINITY;
+    for (c, name) in t.joint_names.iter().enumerate() {
+        let Some(l) = limits.iter().find(|l| &l.name == name) else {
+            continue;
+        };
+        for p in &t.points {
+            let v = p.positions[c];
+            margin = margin.min(v - l.lower).min(l.upper - v);
+        }
+    }
+    margin
+}
+
+/// The grasp orientations tried, as turns about the gripper's approach axis: a parallel
+/// gripper holds an object the same way turned half a turn, and one of the two often keeps
+/// the wrist (w2, +-3.059 rad) well inside its range where the other runs it to the stop.
+const GRASP_YAWS: [f64; 2] = [0.0, std::f64::consts::PI];
 
 /// How a job ended.
 #[derive(Debug, Clone, PartialEq)]
@@ -142,7 +192,10 @@ impl RobotExec {
             kin,
             arm: SafeArm::new(SharedArm(twin.arm(side))),
             gripper: twin.gripper(side),
-            cfg: PickPlaceConfig::default(),
+            cfg: PickPlaceConfig {
+                lift_height: CARRY_HEIGHT,
+                ..PickPlaceConfig::default()
+            },
             job: None,
             side,
         }
@@ -206,21 +259,54 @@ impl RobotExec {
             true_pos[1] + seen_offset[1],
             true_pos[2] + seen_offset[2],
         ];
-        let q = self.arm.joint_state().map_err(|e| other(&e))?.positions;
+        let limits = self.kin.limits();
+        let q = clamp_start(
+            &self.arm.joint_state().map_err(|e| other(&e))?.positions,
+            limits,
+        );
         let origin = twin.table_origin();
         let lifted = |p: Point| at([p[0], p[1], p[2] + GRASP_LIFT]);
-        let plan = plan_pick_and_place(
-            &self.kin,
-            &at(origin),
-            &lifted(from),
-            &lifted(target),
-            &q,
-            &self.cfg,
-        )
-        .map_err(|e| match detect_unreachable(object, &e) {
-            Some(fault) => StartError::Unreachable(fault),
-            None => StartError::Other(format!("cannot plan the {object}: {e}")),
-        })?;
+        // Both grasp orientations; the plan that stays furthest inside the joint limits.
+        let mut best: Option<(f64, teamtree_kinematics::PickPlacePlan)> = None;
+        let mut first_err = None;
+        for yaw in GRASP_YAWS {
+            let cfg = PickPlaceConfig {
+                grasp_in_object: Isometry3::rotation(Vector3::z() * yaw) * self.cfg.grasp_in_object,
+                ..self.cfg.clone()
+            };
+            match plan_pick_and_place(
+                &self.kin,
+                &at(origin),
+                &lifted(from),
+                &lifted(target),
+                &q,
+                &cfg,
+            ) {
+                Ok(p) => {
+                    let m = limit_margin(&p.trajectory, limits);
+                    if best.as_ref().is_none_or(|(bm, _)| m > *bm) {
+                        best = Some((m, p));
+                    }
+                }
+                Err(e) => {
+                    first_err.get_or_insert(e);
+                }
+            }
+        }
+        let plan = match (best, first_err) {
+            (Some((_, p)), _) => p,
+            (None, Some(e)) => {
+                return Err(match detect_unreachable(object, &e) {
+                    Some(fault) => StartError::Unreachable(fault),
+                    None => StartError::Other(format!("cannot plan the {object}: {e}")),
+                })
+            }
+            (None, None) => {
+                return Err(StartError::Other(format!(
+                    "cannot plan the {object}: no grasp orientation to try"
+                )))
+            }
+        };
         let t = &plan.trajectory;
         let to_grasp = segment(t, Duration::ZERO, plan.grasp_time);
         let carry = segment(t, plan.grasp_time, plan.release_time);

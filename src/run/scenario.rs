@@ -233,10 +233,10 @@ pub enum DialogueMode {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize, serde::Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Backend {
-    /// Kinematic arms and grippers, no physics.
-    #[default]
+    /// Kinematic arms and grippers, no physics (fast; objects follow the gripper exactly).
     Kinematic,
-    /// MuJoCo physics (crate teamtree-mujoco).
+    /// MuJoCo physics (crate teamtree-mujoco): the embedded default.
+    #[default]
     Mujoco,
 }
 

@@ -3,7 +3,9 @@
 //!
 use std::path::PathBuf;
 
-use teamtree::run::{run_scenario, ExecOutcome, Observer, RunReport, Scenario, PLACED_WITHIN};
+use teamtree::run::{
+    run_scenario, Backend, ExecOutcome, Observer, RunReport, Scenario, PLACED_WITHIN,
+};
 
 /// An observer that keeps nothing.
 struct Quiet;
@@ -17,8 +19,12 @@ fn example(name: &str) -> Scenario {
     Scenario::load(&path).unwrap_or_else(|e| panic!("{e}"))
 }
 
+/// These tests check the runner's logic on the kinematic twin (fast, exact positions);
+/// tests/tests/mujoco_scenarios.rs runs the examples in physics.
 fn run(s: &Scenario, seed: Option<u64>) -> RunReport {
-    run_scenario(s, seed, &mut Quiet).unwrap_or_else(|e| panic!("{e}"))
+    let mut s = s.clone();
+    s.file.backend = Backend::Kinematic;
+    run_scenario(&s, seed, &mut Quiet).unwrap_or_else(|e| panic!("{e}"))
 }
 
 fn transcript(r: &RunReport) -> String {

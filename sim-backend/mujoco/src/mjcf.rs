@@ -24,8 +24,17 @@ pub const FINGER_TRAVEL: f64 = 0.020833;
 /// across can be grasped).
 pub const FINGER_GAP: f64 = 0.01;
 /// Half width (across the gap, gripper y), half depth (gripper x) and half length (gripper z)
-/// of a finger pad.
-pub const FINGER_HALF: [f64; 3] = [0.005, 0.012, 0.03];
+/// of a finger pad. 7 cm long pads (Baxter's long finger set): with [`FINGER_PAD_Z`] they run
+/// from 2 cm behind the gripper frame (5 mm short of the hand's collision cylinder, which
+/// ends 2.5 cm behind it) to 5 cm past it, so a grasp 5 cm above the table reaches a
+/// 1 cm thin object lying on it.
+pub const FINGER_HALF: [f64; 3] = [0.005, 0.012, 0.035];
+/// Where a pad's centre sits along the gripper's z (its approach axis, towards the object).
+pub const FINGER_PAD_Z: f64 = 0.015;
+/// How far behind the gripper frame (along its approach axis) the hand's own collision
+/// geometry starts on Baxter (the `<side>_hand` cylinder): an object reaching further up
+/// between the fingers than this hits the hand.
+pub const PALM_CLEARANCE: f64 = 0.025;
 /// Height of the floor below the robot base frame (bottom of the pedestal).
 pub const FLOOR_Z: f64 = -0.93;
 /// Skin colour of the hand.
@@ -221,7 +230,8 @@ impl RobotWriter<'_> {
 }
 
 /// The two finger bodies of a parallel gripper, sliding apart along the gripper's y axis;
-/// joint 0 = closed, [`FINGER_TRAVEL`] = open. Pads centred on the gripper frame's origin.
+/// joint 0 = closed, [`FINGER_TRAVEL`] = open. Pads centred [`FINGER_PAD_Z`] past the
+/// gripper frame's origin.
 fn fingers(out: &mut String, gripper: &str, pad: &str) {
     let [hw, hd, hl] = FINGER_HALF;
     for (side, sign) in [('l', 1.0), ('r', -1.0)] {
@@ -230,7 +240,7 @@ fn fingers(out: &mut String, gripper: &str, pad: &str) {
             "{pad}<body name=\"{}\" pos=\"0 0 0\" gravcomp=\"1\">\n\
              {pad}  <joint name=\"{}\" type=\"slide\" axis=\"0 {sign} 0\" limited=\"true\" range=\"0 {FINGER_TRAVEL}\" damping=\"2\" armature=\"1\"/>\n\
              {pad}  <inertial pos=\"0 0 0\" mass=\"0.02\" diaginertia=\"1e-5 1e-5 1e-5\"/>\n\
-             {pad}  <geom name=\"{}_pad\" type=\"box\" pos=\"0 {} 0\" size=\"{hd} {hw} {hl}\" contype=\"2\" conaffinity=\"1\" condim=\"4\" friction=\"1.5 0.02 0.002\" solref=\"0.004 1\" rgba=\"0.15 0.15 0.15 1\"/>\n\
+             {pad}  <geom name=\"{}_pad\" type=\"box\" pos=\"0 {} {FINGER_PAD_Z}\" size=\"{hd} {hw} {hl}\" contype=\"2\" conaffinity=\"1\" condim=\"4\" friction=\"1.5 0.02 0.002\" solref=\"0.004 1\" rgba=\"0.15 0.15 0.15 1\"/>\n\
              {pad}</body>",
             names::finger(gripper, side),
             names::finger_joint(gripper, side),
@@ -240,11 +250,14 @@ fn fingers(out: &mut String, gripper: &str, pad: &str) {
     }
 }
 
-/// Servo gains for a joint by its position in the chain (shoulder stiffer than the wrist).
+/// Servo gains (N m / rad) for a joint by its position in the chain (shoulder and elbow
+/// stiffer than the wrist), critically damped (dampratio 1). At 600 / 150 the gripper trailed
+/// a planned pick by 5 mm with the velocity lead (1 cm without), as much as the open fingers'
+/// clearance on a 5 cm object; at 1500 / 400 it trails by 3 mm and ends within 0.001 rad.
 fn kp_for(index: usize) -> f64 {
     match index {
-        0..=3 => 600.0,
-        _ => 150.0,
+        0..=3 => 1500.0,
+        _ => 400.0,
     }
 }
 

@@ -35,6 +35,12 @@ pub struct ObjectSpec {
     pub position: [f64; 3],
     /// Rotation about the table's z axis, radians.
     pub yaw: f64,
+    /// The object's reference point: the point the twin reports as "where the object is"
+    /// (`teamtree_sim::Twin::objects`, [`crate::MujocoTwin::object_point`]), as an offset from
+    /// the shape's centre in the object's own frame, so it moves and turns with the body.
+    /// Zero: the centre. A scenario whose poses name some other point of the object (say a
+    /// fixed height above the table) sets it so that the point starts where the scenario says.
+    pub reference: [f64; 3],
 }
 
 impl ObjectSpec {
@@ -46,6 +52,7 @@ impl ObjectSpec {
             mass: 0.1,
             position,
             yaw: 0.0,
+            reference: [0.0; 3],
         }
     }
 }
@@ -227,6 +234,7 @@ impl SceneSpec {
             positive(&f("mass"), &[o.mass])?;
             finite(&f("position"), &o.position)?;
             finite(&f("yaw"), &[o.yaw])?;
+            finite(&f("reference"), &o.reference)?;
             if o.rgba.iter().any(|c| !(0.0..=1.0).contains(c)) {
                 return Err(MujocoError::BadScene {
                     field: f("rgba"),

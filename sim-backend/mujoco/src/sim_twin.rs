@@ -64,12 +64,13 @@ impl Twin for MujocoTwin {
             .map(|c| c as Arc<dyn Camera>)
     }
 
-    /// Object centres in the table frame.
+    /// Objects' reference points ([`crate::ObjectSpec::reference`]; the centre unless the
+    /// scene says otherwise) in the table frame.
     fn objects(&self) -> BTreeMap<String, Point> {
         self.object_names()
             .into_iter()
             .filter_map(|n| {
-                let p = self.object_pose(&n).ok()?.position;
+                let p = self.object_point(&n).ok()?;
                 Some((n, self.scene().world_to_table(p)))
             })
             .collect()

@@ -5,6 +5,7 @@ use std::time::Duration;
 
 use mujoco_rs::prelude::MjModel;
 use teamtree_hal::{Clock, SimClock, Time};
+use teamtree_urdf::nalgebra::{Quaternion, UnitQuaternion, Vector3};
 use teamtree_urdf::RobotModel;
 
 use crate::arm::MjArm;
@@ -266,6 +267,24 @@ impl MujocoTwin {
         })
     }
 
+    /// Where an object's reference point ([`crate::ObjectSpec::reference`]) is now, world
+    /// frame: the body's pose applied to the offset, so it follows the object as it moves
+    /// and turns.
+    pub fn object_point(&self, name: &str) -> Result<[f64; 3], MujocoError> {
+        let pose = self.object_pose(name)?;
+        let offset = self
+            .scene
+            .objects
+            .iter()
+            .find(|o| o.name == name)
+            .map(|o| o.reference)
+            .unwrap_or([0.0; 3]);
+        let [w, x, y, z] = pose.quaternion;
+        let q = UnitQuaternion::from_quaternion(Quaternion::new(w, x, y, z));
+        let p = Vector3::from(pose.position) + q * Vector3::from(offset);
+        Ok([p.x, p.y, p.z])
+    }
+
     /// Where a body of the robot (a link name) is now, world frame.
     pub fn link_position(&self, link: &str) -> Result<[f64; 3], MujocoError> {
         Ok(self.link_pose(link)?.position)
@@ -320,7 +339,8 @@ impl MujocoTwin {
         Ok((w.hands[k].target, w.hands[k].speed))
     }
 
-    /// Send hand `name` to `p` (world frame) in a straight line at `speed` m/s.
+    /// Send hand `name` to `p` (world frame) at `speed` m/s: in a straight line, or lifting
+    /// what it carries over the table on the way ([`crate::HAND_CARRY_LIFT`]).
     pub fn set_hand_target(&self, name: &str, p: [f64; 3], speed: f64) -> Result<(), MujocoError> {
         finite_point("hand target", p)?;
         if !(speed.is_finite() && speed > 0.0) {
@@ -331,8 +351,7 @@ impl MujocoTwin {
         }
         let mut w = lock(&self.world);
         let k = w.hand_slot(name)?;
-        w.hands[k].target = p;
-        w.hands[k].speed = speed;
+        w.set_hand_target(k, p, speed);
         Ok(())
     }
 
@@ -372,7 +391,7 @@ impl MujocoTwin {
         Ok(w.drop_object(g))
     }
 
-    /// The pairs of geoms in contact now, by name (unnamed geoms as "geom<id>").
+    /// The pairs of geoms in contact now, by name (unnamed geoms as `geom<id>`).
     pub fn contacts(&self) -> Vec<(String, String)> {
         let w = lock(&self.world);
         let m = w.data.model();

@@ -22,8 +22,16 @@ pub(crate) fn lock(w: &Shared) -> MutexGuard<'_, World> {
 
 /// A trajectory finishes when every joint is this close (rad) to its last point...
 pub const ARM_TOLERANCE: f64 = 0.01;
+/// ...and moves slower than this (rad/s): the arm has come to rest there, not swinging
+/// through it...
+pub const ARM_SETTLE_SPEED: f64 = 0.05;
 /// ...and fails if that has not happened this long (s) after its last point's time.
 pub const ARM_SETTLE_TIMEOUT: f64 = 2.0;
+/// How high (m) a person's hand lifts what it carries above the higher end of the move.
+pub const HAND_CARRY_LIFT: f64 = 0.08;
+/// Half the interval (s) over which the trajectory's velocity is estimated for the servo
+/// lead (its points come at 100 Hz and are joined linearly).
+const VELOCITY_STEP: f64 = 0.005;
 /// A gripper command gives up waiting for the fingers to stop after this long (s).
 pub const GRIPPER_TIMEOUT: f64 = 1.5;
 
@@ -43,6 +51,12 @@ pub(crate) struct ArmCtl {
     qadr: Vec<usize>,
     dadr: Vec<usize>,
     act: Vec<usize>,
+    /// Per joint, how far (s) the servo target leads the trajectory along its velocity:
+    /// kv / kp of the position actuator. A position servo with damping kv pulls back by
+    /// kv x velocity while it moves, so without the lead it trails a moving reference by
+    /// that much (1 cm at the gripper for these gains and speeds, enough to sweep an open
+    /// finger into the object it descends onto).
+    lead: Vec<f64>,
     motion: Option<ArmMotion>,
     hold: Vec<f64>,
 }
@@ -83,7 +97,11 @@ pub(crate) struct HandCtl {
     body: usize,
     mocap: usize,
     pub target: [f64; 3],
-    /// Metres per second; the hand moves in a straight line to its target.
+    /// The corners of the way to `target` still ahead, in order (the last is `target`).
+    /// Empty hands go straight; a hand carrying an object lifts it over the table first
+    /// (see [`World::set_hand_target`]).
+    path: Vec<[f64; 3]>,
+    /// Metres per second along the path.
     pub speed: f64,
     pub carrying: Option<usize>,
 }
@@ -162,10 +180,23 @@ impl World {
                     effort: 0.0,
                 }));
             }
+            let lead = act
+                .iter()
+                .map(|&k| {
+                    let kp = -m.actuator_biasprm()[k][1];
+                    let kv = -m.actuator_biasprm()[k][2];
+                    if kp > 0.0 {
+                        kv / kp
+                    } else {
+                        0.0
+                    }
+                })
+                .collect();
             arm_ctls.push(ArmCtl {
                 name: a.name.clone(),
                 joints: a.joints.clone(),
                 limits: lims,
+                lead,
                 hold: vec![0.0; qadr.len()],
                 qadr,
                 dadr,
@@ -226,6 +257,7 @@ impl World {
                 body,
                 mocap,
                 target: crate::mjcf::hand_parking(k),
+                path: Vec::new(),
                 speed: 0.5,
                 carrying: None,
             });
@@ -553,10 +585,28 @@ impl World {
         let h = &mut self.hands[k];
         h.name = Some(name.to_string());
         h.target = at;
+        h.path.clear();
         let m = h.mocap;
         self.data.mocap_pos_mut()[m] = at;
         self.data.forward();
         Ok(k)
+    }
+
+    /// Send hand `k` to `target` (world frame) at `speed`. An empty hand goes straight
+    /// there (it touches nothing). A hand carrying an object lifts it [`HAND_CARRY_LIFT`]
+    /// above the higher of its two ends, moves across and sets it down, as a person carries
+    /// something over the things on a table rather than through them.
+    pub fn set_hand_target(&mut self, k: usize, target: [f64; 3], speed: f64) {
+        let cur = self.hand_position(k);
+        let h = &mut self.hands[k];
+        h.target = target;
+        h.speed = speed;
+        h.path = if h.carrying.is_some() {
+            let top = cur[2].max(target[2]) + HAND_CARRY_LIFT;
+            vec![[cur[0], cur[1], top], [target[0], target[1], top], target]
+        } else {
+            vec![target]
+        };
     }
 
     pub fn hand_position(&self, k: usize) -> [f64; 3] {
@@ -620,41 +670,98 @@ impl World {
             self.control_gripper(g, t);
         }
         for k in 0..self.hands.len() {
-            let h = &self.hands[k];
-            let cur = self.data.mocap_pos()[h.mocap];
-            let d = Vector3::from(h.target) - Vector3::from(cur);
-            let max = h.speed * self.dt;
-            let step = if d.norm() > max {
-                d.normalize() * max
-            } else {
-                d
-            };
-            let next = Vector3::from(cur) + step;
+            let h = &mut self.hands[k];
+            let mut cur = Vector3::from(self.data.mocap_pos()[h.mocap]);
+            // Move `speed x dt` along the path, turning its corners within the step.
+            let mut budget = h.speed * self.dt;
+            while budget > 0.0 {
+                let Some(&corner) = h.path.first() else {
+                    break;
+                };
+                let d = Vector3::from(corner) - cur;
+                if d.norm() > budget {
+                    cur += d.normalize() * budget;
+                    break;
+                }
+                budget -= d.norm();
+                cur = Vector3::from(corner);
+                h.path.remove(0);
+            }
             let m = h.mocap;
-            self.data.mocap_pos_mut()[m] = [next.x, next.y, next.z];
+            self.data.mocap_pos_mut()[m] = [cur.x, cur.y, cur.z];
         }
         self.data.step();
         self.steps += 1;
         self.clock.advance(Duration::from_secs_f64(self.dt));
     }
 
+    /// "geom touches object" for every contact of a non-object geom that does not belong to
+    /// the table or the floor with an object: what an arm that cannot reach its goal is
+    /// pushing on.
+    fn object_contacts(&self) -> Vec<String> {
+        let m = self.data.model();
+        let name = |g: i32| {
+            usize::try_from(g)
+                .ok()
+                .and_then(|g| m.id_to_name(MjtObjBase::mjOBJ_GEOM, g))
+                .unwrap_or("?")
+                .to_string()
+        };
+        let mut out = Vec::new();
+        for c in self.data.contact() {
+            for (a, b) in [(c.geom[0], c.geom[1]), (c.geom[1], c.geom[0])] {
+                let is_object = |g: i32| self.objects.iter().any(|o| o.geom as i32 == g);
+                if let Some(o) = self.objects.iter().find(|o| o.geom as i32 == b) {
+                    let other = name(a);
+                    if !is_object(a) && !other.starts_with("table") && other != "floor" {
+                        out.push(format!("{other} touches the {}", o.name));
+                    }
+                }
+            }
+        }
+        out.sort();
+        out.dedup();
+        out
+    }
+
     fn control_arm(&mut self, a: usize, t: f64) {
         let q = self.arm_q(a);
+        // Only for the message of a motion that is about to fail.
+        let overdue = self.arms[a].motion.as_ref().is_some_and(|m| {
+            t - m.start > m.times.last().copied().unwrap_or(0.0) + ARM_SETTLE_TIMEOUT
+        });
+        let pushing = if overdue {
+            self.object_contacts()
+        } else {
+            Vec::new()
+        };
+        let speed = self.arm_qd(a).iter().fold(0.0, |m: f64, v| m.max(v.abs()));
         let arm = &mut self.arms[a];
         let mut done: Option<(u64, MotionStatus)> = None;
+        let mut velocity = vec![0.0; q.len()];
         let target = match &arm.motion {
             None => arm.hold.clone(),
             Some(m) => {
                 let s = t - m.start;
                 let last = m.times.last().copied().unwrap_or(0.0);
                 let goal = sample(&m.times, &m.points, &m.start_q, s);
+                if s < last {
+                    let h = VELOCITY_STEP;
+                    let ahead = sample(&m.times, &m.points, &m.start_q, s + h);
+                    let behind = sample(&m.times, &m.points, &m.start_q, (s - h).max(0.0));
+                    let span = s + h - (s - h).max(0.0);
+                    for (k, v) in velocity.iter_mut().enumerate() {
+                        *v = (ahead[k] - behind[k]) / span;
+                    }
+                }
                 if s >= last {
-                    let err = goal
+                    let (worst, err) = goal
                         .iter()
                         .zip(&q)
                         .map(|(g, q)| (g - q).abs())
-                        .fold(0.0, f64::max);
-                    if err <= ARM_TOLERANCE {
+                        .enumerate()
+                        .fold((0, 0.0), |b, (k, e)| if e > b.1 { (k, e) } else { b });
+                    if err <= ARM_TOLERANCE && speed <= ARM_SETTLE_SPEED {
                         done = Some((m.id, MotionStatus::Succeeded));
                     } else if s > last + ARM_SETTLE_TIMEOUT {
                         done = Some((
@@ -663,7 +770,17 @@ impl World {
                                 device: arm.name.clone(),
                                 reason: format!(
                                     "did not reach the trajectory's end within {ARM_TOLERANCE} rad \
-                                     {ARM_SETTLE_TIMEOUT} s after it (error {err:.4} rad)"
+                                     {ARM_SETTLE_TIMEOUT} s after it (joint '{}' off by \
+                                     {err:.4} rad, at {:.4} for {:.4}; fastest joint \
+                                     {speed:.3} rad/s{})",
+                                    arm.joints[worst],
+                                    q[worst],
+                                    goal[worst],
+                                    if pushing.is_empty() {
+                                        String::new()
+                                    } else {
+                                        format!("; {}", pushing.join(", "))
+                                    }
                                 ),
                             }),
                         ));
@@ -679,9 +796,12 @@ impl World {
         }
         let arm = &self.arms[a];
         let acts = arm.act.clone();
+        let command: Vec<f64> = (0..acts.len())
+            .map(|k| target[k] + arm.lead[k] * velocity[k])
+            .collect();
         let ctrl = self.data.ctrl_mut();
         for (k, &i) in acts.iter().enumerate() {
-            ctrl[i] = target[k];
+            ctrl[i] = command[k];
         }
     }
 

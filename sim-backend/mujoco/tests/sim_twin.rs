@@ -82,3 +82,80 @@ fn twin_trait_uses_the_table_frame_and_moves_hands_on_sim_time() {
     let q = t.arm(Side::Left).joint_state().unwrap().positions;
     assert!((q[3] - 1.94).abs() < 0.01, "{q:?}");
 }
+
+#[test]
+fn an_objects_reference_point_is_reported_and_moves_with_it() {
+    let mut s = SceneSpec::default();
+    let mut slab = ObjectSpec::new(
+        "slab",
+        Shape::Box {
+            size: [0.04, 0.04, 0.02],
+        },
+        [0.8, 0.7, 0.35, 1.0],
+        [0.0, 0.3, 0.0],
+    );
+    // The point 3 cm above the slab's centre: 4 cm above the table while it lies there.
+    slab.reference = [0.0, 0.0, 0.03];
+    s.objects.push(slab);
+    let twin = MujocoTwin::baxter(s).unwrap();
+    Twin::step(&twin, Duration::from_millis(200)).unwrap();
+    let p = Twin::object(&twin, "slab").unwrap();
+    assert!((p[2] - 0.04).abs() < 1e-3, "{p:?}");
+    assert!((p[1] - 0.3).abs() < 1e-6, "{p:?}");
+    // The point is the body's pose applied to the offset: 3 cm above the centre.
+    let centre = twin.object_pose("slab").unwrap().position;
+    let point = twin.object_point("slab").unwrap();
+    assert!(
+        (point[2] - centre[2] - 0.03).abs() < 1e-6,
+        "{centre:?} {point:?}"
+    );
+}
+
+#[test]
+fn a_carried_object_is_lifted_over_the_table_not_dragged_across_it() {
+    let mut s = SceneSpec::default();
+    for (name, y) in [("carried", 0.3), ("in_the_way", 0.15)] {
+        s.objects.push(ObjectSpec::new(
+            name,
+            Shape::Box {
+                size: [0.04, 0.04, 0.04],
+            },
+            [0.2, 0.6, 0.2, 1.0],
+            [0.0, y, 0.0],
+        ));
+    }
+    let twin = MujocoTwin::baxter(s).unwrap();
+    let t: &dyn Twin = &twin;
+    let start = t.object("carried").unwrap();
+    t.add_hand("h", [start[0], start[1], start[2] + 0.03])
+        .unwrap();
+    t.attach("h", "carried").unwrap();
+    // The hand holds it 3 cm above its centre; it sets it down on the table at y = 0.
+    let goal = [0.0, 0.0, start[2] + 0.03];
+    t.set_hand_target("h", goal, 0.5).unwrap();
+    let other = t.object("in_the_way").unwrap();
+    let mut highest_over_other: f64 = 0.0;
+    for _ in 0..200 {
+        t.step(Duration::from_millis(10)).unwrap();
+        let p = t.object("carried").unwrap();
+        if (p[1] - other[1]).abs() < 0.04 {
+            highest_over_other = highest_over_other.max(p[2]);
+        }
+    }
+    // Over the other box it was lifted by HAND_CARRY_LIFT, so it passed above it (4 cm tall,
+    // centre at 2 cm) and did not push it.
+    assert!(
+        highest_over_other > start[2] + teamtree_mujoco::HAND_CARRY_LIFT - 0.005,
+        "{highest_over_other}"
+    );
+    let after = t.object("in_the_way").unwrap();
+    assert!(
+        (0..3).all(|k| (after[k] - other[k]).abs() < 1e-3),
+        "{other:?} -> {after:?}"
+    );
+    let carried = t.object("carried").unwrap();
+    assert!(
+        (0..3).all(|k| (carried[k] - [goal[0], goal[1], start[2]][k]).abs() < 5e-3),
+        "ends under the hand at the goal: {carried:?}"
+    );
+}

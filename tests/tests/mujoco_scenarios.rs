@@ -1,0 +1,161 @@
+//! `teamtree run` scenarios end to end on the MuJoCo twin: the same agents, plans and
+//! dialogues as on the kinematic twin, but the arms are position servos in physics, grasps
+//! are finger contacts (a weld engages only when both pads touch the object) and placed
+//! objects fall and rest on what is under them.
+
+use std::path::PathBuf;
+
+use teamtree::run::{run_scenario, Backend, Observer, RunReport, Scenario, PLACED_WITHIN};
+
+/// An observer that keeps nothing.
+struct Quiet;
+
+impl Observer for Quiet {}
+
+/// How far (m) an object nobody moved may settle from where it started (boxes sink a
+/// fraction of a millimetre into the table as the contacts take their weight).
+const SETTLED_WITHIN: f64 = 0.002;
+
+fn example(name: &str) -> Scenario {
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../examples")
+        .join(name);
+    on_mujoco(Scenario::load(&path).unwrap_or_else(|e| panic!("{e}")))
+}
+
+fn on_mujoco(mut s: Scenario) -> Scenario {
+    s.file.backend = Backend::Mujoco;
+    s
+}
+
+fn run(s: &Scenario, seed: Option<u64>) -> RunReport {
+    run_scenario(s, seed, &mut Quiet).unwrap_or_else(|e| panic!("{e}"))
+}
+
+fn transcript(r: &RunReport) -> String {
+    r.lines
+        .iter()
+        .map(|l| l.to_string())
+        .collect::<Vec<_>>()
+        .join("\n")
+}
+
+fn dist(a: [f64; 3], b: [f64; 3]) -> f64 {
+    (0..3).map(|k| (a[k] - b[k]).powi(2)).sum::<f64>().sqrt()
+}
+
+/// Done, and every object within 2 cm of its target, except the unchosen alternatives of an
+/// OR (and objects whose target is where they start), which rest where they started.
+fn assert_placed_or_untouched(s: &Scenario, r: &RunReport) {
+    assert!(r.completed, "{}: not done:\n{}", r.name, transcript(r));
+    for o in &r.objects {
+        if o.error_m <= PLACED_WITHIN {
+            continue;
+        }
+        let start = s
+            .file
+            .objects
+            .iter()
+            .find(|x| x.name == o.name)
+            .map(|x| x.pose)
+            .unwrap_or_else(|| panic!("no object {}", o.name));
+        let moved = dist(o.position, start);
+        assert!(
+            moved <= SETTLED_WITHIN,
+            "{}: the {} is {:.3} m from its target and {moved:.3} m from its start\n{}",
+            r.name,
+            o.name,
+            o.error_m,
+            transcript(r)
+        );
+    }
+}
+
+#[test]
+fn tea_table_on_physics_completes_with_both_collisions_of_fig_4_5() {
+    let s = example("tea_table.scenario.yaml");
+    let r = run(&s, None);
+    assert_placed_or_untouched(&s, &r);
+    let got: Vec<(&str, &str, &str)> = r
+        .collisions
+        .iter()
+        .map(|c| (c.object.as_str(), c.human.as_str(), c.resolution.as_str()))
+        .collect();
+    assert_eq!(
+        got,
+        vec![
+            ("cup", "human1", "robot-continues"),
+            ("apple", "human1", "human-continues")
+        ],
+        "{}",
+        transcript(&r)
+    );
+    // Who did what: the robot finished the cup it was let go on with, the person the apple.
+    let done = |agent: &str| -> Vec<String> {
+        r.agents
+            .iter()
+            .find(|a| a.name == agent)
+            .map(|a| a.done.clone())
+            .unwrap_or_default()
+    };
+    assert!(done("left").contains(&"cup".to_string()), "{:?}", r.agents);
+    assert_eq!(done("human1"), vec!["apple".to_string()], "{:?}", r.agents);
+    assert!(r.faults.is_empty(), "{:?}\n{}", r.faults, transcript(&r));
+}
+
+#[test]
+fn the_other_examples_complete_on_physics_with_their_objects_placed() {
+    for name in [
+        "tea_making.scenario.yaml",
+        "sandwich.scenario.yaml",
+        "thirsty.scenario.yaml",
+    ] {
+        let s = example(name);
+        let r = run(&s, None);
+        assert_placed_or_untouched(&s, &r);
+    }
+}
+
+#[test]
+fn a_stacked_tabletop_is_built_on_physics() {
+    // examples/tabletop.scenario.yaml: two legs, a bar on each, a top across both bars; the
+    // dropped-object fault is kept.
+    let s = example("tabletop.scenario.yaml");
+    let r = run(&s, None);
+    assert_placed_or_untouched(&s, &r);
+    // Exactly one top is on the bars (the OR), resting on them, not floating: its point is
+    // where the scenario says, 2 cm of bar above 4 cm of leg.
+    let on_top: Vec<&str> = r
+        .objects
+        .iter()
+        .filter(|o| o.name.ends_with("_top") && o.error_m <= PLACED_WITHIN)
+        .map(|o| o.name.as_str())
+        .collect();
+    assert_eq!(on_top.len(), 1, "{on_top:?}\n{}", transcript(&r));
+}
+
+#[test]
+fn the_same_seed_gives_the_same_physics_run() {
+    let s = example("tea_table.scenario.yaml");
+    let a = run(&s, Some(5));
+    let b = run(&s, Some(5));
+    assert_eq!(a.lines, b.lines);
+    assert_eq!(a.executions, b.executions);
+    assert_eq!(a.collisions, b.collisions);
+    assert_eq!(a.objects, b.objects);
+    assert_eq!(a.time_s, b.time_s);
+}
+
+#[test]
+fn an_unknown_colour_is_refused_naming_the_object() {
+    let text = r#"
+tree: "(PLACE cup)"
+objects:
+  - { name: cup, color: skin-ish, pose: [0.0, 0.30, 0.04], target: [-0.10, 0.15, 0.04] }
+"#;
+    let s = on_mujoco(Scenario::parse(text, "inline").unwrap_or_else(|e| panic!("{e}")));
+    let e = run_scenario(&s, None, &mut Quiet).expect_err("an unknown colour runs");
+    let msg = e.to_string();
+    assert!(msg.contains("objects[0].color"), "{msg}");
+    assert!(msg.contains("skin-ish"), "{msg}");
+}
