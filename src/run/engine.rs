@@ -849,6 +849,7 @@ pub fn run_on_twin(
             let g = *targets.get(&name)?;
             Some(ObjectReport {
                 error_m: dist(p, g),
+                moved_m: starts.get(&name).map_or(f64::NAN, |s0| dist(p, *s0)),
                 name,
                 position: p,
                 target: g,

@@ -98,6 +98,8 @@ pub struct ObjectReport {
     pub target: Point,
     /// Distance from the target, metres.
     pub error_m: f64,
+    /// Distance from where it started, metres (an OR alternative nobody chose stays put).
+    pub moved_m: f64,
 }
 
 /// Everything a run produced.
@@ -172,19 +174,31 @@ impl RunReport {
                     .unwrap_or_default()
             );
         }
+        let placed = |o: &&ObjectReport| o.error_m <= super::robot::PLACED_WITHIN;
+        // Not placed and within 2 cm of its start: left alone (an OR alternative nobody chose).
+        let untouched = |o: &&ObjectReport| !placed(o) && o.moved_m <= super::robot::PLACED_WITHIN;
         let worst = self
             .objects
             .iter()
+            .filter(|o| !untouched(o))
             .map(|o| o.error_m)
             .fold(0.0_f64, f64::max);
+        let left: Vec<&str> = self
+            .objects
+            .iter()
+            .filter(untouched)
+            .map(|o| o.name.as_str())
+            .collect();
         let _ = writeln!(
             s,
-            "objects: {} placed, worst {:.1} mm from its target",
-            self.objects
-                .iter()
-                .filter(|o| o.error_m <= super::robot::PLACED_WITHIN)
-                .count(),
-            worst * 1e3
+            "objects: {} placed, worst {:.1} mm from its target{}",
+            self.objects.iter().filter(placed).count(),
+            worst * 1e3,
+            if left.is_empty() {
+                String::new()
+            } else {
+                format!("; left where they started: {}", left.join(", "))
+            }
         );
         s
     }
