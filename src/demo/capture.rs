@@ -8,14 +8,14 @@ use std::collections::BTreeMap;
 use std::time::{Duration, Instant};
 
 use teamtree_hal::Clock;
-use teamtree_sim::{KinematicTwin, ObjectSpec, Point, Twin, TwinConfig};
+use teamtree_sim::{Point, Twin};
 
 use super::colors::{blob_spec, paint, palette_names};
 use super::error::DemoError;
 use super::hand::{Carry, CarryPhase};
 use super::script::{is_yes, Kind, Script};
 use super::watch::{Eye, MoveLog, Noticed};
-use crate::run::{Line, Scenario};
+use crate::run::{kinematic_twin, Line, Scenario};
 
 /// Which twin the demonstration runs on.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -165,22 +165,6 @@ impl Log<'_> {
     }
 }
 
-fn kinematic(s: &Scenario) -> Result<KinematicTwin, DemoError> {
-    Ok(KinematicTwin::baxter(TwinConfig {
-        table_origin: s.file.table,
-        objects: s
-            .file
-            .objects
-            .iter()
-            .map(|o| ObjectSpec {
-                name: o.name.clone(),
-                position: o.pose,
-            })
-            .collect(),
-        ..TwinConfig::default()
-    })?)
-}
-
 /// The MuJoCo twin of the scenario's table, painted: every object a box of its size in its
 /// color, one hand, one Kinect-like camera across the table looking at it.
 fn mujoco(s: &Scenario, cfg: &CaptureConfig) -> Result<teamtree_mujoco::MujocoTwin, DemoError> {
@@ -287,7 +271,9 @@ fn demonstrate(
     let demo = &script.demos[index];
     let wall = Instant::now();
     let twin: Box<dyn Twin> = match cfg.backend {
-        CaptureBackend::Kinematic => Box::new(kinematic(s)?),
+        CaptureBackend::Kinematic => Box::new(kinematic_twin(s).map_err(|e| DemoError::Run {
+            reason: e.to_string(),
+        })?),
         CaptureBackend::Mujoco => Box::new(mujoco(s, cfg)?),
     };
     let twin = twin.as_ref();
