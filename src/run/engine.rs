@@ -334,10 +334,7 @@ pub fn run_on_twin(
                         agent: f.agent.clone(),
                         reason: e.to_string(),
                     })?;
-                    if let Some(e) = m.current.take() {
-                        executions[e].end = secs(t);
-                        executions[e].outcome = ExecOutcome::Killed;
-                    }
+                    close(&mut executions, &mut m.current, t, ExecOutcome::Killed);
                     "killed (injected): its arm stops and it goes silent".to_string()
                 }
                 FaultKind::Drop => {
@@ -443,10 +440,7 @@ pub fn run_on_twin(
                                 format!("moves on from the {}: {why}", object_of(&tree, n)),
                             );
                         }
-                        if let Some(e) = m.current.take() {
-                            executions[e].end = secs(t);
-                            executions[e].outcome = ExecOutcome::GaveUp;
-                        }
+                        close(&mut executions, &mut m.current, t, ExecOutcome::GaveUp);
                     }
                 }
             }
@@ -505,14 +499,8 @@ pub fn run_on_twin(
                                         log.observer
                                             .command(id.as_str(), t, &traj)
                                             .map_err(RunError::Record)?;
-                                        executions.push(Execution {
-                                            agent: id.to_string(),
-                                            object,
-                                            start: secs(t),
-                                            end: secs(t),
-                                            outcome: ExecOutcome::Unfinished,
-                                        });
-                                        m.current = Some(executions.len() - 1);
+                                        m.current =
+                                            Some(open(&mut executions, id.as_str(), object, t));
                                     }
                                     Err(StartError::Unreachable(fault)) => {
                                         raised.push((mi, node, fault));
@@ -541,10 +529,7 @@ pub fn run_on_twin(
                                     id.as_str(),
                                     format!("stops and leaves the {}", object_of(&tree, node)),
                                 );
-                                if let Some(e) = m.current.take() {
-                                    executions[e].end = secs(t);
-                                    executions[e].outcome = ExecOutcome::Yielded;
-                                }
+                                close(&mut executions, &mut m.current, t, ExecOutcome::Yielded);
                             }
                             Decision::Release(_) => {}
                         }
@@ -568,14 +553,7 @@ pub fn run_on_twin(
                             PersonEvent::Reaches(n) => {
                                 let object = object_of(&tree, n);
                                 log.say(t, id.as_str(), format!("reaches for the {object}"));
-                                executions.push(Execution {
-                                    agent: id.to_string(),
-                                    object,
-                                    start: secs(t),
-                                    end: secs(t),
-                                    outcome: ExecOutcome::Unfinished,
-                                });
-                                m.current = Some(executions.len() - 1);
+                                m.current = Some(open(&mut executions, id.as_str(), object, t));
                             }
                             PersonEvent::Started(n) => log.say(
                                 t,
@@ -599,10 +577,7 @@ pub fn run_on_twin(
                                     id.as_str(),
                                     format!("places the {}", object_of(&tree, n)),
                                 );
-                                if let Some(e) = m.current.take() {
-                                    executions[e].end = secs(t);
-                                    executions[e].outcome = ExecOutcome::Placed;
-                                }
+                                close(&mut executions, &mut m.current, t, ExecOutcome::Placed);
                             }
                             PersonEvent::GaveUp(n, why) => {
                                 log.say(
@@ -610,28 +585,16 @@ pub fn run_on_twin(
                                     id.as_str(),
                                     format!("moves on from the {}: {why}", object_of(&tree, n)),
                                 );
-                                if let Some(e) = m.current.take() {
-                                    executions[e].end = secs(t);
-                                    executions[e].outcome = ExecOutcome::GaveUp;
-                                }
+                                close(&mut executions, &mut m.current, t, ExecOutcome::GaveUp);
                             }
                             PersonEvent::ErrandBegun(e) => {
                                 log.say(t, id.as_str(), errand_text(&e, false));
-                                executions.push(Execution {
-                                    agent: id.to_string(),
-                                    object: e.object.clone(),
-                                    start: secs(t),
-                                    end: secs(t),
-                                    outcome: ExecOutcome::Unfinished,
-                                });
-                                m.current = Some(executions.len() - 1);
+                                m.current =
+                                    Some(open(&mut executions, id.as_str(), e.object.clone(), t));
                             }
                             PersonEvent::ErrandDone(e) => {
                                 log.say(t, id.as_str(), errand_text(&e, true));
-                                if let Some(x) = m.current.take() {
-                                    executions[x].end = secs(t);
-                                    executions[x].outcome = ExecOutcome::Helped;
-                                }
+                                close(&mut executions, &mut m.current, t, ExecOutcome::Helped);
                                 errands_done.push((e, None));
                             }
                             PersonEvent::ErrandFailed(e, why) => {
@@ -640,10 +603,7 @@ pub fn run_on_twin(
                                     id.as_str(),
                                     format!("cannot {}: {why}", errand_text(&e, false)),
                                 );
-                                if let Some(x) = m.current.take() {
-                                    executions[x].end = secs(t);
-                                    executions[x].outcome = ExecOutcome::Failed;
-                                }
+                                close(&mut executions, &mut m.current, t, ExecOutcome::Failed);
                                 errands_done.push((e, Some(id.clone())));
                             }
                         }
@@ -774,10 +734,7 @@ pub fn run_on_twin(
                         id.as_str(),
                         format!("placed the {}", object_of(&tree, node)),
                     );
-                    if let Some(e) = m.current.take() {
-                        executions[e].end = secs(t);
-                        executions[e].outcome = ExecOutcome::Placed;
-                    }
+                    close(&mut executions, &mut m.current, t, ExecOutcome::Placed);
                 }
                 Some(JobEnd::Failed(node, reason)) => {
                     m.agent.fail(node, &reason, t);
@@ -788,17 +745,11 @@ pub fn run_on_twin(
                         what: reason,
                         resolution: None,
                     });
-                    if let Some(e) = m.current.take() {
-                        executions[e].end = secs(t);
-                        executions[e].outcome = ExecOutcome::Failed;
-                    }
+                    close(&mut executions, &mut m.current, t, ExecOutcome::Failed);
                 }
                 Some(JobEnd::Fault(node, fault)) => {
                     raised.push((mi, node, fault));
-                    if let Some(e) = m.current.take() {
-                        executions[e].end = secs(t);
-                        executions[e].outcome = ExecOutcome::Failed;
-                    }
+                    close(&mut executions, &mut m.current, t, ExecOutcome::Failed);
                 }
                 None => {}
             }
@@ -871,6 +822,26 @@ pub fn run_on_twin(
         objects,
         timelines,
     })
+}
+
+/// Begin an execution record; its index.
+fn open(executions: &mut Vec<Execution>, agent: &str, object: String, t: Time) -> usize {
+    executions.push(Execution {
+        agent: agent.to_string(),
+        object,
+        start: secs(t),
+        end: secs(t),
+        outcome: ExecOutcome::Unfinished,
+    });
+    executions.len() - 1
+}
+
+/// End the execution a member is on, if any.
+fn close(executions: &mut [Execution], current: &mut Option<usize>, t: Time, outcome: ExecOutcome) {
+    if let Some(i) = current.take() {
+        executions[i].end = secs(t);
+        executions[i].outcome = outcome;
+    }
 }
 
 /// How often the observer is given the objects' poses.
