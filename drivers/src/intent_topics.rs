@@ -13,7 +13,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::cdr::Value;
 use crate::node::{open_node, RosLink};
-use crate::types::{RosMessage, Time};
+use crate::types::{get_bool, get_f64, get_string, get_u32, nested, RosMessage, Time};
 use crate::DriverError;
 
 /// ROS names of the topics.
@@ -51,10 +51,10 @@ impl RosMessage for RunEvent {
     }
     fn from_value(v: &Value) -> Result<Self, DriverError> {
         Ok(RunEvent {
-            stamp: stamp(v)?,
-            agent: string(v, "agent")?,
-            kind: string(v, "kind")?,
-            text: string(v, "text")?,
+            stamp: nested(v, "stamp")?,
+            agent: get_string(v, "agent")?,
+            kind: get_string(v, "kind")?,
+            text: get_string(v, "text")?,
         })
     }
 }
@@ -89,34 +89,6 @@ impl DialogueTurn {
     pub const TOPIC_REQUEST: &'static str = "request";
 }
 
-fn field<'a>(v: &'a Value, name: &str) -> Result<&'a Value, DriverError> {
-    v.field(name).ok_or_else(|| DriverError::Convert {
-        field: name.into(),
-        what: "missing".into(),
-    })
-}
-
-fn wrong(name: &str, want: &str, got: &Value) -> DriverError {
-    DriverError::Convert {
-        field: name.into(),
-        what: format!("expected {want}, got {got:?}"),
-    }
-}
-
-fn string(v: &Value, name: &str) -> Result<String, DriverError> {
-    match field(v, name)? {
-        Value::String(s) => Ok(s.clone()),
-        other => Err(wrong(name, "string", other)),
-    }
-}
-
-fn stamp(v: &Value) -> Result<Time, DriverError> {
-    Time::from_value(field(v, "stamp")?).map_err(|e| DriverError::Convert {
-        field: "stamp".into(),
-        what: e.to_string(),
-    })
-}
-
 fn strings(fields: &[(&str, &String)]) -> Vec<(String, Value)> {
     fields
         .iter()
@@ -140,25 +112,15 @@ impl RosMessage for ObjectStatus {
         Value::Struct(f)
     }
     fn from_value(v: &Value) -> Result<Self, DriverError> {
-        let boolean = |name: &str| match field(v, name)? {
-            Value::Bool(b) => Ok(*b),
-            other => Err(wrong(name, "bool", other)),
-        };
         Ok(ObjectStatus {
-            stamp: stamp(v)?,
-            observer: string(v, "observer")?,
-            person: string(v, "person")?,
-            object: string(v, "object")?,
-            sim_score: match field(v, "sim_score")? {
-                Value::F64(x) => *x,
-                other => return Err(wrong("sim_score", "float64", other)),
-            },
-            chance: match field(v, "chance")? {
-                Value::U32(x) => *x,
-                other => return Err(wrong("chance", "uint32", other)),
-            },
-            started: boolean("started")?,
-            done: boolean("done")?,
+            stamp: nested(v, "stamp")?,
+            observer: get_string(v, "observer")?,
+            person: get_string(v, "person")?,
+            object: get_string(v, "object")?,
+            sim_score: get_f64(v, "sim_score")?,
+            chance: get_u32(v, "chance")?,
+            started: get_bool(v, "started")?,
+            done: get_bool(v, "done")?,
         })
     }
 }
@@ -178,12 +140,12 @@ impl RosMessage for DialogueTurn {
     }
     fn from_value(v: &Value) -> Result<Self, DriverError> {
         Ok(DialogueTurn {
-            stamp: stamp(v)?,
-            topic: string(v, "topic")?,
-            speaker: string(v, "speaker")?,
-            text: string(v, "text")?,
-            object: string(v, "object")?,
-            resolution: string(v, "resolution")?,
+            stamp: nested(v, "stamp")?,
+            topic: get_string(v, "topic")?,
+            speaker: get_string(v, "speaker")?,
+            text: get_string(v, "text")?,
+            object: get_string(v, "object")?,
+            resolution: get_string(v, "resolution")?,
         })
     }
 }

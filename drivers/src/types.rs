@@ -28,14 +28,14 @@ pub trait RosMessage: Sized {
 
 // ---- helpers to read a decoded struct -------------------------------------------------------
 
-fn get<'a>(v: &'a Value, name: &str) -> Result<&'a Value, DriverError> {
+pub(crate) fn get<'a>(v: &'a Value, name: &str) -> Result<&'a Value, DriverError> {
     v.field(name).ok_or_else(|| DriverError::Convert {
         field: name.into(),
         what: "missing".into(),
     })
 }
 
-fn wrong(name: &str, want: &str, got: &Value) -> DriverError {
+pub(crate) fn wrong(name: &str, want: &str, got: &Value) -> DriverError {
     DriverError::Convert {
         field: name.into(),
         what: format!("expected {want}, got {got:?}"),
@@ -44,7 +44,7 @@ fn wrong(name: &str, want: &str, got: &Value) -> DriverError {
 
 macro_rules! getter {
     ($fn:ident, $variant:ident, $t:ty) => {
-        fn $fn(v: &Value, name: &str) -> Result<$t, DriverError> {
+        pub(crate) fn $fn(v: &Value, name: &str) -> Result<$t, DriverError> {
             match get(v, name)? {
                 Value::$variant(x) => Ok(*x),
                 other => Err(wrong(name, stringify!($t), other)),
@@ -57,8 +57,9 @@ getter!(get_u32, U32, u32);
 getter!(get_u64, U64, u64);
 getter!(get_u8, U8, u8);
 getter!(get_f64, F64, f64);
+getter!(get_bool, Bool, bool);
 
-fn get_string(v: &Value, name: &str) -> Result<String, DriverError> {
+pub(crate) fn get_string(v: &Value, name: &str) -> Result<String, DriverError> {
     match get(v, name)? {
         Value::String(x) => Ok(x.clone()),
         other => Err(wrong(name, "string", other)),
@@ -98,7 +99,7 @@ fn map_array<T>(
         .collect()
 }
 
-fn nested<T: RosMessage>(v: &Value, name: &str) -> Result<T, DriverError> {
+pub(crate) fn nested<T: RosMessage>(v: &Value, name: &str) -> Result<T, DriverError> {
     T::from_value(get(v, name)?).map_err(|e| prefix(name, e))
 }
 
