@@ -2,20 +2,15 @@
 //! shows (the order the robot *sees* objects move), learn a tree, confirm it, and execute it
 //! with the team runtime until the tabletop is assembled.
 
-use std::path::PathBuf;
+mod common;
+use common::{example_path, transcript, Quiet};
 
 use teamtree::demo::{
     capture, execute, learn_and_confirm, load_tree_file, same_language, unassembled, with_tree,
     Capture, CaptureBackend, CaptureCamera, CaptureConfig, DemoError, Demos, Kind, LearnSettings,
     Method, Script,
 };
-use teamtree::run::{Line, Observer, RunReport, Scenario, PLACED_WITHIN};
-
-fn example_path(name: &str) -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../examples")
-        .join(name)
-}
+use teamtree::run::{Line, RunReport, Scenario, PLACED_WITHIN};
 
 fn scenario() -> Scenario {
     Scenario::load(&example_path("tabletop_demo.scenario.yaml")).unwrap_or_else(|e| panic!("{e}"))
@@ -313,17 +308,6 @@ fn the_camera_needs_a_rendering_twin() {
             .contains("objects[1].color: 'Blue' is also the color of 'blue_leg'"),
         "{e}"
     );
-}
-
-struct Quiet;
-impl Observer for Quiet {}
-
-fn transcript(r: &RunReport) -> String {
-    r.lines
-        .iter()
-        .map(|l| l.to_string())
-        .collect::<Vec<_>>()
-        .join("\n")
 }
 
 /// The tabletop is assembled: every part at its target but the unchosen top of the OR, which

@@ -3,24 +3,17 @@
 //! are finger contacts (a weld engages only when both pads touch the object) and placed
 //! objects fall and rest on what is under them.
 
-use std::path::PathBuf;
+mod common;
+use common::{transcript, Quiet};
 
-use teamtree::run::{run_scenario, Backend, Observer, RunReport, Scenario, PLACED_WITHIN};
-
-/// An observer that keeps nothing.
-struct Quiet;
-
-impl Observer for Quiet {}
+use teamtree::run::{run_scenario, Backend, RunReport, Scenario, PLACED_WITHIN};
 
 /// How far (m) an object nobody moved may settle from where it started (boxes sink a
 /// fraction of a millimetre into the table as the contacts take their weight).
 const SETTLED_WITHIN: f64 = 0.002;
 
 fn example(name: &str) -> Scenario {
-    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../examples")
-        .join(name);
-    on_mujoco(Scenario::load(&path).unwrap_or_else(|e| panic!("{e}")))
+    on_mujoco(common::example(name))
 }
 
 fn on_mujoco(mut s: Scenario) -> Scenario {
@@ -32,50 +25,15 @@ fn run(s: &Scenario, seed: Option<u64>) -> RunReport {
     run_scenario(s, seed, &mut Quiet).unwrap_or_else(|e| panic!("{e}"))
 }
 
-fn transcript(r: &RunReport) -> String {
-    r.lines
-        .iter()
-        .map(|l| l.to_string())
-        .collect::<Vec<_>>()
-        .join("\n")
-}
-
-fn dist(a: [f64; 3], b: [f64; 3]) -> f64 {
-    (0..3).map(|k| (a[k] - b[k]).powi(2)).sum::<f64>().sqrt()
-}
-
-/// Done, and every object within 2 cm of its target, except the unchosen alternatives of an
-/// OR (and objects whose target is where they start), which rest where they started.
-fn assert_placed_or_untouched(s: &Scenario, r: &RunReport) {
-    assert!(r.completed, "{}: not done:\n{}", r.name, transcript(r));
-    for o in &r.objects {
-        if o.error_m <= PLACED_WITHIN {
-            continue;
-        }
-        let start = s
-            .file
-            .objects
-            .iter()
-            .find(|x| x.name == o.name)
-            .map(|x| x.pose)
-            .unwrap_or_else(|| panic!("no object {}", o.name));
-        let moved = dist(o.position, start);
-        assert!(
-            moved <= SETTLED_WITHIN,
-            "{}: the {} is {:.3} m from its target and {moved:.3} m from its start\n{}",
-            r.name,
-            o.name,
-            o.error_m,
-            transcript(r)
-        );
-    }
+fn assert_placed_or_untouched(r: &RunReport) {
+    common::assert_placed_or_untouched(r, SETTLED_WITHIN);
 }
 
 #[test]
 fn tea_table_on_physics_completes_with_both_collisions_of_fig_4_5() {
     let s = example("tea_table.scenario.yaml");
     let r = run(&s, None);
-    assert_placed_or_untouched(&s, &r);
+    assert_placed_or_untouched(&r);
     let got: Vec<(&str, &str, &str)> = r
         .collisions
         .iter()
@@ -112,7 +70,7 @@ fn the_other_examples_complete_on_physics_with_their_objects_placed() {
     ] {
         let s = example(name);
         let r = run(&s, None);
-        assert_placed_or_untouched(&s, &r);
+        assert_placed_or_untouched(&r);
     }
 }
 
@@ -122,7 +80,7 @@ fn a_stacked_tabletop_is_built_on_physics() {
     // dropped-object fault is kept.
     let s = example("tabletop.scenario.yaml");
     let r = run(&s, None);
-    assert_placed_or_untouched(&s, &r);
+    assert_placed_or_untouched(&r);
     // Exactly one top is on the bars (the OR), resting on them, not floating: its point is
     // where the scenario says, 2 cm of bar above 4 cm of leg.
     let on_top: Vec<&str> = r

@@ -1,23 +1,10 @@
 //! `teamtree run` scenarios end to end on the kinematic twin: Baxter's arms and simulated
 //! people as agents over the in-process network, real IK-planned motions, the seed's dialogue.
 //!
-use std::path::PathBuf;
+use teamtree::run::{run_scenario, Backend, ExecOutcome, RunReport, Scenario, PLACED_WITHIN};
 
-use teamtree::run::{
-    run_scenario, Backend, ExecOutcome, Observer, RunReport, Scenario, PLACED_WITHIN,
-};
-
-/// An observer that keeps nothing.
-struct Quiet;
-
-impl Observer for Quiet {}
-
-fn example(name: &str) -> Scenario {
-    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../examples")
-        .join(name);
-    Scenario::load(&path).unwrap_or_else(|e| panic!("{e}"))
-}
+mod common;
+use common::{example, transcript, Quiet};
 
 /// These tests check the runner's logic on the kinematic twin (fast, exact positions);
 /// tests/tests/mujoco_scenarios.rs runs the examples in physics.
@@ -25,14 +12,6 @@ fn run(s: &Scenario, seed: Option<u64>) -> RunReport {
     let mut s = s.clone();
     s.file.backend = Backend::Kinematic;
     run_scenario(&s, seed, &mut Quiet).unwrap_or_else(|e| panic!("{e}"))
-}
-
-fn transcript(r: &RunReport) -> String {
-    r.lines
-        .iter()
-        .map(|l| l.to_string())
-        .collect::<Vec<_>>()
-        .join("\n")
 }
 
 fn assert_all_placed(r: &RunReport) {
@@ -94,29 +73,8 @@ fn tea_table_has_both_collisions_of_fig_4_5() {
     );
 }
 
-/// Every object is within 2 cm of its target, except the unchosen alternatives of an OR, which
-/// stay where they started.
-fn assert_placed_or_untouched(s: &Scenario, r: &RunReport) {
-    assert!(r.completed, "not done:\n{}", transcript(r));
-    for o in &r.objects {
-        if o.error_m <= PLACED_WITHIN {
-            continue;
-        }
-        let start = s
-            .file
-            .objects
-            .iter()
-            .find(|x| x.name == o.name)
-            .map(|x| x.pose)
-            .unwrap_or_else(|| panic!("no object {}", o.name));
-        assert_eq!(
-            o.position,
-            start,
-            "{} is neither at its target nor untouched\n{}",
-            o.name,
-            transcript(r)
-        );
-    }
+fn assert_placed_or_untouched(r: &RunReport) {
+    common::assert_placed_or_untouched(r, 0.0);
 }
 
 #[test]
@@ -130,7 +88,7 @@ fn every_example_scenario_completes_with_its_objects_placed() {
     ] {
         let s = example(name);
         let r = run(&s, None);
-        assert_placed_or_untouched(&s, &r);
+        assert_placed_or_untouched(&r);
     }
 }
 
@@ -459,7 +417,7 @@ fn i_am_thirsty_makes_tea_without_sugar() {
         ]
     );
     let r = run(&s, None);
-    assert_placed_or_untouched(&s, &r);
+    assert_placed_or_untouched(&r);
     let moved: Vec<&str> = r
         .objects
         .iter()
