@@ -11,7 +11,6 @@
 //! - [`dds`]: [`DdsTransport`], the runtime's `Transport` over DDS (ros2-client on RustDDS):
 //!   topic `rt/teamtree/peer_state`, type `teamtree_msgs::msg::dds_::PeerState_`, reliable,
 //!   keep-last 10, transient-local.
-//! - [`runner`]: one agent on a real clock over any transport (behind `teamtree agent`).
 //! - [`latency`]: peer-state latency between two processes (behind `teamtree bench peer-latency`).
 //! - DDS Security for every participant ([`RosLink::security`], [`DdsConfig::security`]): a
 //!   directory of SROS2-named files ([`SECURITY_FILES`]); needs the cargo feature `security`.
@@ -31,8 +30,8 @@ mod error;
 pub mod intent_topics;
 pub mod latency;
 pub mod msg;
+pub mod netns;
 mod node;
-pub mod runner;
 pub mod speech;
 pub mod types;
 
@@ -41,5 +40,4 @@ pub use camera::{CameraTopics, RosCamera};
 pub use dds::{DdsConfig, DdsStats, DdsTransport};
 pub use error::DriverError;
 pub use node::{check_security_dir, RosLink, SECURITY_BUILT_IN, SECURITY_FILES};
-pub use runner::{run_agent, RunReport, RunnerConfig};
-pub use speech::{RosSpeech, SpeechTopics};
+pub use speech::{ConsoleSpeech, RosSpeech, SpeechTopics};

@@ -172,3 +172,54 @@ impl Speech for RosSpeech {
         }
     }
 }
+
+/// Speech on a terminal: `say` hands the sentence to a printer (the agent prints it as one of
+/// its lines), `listen` returns the next line typed on standard input (read by a thread of its
+/// own, so listening never blocks the loop for longer than asked).
+pub struct ConsoleSpeech {
+    print: Box<dyn Fn(&str) + Send + Sync>,
+    lines: Mutex<std::sync::mpsc::Receiver<String>>,
+    epoch: Instant,
+}
+
+impl ConsoleSpeech {
+    pub fn stdin(print: Box<dyn Fn(&str) + Send + Sync>) -> ConsoleSpeech {
+        let (tx, rx) = std::sync::mpsc::channel();
+        std::thread::spawn(move || {
+            use std::io::BufRead;
+            for line in std::io::stdin().lock().lines().map_while(Result::ok) {
+                if tx.send(line).is_err() {
+                    break;
+                }
+            }
+        });
+        ConsoleSpeech {
+            print,
+            lines: Mutex::new(rx),
+            epoch: Instant::now(),
+        }
+    }
+}
+
+impl Speech for ConsoleSpeech {
+    fn say(&self, text: &str) -> Result<(), HalError> {
+        (self.print)(text);
+        Ok(())
+    }
+    fn listen(&self, timeout: Duration) -> Result<Option<Utterance>, HalError> {
+        let rx = self.lines.lock().unwrap_or_else(|p| p.into_inner());
+        let got = if timeout.is_zero() {
+            rx.try_recv().ok()
+        } else {
+            rx.recv_timeout(timeout).ok()
+        };
+        Ok(got
+            .map(|t| t.trim().to_string())
+            .filter(|t| !t.is_empty())
+            .map(|text| Utterance {
+                stamp: HalTime(self.epoch.elapsed().as_nanos() as u64),
+                text,
+                confidence: 1.0,
+            }))
+    }
+}

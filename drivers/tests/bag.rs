@@ -3,8 +3,7 @@
 //! payloads counted, fuzzed readers, and record/play over DDS (inside a loopback-only network
 //! namespace, as in tests/dds.rs).
 
-mod common;
-use common::isolate;
+use teamtree_drivers::netns::isolate;
 
 use std::io::{BufRead, BufReader};
 use std::net::{IpAddr, Ipv4Addr};

@@ -8,8 +8,7 @@
 //! timing figure (command period median/p99 seen by the emulator) is printed, and only checked
 //! to be near 10 ms at the median as the definition of "streams at 100 Hz".
 
-mod common;
-use common::isolate;
+use teamtree_drivers::netns::isolate;
 
 use std::net::{IpAddr, Ipv4Addr};
 use std::time::{Duration, Instant};

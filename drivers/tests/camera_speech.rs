@@ -3,8 +3,7 @@
 //! RosCamera reading a published Kinect v2 stream and RosSpeech talking to sound_play and a
 //! recogniser topic.
 
-mod common;
-use common::isolate;
+use teamtree_drivers::netns::isolate;
 
 use std::net::{IpAddr, Ipv4Addr};
 use std::time::{Duration, Instant};

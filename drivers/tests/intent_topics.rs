@@ -2,8 +2,7 @@
 //! ros2-client subscriber (any ROS 2 tool would do the same) inside a loopback-only network
 //! namespace (tests/common).
 
-mod common;
-use common::isolate;
+use teamtree_drivers::netns::isolate;
 
 use std::net::{IpAddr, Ipv4Addr};
 use std::time::{Duration, Instant};

@@ -38,6 +38,12 @@ pub enum HalError {
     Device { device: String, reason: String },
     #[error("bad frame from camera '{camera}': {reason}")]
     BadFrame { camera: String, reason: String },
+    #[error("unknown {kind} '{name}' (known: {known})")]
+    Unknown {
+        kind: String,
+        name: String,
+        known: String,
+    },
     #[error("'{device}' does not support {what}")]
     Unsupported { device: String, what: String },
 }

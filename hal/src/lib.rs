@@ -12,9 +12,13 @@ mod arm;
 mod camera;
 mod clock;
 mod error;
+mod geometry;
 mod gripper;
+pub mod limits;
 mod safety;
+mod shared;
 mod speech;
+mod world;
 
 pub use arm::{
     Arm, JointLimit, JointState, JointTrajectory, MotionHandle, MotionStatus, TrajectoryPoint,
@@ -22,6 +26,8 @@ pub use arm::{
 pub use camera::{Camera, CameraIntrinsics, ColorEncoding, ColorImage, DepthImage, Frame};
 pub use clock::{Clock, SimClock, Time, WallClock};
 pub use error::HalError;
+pub use geometry::{distance, Point, Pose, Side};
 pub use gripper::{Gripper, GripperState, GripperStatus};
 pub use safety::SafeArm;
 pub use speech::{Speech, Utterance};
+pub use world::{Observed, World};

@@ -6,8 +6,6 @@ use crate::{Arm, HalError, JointLimit, JointState, JointTrajectory, MotionHandle
 pub struct SafeArm<A> {
     inner: A,
     limits: Vec<JointLimit>,
-    /// Allowed overshoot of position limits (rad or m), for round-off in planners.
-    pub position_tolerance: f64,
     /// Allowed relative overshoot of velocity limits (0.05 = 5 %).
     pub velocity_tolerance: f64,
 }
@@ -18,7 +16,6 @@ impl<A: Arm> SafeArm<A> {
         SafeArm {
             inner,
             limits,
-            position_tolerance: 1e-6,
             velocity_tolerance: 0.05,
         }
     }
@@ -42,19 +39,7 @@ impl<A: Arm> SafeArm<A> {
                 expected: self.limits.iter().map(|l| l.name.clone()).collect(),
                 got: t.joint_names.clone(),
             })?;
-        for (i, p) in t.points.iter().enumerate() {
-            for (q, l) in p.positions.iter().zip(&limits) {
-                if !l.contains(*q, self.position_tolerance) {
-                    return Err(HalError::LimitExceeded {
-                        joint: l.name.clone(),
-                        point: i,
-                        value: *q,
-                        min: l.lower,
-                        max: l.upper,
-                    });
-                }
-            }
-        }
+        crate::limits::check_positions(&limits, t.points.iter().map(|p| p.positions.as_slice()))?;
         // From where the arm is now to the first sample.
         let now = self.inner.joint_state()?;
         if let Some(first) = t.points.first() {

@@ -106,19 +106,12 @@ pub fn time_path(
     let first = waypoints.first().ok_or_else(|| KinematicsError::Timing {
         reason: "no waypoints".into(),
     })?;
+    let limits: Vec<&teamtree_hal::JointLimit> = arm.limits().iter().collect();
     for w in waypoints {
         arm.check_len(w)?;
-        if let Some((i, v)) = arm.first_violation(w, 1e-9) {
-            let l = &arm.limits()[i];
-            return Err(KinematicsError::Limits(HalError::LimitExceeded {
-                joint: l.name.clone(),
-                point: 0,
-                value: v,
-                min: l.lower,
-                max: l.upper,
-            }));
-        }
     }
+    teamtree_hal::limits::check_positions(&limits, waypoints.iter().map(Vec::as_slice))
+        .map_err(KinematicsError::Limits)?;
     // Drop waypoints that repeat their predecessor: Ruckig needs distinct sections.
     let mut path: Vec<&Vec<f64>> = vec![first];
     for w in &waypoints[1..] {
@@ -266,19 +259,14 @@ pub fn check_trajectory(
         }));
     }
     let vmax = config.velocities(arm);
+    let limits: Vec<&teamtree_hal::JointLimit> = arm.limits().iter().collect();
+    teamtree_hal::limits::check_positions(
+        &limits,
+        traj.points.iter().map(|p| p.positions.as_slice()),
+    )?;
     for (i, p) in traj.points.iter().enumerate() {
-        for (j, q) in p.positions.iter().enumerate() {
+        for (j, _) in p.positions.iter().enumerate() {
             let l = &arm.limits()[j];
-            if !l.contains(*q, 1e-6) {
-                return Err(HalError::LimitExceeded {
-                    joint: l.name.clone(),
-                    point: i,
-                    value: *q,
-                    min: l.lower,
-                    max: l.upper,
-                }
-                .into());
-            }
             if let Some(v) = p.velocities.get(j) {
                 if v.abs() > vmax[j] * (1.0 + 1e-6) + 1e-9 {
                     return Err(HalError::VelocityExceeded {

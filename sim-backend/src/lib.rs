@@ -22,6 +22,7 @@ mod gripper;
 mod human;
 mod speech;
 mod twin;
+mod twin_world;
 mod world;
 
 pub use arm::KinematicArm;
@@ -29,4 +30,5 @@ pub use gripper::{ObjectProbe, SimGripper};
 pub use human::{HandPhase, HandTask};
 pub use speech::{Said, SimSpeech, SpeechMode, SpeechRoom, GRAMMAR_WORDS};
 pub use twin::{HandState, Point, Side, Twin, TwinError};
+pub use twin_world::TwinWorld;
 pub use world::{KinematicTwin, ObjectSpec, TwinConfig};

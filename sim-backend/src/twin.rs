@@ -7,58 +7,16 @@
 //! origin sits at [`Twin::table_origin`] in the base frame.
 
 use std::collections::BTreeMap;
-use std::fmt;
-use std::str::FromStr;
 use std::sync::Arc;
 use std::time::Duration;
 
 use teamtree_hal::{Arm, Camera, Gripper, HalError, SimClock};
 
-/// A point in the table frame, metres.
-pub type Point = [f64; 3];
-
-/// Which of Baxter's arms.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
-pub enum Side {
-    Left,
-    Right,
-}
-
-impl Side {
-    pub const BOTH: [Side; 2] = [Side::Left, Side::Right];
-
-    pub fn as_str(self) -> &'static str {
-        match self {
-            Side::Left => "left",
-            Side::Right => "right",
-        }
-    }
-}
-
-impl fmt::Display for Side {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(self.as_str())
-    }
-}
-
-impl FromStr for Side {
-    type Err = TwinError;
-    fn from_str(s: &str) -> Result<Side, TwinError> {
-        match s.to_ascii_lowercase().as_str() {
-            "left" => Ok(Side::Left),
-            "right" => Ok(Side::Right),
-            _ => Err(TwinError::UnknownSide {
-                side: s.to_string(),
-            }),
-        }
-    }
-}
+pub use teamtree_hal::{Point, Side};
 
 /// Errors of the twin (the crate's one error type).
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum TwinError {
-    #[error("unknown arm side '{side}' (expected left or right)")]
-    UnknownSide { side: String },
     #[error("unknown object '{object}' in the twin")]
     UnknownObject { object: String },
     #[error("unknown hand '{hand}' in the twin")]

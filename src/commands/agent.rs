@@ -1,29 +1,56 @@
-//! `teamtree agent`: run one agent as its own process, exchanging peer state over DDS.
-//!
-//! Self-contained on purpose (it uses only teamtree_drivers, _hal, _runtime, _tree and clap):
-//! the drivers crate compiles this same file into its test binary `teamtree-drivers-agent`.
+//! `teamtree agent`: one team member as its own process, exchanging peer state over DDS, on
+//! the wall clock, through the one member loop (`teamtree_runtime::run_member`). Its executor
+//! is either a timed stand-in (`--robot none`) or one of Baxter's arms over ROS 2
+//! (`--robot baxter --arm left|right`), reading the workcell from a `--world` file.
 
-use std::collections::BTreeSet;
+use std::collections::{BTreeMap, BTreeSet};
 use std::io::Write;
 use std::net::IpAddr;
 use std::process::ExitCode;
-use std::sync::Arc;
+use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
-use teamtree_drivers::{run_agent, DdsConfig, DdsTransport, RunnerConfig};
-use teamtree_hal::WallClock;
-use teamtree_runtime::{Agent, AgentConfig, AgentId};
-use teamtree_tree::FlatTree;
+use teamtree_drivers::baxter::{BaxterConfig, BaxterDds, BaxterRobot};
+use teamtree_drivers::{ConsoleSpeech, DdsConfig, DdsTransport, RosLink, RosSpeech, SpeechTopics};
+use teamtree_executor::{cannot_perform, ArmExecutor, SpokenFaults, StaticWorld, PLACED_WITHIN};
+use teamtree_hal::{Clock, Side, Speech, WallClock, World};
+use teamtree_runtime::{
+    run_member, Agent, AgentConfig, AgentId, GiveUp, Member, MemberConfig, MemberReport, Rng,
+    RobotYields, TimedExecutor,
+};
+use teamtree_tree::{FlatTree, NodeId};
 
-/// Run one robot agent on wall-clock time; peers are other `teamtree agent` processes (or
-/// anything that speaks teamtree_msgs/PeerState on the team topic). Behaviors are "executed" by
-/// waiting a random duration (no robot yet). Exits 0 once the whole task is done.
+/// What executes this agent's behaviors.
+#[derive(clap::ValueEnum, Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RobotKind {
+    /// No robot: each behavior takes a duration drawn from --durations.
+    None,
+    /// One of Baxter's arms over ROS 2 (the robot's topics as ros1_bridge exposes them, or
+    /// `teamtree baxter-emulator`).
+    Baxter,
+}
+
+/// Where the robot's dialogues are held.
+#[derive(clap::ValueEnum, Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SpeechKind {
+    /// Questions printed as `say "..."` lines; answers typed on standard input.
+    Text,
+    /// The robot's speech topics: sound_play/SoundRequest on /robotsound, answers from a
+    /// recogniser's std_msgs/String on /recognizer/output.
+    Ros,
+}
+
+/// Run one team member on wall-clock time; peers are other `teamtree agent` processes (or
+/// anything that speaks teamtree_msgs/PeerState on the team topic). Exits 0 once the whole
+/// task is done, 1 when --max-time passes first, 2 on bad input (nothing reaches the robot).
 #[derive(clap::Args, Debug, Clone)]
 #[command(
     after_help = "Keep DDS on this machine while trying it: --only-network 127.0.0.1, or run inside a \
-loopback-only network namespace.\n\nExample (two terminals):\n  \
-teamtree agent --name robot1 --team robot1,robot2 --tree '((PLACE cup)THEN((PLACE tea)AND(PLACE sugar)))' --only-network 127.0.0.1\n  \
-teamtree agent --name robot2 --team robot1,robot2 --tree '((PLACE cup)THEN((PLACE tea)AND(PLACE sugar)))' --only-network 127.0.0.1"
+loopback-only network namespace.\n\nExamples:\n  \
+teamtree agent --name robot1 --team robot1,robot2 --tree '((PLACE cup)THEN((PLACE tea)AND(PLACE sugar)))' --only-network 127.0.0.1\n\n  \
+# Baxter's two arms as two team members (a real Baxter, or `teamtree baxter-emulator --enabled`):\n  \
+teamtree agent --name left --team left,right --robot baxter --arm left --tree examples/tea_table.tree --world examples/tea_table.world.yaml --only-network 127.0.0.1\n  \
+teamtree agent --name right --team left,right --robot baxter --arm right --tree examples/tea_table.tree --world examples/tea_table.world.yaml --only-network 127.0.0.1"
 )]
 pub struct AgentArgs {
     /// This agent's name (unique in the team).
@@ -32,7 +59,7 @@ pub struct AgentArgs {
     /// The task tree: a file (notation or YAML) or notation starting with '('.
     #[arg(long)]
     pub tree: String,
-    /// DDS domain id (ROS_DOMAIN_ID).
+    /// DDS domain id (ROS_DOMAIN_ID) of the team and of the robot.
     #[arg(long, default_value_t = 0)]
     pub domain: u16,
     /// Use only the interface with this address (repeatable); 127.0.0.1 keeps DDS on this machine.
@@ -42,7 +69,24 @@ pub struct AgentArgs {
     /// same tree is a teammate and the agent listens for 1 s before its first claim.
     #[arg(long, value_delimiter = ',')]
     pub team: Vec<String>,
-    /// Behavior duration range in seconds, MIN..MAX.
+    /// What executes the behaviors.
+    #[arg(long, value_enum, default_value_t = RobotKind::None)]
+    pub robot: RobotKind,
+    /// Which of Baxter's arms (with --robot baxter).
+    #[arg(long, value_parser = parse_side)]
+    pub arm: Option<Side>,
+    /// The workcell (with --robot baxter): where objects stand and where they go, in a frame
+    /// placed in the robot base frame. Nothing observes it: the arm's own placements (by
+    /// forward kinematics of its measured joints) update it.
+    #[arg(long, value_name = "FILE")]
+    pub world: Option<String>,
+    /// Where dialogues (the seed's fault questions) are held.
+    #[arg(long, value_enum, default_value_t = SpeechKind::Text)]
+    pub speech: SpeechKind,
+    /// Seconds to wait for an answer before asking again.
+    #[arg(long, default_value_t = 10.0)]
+    pub answer_timeout: f64,
+    /// Behavior duration range in seconds, MIN..MAX (with --robot none).
     #[arg(long, default_value = "1..3", value_parser = parse_range)]
     pub durations: (f64, f64),
     #[arg(long, default_value_t = 1)]
@@ -58,10 +102,13 @@ pub struct AgentArgs {
     pub linger: f64,
     /// DDS Security (authenticated, access-controlled, encrypted participants): a directory
     /// with identity_ca.cert.pem, cert.pem, key.pem (unencrypted), permissions_ca.cert.pem,
-    /// governance.p7s and permissions.p7s, as for an SROS2 enclave. Needs a build with the
-    /// `security` feature of teamtree-drivers.
+    /// governance.p7s and permissions.p7s, as for an SROS2 enclave.
     #[arg(long, value_name = "DIR")]
     pub security: Option<std::path::PathBuf>,
+}
+
+fn parse_side(s: &str) -> Result<Side, String> {
+    s.parse().map_err(|e: teamtree_hal::HalError| e.to_string())
 }
 
 fn parse_range(s: &str) -> Result<(f64, f64), String> {
@@ -91,7 +138,37 @@ fn load_tree(arg: &str) -> Result<teamtree_tree::Node, String> {
     teamtree_tree::load(&text, arg).map_err(|e| e.to_string())
 }
 
-pub fn run(args: &AgentArgs) -> Result<ExitCode, String> {
+/// Prints this agent's lines: `<seconds> <name> <what>`, flushed, never stopping the robot
+/// when stdout is gone.
+#[derive(Clone)]
+struct Out {
+    name: String,
+    clock: WallClock,
+    lock: Arc<Mutex<()>>,
+}
+
+impl Out {
+    fn line(&self, text: &str) {
+        let _g = self.lock.lock().unwrap_or_else(|p| p.into_inner());
+        let mut out = std::io::stdout().lock();
+        let _ = writeln!(out, "{text}");
+        let _ = out.flush();
+    }
+    fn say(&self, what: &str) {
+        let t = self.clock.now().as_secs_f64();
+        self.line(&format!("{t:.3} {} {what}", self.name));
+    }
+}
+
+/// Checked arguments, before anything connects.
+struct Plan {
+    name: String,
+    tree: Arc<FlatTree>,
+    team: Option<BTreeSet<AgentId>>,
+    cfg: MemberConfig,
+}
+
+fn check(args: &AgentArgs) -> Result<Plan, String> {
     let name = args.name.trim();
     if name.is_empty() {
         return Err("--name is empty".into());
@@ -100,6 +177,12 @@ pub fn run(args: &AgentArgs) -> Result<ExitCode, String> {
         return Err(format!(
             "--linger {} must be a non-negative number of seconds",
             args.linger
+        ));
+    }
+    if !(args.answer_timeout > 0.0 && args.answer_timeout.is_finite()) {
+        return Err(format!(
+            "--answer-timeout {} must be a positive number of seconds",
+            args.answer_timeout
         ));
     }
     if let Some(m) = args.max_time {
@@ -111,7 +194,6 @@ pub fn run(args: &AgentArgs) -> Result<ExitCode, String> {
     }
     let node = load_tree(&args.tree)?;
     let tree = Arc::new(FlatTree::new(&node));
-    let mut cfg = AgentConfig::robot(name);
     let team: BTreeSet<AgentId> = args
         .team
         .iter()
@@ -120,67 +202,278 @@ pub fn run(args: &AgentArgs) -> Result<ExitCode, String> {
         .map(AgentId::new)
         .chain([AgentId::new(name)])
         .collect();
-    if !args.team.is_empty() {
-        cfg.team = Some(team);
+    Ok(Plan {
+        name: name.to_string(),
+        tree,
+        team: (!args.team.is_empty()).then_some(team),
+        cfg: MemberConfig {
+            linger: Duration::from_secs_f64(args.linger),
+            max_time: args.max_time.map(Duration::from_secs_f64),
+            ..MemberConfig::default()
+        },
+    })
+}
+
+/// The world file, checked against the tree: every object of the tree is in it, it names no
+/// object the tree lacks, and this arm can perform every behavior.
+fn check_world(args: &AgentArgs, tree: &FlatTree, side: Side) -> Result<StaticWorld, String> {
+    let path = args
+        .world
+        .as_deref()
+        .ok_or("--robot baxter needs --world FILE (where the objects are and where they go)")?;
+    let world = StaticWorld::load(path).map_err(|e| e.to_string())?;
+    let in_tree: BTreeSet<String> = tree
+        .behaviors
+        .iter()
+        .filter_map(|b| tree.node(*b).behavior().map(|x| x.object.clone()))
+        .collect();
+    let names: BTreeSet<String> = world.names().into_iter().collect();
+    if let Some(extra) = names.difference(&in_tree).next() {
+        return Err(format!(
+            "{path}: object '{extra}' is not in the tree (its objects: {})",
+            in_tree.iter().cloned().collect::<Vec<_>>().join(", ")
+        ));
     }
-    let mut agent = Agent::new(cfg, tree.clone());
-    let dds = DdsConfig {
+    if let Some(missing) = in_tree.difference(&names).next() {
+        return Err(format!(
+            "{path}: the tree's object '{missing}' is not in the world file"
+        ));
+    }
+    let targets = world.targets();
+    for b in &tree.behaviors {
+        if let Some(why) = tree
+            .node(*b)
+            .behavior()
+            .and_then(|beh| cannot_perform(side, &targets, beh))
+        {
+            return Err(format!("{}: {why}", tree.label(*b)));
+        }
+    }
+    Ok(world)
+}
+
+pub fn run(args: &AgentArgs) -> Result<ExitCode, String> {
+    let plan = check(args)?;
+    let clock = WallClock::new();
+    let out = Out {
+        name: plan.name.clone(),
+        clock: clock.clone(),
+        lock: Arc::new(Mutex::new(())),
+    };
+    // Everything that can be refused is refused before DDS starts.
+    let robot = match args.robot {
+        RobotKind::None => None,
+        RobotKind::Baxter => {
+            let side = args.arm.ok_or("--robot baxter needs --arm left|right")?;
+            Some((side, check_world(args, &plan.tree, side)?))
+        }
+    };
+    let mut cfg = AgentConfig::robot(&plan.name);
+    cfg.team = plan.team.clone();
+    let mut agent = Agent::new(cfg, plan.tree.clone());
+    let transport = DdsTransport::new(&DdsConfig {
         domain_id: args.domain,
         topic: args.topic.clone(),
-        node_name: name.to_string(),
+        node_name: plan.name.clone(),
         only_networks: args.only_network.clone(),
         security: args.security.clone(),
         ..DdsConfig::default()
+    })
+    .map_err(|e| e.to_string())?;
+    up_line(args, &plan, &out);
+    let report = match robot {
+        None => {
+            let mut rng = Rng::new(args.seed).fork(&plan.name);
+            let exec = TimedExecutor::new(&mut agent, args.durations, &mut rng)
+                .map_err(|e| e.to_string())?;
+            let mut m = Member::new(agent, transport, exec);
+            let r = run_member(
+                &mut m,
+                &clock,
+                &plan.cfg,
+                &mut RobotYields,
+                &mut GiveUp,
+                &mut Vec::new,
+                &mut |l| out.line(l),
+            );
+            summary(
+                &out,
+                &plan,
+                r.map_err(|e| e.to_string())?,
+                m.transport.stats().rejected,
+            )
+        }
+        Some((side, world)) => {
+            let (report, rejected) =
+                run_baxter(args, &plan, agent, transport, side, world, &clock, &out)?;
+            summary(&out, &plan, report, rejected)
+        }
     };
-    let mut transport = DdsTransport::new(&dds).map_err(|e| e.to_string())?;
-    let rc = RunnerConfig {
-        durations: args.durations,
-        seed: args.seed,
-        linger: Duration::from_secs_f64(args.linger),
-        max_time: args.max_time.map(Duration::from_secs_f64),
-        ..RunnerConfig::default()
-    };
-    let clock = WallClock::new();
+    Ok(report)
+}
+
+fn up_line(args: &AgentArgs, plan: &Plan, out: &Out) {
     // The clock's zero on the kernel's real-time clock, so that the lines of several agents
     // (several processes, several hosts with synchronised clocks) can be put on one time line.
     let epoch = std::time::SystemTime::now()
         .duration_since(std::time::UNIX_EPOCH)
         .map(|d| d.as_secs_f64())
         .unwrap_or(0.0);
-    let stdout = std::io::stdout();
-    println!(
-        "0.000 {name} up: tree {:016x} ({} behaviors), domain {}, topic rt/{}, security {}, epoch {epoch:.6}",
-        tree.hash,
-        tree.behaviors.len(),
+    let robot = match (args.robot, args.arm) {
+        (RobotKind::Baxter, Some(side)) => format!("baxter {side} arm"),
+        _ => "none".into(),
+    };
+    out.line(&format!(
+        "0.000 {} up: tree {:016x} ({} behaviors), robot {robot}, domain {}, topic rt/{}, security {}, epoch {epoch:.6}",
+        plan.name,
+        plan.tree.hash,
+        plan.tree.behaviors.len(),
         args.domain,
         args.topic.trim_start_matches('/'),
         match &args.security {
             Some(d) => d.display().to_string(),
             None => "off".into(),
         }
-    );
-    let report = run_agent(&mut agent, &mut transport, &clock, &rc, &mut |line| {
-        let mut out = stdout.lock();
-        // A closed stdout must not stop the robot: the line is lost, the run goes on.
-        let _ = writeln!(out, "{line}");
-        let _ = out.flush();
-    })
-    .map_err(|e| e.to_string())?;
-    let stats = transport.stats();
-    let mine = report.executed.iter().filter(|e| e.finished).count();
-    println!(
-        "{:.3} {name} summary: completed={} done_at={} behaviors_by_me={mine} sent={} received={} rejected={} ticks={}",
-        report.end.as_secs_f64(),
-        report.completed,
-        report.done_at.map(|t| format!("{:.3}", t.as_secs_f64())).unwrap_or_else(|| "-".into()),
-        report.messages_sent,
-        report.messages_received,
-        stats.rejected,
-        report.ticks
-    );
-    Ok(if report.completed {
+    ));
+}
+
+fn summary(out: &Out, plan: &Plan, r: MemberReport, rejected: u64) -> ExitCode {
+    let mine = r.executed.iter().filter(|e| e.finished).count();
+    out.line(&format!(
+        "{:.3} {} summary: completed={} done_at={} behaviors_by_me={mine} sent={} received={} rejected={rejected} ticks={}",
+        r.end.as_secs_f64(),
+        plan.name,
+        r.completed,
+        r.done_at.map(|t| format!("{:.3}", t.as_secs_f64())).unwrap_or_else(|| "-".into()),
+        r.messages_sent,
+        r.messages_received,
+        r.ticks
+    ));
+    if r.completed {
         ExitCode::SUCCESS
     } else {
         ExitCode::from(1)
+    }
+}
+
+/// Connect to Baxter, enable it, and run the member loop with the arm executor.
+#[allow(clippy::too_many_arguments)]
+fn run_baxter(
+    args: &AgentArgs,
+    plan: &Plan,
+    mut agent: Agent,
+    transport: DdsTransport,
+    side: Side,
+    world: StaticWorld,
+    clock: &WallClock,
+    out: &Out,
+) -> Result<(MemberReport, u64), String> {
+    let dds = BaxterDds {
+        domain_id: args.domain,
+        only_networks: args.only_network.clone(),
+    };
+    let robot = BaxterRobot::connect(BaxterConfig {
+        dds: dds.clone(),
+        node_name: format!("teamtree_{}", node_safe(&plan.name)),
+        ..BaxterConfig::default()
     })
+    .map_err(|e| format!("Baxter driver: {e}"))?;
+    robot
+        .wait_for_robot(Duration::from_secs(20))
+        .map_err(|e| format!("Baxter: {e}"))?;
+    robot
+        .enable(Duration::from_secs(10))
+        .map_err(|e| format!("Baxter: {e}"))?;
+    out.say(&format!("connected to Baxter: {side} arm enabled"));
+    let speech = open_speech(args, plan, out)?;
+    let kin =
+        teamtree_kinematics::ArmKinematics::from_model(&teamtree_urdf::baxter(), side.chain())
+            .map_err(|e| format!("Baxter URDF, chain {}: {e}", side.chain()))?;
+    let world = Arc::new(world.stamped(clock));
+    let targets = world.targets();
+    let exec = ArmExecutor::new(
+        &plan.name,
+        side,
+        kin,
+        Arc::new(robot.raw_arm(side)),
+        Arc::new(robot.gripper(side)),
+        world.clone(),
+        targets.clone(),
+    );
+    set_potentials(&mut agent, &exec, world.as_ref());
+    let o = out.clone();
+    let mut faults = SpokenFaults::new(speech)
+        .map_err(|e| e.to_string())?
+        .answer_timeout(Duration::from_secs_f64(args.answer_timeout))
+        .printer(Box::new(move |at, what| {
+            o.line(&format!("{:.3} {} {what}", at.as_secs_f64(), o.name))
+        }));
+    let mut m = Member::new(agent, transport, exec);
+    let tree = plan.tree.clone();
+    let by_object: BTreeMap<String, NodeId> = tree
+        .behaviors
+        .iter()
+        .filter_map(|b| Some((tree.node(*b).behavior()?.object.clone(), *b)))
+        .collect();
+    let w = world.clone();
+    let mut world_done = move || {
+        w.at_targets(PLACED_WITHIN)
+            .iter()
+            .filter_map(|o| by_object.get(o).copied())
+            .collect()
+    };
+    let report = run_member(
+        &mut m,
+        clock,
+        &plan.cfg,
+        &mut RobotYields,
+        &mut faults,
+        &mut world_done,
+        &mut |l| out.line(l),
+    )
+    .map_err(|e| e.to_string())?;
+    Ok((report, m.transport.stats().rejected))
+}
+
+/// Activation potentials: the nearer arm is the better one for an object.
+fn set_potentials(agent: &mut Agent, exec: &ArmExecutor, world: &dyn World) {
+    let tree = agent.tree().clone();
+    for b in &tree.behaviors {
+        let p = tree
+            .node(*b)
+            .behavior()
+            .and_then(|beh| world.object(&beh.object).ok())
+            .map_or(0.0, |o| exec.potential_at(o.position));
+        agent.set_potential(*b, p);
+    }
+}
+
+fn open_speech(args: &AgentArgs, plan: &Plan, out: &Out) -> Result<Arc<dyn Speech>, String> {
+    Ok(match args.speech {
+        SpeechKind::Text => {
+            let o = out.clone();
+            Arc::new(ConsoleSpeech::stdin(Box::new(move |text| {
+                o.say(&format!("say \"{text}\""))
+            })))
+        }
+        SpeechKind::Ros => Arc::new(
+            RosSpeech::new(
+                &SpeechTopics::default(),
+                &RosLink {
+                    domain_id: args.domain,
+                    only_networks: args.only_network.clone(),
+                    node_name: format!("teamtree_{}_speech", node_safe(&plan.name)),
+                    security: args.security.clone(),
+                },
+            )
+            .map_err(|e| format!("ROS speech: {e}"))?,
+        ),
+    })
+}
+
+/// A ROS node name from an agent name: letters, digits and `_`.
+fn node_safe(name: &str) -> String {
+    name.chars()
+        .map(|c| if c.is_ascii_alphanumeric() { c } else { '_' })
+        .collect()
 }

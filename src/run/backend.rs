@@ -4,8 +4,8 @@
 use teamtree_sim::{KinematicTwin, ObjectSpec, TwinConfig};
 
 use super::error::RunError;
-use super::robot::GRASP_LIFT;
 use super::scenario::{ObjectFile, Scenario};
+use teamtree_executor::GRASP_LIFT;
 
 /// The kinematic twin for the scenario.
 pub fn kinematic_twin(s: &Scenario) -> Result<KinematicTwin, RunError> {

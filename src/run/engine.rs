@@ -6,6 +6,7 @@ use std::collections::{BTreeMap, BTreeSet};
 use std::sync::Arc;
 use std::time::Duration;
 
+use teamtree_executor::{shoulder_of, ArmExecutor, PLACED_WITHIN};
 use teamtree_hal::{Clock, JointState, JointTrajectory, Time};
 use teamtree_intent::{
     Fault, FaultKind as SeedFault, FaultResolution, IntentConfig, IntentTracker, ObjectStatus,
@@ -15,7 +16,8 @@ use teamtree_runtime::{
     Agent, AgentConfig, AgentEvent, AgentId, CollisionResolution, Decision, InProcNetwork,
     InProcTransport, LinkConfig, PeerMessage, Rng, Transport,
 };
-use teamtree_sim::{Point, SpeechMode, SpeechRoom, Twin};
+use teamtree_runtime::{ExecEnd, Executor, StartRefused};
+use teamtree_sim::{Point, SpeechMode, SpeechRoom, Twin, TwinWorld};
 use teamtree_tree::{FlatTree, NodeId};
 
 use super::backend::{kinematic_twin, mujoco_twin};
@@ -27,7 +29,6 @@ use super::report::{
     AgentReport, CollisionReport, ExecOutcome, Execution, FaultReport, Line, ObjectReport,
     RunReport, Turn,
 };
-use super::robot::{JobEnd, RobotExec, StartError, PLACED_WITHIN};
 use super::scenario::{Backend, CameraMode, FaultKind, Scenario, SpeechFile};
 use super::voice::Voice;
 
@@ -63,7 +64,7 @@ pub trait Observer {
 }
 
 enum Role {
-    Robot(Box<RobotExec>),
+    Robot(Box<ArmExecutor>),
     Person(Box<Person>),
 }
 
@@ -146,8 +147,8 @@ pub fn run_scenario(
     observer: &mut dyn Observer,
 ) -> Result<RunReport, RunError> {
     match s.file.backend {
-        Backend::Kinematic => run_on_twin(s, &kinematic_twin(s)?, seed, observer),
-        Backend::Mujoco => run_on_twin(s, &mujoco_twin(s)?, seed, observer),
+        Backend::Kinematic => run_on_twin(s, Arc::new(kinematic_twin(s)?), seed, observer),
+        Backend::Mujoco => run_on_twin(s, Arc::new(mujoco_twin(s)?), seed, observer),
     }
 }
 
@@ -155,10 +156,12 @@ pub fn run_scenario(
 /// same [`Twin`] trait); its objects must be the scenario's, at their start poses.
 pub fn run_on_twin(
     s: &Scenario,
-    twin: &dyn Twin,
+    twin_arc: Arc<dyn Twin>,
     seed: Option<u64>,
     observer: &mut dyn Observer,
 ) -> Result<RunReport, RunError> {
+    let twin: &dyn Twin = twin_arc.as_ref();
+    let world = Arc::new(TwinWorld::new(twin_arc.clone()));
     let seed = seed.unwrap_or(s.file.seed);
     let speech = match &s.file.speech {
         SpeechFile::Text => SpeechMode::Text,
@@ -204,7 +207,7 @@ pub fn run_on_twin(
             tree.clone(),
         );
         // Activation potential: the nearer arm is the better one for an object.
-        let shoulder_y = RobotExec::shoulder_of(*side);
+        let shoulder_y = shoulder_of(*side);
         for b in &tree.behaviors {
             let p = twin
                 .object(&object_of(&tree, *b))
@@ -216,13 +219,22 @@ pub fn run_on_twin(
         members.push(Member {
             transport: net.endpoint(agent.id()),
             agent,
-            role: Role::Robot(Box::new(RobotExec::new(name, kin, *side, twin))),
+            role: Role::Robot(Box::new(ArmExecutor::new(
+                name,
+                *side,
+                kin,
+                twin.arm(*side),
+                twin.gripper(*side),
+                world.clone(),
+                targets.clone(),
+            ))),
             alive: true,
             current: None,
         });
     }
     for h in &s.file.agents.humans {
         twin.add_hand(&h.name, h.rest)?;
+        world.watch_hand(&h.name);
         let tracker = match s.file.camera.mode {
             CameraMode::Target => None,
             CameraMode::Oracle => {
@@ -330,7 +342,7 @@ pub fn run_on_twin(
                 FaultKind::Kill => {
                     m.alive = false;
                     net.set_down(m.agent.id(), true);
-                    r.abort().map_err(|e| RunError::Device {
+                    r.abort(t).map_err(|e| RunError::Device {
                         agent: f.agent.clone(),
                         reason: e.to_string(),
                     })?;
@@ -489,12 +501,18 @@ pub fn run_on_twin(
                         match d {
                             Decision::Start(node) => {
                                 let object = object_of(&tree, node);
-                                let Some(target) = targets.get(&object).copied() else {
+                                let Some(behavior) = tree.node(node).behavior() else {
                                     continue;
                                 };
-                                let offset = pending_miss.remove(id.as_str()).unwrap_or([0.0; 3]);
-                                match r.start(node, &object, twin, target, offset) {
-                                    Ok(traj) => {
+                                if !targets.contains_key(&object) {
+                                    continue;
+                                }
+                                if let Some(offset) = pending_miss.remove(id.as_str()) {
+                                    r.inject_view_error(offset);
+                                }
+                                match r.start(node, behavior, t) {
+                                    Ok(started) => {
+                                        let traj = started.trajectory.unwrap_or_default();
                                         log.say(t, id.as_str(), format!("takes the {object}"));
                                         log.observer
                                             .command(id.as_str(), t, &traj)
@@ -502,10 +520,10 @@ pub fn run_on_twin(
                                         m.current =
                                             Some(open(&mut executions, id.as_str(), object, t));
                                     }
-                                    Err(StartError::Unreachable(fault)) => {
+                                    Err(StartRefused::Fault(fault)) => {
                                         raised.push((mi, node, fault));
                                     }
-                                    Err(StartError::Other(reason)) => {
+                                    Err(StartRefused::Other(reason)) => {
                                         // Cannot start: report it, and leave it to the others.
                                         m.agent.set_potential(node, 0.0);
                                         m.agent.fail(node, &reason, t);
@@ -520,7 +538,7 @@ pub fn run_on_twin(
                                 }
                             }
                             Decision::Abort(node) => {
-                                r.abort().map_err(|e| RunError::Device {
+                                r.abort(t).map_err(|e| RunError::Device {
                                     agent: id.to_string(),
                                     reason: e.to_string(),
                                 })?;
@@ -531,7 +549,12 @@ pub fn run_on_twin(
                                 );
                                 close(&mut executions, &mut m.current, t, ExecOutcome::Yielded);
                             }
-                            Decision::Release(_) => {}
+                            Decision::Release(node) => {
+                                r.release(node, t).map_err(|e| RunError::Device {
+                                    agent: id.to_string(),
+                                    reason: e.to_string(),
+                                })?;
+                            }
                         }
                     }
                 }
@@ -722,12 +745,12 @@ pub fn run_on_twin(
             let Role::Robot(r) = &mut m.role else {
                 continue;
             };
-            let end = r.update(twin, t).map_err(|e| RunError::Device {
+            let end = r.poll(t).map_err(|e| RunError::Device {
                 agent: id.to_string(),
                 reason: e.to_string(),
             })?;
             match end {
-                Some(JobEnd::Placed(node)) => {
+                Some(ExecEnd::Done(node)) => {
                     m.agent.finish(node, t);
                     log.say(
                         t,
@@ -736,7 +759,7 @@ pub fn run_on_twin(
                     );
                     close(&mut executions, &mut m.current, t, ExecOutcome::Placed);
                 }
-                Some(JobEnd::Failed(node, reason)) => {
+                Some(ExecEnd::Failed(node, reason)) => {
                     m.agent.fail(node, &reason, t);
                     log.say(t, id.as_str(), format!("FAULT: {reason}"));
                     fault_reports.push(FaultReport {
@@ -747,7 +770,7 @@ pub fn run_on_twin(
                     });
                     close(&mut executions, &mut m.current, t, ExecOutcome::Failed);
                 }
-                Some(JobEnd::Fault(node, fault)) => {
+                Some(ExecEnd::Fault(node, fault)) => {
                     raised.push((mi, node, fault));
                     close(&mut executions, &mut m.current, t, ExecOutcome::Failed);
                 }
@@ -882,7 +905,7 @@ fn fault_word(k: SeedFault) -> &'static str {
 /// A point on the way from `from` towards the robot's shoulder that `robot` can take the
 /// object from and still place it at `target`: where a person hands it over.
 fn handover_point(
-    robot: &RobotExec,
+    robot: &ArmExecutor,
     twin: &dyn Twin,
     side_y: f64,
     from: Point,
@@ -897,7 +920,7 @@ fn handover_point(
             from[1] + f * (shoulder[1] - from[1]),
             from[2],
         ];
-        robot.can_plan(twin, p, target).then_some(p)
+        robot.can_plan(p, target).then_some(p)
     })
 }
 
@@ -945,7 +968,7 @@ fn settle_raised(
         if fault.kind == SeedFault::Unreachable {
             members[ri].agent.set_potential(node, 0.0);
             let other = members.iter().enumerate().find_map(|(i, m)| match &m.role {
-                Role::Robot(r) if i != ri && m.alive && r.can_plan(twin, now_at, target) => {
+                Role::Robot(r) if i != ri && m.alive && r.can_plan(now_at, target) => {
                     Some(m.agent.id().to_string())
                 }
                 _ => None,

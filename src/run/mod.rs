@@ -15,7 +15,6 @@ mod error;
 mod faults;
 mod person;
 mod report;
-mod robot;
 mod scenario;
 mod voice;
 
@@ -26,5 +25,5 @@ pub use engine::{run_scenario, Observer};
 pub use error::RunError;
 pub use report::Line;
 pub use report::{ExecOutcome, RunReport, Turn};
-pub use robot::PLACED_WITHIN;
 pub use scenario::{Backend, CameraMode, Scenario, SpeechFile};
+pub use teamtree_executor::PLACED_WITHIN;

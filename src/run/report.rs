@@ -174,9 +174,10 @@ impl RunReport {
                     .unwrap_or_default()
             );
         }
-        let placed = |o: &&ObjectReport| o.error_m <= super::robot::PLACED_WITHIN;
+        let placed = |o: &&ObjectReport| o.error_m <= teamtree_executor::PLACED_WITHIN;
         // Not placed and within 2 cm of its start: left alone (an OR alternative nobody chose).
-        let untouched = |o: &&ObjectReport| !placed(o) && o.moved_m <= super::robot::PLACED_WITHIN;
+        let untouched =
+            |o: &&ObjectReport| !placed(o) && o.moved_m <= teamtree_executor::PLACED_WITHIN;
         let worst = self
             .objects
             .iter()

@@ -463,7 +463,7 @@ impl Scenario {
             let side: Side = r
                 .arm
                 .parse()
-                .map_err(|e: teamtree_sim::TwinError| bad(format!("{f}.arm"), e.to_string()))?;
+                .map_err(|e: teamtree_hal::HalError| bad(format!("{f}.arm"), e.to_string()))?;
             if sides.iter().any(|(_, s)| *s == side) {
                 return Err(bad(
                     format!("{f}.arm"),

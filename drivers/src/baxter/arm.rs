@@ -130,20 +130,11 @@ impl BaxterArm {
         let cols = self.columns(&trajectory)?;
         // Never publish outside the limits: every sample (and so every interpolated command,
         // the limits being a box) is checked before the stream starts.
-        for (i, p) in trajectory.points.iter().enumerate() {
-            for (q, &c) in p.positions.iter().zip(&cols) {
-                let l = &self.limits[c];
-                if !l.contains(*q, 1e-9) {
-                    return Err(HalError::LimitExceeded {
-                        joint: l.name.clone(),
-                        point: i,
-                        value: *q,
-                        min: l.lower,
-                        max: l.upper,
-                    });
-                }
-            }
-        }
+        let limits: Vec<&JointLimit> = cols.iter().map(|&c| &self.limits[c]).collect();
+        teamtree_hal::limits::check_positions(
+            &limits,
+            trajectory.points.iter().map(|p| p.positions.as_slice()),
+        )?;
         let start = {
             let st = self.shared.lock();
             self.observe(&st, None)?;

@@ -11,44 +11,8 @@ use crate::dds::topic_name;
 use crate::node::{open_node, RosLink};
 use crate::DriverError;
 
-/// One of Baxter's two limbs.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
-pub enum Side {
-    Left,
-    Right,
-}
-
-impl Side {
-    pub const BOTH: [Side; 2] = [Side::Left, Side::Right];
-
-    pub fn as_str(self) -> &'static str {
-        match self {
-            Side::Left => "left",
-            Side::Right => "right",
-        }
-    }
-
-    /// The URDF chain (tip link) of this limb.
-    pub fn chain(self) -> &'static str {
-        match self {
-            Side::Left => "left_gripper",
-            Side::Right => "right_gripper",
-        }
-    }
-}
-
-impl std::str::FromStr for Side {
-    type Err = DriverError;
-    fn from_str(s: &str) -> Result<Side, DriverError> {
-        match s {
-            "left" => Ok(Side::Left),
-            "right" => Ok(Side::Right),
-            other => Err(DriverError::Config {
-                what: format!("limb '{other}' is neither 'left' nor 'right'"),
-            }),
-        }
-    }
-}
+/// One of Baxter's two limbs (the HAL's side).
+pub use teamtree_hal::Side;
 
 pub const JOINT_STATES: &str = "robot/joint_states";
 pub const SUPER_ENABLE: &str = "robot/set_super_enable";

@@ -7,6 +7,12 @@ pub enum RuntimeError {
     Agent { agent: String, what: String },
     #[error("team configuration: {what}")]
     Config { what: String },
+    #[error("agent '{agent}': a device failed: {source}")]
+    Device {
+        agent: String,
+        #[source]
+        source: teamtree_hal::HalError,
+    },
     #[error("node {node} is not a behavior of this tree")]
     NotABehavior { node: u32 },
 }

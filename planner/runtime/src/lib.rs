@@ -8,12 +8,14 @@
 //! - [`PeerMessage`]: the whole state an agent publishes (idempotent, loss-tolerant).
 //! - [`Transport`], [`InProcNetwork`]: how states travel (ROS 2 lives in `drivers/`).
 //! - [`CollisionHook`]: where a human's claim meets a robot's work (the dialogue).
+//! - [`Member`], [`run_member`]: one team member's loop with its [`Executor`] plugged in.
 //! - [`simulate`]: the abstract team simulation; [`svg`]: timing diagrams.
 
 mod agent;
 mod error;
 mod hooks;
 pub mod invariants;
+mod member;
 mod message;
 mod rng;
 mod sim;
@@ -24,6 +26,10 @@ mod transport;
 pub use agent::{Agent, AgentConfig, AgentEvent, Decision, Status};
 pub use error::RuntimeError;
 pub use hooks::{Collision, CollisionHook, CollisionResolution, RobotYields};
+pub use member::{
+    describe, run_member, ExecEnd, Executed, Executor, GiveUp, Member, MemberConfig, MemberReport,
+    StartRefused, Started, Step, Supervisor, TimedExecutor,
+};
 pub use message::{claim_beats, AgentId, AgentKind, BitSet, Claim, PeerMessage};
 pub use rng::Rng;
 pub use sim::{

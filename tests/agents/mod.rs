@@ -52,7 +52,7 @@ impl Team {
         let (tx, rx) = mpsc::channel();
         let mut children = Vec::new();
         for (i, s) in specs.iter().enumerate() {
-            let exe = env!("CARGO_BIN_EXE_teamtree-drivers-agent");
+            let exe = env!("CARGO_BIN_EXE_teamtree");
             let mut cmd = match s.prefix.split_first() {
                 Some((first, rest)) => {
                     let mut c = Command::new(first);
@@ -62,6 +62,7 @@ impl Team {
                 None => Command::new(exe),
             };
             let mut child = cmd
+                .arg("agent")
                 .args(["--name", &s.name])
                 .args(&s.args)
                 .stdout(Stdio::piped())

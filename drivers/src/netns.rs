@@ -1,4 +1,6 @@
-//! Shared by the DDS integration tests: keep every DDS participant on this machine.
+//! Keep every DDS participant of a test on this machine: [`isolate`] re-runs a test inside a
+//! fresh loopback-only network namespace. Used by the DDS integration tests of this crate and
+//! of the root package (the `teamtree agent` processes).
 
 use std::process::Command;
 

@@ -6,40 +6,17 @@
 //! permissions CA; one enclave directory per agent under the SROS2 file names. A rogue enclave
 //! claims to be robot2 with a certificate from a different CA.
 //!
-//! Without the feature, the only test here checks that `--security` is refused with a message
-//! saying how to get it.
+//! The product build (`teamtree`) always has the feature; a build of teamtree-drivers
+//! without it refuses `--security` with a message saying how to get it (drivers/src/node.rs).
 
-#[cfg(feature = "security")]
-#[path = "common/agents.rs"]
 mod agents;
-#[cfg(feature = "security")]
-mod common;
 
 use std::process::Command;
 
-#[cfg(not(feature = "security"))]
-#[test]
-fn security_needs_the_cargo_feature() {
-    let dir = std::env::temp_dir();
-    let out = Command::new(env!("CARGO_BIN_EXE_teamtree-drivers-agent"))
-        .args(["--name", "robot1", "--tree", "(PLACE cup)"])
-        .args(["--only-network", "127.0.0.1", "--security"])
-        .arg(&dir)
-        .output()
-        .expect("run the agent");
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(2), "stderr: {err}");
-    assert!(
-        err.contains("this build has no DDS Security") && err.contains("cargo feature `security`"),
-        "stderr: {err}"
-    );
-}
-
-#[cfg(feature = "security")]
 mod secure {
     use super::agents::{self, Spec, Team};
-    use super::common::isolate;
     use super::Command;
+    use teamtree_drivers::netns::isolate;
 
     use std::net::{IpAddr, Ipv4Addr};
     use std::path::{Path, PathBuf};

@@ -18,7 +18,6 @@
 //! made with `ip netns add` on a private tmpfs over /run/netns inside that mount namespace, so
 //! nothing outside the test's own namespaces is touched, and they vanish with the process.
 
-#[path = "common/agents.rs"]
 mod agents;
 
 use std::process::Command;

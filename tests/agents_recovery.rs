@@ -7,15 +7,13 @@
 //! The recovery time (kill -> behavior taken by another -> task done) is printed as FIGURES;
 //! nothing here asserts a duration.
 
-#[path = "common/agents.rs"]
 mod agents;
-mod common;
 
 use std::sync::Arc;
 use std::time::Duration;
 
 use agents::{parse, Spec, Team};
-use common::isolate;
+use teamtree_drivers::netns::isolate;
 use teamtree_tree::FlatTree;
 
 const TREE: &str =

@@ -1,0 +1,502 @@
+//! [`ArmExecutor`]: one arm and its gripper performing behaviors through the HAL, on the twin
+//! and on the real robot alike. Here a PLACE node becomes joint trajectories (IK + jerk-limited
+//! timing, sent through [`SafeArm`]) and gripper commands; faults come from device signals.
+//!
+//! | behavior | motion |
+//! |---|---|
+//! | PLACE, PICK_AND_PLACE | grasp, carry, release at the object's target, retreat; checked against the target |
+//! | PICK | grasp and lift; done holding the object |
+//! | HOLD | grasp, raise a little and hold until the WHILE's siblings are done; then set it down |
+//! | HANDOVER | grasp, carry to the nearest hand the world sees, let go there |
+//! | POUR | refused: this executor has no pouring motion |
+
+use std::collections::BTreeMap;
+use std::sync::Arc;
+
+use teamtree_hal::{
+    Arm, Gripper, GripperStatus, HalError, JointState, JointTrajectory, MotionHandle, MotionStatus,
+    Point, SafeArm, Side, Time, World,
+};
+use teamtree_intent::{
+    detect_dropped, detect_missed, detect_positioning, detect_unreachable, Fault,
+};
+use teamtree_kinematics::{ArmKinematics, PickPlaceConfig, PickPlacePlan};
+use teamtree_runtime::{ExecEnd, Executor, StartRefused, Started};
+use teamtree_tree::{Action, Behavior, NodeId};
+
+use crate::motion::{self, Segments, CARRY_HEIGHT, HOLD_HEIGHT};
+
+/// An object counts as placed within this distance of its target, metres.
+pub const PLACED_WITHIN: f64 = 0.02;
+
+/// Grip force, newtons.
+const GRIP_FORCE: f64 = 40.0;
+
+/// Where a job stands. The arm stops at the grasp and at the release while the fingers move
+/// (a physics twin needs the time, a real gripper too), then goes on with the next segment.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Phase {
+    ToGrasp,
+    Closing,
+    Carrying,
+    /// HOLD: at the hold pose, gripping, until released.
+    Holding,
+    Opening,
+    Away,
+}
+
+struct Job {
+    node: NodeId,
+    action: Action,
+    object: String,
+    /// Where the object goes (world frame); for PICK and HOLD where it was.
+    target: Point,
+    phase: Phase,
+    motion: Box<dyn MotionHandle>,
+    /// The segment after the grasp (PICK: only the lift) and the one after the release.
+    carry: Option<JointTrajectory>,
+    away: Option<JointTrajectory>,
+    /// Where the fingers let go (world frame), for a world that cannot see it.
+    released_at: Option<Point>,
+    /// HOLD: the agent released it before the arm got to the hold pose.
+    release_asked: bool,
+}
+
+/// One arm with its gripper, its kinematics and the world it reads objects from.
+pub struct ArmExecutor {
+    pub name: String,
+    side: Side,
+    kin: ArmKinematics,
+    arm: SafeArm<Arc<dyn Arm>>,
+    gripper: Arc<dyn Gripper>,
+    world: Arc<dyn World>,
+    targets: BTreeMap<String, Point>,
+    cfg: PickPlaceConfig,
+    job: Option<Job>,
+    /// An injected perception error for the next grasp (the twin's Miss fault).
+    view_error: Option<Point>,
+    last_release: Option<(String, Point, Point)>,
+}
+
+fn other(e: &dyn std::fmt::Display) -> StartRefused<Fault> {
+    StartRefused::Other(e.to_string())
+}
+
+impl ArmExecutor {
+    /// `targets`: where each object goes, in the world's frame.
+    pub fn new(
+        name: &str,
+        side: Side,
+        kin: ArmKinematics,
+        arm: Arc<dyn Arm>,
+        gripper: Arc<dyn Gripper>,
+        world: Arc<dyn World>,
+        targets: BTreeMap<String, Point>,
+    ) -> ArmExecutor {
+        ArmExecutor {
+            name: name.to_string(),
+            side,
+            kin,
+            arm: SafeArm::new(arm),
+            gripper,
+            world,
+            targets,
+            cfg: PickPlaceConfig {
+                lift_height: CARRY_HEIGHT,
+                ..PickPlaceConfig::default()
+            },
+            job: None,
+            view_error: None,
+            last_release: None,
+        }
+    }
+
+    pub fn side(&self) -> Side {
+        self.side
+    }
+
+    /// Where this arm's shoulder is across the table (base frame y, metres).
+    pub fn shoulder_y(&self) -> f64 {
+        shoulder_of(self.side)
+    }
+
+    /// How well this arm suits an object at `p` (world frame): the nearer arm is the better.
+    pub fn potential_at(&self, p: Point) -> f64 {
+        1.0 / (0.1 + (p[1] - self.shoulder_y()).abs())
+    }
+
+    pub fn joint_state(&self) -> Result<JointState, HalError> {
+        self.arm.joint_state()
+    }
+
+    /// The next grasp sees its object off by `offset` (an injected perception error).
+    pub fn inject_view_error(&mut self, offset: Point) {
+        self.view_error = Some(offset);
+    }
+
+    /// Whether this arm, from where it is now, can plan moving an object from `from` to `to`
+    /// (for choosing a handover point, and whether another arm can take over).
+    pub fn can_plan(&self, from: Point, to: Point) -> bool {
+        let Ok(q) = self.arm.joint_state().map(|s| s.positions) else {
+            return false;
+        };
+        let table = motion::isometry(&self.world.base_from_world());
+        motion::plan(&self.kin, &table, from, to, &q, &self.cfg).is_ok()
+    }
+
+    /// The gripper lets go (an injected fault); the job notices.
+    pub fn drop_object(&mut self) -> Result<(), HalError> {
+        self.gripper.open().map(|_| ())
+    }
+
+    /// Where the object of `behavior` goes: its target, where it is (PICK, HOLD), or the
+    /// nearest hand the world sees (HANDOVER).
+    fn goal(&self, behavior: &Behavior, from: Point) -> Result<Point, StartRefused<Fault>> {
+        let object = &behavior.object;
+        match behavior.action {
+            Action::Place | Action::PickAndPlace => {
+                self.targets.get(object).copied().ok_or_else(|| {
+                    StartRefused::Other(format!("I do not know where the {object} goes"))
+                })
+            }
+            Action::Pick | Action::Hold => Ok(from),
+            Action::Handover => {
+                let hands = self.world.hands().map_err(|e| other(&e))?;
+                hands
+                    .iter()
+                    .map(|h| h.position)
+                    .min_by(|a, b| {
+                        teamtree_hal::distance(*a, from)
+                            .total_cmp(&teamtree_hal::distance(*b, from))
+                    })
+                    .ok_or_else(|| {
+                        StartRefused::Other(format!("I see no hand to give the {object} to"))
+                    })
+            }
+            Action::Pour => Err(StartRefused::Other(self.pour_refusal(object))),
+        }
+    }
+
+    fn pour_refusal(&self, object: &str) -> String {
+        let b = Behavior {
+            action: Action::Pour,
+            object: object.to_string(),
+        };
+        cannot_perform(self.side, &self.targets, &b).unwrap_or_default()
+    }
+
+    /// Where the fingers are now (world frame), from the measured joints by forward
+    /// kinematics, less the grasp lift: where an object let go here rests.
+    fn fingers_in_world(&self) -> Result<Point, HalError> {
+        let js = self.arm.joint_state()?;
+        let q: Vec<f64> = self
+            .kin
+            .joint_names()
+            .iter()
+            .map(|j| js.position(j))
+            .collect::<Option<_>>()
+            .ok_or_else(|| HalError::JointMismatch {
+                device: self.name.clone(),
+                expected: self.kin.joint_names().to_vec(),
+                got: js.names.clone(),
+            })?;
+        let tip = self.kin.fk(&q).map_err(|e| HalError::Device {
+            device: self.name.clone(),
+            reason: format!("forward kinematics: {e}"),
+        })?;
+        let p = tip.translation.vector;
+        let w = self
+            .world
+            .base_from_world()
+            .inverse()
+            .apply([p.x, p.y, p.z]);
+        Ok([w[0], w[1], w[2] - motion::GRASP_LIFT])
+    }
+
+    /// The last placement: (object, where the fingers let go, its target), world frame.
+    pub fn last_release(&self) -> Option<&(String, Point, Point)> {
+        self.last_release.as_ref()
+    }
+
+    /// Plan the behavior's motion from where the arm is.
+    fn plan_for(
+        &self,
+        action: Action,
+        object: &str,
+        from: Point,
+        to: Point,
+    ) -> Result<PickPlacePlan, StartRefused<Fault>> {
+        let q = self.arm.joint_state().map_err(|e| other(&e))?.positions;
+        let table = motion::isometry(&self.world.base_from_world());
+        let cfg = match action {
+            Action::Hold => PickPlaceConfig {
+                lift_height: HOLD_HEIGHT,
+                ..self.cfg.clone()
+            },
+            _ => self.cfg.clone(),
+        };
+        motion::plan(&self.kin, &table, from, to, &q, &cfg).map_err(|e| {
+            match detect_unreachable(object, &e) {
+                Some(fault) => StartRefused::Fault(fault),
+                None => StartRefused::Other(format!("cannot plan the {object}: {e}")),
+            }
+        })
+    }
+
+    fn begin(
+        &mut self,
+        node: NodeId,
+        b: &Behavior,
+        to: Point,
+        plan: &PickPlacePlan,
+    ) -> Result<(), StartRefused<Fault>> {
+        let Segments {
+            to_grasp,
+            lift,
+            carry,
+            away,
+            ..
+        } = motion::segments(plan);
+        let object = &b.object;
+        let motion = self.arm.send_trajectory(to_grasp).map_err(|e| {
+            StartRefused::Other(format!(
+                "the safety wrapper refused the {object} motion: {e}"
+            ))
+        })?;
+        self.gripper
+            .open()
+            .map_err(|e| StartRefused::Other(format!("gripper: {e}")))?;
+        let after_grasp = match b.action {
+            Action::Pick => lift,
+            _ => carry,
+        };
+        self.job = Some(Job {
+            node,
+            action: b.action,
+            object: object.clone(),
+            target: to,
+            phase: Phase::ToGrasp,
+            motion,
+            carry: (!after_grasp.points.is_empty()).then_some(after_grasp),
+            away: (!away.points.is_empty()).then_some(away),
+            released_at: None,
+            release_asked: false,
+        });
+        Ok(())
+    }
+
+    /// The next phase once the current motion succeeded; `Some` when the job ended.
+    fn advance(&mut self) -> Result<Option<ExecEnd<Fault>>, HalError> {
+        let Some(job) = self.job.as_mut() else {
+            return Ok(None);
+        };
+        match job.phase {
+            Phase::ToGrasp => {
+                job.motion = self.gripper.grip(GRIP_FORCE)?;
+                job.phase = Phase::Closing;
+            }
+            Phase::Closing => match self.gripper.state()? {
+                s if s.status == GripperStatus::Missed => {
+                    if let Some(f) = detect_missed(&job.object, &s) {
+                        return self.fault(f);
+                    }
+                }
+                s if s.status == GripperStatus::Moving => {}
+                _ => {
+                    job.motion = match job.carry.take() {
+                        Some(t) => self.arm.send_trajectory(t)?,
+                        None => self.gripper.grip(GRIP_FORCE)?,
+                    };
+                    job.phase = Phase::Carrying;
+                }
+            },
+            Phase::Carrying => match job.action {
+                Action::Pick => {
+                    let node = job.node;
+                    self.job = None;
+                    return Ok(Some(ExecEnd::Done(node)));
+                }
+                Action::Hold if !job.release_asked => job.phase = Phase::Holding,
+                _ => self.let_go()?,
+            },
+            Phase::Holding => {}
+            Phase::Opening => {
+                if self.gripper.state()?.status != GripperStatus::Moving {
+                    job.motion = match job.away.take() {
+                        Some(t) => self.arm.send_trajectory(t)?,
+                        None => self.gripper.open()?,
+                    };
+                    job.phase = Phase::Away;
+                }
+            }
+            Phase::Away => return self.finish(),
+        }
+        Ok(None)
+    }
+
+    fn let_go(&mut self) -> Result<(), HalError> {
+        let fingers = self.fingers_in_world()?;
+        if let Some(job) = self.job.as_mut() {
+            job.released_at = Some(fingers);
+            job.motion = self.gripper.open()?;
+            job.phase = Phase::Opening;
+        }
+        Ok(())
+    }
+
+    /// The arm is away: tell the world where the object was let go, and check it.
+    fn finish(&mut self) -> Result<Option<ExecEnd<Fault>>, HalError> {
+        let Some(job) = self.job.take() else {
+            return Ok(None);
+        };
+        if job.action == Action::Hold {
+            // The agent marked it done at the release.
+            return Ok(None);
+        }
+        let now = self.arm.joint_state().map(|s| s.stamp).unwrap_or_default();
+        if let Some(p) = job.released_at {
+            self.world.placed(&job.object, p, now)?;
+            self.last_release = Some((job.object.clone(), p, job.target));
+        }
+        if job.action == Action::Handover {
+            return Ok(Some(ExecEnd::Done(job.node)));
+        }
+        let placed = self.world.object(&job.object)?.position;
+        Ok(Some(
+            match detect_positioning(&job.object, placed, job.target, PLACED_WITHIN) {
+                None => ExecEnd::Done(job.node),
+                Some(f) => ExecEnd::Fault(job.node, f),
+            },
+        ))
+    }
+
+    fn fault(&mut self, f: Fault) -> Result<Option<ExecEnd<Fault>>, HalError> {
+        let node = self.job.as_ref().map(|j| j.node);
+        self.abort_now()?;
+        Ok(node.map(|n| ExecEnd::Fault(n, f)))
+    }
+
+    /// Stop at once: the arm freezes and the gripper opens.
+    fn abort_now(&mut self) -> Result<Option<NodeId>, HalError> {
+        let Some(job) = self.job.take() else {
+            return Ok(None);
+        };
+        // A finger motion cannot be cancelled; opening the gripper replaces it.
+        if !matches!(job.phase, Phase::Closing | Phase::Opening | Phase::Holding) {
+            job.motion.cancel()?;
+        }
+        self.gripper.open()?;
+        Ok(Some(job.node))
+    }
+}
+
+/// A sentence a person can hear saying why the `side` arm can never perform `behavior` with
+/// these targets, or `None` if it can. Checked before anything reaches the robot.
+pub fn cannot_perform(
+    side: Side,
+    targets: &BTreeMap<String, Point>,
+    behavior: &Behavior,
+) -> Option<String> {
+    let object = &behavior.object;
+    match behavior.action {
+        Action::Pour => Some(format!(
+            "I cannot pour the {object} with the {side} arm: I have no pouring motion"
+        )),
+        Action::Place | Action::PickAndPlace if !targets.contains_key(object) => Some(format!(
+            "I cannot place the {object} with the {side} arm: nobody told me where it goes"
+        )),
+        _ => None,
+    }
+}
+
+/// Where an arm's shoulder is across the table (Baxter, base frame y, metres).
+pub fn shoulder_of(side: Side) -> f64 {
+    match side {
+        Side::Left => 0.25,
+        Side::Right => -0.25,
+    }
+}
+
+impl Executor for ArmExecutor {
+    type Fault = Fault;
+
+    fn cannot(&self, behavior: &Behavior) -> Option<String> {
+        cannot_perform(self.side, &self.targets, behavior)
+    }
+
+    fn start(
+        &mut self,
+        node: NodeId,
+        behavior: &Behavior,
+        _now: Time,
+    ) -> Result<Started, StartRefused<Fault>> {
+        self.last_release = None;
+        let seen = self.world.object(&behavior.object).map_err(|e| other(&e))?;
+        let off = self.view_error.take().unwrap_or([0.0; 3]);
+        let p = seen.position;
+        let from = [p[0] + off[0], p[1] + off[1], p[2] + off[2]];
+        let to = self.goal(behavior, from)?;
+        let plan = self.plan_for(behavior.action, &behavior.object, from, to)?;
+        self.begin(node, behavior, to, &plan)?;
+        Ok(Started {
+            trajectory: Some(plan.trajectory),
+        })
+    }
+
+    fn poll(&mut self, _now: Time) -> Result<Option<ExecEnd<Fault>>, HalError> {
+        let Some(job) = self.job.as_ref() else {
+            return Ok(None);
+        };
+        // Carrying or holding: the gripper must still hold the object (seed fault Dropped).
+        if matches!(job.phase, Phase::Carrying | Phase::Holding) {
+            let state = self.gripper.state()?;
+            if let Some(f) = detect_dropped(&job.object, &state, [0.0; 3], None, 0.0) {
+                return self.fault(f);
+            }
+        }
+        match job.motion.status() {
+            MotionStatus::Running => Ok(None),
+            MotionStatus::Succeeded => self.advance(),
+            MotionStatus::Failed(e) => self.failed(format!("the arm failed: {e}")),
+            MotionStatus::Cancelled => self.failed("the motion was cancelled".into()),
+        }
+    }
+
+    fn abort(&mut self, _now: Time) -> Result<Option<NodeId>, HalError> {
+        self.abort_now()
+    }
+
+    fn release(&mut self, node: NodeId, _now: Time) -> Result<(), HalError> {
+        match self.job.as_mut() {
+            Some(j) if j.node == node && j.phase == Phase::Holding => self.let_go(),
+            Some(j) if j.node == node => {
+                j.release_asked = true;
+                Ok(())
+            }
+            _ => Ok(()),
+        }
+    }
+
+    fn busy(&self) -> Option<NodeId> {
+        self.job.as_ref().map(|j| j.node)
+    }
+
+    fn detail(&self) -> Option<String> {
+        let (object, at, target) = self.last_release.as_ref()?;
+        Some(format!(
+            "released the {object} at [{:.3}, {:.3}, {:.3}] ({:.1} mm from its target)",
+            at[0],
+            at[1],
+            at[2],
+            teamtree_hal::distance(*at, *target) * 1e3
+        ))
+    }
+}
+
+impl ArmExecutor {
+    fn failed(&mut self, reason: String) -> Result<Option<ExecEnd<Fault>>, HalError> {
+        let node = self.job.as_ref().map(|j| j.node);
+        self.abort_now()?;
+        Ok(node.map(|n| ExecEnd::Failed(n, reason)))
+    }
+}
