@@ -179,10 +179,63 @@ fn bench_tick(sizes: &[usize], ticks: usize) -> Result<ExitCode, String> {
                 )
             })
             .unwrap_or_default();
-        println!("tick {n} behaviors ({} nodes): mean {mean:.1} us, median {median:.1} us ({ticks} ticks){per}", tree.len());
+        let (pass_mean, pass_median) = bench_member_pass(&tree, ticks)?;
+        println!("tick {n} behaviors ({} nodes): mean {mean:.1} us, median {median:.1} us ({ticks} ticks){per}; member loop pass (receive, observe, tick, execute, publish): mean {pass_mean:.1} us, median {pass_median:.1} us", tree.len());
         base.get_or_insert((n, mean));
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// One pass of the shared member loop (`teamtree_runtime::Member`: receive, observe, tick,
+/// execute, publish) with a timed executor over the in-process network, against a peer that
+/// works too; (mean, median) microseconds.
+fn bench_member_pass(tree: &Arc<FlatTree>, ticks: usize) -> Result<(f64, f64), String> {
+    use teamtree_hal::Clock;
+    use teamtree_runtime::{InProcNetwork, LinkConfig, Member, Rng, TimedExecutor};
+    let clock = Arc::new(teamtree_hal::SimClock::new());
+    let net = InProcNetwork::new(LinkConfig::default(), 1, clock.clone());
+    let mut rng = Rng::new(1);
+    let mut members = Vec::new();
+    for name in ["robot1", "robot2"] {
+        let mut agent = Agent::new(
+            AgentConfig {
+                team: None,
+                discovery: Duration::ZERO,
+                ..AgentConfig::robot(name)
+            },
+            tree.clone(),
+        );
+        let exec = TimedExecutor::new(&mut agent, (50.0, 100.0), &mut rng.fork(name))
+            .map_err(|e| e.to_string())?;
+        members.push(Member::new(
+            agent,
+            net.endpoint(&teamtree_runtime::AgentId::new(name)),
+            exec,
+        ));
+    }
+    let mut hook = RobotYields;
+    let mut samples = Vec::with_capacity(ticks);
+    for k in 0..ticks + 5 {
+        let t = clock.now();
+        for (i, m) in members.iter_mut().enumerate() {
+            let start = Instant::now();
+            m.receive(t).map_err(|e| e.to_string())?;
+            m.observe(&[]);
+            m.decide(t, &mut hook).map_err(|e| e.to_string())?;
+            m.progress(t).map_err(|e| e.to_string())?;
+            m.publish().map_err(|e| e.to_string())?;
+            if i == 0 && k >= 5 {
+                samples.push(start.elapsed().as_secs_f64() * 1e6);
+            }
+            m.agent.take_changes();
+            m.agent.take_events();
+        }
+        clock.advance(Duration::from_millis(100));
+    }
+    samples.sort_by(f64::total_cmp);
+    let mean = samples.iter().sum::<f64>() / samples.len().max(1) as f64;
+    let median = samples.get(samples.len() / 2).copied().unwrap_or(0.0);
+    Ok((mean, median))
 }
 
 fn bench_team(
