@@ -194,7 +194,7 @@ fn bench_member_pass(tree: &Arc<FlatTree>, ticks: usize) -> Result<(f64, f64), S
     use teamtree_runtime::{InProcNetwork, LinkConfig, Member, Rng, TimedExecutor};
     let clock = Arc::new(teamtree_hal::SimClock::new());
     let net = InProcNetwork::new(LinkConfig::default(), 1, clock.clone());
-    let mut rng = Rng::new(1);
+    let rng = Rng::new(1);
     let mut members = Vec::new();
     for name in ["robot1", "robot2"] {
         let mut agent = Agent::new(

@@ -39,6 +39,9 @@ impl AnswerSource for SpeechAnswers {
 /// A line for the member's log: what was said or decided.
 pub type Said = (Time, String);
 
+/// Prints a line as it happens: (when, what).
+pub type Printer = Box<dyn FnMut(Time, &str) + Send>;
+
 pub struct SpokenFaults {
     speech: Arc<dyn Speech>,
     handler: FaultHandler<SpeechAnswers>,
@@ -48,7 +51,7 @@ pub struct SpokenFaults {
     retries: Vec<(Time, NodeId, f64)>,
     /// What happened, for the caller to print.
     pub lines: Vec<Said>,
-    printer: Option<Box<dyn FnMut(Time, &str) + Send>>,
+    printer: Option<Printer>,
 }
 
 impl SpokenFaults {
@@ -76,7 +79,7 @@ impl SpokenFaults {
     }
 
     /// Print every line as it happens (it is kept in `lines` too).
-    pub fn printer(mut self, p: Box<dyn FnMut(Time, &str) + Send>) -> SpokenFaults {
+    pub fn printer(mut self, p: Printer) -> SpokenFaults {
         self.printer = Some(p);
         self
     }
