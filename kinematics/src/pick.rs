@@ -279,17 +279,8 @@ pub fn plan_pick_and_place(
     cfg: &PickPlaceConfig,
 ) -> Result<PickPlacePlan, KinematicsError> {
     arm.check_len(current)?;
-    if let Some((i, v)) = arm.first_violation(current, 1e-6) {
-        let l = &arm.limits()[i];
-        return Err(teamtree_hal::HalError::LimitExceeded {
-            joint: l.name.clone(),
-            point: 0,
-            value: v,
-            min: l.lower,
-            max: l.upper,
-        }
-        .into());
-    }
+    let limits: Vec<&teamtree_hal::JointLimit> = arm.limits().iter().collect();
+    teamtree_hal::limits::check_positions(&limits, [current])?;
     let up = table.rotation * Vector3::z();
     let shift = |p: &Isometry3<f64>, d: f64| {
         Isometry3::from_parts(

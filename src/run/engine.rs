@@ -6,7 +6,7 @@ use std::collections::{BTreeMap, BTreeSet};
 use std::sync::Arc;
 use std::time::Duration;
 
-use teamtree_executor::{shoulder_of, ArmExecutor, PLACED_WITHIN};
+use teamtree_executor::{ArmExecutor, PLACED_WITHIN};
 use teamtree_hal::{Clock, JointState, JointTrajectory, Time};
 use teamtree_intent::{
     Fault, FaultKind as SeedFault, FaultResolution, IntentConfig, IntentTracker, ObjectStatus,
@@ -206,12 +206,20 @@ pub fn run_on_twin(
             },
             tree.clone(),
         );
+        let exec = ArmExecutor::new(
+            name,
+            *side,
+            kin,
+            twin.arm(*side),
+            twin.gripper(*side),
+            world.clone(),
+            targets.clone(),
+        );
         // Activation potential: the nearer arm is the better one for an object.
-        let shoulder_y = shoulder_of(*side);
         for b in &tree.behaviors {
             let p = twin
                 .object(&object_of(&tree, *b))
-                .map(|p| 1.0 / (0.1 + (p[1] - shoulder_y).abs()))
+                .map(|p| exec.potential_at(p))
                 .unwrap_or(0.0);
             agent.set_potential(*b, p);
             base_potential.insert((members.len(), *b), p);
@@ -219,15 +227,7 @@ pub fn run_on_twin(
         members.push(Member {
             transport: net.endpoint(agent.id()),
             agent,
-            role: Role::Robot(Box::new(ArmExecutor::new(
-                name,
-                *side,
-                kin,
-                twin.arm(*side),
-                twin.gripper(*side),
-                world.clone(),
-                targets.clone(),
-            ))),
+            role: Role::Robot(Box::new(exec)),
             alive: true,
             current: None,
         });

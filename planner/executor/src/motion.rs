@@ -39,7 +39,6 @@ const GRASP_YAWS: [f64; 2] = [0.0, std::f64::consts::PI];
 /// A plan cut where the gripper acts: to the grasp, the carry (grasp to release), and away
 /// (release to the end). `lift` ends at the top of the lift (a PICK stops there).
 pub struct Segments {
-    pub whole: JointTrajectory,
     pub to_grasp: JointTrajectory,
     pub lift: JointTrajectory,
     pub carry: JointTrajectory,
@@ -154,7 +153,6 @@ pub fn segments(plan: &PickPlacePlan) -> Segments {
         .waypoint(PlanPhase::Lift)
         .map_or(plan.grasp_time, |w| w.time);
     Segments {
-        whole: t.clone(),
         to_grasp: segment(t, Duration::ZERO, plan.grasp_time),
         lift: segment(t, plan.grasp_time, lift_end),
         carry: segment(t, plan.grasp_time, plan.release_time),
