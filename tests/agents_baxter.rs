@@ -217,17 +217,29 @@ fn an_object_out_of_one_arms_reach_goes_to_the_other_arm() {
     )
     .expect("world file");
     let world = world.to_string_lossy().to_string();
-    let mut team = Team::start(&[
-        arm_spec("left", "left", "(PLACE cup)", &world, domain, "left,right"),
-        arm_spec(
-            "right",
-            "right",
-            "(PLACE cup)",
-            &world,
-            domain,
-            "left,right",
-        ),
-    ]);
+    // The left arm starts first, so that it is the one that claims (whoever's loop runs first
+    // claims; the right arm's connect could otherwise win the race). With the roster, its claim
+    // waits for the right arm's acknowledgement, so the right arm is up when the left one starts.
+    let mut team = Team::start(&[arm_spec(
+        "left",
+        "left",
+        "(PLACE cup)",
+        &world,
+        domain,
+        "left,right",
+    )]);
+    let claimed = team.wait_for(Duration::from_secs(30), |l| {
+        l.text.contains("left claimed PLACE cup")
+    });
+    assert!(claimed.is_some(), "the left arm claims the cup");
+    team.spawn(&arm_spec(
+        "right",
+        "right",
+        "(PLACE cup)",
+        &world,
+        domain,
+        "left,right",
+    ));
     let codes = team.finish(Duration::from_secs(120));
     team.dump();
     assert_eq!(codes, vec![Some(0), Some(0)]);

@@ -32,6 +32,7 @@ pub struct Line {
 pub struct Team {
     pub names: Vec<String>,
     children: Vec<Option<Child>>,
+    tx: mpsc::Sender<Line>,
     rx: mpsc::Receiver<Line>,
     pub lines: Vec<Line>,
     /// When each agent was killed by [`Team::kill`] (its last moment on the time line).
@@ -49,63 +50,77 @@ pub struct Spec {
 
 impl Team {
     pub fn start(specs: &[Spec]) -> Team {
-        let (tx, rx) = mpsc::channel();
-        let mut children = Vec::new();
-        for (i, s) in specs.iter().enumerate() {
-            let exe = env!("CARGO_BIN_EXE_teamtree");
-            let mut cmd = match s.prefix.split_first() {
-                Some((first, rest)) => {
-                    let mut c = Command::new(first);
-                    c.args(rest).arg(exe);
-                    c
-                }
-                None => Command::new(exe),
-            };
-            let mut child = cmd
-                .arg("agent")
-                .args(["--name", &s.name])
-                .args(&s.args)
-                .stdout(Stdio::piped())
-                .stderr(Stdio::piped())
-                .spawn()
-                .expect("spawn agent");
-            let out = child.stdout.take().expect("agent stdout");
-            let err = child.stderr.take().expect("agent stderr");
-            let tx_out = tx.clone();
-            std::thread::spawn(move || {
-                for l in BufReader::new(out).lines().map_while(Result::ok) {
-                    let line = Line {
-                        at: Instant::now(),
-                        agent: i,
-                        text: l,
-                    };
-                    if tx_out.send(line).is_err() {
-                        break;
-                    }
-                }
-            });
-            let tx_err = tx.clone();
-            std::thread::spawn(move || {
-                for l in BufReader::new(err).lines().map_while(Result::ok) {
-                    let line = Line {
-                        at: Instant::now(),
-                        agent: i,
-                        text: format!("stderr: {l}"),
-                    };
-                    if tx_err.send(line).is_err() {
-                        break;
-                    }
-                }
-            });
-            children.push(Some(child));
+        let mut team = Team::empty();
+        for s in specs {
+            team.spawn(s);
         }
+        team
+    }
+
+    /// A team with nobody in it yet; [`Team::spawn`] adds members.
+    pub fn empty() -> Team {
+        let (tx, rx) = mpsc::channel();
         Team {
-            names: specs.iter().map(|s| s.name.clone()).collect(),
-            children,
+            names: Vec::new(),
+            children: Vec::new(),
+            tx,
             rx,
             lines: Vec::new(),
             killed: BTreeMap::new(),
         }
+    }
+
+    /// Start one more agent; its lines are read like the others'. Returns its index.
+    pub fn spawn(&mut self, s: &Spec) -> usize {
+        let i = self.children.len();
+        let exe = env!("CARGO_BIN_EXE_teamtree");
+        let mut cmd = match s.prefix.split_first() {
+            Some((first, rest)) => {
+                let mut c = Command::new(first);
+                c.args(rest).arg(exe);
+                c
+            }
+            None => Command::new(exe),
+        };
+        let mut child = cmd
+            .arg("agent")
+            .args(["--name", &s.name])
+            .args(&s.args)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("spawn agent");
+        let out = child.stdout.take().expect("agent stdout");
+        let err = child.stderr.take().expect("agent stderr");
+        let tx_out = self.tx.clone();
+        std::thread::spawn(move || {
+            for l in BufReader::new(out).lines().map_while(Result::ok) {
+                let line = Line {
+                    at: Instant::now(),
+                    agent: i,
+                    text: l,
+                };
+                if tx_out.send(line).is_err() {
+                    break;
+                }
+            }
+        });
+        let tx_err = self.tx.clone();
+        std::thread::spawn(move || {
+            for l in BufReader::new(err).lines().map_while(Result::ok) {
+                let line = Line {
+                    at: Instant::now(),
+                    agent: i,
+                    text: format!("stderr: {l}"),
+                };
+                if tx_err.send(line).is_err() {
+                    break;
+                }
+            }
+        });
+        self.children.push(Some(child));
+        self.names.push(s.name.clone());
+        i
     }
 
     /// Wait (at most `timeout`) for a line that `want` accepts; returns it. Every line read on
