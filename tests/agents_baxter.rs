@@ -8,7 +8,9 @@
 //! (the invariant checker on the agents' lines); every PLACE streams joint commands the emulator
 //! applies, none outside the limits; the gripper commands are answered; the final joint states
 //! put each gripper within 1 cm of its last IK target (the retreat above its last object), and
-//! every release within 1 cm of the object's target. An object out of one arm's reach goes to
+//! every release within 1 cm of the object's target; each agent set its limb's speed ratio and
+//! command timeout and calibrated its gripper (the emulator starts uncalibrated, as a robot
+//! just powered on). An object out of one arm's reach goes to
 //! the other arm with no question; a missed grip opens the seed's fault dialogue on the agent's
 //! speech; bad input exits 2 before anything reaches the robot.
 
@@ -185,6 +187,14 @@ fn two_baxter_arms_complete_the_tea_table_over_ros2() {
             stats.gripper_commands[i].len()
         );
         assert_eq!(l.out_of_limits, 0, "{side}: no command outside the limits");
+        // The robot as a lab finds it: each agent set its limb's speed ratio and command
+        // timeout, and calibrated and configured its gripper before the first motion.
+        assert_eq!(l.speed_ratio, Some(0.3), "{side} speed ratio");
+        assert_eq!(l.command_timeout, Some(0.2), "{side} command timeout");
+        let g = &stats.grippers[i];
+        let first: Vec<&str> = g.handled.iter().take(2).map(|(c, _)| c.as_str()).collect();
+        assert_eq!(first, ["calibrate", "configure"], "{side} gripper prepared");
+        assert!(g.refused.is_empty(), "{side}: no gripper command ignored");
         if placed > 0 {
             assert!(
                 l.applied > 100 * placed as u64,

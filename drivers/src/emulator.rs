@@ -1,29 +1,42 @@
 //! A Baxter emulator for tests and demos (behind `teamtree baxter-emulator`): it speaks the
-//! robot's topics as ros1_bridge exposes them, so the driver cannot tell it from the robot at the
-//! topic level.
+//! robot's topics as ros1_bridge exposes them, and behaves as the robot does where a driver
+//! could tell the difference (modelled on the Baxter SDK, baxter_interface):
 //!
 //! - subscribes `/robot/limb/<side>/joint_command`, `/robot/set_super_enable`,
-//!   `/robot/end_effector/<side>_gripper/command`;
+//!   `/robot/set_super_reset`, `/robot/set_super_stop`,
+//!   `/robot/end_effector/<side>_gripper/command`, and the persistent settings
+//!   `/robot/limb/<side>/set_speed_ratio`, `/robot/limb/<side>/joint_command_timeout`,
+//!   `/robot/joint_state_publish_rate` (whatever the last user set stays: the config's
+//!   initial values stand for it);
 //! - integrates the 14 arm joints at the tick rate (100 Hz) toward the last POSITION command,
-//!   at most at the URDF velocity limit and always inside the URDF position limits
-//!   (teamtree_urdf::baxter()); with no command for 0.2 s a limb holds where it is, like the
-//!   robot;
-//! - publishes `/robot/joint_states` every tick and `/robot/state` (AssemblyState) and the two
-//!   gripper states every fifth tick;
-//! - answers gripper commands after a motion time, echoing the command's sequence number;
-//! - injects faults: a grip that misses, an e-stop, joint states that stop (from the config, at
-//!   a time, or at once through [`EmulatorControl`]).
+//!   at most at the speed ratio times the URDF velocity limit and always inside the URDF
+//!   position limits (teamtree_urdf::baxter()); with no command for the command timeout a
+//!   limb holds where it is;
+//! - publishes `/robot/joint_states` from two writers, as the robot's realtime loop (the arm
+//!   joints, at the joint-state rate) and its end-effector publisher (the finger joints only,
+//!   20 Hz); `/robot/state` (AssemblyState) and the two gripper states at 20 Hz;
+//! - grippers start uncalibrated, ignore motion commands until calibrated and while in error,
+//!   handle each (sender, sequence) once, acknowledge a command in the next state and then
+//!   move the fingers over the motion time; a close stops on the object (`gripping`) or at
+//!   the end of travel (`missed`);
+//! - the e-stop cycle: pressed -> stopped and disabled; released -> still stopped (button
+//!   "released") until `/robot/set_super_reset`; then disabled until enabled;
+//! - injects faults: a grip that misses, an e-stop, joint states that stop, a gripper error,
+//!   gripper commands that are lost (from the config, at a time, or at once through
+//!   [`EmulatorControl`]).
 //!
 //! It counts what it receives, with arrival times, for the tests and the jitter figure.
 
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU32, Ordering};
 use std::sync::{Arc, Mutex};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
 use teamtree_hal::JointLimit;
 
-use crate::baxter::msgs::{AssemblyState, Bool, EndEffectorCommand, EndEffectorState};
+use crate::baxter::msgs::{
+    AssemblyState, Bool, Empty, EndEffectorCommand, EndEffectorState, Float64, UInt16,
+};
 use crate::baxter::robot::{idx, limb_limits};
 use crate::baxter::topics::{self, BaxterDds, Endpoints, Side};
 use crate::types::{Header, JointCommand, JointState, Time};
@@ -32,26 +45,38 @@ use crate::DriverError;
 /// The electric gripper's end-effector id (Baxter reports 65538 for it).
 pub const GRIPPER_ID: u32 = 65538;
 
+/// The finger joints the end-effector publisher reports (left, right).
+pub const FINGER_JOINTS: [[&str; 2]; 2] = [
+    ["l_gripper_l_finger_joint", "l_gripper_r_finger_joint"],
+    ["r_gripper_l_finger_joint", "r_gripper_r_finger_joint"],
+];
+
 /// How the emulator behaves.
 #[derive(Debug, Clone, PartialEq)]
 pub struct EmulatorConfig {
     pub dds: BaxterDds,
     pub node_name: String,
-    /// Integration and joint-state rate (Hz).
+    /// Integration rate (Hz).
     pub rate_hz: f64,
+    /// The persistent settings as the last user left them (until a driver sets its own).
+    pub speed_ratio: f64,
     /// Without a command for this long a limb holds position.
     pub hold_timeout: Duration,
+    /// Arm joint-state rate (Hz).
+    pub joint_state_rate_hz: u16,
     /// How long a gripper command takes.
     pub gripper_motion: Duration,
     /// Where a successful grip stops (percent open: the object's width).
     pub grip_position: f32,
+    /// Start with the grippers calibrated (a robot just powered on has them uncalibrated).
+    pub grippers_calibrated: bool,
     /// Start enabled (otherwise `/robot/set_super_enable` enables).
     pub enabled: bool,
     /// Every grip misses (closes to 0 with `missed` set).
     pub gripper_miss: bool,
     /// Assert the e-stop this long after start.
     pub estop_after: Option<Duration>,
-    /// Stop publishing joint states this long after start.
+    /// Stop publishing the arm joint states this long after start.
     pub stall_joint_states_after: Option<Duration>,
 }
 
@@ -61,9 +86,12 @@ impl Default for EmulatorConfig {
             dds: BaxterDds::default(),
             node_name: "baxter_emulator".into(),
             rate_hz: 100.0,
+            speed_ratio: 0.3,
             hold_timeout: Duration::from_millis(200),
+            joint_state_rate_hz: 100,
             gripper_motion: Duration::from_millis(200),
             grip_position: 30.0,
+            grippers_calibrated: false,
             enabled: false,
             gripper_miss: false,
             estop_after: None,
@@ -75,24 +103,39 @@ impl Default for EmulatorConfig {
 /// Faults to inject while the emulator runs.
 #[derive(Debug, Default)]
 pub struct EmulatorControl {
-    estop: AtomicBool,
+    estop_press: AtomicBool,
+    estop_release: AtomicBool,
     stall_joint_states: AtomicBool,
     gripper_miss: AtomicBool,
+    gripper_error: [AtomicBool; 2],
+    drop_gripper_commands: [AtomicU32; 2],
     stop: AtomicBool,
 }
 
 impl EmulatorControl {
-    /// Press the e-stop: the robot disables and ignores commands.
+    /// Press the e-stop: the robot stops, disables and ignores commands.
     pub fn estop(&self) {
-        self.estop.store(true, Ordering::SeqCst);
+        self.estop_press.store(true, Ordering::SeqCst);
     }
-    /// Stop (or resume) publishing joint states.
+    /// Release the e-stop button: the robot stays stopped until reset.
+    pub fn release_estop(&self) {
+        self.estop_release.store(true, Ordering::SeqCst);
+    }
+    /// Stop (or resume) publishing the arm joint states (the finger publisher goes on).
     pub fn stall_joint_states(&self, on: bool) {
         self.stall_joint_states.store(on, Ordering::SeqCst);
     }
     /// Make grips miss (or succeed again).
     pub fn gripper_miss(&self, on: bool) {
         self.gripper_miss.store(on, Ordering::SeqCst);
+    }
+    /// Put a gripper in error (it then ignores everything but `reset`).
+    pub fn gripper_error(&self, side: Side) {
+        self.gripper_error[idx(side)].store(true, Ordering::SeqCst);
+    }
+    /// Lose the next `n` command samples sent to a gripper.
+    pub fn drop_gripper_commands(&self, side: Side, n: u32) {
+        self.drop_gripper_commands[idx(side)].store(n, Ordering::SeqCst);
     }
 }
 
@@ -109,8 +152,26 @@ pub struct LimbStats {
     pub ignored: u64,
     /// Intervals between consecutive commands as they arrived (ns).
     pub periods_ns: Vec<u64>,
+    /// The last speed ratio and command timeout (s) received.
+    pub speed_ratio: Option<f64>,
+    pub command_timeout: Option<f64>,
     #[doc(hidden)]
     pub last_arrival: Option<Instant>,
+}
+
+/// What one gripper received.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct GripperStats {
+    /// Commands handled, in order: (command, sequence).
+    pub handled: Vec<(String, u32)>,
+    /// Re-sent samples of a command already handled (same sender and sequence).
+    pub duplicates: u64,
+    /// Commands ignored: a motion before calibration, or anything but `reset` in error.
+    pub refused: Vec<(String, u32)>,
+    /// Samples lost on purpose ([`EmulatorControl::drop_gripper_commands`]).
+    pub lost: u64,
+    /// The last `configure` arguments.
+    pub configured: Option<serde_json::Value>,
 }
 
 /// Counters of one emulator run.
@@ -119,9 +180,16 @@ pub struct EmulatorStats {
     /// Left, right.
     pub limbs: [LimbStats; 2],
     pub enable_requests: u64,
-    /// Gripper commands answered, left and right, with the last sequence numbers.
+    pub reset_requests: u64,
+    pub stop_requests: u64,
+    /// Gripper commands handled, left and right, with their sequence numbers.
     pub gripper_commands: [Vec<(String, u32)>; 2],
+    pub grippers: [GripperStats; 2],
+    /// The last joint-state rate received (Hz).
+    pub joint_state_rate: Option<u16>,
+    /// Arm joint-state messages (the realtime loop's) and finger-only ones published.
     pub joint_states_published: u64,
+    pub finger_states_published: u64,
     pub publish_dropped: u64,
     pub rejected: u64,
 }
@@ -164,6 +232,14 @@ impl Emulator {
         if !(cfg.rate_hz.is_finite() && cfg.rate_hz > 0.0) {
             return Err(DriverError::Config {
                 what: format!("emulator rate {} Hz is not positive", cfg.rate_hz),
+            });
+        }
+        if !(cfg.speed_ratio > 0.0 && cfg.speed_ratio <= 1.0) || cfg.joint_state_rate_hz == 0 {
+            return Err(DriverError::Config {
+                what: format!(
+                    "emulator speed ratio {} must be in (0, 1] and joint-state rate {} Hz positive",
+                    cfg.speed_ratio, cfg.joint_state_rate_hz
+                ),
             });
         }
         let limits = [limb_limits(Side::Left)?, limb_limits(Side::Right)?];
@@ -257,7 +333,14 @@ struct EmuIo {
     joint_cmd: [ros2_client::Subscription<JointCommand>; 2],
     grip_cmd: [ros2_client::Subscription<EndEffectorCommand>; 2],
     enable: ros2_client::Subscription<Bool>,
+    reset: ros2_client::Subscription<Empty>,
+    stop: ros2_client::Subscription<Empty>,
+    speed_ratio: [ros2_client::Subscription<Float64>; 2],
+    command_timeout: [ros2_client::Subscription<Float64>; 2],
+    joint_state_rate: ros2_client::Subscription<UInt16>,
+    /// The realtime loop's writer (arm joints) and the end-effector publisher's (fingers).
     joint_states: ros2_client::Publisher<JointState>,
+    finger_states: ros2_client::Publisher<JointState>,
     robot_state: ros2_client::Publisher<AssemblyState>,
     grip_state: [ros2_client::Publisher<EndEffectorState>; 2],
     _endpoints: Endpoints,
@@ -267,29 +350,40 @@ impl EmuIo {
     fn open(cfg: &EmulatorConfig) -> Result<EmuIo, DriverError> {
         let mut ep = Endpoints::open(&cfg.dds, &cfg.node_name)?;
         let bx = "baxter_core_msgs";
+        let sq = topics::settings_qos;
+        let (l, r) = (Side::Left, Side::Right);
         Ok(EmuIo {
             joint_cmd: [
-                ep.subscription(&topics::joint_command(Side::Left), bx, "JointCommand")?,
-                ep.subscription(&topics::joint_command(Side::Right), bx, "JointCommand")?,
+                ep.subscription(&topics::joint_command(l), bx, "JointCommand")?,
+                ep.subscription(&topics::joint_command(r), bx, "JointCommand")?,
             ],
             grip_cmd: [
-                ep.subscription(
-                    &topics::gripper_command(Side::Left),
-                    bx,
-                    "EndEffectorCommand",
-                )?,
-                ep.subscription(
-                    &topics::gripper_command(Side::Right),
-                    bx,
-                    "EndEffectorCommand",
-                )?,
+                ep.subscription(&topics::gripper_command(l), bx, "EndEffectorCommand")?,
+                ep.subscription(&topics::gripper_command(r), bx, "EndEffectorCommand")?,
             ],
             enable: ep.subscription(topics::SUPER_ENABLE, "std_msgs", "Bool")?,
+            reset: ep.subscription(topics::SUPER_RESET, "std_msgs", "Empty")?,
+            stop: ep.subscription(topics::SUPER_STOP, "std_msgs", "Empty")?,
+            speed_ratio: [
+                ep.subscription_with(&topics::speed_ratio(l), "std_msgs", "Float64", sq())?,
+                ep.subscription_with(&topics::speed_ratio(r), "std_msgs", "Float64", sq())?,
+            ],
+            command_timeout: [
+                ep.subscription_with(&topics::command_timeout(l), "std_msgs", "Float64", sq())?,
+                ep.subscription_with(&topics::command_timeout(r), "std_msgs", "Float64", sq())?,
+            ],
+            joint_state_rate: ep.subscription_with(
+                topics::JOINT_STATE_PUBLISH_RATE,
+                "std_msgs",
+                "UInt16",
+                sq(),
+            )?,
             joint_states: ep.publisher(topics::JOINT_STATES, "sensor_msgs", "JointState")?,
+            finger_states: ep.publisher(topics::JOINT_STATES, "sensor_msgs", "JointState")?,
             robot_state: ep.publisher(topics::ROBOT_STATE, bx, "AssemblyState")?,
             grip_state: [
-                ep.publisher(&topics::gripper_state(Side::Left), bx, "EndEffectorState")?,
-                ep.publisher(&topics::gripper_state(Side::Right), bx, "EndEffectorState")?,
+                ep.publisher(&topics::gripper_state(l), bx, "EndEffectorState")?,
+                ep.publisher(&topics::gripper_state(r), bx, "EndEffectorState")?,
             ],
             _endpoints: ep,
         })
@@ -302,12 +396,24 @@ struct Limb {
     v: Vec<f64>,
     target: Vec<f64>,
     last_command: Option<Instant>,
+    speed_ratio: f64,
+    hold_timeout: Duration,
+}
+
+/// The fingers moving toward the end of a command.
+struct FingerMotion {
+    from: f32,
+    start: Instant,
+    /// The state when the motion ends.
+    end: EndEffectorState,
 }
 
 struct GripperSim {
     state: EndEffectorState,
-    /// A command in progress: where it ends and when.
-    pending: Option<(Instant, EndEffectorState)>,
+    motion: Option<FingerMotion>,
+    /// The (sender, sequence) last handled: re-sent samples of it are duplicates.
+    last: Option<(String, u32)>,
+    holding_force: f32,
 }
 
 struct World {
@@ -315,7 +421,23 @@ struct World {
     limbs: [Limb; 2],
     grippers: [GripperSim; 2],
     assembly: AssemblyState,
+    joint_state_rate_hz: u16,
     start: Instant,
+    estop_fired: bool,
+}
+
+/// Parse a command's JSON args ("" is `{}`); `None` when they are not JSON.
+fn parse_args(args: &str) -> Option<serde_json::Value> {
+    if args.trim().is_empty() {
+        return Some(serde_json::json!({}));
+    }
+    serde_json::from_str(args).ok()
+}
+
+fn pct(args: &serde_json::Value, key: &str) -> Option<f32> {
+    args.get(key)
+        .and_then(|v| v.as_f64())
+        .map(|x| x.clamp(0.0, 100.0) as f32)
 }
 
 impl World {
@@ -328,20 +450,25 @@ impl World {
                 q,
                 limits: l,
                 last_command: None,
+                speed_ratio: cfg.speed_ratio,
+                hold_timeout: cfg.hold_timeout,
             }
         };
         let [l, r] = limits;
+        let cal = u8::from(cfg.grippers_calibrated);
         let gripper = || GripperSim {
             state: EndEffectorState {
                 id: GRIPPER_ID,
                 enabled: 1,
-                calibrated: 1,
+                calibrated: cal,
                 ready: 1,
-                position: 100.0,
+                position: if cal == 1 { 100.0 } else { 0.0 },
                 state: "{}".into(),
                 ..Default::default()
             },
-            pending: None,
+            motion: None,
+            last: None,
+            holding_force: 30.0,
         };
         World {
             assembly: AssemblyState {
@@ -349,10 +476,12 @@ impl World {
                 enabled: cfg.enabled,
                 ..Default::default()
             },
-            cfg,
+            joint_state_rate_hz: cfg.joint_state_rate_hz,
             limbs: [limb(l), limb(r)],
             grippers: [gripper(), gripper()],
             start: Instant::now(),
+            estop_fired: false,
+            cfg,
         }
     }
 
@@ -387,7 +516,8 @@ impl World {
 
     fn faults(&mut self, now: Instant, control: &EmulatorControl) {
         let since = now.saturating_duration_since(self.start);
-        if self.cfg.estop_after.is_some_and(|t| since >= t) {
+        if !self.estop_fired && self.cfg.estop_after.is_some_and(|t| since >= t) {
+            self.estop_fired = true;
             control.estop();
         }
         if self
@@ -397,19 +527,48 @@ impl World {
         {
             control.stall_joint_states(true);
         }
-        if control.estop.load(Ordering::SeqCst) && !self.assembly.stopped {
-            self.assembly = AssemblyState {
-                ready: false,
-                enabled: false,
-                stopped: true,
-                error: false,
-                estop_button: AssemblyState::ESTOP_BUTTON_PRESSED,
-                estop_source: AssemblyState::ESTOP_SOURCE_USER,
-            };
-            for l in &mut self.limbs {
-                l.target = l.q.clone();
+        if control.estop_press.swap(false, Ordering::SeqCst) {
+            self.stop_robot(
+                AssemblyState::ESTOP_BUTTON_PRESSED,
+                AssemblyState::ESTOP_SOURCE_USER,
+            );
+        }
+        if control.estop_release.swap(false, Ordering::SeqCst) && self.assembly.button_pressed() {
+            self.assembly.estop_button = AssemblyState::ESTOP_BUTTON_RELEASED;
+        }
+        for side in Side::BOTH {
+            if control.gripper_error[idx(side)].swap(false, Ordering::SeqCst) {
+                let g = &mut self.grippers[idx(side)];
+                g.motion = None;
+                g.state.error = 1;
+                g.state.ready = 0;
+                g.state.moving = 0;
+                g.state.state = "{\"error\":\"motor fault (injected)\"}".into();
             }
         }
+    }
+
+    /// Stopped and disabled; every limb holds where it is.
+    fn stop_robot(&mut self, button: u8, source: u8) {
+        self.assembly = AssemblyState {
+            ready: false,
+            enabled: false,
+            stopped: true,
+            error: false,
+            estop_button: button,
+            estop_source: source,
+        };
+        for l in &mut self.limbs {
+            l.target = l.q.clone();
+        }
+    }
+
+    /// `/robot/set_super_reset`: clears a stop unless the button is still pressed.
+    fn reset_robot(&mut self) {
+        if self.assembly.button_pressed() {
+            return;
+        }
+        self.assembly = AssemblyState::default();
     }
 
     fn receive(&mut self, io: &EmuIo, control: &EmulatorControl, stats: &Mutex<EmulatorStats>) {
@@ -422,109 +581,147 @@ impl World {
                 self.assembly.ready = b.data;
             }
         }
+        for _ in topics::drain(&io.reset, &mut rejected) {
+            st.reset_requests += 1;
+            self.reset_robot();
+        }
+        for _ in topics::drain(&io.stop, &mut rejected) {
+            st.stop_requests += 1;
+            self.stop_robot(
+                AssemblyState::ESTOP_BUTTON_UNPRESSED,
+                AssemblyState::ESTOP_SOURCE_UNKNOWN,
+            );
+        }
+        if let Some(r) = topics::drain(&io.joint_state_rate, &mut rejected).last() {
+            st.joint_state_rate = Some(r.data);
+            if r.data > 0 {
+                self.joint_state_rate_hz = r.data;
+            }
+        }
         for side in Side::BOTH {
             let i = idx(side);
+            self.receive_settings(io, side, &mut st, &mut rejected);
             for c in topics::drain(&io.joint_cmd[i], &mut rejected) {
-                let now = Instant::now();
-                let ls = &mut st.limbs[i];
-                ls.commands += 1;
-                if let Some(t) = ls.last_arrival {
-                    ls.periods_ns
-                        .push(now.saturating_duration_since(t).as_nanos() as u64);
-                }
-                ls.last_arrival = Some(now);
-                let limb = &mut self.limbs[i];
-                let cols: Option<Vec<usize>> = c
-                    .names
-                    .iter()
-                    .map(|n| limb.limits.iter().position(|l| &l.name == n))
-                    .collect();
-                let usable = self.assembly.enabled && !self.assembly.stopped;
-                match cols {
-                    Some(cols)
-                        if usable
-                            && c.mode == JointCommand::POSITION_MODE
-                            && cols.len() == c.command.len() =>
-                    {
-                        let mut outside = false;
-                        for (&k, &q) in cols.iter().zip(&c.command) {
-                            let l = &limb.limits[k];
-                            outside |= !(q.is_finite() && l.contains(q, 1e-9));
-                            limb.target[k] = if q.is_finite() {
-                                q.clamp(l.lower, l.upper)
-                            } else {
-                                limb.q[k]
-                            };
-                        }
-                        ls.out_of_limits += u64::from(outside);
-                        ls.applied += 1;
-                        limb.last_command = Some(now);
-                    }
-                    _ => ls.ignored += 1,
-                }
+                self.joint_command(side, c, &mut st);
             }
             for c in topics::drain(&io.grip_cmd[i], &mut rejected) {
-                st.gripper_commands[i].push((c.command.clone(), c.sequence));
-                self.gripper_command(side, c, control.gripper_miss.load(Ordering::SeqCst));
+                let lose = control.drop_gripper_commands[i]
+                    .fetch_update(Ordering::SeqCst, Ordering::SeqCst, |n| n.checked_sub(1))
+                    .is_ok();
+                if lose {
+                    st.grippers[i].lost += 1;
+                    continue;
+                }
+                let miss = control.gripper_miss.load(Ordering::SeqCst);
+                self.gripper_command(side, c, miss, &mut st);
             }
         }
         st.rejected += rejected;
     }
 
-    fn gripper_command(&mut self, side: Side, c: EndEffectorCommand, miss: bool) {
-        let g = &mut self.grippers[idx(side)];
-        let mut end = g.state.clone();
-        end.command = c.command.clone();
-        end.command_sender = c.sender.clone();
-        end.command_sequence = c.sequence;
-        end.moving = 0;
-        end.error = 0;
-        let args: serde_json::Value =
-            serde_json::from_str(if c.args.is_empty() { "{}" } else { &c.args })
-                .unwrap_or(serde_json::Value::Null);
-        let pct = |key: &str| {
-            args.get(key)
-                .and_then(|v| v.as_f64())
-                .map(|x| x.clamp(0.0, 100.0) as f32)
+    fn receive_settings(
+        &mut self,
+        io: &EmuIo,
+        side: Side,
+        st: &mut EmulatorStats,
+        rejected: &mut u64,
+    ) {
+        let i = idx(side);
+        let limb = &mut self.limbs[i];
+        if let Some(r) = topics::drain(&io.speed_ratio[i], rejected).last() {
+            st.limbs[i].speed_ratio = Some(r.data);
+            // The robot clips the ratio to [0, 1].
+            if r.data.is_finite() {
+                limb.speed_ratio = r.data.clamp(0.0, 1.0);
+            }
+        }
+        if let Some(t) = topics::drain(&io.command_timeout[i], rejected).last() {
+            st.limbs[i].command_timeout = Some(t.data);
+            if t.data.is_finite() && t.data > 0.0 {
+                limb.hold_timeout = Duration::from_secs_f64(t.data);
+            }
+        }
+    }
+
+    fn joint_command(&mut self, side: Side, c: JointCommand, st: &mut EmulatorStats) {
+        let i = idx(side);
+        let now = Instant::now();
+        let ls = &mut st.limbs[i];
+        ls.commands += 1;
+        if let Some(t) = ls.last_arrival {
+            ls.periods_ns
+                .push(now.saturating_duration_since(t).as_nanos() as u64);
+        }
+        ls.last_arrival = Some(now);
+        let limb = &mut self.limbs[i];
+        let cols: Option<Vec<usize>> = c
+            .names
+            .iter()
+            .map(|n| limb.limits.iter().position(|l| &l.name == n))
+            .collect();
+        let usable = self.assembly.enabled && !self.assembly.stopped;
+        match cols {
+            Some(cols)
+                if usable
+                    && c.mode == JointCommand::POSITION_MODE
+                    && cols.len() == c.command.len() =>
+            {
+                let mut outside = false;
+                for (&k, &q) in cols.iter().zip(&c.command) {
+                    let l = &limb.limits[k];
+                    outside |= !(q.is_finite() && l.contains(q, 1e-9));
+                    limb.target[k] = if q.is_finite() {
+                        q.clamp(l.lower, l.upper)
+                    } else {
+                        limb.q[k]
+                    };
+                }
+                ls.out_of_limits += u64::from(outside);
+                ls.applied += 1;
+                limb.last_command = Some(now);
+            }
+            _ => ls.ignored += 1,
+        }
+    }
+
+    fn gripper_command(
+        &mut self,
+        side: Side,
+        c: EndEffectorCommand,
+        miss: bool,
+        st: &mut EmulatorStats,
+    ) {
+        let i = idx(side);
+        let gs = &mut st.grippers[i];
+        let g = &mut self.grippers[i];
+        let key = (c.sender.clone(), c.sequence);
+        if g.last.as_ref() == Some(&key) {
+            gs.duplicates += 1;
+            return;
+        }
+        let motion_cmd = matches!(
+            c.command.as_str(),
+            "go" | "grip" | "release" | "prepare_to_grip" | "stop"
+        );
+        let in_error = g.state.error == 1 && c.command != "reset";
+        if in_error || (motion_cmd && g.state.calibrated != 1) {
+            gs.refused.push((c.command.clone(), c.sequence));
+            return;
+        }
+        g.last = Some(key);
+        gs.handled.push((c.command.clone(), c.sequence));
+        st.gripper_commands[i].push((c.command.clone(), c.sequence));
+        let Some(args) = parse_args(&c.args) else {
+            g.state.error = 1;
+            g.state.state = format!("{{\"error\":\"args are not JSON: {:?}\"}}", c.args);
+            acknowledge(&mut g.state, &c);
+            return;
         };
-        match c.command.as_str() {
-            "grip" => {
-                let force = pct("holding_force").unwrap_or(30.0);
-                if miss {
-                    end.position = 0.0;
-                    end.missed = 1;
-                    end.gripping = 0;
-                    end.force = 0.0;
-                } else {
-                    end.position = self.cfg.grip_position;
-                    end.missed = 0;
-                    end.gripping = 1;
-                    end.force = force;
-                }
-            }
-            "go" | "release" => {
-                end.position = if c.command == "release" {
-                    Some(100.0)
-                } else {
-                    pct("position")
-                }
-                .unwrap_or(100.0);
-                end.missed = 0;
-                end.gripping = 0;
-                end.force = 0.0;
-            }
-            "calibrate" => end.calibrated = 1,
-            "stop" | "no_op" | "configure" | "set" | "reset" | "clear_calibration"
-            | "prepare_to_grip" => {}
-            _ => end.error = 1,
+        if c.command == "configure" {
+            gs.configured = Some(args.clone());
         }
-        if args.is_null() {
-            end.error = 1;
-            end.state = format!("{{\"error\":\"args are not JSON: {:?}\"}}", c.args);
-        }
-        g.state.moving = 1;
-        g.state.ready = 0;
-        g.pending = Some((Instant::now() + self.cfg.gripper_motion, end));
+        let grip_position = self.cfg.grip_position;
+        handle(g, &c, &args, miss, grip_position);
     }
 
     fn integrate(&mut self, now: Instant, dt: f64) {
@@ -532,26 +729,22 @@ impl World {
         for l in &mut self.limbs {
             let fresh = l
                 .last_command
-                .is_some_and(|t| now.saturating_duration_since(t) <= self.cfg.hold_timeout);
+                .is_some_and(|t| now.saturating_duration_since(t) <= l.hold_timeout);
             if !(usable && fresh) {
                 l.target = l.q.clone();
             }
             for k in 0..l.q.len() {
                 let lim = &l.limits[k];
-                let step = lim.velocity * dt;
+                let step = lim.velocity * l.speed_ratio * dt;
                 let dq = (l.target[k] - l.q[k]).clamp(-step, step);
                 let q = (l.q[k] + dq).clamp(lim.lower, lim.upper);
                 l.v[k] = (q - l.q[k]) / dt;
                 l.q[k] = q;
             }
         }
+        let motion = self.cfg.gripper_motion;
         for g in &mut self.grippers {
-            if g.pending.as_ref().is_some_and(|(t, _)| now >= *t) {
-                if let Some((_, mut s)) = g.pending.take() {
-                    s.ready = 1;
-                    g.state = s;
-                }
-            }
+            move_fingers(g, now, motion);
         }
     }
 
@@ -564,14 +757,19 @@ impl World {
         stats: &Mutex<EmulatorStats>,
     ) -> Result<(), DriverError> {
         let stamp = Time::from_nanos(now.saturating_duration_since(self.start).as_nanos() as u64);
+        let header = Header {
+            stamp,
+            frame_id: String::new(),
+        };
         let mut dropped = 0u64;
         let mut published = 0u64;
-        if !control.stall_joint_states.load(Ordering::SeqCst) {
+        let mut fingers = 0u64;
+        let every = (self.cfg.rate_hz / f64::from(self.joint_state_rate_hz))
+            .round()
+            .max(1.0) as u64;
+        if !control.stall_joint_states.load(Ordering::SeqCst) && tick % every == 0 {
             let mut js = JointState {
-                header: Header {
-                    stamp,
-                    frame_id: String::new(),
-                },
+                header: header.clone(),
                 ..Default::default()
             };
             for l in &self.limbs {
@@ -595,11 +793,153 @@ impl World {
                 g.timestamp = stamp;
                 dropped += u64::from(!topics::publish(&io.grip_state[idx(side)], g)?);
             }
+            if topics::publish(&io.finger_states, self.finger_state(header))? {
+                fingers += 1;
+            } else {
+                dropped += 1;
+            }
         }
         let mut st = stats.lock().unwrap_or_else(|p| p.into_inner());
         st.joint_states_published += published;
+        st.finger_states_published += fingers;
         st.publish_dropped += dropped;
         Ok(())
+    }
+
+    /// The end-effector publisher's message: only the finger joints (m from the centre).
+    fn finger_state(&self, header: Header) -> JointState {
+        let mut js = JointState {
+            header,
+            ..Default::default()
+        };
+        for side in Side::BOTH {
+            let half = f64::from(self.grippers[idx(side)].state.position) / 100.0 * 0.020833;
+            for (name, q) in FINGER_JOINTS[idx(side)].iter().zip([half, -half]) {
+                js.name.push(name.to_string());
+                js.position.push(q);
+                js.velocity.push(0.0);
+                js.effort.push(0.0);
+            }
+        }
+        js
+    }
+}
+
+/// The next state names the command: the acknowledgement.
+fn acknowledge(s: &mut EndEffectorState, c: &EndEffectorCommand) {
+    s.command = c.command.clone();
+    s.command_sender = c.sender.clone();
+    s.command_sequence = c.sequence;
+}
+
+/// Handle one (new, accepted) gripper command: acknowledge it, then start what it does.
+fn handle(
+    g: &mut GripperSim,
+    c: &EndEffectorCommand,
+    args: &serde_json::Value,
+    miss: bool,
+    grip_position: f32,
+) {
+    acknowledge(&mut g.state, c);
+    let now = Instant::now();
+    let mut end = g.state.clone();
+    end.moving = 0;
+    end.ready = 1;
+    let close = |end: &mut EndEffectorState, target: f32, force: f32| {
+        if target < grip_position && !miss {
+            end.position = grip_position;
+            end.gripping = 1;
+            end.missed = 0;
+            end.force = force;
+        } else {
+            end.position = target;
+            end.gripping = 0;
+            end.missed = u8::from(target < grip_position);
+            end.force = 0.0;
+        }
+    };
+    match c.command.as_str() {
+        "go" | "release" => {
+            let target = if c.command == "release" {
+                100.0
+            } else {
+                pct(args, "position").unwrap_or(100.0)
+            };
+            if target < g.state.position {
+                close(&mut end, target, g.holding_force);
+            } else {
+                end.position = target;
+                end.gripping = 0;
+                end.missed = 0;
+                end.force = 0.0;
+            }
+        }
+        "grip" => {
+            let force = pct(args, "holding_force").unwrap_or(g.holding_force);
+            close(&mut end, 0.0, force);
+        }
+        "calibrate" => {
+            end.calibrated = 1;
+            end.position = 100.0;
+            end.gripping = 0;
+            end.missed = 0;
+        }
+        "clear_calibration" => {
+            g.state.calibrated = 0;
+            return;
+        }
+        "reset" => {
+            g.state.error = 0;
+            g.state.ready = 1;
+            g.state.state = "{}".into();
+            return;
+        }
+        "configure" => {
+            if let Some(f) = pct(args, "holding_force") {
+                g.holding_force = f;
+            }
+            return;
+        }
+        "stop" => {
+            g.motion = None;
+            g.state.moving = 0;
+            g.state.ready = 1;
+            return;
+        }
+        "no_op" | "set" | "prepare_to_grip" => return,
+        other => {
+            g.state.error = 1;
+            g.state.state = format!("{{\"error\":\"unknown command {other:?}\"}}");
+            return;
+        }
+    }
+    g.state.moving = 1;
+    g.state.ready = 0;
+    g.motion = Some(FingerMotion {
+        from: g.state.position,
+        start: now,
+        end,
+    });
+}
+
+/// Advance the fingers of one gripper; at the end of the motion its end state holds.
+fn move_fingers(g: &mut GripperSim, now: Instant, motion: Duration) {
+    let Some(m) = &g.motion else { return };
+    let a = if motion.is_zero() {
+        1.0
+    } else {
+        (now.saturating_duration_since(m.start).as_secs_f64() / motion.as_secs_f64()).min(1.0)
+    };
+    if a >= 1.0 {
+        let mut end = m.end.clone();
+        // Whatever was acknowledged since (a stop, a reset) stays acknowledged.
+        end.command = g.state.command.clone();
+        end.command_sender = g.state.command_sender.clone();
+        end.command_sequence = g.state.command_sequence;
+        g.state = end;
+        g.motion = None;
+    } else {
+        g.state.position = m.from + (m.end.position - m.from) * a as f32;
     }
 }
 
@@ -674,36 +1014,124 @@ mod tests {
         assert_eq!(w.limbs[1].target, w.limbs[1].q, "stale command: hold");
     }
 
-    #[test]
-    fn grip_answers_with_the_sequence_and_miss_flag() {
-        let mut w = world();
-        let cmd = |seq| EndEffectorCommand {
+    fn cmd(command: &str, args: &str, seq: u32) -> EndEffectorCommand {
+        EndEffectorCommand {
             id: GRIPPER_ID,
-            command: "grip".into(),
-            args: "{\"holding_force\": 40}".into(),
-            sender: "t".into(),
+            command: command.into(),
+            args: args.into(),
+            sender: format!("/t_{command}"),
             sequence: seq,
-        };
-        w.gripper_command(Side::Left, cmd(7), false);
-        assert_eq!(w.grippers[0].state.moving, 1);
+        }
+    }
+
+    fn settle(w: &mut World) {
         w.integrate(Instant::now() + Duration::from_secs(1), 0.01);
+    }
+
+    #[test]
+    fn an_uncalibrated_gripper_ignores_motions_until_calibrated() {
+        let mut w = world();
+        let mut st = EmulatorStats::default();
+        w.gripper_command(
+            Side::Left,
+            cmd("go", "{\"position\": 0}", 1),
+            false,
+            &mut st,
+        );
+        assert_eq!(st.grippers[0].refused, vec![("go".to_string(), 1)]);
+        assert_eq!(w.grippers[0].state.command_sequence, 0, "not acknowledged");
+        w.gripper_command(Side::Left, cmd("calibrate", "", 2), false, &mut st);
+        assert_eq!(
+            w.grippers[0].state.command_sequence, 2,
+            "acknowledged at once"
+        );
+        assert_eq!(w.grippers[0].state.moving, 1);
+        settle(&mut w);
+        let s = &w.grippers[0].state;
+        assert_eq!((s.calibrated, s.ready, s.position), (1, 1, 100.0));
+    }
+
+    #[test]
+    fn a_close_grips_or_misses_and_resends_are_duplicates() {
+        let mut w = world();
+        let mut st = EmulatorStats::default();
+        w.gripper_command(Side::Left, cmd("calibrate", "", 1), false, &mut st);
+        settle(&mut w);
+        w.gripper_command(
+            Side::Left,
+            cmd("configure", "{\"holding_force\": 40}", 2),
+            false,
+            &mut st,
+        );
+        let close = cmd("go", "{\"position\": 0}", 3);
+        w.gripper_command(Side::Left, close.clone(), false, &mut st);
+        w.gripper_command(Side::Left, close, false, &mut st);
+        assert_eq!(st.grippers[0].duplicates, 1);
+        settle(&mut w);
         let s = &w.grippers[0].state;
         assert_eq!(
-            (s.command_sequence, s.gripping, s.missed, s.moving),
-            (7, 1, 0, 0)
+            (
+                s.command_sequence,
+                s.gripping,
+                s.missed,
+                s.moving,
+                s.position
+            ),
+            (3, 1, 0, 0, 30.0)
         );
         assert_eq!(s.force, 40.0);
-        w.gripper_command(Side::Left, cmd(8), true);
-        w.integrate(Instant::now() + Duration::from_secs(1), 0.01);
+        w.gripper_command(
+            Side::Left,
+            cmd("go", "{\"position\": 100}", 4),
+            false,
+            &mut st,
+        );
+        settle(&mut w);
+        w.gripper_command(Side::Left, cmd("go", "{\"position\": 0}", 5), true, &mut st);
+        settle(&mut w);
         let s = &w.grippers[0].state;
         assert_eq!(
             (s.command_sequence, s.gripping, s.missed, s.position),
-            (8, 0, 1, 0.0)
+            (5, 0, 1, 0.0)
         );
-        let mut bad = cmd(9);
-        bad.args = "{not json".into();
-        w.gripper_command(Side::Left, bad, false);
-        w.integrate(Instant::now() + Duration::from_secs(1), 0.01);
+        w.gripper_command(Side::Left, cmd("go", "{not json", 6), false, &mut st);
         assert_eq!(w.grippers[0].state.error, 1);
+        w.gripper_command(
+            Side::Left,
+            cmd("go", "{\"position\": 100}", 7),
+            false,
+            &mut st,
+        );
+        assert_eq!(
+            st.grippers[0].refused,
+            vec![("go".to_string(), 7)],
+            "in error"
+        );
+        w.gripper_command(Side::Left, cmd("reset", "", 8), false, &mut st);
+        assert_eq!(w.grippers[0].state.error, 0);
+    }
+
+    #[test]
+    fn the_estop_cycle_needs_a_reset_after_release() {
+        let mut w = world();
+        let c = EmulatorControl::default();
+        c.estop();
+        w.faults(Instant::now(), &c);
+        assert!(w.assembly.button_pressed());
+        w.reset_robot();
+        assert!(w.assembly.stopped, "no reset while the button is pressed");
+        c.release_estop();
+        w.faults(Instant::now(), &c);
+        assert!(w.assembly.stopped);
+        assert_eq!(
+            w.assembly.estop_button,
+            AssemblyState::ESTOP_BUTTON_RELEASED
+        );
+        w.reset_robot();
+        assert!(!w.assembly.stopped && !w.assembly.enabled);
+        assert_eq!(
+            w.assembly.usable(),
+            Err("the robot is not enabled".to_string())
+        );
     }
 }

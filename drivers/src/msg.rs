@@ -398,6 +398,22 @@ const BUILTIN: &[(&str, &str)] = &[
         include_str!("../msg/std_msgs/msg/String.msg"),
     ),
     (
+        "std_msgs/Bool",
+        include_str!("../msg/std_msgs/msg/Bool.msg"),
+    ),
+    (
+        "std_msgs/Empty",
+        include_str!("../msg/std_msgs/msg/Empty.msg"),
+    ),
+    (
+        "std_msgs/Float64",
+        include_str!("../msg/std_msgs/msg/Float64.msg"),
+    ),
+    (
+        "std_msgs/UInt16",
+        include_str!("../msg/std_msgs/msg/UInt16.msg"),
+    ),
+    (
         "sound_play/SoundRequest",
         include_str!("../msg/sound_play/msg/SoundRequest.msg"),
     ),

@@ -166,8 +166,8 @@ fn out_of_limit_trajectory_is_refused_before_publishing() {
 }
 
 #[test]
-fn gripper_grip_and_miss_by_sequence_numbers() {
-    if !isolate("gripper_grip_and_miss_by_sequence_numbers") {
+fn gripper_is_calibrated_at_connect_and_grips_as_the_sdk_closes() {
+    if !isolate("gripper_is_calibrated_at_connect_and_grips_as_the_sdk_closes") {
         return;
     }
     let (emu, robot) = setup(53, EmulatorConfig::default());
@@ -176,16 +176,31 @@ fn gripper_grip_and_miss_by_sequence_numbers() {
         poll(Duration::from_secs(10), || g.state().is_ok()),
         "gripper state arrives"
     );
+    // A robot just powered on: the gripper ignores motions until calibrated, and the driver
+    // refuses them rather than sending what would be ignored.
+    match g.open() {
+        Err(HalError::Device { reason, .. }) => {
+            assert!(reason.contains("not calibrated"), "{reason}")
+        }
+        other => panic!("expected a refusal, got {:?}", other.map(|_| ())),
+    }
+    g.prepare(Duration::from_secs(10))
+        .expect("calibrate and configure");
     assert_eq!(g.state().expect("state").status, GripperStatus::Open);
+    let conf = emu.stats().grippers[1]
+        .configured
+        .clone()
+        .expect("configured");
+    assert_eq!(conf["dead_zone"], 5.0);
+    assert_eq!(conf["moving_force"], 40.0);
 
-    let h = g
-        .command("grip", serde_json::json!({ "holding_force": 40.0 }))
-        .expect("grip sent");
-    assert_eq!(h.sequence(), 1);
+    // grip(14 N) of 35 N: configure holding force 40 %, then go to 0; done gripping.
+    let h = g.grip(14.0).expect("grip sent");
     h.wait(Duration::from_secs(10)).expect("grip done");
     let s = g.state().expect("state");
     assert_eq!(s.status, GripperStatus::Gripping);
     assert!((s.opening - 0.30).abs() < 1e-6, "opening {}", s.opening);
+    assert!((s.force - 14.0).abs() < 1e-3, "force {}", s.force);
 
     g.open()
         .expect("open sent")
@@ -194,7 +209,7 @@ fn gripper_grip_and_miss_by_sequence_numbers() {
     assert_eq!(g.state().expect("state").status, GripperStatus::Open);
 
     emu.control().gripper_miss(true);
-    g.grip(10.0)
+    g.grip(14.0)
         .expect("grip sent")
         .wait(Duration::from_secs(10))
         .expect("a missed grip still completes");
@@ -202,14 +217,76 @@ fn gripper_grip_and_miss_by_sequence_numbers() {
     assert_eq!(s.status, GripperStatus::Missed);
     assert_eq!(s.opening, 0.0);
 
-    // The emulator saw the three commands in order with increasing sequence numbers, and
-    // nothing on the left gripper.
+    // The emulator handled every command once, in order, with increasing sequence numbers
+    // (the second grip did not reconfigure: same force); nothing on the left gripper.
     let st = emu.stats();
+    let names: Vec<&str> = st.grippers[1]
+        .handled
+        .iter()
+        .map(|(c, _)| c.as_str())
+        .collect();
     assert_eq!(
-        st.gripper_commands[1],
-        vec![("grip".into(), 1), ("go".into(), 2), ("grip".into(), 3)]
+        names,
+        ["calibrate", "configure", "configure", "go", "go", "go"]
     );
-    assert!(st.gripper_commands[0].is_empty());
+    let seqs: Vec<u32> = st.grippers[1].handled.iter().map(|(_, s)| *s).collect();
+    assert_eq!(seqs, [1, 2, 3, 4, 5, 6]);
+    assert_eq!(st.grippers[1].refused, vec![]);
+    assert!(st.grippers[0].handled.is_empty());
+}
+
+#[test]
+fn gripper_commands_are_resent_until_acknowledged_and_errors_reset() {
+    if !isolate("gripper_commands_are_resent_until_acknowledged_and_errors_reset") {
+        return;
+    }
+    let (emu, robot) = setup(58, EmulatorConfig::default());
+    let g = robot.gripper(Side::Left);
+    g.prepare(Duration::from_secs(10)).expect("prepared");
+    // Three samples are lost on the way: the driver re-sends until the gripper's state names
+    // the command, and the gripper handles it once.
+    emu.control().drop_gripper_commands(Side::Left, 3);
+    g.grip(10.0)
+        .expect("grip sent")
+        .wait(Duration::from_secs(10))
+        .expect("done despite the losses");
+    let st = emu.stats();
+    assert_eq!(st.grippers[0].lost, 3);
+    let handled: Vec<&str> = st.grippers[0]
+        .handled
+        .iter()
+        .map(|(c, _)| c.as_str())
+        .collect();
+    assert_eq!(handled, ["calibrate", "configure", "configure", "go"]);
+    assert!(robot.state().gripper_sends[0] >= 4 + 3, "re-sent");
+
+    // A gripper in error ignores everything but reset: the driver resets it first.
+    emu.control().gripper_error(Side::Left);
+    assert!(poll(Duration::from_secs(5), || g
+        .state()
+        .is_ok_and(|s| s.status == GripperStatus::Error)));
+    g.open()
+        .expect("open sent")
+        .wait(Duration::from_secs(10))
+        .expect("open done after the reset");
+    let st = emu.stats();
+    let tail: Vec<&str> = st.grippers[0]
+        .handled
+        .iter()
+        .rev()
+        .take(2)
+        .map(|(c, _)| c.as_str())
+        .collect();
+    assert_eq!(tail, ["go", "reset"]);
+    assert_eq!(g.state().expect("state").status, GripperStatus::Open);
+
+    // A motion can be stopped: `stop` halts the fingers where they are.
+    let h = g.grip(10.0).expect("grip sent");
+    h.cancel().expect("stop sent");
+    assert!(poll(Duration::from_secs(5), || emu.stats().grippers[0]
+        .handled
+        .last()
+        .is_some_and(|(c, _)| c == "stop")));
 }
 
 #[test]
@@ -251,6 +328,24 @@ fn estop_disables_the_arm() {
         robot.enable(Duration::from_millis(500)),
         Err(HalError::Disabled { .. })
     ));
+    // Released, the robot stays stopped and says a reset is needed; enable resets first (as
+    // the SDK's enable does), and the arm moves again.
+    emu.control().release_estop();
+    assert!(poll(Duration::from_secs(5), || robot
+        .state()
+        .assembly
+        .is_some_and(|a| a.usable()
+            == Err(
+                "e-stop released, reset needed (stopped by the e-stop button)".into()
+            ))));
+    robot
+        .enable(Duration::from_secs(10))
+        .expect("reset, then enabled");
+    assert!(emu.stats().reset_requests > 0);
+    arm.send_trajectory(trajectory(&arm, &[0.1; 7], 1.0, 10))
+        .expect("accepted")
+        .wait(Duration::from_secs(20))
+        .expect("moves after the reset");
 }
 
 #[test]
@@ -267,10 +362,14 @@ fn stalled_joint_states_trip_the_watchdog() {
         .applied
         > 20));
     emu.control().stall_joint_states(true);
+    let fingers = emu.stats().finger_states_published;
     match h.wait(Duration::from_secs(10)) {
         Err(HalError::Timeout { what, .. }) => assert!(what.contains("joint states"), "{what}"),
         other => panic!("expected the watchdog's Timeout, got {other:?}"),
     }
+    // The robot's second publisher on /robot/joint_states (fingers only) went on: freshness
+    // comes from the messages that name the limb's joints.
+    assert!(emu.stats().finger_states_published > fingers);
     // Streaming stopped: everything the motion streamed (its last command a hold) was
     // published and arrived, and nothing follows.
     let streamed = h.streamed();
@@ -360,4 +459,132 @@ fn stop_cancels_the_motion_and_holds() {
         streamed,
         "nothing streamed after the hold"
     );
+}
+
+#[test]
+fn settings_left_by_a_previous_user_are_replaced_at_connect() {
+    if !isolate("settings_left_by_a_previous_user_are_replaced_at_connect") {
+        return;
+    }
+    // The last user left the robot slow, with a long command timeout and 10 Hz joint states.
+    let (emu, robot) = setup(
+        59,
+        EmulatorConfig {
+            speed_ratio: 0.05,
+            hold_timeout: Duration::from_secs(2),
+            joint_state_rate_hz: 10,
+            ..EmulatorConfig::default()
+        },
+    );
+    assert!(
+        poll(Duration::from_secs(10), || {
+            let st = emu.stats();
+            st.limbs
+                .iter()
+                .all(|l| l.speed_ratio == Some(0.3) && l.command_timeout == Some(0.2))
+                && st.joint_state_rate == Some(100)
+        }),
+        "the driver's settings arrive: {:?}",
+        emu.stats()
+            .limbs
+            .iter()
+            .map(|l| (l.speed_ratio, l.command_timeout))
+            .collect::<Vec<_>>()
+    );
+    // The arm reports its velocity limits at that ratio, so a trajectory timed to them is
+    // one the robot follows.
+    let arm = robot.arm(Side::Right);
+    let urdf = teamtree_drivers::baxter::limb_limits(Side::Right).expect("urdf");
+    for (l, u) in arm.limits().iter().zip(&urdf) {
+        assert!((l.velocity - 0.3 * u.velocity).abs() < 1e-12, "{}", l.name);
+    }
+    // s0 at 0.3 x 1.5 rad/s: 0.4 rad in 1 s asks 0.4 rad/s.
+    arm.send_trajectory(trajectory(
+        &arm,
+        &[0.4, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+        1.0,
+        10,
+    ))
+    .expect("accepted")
+    .wait(Duration::from_secs(20))
+    .expect("tracked and settled");
+}
+
+#[test]
+fn an_arm_that_lags_the_commanded_path_aborts_and_holds() {
+    if !isolate("an_arm_that_lags_the_commanded_path_aborts_and_holds") {
+        return;
+    }
+    // A driver that sets no speed ratio (an observer's config) on a robot left at 0.05: the
+    // arm cannot follow a 1 rad/s path and lags by more than the 0.2 rad path tolerance.
+    let emulator = Emulator::spawn(EmulatorConfig {
+        dds: dds(60),
+        speed_ratio: 0.05,
+        enabled: true,
+        ..EmulatorConfig::default()
+    })
+    .expect("emulator");
+    let robot = BaxterRobot::connect(BaxterConfig {
+        dds: dds(60),
+        settings: None,
+        ..BaxterConfig::default()
+    })
+    .expect("driver");
+    robot
+        .wait_for_robot(Duration::from_secs(20))
+        .expect("robot state and joint states arrive");
+    let arm = robot.raw_arm(Side::Left);
+    let h = arm
+        .start(trajectory(
+            &arm,
+            &[1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+            1.0,
+            10,
+        ))
+        .expect("accepted");
+    match h.wait(Duration::from_secs(10)) {
+        Err(HalError::Device { reason, .. }) => {
+            assert!(reason.contains("lags the commanded path"), "{reason}")
+        }
+        other => panic!("expected the tracking abort, got {other:?}"),
+    }
+    let streamed = h.streamed();
+    assert!(poll(Duration::from_secs(5), || emulator.stats().limbs[0]
+        .commands
+        == streamed));
+    std::thread::sleep(Duration::from_millis(300));
+    assert_eq!(
+        emulator.stats().limbs[0].commands,
+        streamed,
+        "nothing after the hold"
+    );
+    assert!(
+        emulator.stats().limbs[0].speed_ratio.is_none(),
+        "an observer sets nothing"
+    );
+}
+
+#[test]
+fn dropping_a_running_motion_cancels_it() {
+    if !isolate("dropping_a_running_motion_cancels_it") {
+        return;
+    }
+    let (emu, robot) = setup(65, EmulatorConfig::default());
+    let arm = robot.raw_arm(Side::Left);
+    let h = arm
+        .start(trajectory(&arm, &DELTA, 4.0, 40))
+        .expect("accepted");
+    assert!(poll(Duration::from_secs(10), || emu.stats().limbs[0]
+        .applied
+        > 20));
+    drop(h);
+    let sent = || robot.state().commands_published[0];
+    assert!(poll(Duration::from_secs(5), || {
+        let a = sent();
+        std::thread::sleep(Duration::from_millis(100));
+        sent() == a
+    }));
+    let after = sent();
+    std::thread::sleep(Duration::from_millis(300));
+    assert_eq!(sent(), after, "streaming stopped");
 }

@@ -10,7 +10,7 @@ use std::process::ExitCode;
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
-use teamtree_drivers::baxter::{BaxterConfig, BaxterDds, BaxterRobot};
+use teamtree_drivers::baxter::{BaxterConfig, BaxterDds, BaxterRobot, RobotSettings};
 use teamtree_drivers::{ConsoleSpeech, DdsConfig, DdsTransport, RosLink, RosSpeech, SpeechTopics};
 use teamtree_executor::{cannot_perform, ArmExecutor, SpokenFaults, StaticWorld, PLACED_WITHIN};
 use teamtree_hal::{Clock, Side, Speech, WallClock, World};
@@ -60,7 +60,7 @@ pub struct AgentArgs {
     #[arg(long)]
     pub tree: String,
     /// DDS domain id (ROS_DOMAIN_ID) of the team and of the robot.
-    #[arg(long, default_value_t = 0)]
+    #[arg(long, env = "ROS_DOMAIN_ID", default_value_t = 0)]
     pub domain: u16,
     /// Use only the interface with this address (repeatable); 127.0.0.1 keeps DDS on this machine.
     #[arg(long = "only-network")]
@@ -86,6 +86,19 @@ pub struct AgentArgs {
     /// Seconds to wait for an answer before asking again.
     #[arg(long, default_value_t = 10.0)]
     pub answer_timeout: f64,
+    /// Baxter's speed ratio (fraction of the URDF joint velocities), set on the robot at
+    /// connect (it persists between users) and used to time every trajectory.
+    #[arg(long, default_value_t = 0.3)]
+    pub speed_ratio: f64,
+    /// A motion is done when every joint is within this of its final point (rad).
+    #[arg(long, default_value_t = 0.01)]
+    pub goal_tolerance: f64,
+    /// Seconds after a trajectory's end the joints may take to get within the goal tolerance.
+    #[arg(long, default_value_t = 2.0)]
+    pub settle_time: f64,
+    /// Abort a motion (and hold) when a joint lags the commanded path by more than this (rad).
+    #[arg(long, default_value_t = 0.2)]
+    pub path_tolerance: f64,
     /// Behavior duration range in seconds, MIN..MAX (with --robot none).
     #[arg(long, default_value = "1..3", value_parser = parse_range)]
     pub durations: (f64, f64),
@@ -184,6 +197,21 @@ fn check(args: &AgentArgs) -> Result<Plan, String> {
             "--answer-timeout {} must be a positive number of seconds",
             args.answer_timeout
         ));
+    }
+    if !(args.speed_ratio > 0.0 && args.speed_ratio <= 1.0) {
+        return Err(format!(
+            "--speed-ratio {} must be in (0, 1]",
+            args.speed_ratio
+        ));
+    }
+    for (flag, v) in [
+        ("goal-tolerance", args.goal_tolerance),
+        ("settle-time", args.settle_time),
+        ("path-tolerance", args.path_tolerance),
+    ] {
+        if !(v > 0.0 && v.is_finite()) {
+            return Err(format!("--{flag} {v} must be a positive number"));
+        }
     }
     if let Some(m) = args.max_time {
         if !(m > 0.0 && m.is_finite()) {
@@ -375,6 +403,13 @@ fn run_baxter(
     let robot = BaxterRobot::connect(BaxterConfig {
         dds: dds.clone(),
         node_name: format!("teamtree_{}", node_safe(&plan.name)),
+        tolerance: args.goal_tolerance,
+        settle_timeout: Duration::from_secs_f64(args.settle_time),
+        path_tolerance: args.path_tolerance,
+        settings: Some(RobotSettings {
+            speed_ratio: args.speed_ratio,
+            ..RobotSettings::default()
+        }),
         ..BaxterConfig::default()
     })
     .map_err(|e| format!("Baxter driver: {e}"))?;
@@ -384,7 +419,14 @@ fn run_baxter(
     robot
         .enable(Duration::from_secs(10))
         .map_err(|e| format!("Baxter: {e}"))?;
-    out.say(&format!("connected to Baxter: {side} arm enabled"));
+    let gripper = robot.gripper(side);
+    gripper
+        .prepare(Duration::from_secs(15))
+        .map_err(|e| format!("Baxter {side} gripper (calibrate, configure): {e}"))?;
+    out.say(&format!(
+        "connected to Baxter: {side} arm enabled, gripper calibrated, speed ratio {}",
+        robot.speed_ratio()
+    ));
     let speech = open_speech(args, plan, out)?;
     let kin =
         teamtree_kinematics::ArmKinematics::from_model(&teamtree_urdf::baxter(), side.chain())
@@ -396,10 +438,11 @@ fn run_baxter(
         side,
         kin,
         Arc::new(robot.raw_arm(side)),
-        Arc::new(robot.gripper(side)),
+        Arc::new(gripper),
         world.clone(),
         targets.clone(),
-    );
+    )
+    .with_velocity_scale(robot.speed_ratio());
     set_potentials(&mut agent, &exec, world.as_ref());
     let o = out.clone();
     let mut faults = SpokenFaults::new(speech)

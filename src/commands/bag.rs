@@ -54,7 +54,7 @@ pub struct RecordArgs {
     #[arg(long, value_delimiter = ',', required = true)]
     pub topics: Vec<String>,
     /// DDS domain id (ROS_DOMAIN_ID).
-    #[arg(long, default_value_t = 0)]
+    #[arg(long, env = "ROS_DOMAIN_ID", default_value_t = 0)]
     pub domain: u16,
     /// Use only the interface with this address (repeatable).
     #[arg(long = "only-network")]
@@ -81,7 +81,7 @@ pub struct PlayArgs {
     /// Speed factor.
     #[arg(long, default_value_t = 1.0)]
     pub rate: f64,
-    #[arg(long, default_value_t = 0)]
+    #[arg(long, env = "ROS_DOMAIN_ID", default_value_t = 0)]
     pub domain: u16,
     #[arg(long = "only-network")]
     pub only_network: Vec<IpAddr>,

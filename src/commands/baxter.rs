@@ -10,8 +10,10 @@ use std::time::{Duration, Instant};
 use teamtree_drivers::baxter::BaxterDds;
 use teamtree_drivers::emulator::{Emulator, EmulatorConfig, PeriodStats};
 
-/// Emulate a Baxter on DDS: joint commands in, joint states out at 100 Hz within the URDF
-/// limits, gripper commands answered by sequence number, /robot/state published.
+/// Emulate a Baxter on DDS as the robot behaves: joint commands in, joint states out at 100 Hz
+/// (and a finger-only publisher) within the URDF limits at the speed ratio, grippers that need
+/// calibrating and acknowledge commands by sender and sequence, /robot/state with the e-stop
+/// cycle, and the persistent settings (speed ratio, command timeout, joint-state rate).
 #[derive(clap::Args, Debug, Clone)]
 #[command(
     after_help = "Keep DDS on this machine while trying it: --only-network 127.0.0.1, or run inside a \
@@ -20,7 +22,7 @@ teamtree baxter-emulator --only-network 127.0.0.1 --enabled --estop-after 10"
 )]
 pub struct BaxterEmulatorArgs {
     /// DDS domain id (ROS_DOMAIN_ID).
-    #[arg(long, default_value_t = 0)]
+    #[arg(long, env = "ROS_DOMAIN_ID", default_value_t = 0)]
     pub domain: u16,
     /// Use only the interface with this address (repeatable); 127.0.0.1 keeps DDS on this machine.
     #[arg(long = "only-network")]
@@ -34,6 +36,13 @@ pub struct BaxterEmulatorArgs {
     /// Every grip misses (closes to 0 with `missed` set).
     #[arg(long)]
     pub gripper_miss: bool,
+    /// Start with the grippers calibrated (a robot just powered on has them uncalibrated, and
+    /// they ignore motion commands until a driver calibrates them).
+    #[arg(long)]
+    pub grippers_calibrated: bool,
+    /// The speed ratio the last user left (the robot's default 0.3); a driver sets its own.
+    #[arg(long, default_value_t = 0.3)]
+    pub speed_ratio: f64,
     /// Assert the e-stop this many seconds after start.
     #[arg(long, value_name = "SECS")]
     pub estop_after: Option<f64>,
@@ -71,6 +80,8 @@ pub fn run(a: &BaxterEmulatorArgs) -> Result<ExitCode, String> {
         rate_hz: a.rate,
         enabled: a.enabled,
         gripper_miss: a.gripper_miss,
+        grippers_calibrated: a.grippers_calibrated,
+        speed_ratio: a.speed_ratio,
         estop_after: secs("estop-after", a.estop_after)?,
         stall_joint_states_after: secs("stall-joint-states-after", a.stall_joint_states_after)?,
         ..EmulatorConfig::default()

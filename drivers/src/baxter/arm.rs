@@ -2,9 +2,13 @@
 //! `baxter_core_msgs/JointCommand` (POSITION mode) on `/robot/limb/<side>/joint_command` at the
 //! configured rate (100 Hz) by a thread of its own, interpolating linearly between samples from
 //! the measured start; after the last sample it keeps commanding the final point until every
-//! joint is within tolerance. Before every command the [watchdog](super::watchdog) runs; when it
-//! trips, one hold command (the last commanded position) goes out, streaming stops and the
-//! handle fails. Positions outside the URDF limits are refused before anything is published.
+//! joint is within tolerance. Before every command the [watchdog](super::watchdog) runs, and
+//! the tracking check: a joint that lags the last streamed command by more than
+//! `path_tolerance` (the SDK's 0.2 rad) aborts the motion. When either trips, one hold command
+//! (the last commanded position) goes out, streaming stops and the handle fails. Dropping the
+//! handle of a running motion cancels it (a hold at the measured position). Positions outside
+//! the URDF limits are refused before anything is published; the velocity limits the arm
+//! reports are the URDF's scaled by the speed ratio the driver set on the robot.
 
 use std::collections::HashMap;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
@@ -15,7 +19,7 @@ use teamtree_hal::{
     Arm, HalError, JointLimit, JointState, JointTrajectory, MotionHandle, MotionStatus, Time,
 };
 
-use super::robot::{Outgoing, RobotState, Shared};
+use super::robot::{idx, Outgoing, RobotState, Shared};
 use super::topics::Side;
 use super::watchdog::Observed;
 use crate::types::JointCommand;
@@ -65,6 +69,15 @@ impl ArmMotion {
     /// How many joint commands this motion has published so far.
     pub fn streamed(&self) -> u64 {
         self.motion.streamed.load(Ordering::SeqCst)
+    }
+}
+
+impl Drop for ArmMotion {
+    /// A motion nobody can see any more is not left running: it is cancelled (a hold).
+    fn drop(&mut self) {
+        if !self.motion.status().is_finished() {
+            self.motion.cancel.store(true, Ordering::SeqCst);
+        }
     }
 }
 
@@ -219,10 +232,11 @@ impl BaxterArm {
     }
 
     fn observe(&self, st: &RobotState, gap: Option<Duration>) -> Result<(), HalError> {
-        observe(&self.shared, &self.name, st, gap)
+        observe(&self.shared, self.side, st, gap)
     }
 
-    fn hold_at_measured(&self) -> Result<(), HalError> {
+    /// One position command at the measured joint positions.
+    pub(crate) fn hold_at_measured(&self) -> Result<(), HalError> {
         let names = self.joint_names();
         let q: Option<Vec<f64>> = {
             let st = self.shared.lock();
@@ -244,10 +258,11 @@ impl BaxterArm {
 
 fn observe(
     shared: &Shared,
-    device: &str,
+    side: Side,
     st: &RobotState,
     gap: Option<Duration>,
 ) -> Result<(), HalError> {
+    let device = side.as_str();
     if let Some(e) = &st.io_error {
         return Err(HalError::Connection {
             endpoint: device.into(),
@@ -259,7 +274,7 @@ fn observe(
     shared.cfg.watchdog.check(
         device,
         &Observed {
-            joint_state_age: age(st.joint_state_at),
+            joint_state_age: age(st.limb_state_at[idx(side)]),
             command_gap: gap,
             robot_state: st.assembly.as_ref().zip(age(st.assembly_at)),
         },
@@ -304,6 +319,28 @@ struct Stream {
 }
 
 impl Stream {
+    /// `Err` when a joint lags the last streamed command by more than the path tolerance.
+    fn tracking(&self, st: &RobotState, last: Option<&[f64]>) -> Result<(), HalError> {
+        let Some(last) = last else { return Ok(()) };
+        let tol = self.shared.cfg.path_tolerance;
+        let worst = self
+            .names
+            .iter()
+            .zip(last)
+            .filter_map(|(j, q)| st.joints.get(j).map(|v| (j, (v.0 - q).abs())))
+            .max_by(|a, b| a.1.total_cmp(&b.1));
+        match worst {
+            Some((j, err)) if err > tol => Err(HalError::Device {
+                device: self.name.clone(),
+                reason: format!(
+                    "joint {j} lags the commanded path by {err:.3} rad (path tolerance \
+                     {tol:.3} rad): is the speed ratio lower than the trajectory assumes?"
+                ),
+            }),
+            _ => Ok(()),
+        }
+    }
+
     fn run(self) {
         let status = self.stream();
         self.motion.finish(status);
@@ -356,7 +393,8 @@ impl Stream {
             }
             let (check, settled) = {
                 let st = self.shared.lock();
-                let check = observe(&self.shared, &self.name, &st, gap);
+                let check = observe(&self.shared, self.side, &st, gap)
+                    .and_then(|()| self.tracking(&st, last_q.as_deref()));
                 let settled = self.names.iter().zip(&target).all(|(j, q)| {
                     st.joints
                         .get(j)
@@ -404,7 +442,14 @@ impl Arm for BaxterArm {
         self.limits.iter().map(|l| l.name.clone()).collect()
     }
     fn limits(&self) -> Vec<JointLimit> {
-        self.limits.clone()
+        let ratio = self.shared.cfg.settings.map_or(1.0, |s| s.speed_ratio);
+        self.limits
+            .iter()
+            .map(|l| JointLimit {
+                velocity: l.velocity * ratio,
+                ..l.clone()
+            })
+            .collect()
     }
     /// The latest measured positions of this limb's seven joints; the stamp is the arrival
     /// time on this machine, since the arm handle was made.

@@ -8,7 +8,7 @@ pub mod topics;
 pub mod watchdog;
 
 pub use arm::{ArmMotion, BaxterArm};
-pub use gripper::{BaxterGripper, GripperMotion};
-pub use robot::{limb_limits, BaxterConfig, BaxterRobot, RobotState};
+pub use gripper::{BaxterGripper, DoneWhen, GripperConfig, GripperMotion};
+pub use robot::{limb_limits, BaxterConfig, BaxterRobot, RobotSettings, RobotState};
 pub use topics::{BaxterDds, Side};
 pub use watchdog::WatchdogConfig;

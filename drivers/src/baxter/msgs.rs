@@ -15,6 +15,25 @@ pub struct Bool {
     pub data: bool,
 }
 
+/// std_msgs/Empty (`/robot/set_super_reset`, `/robot/set_super_stop`). ROS 2 gives an empty
+/// message one placeholder byte, so its CDR is one byte like rosidl's.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Empty {
+    pub structure_needs_at_least_one_member: u8,
+}
+
+/// std_msgs/Float64 (`/robot/limb/<side>/set_speed_ratio`, `.../joint_command_timeout`).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct Float64 {
+    pub data: f64,
+}
+
+/// std_msgs/UInt16 (`/robot/joint_state_publish_rate`).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct UInt16 {
+    pub data: u16,
+}
+
 /// baxter_core_msgs/AssemblyState (`/robot/state`).
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
 pub struct AssemblyState {
@@ -33,19 +52,43 @@ impl AssemblyState {
     pub const ESTOP_SOURCE_NONE: u8 = 0;
     pub const ESTOP_SOURCE_USER: u8 = 1;
 
+    /// The button was pressed and is now released, but the robot stays stopped until reset.
+    pub const ESTOP_BUTTON_RELEASED: u8 = 3;
+    pub const ESTOP_SOURCE_UNKNOWN: u8 = 2;
+    pub const ESTOP_SOURCE_FAULT: u8 = 3;
+    pub const ESTOP_SOURCE_BRAIN: u8 = 4;
+
     /// `Err(reason)` when the arms may not move: stopped, in error, or not enabled.
     pub fn usable(&self) -> Result<(), String> {
         if self.stopped {
-            Err(format!(
-                "e-stop asserted (button {}, source {})",
-                self.estop_button, self.estop_source
-            ))
+            Err(self.stop_reason())
         } else if self.error {
             Err("the robot reports an error".into())
         } else if !self.enabled {
             Err("the robot is not enabled".into())
         } else {
             Ok(())
+        }
+    }
+
+    /// Whether the e-stop button is held down (a reset cannot clear it).
+    pub fn button_pressed(&self) -> bool {
+        self.stopped && self.estop_button == Self::ESTOP_BUTTON_PRESSED
+    }
+
+    /// What a stopped robot needs, in words.
+    fn stop_reason(&self) -> String {
+        let source = match self.estop_source {
+            Self::ESTOP_SOURCE_USER => "the e-stop button",
+            Self::ESTOP_SOURCE_FAULT => "a joint fault",
+            Self::ESTOP_SOURCE_BRAIN => "a lapse of the brain heartbeat",
+            Self::ESTOP_SOURCE_NONE => "a software stop",
+            _ => "an unknown source",
+        };
+        if self.button_pressed() {
+            format!("e-stop asserted (button pressed, source: {source}); release it, then reset")
+        } else {
+            format!("e-stop released, reset needed (stopped by {source})")
         }
     }
 }
@@ -62,6 +105,10 @@ pub struct EndEffectorCommand {
 }
 
 impl EndEffectorCommand {
+    pub const CMD_NO_OP: &'static str = "no_op";
+    pub const CMD_CONFIGURE: &'static str = "configure";
+    pub const CMD_RESET: &'static str = "reset";
+    pub const CMD_CLEAR_CALIBRATION: &'static str = "clear_calibration";
     pub const CMD_CALIBRATE: &'static str = "calibrate";
     pub const CMD_GRIP: &'static str = "grip";
     pub const CMD_RELEASE: &'static str = "release";
@@ -100,7 +147,7 @@ impl EndEffectorState {
     pub const STATE_UNKNOWN: u8 = 2;
 }
 
-/// The `.msg` files of the types above (std_msgs/Bool is written out here: `bool data`).
+/// The `.msg` files of the Baxter types above (the std_msgs ones are in the builtin registry).
 pub const DEFINITIONS: &[(&str, &str)] = &[
     (
         "baxter_core_msgs/AssemblyState",
@@ -195,7 +242,16 @@ mod tests {
         };
         assert_eq!(
             stopped.usable(),
-            Err("e-stop asserted (button 1, source 1)".to_string())
+            Err("e-stop asserted (button pressed, source: the e-stop button); release it, then reset".to_string())
+        );
+        let released = AssemblyState {
+            estop_button: AssemblyState::ESTOP_BUTTON_RELEASED,
+            ..stopped
+        };
+        assert!(!released.button_pressed());
+        assert_eq!(
+            released.usable(),
+            Err("e-stop released, reset needed (stopped by the e-stop button)".to_string())
         );
         let off = AssemblyState {
             enabled: false,

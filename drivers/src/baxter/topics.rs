@@ -17,6 +17,19 @@ pub use teamtree_hal::Side;
 pub const JOINT_STATES: &str = "robot/joint_states";
 pub const SUPER_ENABLE: &str = "robot/set_super_enable";
 pub const ROBOT_STATE: &str = "robot/state";
+pub const SUPER_RESET: &str = "robot/set_super_reset";
+pub const SUPER_STOP: &str = "robot/set_super_stop";
+/// Read by the robot's realtime loop; persists until someone sets it again.
+pub const JOINT_STATE_PUBLISH_RATE: &str = "robot/joint_state_publish_rate";
+
+/// The speed ratio of position moves (0..1, the robot's default 0.3); persists between users.
+pub fn speed_ratio(side: Side) -> String {
+    format!("robot/limb/{}/set_speed_ratio", side.as_str())
+}
+/// Without a command for this long the limb holds (the robot's default 0.2 s); persists.
+pub fn command_timeout(side: Side) -> String {
+    format!("robot/limb/{}/joint_command_timeout", side.as_str())
+}
 
 pub fn joint_command(side: Side) -> String {
     format!("robot/limb/{}/joint_command", side.as_str())
@@ -45,6 +58,16 @@ pub fn qos() -> QosProfile {
         .reliability_reliable(WhenFull::Fail)
         .durability(Durability::Volatile)
         .history(History::KeepLast { depth: 10 })
+}
+
+/// The QoS of the robot settings (speed ratio, command timeout, joint-state rate): the SDK
+/// publishes them latched, which ros1_bridge maps to transient-local, so a robot that starts
+/// (or a bridge that connects) after the driver still gets the last value.
+pub fn settings_qos() -> QosProfile {
+    QosProfile::publisher_default()
+        .reliability_reliable(WhenFull::Fail)
+        .durability(Durability::TransientLocal)
+        .history(History::KeepLast { depth: 1 })
 }
 
 /// A DDS participant with one node; endpoints are made with [`Endpoints::publisher`] and
@@ -81,12 +104,22 @@ impl Endpoints {
         pkg: &str,
         ty: &str,
     ) -> Result<Publisher<M>, DriverError> {
+        self.publisher_with(topic, pkg, ty, qos())
+    }
+
+    pub fn publisher_with<M: Serialize>(
+        &mut self,
+        topic: &str,
+        pkg: &str,
+        ty: &str,
+        q: QosProfile,
+    ) -> Result<Publisher<M>, DriverError> {
         let t = self
             .node
-            .create_topic(&topic_name(topic)?, MessageTypeName::new(pkg, ty), &qos())
+            .create_topic(&topic_name(topic)?, MessageTypeName::new(pkg, ty), &q)
             .map_err(dds_err("creating a topic"))?;
         self.node
-            .create_publisher::<M>(&t, Some(qos()))
+            .create_publisher::<M>(&t, Some(q))
             .map_err(dds_err("creating a writer"))
     }
 
@@ -96,12 +129,22 @@ impl Endpoints {
         pkg: &str,
         ty: &str,
     ) -> Result<Subscription<M>, DriverError> {
+        self.subscription_with(topic, pkg, ty, qos())
+    }
+
+    pub fn subscription_with<M: DeserializeOwned + 'static>(
+        &mut self,
+        topic: &str,
+        pkg: &str,
+        ty: &str,
+        q: QosProfile,
+    ) -> Result<Subscription<M>, DriverError> {
         let t = self
             .node
-            .create_topic(&topic_name(topic)?, MessageTypeName::new(pkg, ty), &qos())
+            .create_topic(&topic_name(topic)?, MessageTypeName::new(pkg, ty), &q)
             .map_err(dds_err("creating a topic"))?;
         self.node
-            .create_subscription::<M>(&t, Some(qos()))
+            .create_subscription::<M>(&t, Some(q))
             .map_err(dds_err("creating a reader"))
     }
 }

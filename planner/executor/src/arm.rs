@@ -115,6 +115,13 @@ impl ArmExecutor {
         self.side
     }
 
+    /// Time trajectories at this fraction of the URDF joint velocities (0..=1): a robot that
+    /// moves at a speed ratio (Baxter's default 0.3) follows only trajectories timed to it.
+    pub fn with_velocity_scale(mut self, scale: f64) -> ArmExecutor {
+        self.cfg.timing.velocity_scale = scale;
+        self
+    }
+
     /// Where this arm's shoulder is across the table (base frame y, metres).
     pub fn shoulder_y(&self) -> f64 {
         shoulder_of(self.side)
