@@ -283,6 +283,13 @@ fn check_world(args: &AgentArgs, tree: &FlatTree, side: Side) -> Result<StaticWo
 pub fn run(args: &AgentArgs) -> Result<ExitCode, String> {
     let plan = check(args)?;
     let clock = WallClock::new();
+    // The clock's zero on the kernel's real-time clock, taken with the clock, so that the lines
+    // of several agents (several processes, several hosts with synchronised clocks) can be put
+    // on one time line. (Taken later, DDS start-up, long with security, would shift it.)
+    let epoch = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map(|d| d.as_secs_f64())
+        .unwrap_or(0.0);
     let out = Out {
         name: plan.name.clone(),
         clock: clock.clone(),
@@ -308,7 +315,7 @@ pub fn run(args: &AgentArgs) -> Result<ExitCode, String> {
         ..DdsConfig::default()
     })
     .map_err(|e| e.to_string())?;
-    up_line(args, &plan, &out);
+    up_line(args, &plan, &out, epoch);
     let report = match robot {
         None => {
             let mut rng = Rng::new(args.seed).fork(&plan.name);
@@ -340,19 +347,14 @@ pub fn run(args: &AgentArgs) -> Result<ExitCode, String> {
     Ok(report)
 }
 
-fn up_line(args: &AgentArgs, plan: &Plan, out: &Out) {
-    // The clock's zero on the kernel's real-time clock, so that the lines of several agents
-    // (several processes, several hosts with synchronised clocks) can be put on one time line.
-    let epoch = std::time::SystemTime::now()
-        .duration_since(std::time::UNIX_EPOCH)
-        .map(|d| d.as_secs_f64())
-        .unwrap_or(0.0);
+fn up_line(args: &AgentArgs, plan: &Plan, out: &Out, epoch: f64) {
     let robot = match (args.robot, args.arm) {
         (RobotKind::Baxter, Some(side)) => format!("baxter {side} arm"),
         _ => "none".into(),
     };
     out.line(&format!(
-        "0.000 {} up: tree {:016x} ({} behaviors), robot {robot}, domain {}, topic rt/{}, security {}, epoch {epoch:.6}",
+        "{:.3} {} up: tree {:016x} ({} behaviors), robot {robot}, domain {}, topic rt/{}, security {}, epoch {epoch:.6}",
+        out.clock.now().as_secs_f64(),
         plan.name,
         plan.tree.hash,
         plan.tree.behaviors.len(),

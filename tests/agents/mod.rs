@@ -3,8 +3,9 @@
 //! arrived, and check what they did against the team invariants
 //! ([`teamtree_runtime::invariants::check_run`]) on one time line.
 //!
-//! Every agent prints `0.000 <name> up: … epoch <unix seconds>`; its other lines carry seconds
-//! since that epoch, so `epoch + t` puts all agents of one machine on one clock.
+//! Every agent prints `<t> <name> up: … epoch <unix seconds>`, the epoch being its clock's zero;
+//! its other lines carry seconds since that epoch, so `epoch + t` puts all agents of one machine on
+//! one clock.
 
 #![allow(dead_code)] // each test binary uses its own part
 
