@@ -307,3 +307,40 @@ fn demo_captures_the_fig_6_2_demonstrations_on_the_twin() {
     assert_eq!(lines(&got), lines(&want));
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn bench_render_reports_each_phase_and_refuses_bad_sizes() {
+    let o = teamtree(&[
+        "bench",
+        "render",
+        "--sizes",
+        "64x48",
+        "--frames",
+        "2",
+        "--quality",
+        "fast,mujoco",
+        "--json",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let lines: Vec<serde_json::Value> = stdout(&o)
+        .lines()
+        .map(|l| serde_json::from_str(l).expect("one JSON object per line"))
+        .collect();
+    assert_eq!(lines.len(), 2, "one line per quality");
+    for (l, q) in lines.iter().zip(["fast", "mujoco"]) {
+        assert_eq!(
+            (l["width"].as_u64(), l["height"].as_u64()),
+            (Some(64), Some(48))
+        );
+        assert_eq!(l["quality"], q);
+        let total = l["ms_per_frame"].as_f64().expect("ms");
+        let parts: f64 = ["sync_ms", "draw_read_ms", "convert_ms"]
+            .iter()
+            .map(|k| l[*k].as_f64().expect("phase"))
+            .sum();
+        assert!(total > 0.0 && parts > 0.0 && parts <= total * 1.01, "{l}");
+    }
+    let o = teamtree(&["bench", "render", "--sizes", "64by48"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("expected WIDTHxHEIGHT"));
+}

@@ -47,6 +47,9 @@ pub enum BenchWhat {
     Scenarios(super::bench_scenarios::BenchScenariosArgs),
     /// Peer-state latency between two processes over DDS (median, p99).
     PeerLatency(super::bench_peer::PeerLatencyArgs),
+    /// MuJoCo offscreen rendering per frame (colour + depth) by size and quality, where the
+    /// time goes, and MuJoCo's Python renderer on the same scene (--python).
+    Render(super::bench_render::BenchRenderArgs),
 }
 
 /// A tree of `n` behaviors: groups of five alternate AND and THEN, and the groups of a level
@@ -114,6 +117,7 @@ pub fn run(a: &BenchArgs) -> Result<ExitCode, String> {
         BenchWhat::Intent(a) => super::perceive::bench_intent(a),
         BenchWhat::Scenarios(a) => super::bench_scenarios::bench_scenarios(a),
         BenchWhat::PeerLatency(a) => super::bench_peer::run(a, &["bench", "peer-latency"]),
+        BenchWhat::Render(a) => super::bench_render::run(a),
         BenchWhat::Ik(a) => super::kinematics::bench_ik(a)
             .map(|()| ExitCode::SUCCESS)
             .map_err(|e| e.to_string()),

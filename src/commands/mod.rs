@@ -6,6 +6,7 @@ pub mod bag;
 pub mod baxter;
 pub mod bench;
 pub mod bench_peer;
+pub mod bench_render;
 pub mod bench_scenarios;
 pub mod check;
 pub mod demo;

@@ -120,10 +120,15 @@ fn the_rendered_hand_is_found_at_its_true_table_position_and_not_when_away() {
         assert!(px < 8.0, "pixel {:?} vs truth ({u:.1}, {v:.1})", h.pixel);
         let seen = h.point_in(&table_cam).expect("depth under the hand");
         // The camera sees the palm's upper surface (1.2 cm above its centre) and the fingers
-        // pull the centroid up to ~2 cm toward +x: 3 cm covers both.
+        // (4.5 cm beyond a 9 cm palm) pull the centroid toward +x by up to 2.25 cm. Measured
+        // at these four places: 25-29 mm with MuJoCo's shadows and 4x multisampling, 24-31 mm
+        // with the twin's fast rendering (no shadows, no multisampling, the default since
+        // `teamtree bench render`): the skin region differs by a few mm between the two.
+        // 3.5 cm covers both.
         let e = dist(seen, truth);
+        println!("hand at {p:?}: seen {:.1} mm off", e * 1e3);
         assert!(
-            e < 0.03,
+            e < 0.035,
             "hand at {truth:?}, seen at {seen:?}: {e:.3} m off"
         );
         assert_eq!(

@@ -47,7 +47,24 @@ pub struct OracleView {
     pub objects: Vec<(String, Seen)>,
 }
 
-type Rendered = Result<(Time, Vec<u8>, Vec<f32>, f64), String>;
+/// Where the time of one rendered frame went.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct RenderTiming {
+    /// Copying the simulation state into MuJoCo's scene (under the world lock).
+    pub sync: Duration,
+    /// Drawing, reading the pixels back, flipping them and linearising depth (MuJoCo + GL).
+    pub draw_read: Duration,
+    /// Copying the buffers out and converting depth to millimetres.
+    pub convert: Duration,
+}
+
+impl RenderTiming {
+    pub fn total(&self) -> Duration {
+        self.sync + self.draw_read + self.convert
+    }
+}
+
+type Rendered = Result<(Time, Vec<u8>, Vec<f32>, f64, RenderTiming), String>;
 
 struct RenderThread {
     request: Sender<()>,
@@ -62,6 +79,7 @@ pub struct MjCamera {
     pub(crate) mode: CameraMode,
     last: Mutex<Option<Time>>,
     thread: Mutex<Option<RenderThread>>,
+    timing: Mutex<Option<RenderTiming>>,
 }
 
 impl MjCamera {
@@ -80,6 +98,7 @@ impl MjCamera {
             mode,
             last: Mutex::new(None),
             thread: Mutex::new(None),
+            timing: Mutex::new(None),
         }
     }
 
@@ -182,6 +201,7 @@ impl MjCamera {
             };
             while req_rx.recv().is_ok() {
                 let out = (|| -> Rendered {
+                    let t0 = std::time::Instant::now();
                     let (stamp, far) = {
                         let mut w = lock(&world);
                         renderer
@@ -191,10 +211,17 @@ impl MjCamera {
                         let far = m.vis().map.zfar as f64 * m.stat().extent;
                         (clock.now(), far)
                     };
+                    let t1 = std::time::Instant::now();
                     renderer.render().map_err(|e| format!("rendering: {e:?}"))?;
+                    let t2 = std::time::Instant::now();
                     let rgb = renderer.rgb_flat().ok_or("no colour buffer")?.to_vec();
                     let depth = renderer.depth_flat().ok_or("no depth buffer")?.to_vec();
-                    Ok((stamp, rgb, depth, far))
+                    let timing = RenderTiming {
+                        sync: t1 - t0,
+                        draw_read: t2 - t1,
+                        convert: t2.elapsed(),
+                    };
+                    Ok((stamp, rgb, depth, far, timing))
                 })();
                 if rep_tx.send(out).is_err() {
                     return;
@@ -207,6 +234,17 @@ impl MjCamera {
         }
     }
 
+    /// Where the time of the last rendered frame went (the depth conversion included).
+    pub fn last_timing(&self) -> Option<RenderTiming> {
+        *self.timing.lock().unwrap_or_else(|p| p.into_inner())
+    }
+
+    /// Render the scene as it is now, whether or not the simulation moved (for benchmarks;
+    /// [`Camera::next_frame`] waits for a new instant).
+    pub fn render_now(&self) -> Result<Frame, HalError> {
+        self.render()
+    }
+
     fn render(&self) -> Result<Frame, HalError> {
         let bad = |reason: String| HalError::Device {
             device: self.spec.name.clone(),
@@ -217,11 +255,12 @@ impl MjCamera {
         th.request
             .send(())
             .map_err(|_| bad("the render thread has stopped".into()))?;
-        let (stamp, rgb, depth, far) = th
+        let (stamp, rgb, depth, far, mut timing) = th
             .reply
             .recv()
             .map_err(|_| bad("the render thread has stopped".into()))?
             .map_err(bad)?;
+        let converting = std::time::Instant::now();
         let k = self.pinhole();
         let depth_mm = depth
             .iter()
@@ -251,6 +290,8 @@ impl MjCamera {
             intrinsics: k,
         };
         frame.validate(&self.spec.name)?;
+        timing.convert += converting.elapsed();
+        *self.timing.lock().unwrap_or_else(|p| p.into_inner()) = Some(timing);
         Ok(frame)
     }
 }

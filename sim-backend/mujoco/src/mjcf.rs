@@ -326,7 +326,28 @@ pub fn generate(
         "  <option timestep=\"{}\" integrator=\"implicitfast\" cone=\"elliptic\" impratio=\"5\"/>",
         scene.timestep
     );
-    let _ = writeln!(x, "  <visual><global offwidth=\"1280\" offheight=\"1024\"/><map znear=\"0.02\" zfar=\"20\"/></visual>");
+    // The offscreen buffer as large as the largest camera: a larger one is cleared (and, with
+    // multisampling, resolved) in full every frame.
+    let offwidth = scene
+        .cameras
+        .iter()
+        .map(|c| c.width)
+        .max()
+        .unwrap_or(640)
+        .max(1);
+    let offheight = scene
+        .cameras
+        .iter()
+        .map(|c| c.height)
+        .max()
+        .unwrap_or(480)
+        .max(1);
+    let q = scene.render;
+    let _ = writeln!(
+        x,
+        "  <visual><global offwidth=\"{offwidth}\" offheight=\"{offheight}\"/><quality shadowsize=\"{}\" offsamples=\"{}\"/><map znear=\"0.02\" zfar=\"20\"/></visual>",
+        q.shadow_size, q.offscreen_samples
+    );
     let _ = writeln!(x, "  <worldbody>");
     let _ = writeln!(x, "    <light name=\"top\" pos=\"0.5 0 2.5\" dir=\"0 0 -1\" diffuse=\"0.8 0.8 0.8\" ambient=\"0.3 0.3 0.3\"/>");
     let _ = writeln!(

@@ -130,6 +130,37 @@ impl Default for HandSpec {
     }
 }
 
+/// How the offscreen renderer trades fidelity for speed (MJCF `<visual><quality>`). Without a
+/// GPU (Mesa's llvmpipe) MuJoCo's default 4096-pixel shadow map and 4x multisampling cost
+/// most of a frame; `teamtree bench render` measures each.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct RenderQuality {
+    /// Shadow map size in pixels (0: no shadows).
+    pub shadow_size: u32,
+    /// Offscreen multisampling (0: none).
+    pub offscreen_samples: u32,
+}
+
+impl RenderQuality {
+    /// No shadows, no multisampling: the default, fast enough for a camera at 30 Hz in
+    /// software. Objects keep their colours and edges; the floor under them has no shadow.
+    pub const FAST: RenderQuality = RenderQuality {
+        shadow_size: 0,
+        offscreen_samples: 0,
+    };
+    /// MuJoCo's own defaults.
+    pub const MUJOCO: RenderQuality = RenderQuality {
+        shadow_size: 4096,
+        offscreen_samples: 4,
+    };
+}
+
+impl Default for RenderQuality {
+    fn default() -> Self {
+        RenderQuality::FAST
+    }
+}
+
 /// Everything the twin's world holds besides the robot.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SceneSpec {
@@ -137,6 +168,8 @@ pub struct SceneSpec {
     pub objects: Vec<ObjectSpec>,
     pub cameras: Vec<CameraSpec>,
     pub hands: HandSpec,
+    /// Offscreen rendering quality of every camera.
+    pub render: RenderQuality,
     /// Physics timestep, seconds.
     pub timestep: f64,
     /// Joint positions an arm starts at, by arm name (others start at zero).
@@ -150,6 +183,7 @@ impl Default for SceneSpec {
             objects: Vec::new(),
             cameras: vec![CameraSpec::default()],
             hands: HandSpec::default(),
+            render: RenderQuality::default(),
             timestep: 0.002,
             arm_start: vec![
                 (
