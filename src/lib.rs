@@ -4,6 +4,8 @@
 //! - [`run`]: `teamtree run`, a whole scenario on the twin (robots and simulated people).
 //! - [`demo`]: `teamtree demo` and `teamtree learn --execute`, demonstration capture on the
 //!   twin and the learned tree confirmed and executed (seed chapter 6.3).
+//! - [`lab`]: `lab.yaml` and `teamtree lab check`, a real lab's readiness.
 
 pub mod demo;
+pub mod lab;
 pub mod run;

@@ -39,6 +39,9 @@ enum Command {
     Ask(commands::ask::AskArgs),
     /// Calibrate the table and camera frames from observations into a frames.yaml.
     Calibrate(commands::kinematics::CalibrateArgs),
+    /// A real lab: `lab check LAB.yaml` prints whether its robot, cameras and calibration
+    /// are ready.
+    Lab(commands::lab::LabArgs),
     /// Benchmarks: runtime tick cost, team runs, IK and trajectory timing.
     Bench(commands::bench::BenchArgs),
 }
@@ -66,6 +69,7 @@ fn main() -> ExitCode {
         Command::Demo(a) => commands::demo::run(a),
         Command::Learn(a) => commands::learn::run(a).map(|()| ExitCode::SUCCESS),
         Command::Ask(a) => commands::ask::run(a).map(|()| ExitCode::SUCCESS),
+        Command::Lab(a) => commands::lab::run(a),
         Command::Calibrate(a) => commands::kinematics::calibrate(a)
             .map(|()| ExitCode::SUCCESS)
             .map_err(|e| e.to_string()),

@@ -11,6 +11,7 @@ pub mod bench_scenarios;
 pub mod check;
 pub mod demo;
 pub mod kinematics;
+pub mod lab;
 pub mod learn;
 pub mod perceive;
 pub mod run;

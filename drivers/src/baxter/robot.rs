@@ -142,6 +142,13 @@ pub struct RobotState {
     /// has a second publisher on `/robot/joint_states` (grippers only), so freshness of a limb
     /// comes from messages that name it.
     pub limb_state_at: [Option<Instant>; 2],
+    /// Joint-state messages that named all of each limb's joints, and those that named none of
+    /// the arm joints (the robot's finger-only publisher).
+    pub limb_states_received: [u64; 2],
+    pub other_joint_states_received: u64,
+    /// `/robot/state` and gripper state messages received.
+    pub assembly_received: u64,
+    pub gripper_states_received: [u64; 2],
     pub assembly: Option<AssemblyState>,
     pub assembly_at: Option<Instant>,
     /// Left, right.
@@ -624,11 +631,13 @@ fn step(shared: &Shared, io: &Io, out: Vec<Outgoing>) -> Result<(), DriverError>
         for m in js {
             fold_joint_state(&mut st, &shared.limb_joints, &m, now);
         }
+        st.assembly_received += rs.len() as u64;
         if let Some(a) = rs.last() {
             st.assembly = Some(*a);
             st.assembly_at = Some(now);
         }
         for (i, g) in gs.into_iter().enumerate() {
+            st.gripper_states_received[i] += g.len() as u64;
             if let Some(g) = g.into_iter().last() {
                 st.grippers[i] = Some(g);
             }
@@ -658,6 +667,7 @@ fn fold_joint_state(st: &mut RobotState, limbs: &[Vec<String>; 2], m: &JointStat
     }
     st.joint_states_received += 1;
     st.joint_state_at = Some(now);
+    let mut any = false;
     for (k, joints) in limbs.iter().enumerate() {
         let named = joints.iter().all(|j| {
             m.name
@@ -667,7 +677,12 @@ fn fold_joint_state(st: &mut RobotState, limbs: &[Vec<String>; 2], m: &JointStat
         });
         if named {
             st.limb_state_at[k] = Some(now);
+            st.limb_states_received[k] += 1;
         }
+        any |= joints.iter().any(|j| m.name.contains(j));
+    }
+    if !any {
+        st.other_joint_states_received += 1;
     }
 }
 

@@ -11,6 +11,8 @@ Two roles, each printing one JSON line of what it saw and exiting 0 only when it
                       speed ratio it is sent, publishes the arm and finger joint states, the
                       AssemblyState (enabled on request) and gripper states that acknowledge
                       each command by sender and sequence; runs until its stdin closes.
+  camera --domain N   a Kinect-like camera: rgb8 colour, registered 16UC1 depth and CameraInfo
+                      under --camera-ns (kinect2_bridge's names), best effort; until stdin closes.
 
 Types are declared here with the DDS names rmw gives ROS 2 messages
 (`pkg::msg::dds_::Name_`), field for field as the .msg files in drivers/msg.
@@ -28,7 +30,7 @@ from dataclasses import dataclass, field
 from cyclonedds.core import Policy, Qos
 from cyclonedds.domain import DomainParticipant
 from cyclonedds.idl import IdlStruct
-from cyclonedds.idl.types import float32, float64, int32, sequence, uint8, uint16, uint32
+from cyclonedds.idl.types import array, float32, float64, int32, sequence, uint8, uint16, uint32
 from cyclonedds.pub import DataWriter
 from cyclonedds.sub import DataReader
 from cyclonedds.topic import Topic
@@ -128,6 +130,30 @@ class Image(IdlStruct, typename="sensor_msgs::msg::dds_::Image_"):
     data: sequence[uint8] = field(default_factory=list)
 
 
+@dataclass
+class RegionOfInterest(IdlStruct, typename="sensor_msgs::msg::dds_::RegionOfInterest_"):
+    x_offset: uint32 = 0
+    y_offset: uint32 = 0
+    height: uint32 = 0
+    width: uint32 = 0
+    do_rectify: bool = False
+
+
+@dataclass
+class CameraInfo(IdlStruct, typename="sensor_msgs::msg::dds_::CameraInfo_"):
+    header: Header = field(default_factory=Header)
+    height: uint32 = 0
+    width: uint32 = 0
+    distortion_model: str = "plumb_bob"
+    d: sequence[float64] = field(default_factory=list)
+    k: array[float64, 9] = field(default_factory=lambda: [0.0] * 9)
+    r: array[float64, 9] = field(default_factory=lambda: [0.0] * 9)
+    p: array[float64, 12] = field(default_factory=lambda: [0.0] * 12)
+    binning_x: uint32 = 0
+    binning_y: uint32 = 0
+    roi: RegionOfInterest = field(default_factory=RegionOfInterest)
+
+
 # rclcpp's default: reliable, volatile, keep-last 10 (what ros1_bridge uses); the settings are
 # latched in ROS 1, transient-local through the bridge.
 QOS = Qos(Policy.Reliability.Reliable(duration(seconds=1)), Policy.History.KeepLast(10),
@@ -150,7 +176,8 @@ class Node:
 
     def topic(self, name, ty, qos=QOS):
         if name not in self.topics:
-            self.topics[name] = Topic(self.dp, "rt/" + name, ty, qos=qos)
+            # ROS name /a/b -> DDS topic rt/a/b
+            self.topics[name] = Topic(self.dp, "rt/" + name.lstrip("/"), ty, qos=qos)
         return self.topics[name]
 
     def reader(self, name, ty, qos=QOS):
@@ -402,14 +429,67 @@ def robot(args):
     return 0
 
 
+# ---------------------------------------------------------------- a camera
+def camera(args):
+    """A Kinect-like camera: rgb8 colour (a gradient with a square that moves), 16UC1 depth
+    registered to it (1 m, the square 0.8 m), CameraInfo; as a camera driver publishes them
+    (sensor-data QoS: best effort). Runs until its stdin closes."""
+    n = Node(args.domain)
+    best_effort = Qos(Policy.Reliability.BestEffort, Policy.History.KeepLast(5),
+                      Policy.Durability.Volatile)
+    base = args.camera_ns.rstrip("/")
+    color = n.writer(f"{base}/image_color_rect", Image, best_effort)
+    depth = n.writer(f"{base}/image_depth_rect", Image, best_effort)
+    info = n.writer(f"{base}/camera_info", CameraInfo, best_effort)
+    w, h = (int(x) for x in args.size.split("x"))
+    f = w / (2 * math.tan(math.radians(35)))
+    k = [f, 0.0, (w - 1) / 2, 0.0, f, (h - 1) / 2, 0.0, 0.0, 1.0]
+    closed = threading.Event()
+    threading.Thread(target=lambda: (sys.stdin.read(), closed.set()), daemon=True).start()
+    print(json.dumps({"role": "camera", "ready": True}), flush=True)
+    frames = 0
+    end = time.monotonic() + args.duration
+    while not closed.is_set() and time.monotonic() < end:
+        header = Header(stamp=stamp_now(), frame_id=args.frame)
+        x0 = (frames * 4) % (w - 20)
+        rgb = bytearray(w * h * 3)
+        dep = bytearray(w * h * 2)
+        for y in range(h):
+            for x in range(w):
+                i = y * w + x
+                inside = x0 <= x < x0 + 20 and h // 2 - 10 <= y < h // 2 + 10
+                rgb[3 * i:3 * i + 3] = bytes((255, 0, 0)) if inside else bytes((x * 255 // w, y * 255 // h, 128))
+                mm = 800 if inside else 1000
+                dep[2 * i:2 * i + 2] = mm.to_bytes(2, "little")
+        color.write(Image(header=header, height=h, width=w, encoding="rgb8", step=w * 3,
+                          data=list(rgb)))
+        depth.write(Image(header=header, height=h, width=w, encoding="16UC1", step=w * 2,
+                          data=list(dep)))
+        info.write(CameraInfo(header=header, height=h, width=w, d=[0.0] * 5, k=k,
+                              r=[1.0, 0, 0, 0, 1.0, 0, 0, 0, 1.0],
+                              p=[f, 0.0, (w - 1) / 2, 0.0, 0.0, f, (h - 1) / 2, 0.0,
+                                 0.0, 0.0, 1.0, 0.0]))
+        frames += 1
+        time.sleep(1.0 / args.rate)
+    try:
+        print(json.dumps({"role": "camera", "frames": frames}), flush=True)
+    except BrokenPipeError:
+        pass  # nobody reads the report
+    return 0
+
+
 def main():
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
-    p.add_argument("role", choices=["client", "robot"])
+    p.add_argument("role", choices=["client", "robot", "camera"])
     p.add_argument("--domain", type=int, default=0)
     p.add_argument("--duration", type=float, default=60.0, help="robot: stop after this")
     p.add_argument("--image-topic", default=None, help="client: also read this Image topic")
+    p.add_argument("--camera-ns", default="/kinect2/qhd", help="camera: topic namespace")
+    p.add_argument("--size", default="64x48", help="camera: WIDTHxHEIGHT")
+    p.add_argument("--rate", type=float, default=15.0, help="camera: frames per second")
+    p.add_argument("--frame", default="kinect2_rgb_optical_frame", help="camera: frame_id")
     a = p.parse_args()
-    return client(a) if a.role == "client" else robot(a)
+    return {"client": client, "robot": robot, "camera": camera}[a.role](a)
 
 
 if __name__ == "__main__":
