@@ -27,6 +27,10 @@
 //!
 //! It counts what it receives, with arrival times, for the tests and the jitter figure.
 
+mod body;
+
+pub use body::{Body, Fingers, KinematicBody};
+
 use std::sync::atomic::{AtomicBool, AtomicU32, Ordering};
 use std::sync::{Arc, Mutex};
 use std::thread::JoinHandle;
@@ -227,8 +231,21 @@ pub struct Emulator {
 }
 
 impl Emulator {
-    /// Open DDS and start ticking.
+    /// Open DDS and start ticking, with the light [`KinematicBody`].
     pub fn spawn(cfg: EmulatorConfig) -> Result<Emulator, DriverError> {
+        let limits = [limb_limits(Side::Left)?, limb_limits(Side::Right)?];
+        let body = KinematicBody::new(
+            &limits,
+            if cfg.grippers_calibrated { 100.0 } else { 0.0 },
+            cfg.grip_position,
+            cfg.gripper_motion,
+        );
+        Emulator::spawn_with(cfg, Box::new(body))
+    }
+
+    /// Open DDS and start ticking with `body` behind the robot's protocol (the MuJoCo twin
+    /// on the wire uses its physics here).
+    pub fn spawn_with(cfg: EmulatorConfig, body: Box<dyn Body>) -> Result<Emulator, DriverError> {
         if !(cfg.rate_hz.is_finite() && cfg.rate_hz > 0.0) {
             return Err(DriverError::Config {
                 what: format!("emulator rate {} Hz is not positive", cfg.rate_hz),
@@ -263,7 +280,7 @@ impl Emulator {
                         return Err(e);
                     }
                 };
-                World::new(cfg, limits).run(&io, &c, &s)
+                World::new(cfg, limits, body).run(&io, &c, &s)
             })
             .map_err(|e| DriverError::Dds {
                 what: "starting the emulator thread".into(),
@@ -392,25 +409,19 @@ impl EmuIo {
 
 struct Limb {
     limits: Vec<JointLimit>,
-    q: Vec<f64>,
-    v: Vec<f64>,
+    /// What the limb's controller is told to hold: moves toward `target` at most at the speed
+    /// ratio times the URDF velocity.
+    cmd: Vec<f64>,
     target: Vec<f64>,
     last_command: Option<Instant>,
     speed_ratio: f64,
     hold_timeout: Duration,
 }
 
-/// The fingers moving toward the end of a command.
-struct FingerMotion {
-    from: f32,
-    start: Instant,
-    /// The state when the motion ends.
-    end: EndEffectorState,
-}
-
 struct GripperSim {
     state: EndEffectorState,
-    motion: Option<FingerMotion>,
+    /// A calibration in progress: calibrated when the fingers stop.
+    calibrating: bool,
     /// The (sender, sequence) last handled: re-sent samples of it are duplicates.
     last: Option<(String, u32)>,
     holding_force: f32,
@@ -418,6 +429,7 @@ struct GripperSim {
 
 struct World {
     cfg: EmulatorConfig,
+    body: Box<dyn Body>,
     limbs: [Limb; 2],
     grippers: [GripperSim; 2],
     assembly: AssemblyState,
@@ -441,13 +453,12 @@ fn pct(args: &serde_json::Value, key: &str) -> Option<f32> {
 }
 
 impl World {
-    fn new(cfg: EmulatorConfig, limits: [Vec<JointLimit>; 2]) -> World {
-        let limb = |l: Vec<JointLimit>| {
-            let q: Vec<f64> = l.iter().map(|j| 0.0f64.clamp(j.lower, j.upper)).collect();
+    fn new(cfg: EmulatorConfig, limits: [Vec<JointLimit>; 2], body: Box<dyn Body>) -> World {
+        let limb = |l: Vec<JointLimit>, side: Side| {
+            let q = body.joints(side).0;
             Limb {
-                v: vec![0.0; q.len()],
-                target: q.clone(),
-                q,
+                cmd: q.clone(),
+                target: q,
                 limits: l,
                 last_command: None,
                 speed_ratio: cfg.speed_ratio,
@@ -456,17 +467,17 @@ impl World {
         };
         let [l, r] = limits;
         let cal = u8::from(cfg.grippers_calibrated);
-        let gripper = || GripperSim {
+        let gripper = |side: Side| GripperSim {
             state: EndEffectorState {
                 id: GRIPPER_ID,
                 enabled: 1,
                 calibrated: cal,
                 ready: 1,
-                position: if cal == 1 { 100.0 } else { 0.0 },
+                position: body.fingers(side).position,
                 state: "{}".into(),
                 ..Default::default()
             },
-            motion: None,
+            calibrating: false,
             last: None,
             holding_force: 30.0,
         };
@@ -477,10 +488,11 @@ impl World {
                 ..Default::default()
             },
             joint_state_rate_hz: cfg.joint_state_rate_hz,
-            limbs: [limb(l), limb(r)],
-            grippers: [gripper(), gripper()],
+            limbs: [limb(l, Side::Left), limb(r, Side::Right)],
+            grippers: [gripper(Side::Left), gripper(Side::Right)],
             start: Instant::now(),
             estop_fired: false,
+            body,
             cfg,
         }
     }
@@ -538,8 +550,9 @@ impl World {
         }
         for side in Side::BOTH {
             if control.gripper_error[idx(side)].swap(false, Ordering::SeqCst) {
+                self.body.fingers_stop(side, now);
                 let g = &mut self.grippers[idx(side)];
-                g.motion = None;
+                g.calibrating = false;
                 g.state.error = 1;
                 g.state.ready = 0;
                 g.state.moving = 0;
@@ -558,8 +571,11 @@ impl World {
             estop_button: button,
             estop_source: source,
         };
-        for l in &mut self.limbs {
-            l.target = l.q.clone();
+        for side in Side::BOTH {
+            let q = self.body.joints(side).0;
+            let l = &mut self.limbs[idx(side)];
+            l.cmd = q.clone();
+            l.target = q;
         }
     }
 
@@ -673,7 +689,7 @@ impl World {
                     limb.target[k] = if q.is_finite() {
                         q.clamp(l.lower, l.upper)
                     } else {
-                        limb.q[k]
+                        limb.cmd[k]
                     };
                 }
                 ls.out_of_limits += u64::from(outside);
@@ -720,31 +736,40 @@ impl World {
         if c.command == "configure" {
             gs.configured = Some(args.clone());
         }
-        let grip_position = self.cfg.grip_position;
-        handle(g, &c, &args, miss, grip_position);
+        if let Some((position, force)) = handle(g, &c, &args) {
+            self.body
+                .fingers_go(side, position, force, miss, Instant::now());
+        } else if c.command == "stop" {
+            self.body.fingers_stop(side, Instant::now());
+            let g = &mut self.grippers[i];
+            g.state.moving = 0;
+            g.state.ready = 1;
+        }
     }
 
     fn integrate(&mut self, now: Instant, dt: f64) {
         let usable = self.assembly.enabled && !self.assembly.stopped;
-        for l in &mut self.limbs {
+        for side in Side::BOTH {
+            let l = &mut self.limbs[idx(side)];
             let fresh = l
                 .last_command
                 .is_some_and(|t| now.saturating_duration_since(t) <= l.hold_timeout);
             if !(usable && fresh) {
-                l.target = l.q.clone();
+                // Hold: where the controller already is told to be.
+                l.target = l.cmd.clone();
             }
-            for k in 0..l.q.len() {
+            for k in 0..l.cmd.len() {
                 let lim = &l.limits[k];
                 let step = lim.velocity * l.speed_ratio * dt;
-                let dq = (l.target[k] - l.q[k]).clamp(-step, step);
-                let q = (l.q[k] + dq).clamp(lim.lower, lim.upper);
-                l.v[k] = (q - l.q[k]) / dt;
-                l.q[k] = q;
+                let dq = (l.target[k] - l.cmd[k]).clamp(-step, step);
+                l.cmd[k] = (l.cmd[k] + dq).clamp(lim.lower, lim.upper);
             }
+            self.body.drive(side, &l.cmd);
         }
-        let motion = self.cfg.gripper_motion;
-        for g in &mut self.grippers {
-            move_fingers(g, now, motion);
+        self.body.step(now, dt);
+        for side in Side::BOTH {
+            let f = self.body.fingers(side);
+            finger_state(&mut self.grippers[idx(side)], &f);
         }
     }
 
@@ -772,11 +797,12 @@ impl World {
                 header: header.clone(),
                 ..Default::default()
             };
-            for l in &self.limbs {
-                for (k, lim) in l.limits.iter().enumerate() {
+            for side in Side::BOTH {
+                let (q, v) = self.body.joints(side);
+                for (k, lim) in self.limbs[idx(side)].limits.iter().enumerate() {
                     js.name.push(lim.name.clone());
-                    js.position.push(l.q[k]);
-                    js.velocity.push(l.v[k]);
+                    js.position.push(q.get(k).copied().unwrap_or(0.0));
+                    js.velocity.push(v.get(k).copied().unwrap_or(0.0));
                     js.effort.push(0.0);
                 }
             }
@@ -832,115 +858,78 @@ fn acknowledge(s: &mut EndEffectorState, c: &EndEffectorCommand) {
     s.command_sequence = c.sequence;
 }
 
-/// Handle one (new, accepted) gripper command: acknowledge it, then start what it does.
+/// Handle one (new, accepted) gripper command: acknowledge it and update the protocol state;
+/// `Some((position, force))` when the fingers must move there (percent).
 fn handle(
     g: &mut GripperSim,
     c: &EndEffectorCommand,
     args: &serde_json::Value,
-    miss: bool,
-    grip_position: f32,
-) {
+) -> Option<(f32, f32)> {
     acknowledge(&mut g.state, c);
-    let now = Instant::now();
-    let mut end = g.state.clone();
-    end.moving = 0;
-    end.ready = 1;
-    let close = |end: &mut EndEffectorState, target: f32, force: f32| {
-        if target < grip_position && !miss {
-            end.position = grip_position;
-            end.gripping = 1;
-            end.missed = 0;
-            end.force = force;
-        } else {
-            end.position = target;
-            end.gripping = 0;
-            end.missed = u8::from(target < grip_position);
-            end.force = 0.0;
-        }
-    };
-    match c.command.as_str() {
-        "go" | "release" => {
-            let target = if c.command == "release" {
-                100.0
-            } else {
-                pct(args, "position").unwrap_or(100.0)
-            };
-            if target < g.state.position {
-                close(&mut end, target, g.holding_force);
-            } else {
-                end.position = target;
-                end.gripping = 0;
-                end.missed = 0;
-                end.force = 0.0;
-            }
-        }
+    let target = match c.command.as_str() {
+        "go" => pct(args, "position").unwrap_or(100.0),
+        "release" => 100.0,
         "grip" => {
-            let force = pct(args, "holding_force").unwrap_or(g.holding_force);
-            close(&mut end, 0.0, force);
+            if let Some(f) = pct(args, "holding_force") {
+                g.holding_force = f;
+            }
+            0.0
         }
         "calibrate" => {
-            end.calibrated = 1;
-            end.position = 100.0;
-            end.gripping = 0;
-            end.missed = 0;
+            g.calibrating = true;
+            100.0
         }
         "clear_calibration" => {
             g.state.calibrated = 0;
-            return;
+            return None;
         }
         "reset" => {
             g.state.error = 0;
             g.state.ready = 1;
             g.state.state = "{}".into();
-            return;
+            return None;
         }
         "configure" => {
             if let Some(f) = pct(args, "holding_force") {
                 g.holding_force = f;
             }
-            return;
+            return None;
         }
-        "stop" => {
-            g.motion = None;
-            g.state.moving = 0;
-            g.state.ready = 1;
-            return;
-        }
-        "no_op" | "set" | "prepare_to_grip" => return,
+        "stop" | "no_op" | "set" | "prepare_to_grip" => return None,
         other => {
             g.state.error = 1;
             g.state.state = format!("{{\"error\":\"unknown command {other:?}\"}}");
-            return;
+            return None;
         }
-    }
+    };
+    // Moving from the next state on: no stale grip outcome is reported meanwhile.
     g.state.moving = 1;
     g.state.ready = 0;
-    g.motion = Some(FingerMotion {
-        from: g.state.position,
-        start: now,
-        end,
-    });
+    g.state.gripping = 0;
+    g.state.missed = 0;
+    Some((target, g.holding_force))
 }
 
-/// Advance the fingers of one gripper; at the end of the motion its end state holds.
-fn move_fingers(g: &mut GripperSim, now: Instant, motion: Duration) {
-    let Some(m) = &g.motion else { return };
-    let a = if motion.is_zero() {
-        1.0
-    } else {
-        (now.saturating_duration_since(m.start).as_secs_f64() / motion.as_secs_f64()).min(1.0)
-    };
-    if a >= 1.0 {
-        let mut end = m.end.clone();
-        // Whatever was acknowledged since (a stop, a reset) stays acknowledged.
-        end.command = g.state.command.clone();
-        end.command_sender = g.state.command_sender.clone();
-        end.command_sequence = g.state.command_sequence;
-        g.state = end;
-        g.motion = None;
-    } else {
-        g.state.position = m.from + (m.end.position - m.from) * a as f32;
+/// The gripper state from its fingers: moving, or stopped with the grasp's outcome; a
+/// calibration completes when the fingers stop.
+fn finger_state(g: &mut GripperSim, f: &Fingers) {
+    g.state.position = f.position;
+    if f.moving {
+        g.state.moving = 1;
+        g.state.ready = 0;
+        return;
     }
+    if g.state.moving == 1 {
+        g.state.gripping = u8::from(f.gripping);
+        g.state.missed = u8::from(f.missed);
+        g.state.force = if f.gripping { g.holding_force } else { 0.0 };
+        if g.calibrating {
+            g.state.calibrated = 1;
+            g.calibrating = false;
+        }
+    }
+    g.state.moving = 0;
+    g.state.ready = u8::from(g.state.error != 1);
 }
 
 #[cfg(test)]
@@ -963,13 +952,12 @@ mod tests {
             limb_limits(Side::Left).expect("urdf"),
             limb_limits(Side::Right).expect("urdf"),
         ];
-        World::new(
-            EmulatorConfig {
-                enabled: true,
-                ..EmulatorConfig::default()
-            },
-            limits,
-        )
+        let cfg = EmulatorConfig {
+            enabled: true,
+            ..EmulatorConfig::default()
+        };
+        let body = KinematicBody::new(&limits, 0.0, cfg.grip_position, cfg.gripper_motion);
+        World::new(cfg, limits, Box::new(body))
     }
 
     #[test]
@@ -982,10 +970,12 @@ mod tests {
         l.target = upper;
         w.integrate(now, 0.01);
         let l = &w.limbs[0];
+        let (q, _) = w.body.joints(Side::Left);
+        assert_eq!(q, l.cmd, "the light body is where it is told to be");
         for (k, lim) in l.limits.iter().enumerate() {
-            let moved = l.q[k] - 0.0f64.clamp(lim.lower, lim.upper);
+            let moved = l.cmd[k] - 0.0f64.clamp(lim.lower, lim.upper);
             assert!(
-                moved <= lim.velocity * 0.01 + 1e-12,
+                moved <= lim.velocity * l.speed_ratio * 0.01 + 1e-12,
                 "{}: {moved}",
                 lim.name
             );
@@ -997,7 +987,7 @@ mod tests {
         }
         for (k, lim) in w.limbs[0].limits.iter().enumerate() {
             assert_eq!(
-                w.limbs[0].q[k], lim.upper,
+                w.limbs[0].cmd[k], lim.upper,
                 "{} stops at its limit",
                 lim.name
             );
@@ -1011,7 +1001,7 @@ mod tests {
         w.limbs[1].last_command = Some(start);
         w.limbs[1].target = vec![0.5; 7];
         w.integrate(start + Duration::from_millis(250), 0.01);
-        assert_eq!(w.limbs[1].target, w.limbs[1].q, "stale command: hold");
+        assert_eq!(w.limbs[1].target, w.limbs[1].cmd, "stale command: hold");
     }
 
     fn cmd(command: &str, args: &str, seq: u32) -> EndEffectorCommand {
