@@ -5,7 +5,9 @@
 //! - [`demo`]: `teamtree demo` and `teamtree learn --execute`, demonstration capture on the
 //!   twin and the learned tree confirmed and executed (seed chapter 6.3).
 //! - [`lab`]: `lab.yaml` and `teamtree lab check`, a real lab's readiness.
+//! - [`twin`]: `teamtree twin serve`, the MuJoCo twin behind the real robot's ROS 2 interface.
 
 pub mod demo;
 pub mod lab;
 pub mod run;
+pub mod twin;

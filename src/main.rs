@@ -42,6 +42,9 @@ enum Command {
     /// A real lab: `lab check LAB.yaml` prints whether its robot, cameras and calibration
     /// are ready.
     Lab(commands::lab::LabArgs),
+    /// The MuJoCo twin as a robot on the network: `twin serve SCENARIO` speaks the real
+    /// Baxter's ROS 2 interface with physics behind it.
+    Twin(commands::twin::TwinArgs),
     /// Benchmarks: runtime tick cost, team runs, IK and trajectory timing.
     Bench(commands::bench::BenchArgs),
 }
@@ -70,6 +73,7 @@ fn main() -> ExitCode {
         Command::Learn(a) => commands::learn::run(a).map(|()| ExitCode::SUCCESS),
         Command::Ask(a) => commands::ask::run(a).map(|()| ExitCode::SUCCESS),
         Command::Lab(a) => commands::lab::run(a),
+        Command::Twin(a) => commands::twin::run(a),
         Command::Calibrate(a) => commands::kinematics::calibrate(a)
             .map(|()| ExitCode::SUCCESS)
             .map_err(|e| e.to_string()),

@@ -16,6 +16,7 @@ pub mod learn;
 pub mod perceive;
 pub mod run;
 pub mod simulate;
+pub mod twin;
 
 /// Read a tree given as notation on the command line or as a file (notation or YAML).
 pub fn load_tree(arg: &str) -> Result<teamtree_tree::Node, String> {

@@ -1,0 +1,118 @@
+//! `teamtree twin serve SCENARIO`: the MuJoCo twin on the wire (see [`teamtree::twin`]).
+
+use std::net::IpAddr;
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::sync::atomic::AtomicBool;
+use std::sync::Arc;
+use std::time::Duration;
+
+use teamtree::run::Scenario;
+use teamtree_drivers::baxter::BaxterDds;
+
+/// The MuJoCo twin as a robot on the network.
+#[derive(clap::Args, Debug)]
+pub struct TwinArgs {
+    #[command(subcommand)]
+    pub what: TwinWhat,
+}
+
+#[derive(clap::Subcommand, Debug)]
+pub enum TwinWhat {
+    /// Serve the scenario's MuJoCo twin on the wall clock behind the real Baxter's ROS 2
+    /// interface (joint states, position-mode joint commands at the speed ratio, grippers that
+    /// need calibrating, /robot/state with the e-stop cycle), so `teamtree agent --robot
+    /// baxter` and `teamtree lab check` run against it unchanged. On Ctrl-C (SIGINT/SIGTERM)
+    /// or after --duration it prints where every object ended against its target, as JSON.
+    #[command(
+        after_help = "Example (two arms on the tea table, each command in its own terminal):\n  \
+teamtree twin serve examples/tea_table.scenario.yaml --only-network 127.0.0.1 --world-out world.yaml\n  \
+teamtree agent --name left --team left,right --robot baxter --arm left --tree examples/tea_table.tree --world world.yaml --only-network 127.0.0.1\n  \
+teamtree agent --name right --team left,right --robot baxter --arm right --tree examples/tea_table.tree --world world.yaml --only-network 127.0.0.1\n\n\
+Not served yet: the scenario's simulated people, cameras and speech (the agents see the world file)."
+    )]
+    Serve {
+        /// The scenario (its objects, table and robots; its people are not simulated here).
+        scenario: PathBuf,
+        /// DDS domain id (ROS_DOMAIN_ID).
+        #[arg(long, env = "ROS_DOMAIN_ID", default_value_t = 0)]
+        domain: u16,
+        /// Use only the interface with this address (repeatable); 127.0.0.1 keeps DDS here.
+        #[arg(long = "only-network")]
+        only_network: Vec<IpAddr>,
+        /// Stop after this many seconds (default: until SIGINT/SIGTERM).
+        #[arg(long, value_name = "SECS")]
+        duration: Option<f64>,
+        /// Write the world file for `teamtree agent --world` (objects where the twin has them).
+        #[arg(long, value_name = "FILE")]
+        world_out: Option<PathBuf>,
+    },
+}
+
+pub fn run(a: &TwinArgs) -> Result<ExitCode, String> {
+    let TwinWhat::Serve {
+        scenario,
+        domain,
+        only_network,
+        duration,
+        world_out,
+    } = &a.what;
+    let duration = match duration {
+        None => None,
+        Some(s) if s.is_finite() && *s > 0.0 => Some(Duration::from_secs_f64(*s)),
+        Some(s) => {
+            return Err(format!(
+                "--duration {s}: expected a positive number of seconds"
+            ))
+        }
+    };
+    let s = Scenario::load(scenario).map_err(|e| e.to_string())?;
+    if !s.file.agents.humans.is_empty() {
+        eprintln!(
+            "twin serve: the scenario's people ({}) are not simulated on the wire yet; only the robot is served",
+            s.file
+                .agents
+                .humans
+                .iter()
+                .map(|h| h.name.as_str())
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+    }
+    let stop = Arc::new(AtomicBool::new(false));
+    for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
+        signal_hook::flag::register(sig, stop.clone())
+            .map_err(|e| format!("cannot handle signal {sig}: {e}"))?;
+    }
+    let networks = if only_network.is_empty() {
+        String::new()
+    } else {
+        format!(
+            " ({})",
+            only_network
+                .iter()
+                .map(|a| a.to_string())
+                .collect::<Vec<_>>()
+                .join(", ")
+        )
+    };
+    let up = || {
+        eprintln!(
+            "twin serve: {} on DDS domain {domain}{networks}; Ctrl-C to stop",
+            scenario.display()
+        )
+    };
+    let r = teamtree::twin::serve(
+        &s,
+        BaxterDds {
+            domain_id: *domain,
+            only_networks: only_network.clone(),
+        },
+        duration,
+        &stop,
+        world_out.as_deref(),
+        &up,
+    )?;
+    println!("{}", serde_json::to_string(&r).map_err(|e| e.to_string())?);
+    Ok(ExitCode::SUCCESS)
+}

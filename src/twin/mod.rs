@@ -1,0 +1,8 @@
+//! The MuJoCo twin on the wire: [`body`] puts the twin's Baxter behind the emulator's robot
+//! protocol, [`serve`] runs it on DDS for `teamtree twin serve`.
+
+pub mod body;
+pub mod serve;
+
+pub use body::MujocoBody;
+pub use serve::{serve, world_file, Placement, ServeReport};

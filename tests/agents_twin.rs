@@ -1,0 +1,137 @@
+//! `teamtree twin serve`: the MuJoCo twin behind the real Baxter's ROS 2 interface, and two
+//! `teamtree agent --robot baxter` processes (left and right arm) doing the tea table against it
+//! over DDS, loopback only (the test re-runs itself in a loopback-only network namespace).
+//!
+//! Asserted: both agents complete the task, each behavior once and in THEN order (the
+//! independent invariant checker on the agents' lines), and the twin's physics (not the agents'
+//! belief) puts every object within 2 cm of its target; no joint command outside the limits.
+//! The wall time is printed beside the scenario's simulated time in `teamtree run`.
+
+mod agents;
+
+use std::io::{BufRead, BufReader};
+use std::process::{Command, Stdio};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use agents::{Spec, Team};
+use teamtree_drivers::netns::isolate;
+use teamtree_tree::FlatTree;
+
+const TREE: &str = "(((PLACE cup)AND(PLACE teapot))THEN((PLACE apple)AND(PLACE burger)))";
+const DOMAIN: u16 = 69;
+
+fn arm(name: &str, world: &str) -> Spec {
+    Spec {
+        name: name.into(),
+        prefix: vec![],
+        args: [
+            "--robot",
+            "baxter",
+            "--arm",
+            name,
+            "--tree",
+            TREE,
+            "--world",
+            world,
+            "--domain",
+            &DOMAIN.to_string(),
+            "--only-network",
+            "127.0.0.1",
+            "--team",
+            "left,right",
+            "--max-time",
+            "150",
+            "--linger",
+            "2",
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .collect(),
+    }
+}
+
+#[test]
+fn two_agents_do_the_tea_table_on_the_mujoco_twin_over_ros2() {
+    if !isolate("two_agents_do_the_tea_table_on_the_mujoco_twin_over_ros2") {
+        return;
+    }
+    let dir = std::env::temp_dir().join(format!("teamtree-twin-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let world = dir.join("world.yaml");
+    let scenario = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/examples/tea_table_arms.scenario.yaml"
+    );
+    let mut twin = Command::new(env!("CARGO_BIN_EXE_teamtree"))
+        .args(["twin", "serve", scenario, "--domain", &DOMAIN.to_string()])
+        .args([
+            "--only-network",
+            "127.0.0.1",
+            "--duration",
+            "240",
+            "--world-out",
+        ])
+        .arg(&world)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("start teamtree twin serve");
+    // It says it serves once the world file is written and DDS is up.
+    let err = twin.stderr.take().expect("stderr");
+    let mut lines = BufReader::new(err).lines();
+    let up = lines
+        .by_ref()
+        .map_while(Result::ok)
+        .find(|l| l.contains("Ctrl-C to stop"));
+    assert!(up.is_some(), "twin serve did not start");
+    std::thread::spawn(move || {
+        lines
+            .map_while(Result::ok)
+            .for_each(|l| eprintln!("twin: {l}"))
+    });
+
+    let started = Instant::now();
+    let w = world.to_string_lossy().to_string();
+    let mut team = Team::start(&[arm("left", &w), arm("right", &w)]);
+    let codes = team.finish(Duration::from_secs(200));
+    let wall = started.elapsed();
+    team.dump();
+    // Stop the twin (SIGINT) and read where its physics put every object.
+    let killed = Command::new("kill")
+        .args(["-INT", &twin.id().to_string()])
+        .status()
+        .expect("kill");
+    assert!(killed.success());
+    let out = twin.wait_with_output().expect("twin report");
+    let report: serde_json::Value =
+        serde_json::from_slice(&out.stdout).expect("the twin's JSON report");
+    println!("twin report: {report}");
+    assert_eq!(codes, vec![Some(0), Some(0)], "both arms finish the task");
+    let tree = Arc::new(FlatTree::new(
+        &teamtree_tree::load(TREE, "<test>").expect("tree"),
+    ));
+    let violations = agents::violations(&team, &tree, true);
+    assert!(violations.is_empty(), "{violations:?}");
+    let counts = agents::finished_counts(&team);
+    assert_eq!(counts.len(), 4, "{counts:?}");
+    assert!(counts.values().all(|who| who.len() == 1), "{counts:?}");
+    let objects = report["objects"].as_array().expect("objects");
+    assert_eq!(objects.len(), 4);
+    for o in objects {
+        let e = o["error_m"].as_f64().expect("error");
+        assert!(
+            e < 0.02,
+            "{} ended {:.1} mm from its target",
+            o["name"],
+            e * 1e3
+        );
+    }
+    assert_eq!(report["out_of_limits"], serde_json::json!([0, 0]));
+    println!(
+        "FIGURES: tea table over ROS 2 on the MuJoCo twin: {:.1} s wall for the team, twin {:.1} s simulated in {:.1} s wall",
+        wall.as_secs_f64(),
+        report["sim_s"].as_f64().unwrap_or(f64::NAN),
+        report["wall_s"].as_f64().unwrap_or(f64::NAN)
+    );
+}
