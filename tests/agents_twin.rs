@@ -128,10 +128,140 @@ fn two_agents_do_the_tea_table_on_the_mujoco_twin_over_ros2() {
         );
     }
     assert_eq!(report["out_of_limits"], serde_json::json!([0, 0]));
+    assert!(
+        report["camera_frames"].as_u64().unwrap_or(0) > 0,
+        "the Kinect was served meanwhile"
+    );
     println!(
         "FIGURES: tea table over ROS 2 on the MuJoCo twin: {:.1} s wall for the team, twin {:.1} s simulated in {:.1} s wall",
         wall.as_secs_f64(),
         report["sim_s"].as_f64().unwrap_or(f64::NAN),
         report["wall_s"].as_f64().unwrap_or(f64::NAN)
     );
+}
+
+/// `teamtree twin serve` with no agent: a Cyclone DDS client (not RustDDS) drives it as it
+/// would drive the robot (joint states from both publishers, the gripper calibrated and closed
+/// by the SDK's acknowledgement rule, JointCommands that move left_s0, a rendered Kinect image),
+/// and `teamtree lab check` sees its robot topics, its camera info and its uncalibrated
+/// grippers.
+#[test]
+fn the_twin_on_the_wire_serves_cyclone_dds_and_lab_check() {
+    if !isolate("the_twin_on_the_wire_serves_cyclone_dds_and_lab_check") {
+        return;
+    }
+    let domain = 73u16;
+    let dir = std::env::temp_dir().join(format!("teamtree-twin-lab-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let scenario = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/examples/tea_table_arms.scenario.yaml"
+    );
+    let mut twin = Command::new(env!("CARGO_BIN_EXE_teamtree"))
+        .args(["twin", "serve", scenario, "--domain", &domain.to_string()])
+        .args(["--only-network", "127.0.0.1", "--duration", "120"])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("start teamtree twin serve");
+    let mut lines = BufReader::new(twin.stderr.take().expect("stderr")).lines();
+    assert!(
+        lines
+            .by_ref()
+            .map_while(Result::ok)
+            .any(|l| l.contains("Ctrl-C to stop")),
+        "twin serve did not start"
+    );
+    std::thread::spawn(move || {
+        lines
+            .map_while(Result::ok)
+            .for_each(|l| eprintln!("twin: {l}"))
+    });
+
+    // lab check: the camera is there, the robot is disabled and its grippers uncalibrated, as
+    // a robot just powered on.
+    let lab = dir.join("lab.yaml");
+    let t = teamtree::twin::kinect_topics();
+    std::fs::write(
+        &lab,
+        format!(
+            "robot: {{ kind: baxter, domain: {domain}, only_network: [127.0.0.1] }}\ncameras:\n  - {{ name: kinect, color: {}, depth: {}, info: {}, frame: kinect_rgb_optical_frame }}\n",
+            t.color,
+            t.depth.as_deref().unwrap_or_default(),
+            t.info
+        ),
+    )
+    .expect("lab file");
+    let o = Command::new(env!("CARGO_BIN_EXE_teamtree"))
+        .args(["lab", "check"])
+        .arg(&lab)
+        .args(["--listen", "4", "--json"])
+        .output()
+        .expect("lab check");
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).expect("lab check JSON");
+    println!("lab check: {v}");
+    assert_eq!(
+        o.status.code(),
+        Some(1),
+        "not ready before an agent prepares it"
+    );
+    let row = |what: &str| {
+        v["report"]["rows"]
+            .as_array()
+            .and_then(|rows| rows.iter().find(|r| r["what"] == what).cloned())
+            .unwrap_or_else(|| panic!("no row {what}"))
+    };
+    // The camera's images are not required here: between two RustDDS participants the
+    // 230 kB frames arrive at a fraction of the published rate, some runs none at all (a
+    // defect noted on issue 13); Cyclone DDS below receives them.
+    for ok in [
+        "camera kinect info",
+        "left arm joint states",
+        "right arm joint states",
+        "/robot/state",
+    ] {
+        assert_eq!(row(ok)["ok"], true, "{}", row(ok));
+    }
+    assert!(row("left gripper")["detail"]
+        .as_str()
+        .unwrap_or_default()
+        .contains("not calibrated"));
+
+    // Cyclone DDS drives it: enable first (the twin starts disabled, as the robot).
+    let mut client = Command::new("python3")
+        .arg(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/drivers/tests/interop/cyclone_baxter.py"
+        ))
+        .args(["client", "--domain", &domain.to_string(), "--enable"])
+        .args(["--image-topic", &t.color])
+        .stdout(Stdio::piped())
+        .spawn()
+        .expect("python3 with cyclonedds (bash scripts/setup installs it)");
+    let out = BufReader::new(client.stdout.take().expect("stdout"))
+        .lines()
+        .map_while(Result::ok)
+        .find(|l| l.starts_with('{'))
+        .expect("the client's report");
+    let status = client.wait().expect("client exit");
+    println!("cyclone client: {out}");
+    let report: serde_json::Value = serde_json::from_str(&out).expect("JSON");
+    assert!(
+        status.success(),
+        "the client's checks: {}",
+        report["checks"]
+    );
+    assert_eq!(report["image"]["encoding"], "rgb8");
+    assert_eq!(report["image"]["width"], 320);
+
+    let killed = Command::new("kill")
+        .args(["-INT", &twin.id().to_string()])
+        .status()
+        .expect("kill");
+    assert!(killed.success());
+    let out = twin.wait_with_output().expect("twin report");
+    let r: serde_json::Value = serde_json::from_slice(&out.stdout).expect("twin report JSON");
+    println!("twin report: {r}");
+    assert!(r["camera_frames"].as_u64().unwrap_or(0) > 10, "{r}");
+    assert!(r["joint_commands"][0].as_u64().unwrap_or(0) > 100, "{r}");
 }

@@ -23,6 +23,7 @@
 pub mod bag;
 pub mod baxter;
 pub mod camera;
+pub mod camera_publisher;
 pub mod cdr;
 pub mod dds;
 pub mod emulator;
@@ -37,6 +38,7 @@ pub mod types;
 
 pub use bag::{bag_info, read_bag, BagInfo, BagOptions, BagWriter};
 pub use camera::{CameraTopics, RosCamera};
+pub use camera_publisher::CameraPublisher;
 pub use dds::{DdsConfig, DdsStats, DdsTransport};
 pub use error::DriverError;
 pub use node::{check_security_dir, RosLink, SECURITY_BUILT_IN, SECURITY_FILES};

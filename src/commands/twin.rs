@@ -21,15 +21,16 @@ pub struct TwinArgs {
 pub enum TwinWhat {
     /// Serve the scenario's MuJoCo twin on the wall clock behind the real Baxter's ROS 2
     /// interface (joint states, position-mode joint commands at the speed ratio, grippers that
-    /// need calibrating, /robot/state with the e-stop cycle), so `teamtree agent --robot
-    /// baxter` and `teamtree lab check` run against it unchanged. On Ctrl-C (SIGINT/SIGTERM)
+    /// need calibrating, /robot/state with the e-stop cycle) and its Kinect-like camera as
+    /// sensor_msgs/Image + CameraInfo, so `teamtree agent --robot baxter` and `teamtree lab
+    /// check` run against it unchanged. On Ctrl-C (SIGINT/SIGTERM)
     /// or after --duration it prints where every object ended against its target, as JSON.
     #[command(
         after_help = "Example (two arms on the tea table, each command in its own terminal):\n  \
 teamtree twin serve examples/tea_table.scenario.yaml --only-network 127.0.0.1 --world-out world.yaml\n  \
 teamtree agent --name left --team left,right --robot baxter --arm left --tree examples/tea_table.tree --world world.yaml --only-network 127.0.0.1\n  \
 teamtree agent --name right --team left,right --robot baxter --arm right --tree examples/tea_table.tree --world world.yaml --only-network 127.0.0.1\n\n\
-Not served yet: the scenario's simulated people, cameras and speech (the agents see the world file)."
+Not served yet: the scenario's simulated people and speech; the agents read object positions from the world file."
     )]
     Serve {
         /// The scenario (its objects, table and robots; its people are not simulated here).
@@ -46,6 +47,11 @@ Not served yet: the scenario's simulated people, cameras and speech (the agents 
         /// Write the world file for `teamtree agent --world` (objects where the twin has them).
         #[arg(long, value_name = "FILE")]
         world_out: Option<PathBuf>,
+        /// Render the Kinect-like camera (320x240 colour + registered depth + CameraInfo on
+        /// /kinect2/twin/{image_color_rect,image_depth_rect,camera_info}) at this many frames
+        /// per second of wall time; 0: no camera.
+        #[arg(long, default_value_t = 15.0, value_name = "HZ")]
+        camera_rate: f64,
     },
 }
 
@@ -56,7 +62,13 @@ pub fn run(a: &TwinArgs) -> Result<ExitCode, String> {
         only_network,
         duration,
         world_out,
+        camera_rate,
     } = &a.what;
+    if !(camera_rate.is_finite() && (0.0..=120.0).contains(camera_rate)) {
+        return Err(format!(
+            "--camera-rate {camera_rate}: expected 0..=120 frames per second"
+        ));
+    }
     let duration = match duration {
         None => None,
         Some(s) if s.is_finite() && *s > 0.0 => Some(Duration::from_secs_f64(*s)),
@@ -111,6 +123,9 @@ pub fn run(a: &TwinArgs) -> Result<ExitCode, String> {
         duration,
         &stop,
         world_out.as_deref(),
+        teamtree::twin::CameraServe {
+            rate_hz: *camera_rate,
+        },
         &up,
     )?;
     println!("{}", serde_json::to_string(&r).map_err(|e| e.to_string())?);

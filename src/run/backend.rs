@@ -121,7 +121,15 @@ pub fn parse_color(text: &str) -> Option<[f64; 4]> {
 /// point at a height above the table, not its centre), so targets compare as on the
 /// kinematic twin.
 pub fn mujoco_twin(s: &Scenario) -> Result<teamtree_mujoco::MujocoTwin, RunError> {
-    use teamtree_mujoco::{CameraMode, HandSpec, SceneSpec, Shape, TableSpec};
+    mujoco_twin_with(s, teamtree_mujoco::CameraMode::Oracle)
+}
+
+/// [`mujoco_twin`] with its Kinect-like camera in `mode` (`Rendered` to draw frames).
+pub fn mujoco_twin_with(
+    s: &Scenario,
+    mode: teamtree_mujoco::CameraMode,
+) -> Result<teamtree_mujoco::MujocoTwin, RunError> {
+    use teamtree_mujoco::{HandSpec, SceneSpec, Shape, TableSpec};
     let humans = s.file.agents.humans.len();
     let mut objects = Vec::new();
     let sizes = physical_sizes(&s.file.objects);
@@ -159,7 +167,7 @@ pub fn mujoco_twin(s: &Scenario) -> Result<teamtree_mujoco::MujocoTwin, RunError
         scene,
         &teamtree_urdf::baxter(),
         &teamtree_urdf::BAXTER_ARMS,
-        CameraMode::Oracle,
+        mode,
     )
     .map_err(|e| RunError::NotAvailable {
         what: "backend: mujoco".into(),

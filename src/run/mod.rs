@@ -19,7 +19,7 @@ mod scenario;
 mod voice;
 
 // For a caller-built twin (the MuJoCo twin implements the same trait).
-pub use backend::{kinematic_twin, mujoco_twin};
+pub use backend::{kinematic_twin, mujoco_twin, mujoco_twin_with};
 pub use engine::run_on_twin;
 pub use engine::{run_scenario, Observer};
 pub use error::RunError;

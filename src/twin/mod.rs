@@ -5,4 +5,4 @@ pub mod body;
 pub mod serve;
 
 pub use body::MujocoBody;
-pub use serve::{serve, world_file, Placement, ServeReport};
+pub use serve::{kinect_topics, serve, world_file, CameraServe, Placement, ServeReport};

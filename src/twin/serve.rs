@@ -12,10 +12,27 @@ use std::time::{Duration, Instant};
 
 use teamtree_drivers::baxter::BaxterDds;
 use teamtree_drivers::emulator::{Emulator, EmulatorConfig, EmulatorStats};
-use teamtree_mujoco::MujocoTwin;
+use teamtree_drivers::{CameraPublisher, CameraTopics, RosLink};
+use teamtree_mujoco::{CameraMode, MjCamera, MujocoTwin};
 
 use super::body::MujocoBody;
-use crate::run::{mujoco_twin, Scenario};
+use crate::run::{mujoco_twin_with, Scenario};
+
+/// The topics of the twin's Kinect-like camera (kinect2_bridge's layout).
+pub fn kinect_topics() -> CameraTopics {
+    CameraTopics {
+        color: "/kinect2/twin/image_color_rect".into(),
+        depth: Some("/kinect2/twin/image_depth_rect".into()),
+        info: "/kinect2/twin/camera_info".into(),
+    }
+}
+
+/// How the twin serves its camera.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CameraServe {
+    /// Frames per second of wall time (0: no camera).
+    pub rate_hz: f64,
+}
 
 /// Where one object ended, in the table frame, against its target.
 #[derive(Debug, Clone, serde::Serialize)]
@@ -36,6 +53,8 @@ pub struct ServeReport {
     pub joint_commands: [u64; 2],
     pub gripper_commands: [usize; 2],
     pub out_of_limits: [u64; 2],
+    /// Camera frames rendered and published.
+    pub camera_frames: u64,
 }
 
 /// The world file `teamtree agent --world` reads for this scenario: the table in the base
@@ -56,8 +75,47 @@ pub fn world_file(s: &Scenario) -> String {
 }
 
 /// The twin of `s` with its objects where the scenario puts them.
-pub fn build(s: &Scenario) -> Result<Arc<MujocoTwin>, String> {
-    mujoco_twin(s).map(Arc::new).map_err(|e| e.to_string())
+pub fn build(s: &Scenario, camera: bool) -> Result<Arc<MujocoTwin>, String> {
+    let mode = if camera {
+        CameraMode::Rendered
+    } else {
+        CameraMode::Oracle
+    };
+    mujoco_twin_with(s, mode)
+        .map(Arc::new)
+        .map_err(|e| e.to_string())
+}
+
+/// Render and publish the camera at `rate_hz` until `stop`; the frames published.
+fn camera_loop(
+    cam: &MjCamera,
+    publisher: &CameraPublisher,
+    rate_hz: f64,
+    stop: &AtomicBool,
+) -> u64 {
+    let period = Duration::from_secs_f64(1.0 / rate_hz);
+    let mut frames = 0;
+    let mut next = Instant::now();
+    while !stop.load(Ordering::SeqCst) {
+        match cam.render_now() {
+            Ok(f) => match publisher.publish(&f) {
+                Ok(()) => frames += 1,
+                Err(e) => tracing::warn!("twin camera: {e}"),
+            },
+            Err(e) => {
+                tracing::error!("twin camera stops: {e}");
+                return frames;
+            }
+        }
+        next += period;
+        let now = Instant::now();
+        if next > now {
+            std::thread::sleep(next - now);
+        } else {
+            next = now;
+        }
+    }
+    frames
 }
 
 fn placements(s: &Scenario, twin: &MujocoTwin) -> Vec<Placement> {
@@ -88,13 +146,27 @@ pub fn serve(
     duration: Option<Duration>,
     stop: &AtomicBool,
     world_out: Option<&Path>,
+    camera: CameraServe,
     up: &dyn Fn(),
 ) -> Result<ServeReport, String> {
-    let twin = build(s)?;
+    let twin = build(s, camera.rate_hz > 0.0)?;
     if let Some(p) = world_out {
         std::fs::write(p, world_file(s)).map_err(|e| format!("{}: {e}", p.display()))?;
     }
     let body = MujocoBody::new(twin.clone())?;
+    let publisher = if camera.rate_hz > 0.0 {
+        let cam = twin.camera("kinect").map_err(|e| e.to_string())?;
+        let link = RosLink {
+            domain_id: dds.domain_id,
+            only_networks: dds.only_networks.clone(),
+            node_name: "teamtree_twin_kinect".into(),
+            security: None,
+        };
+        let p = CameraPublisher::new(&kinect_topics(), &link).map_err(|e| e.to_string())?;
+        Some((cam, p))
+    } else {
+        None
+    };
     let emu = Emulator::spawn_with(
         EmulatorConfig {
             dds,
@@ -107,9 +179,17 @@ pub fn serve(
     up();
     let t0 = Instant::now();
     let sim0 = twin.now();
-    while !stop.load(Ordering::SeqCst) && duration.is_none_or(|d| t0.elapsed() < d) {
-        std::thread::sleep(Duration::from_millis(20));
-    }
+    let done = AtomicBool::new(false);
+    let camera_frames = std::thread::scope(|sc| {
+        let cam = publisher
+            .as_ref()
+            .map(|(c, p)| sc.spawn(|| camera_loop(c, p, camera.rate_hz, &done)));
+        while !stop.load(Ordering::SeqCst) && duration.is_none_or(|d| t0.elapsed() < d) {
+            std::thread::sleep(Duration::from_millis(20));
+        }
+        done.store(true, Ordering::SeqCst);
+        cam.and_then(|h| h.join().ok()).unwrap_or(0)
+    });
     let stats: EmulatorStats = emu.stop().map_err(|e| e.to_string())?;
     Ok(ServeReport {
         objects: placements(s, &twin),
@@ -121,5 +201,6 @@ pub fn serve(
             stats.grippers[1].handled.len(),
         ],
         out_of_limits: [stats.limbs[0].out_of_limits, stats.limbs[1].out_of_limits],
+        camera_frames,
     })
 }

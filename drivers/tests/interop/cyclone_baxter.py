@@ -215,7 +215,11 @@ def client(args):
     gc = n.writer("robot/end_effector/left_gripper/command", EndEffectorCommand)
     jc = n.writer("robot/limb/left/joint_command", JointCommand)
     ratio = n.writer("robot/limb/left/set_speed_ratio", Float64, LATCHED)
-    img = n.reader(args.image_topic, Image) if args.image_topic else None
+    enable = n.writer("robot/set_super_enable", Bool)
+    # Camera drivers publish best effort; a reliable reader would never match them.
+    sensor = Qos(Policy.Reliability.BestEffort, Policy.History.KeepLast(5),
+                 Policy.Durability.Volatile)
+    img = n.reader(args.image_topic, Image, sensor) if args.image_topic else None
     seen = {"arm_messages": 0, "finger_messages": 0, "robot_state": None, "gripper": None,
             "joints": {}, "image": None}
     lock = threading.Lock()
@@ -251,6 +255,12 @@ def client(args):
     checks["robot_state"] = wait(lambda: get("robot_state") is not None, 10)
     checks["gripper_state"] = wait(lambda: get("gripper") is not None, 10)
     ratio.write(Float64(data=1.0))
+    if args.enable:
+        def enabled():
+            enable.write(Bool(data=True))  # re-sent until the state says so, as the SDK does
+            s = get("robot_state")
+            return s is not None and s.enabled
+        checks["robot_enabled"] = wait(enabled, 10, step=0.1)
 
     def command(cmd, args_json, seq, done, timeout=10.0):
         m = EndEffectorCommand(id=65538, command=cmd, args=args_json,
@@ -484,6 +494,7 @@ def main():
     p.add_argument("--domain", type=int, default=0)
     p.add_argument("--duration", type=float, default=60.0, help="robot: stop after this")
     p.add_argument("--image-topic", default=None, help="client: also read this Image topic")
+    p.add_argument("--enable", action="store_true", help="client: enable the robot first")
     p.add_argument("--camera-ns", default="/kinect2/qhd", help="camera: topic namespace")
     p.add_argument("--size", default="64x48", help="camera: WIDTHxHEIGHT")
     p.add_argument("--rate", type=float, default=15.0, help="camera: frames per second")
