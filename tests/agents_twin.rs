@@ -21,7 +21,8 @@ use teamtree_tree::FlatTree;
 const TREE: &str = "(((PLACE cup)AND(PLACE teapot))THEN((PLACE apple)AND(PLACE burger)))";
 const DOMAIN: u16 = 69;
 
-fn arm(name: &str, world: &str) -> Spec {
+/// One arm's agent; the robot's domain and interfaces come from the lab file.
+fn arm(name: &str, world: &str, lab: &str) -> Spec {
     Spec {
         name: name.into(),
         prefix: vec![],
@@ -34,10 +35,8 @@ fn arm(name: &str, world: &str) -> Spec {
             TREE,
             "--world",
             world,
-            "--domain",
-            &DOMAIN.to_string(),
-            "--only-network",
-            "127.0.0.1",
+            "--lab",
+            lab,
             "--team",
             "left,right",
             "--max-time",
@@ -91,9 +90,31 @@ fn two_agents_do_the_tea_table_on_the_mujoco_twin_over_ros2() {
             .for_each(|l| eprintln!("twin: {l}"))
     });
 
-    let started = Instant::now();
+    let lab = dir.join("lab.yaml");
+    std::fs::write(
+        &lab,
+        format!("robot: {{ kind: baxter, domain: {DOMAIN}, only_network: [127.0.0.1] }}\n"),
+    )
+    .expect("lab file");
+    let lab = lab.to_string_lossy().to_string();
+    // An arm the lab does not list is refused before anything starts.
+    let left_only = dir.join("left-only.yaml");
+    std::fs::write(
+        &left_only,
+        format!("robot: {{ kind: baxter, domain: {DOMAIN}, arms: [left] }}\n"),
+    )
+    .expect("lab file");
     let w = world.to_string_lossy().to_string();
-    let mut team = Team::start(&[arm("left", &w), arm("right", &w)]);
+    let refused = Command::new(env!("CARGO_BIN_EXE_teamtree"))
+        .args(["agent", "--name", "x"])
+        .args(&arm("right", &w, &left_only.to_string_lossy()).args)
+        .output()
+        .expect("run");
+    assert_eq!(refused.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&refused.stderr).contains("robot.arms"));
+
+    let started = Instant::now();
+    let mut team = Team::start(&[arm("left", &w, &lab), arm("right", &w, &lab)]);
     let codes = team.finish(Duration::from_secs(200));
     let wall = started.elapsed();
     team.dump();

@@ -86,6 +86,10 @@ pub struct AgentArgs {
     /// Seconds to wait for an answer before asking again.
     #[arg(long, default_value_t = 10.0)]
     pub answer_timeout: f64,
+    /// The lab file (see `teamtree lab check`): the robot's DDS domain and interfaces, its
+    /// arms and the speech device come from it instead of --domain, --only-network, --speech.
+    #[arg(long, value_name = "LAB.yaml", conflicts_with_all = ["only_network"])]
+    pub lab: Option<std::path::PathBuf>,
     /// Baxter's speed ratio (fraction of the URDF joint velocities), set on the robot at
     /// connect (it persists between users) and used to time every trajectory.
     #[arg(long, default_value_t = 0.3)]
@@ -280,7 +284,39 @@ fn check_world(args: &AgentArgs, tree: &FlatTree, side: Side) -> Result<StaticWo
     Ok(world)
 }
 
+/// The arguments with what the lab file says in place of --domain, --only-network, --speech;
+/// an arm the lab does not list, or a speech device the agent cannot use, is refused.
+fn with_lab(args: &AgentArgs) -> Result<AgentArgs, String> {
+    let Some(path) = &args.lab else {
+        return Ok(args.clone());
+    };
+    let lab = teamtree::lab::LabConfig::load(path).map_err(|e| e.to_string())?;
+    let mut a = args.clone();
+    a.domain = lab.robot.domain;
+    a.only_network = lab.robot.only_network.clone();
+    a.speech = match lab.speech {
+        teamtree::lab::config::SpeechEntry::Text => SpeechKind::Text,
+        teamtree::lab::config::SpeechEntry::Ros => SpeechKind::Ros,
+        teamtree::lab::config::SpeechEntry::Audio => {
+            return Err(format!(
+                "{}: speech: audio is not available to teamtree agent (use text or ros)",
+                path.display()
+            ))
+        }
+    };
+    if let Some(side) = args.arm {
+        if !lab.arms.contains(&side) {
+            return Err(format!(
+                "{}: robot.arms does not list the {side} arm that --arm asks for",
+                path.display()
+            ));
+        }
+    }
+    Ok(a)
+}
+
 pub fn run(args: &AgentArgs) -> Result<ExitCode, String> {
+    let args = &with_lab(args)?;
     let plan = check(args)?;
     let clock = WallClock::new();
     // The clock's zero on the kernel's real-time clock, taken with the clock, so that the lines
