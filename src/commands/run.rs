@@ -49,6 +49,11 @@ pub struct RunArgs {
     /// physics, fast: objects follow the gripper exactly).
     #[arg(long, value_parser = ["kinematic", "mujoco"])]
     pub backend: Option<String>,
+    /// Override how the intent system sees the person's hand: oracle (the twin's true hand
+    /// position), render (the OpenCV hand detector on the MuJoCo twin's rendered colour +
+    /// depth frames; one person) or target (no inference: told after the scenario's notice).
+    #[arg(long, value_parser = ["oracle", "render", "target"])]
+    pub camera: Option<String>,
     /// Also publish the intent system's object status (teamtree_msgs/ObjectStatus on
     /// /teamtree/object_status) and every dialogue turn (teamtree_msgs/DialogueTurn on
     /// /teamtree/dialogue) live on this ROS 2 domain, for rviz/Foxglove/ros2 topic echo.
@@ -253,6 +258,12 @@ pub fn run(a: &RunArgs) -> Result<ExitCode, String> {
     match a.backend.as_deref() {
         Some("mujoco") => scenario.file.backend = teamtree::run::Backend::Mujoco,
         Some("kinematic") => scenario.file.backend = teamtree::run::Backend::Kinematic,
+        _ => {}
+    }
+    match a.camera.as_deref() {
+        Some("oracle") => scenario.file.camera.mode = teamtree::run::CameraMode::Oracle,
+        Some("render") => scenario.file.camera.mode = teamtree::run::CameraMode::Render,
+        Some("target") => scenario.file.camera.mode = teamtree::run::CameraMode::Target,
         _ => {}
     }
     if let Some(dir) = &a.speech_audio {

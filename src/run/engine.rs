@@ -27,7 +27,7 @@ use super::faults::settle_fault;
 use super::person::{Errand, ErrandKind, Person, PersonEvent};
 use super::report::{
     AgentReport, CollisionReport, ExecOutcome, Execution, FaultReport, Line, ObjectReport,
-    RunReport, Turn,
+    RunReport, Sighting, Turn,
 };
 use super::scenario::{Backend, CameraMode, FaultKind, Scenario, SpeechFile};
 use super::voice::Voice;
@@ -146,8 +146,30 @@ pub fn run_scenario(
     seed: Option<u64>,
     observer: &mut dyn Observer,
 ) -> Result<RunReport, RunError> {
+    let render = s.file.camera.mode == CameraMode::Render;
     match s.file.backend {
+        Backend::Kinematic if render => Err(RunError::Scenario {
+            source_name: s.source.clone(),
+            field: "camera.mode".into(),
+            reason: "render needs the MuJoCo backend (the kinematic twin draws no frames)".into(),
+        }),
         Backend::Kinematic => run_on_twin(s, Arc::new(kinematic_twin(s)?), seed, observer),
+        Backend::Mujoco if render => {
+            if s.file.agents.humans.len() > 1 {
+                return Err(RunError::Scenario {
+                    source_name: s.source.clone(),
+                    field: "camera.mode".into(),
+                    reason: "render watches one person's hand (the detector finds one hand)".into(),
+                });
+            }
+            let twin = Arc::new(super::backend::mujoco_twin_with(
+                s,
+                teamtree_mujoco::CameraMode::Rendered,
+            )?);
+            // The background frame is taken now, before any hand is in the scene.
+            let eyes = super::eyes::HandEye::new(&twin, "kinect")?;
+            run_on_twin_seeing(s, twin, Some(eyes), seed, observer)
+        }
         Backend::Mujoco => run_on_twin(s, Arc::new(mujoco_twin(s)?), seed, observer),
     }
 }
@@ -157,6 +179,17 @@ pub fn run_scenario(
 pub fn run_on_twin(
     s: &Scenario,
     twin_arc: Arc<dyn Twin>,
+    seed: Option<u64>,
+    observer: &mut dyn Observer,
+) -> Result<RunReport, RunError> {
+    run_on_twin_seeing(s, twin_arc, None, seed, observer)
+}
+
+/// [`run_on_twin`], the person's hand seen through `eyes` (`camera: { mode: render }`).
+pub fn run_on_twin_seeing(
+    s: &Scenario,
+    twin_arc: Arc<dyn Twin>,
+    mut eyes: Option<super::eyes::HandEye>,
     seed: Option<u64>,
     observer: &mut dyn Observer,
 ) -> Result<RunReport, RunError> {
@@ -237,7 +270,7 @@ pub fn run_on_twin(
         world.watch_hand(&h.name);
         let tracker = match s.file.camera.mode {
             CameraMode::Target => None,
-            CameraMode::Oracle => {
+            CameraMode::Oracle | CameraMode::Render => {
                 let objects: Vec<(String, Point)> = twin.objects().into_iter().collect();
                 let mut tr =
                     IntentTracker::new(&objects, IntentConfig::default()).map_err(|e| {
@@ -267,7 +300,13 @@ pub fn run_on_twin(
         members.push(Member {
             transport: net.endpoint(agent.id()),
             agent,
-            role: Role::Person(Box::new(Person::new(h, rng.fork(&h.name), tracker))),
+            role: Role::Person(Box::new({
+                let p = Person::new(h, rng.fork(&h.name), tracker);
+                match eyes.take() {
+                    Some(e) => p.seen_through(e),
+                    None => p,
+                }
+            })),
             alive: true,
             current: None,
         });
@@ -830,7 +869,19 @@ pub fn run_on_twin(
             })
         })
         .collect();
+    let sightings = members
+        .iter()
+        .filter_map(|m| match &m.role {
+            Role::Person(p) => p.sightings().map(|(frames, found)| Sighting {
+                person: m.agent.id().to_string(),
+                frames,
+                found,
+            }),
+            _ => None,
+        })
+        .collect();
     Ok(RunReport {
+        sightings,
         name: s.file.name.clone().unwrap_or_else(|| s.source.clone()),
         seed,
         completed,

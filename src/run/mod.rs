@@ -12,6 +12,7 @@ mod backend;
 mod dialogue;
 mod engine;
 mod error;
+pub mod eyes;
 mod faults;
 mod person;
 mod report;
@@ -20,10 +21,10 @@ mod voice;
 
 // For a caller-built twin (the MuJoCo twin implements the same trait).
 pub use backend::{kinematic_twin, mujoco_twin, mujoco_twin_with};
-pub use engine::run_on_twin;
+pub use engine::{run_on_twin, run_on_twin_seeing};
 pub use engine::{run_scenario, Observer};
 pub use error::RunError;
 pub use report::Line;
-pub use report::{ExecOutcome, RunReport, Turn};
+pub use report::{ExecOutcome, RunReport, Sighting, Turn};
 pub use scenario::{Backend, CameraMode, Scenario, SpeechFile};
 pub use teamtree_executor::PLACED_WITHIN;

@@ -12,6 +12,7 @@ use teamtree_runtime::{Agent, Rng};
 use teamtree_sim::{HandPhase, HandTask, Point, Twin, TwinError};
 use teamtree_tree::{FlatTree, NodeId};
 
+use super::eyes::HandEye;
 use super::scenario::{Answer, HumanFile, Policy};
 
 /// What happened to a person this tick, for the log.
@@ -66,6 +67,11 @@ pub struct Person {
     /// The seed's intent system on the person's hand (`oracle` mode: true hand and object
     /// positions from the twin).
     tracker: Option<IntentTracker>,
+    /// Where the tracker's hand positions come from (`render` mode: the hand detector on
+    /// rendered frames); `None`: the twin's true hand position.
+    eyes: Option<HandEye>,
+    /// A reach began while the hand was not seen: the tracker starts it at the first sighting.
+    reach_unseen: bool,
     /// What the robots' model of the person says they are on (the Human agent's work).
     model: Option<NodeId>,
     next_think: Time,
@@ -116,12 +122,38 @@ fn dist(a: Point, b: Point) -> f64 {
 }
 
 impl Person {
+    /// The tracker sees the hand through `eyes` (the camera and hand detector) instead of the
+    /// twin's true position.
+    pub fn seen_through(mut self, eyes: HandEye) -> Person {
+        self.eyes = Some(eyes);
+        self
+    }
+
+    /// The hand as the intent system gets it: through the eyes when there are some (`None`
+    /// when the detector finds no hand), else the twin's true position.
+    fn hand_for_tracker(&mut self, twin: &dyn Twin) -> Result<Option<Point>, TwinError> {
+        match self.eyes.as_mut() {
+            Some(e) => e.hand().map_err(|e| TwinError::BadValue {
+                what: format!("the camera on {}", self.name),
+                value: e.to_string(),
+            }),
+            None => Ok(Some(twin.hand(&self.name)?.position)),
+        }
+    }
+
+    /// Frames the camera looked at for this person, and how many showed the hand.
+    pub fn sightings(&self) -> Option<(u64, u64)> {
+        self.eyes.as_ref().map(|e| (e.frames, e.found))
+    }
+
     /// A person; `tracker` is the intent system watching their hand (`None`: the robots are told
     /// the hand's true target after the scenario's `notice`).
     pub fn new(spec: &HumanFile, rng: Rng, tracker: Option<IntentTracker>) -> Person {
         let slow = spec.policy == Policy::Slow;
         Person {
             tracker,
+            eyes: None,
+            reach_unseen: false,
             model: None,
             name: spec.name.clone(),
             speed: if slow { spec.speed * 0.5 } else { spec.speed },
@@ -284,8 +316,12 @@ impl Person {
                     )?;
                     self.task = Some((node, task));
                     self.started_at = Some(now + notice);
-                    if let Some(tr) = self.tracker.as_mut() {
-                        tr.begin_reach(twin.hand(&self.name)?.position);
+                    if self.tracker.is_some() {
+                        let hand = self.hand_for_tracker(twin)?;
+                        match (self.tracker.as_mut(), hand) {
+                            (Some(tr), Some(p)) => tr.begin_reach(p),
+                            _ => self.reach_unseen = true,
+                        }
                     }
                     events.push(PersonEvent::Reaches(node));
                 }
@@ -420,7 +456,18 @@ impl Person {
                     }
                 }
                 if reaching.is_some() {
-                    for s in tr.update(twin.hand(&self.name)?.position) {
+                    let hand = match self.eyes.as_mut() {
+                        Some(e) => e.hand().map_err(|e| TwinError::BadValue {
+                            what: format!("the camera on {}", self.name),
+                            value: e.to_string(),
+                        })?,
+                        None => Some(twin.hand(&self.name)?.position),
+                    };
+                    if let (Some(p), true) = (hand, self.reach_unseen) {
+                        tr.begin_reach(p);
+                        self.reach_unseen = false;
+                    }
+                    for s in hand.map(|p| tr.update(p)).unwrap_or_default() {
                         let changed = self.last_status.get(&s.object).is_none_or(|l| {
                             (l.chance, l.started, l.done) != (s.chance, s.started, s.done)
                                 || (l.sim_score - s.sim_score).abs() > STATUS_SIM_STEP

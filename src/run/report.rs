@@ -119,8 +119,18 @@ pub struct RunReport {
     /// Every dialogue turn, in order.
     pub dialogue: Vec<Turn>,
     pub objects: Vec<ObjectReport>,
+    /// `camera: render`: per person, frames the camera looked at and frames with the hand found.
+    pub sightings: Vec<Sighting>,
     #[serde(skip)]
     pub timelines: Vec<AgentTimeline>,
+}
+
+/// How often the camera found a person's hand.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Sighting {
+    pub person: String,
+    pub frames: u64,
+    pub found: u64,
 }
 
 impl RunReport {

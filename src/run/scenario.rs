@@ -250,6 +250,10 @@ pub enum CameraMode {
     /// No intent inference: the robots are told the hand's true target `notice` seconds after
     /// the person starts reaching.
     Target,
+    /// The seed's intent system fed with the hand the OpenCV hand detector finds on the MuJoCo
+    /// twin's rendered colour + depth frames (one person, MuJoCo backend); objects as in
+    /// `oracle`.
+    Render,
 }
 
 #[derive(Debug, Clone, Deserialize)]

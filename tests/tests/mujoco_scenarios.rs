@@ -61,6 +61,47 @@ fn tea_table_on_physics_completes_with_both_collisions_of_fig_4_5() {
     assert!(r.faults.is_empty(), "{:?}\n{}", r.faults, transcript(&r));
 }
 
+/// `camera: { mode: render }`: the intent system gets the person's hand from the OpenCV hand
+/// detector on the twin's rendered colour + depth frames, never from the twin's truth, and
+/// still finds both collisions of Fig. 4.5 with the same resolutions as with true positions.
+#[test]
+fn tea_table_seen_through_the_rendered_camera_has_both_collisions() {
+    let mut s = example("tea_table.scenario.yaml");
+    s.file.camera.mode = teamtree::run::CameraMode::Render;
+    let r = run(&s, None);
+    assert_placed_or_untouched(&r);
+    let got: Vec<(&str, &str, &str)> = r
+        .collisions
+        .iter()
+        .map(|c| (c.object.as_str(), c.human.as_str(), c.resolution.as_str()))
+        .collect();
+    assert_eq!(
+        got,
+        vec![
+            ("cup", "human1", "robot-continues"),
+            ("apple", "human1", "human-continues")
+        ],
+        "{}",
+        transcript(&r)
+    );
+    // The camera looked while the person reached and found the hand in most frames.
+    assert_eq!(r.sightings.len(), 1, "{:?}", r.sightings);
+    let sight = &r.sightings[0];
+    assert_eq!(sight.person, "human1");
+    assert!(
+        sight.frames > 20 && sight.found * 10 >= sight.frames * 8,
+        "{sight:?}"
+    );
+    // Two people cannot be told apart by one hand detector: refused, naming the field.
+    let mut two = example("tea_table.scenario.yaml");
+    two.file.camera.mode = teamtree::run::CameraMode::Render;
+    let mut second = two.file.agents.humans[0].clone();
+    second.name = "human2".into();
+    two.file.agents.humans.push(second);
+    let e = run_scenario(&two, None, &mut Quiet).expect_err("two people in render mode");
+    assert!(e.to_string().contains("camera.mode"), "{e}");
+}
+
 #[test]
 fn the_other_examples_complete_on_physics_with_their_objects_placed() {
     for name in [

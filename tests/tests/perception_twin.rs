@@ -28,7 +28,7 @@ fn scene() -> SceneSpec {
         size: [0.06, 0.06, 0.06],
     };
     s.objects = vec![
-        // Yellow, not red: the twin's Baxter is dark red.
+        // Yellow, not red: a red object would be tracked against the reds of the scene.
         ObjectSpec::new(
             "yellow_cup",
             Shape::Cylinder {
@@ -90,7 +90,7 @@ fn the_rendered_hand_is_found_at_its_true_table_position_and_not_when_away() {
         .set_background(empty.depth.as_ref().expect("rendered depth"))
         .expect("same size");
     assert_eq!(detector.detect(&empty).expect("ok"), None, "no hand yet");
-    // (Without the background the tan table and the dark red robot pass as skin in YCrCb:
+    // (Without the background the tan table passes as skin in YCrCb:
     // the "hand" would be most of the image.)
     let table_cam = table_from_camera(&twin, &cam);
     let scene = twin.scene().clone();

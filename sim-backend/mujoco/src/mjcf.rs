@@ -113,7 +113,9 @@ fn urdf_pose(p: &urdf_rs::Pose) -> Isometry3<f64> {
     )
 }
 
-const ROBOT_GEOM: &str = "contype=\"2\" conaffinity=\"1\" rgba=\"0.55 0.12 0.12 1\"";
+/// Baxter's arms are dark grey (its red is in small accent panels): a robot drawn in one dark
+/// red would pass, where shaded, as skin to the hand detector.
+const ROBOT_GEOM: &str = "contype=\"2\" conaffinity=\"1\" rgba=\"0.22 0.22 0.24 1\"";
 const OBJECT_GEOM: &str =
     "contype=\"1\" conaffinity=\"3\" condim=\"4\" friction=\"1 0.01 0.001\" solref=\"0.004 1\"";
 
