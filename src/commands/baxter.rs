@@ -1,5 +1,5 @@
 //! `teamtree baxter-emulator`: run the Baxter emulator (teamtree_drivers::emulator) as its own
-//! process, speaking the robot's ROS 2 topics, until killed or `--duration` passes; then print
+//! process, speaking the robot's ROS 2 topics, until SIGINT/SIGTERM or `--duration`; then print
 //! what it received as one JSON line.
 
 use std::net::IpAddr;
@@ -10,7 +10,7 @@ use std::time::{Duration, Instant};
 use teamtree_drivers::baxter::BaxterDds;
 use teamtree_drivers::emulator::{Emulator, EmulatorConfig, PeriodStats};
 
-/// Emulate a Baxter on DDS as the robot behaves: joint commands in, joint states out at 100 Hz
+/// Emulate a Baxter on DDS (until --duration or Ctrl-C, then a JSON report) as the robot behaves: joint commands in, joint states out at 100 Hz
 /// (and a finger-only publisher) within the URDF limits at the speed ratio, grippers that need
 /// calibrating and acknowledge commands by sender and sequence, /robot/state with the e-stop
 /// cycle, and the persistent settings (speed ratio, command timeout, joint-state rate).
@@ -49,7 +49,7 @@ pub struct BaxterEmulatorArgs {
     /// Stop publishing joint states this many seconds after start.
     #[arg(long, value_name = "SECS")]
     pub stall_joint_states_after: Option<f64>,
-    /// Exit after this many seconds (default: run until killed).
+    /// Exit after this many seconds (default: until SIGINT or SIGTERM).
     #[arg(long, value_name = "SECS")]
     pub duration: Option<f64>,
 }
@@ -93,10 +93,14 @@ pub fn run(a: &BaxterEmulatorArgs) -> Result<ExitCode, String> {
         a.rate,
         if a.enabled { ", enabled" } else { "" }
     );
-    let stop = AtomicBool::new(false);
+    let stop = std::sync::Arc::new(AtomicBool::new(false));
+    for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
+        signal_hook::flag::register(sig, stop.clone())
+            .map_err(|e| format!("cannot handle signal {sig}: {e}"))?;
+    }
     let start = Instant::now();
     let stats = std::thread::scope(|s| {
-        let stop = &stop;
+        let stop = stop.as_ref();
         if let Some(d) = duration {
             s.spawn(move || {
                 while start.elapsed() < d && !stop.load(Ordering::SeqCst) {
