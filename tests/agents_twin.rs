@@ -256,6 +256,7 @@ fn the_twin_on_the_wire_serves_cyclone_dds_and_lab_check() {
         ))
         .args(["client", "--domain", &domain.to_string(), "--enable"])
         .args(["--image-topic", &t.color])
+        .args(["--image-topic", "/cameras/left_hand_camera/image"])
         .stdout(Stdio::piped())
         .spawn()
         .expect("python3 with cyclonedds (bash scripts/setup installs it)");
@@ -272,8 +273,17 @@ fn the_twin_on_the_wire_serves_cyclone_dds_and_lab_check() {
         "the client's checks: {}",
         report["checks"]
     );
-    assert_eq!(report["image"]["encoding"], "rgb8");
-    assert_eq!(report["image"]["width"], 320);
+    let kinect = &report["images"][t.color.as_str()];
+    assert_eq!(kinect["encoding"], "rgb8");
+    assert_eq!(kinect["width"], 320);
+    assert_eq!(kinect["height"], 240);
+    // Baxter's own hand camera, on the robot's topic, from its link.
+    let hand = &report["images"]["/cameras/left_hand_camera/image"];
+    assert_eq!(
+        (hand["width"].as_u64(), hand["height"].as_u64()),
+        (Some(320), Some(200))
+    );
+    assert_eq!(hand["frame_id"], "left_hand_camera_rgb_optical_frame");
 
     let killed = Command::new("kill")
         .args(["-INT", &twin.id().to_string()])

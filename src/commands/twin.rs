@@ -52,6 +52,11 @@ Not served yet: the scenario's simulated people and speech; the agents read obje
         /// per second of wall time; 0: no camera.
         #[arg(long, default_value_t = 15.0, value_name = "HZ")]
         camera_rate: f64,
+        /// Baxter's head and hand cameras (320x200 colour + CameraInfo on the robot's
+        /// /cameras/{head_camera,left_hand_camera,right_hand_camera}/{image,camera_info}) at this
+        /// many frames per second each; 0: not served.
+        #[arg(long, default_value_t = 2.0, value_name = "HZ")]
+        baxter_camera_rate: f64,
     },
 }
 
@@ -63,7 +68,13 @@ pub fn run(a: &TwinArgs) -> Result<ExitCode, String> {
         duration,
         world_out,
         camera_rate,
+        baxter_camera_rate,
     } = &a.what;
+    if !(baxter_camera_rate.is_finite() && (0.0..=60.0).contains(baxter_camera_rate)) {
+        return Err(format!(
+            "--baxter-camera-rate {baxter_camera_rate}: expected 0..=60 frames per second"
+        ));
+    }
     if !(camera_rate.is_finite() && (0.0..=120.0).contains(camera_rate)) {
         return Err(format!(
             "--camera-rate {camera_rate}: expected 0..=120 frames per second"
@@ -125,6 +136,7 @@ pub fn run(a: &TwinArgs) -> Result<ExitCode, String> {
         world_out.as_deref(),
         teamtree::twin::CameraServe {
             rate_hz: *camera_rate,
+            baxter_rate_hz: *baxter_camera_rate,
         },
         &up,
     )?;

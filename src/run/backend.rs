@@ -121,13 +121,15 @@ pub fn parse_color(text: &str) -> Option<[f64; 4]> {
 /// point at a height above the table, not its centre), so targets compare as on the
 /// kinematic twin.
 pub fn mujoco_twin(s: &Scenario) -> Result<teamtree_mujoco::MujocoTwin, RunError> {
-    mujoco_twin_with(s, teamtree_mujoco::CameraMode::Oracle)
+    mujoco_twin_with(s, teamtree_mujoco::CameraMode::Oracle, &[])
 }
 
-/// [`mujoco_twin`] with its Kinect-like camera in `mode` (`Rendered` to draw frames).
+/// [`mujoco_twin`] with its cameras in `mode` (`Rendered` to draw frames), and `extra` cameras
+/// beside the Kinect-like one (e.g. Baxter's head and hand cameras).
 pub fn mujoco_twin_with(
     s: &Scenario,
     mode: teamtree_mujoco::CameraMode,
+    extra: &[teamtree_mujoco::CameraSpec],
 ) -> Result<teamtree_mujoco::MujocoTwin, RunError> {
     use teamtree_mujoco::{HandSpec, SceneSpec, Shape, TableSpec};
     let humans = s.file.agents.humans.len();
@@ -161,6 +163,9 @@ pub fn mujoco_twin_with(
             slots: humans.max(1),
             ..HandSpec::default()
         },
+        cameras: std::iter::once(teamtree_mujoco::CameraSpec::default())
+            .chain(extra.iter().cloned())
+            .collect(),
         ..SceneSpec::default()
     };
     teamtree_mujoco::MujocoTwin::new(

@@ -165,6 +165,7 @@ pub fn run_scenario(
             let twin = Arc::new(super::backend::mujoco_twin_with(
                 s,
                 teamtree_mujoco::CameraMode::Rendered,
+                &[],
             )?);
             // The background frame is taken now, before any hand is in the scene.
             let eyes = super::eyes::HandEye::new(&twin, "kinect")?;

@@ -13,7 +13,7 @@ use std::time::{Duration, Instant};
 use teamtree_drivers::baxter::BaxterDds;
 use teamtree_drivers::emulator::{Emulator, EmulatorConfig, EmulatorStats};
 use teamtree_drivers::{CameraPublisher, CameraTopics, RosLink};
-use teamtree_mujoco::{CameraMode, MjCamera, MujocoTwin};
+use teamtree_mujoco::{CameraMode, CameraSpec, MjCamera, MujocoTwin};
 
 use super::body::MujocoBody;
 use crate::run::{mujoco_twin_with, Scenario};
@@ -27,11 +27,16 @@ pub fn kinect_topics() -> CameraTopics {
     }
 }
 
-/// How the twin serves its camera.
+/// Baxter's own cameras, served on the robot's topics (`/cameras/<name>/image`, no depth).
+pub const BAXTER_CAMERAS: [&str; 3] = ["head_camera", "left_hand_camera", "right_hand_camera"];
+
+/// How the twin serves its cameras.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CameraServe {
-    /// Frames per second of wall time (0: no camera).
+    /// Kinect frames per second of wall time (0: no camera at all).
     pub rate_hz: f64,
+    /// Frames per second of each of Baxter's head and hand cameras (0: not served).
+    pub baxter_rate_hz: f64,
 }
 
 /// Where one object ended, in the table frame, against its target.
@@ -76,46 +81,91 @@ pub fn world_file(s: &Scenario) -> String {
 
 /// The twin of `s` with its objects where the scenario puts them.
 pub fn build(s: &Scenario, camera: bool) -> Result<Arc<MujocoTwin>, String> {
-    let mode = if camera {
-        CameraMode::Rendered
+    let (mode, extra): (CameraMode, Vec<CameraSpec>) = if camera {
+        (
+            CameraMode::Rendered,
+            BAXTER_CAMERAS
+                .iter()
+                .map(|n| CameraSpec::baxter(n))
+                .collect(),
+        )
     } else {
-        CameraMode::Oracle
+        (CameraMode::Oracle, Vec::new())
     };
-    mujoco_twin_with(s, mode)
+    mujoco_twin_with(s, mode, &extra)
         .map(Arc::new)
         .map_err(|e| e.to_string())
 }
 
-/// Render and publish the camera at `rate_hz` until `stop`; the frames published.
-fn camera_loop(
-    cam: &MjCamera,
-    publisher: &CameraPublisher,
-    rate_hz: f64,
-    stop: &AtomicBool,
-) -> u64 {
-    let period = Duration::from_secs_f64(1.0 / rate_hz);
-    let mut frames = 0;
-    let mut next = Instant::now();
+/// One served camera: what renders it, where it goes, how often.
+struct Served {
+    camera: Arc<MjCamera>,
+    publisher: CameraPublisher,
+    period: Duration,
+    next: Instant,
+    frames: u64,
+}
+
+/// Render and publish every camera at its rate until `stop`; the frames published.
+fn camera_loop(cams: &mut [Served], stop: &AtomicBool) -> u64 {
     while !stop.load(Ordering::SeqCst) {
-        match cam.render_now() {
-            Ok(f) => match publisher.publish(&f) {
-                Ok(()) => frames += 1,
+        let now = Instant::now();
+        let Some(c) = cams.iter_mut().min_by_key(|c| c.next) else {
+            return 0;
+        };
+        if c.next > now {
+            std::thread::sleep((c.next - now).min(Duration::from_millis(20)));
+            continue;
+        }
+        c.next = (c.next + c.period).max(now);
+        match c.camera.render_now() {
+            Ok(f) => match c.publisher.publish(&f) {
+                Ok(()) => c.frames += 1,
                 Err(e) => tracing::warn!("twin camera: {e}"),
             },
             Err(e) => {
                 tracing::error!("twin camera stops: {e}");
-                return frames;
+                break;
             }
         }
-        next += period;
-        let now = Instant::now();
-        if next > now {
-            std::thread::sleep(next - now);
-        } else {
-            next = now;
-        }
     }
-    frames
+    cams.iter().map(|c| c.frames).sum()
+}
+
+/// The cameras twin serve publishes: the Kinect, and Baxter's own cameras when asked.
+fn served_cameras(
+    twin: &MujocoTwin,
+    dds: &BaxterDds,
+    camera: CameraServe,
+) -> Result<Vec<Served>, String> {
+    if camera.rate_hz <= 0.0 {
+        return Ok(Vec::new());
+    }
+    let mut list = vec![("kinect", kinect_topics(), camera.rate_hz)];
+    if camera.baxter_rate_hz > 0.0 {
+        list.extend(
+            BAXTER_CAMERAS
+                .iter()
+                .map(|n| (*n, CameraTopics::baxter_hand(n), camera.baxter_rate_hz)),
+        );
+    }
+    list.into_iter()
+        .map(|(name, topics, hz)| {
+            let link = RosLink {
+                domain_id: dds.domain_id,
+                only_networks: dds.only_networks.clone(),
+                node_name: format!("teamtree_twin_{name}"),
+                security: None,
+            };
+            Ok(Served {
+                camera: twin.camera(name).map_err(|e| e.to_string())?,
+                publisher: CameraPublisher::new(&topics, &link).map_err(|e| e.to_string())?,
+                period: Duration::from_secs_f64(1.0 / hz),
+                next: Instant::now(),
+                frames: 0,
+            })
+        })
+        .collect()
 }
 
 fn placements(s: &Scenario, twin: &MujocoTwin) -> Vec<Placement> {
@@ -154,19 +204,7 @@ pub fn serve(
         std::fs::write(p, world_file(s)).map_err(|e| format!("{}: {e}", p.display()))?;
     }
     let body = MujocoBody::new(twin.clone())?;
-    let publisher = if camera.rate_hz > 0.0 {
-        let cam = twin.camera("kinect").map_err(|e| e.to_string())?;
-        let link = RosLink {
-            domain_id: dds.domain_id,
-            only_networks: dds.only_networks.clone(),
-            node_name: "teamtree_twin_kinect".into(),
-            security: None,
-        };
-        let p = CameraPublisher::new(&kinect_topics(), &link).map_err(|e| e.to_string())?;
-        Some((cam, p))
-    } else {
-        None
-    };
+    let mut cams = served_cameras(&twin, &dds, camera)?;
     let emu = Emulator::spawn_with(
         EmulatorConfig {
             dds,
@@ -181,9 +219,7 @@ pub fn serve(
     let sim0 = twin.now();
     let done = AtomicBool::new(false);
     let camera_frames = std::thread::scope(|sc| {
-        let cam = publisher
-            .as_ref()
-            .map(|(c, p)| sc.spawn(|| camera_loop(c, p, camera.rate_hz, &done)));
+        let cam = (!cams.is_empty()).then(|| sc.spawn(|| camera_loop(&mut cams, &done)));
         while !stop.load(Ordering::SeqCst) && duration.is_none_or(|d| t0.elapsed() < d) {
             std::thread::sleep(Duration::from_millis(20));
         }

@@ -219,9 +219,9 @@ def client(args):
     # Camera drivers publish best effort; a reliable reader would never match them.
     sensor = Qos(Policy.Reliability.BestEffort, Policy.History.KeepLast(5),
                  Policy.Durability.Volatile)
-    img = n.reader(args.image_topic, Image, sensor) if args.image_topic else None
+    imgs = {t: n.reader(t, Image, sensor) for t in args.image_topic}
     seen = {"arm_messages": 0, "finger_messages": 0, "robot_state": None, "gripper": None,
-            "joints": {}, "image": None}
+            "joints": {}, "images": {}}
     lock = threading.Lock()
     stop = threading.Event()
 
@@ -238,9 +238,9 @@ def client(args):
                     seen["robot_state"] = m
                 for m in take(gs, 100):
                     seen["gripper"] = m
-                if img is not None:
-                    for m in take(img, 10):
-                        seen["image"] = m
+                for t, r in imgs.items():
+                    for m in take(r, 10):
+                        seen["images"][t] = m
             time.sleep(0.005)
 
     threading.Thread(target=pump, daemon=True).start()
@@ -294,10 +294,10 @@ def client(args):
         time.sleep(0.01)
     moved = get("joints").get("left_s0", 0.0) - start[0]
     checks["arm_moved"] = abs(moved - 0.3) < 0.02
-    if img is not None:
-        checks["image"] = wait(lambda: get("image") is not None, 20)
+    for t in imgs:
+        checks["image " + t] = wait(lambda: t in get("images"), 20)
     stop.set()
-    im = get("image")
+    ims = get("images")
     g = get("gripper")
     print(json.dumps({
         "role": "client",
@@ -308,9 +308,9 @@ def client(args):
         "gripper": None if g is None else {
             "calibrated": g.calibrated, "gripping": g.gripping, "missed": g.missed,
             "position": g.position, "command": g.command, "sequence": g.command_sequence},
-        "image": None if im is None else {
-            "width": im.width, "height": im.height, "encoding": im.encoding,
-            "bytes": len(im.data), "frame_id": im.header.frame_id},
+        "images": {t: {"width": im.width, "height": im.height, "encoding": im.encoding,
+                       "bytes": len(im.data), "frame_id": im.header.frame_id}
+                   for t, im in ims.items()},
     }), flush=True)
     return 0 if all(checks.values()) else 1
 
@@ -493,7 +493,8 @@ def main():
     p.add_argument("role", choices=["client", "robot", "camera"])
     p.add_argument("--domain", type=int, default=0)
     p.add_argument("--duration", type=float, default=60.0, help="robot: stop after this")
-    p.add_argument("--image-topic", default=None, help="client: also read this Image topic")
+    p.add_argument("--image-topic", action="append", default=[],
+                   help="client: also read this Image topic (repeatable)")
     p.add_argument("--enable", action="store_true", help="client: enable the robot first")
     p.add_argument("--camera-ns", default="/kinect2/qhd", help="camera: topic namespace")
     p.add_argument("--size", default="64x48", help="camera: WIDTHxHEIGHT")

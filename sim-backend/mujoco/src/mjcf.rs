@@ -125,6 +125,8 @@ struct RobotWriter<'a> {
     actuated: HashSet<String>,
     grippers: HashMap<String, String>,
     damping: HashMap<&'a str, f64>,
+    /// Cameras fixed to a link, by link.
+    mounted: HashMap<String, Vec<crate::scene::CameraSpec>>,
 }
 
 impl RobotWriter<'_> {
@@ -186,6 +188,15 @@ impl RobotWriter<'_> {
         }
         if let Some(gripper) = self.grippers.get(link) {
             fingers(out, gripper, &pad);
+        }
+        // MuJoCo cameras look along their -z with +y up: x = link x, y = -link y makes the
+        // optical frame (z forward, y down) the link's frame.
+        for c in self.mounted.get(link).map(Vec::as_slice).unwrap_or(&[]) {
+            let _ = writeln!(
+                out,
+                "{pad}<camera name=\"{}\" pos=\"0 0 0\" xyaxes=\"1 0 0 0 -1 0\" fovy=\"{}\"/>",
+                c.name, c.fovy_deg
+            );
         }
         for j in self.children.get(link).map(Vec::as_slice).unwrap_or(&[]) {
             let _ = writeln!(
@@ -306,6 +317,20 @@ pub fn generate(
             });
         }
     }
+    let mut mounted: HashMap<String, Vec<crate::scene::CameraSpec>> = HashMap::new();
+    for c in &scene.cameras {
+        if let Some(link) = &c.mount {
+            if !links.contains_key(link.as_str()) {
+                return Err(MujocoError::Robot {
+                    reason: format!(
+                        "camera '{}' is mounted on link '{link}', which is not in the model",
+                        c.name
+                    ),
+                });
+            }
+            mounted.entry(link.clone()).or_default().push(c.clone());
+        }
+    }
     let writer = RobotWriter {
         links,
         children,
@@ -315,6 +340,7 @@ pub fn generate(
             .map(|a| (a.gripper_link.clone(), a.name.clone()))
             .collect(),
         damping,
+        mounted,
     };
 
     let mut x = String::new();
@@ -446,7 +472,7 @@ pub fn generate(
         );
     }
 
-    for c in &scene.cameras {
+    for c in scene.cameras.iter().filter(|c| c.mount.is_none()) {
         let _ = writeln!(
             x,
             "    <camera name=\"{}\" pos=\"{}\" xyaxes=\"{}\" fovy=\"{}\"/>",

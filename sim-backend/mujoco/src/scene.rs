@@ -82,10 +82,15 @@ impl Default for TableSpec {
     }
 }
 
-/// A Kinect-like camera looking at a point.
+/// A camera: fixed in the world looking at a point (a Kinect-like camera), or fixed to a robot
+/// link (Baxter's head and hand cameras).
 #[derive(Debug, Clone, PartialEq)]
 pub struct CameraSpec {
     pub name: String,
+    /// The robot link the camera is fixed to; its optical frame is the link's frame (z forward,
+    /// x right, y down, as Baxter's camera frames). `None`: fixed in the world at `position`,
+    /// looking at `look_at`.
+    pub mount: Option<String>,
     /// Position in the world frame.
     pub position: [f64; 3],
     /// The point it looks at, world frame.
@@ -101,11 +106,27 @@ impl Default for CameraSpec {
     fn default() -> Self {
         CameraSpec {
             name: "kinect".into(),
+            mount: None,
             position: [1.6, 0.0, 0.6],
             look_at: [0.65, 0.0, -0.20],
             fovy_deg: 43.0,
             width: 320,
             height: 240,
+        }
+    }
+}
+
+impl CameraSpec {
+    /// One of Baxter's own cameras (`head_camera`, `left_hand_camera`, `right_hand_camera`):
+    /// fixed to the URDF link of that name, 320x200 (a quarter of its 1280x800 sensor).
+    pub fn baxter(name: &str) -> CameraSpec {
+        CameraSpec {
+            name: name.into(),
+            mount: Some(name.into()),
+            fovy_deg: 40.0,
+            width: 320,
+            height: 200,
+            ..CameraSpec::default()
         }
     }
 }

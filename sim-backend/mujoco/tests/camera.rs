@@ -150,3 +150,74 @@ fn oracle_reports_true_positions_without_rendering() {
     // Something behind the camera has no pixel.
     assert_eq!(cam.see([3.0, 0.0, 0.8]).pixel, None);
 }
+
+/// Baxter's own cameras ride on their URDF links: the hand camera's optical frame is the
+/// `left_hand_camera` link (z forward), it moves with the arm, and it renders.
+#[test]
+fn a_hand_camera_rides_on_its_link_and_renders() {
+    let mut s = scene(320, 240);
+    s.cameras.push(CameraSpec::baxter("left_hand_camera"));
+    s.cameras.push(CameraSpec::baxter("head_camera"));
+    let twin = MujocoTwin::new(
+        s,
+        &teamtree_urdf::baxter(),
+        &teamtree_urdf::BAXTER_ARMS,
+        CameraMode::Rendered,
+    )
+    .expect("scene with Baxter's cameras");
+    let cam = twin.camera("left_hand_camera").expect("hand camera");
+    let link = twin.link_pose("left_hand_camera").expect("link");
+    let (origin, r) = cam.optical_pose();
+    for k in 0..3 {
+        assert!(
+            (origin[k] - link.position[k]).abs() < 1e-9,
+            "{origin:?} vs {link:?}"
+        );
+    }
+    // Optical z is the link's z.
+    let z = r.column(2);
+    let [w, x, y, qz] = link.quaternion;
+    // Third column of the rotation of the unit quaternion (w, x, y, z).
+    let lz = [
+        2.0 * (x * qz + w * y),
+        2.0 * (y * qz - w * x),
+        1.0 - 2.0 * (x * x + y * y),
+    ];
+    for k in 0..3 {
+        assert!(
+            (z[k] - lz[k]).abs() < 1e-6,
+            "optical z {z:?}, link z {lz:?}"
+        );
+    }
+    let f = cam.render_now().expect("renders");
+    assert_eq!((f.color.width, f.color.height), (320, 200));
+    assert_eq!(f.frame_id, "left_hand_camera_rgb_optical_frame");
+    // The arm moves: so does the camera.
+    let arm = twin.arm("left").expect("arm");
+    let mut q = teamtree_hal::Arm::joint_state(arm.as_ref())
+        .expect("q")
+        .positions;
+    q[0] += 0.4;
+    let t = teamtree_hal::JointTrajectory {
+        joint_names: teamtree_hal::Arm::joint_names(arm.as_ref()),
+        points: vec![teamtree_hal::TrajectoryPoint {
+            time_from_start: Duration::from_millis(500),
+            positions: q,
+            velocities: vec![],
+            accelerations: vec![],
+        }],
+    };
+    teamtree_hal::Arm::send_trajectory(arm.as_ref(), t).expect("accepted");
+    twin.advance(Duration::from_secs(1));
+    let (moved, _) = cam.optical_pose();
+    let d: f64 = (0..3)
+        .map(|k| (moved[k] - origin[k]).powi(2))
+        .sum::<f64>()
+        .sqrt();
+    assert!(d > 0.05, "the hand camera moved {d} m");
+    assert!(twin
+        .camera("head_camera")
+        .expect("head")
+        .render_now()
+        .is_ok());
+}
