@@ -49,7 +49,26 @@ enum Command {
     Bench(commands::bench::BenchArgs),
 }
 
+/// Die quietly of SIGPIPE when whoever reads our output goes away (`teamtree run ... | head -1`),
+/// as Unix tools do, instead of panicking in `println!` (Rust's runtime ignores SIGPIPE, so every
+/// later write fails with EPIPE).
+fn default_sigpipe() {
+    use signal_hook::consts::SIGPIPE;
+    use signal_hook::low_level::{emulate_default_handler, register};
+    // SAFETY: the handler only calls emulate_default_handler, which signal-hook provides for
+    // use inside signal handlers (it restores the default action and re-raises the signal).
+    let r = unsafe {
+        register(SIGPIPE, || {
+            let _ = emulate_default_handler(SIGPIPE);
+        })
+    };
+    if let Err(e) = r {
+        eprintln!("teamtree: cannot restore the default SIGPIPE action: {e}");
+    }
+}
+
 fn main() -> ExitCode {
+    default_sigpipe();
     let cli = Cli::parse();
     let level = match cli.verbose {
         0 => "warn",

@@ -344,3 +344,33 @@ fn bench_render_reports_each_phase_and_refuses_bad_sizes() {
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("expected WIDTHxHEIGHT"));
 }
+
+#[test]
+fn output_into_a_closed_pipe_ends_quietly() {
+    use std::io::{BufRead, BufReader};
+    use std::os::unix::process::ExitStatusExt;
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_teamtree"))
+        // On the MuJoCo twin the run takes seconds, so most lines come after the pipe closes.
+        .args(["run", "examples/tea_table.scenario.yaml"])
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("teamtree");
+    {
+        // Read one line, then close the pipe: as `teamtree run ... | head -1`.
+        let mut out = BufReader::new(child.stdout.take().expect("stdout"));
+        let mut line = String::new();
+        out.read_line(&mut line).expect("a first line");
+        assert!(!line.is_empty());
+    }
+    let o = child.wait_with_output().expect("exit");
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!err.contains("panicked"), "{err}");
+    assert_eq!(
+        o.status.signal(),
+        Some(13),
+        "ended by SIGPIPE: {:?}",
+        o.status
+    );
+}
