@@ -6,9 +6,7 @@
 
 use std::sync::Arc;
 
-use teamtree_kinematics::nalgebra::{
-    Isometry3, Matrix3, Rotation3, Translation3, UnitQuaternion, Vector3,
-};
+use teamtree_kinematics::nalgebra::Isometry3;
 use teamtree_mujoco::{MjCamera, MujocoTwin};
 use teamtree_perception::{HandConfig, HandDetector};
 use teamtree_sim::Point;
@@ -32,22 +30,6 @@ fn device(e: impl std::fmt::Display) -> RunError {
     }
 }
 
-/// table <- camera optical frame, from the camera's pose in the twin (its calibration).
-fn table_from_camera(twin: &MujocoTwin, cam: &MjCamera) -> Isometry3<f64> {
-    let (o, r) = cam.optical_pose();
-    let m = Matrix3::from_fn(|i, j| r[(i, j)]);
-    let world_from_camera = Isometry3::from_parts(
-        Translation3::new(o[0], o[1], o[2]),
-        UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(m)),
-    );
-    let t = twin.scene().table;
-    let world_from_table = Isometry3::from_parts(
-        Translation3::new(t.top_center[0], t.top_center[1], t.top_center[2]),
-        UnitQuaternion::from_axis_angle(&Vector3::z_axis(), t.yaw),
-    );
-    world_from_table.inverse() * world_from_camera
-}
-
 impl HandEye {
     /// Looks through `camera` of `twin` now, while no hand is in the scene: that frame's depth
     /// is the background the detector compares against.
@@ -62,7 +44,7 @@ impl HandEye {
         })?;
         detector.set_background(depth).map_err(device)?;
         Ok(HandEye {
-            table_from_camera: table_from_camera(twin, &cam),
+            table_from_camera: cam.table_from_camera(&twin.scene().table),
             camera: cam,
             detector,
             frames: 0,

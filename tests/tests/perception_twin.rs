@@ -6,9 +6,6 @@
 use std::time::Duration;
 
 use teamtree_hal::{Camera, Frame};
-use teamtree_kinematics::nalgebra::{
-    Isometry3, Matrix3, Rotation3, Translation3, UnitQuaternion, Vector3,
-};
 use teamtree_mujoco::{CameraMode, CameraSpec, MjCamera, MujocoTwin, ObjectSpec, SceneSpec, Shape};
 use teamtree_perception::{BlobSpec, ColorBlobTracker, HandConfig, HandDetector};
 
@@ -54,22 +51,6 @@ fn twin() -> MujocoTwin {
     .expect("the scene loads")
 }
 
-/// table <- camera optical frame, from the camera's pose in the twin.
-fn table_from_camera(twin: &MujocoTwin, cam: &MjCamera) -> Isometry3<f64> {
-    let (o, r) = cam.optical_pose();
-    let m = Matrix3::from_fn(|i, j| r[(i, j)]);
-    let world_from_camera = Isometry3::from_parts(
-        Translation3::new(o[0], o[1], o[2]),
-        UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(m)),
-    );
-    let t = twin.scene().table;
-    let world_from_table = Isometry3::from_parts(
-        Translation3::new(t.top_center[0], t.top_center[1], t.top_center[2]),
-        UnitQuaternion::from_axis_angle(&Vector3::z_axis(), t.yaw),
-    );
-    world_from_table.inverse() * world_from_camera
-}
-
 fn frame(twin: &MujocoTwin, cam: &MjCamera) -> Frame {
     twin.advance(Duration::from_millis(40));
     cam.next_frame(Duration::from_secs(1))
@@ -92,7 +73,7 @@ fn the_rendered_hand_is_found_at_its_true_table_position_and_not_when_away() {
     assert_eq!(detector.detect(&empty).expect("ok"), None, "no hand yet");
     // (Without the background the tan table passes as skin in YCrCb:
     // the "hand" would be most of the image.)
-    let table_cam = table_from_camera(&twin, &cam);
+    let table_cam = cam.table_from_camera(&twin.scene().table);
     let scene = twin.scene().clone();
     // The palm (a 9 x 8 x 2.4 cm box, fingers toward +x) at several places above the table.
     let places = [

@@ -13,9 +13,11 @@ use teamtree_hal::{
     Camera, CameraIntrinsics, Clock, ColorEncoding, ColorImage, DepthImage, Frame, HalError,
     SimClock, Time,
 };
-use teamtree_urdf::nalgebra::{Matrix3, Vector3};
+use teamtree_urdf::nalgebra::{
+    Isometry3, Matrix3, Rotation3, Translation3, UnitQuaternion, Vector3,
+};
 
-use crate::scene::CameraSpec;
+use crate::scene::{CameraSpec, TableSpec};
 use crate::world::{lock, Shared};
 
 /// How a camera produces its output.
@@ -130,6 +132,22 @@ impl MjCamera {
         let r = Matrix3::new(m[0], m[1], m[2], m[3], m[4], m[5], m[6], m[7], m[8]);
         let flip = Matrix3::from_diagonal(&Vector3::new(1.0, -1.0, -1.0));
         (p, r * flip)
+    }
+
+    /// table <- camera optical frame now: the camera's calibration against `table` (the
+    /// scene's table), as `teamtree calibrate camera` would find it.
+    pub fn table_from_camera(&self, table: &TableSpec) -> Isometry3<f64> {
+        let (o, r) = self.optical_pose();
+        let world_from_camera = Isometry3::from_parts(
+            Translation3::new(o[0], o[1], o[2]),
+            UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(r)),
+        );
+        let t = table.top_center;
+        let world_from_table = Isometry3::from_parts(
+            Translation3::new(t[0], t[1], t[2]),
+            UnitQuaternion::from_axis_angle(&Vector3::z_axis(), table.yaw),
+        );
+        world_from_table.inverse() * world_from_camera
     }
 
     /// Where a world point appears to this camera.

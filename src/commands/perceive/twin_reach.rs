@@ -13,10 +13,7 @@ use indicatif::ProgressBar;
 use teamtree_hal::Camera;
 use teamtree_intent::reach::ReachSummary;
 use teamtree_intent::{IntentConfig, IntentTracker};
-use teamtree_kinematics::nalgebra::{
-    Isometry3, Matrix3, Rotation3, Translation3, UnitQuaternion, Vector3,
-};
-use teamtree_mujoco::{CameraMode, CameraSpec, MjCamera, MujocoTwin, ObjectSpec, SceneSpec, Shape};
+use teamtree_mujoco::{CameraMode, CameraSpec, MujocoTwin, ObjectSpec, SceneSpec, Shape};
 use teamtree_perception::{HandConfig, HandDetector};
 use teamtree_runtime::Rng;
 
@@ -131,22 +128,6 @@ fn scene(rng: &mut Rng, cfg: &TwinReachConfig) -> SceneSpec {
     }
 }
 
-/// table <- camera optical frame.
-fn table_from_camera(scene: &SceneSpec, cam: &MjCamera) -> Isometry3<f64> {
-    let (o, r) = cam.optical_pose();
-    let m = Matrix3::from_fn(|i, j| r[(i, j)]);
-    let world_from_camera = Isometry3::from_parts(
-        Translation3::new(o[0], o[1], o[2]),
-        UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(m)),
-    );
-    let t = scene.table;
-    let world_from_table = Isometry3::from_parts(
-        Translation3::new(t.top_center[0], t.top_center[1], t.top_center[2]),
-        UnitQuaternion::from_axis_angle(&Vector3::z_axis(), t.yaw),
-    );
-    world_from_table.inverse() * world_from_camera
-}
-
 fn dist(a: [f64; 3], b: [f64; 3]) -> f64 {
     ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
 }
@@ -180,7 +161,7 @@ pub fn twin_reach(
     // background.
     twin.advance(Duration::from_millis(200));
     let mut detector = HandDetector::new(HandConfig::default()).map_err(|e| e.to_string())?;
-    let table_cam = table_from_camera(&spec, &cam);
+    let table_cam = cam.table_from_camera(&spec.table);
     if cfg.render {
         let empty = cam.next_frame(timeout).map_err(|e| e.to_string())?;
         let depth = empty
