@@ -64,6 +64,8 @@ fn two_agents_do_the_tea_table_on_the_mujoco_twin_over_ros2() {
     );
     let mut twin = Command::new(env!("CARGO_BIN_EXE_teamtree"))
         .args(["twin", "serve", scenario, "--domain", &DOMAIN.to_string()])
+        // Cameras at a low rate: the agents read the world file; the cameras are tested below.
+        .args(["--camera-rate", "5", "--baxter-camera-rate", "0"])
         .args([
             "--only-network",
             "127.0.0.1",
