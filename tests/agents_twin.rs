@@ -182,7 +182,14 @@ fn the_twin_on_the_wire_serves_cyclone_dds_and_lab_check() {
     );
     let mut twin = Command::new(env!("CARGO_BIN_EXE_teamtree"))
         .args(["twin", "serve", scenario, "--domain", &domain.to_string()])
-        .args(["--only-network", "127.0.0.1", "--duration", "120"])
+        .args([
+            "--only-network",
+            "127.0.0.1",
+            "--duration",
+            "120",
+            "--frames-out",
+        ])
+        .arg(dir.join("frames.yaml"))
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
         .spawn()
@@ -208,7 +215,7 @@ fn the_twin_on_the_wire_serves_cyclone_dds_and_lab_check() {
     std::fs::write(
         &lab,
         format!(
-            "robot: {{ kind: baxter, domain: {domain}, only_network: [127.0.0.1] }}\ncameras:\n  - {{ name: kinect, color: {}, depth: {}, info: {}, frame: kinect_rgb_optical_frame }}\n",
+            "robot: {{ kind: baxter, domain: {domain}, only_network: [127.0.0.1] }}\nframes: frames.yaml\ncameras:\n  - {{ name: kinect, color: {}, depth: {}, info: {}, frame: kinect_rgb_optical_frame }}\n",
             t.color,
             t.depth.as_deref().unwrap_or_default(),
             t.info
@@ -238,6 +245,9 @@ fn the_twin_on_the_wire_serves_cyclone_dds_and_lab_check() {
     // 230 kB frames arrive at a fraction of the published rate, some runs none at all (a
     // defect noted on issue 13); Cyclone DDS below receives them.
     for ok in [
+        "calibration",
+        "table frame",
+        "camera kinect frame",
         "camera kinect info",
         "left arm joint states",
         "right arm joint states",

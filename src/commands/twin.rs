@@ -47,6 +47,10 @@ Not served yet: the scenario's simulated people and speech; the agents read obje
         /// Write the world file for `teamtree agent --world` (objects where the twin has them).
         #[arg(long, value_name = "FILE")]
         world_out: Option<PathBuf>,
+        /// Write the twin's calibration as a frames file (`table` in `base`, the Kinect's optical
+        /// frame in `table`), for `frames:` in a lab.yaml.
+        #[arg(long, value_name = "FILE")]
+        frames_out: Option<PathBuf>,
         /// Render the Kinect-like camera (320x240 colour + registered depth + CameraInfo on
         /// /kinect2/twin/{image_color_rect,image_depth_rect,camera_info}) at this many frames
         /// per second of wall time; 0: no camera.
@@ -67,6 +71,7 @@ pub fn run(a: &TwinArgs) -> Result<ExitCode, String> {
         only_network,
         duration,
         world_out,
+        frames_out,
         camera_rate,
         baxter_camera_rate,
     } = &a.what;
@@ -133,7 +138,10 @@ pub fn run(a: &TwinArgs) -> Result<ExitCode, String> {
         },
         duration,
         &stop,
-        world_out.as_deref(),
+        teamtree::twin::ServeFiles {
+            world: world_out.as_deref(),
+            frames: frames_out.as_deref(),
+        },
         teamtree::twin::CameraServe {
             rate_hz: *camera_rate,
             baxter_rate_hz: *baxter_camera_rate,

@@ -5,4 +5,6 @@ pub mod body;
 pub mod serve;
 
 pub use body::MujocoBody;
-pub use serve::{kinect_topics, serve, world_file, CameraServe, Placement, ServeReport};
+pub use serve::{
+    frames_of, kinect_topics, serve, world_file, CameraServe, Placement, ServeFiles, ServeReport,
+};

@@ -15,6 +15,9 @@ use teamtree_drivers::emulator::{Emulator, EmulatorConfig, EmulatorStats};
 use teamtree_drivers::{CameraPublisher, CameraTopics, RosLink};
 use teamtree_mujoco::{CameraMode, CameraSpec, MjCamera, MujocoTwin};
 
+use teamtree_kinematics::nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
+use teamtree_kinematics::FrameTree;
+
 use super::body::MujocoBody;
 use crate::run::{mujoco_twin_with, Scenario};
 
@@ -188,20 +191,58 @@ fn placements(s: &Scenario, twin: &MujocoTwin) -> Vec<Placement> {
         .collect()
 }
 
+/// Files twin serve writes before it serves.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct ServeFiles<'a> {
+    /// The world file for `teamtree agent --world`.
+    pub world: Option<&'a Path>,
+    /// A frames file as `teamtree calibrate` writes it: `table` in `base`, and the Kinect's
+    /// optical frame in `table` (the twin's exact calibration), for `lab.yaml`.
+    pub frames: Option<&'a Path>,
+}
+
+/// The twin's calibration: the table in the base frame, the Kinect (when rendered) in the table.
+pub fn frames_of(twin: &MujocoTwin) -> Result<FrameTree, String> {
+    let t = twin.scene().table;
+    let mut f = FrameTree::new("base");
+    let table = Isometry3::from_parts(
+        Translation3::new(t.top_center[0], t.top_center[1], t.top_center[2]),
+        UnitQuaternion::from_axis_angle(&Vector3::z_axis(), t.yaw),
+    );
+    f.set("table", "base", table).map_err(|e| e.to_string())?;
+    if let Ok(cam) = twin.camera("kinect") {
+        use teamtree_hal::Camera;
+        f.set(&cam.frame_id(), "table", cam.table_from_camera(&t))
+            .map_err(|e| e.to_string())?;
+    }
+    Ok(f)
+}
+
 /// Serve until `stop` is set or `duration` passes; then the report. `up` is called once the
-/// world file is written and the robot's topics are open.
+/// files are written and the robot's topics are open.
 pub fn serve(
     s: &Scenario,
     dds: BaxterDds,
     duration: Option<Duration>,
     stop: &AtomicBool,
-    world_out: Option<&Path>,
+    files: ServeFiles<'_>,
     camera: CameraServe,
     up: &dyn Fn(),
 ) -> Result<ServeReport, String> {
     let twin = build(s, camera.rate_hz > 0.0)?;
-    if let Some(p) = world_out {
+    if let Some(p) = files.world {
         std::fs::write(p, world_file(s)).map_err(|e| format!("{}: {e}", p.display()))?;
+    }
+    if let Some(p) = files.frames {
+        frames_of(&twin)?
+            .save(
+                p,
+                &[format!(
+                    "The calibration of the MuJoCo twin of {}, written by teamtree twin serve.",
+                    s.source
+                )],
+            )
+            .map_err(|e| e.to_string())?;
     }
     let body = MujocoBody::new(twin.clone())?;
     let mut cams = served_cameras(&twin, &dds, camera)?;
