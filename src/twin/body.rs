@@ -72,7 +72,12 @@ impl Body for MujocoBody {
                     .map(|&j| js.velocities.get(j).copied().unwrap_or(0.0))
                     .collect(),
             ),
-            Err(_) => (vec![0.0; 7], vec![0.0; 7]),
+            // MjArm reads the physics state and cannot fail today; never publish made-up
+            // positions silently if it ever does.
+            Err(e) => {
+                tracing::error!("twin {side} arm state: {e}");
+                (vec![f64::NAN; 7], vec![f64::NAN; 7])
+            }
         }
     }
 
@@ -129,12 +134,15 @@ impl Body for MujocoBody {
                 gripping: s.status == GripperStatus::Gripping,
                 missed: s.status == GripperStatus::Missed,
             },
-            Err(_) => Fingers {
-                position: 0.0,
-                moving: false,
-                gripping: false,
-                missed: false,
-            },
+            Err(e) => {
+                tracing::error!("twin {side} gripper state: {e}");
+                Fingers {
+                    position: f32::NAN,
+                    moving: false,
+                    gripping: false,
+                    missed: false,
+                }
+            }
         }
     }
 
