@@ -79,7 +79,9 @@ pub fn topic_name(topic: &str) -> Result<Name, DriverError> {
     })
 }
 
-fn node_name(s: &str) -> String {
+/// A valid ROS node name made from any text: letters, digits and single `_`, starting with a
+/// letter (`robot-1` -> `robot_1`, `1st` -> `tt_1st`).
+pub fn node_name(s: &str) -> String {
     let mut out: String = s
         .chars()
         .map(|c| if c.is_ascii_alphanumeric() { c } else { '_' })

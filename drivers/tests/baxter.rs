@@ -13,7 +13,7 @@ use teamtree_drivers::netns::isolate;
 use std::net::{IpAddr, Ipv4Addr};
 use std::time::{Duration, Instant};
 
-use teamtree_drivers::baxter::{BaxterConfig, BaxterDds, BaxterRobot, Side};
+use teamtree_drivers::baxter::{ArmMotion, BaxterArm, BaxterConfig, BaxterDds, BaxterRobot, Side};
 use teamtree_drivers::emulator::{Emulator, EmulatorConfig, PeriodStats};
 use teamtree_hal::{
     Arm, Gripper, GripperStatus, HalError, JointTrajectory, MotionHandle, TrajectoryPoint,
@@ -81,6 +81,20 @@ fn poll(timeout: Duration, f: impl Fn() -> bool) -> bool {
 }
 
 const DELTA: [f64; 7] = [0.3, -0.2, 0.2, 0.4, -0.3, 0.3, 0.5];
+
+/// Start the 4 s `DELTA` motion on the left arm and wait until the emulator has applied more
+/// than `applied` of its commands: a motion under way.
+fn under_way(emu: &Emulator, arm: &BaxterArm, applied: u64) -> ArmMotion {
+    let h = arm
+        .start(trajectory(arm, &DELTA, 4.0, 40))
+        .expect("accepted");
+    assert!(
+        poll(Duration::from_secs(10), || emu.stats().limbs[0].applied
+            > applied),
+        "the motion streams"
+    );
+    h
+}
 
 #[test]
 fn trajectory_reaches_its_target_streaming_at_100_hz() {
@@ -296,13 +310,7 @@ fn estop_disables_the_arm() {
     }
     let (emu, robot) = setup(54, EmulatorConfig::default());
     let arm = robot.arm(Side::Left);
-    let h = arm
-        .inner()
-        .start(trajectory(&arm, &DELTA, 4.0, 40))
-        .expect("accepted");
-    assert!(poll(Duration::from_secs(10), || emu.stats().limbs[0]
-        .applied
-        > 20));
+    let h = under_way(&emu, arm.inner(), 20);
     emu.control().estop();
     match h.wait(Duration::from_secs(10)) {
         Err(HalError::Disabled { device, reason }) => {
@@ -355,12 +363,7 @@ fn stalled_joint_states_trip_the_watchdog() {
     }
     let (emu, robot) = setup(55, EmulatorConfig::default());
     let arm = robot.raw_arm(Side::Left);
-    let h = arm
-        .start(trajectory(&arm, &DELTA, 4.0, 40))
-        .expect("accepted");
-    assert!(poll(Duration::from_secs(10), || emu.stats().limbs[0]
-        .applied
-        > 20));
+    let h = under_way(&emu, &arm, 20);
     emu.control().stall_joint_states(true);
     let fingers = emu.stats().finger_states_published;
     match h.wait(Duration::from_secs(10)) {
@@ -421,13 +424,7 @@ fn stop_cancels_the_motion_and_holds() {
     let (emu, robot) = setup(57, EmulatorConfig::default());
     let arm = robot.arm(Side::Left);
     let start = arm.joint_state().expect("joint state").positions;
-    let h = arm
-        .inner()
-        .start(trajectory(&arm, &DELTA, 4.0, 40))
-        .expect("accepted");
-    assert!(poll(Duration::from_secs(10), || emu.stats().limbs[0]
-        .applied
-        > 50));
+    let h = under_way(&emu, arm.inner(), 50);
     arm.stop().expect("stop");
     assert!(matches!(
         h.wait(Duration::from_secs(5)),
@@ -571,12 +568,7 @@ fn dropping_a_running_motion_cancels_it() {
     }
     let (emu, robot) = setup(65, EmulatorConfig::default());
     let arm = robot.raw_arm(Side::Left);
-    let h = arm
-        .start(trajectory(&arm, &DELTA, 4.0, 40))
-        .expect("accepted");
-    assert!(poll(Duration::from_secs(10), || emu.stats().limbs[0]
-        .applied
-        > 20));
+    let h = under_way(&emu, &arm, 20);
     drop(h);
     let sent = || robot.state().commands_published[0];
     assert!(poll(Duration::from_secs(5), || {

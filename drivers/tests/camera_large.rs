@@ -55,29 +55,7 @@ fn large_frames_arrive() {
         let mut i = 0u64;
         while start.elapsed() < Duration::from_secs(3) {
             i += 1;
-            let f = Frame {
-                stamp: Time(i * 100_000_000),
-                frame_id: "cam".into(),
-                color: ColorImage {
-                    width: w,
-                    height: h,
-                    encoding: ColorEncoding::Rgb8,
-                    data: vec![(i % 255) as u8; (w * h * 3) as usize],
-                },
-                depth: Some(teamtree_hal::DepthImage {
-                    width: w,
-                    height: h,
-                    data: vec![1000; (w * h) as usize],
-                }),
-                intrinsics: CameraIntrinsics {
-                    width: w,
-                    height: h,
-                    fx: 300.0,
-                    fy: 300.0,
-                    cx: w as f64 / 2.0,
-                    cy: h as f64 / 2.0,
-                },
-            };
+            let f = frame(i, w, h);
             publ.publish(&f).expect("publish");
             sent += 1;
             let t = Instant::now();

@@ -440,7 +440,7 @@ fn run_baxter(
     };
     let robot = BaxterRobot::connect(BaxterConfig {
         dds: dds.clone(),
-        node_name: format!("teamtree_{}", node_safe(&plan.name)),
+        node_name: format!("teamtree_{}", teamtree_drivers::dds::node_name(&plan.name)),
         tolerance: args.goal_tolerance,
         settle_timeout: Duration::from_secs_f64(args.settle_time),
         path_tolerance: args.path_tolerance,
@@ -543,18 +543,14 @@ fn open_speech(args: &AgentArgs, plan: &Plan, out: &Out) -> Result<Arc<dyn Speec
                 &RosLink {
                     domain_id: args.domain,
                     only_networks: args.only_network.clone(),
-                    node_name: format!("teamtree_{}_speech", node_safe(&plan.name)),
+                    node_name: format!(
+                        "teamtree_{}_speech",
+                        teamtree_drivers::dds::node_name(&plan.name)
+                    ),
                     security: args.security.clone(),
                 },
             )
             .map_err(|e| format!("ROS speech: {e}"))?,
         ),
     })
-}
-
-/// A ROS node name from an agent name: letters, digits and `_`.
-fn node_safe(name: &str) -> String {
-    name.chars()
-        .map(|c| if c.is_ascii_alphanumeric() { c } else { '_' })
-        .collect()
 }

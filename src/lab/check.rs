@@ -243,7 +243,10 @@ pub fn check(lab: &LabConfig, window: Duration) -> Result<Readiness, String> {
             let link = RosLink {
                 domain_id: lab.robot.domain,
                 only_networks: lab.robot.only_network.clone(),
-                node_name: format!("teamtree_lab_check_{}", node_safe(&c.name)),
+                node_name: format!(
+                    "teamtree_lab_check_{}",
+                    teamtree_drivers::dds::node_name(&c.name)
+                ),
                 security: None,
             };
             let topics = CameraTopics {
@@ -291,10 +294,4 @@ pub fn check(lab: &LabConfig, window: Duration) -> Result<Readiness, String> {
         listened_s: listened.as_secs_f64(),
         rows,
     })
-}
-
-fn node_safe(name: &str) -> String {
-    name.chars()
-        .map(|c| if c.is_ascii_alphanumeric() { c } else { '_' })
-        .collect()
 }

@@ -34,20 +34,7 @@ fn tea_table_on_physics_completes_with_both_collisions_of_fig_4_5() {
     let s = example("tea_table.scenario.yaml");
     let r = run(&s, None);
     assert_placed_or_untouched(&r);
-    let got: Vec<(&str, &str, &str)> = r
-        .collisions
-        .iter()
-        .map(|c| (c.object.as_str(), c.human.as_str(), c.resolution.as_str()))
-        .collect();
-    assert_eq!(
-        got,
-        vec![
-            ("cup", "human1", "robot-continues"),
-            ("apple", "human1", "human-continues")
-        ],
-        "{}",
-        transcript(&r)
-    );
+    common::assert_fig_4_5_collisions(&r);
     // Who did what: the robot finished the cup it was let go on with, the person the apple.
     let done = |agent: &str| -> Vec<String> {
         r.agents
@@ -70,20 +57,7 @@ fn tea_table_seen_through_the_rendered_camera_has_both_collisions() {
     s.file.camera.mode = teamtree::run::CameraMode::Render;
     let r = run(&s, None);
     assert_placed_or_untouched(&r);
-    let got: Vec<(&str, &str, &str)> = r
-        .collisions
-        .iter()
-        .map(|c| (c.object.as_str(), c.human.as_str(), c.resolution.as_str()))
-        .collect();
-    assert_eq!(
-        got,
-        vec![
-            ("cup", "human1", "robot-continues"),
-            ("apple", "human1", "human-continues")
-        ],
-        "{}",
-        transcript(&r)
-    );
+    common::assert_fig_4_5_collisions(&r);
     // The camera looked while the person reached and found the hand in most frames.
     assert_eq!(r.sightings.len(), 1, "{:?}", r.sightings);
     let sight = &r.sightings[0];

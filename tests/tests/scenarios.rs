@@ -31,20 +31,7 @@ fn assert_all_placed(r: &RunReport) {
 fn tea_table_has_both_collisions_of_fig_4_5() {
     let r = run(&example("tea_table.scenario.yaml"), None);
     assert_all_placed(&r);
-    let got: Vec<(&str, &str, &str)> = r
-        .collisions
-        .iter()
-        .map(|c| (c.object.as_str(), c.human.as_str(), c.resolution.as_str()))
-        .collect();
-    assert_eq!(
-        got,
-        vec![
-            ("cup", "human1", "robot-continues"),
-            ("apple", "human1", "human-continues")
-        ],
-        "{}",
-        transcript(&r)
-    );
+    common::assert_fig_4_5_collisions(&r);
     let who = |object: &str| -> Vec<String> {
         r.agents
             .iter()

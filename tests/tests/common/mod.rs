@@ -50,3 +50,22 @@ pub fn assert_placed_or_untouched(r: &RunReport, settled_within: f64) {
         );
     }
 }
+
+/// The two collisions of the seed's Fig. 4.5 on the tea table, in order: the person lets the
+/// robot finish the cup and keeps the apple.
+pub fn assert_fig_4_5_collisions(r: &RunReport) {
+    let got: Vec<(&str, &str, &str)> = r
+        .collisions
+        .iter()
+        .map(|c| (c.object.as_str(), c.human.as_str(), c.resolution.as_str()))
+        .collect();
+    assert_eq!(
+        got,
+        vec![
+            ("cup", "human1", "robot-continues"),
+            ("apple", "human1", "human-continues")
+        ],
+        "{}",
+        transcript(r)
+    );
+}
