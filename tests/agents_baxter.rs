@@ -184,7 +184,7 @@ fn two_baxter_arms_complete_the_tea_table_over_ros2() {
         println!(
             "{side}: placed {placed}, {} commands applied, {} gripper commands",
             l.applied,
-            stats.gripper_commands[i].len()
+            stats.grippers[i].handled.len()
         );
         assert_eq!(l.out_of_limits, 0, "{side}: no command outside the limits");
         // The robot as a lab finds it: each agent set its limb's speed ratio and command
@@ -202,7 +202,7 @@ fn two_baxter_arms_complete_the_tea_table_over_ros2() {
             );
             // open + grip + open per PLACE, each answered by sequence number.
             assert!(
-                stats.gripper_commands[i].len() >= 3 * placed,
+                stats.grippers[i].handled.len() >= 3 * placed,
                 "{side} gripper"
             );
         }
@@ -368,5 +368,5 @@ fn bad_input_exits_2_and_nothing_reaches_the_robot() {
     }
     let stats = emu.stop().expect("stats");
     assert_eq!(stats.limbs[0].commands + stats.limbs[1].commands, 0);
-    assert!(stats.gripper_commands.iter().all(|g| g.is_empty()));
+    assert!(stats.grippers.iter().all(|g| g.handled.is_empty()));
 }

@@ -132,7 +132,7 @@ pub fn run(a: &BaxterEmulatorArgs) -> Result<ExitCode, String> {
             "left": limb(0),
             "right": limb(1),
             "enable_requests": stats.enable_requests,
-            "gripper_commands": [stats.gripper_commands[0].len(), stats.gripper_commands[1].len()],
+            "gripper_commands": [stats.grippers[0].handled.len(), stats.grippers[1].handled.len()],
             "joint_states_published": stats.joint_states_published,
             "publish_dropped": stats.publish_dropped,
             "rejected": stats.rejected,

@@ -438,6 +438,11 @@ impl Person {
     ) -> Result<Vec<PersonEvent>, TwinError> {
         let reaching = self.task.as_ref().map(|(n, _)| *n);
         let mut events = Vec::new();
+        let hand = if reaching.is_some() && self.tracker.is_some() {
+            self.hand_for_tracker(twin)?
+        } else {
+            None
+        };
         let inferred = match self.tracker.as_mut() {
             Some(tr) => {
                 for (name, p) in twin.objects() {
@@ -456,13 +461,6 @@ impl Person {
                     }
                 }
                 if reaching.is_some() {
-                    let hand = match self.eyes.as_mut() {
-                        Some(e) => e.hand().map_err(|e| TwinError::BadValue {
-                            what: format!("the camera on {}", self.name),
-                            value: e.to_string(),
-                        })?,
-                        None => Some(twin.hand(&self.name)?.position),
-                    };
                     if let (Some(p), true) = (hand, self.reach_unseen) {
                         tr.begin_reach(p);
                         self.reach_unseen = false;

@@ -186,8 +186,6 @@ pub struct EmulatorStats {
     pub enable_requests: u64,
     pub reset_requests: u64,
     pub stop_requests: u64,
-    /// Gripper commands handled, left and right, with their sequence numbers.
-    pub gripper_commands: [Vec<(String, u32)>; 2],
     pub grippers: [GripperStats; 2],
     /// The last joint-state rate received (Hz).
     pub joint_state_rate: Option<u16>,
@@ -726,7 +724,6 @@ impl World {
         }
         g.last = Some(key);
         gs.handled.push((c.command.clone(), c.sequence));
-        st.gripper_commands[i].push((c.command.clone(), c.sequence));
         let Some(args) = parse_args(&c.args) else {
             g.state.error = 1;
             g.state.state = format!("{{\"error\":\"args are not JSON: {:?}\"}}", c.args);
