@@ -241,14 +241,13 @@ fn the_twin_on_the_wire_serves_cyclone_dds_and_lab_check() {
             .and_then(|rows| rows.iter().find(|r| r["what"] == what).cloned())
             .unwrap_or_else(|| panic!("no row {what}"))
     };
-    // The camera's images are not required here: between two RustDDS participants the
-    // 230 kB frames arrive at a fraction of the published rate, some runs none at all (a
-    // defect noted on issue 13); Cyclone DDS below receives them.
     for ok in [
         "calibration",
         "table frame",
         "camera kinect frame",
         "camera kinect info",
+        "camera kinect images",
+        "camera kinect depth",
         "left arm joint states",
         "right arm joint states",
         "/robot/state",

@@ -193,19 +193,34 @@ pub fn intrinsics_from_info(
     })
 }
 
-/// Keeps recent depth images and hands out the one closest in time to a colour stamp.
+/// Keeps recent colour and depth images and hands out colour images with the depth image
+/// closest in time. Colour and depth come on two topics, so the colour of the next frame can
+/// arrive before the depth of this one: the pairer keeps several colours waiting, not one, and
+/// a colour waiting for its depth is never displaced by a newer one.
 #[derive(Debug, Clone)]
 pub struct FramePairer {
     depth: VecDeque<(u64, DepthImage)>,
+    color: VecDeque<(u64, String, ColorImage)>,
     /// Largest |colour stamp - depth stamp| accepted, nanoseconds.
     pub tolerance_ns: u64,
+    /// Images of each kind kept.
     pub capacity: usize,
+}
+
+/// A colour image ready to hand out, with its depth when the camera has depth.
+#[derive(Debug, Clone)]
+pub struct Paired {
+    pub stamp: u64,
+    pub frame_id: String,
+    pub color: ColorImage,
+    pub depth: Option<DepthImage>,
 }
 
 impl FramePairer {
     pub fn new(tolerance: Duration, capacity: usize) -> FramePairer {
         FramePairer {
             depth: VecDeque::new(),
+            color: VecDeque::new(),
             tolerance_ns: u64::try_from(tolerance.as_nanos()).unwrap_or(u64::MAX),
             capacity: capacity.max(1),
         }
@@ -218,6 +233,13 @@ impl FramePairer {
         }
     }
 
+    pub fn push_color(&mut self, stamp: u64, frame_id: String, color: ColorImage) {
+        self.color.push_back((stamp, frame_id, color));
+        while self.color.len() > self.capacity {
+            self.color.pop_front();
+        }
+    }
+
     /// The depth image nearest to `stamp` within the tolerance (it stays available).
     pub fn pair(&self, stamp: u64) -> Option<&DepthImage> {
         self.depth
@@ -226,6 +248,26 @@ impl FramePairer {
             .filter(|(dt, _)| *dt <= self.tolerance_ns)
             .min_by_key(|(dt, _)| *dt)
             .map(|(_, d)| d)
+    }
+
+    /// The newest colour image that can go out (`with_depth`: one whose depth has arrived),
+    /// with its depth. It and every older colour image are taken; newer ones keep waiting.
+    pub fn take_ready(&mut self, with_depth: bool) -> Option<Paired> {
+        let i = (0..self.color.len())
+            .rev()
+            .find(|&i| !with_depth || self.pair(self.color[i].0).is_some())?;
+        let (stamp, frame_id, color) = self.color.drain(..=i).next_back()?;
+        let depth = if with_depth {
+            self.pair(stamp).cloned()
+        } else {
+            None
+        };
+        Some(Paired {
+            stamp,
+            frame_id,
+            color,
+            depth,
+        })
     }
 }
 
@@ -318,9 +360,18 @@ pub(crate) fn subscribe<M: 'static + serde::de::DeserializeOwned>(
 struct CamState {
     intrinsics: Option<CameraIntrinsics>,
     pairer: FramePairer,
-    pending: Option<(u64, String, ColorImage)>,
     last_stamp: Option<u64>,
     rejected: u64,
+    received: Received,
+}
+
+/// Messages a RosCamera has received and decoded, by topic (a consumer that reads frames
+/// slower than they come sees only the newest; these count them all).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Received {
+    pub color: u64,
+    pub depth: u64,
+    pub info: u64,
 }
 
 /// A camera on ROS 2 topics (see the module doc).
@@ -366,9 +417,9 @@ impl RosCamera {
             state: Mutex::new(CamState {
                 intrinsics: None,
                 pairer: FramePairer::new(pair_tolerance, 10),
-                pending: None,
                 last_stamp: None,
                 rejected: 0,
+                received: Received::default(),
             }),
             _node: node,
             _context: context,
@@ -380,6 +431,13 @@ impl RosCamera {
         self.state.lock().map(|s| s.rejected).unwrap_or(0)
     }
 
+    /// Images and infos received and decoded so far (taking in what is waiting).
+    pub fn received(&self) -> Result<Received, HalError> {
+        let mut st = self.state.lock().map_err(|_| self.conn("state"))?;
+        self.receive(&mut st)?;
+        Ok(st.received)
+    }
+
     fn conn(&self, what: &str) -> HalError {
         HalError::Connection {
             endpoint: self.name.clone(),
@@ -387,14 +445,23 @@ impl RosCamera {
         }
     }
 
-    /// Take everything waiting; returns a frame if one is complete.
+    /// Take everything waiting and return a frame if one is complete.
     fn poll(&self) -> Result<Option<Frame>, HalError> {
         let mut st = self.state.lock().map_err(|_| self.conn("state"))?;
+        self.receive(&mut st)?;
+        self.ready(&mut st)
+    }
+
+    /// Take every message waiting on the three topics into the state (no frame goes out).
+    fn receive(&self, st: &mut CamState) -> Result<(), HalError> {
         {
             let info = self.info.lock().map_err(|_| self.conn("camera_info"))?;
             while let Ok(Some((m, _))) = info.take() {
                 match intrinsics_from_info(&self.name, &m) {
-                    Ok(k) => st.intrinsics = Some(k),
+                    Ok(k) => {
+                        st.intrinsics = Some(k);
+                        st.received.info += 1;
+                    }
                     Err(e) => {
                         st.rejected += 1;
                         tracing::warn!("{e}");
@@ -406,7 +473,10 @@ impl RosCamera {
             let depth = depth.lock().map_err(|_| self.conn("depth"))?;
             while let Ok(Some((m, _))) = depth.take() {
                 match depth_from_image(&self.name, &m) {
-                    Ok(d) => st.pairer.push_depth(stamp_ns(&m.header), d),
+                    Ok(d) => {
+                        st.pairer.push_depth(stamp_ns(&m.header), d);
+                        st.received.depth += 1;
+                    }
                     Err(e) => {
                         st.rejected += 1;
                         tracing::warn!("{e}");
@@ -422,7 +492,10 @@ impl RosCamera {
                     continue;
                 }
                 match color_from_image(&self.name, &m) {
-                    Ok(c) => st.pending = Some((stamp, m.header.frame_id.clone(), c)),
+                    Ok(c) => {
+                        st.pairer.push_color(stamp, m.header.frame_id.clone(), c);
+                        st.received.color += 1;
+                    }
                     Err(e) => {
                         st.rejected += 1;
                         tracing::warn!("{e}");
@@ -430,21 +503,21 @@ impl RosCamera {
                 }
             }
         }
+        Ok(())
+    }
+
+    /// The newest complete frame, if any (older waiting colour images are dropped).
+    fn ready(&self, st: &mut CamState) -> Result<Option<Frame>, HalError> {
         let Some(intrinsics) = st.intrinsics else {
             return Ok(None);
         };
-        let Some((stamp, frame_id, _)) = &st.pending else {
-            return Ok(None);
-        };
-        let (stamp, frame_id) = (*stamp, frame_id.clone());
-        let depth = match &self.depth {
-            Some(_) => match st.pairer.pair(stamp) {
-                Some(d) => Some(d.clone()),
-                None => return Ok(None),
-            },
-            None => None,
-        };
-        let Some((_, _, color)) = st.pending.take() else {
+        let Some(Paired {
+            stamp,
+            frame_id,
+            color,
+            depth,
+        }) = st.pairer.take_ready(self.depth.is_some())
+        else {
             return Ok(None);
         };
         st.last_stamp = Some(stamp);
@@ -476,8 +549,9 @@ impl Camera for RosCamera {
     }
 
     fn intrinsics(&self) -> Result<CameraIntrinsics, HalError> {
-        self.poll()?;
-        let st = self.state.lock().map_err(|_| self.conn("state"))?;
+        let mut st = self.state.lock().map_err(|_| self.conn("state"))?;
+        // Receive only: a frame completed now stays for next_frame.
+        self.receive(&mut st)?;
         st.intrinsics.ok_or_else(|| HalError::Device {
             device: self.name.clone(),
             reason: "no camera_info received yet".into(),

@@ -4,8 +4,9 @@
 //! processes (`TEAMTREE_CAM_ROBOT=1`: with an emulator and an observer at 100 Hz beside the
 //! reader; `TEAMTREE_CAM_BUSY=N`: N spinning threads beside the publisher). Measured here: in one
 //! process every frame up to 320x240 RGB-D arrives, about half at 640x480; across processes
-//! 27/30, with robot traffic 26/30, with 1 and 2 busy threads 23/30 and 20/30. Between twin serve
-//! and lab check far fewer arrive (see the issue 13 notes): the cause is not yet found.
+//! 27/30, with robot traffic 26/30, with 1 and 2 busy threads 23/30 and 20/30. (Between twin serve
+//! and lab check far fewer arrived: not DDS but RosCamera, which let the next colour image
+//! displace one still waiting for its depth; fixed in `FramePairer::take_ready`.)
 //! `cargo test -p teamtree-drivers --test camera_large -- --ignored --nocapture`
 
 use std::net::{IpAddr, Ipv4Addr};

@@ -15,7 +15,7 @@ use teamtree_drivers::camera::{
 };
 use teamtree_drivers::speech::{speech_qos, RosSpeech, SoundRequest, SpeechTopics, StringMsg};
 use teamtree_drivers::types::{Header, Time};
-use teamtree_hal::{Camera, ColorEncoding, DepthImage, HalError, Speech};
+use teamtree_hal::{Camera, ColorEncoding, ColorImage, DepthImage, HalError, Speech};
 
 fn image(encoding: &str, w: u32, h: u32, step: u32, data: Vec<u8>, stamp_ns: u64) -> ImageMsg {
     ImageMsg {
@@ -112,6 +112,55 @@ fn depth_is_paired_by_nearest_stamp_within_tolerance() {
     p.push_depth(1_100_000_000, d(4));
     // Capacity 3: the oldest is gone.
     assert_eq!(p.pair(1_000_000_000), None);
+}
+
+/// Colour and depth come on two topics: the colour of the next frame can arrive before the
+/// depth of this one (seen between `teamtree twin serve` and RosCamera, which then handed out
+/// 12 of 49 frames). A colour waiting for its depth is not displaced by a newer one.
+#[test]
+fn a_colour_waiting_for_its_depth_is_not_displaced_by_the_next() {
+    let d = |v: u16| DepthImage {
+        width: 1,
+        height: 1,
+        data: vec![v],
+    };
+    let c = |v: u8| ColorImage {
+        width: 1,
+        height: 1,
+        encoding: ColorEncoding::Rgb8,
+        data: vec![v, v, v],
+    };
+    let mut p = FramePairer::new(Duration::from_millis(5), 10);
+    // Arrival order: colour 1, colour 2, depth 1, depth 2, colour 3.
+    p.push_color(1_000_000_000, "k".into(), c(1));
+    assert!(p.take_ready(true).is_none(), "no depth yet");
+    p.push_color(1_100_000_000, "k".into(), c(2));
+    p.push_depth(1_000_000_000, d(1));
+    let one = p.take_ready(true).expect("frame 1 once its depth is in");
+    assert_eq!(
+        (one.color.data[0], one.depth.map(|x| x.data[0])),
+        (1, Some(1))
+    );
+    assert!(p.take_ready(true).is_none(), "frame 2 waits for its depth");
+    p.push_depth(1_100_000_000, d(2));
+    p.push_color(1_200_000_000, "k".into(), c(3));
+    let two = p.take_ready(true).expect("frame 2");
+    assert_eq!(
+        (two.color.data[0], two.depth.map(|x| x.data[0])),
+        (2, Some(2))
+    );
+    // Frame 3 still waits; without depth the newest colour goes out at once.
+    assert!(p.take_ready(true).is_none());
+    let three = p.take_ready(false).expect("colour only");
+    assert_eq!((three.stamp, three.depth.is_none()), (1_200_000_000, true));
+    // When both are in, the newest pairable frame goes out and older ones are dropped.
+    for i in 4..=6u8 {
+        let t = 1_000_000_000 + u64::from(i) * 100_000_000;
+        p.push_color(t, "k".into(), c(i));
+        p.push_depth(t, d(u16::from(i)));
+    }
+    assert_eq!(p.take_ready(true).map(|f| f.color.data[0]), Some(6));
+    assert!(p.take_ready(true).is_none());
 }
 
 #[test]

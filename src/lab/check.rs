@@ -151,6 +151,9 @@ fn gripper_row(side: Side, g: Option<&EndEffectorState>, hz: f64) -> Row {
 /// What one camera delivered while listening.
 #[derive(Debug, Default)]
 struct CameraSeen {
+    /// Messages received on the camera's topics while listening (all of them).
+    received: teamtree_drivers::camera::Received,
+    /// Frames handed out (the newest complete one each time the check asked).
     frames: u64,
     with_depth: u64,
     intrinsics: bool,
@@ -158,7 +161,7 @@ struct CameraSeen {
 }
 
 fn camera_rows(c: &CameraEntry, seen: &CameraSeen, window: Duration) -> Vec<Row> {
-    let hz = rate(seen.frames, window);
+    let hz = rate(seen.received.color, window);
     let mut rows = vec![Row::new(
         format!("camera {} images", c.name),
         seen.frames > 0,
@@ -181,8 +184,10 @@ fn camera_rows(c: &CameraEntry, seen: &CameraSeen, window: Duration) -> Vec<Row>
             format!("camera {} depth", c.name),
             seen.with_depth > 0,
             format!(
-                "{} of {} frames paired with depth from {d}",
-                seen.with_depth, seen.frames
+                "{} of {} frames paired with depth from {d} ({:.1} Hz)",
+                seen.with_depth,
+                seen.frames,
+                rate(seen.received.depth, window)
             ),
         ));
     }
@@ -274,6 +279,11 @@ pub fn check(lab: &LabConfig, window: Duration) -> Result<Readiness, String> {
                 Err(e) => s.error = Some(e.to_string()),
             }
             s.intrinsics |= cam.intrinsics().is_ok();
+        }
+    }
+    for (cam, s) in cameras.iter().zip(seen.iter_mut()) {
+        if let Ok(r) = cam.received() {
+            s.received = r;
         }
     }
     let listened = start.elapsed();
