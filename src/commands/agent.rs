@@ -12,7 +12,9 @@ use std::time::Duration;
 
 use teamtree_drivers::baxter::{BaxterConfig, BaxterDds, BaxterRobot, RobotSettings};
 use teamtree_drivers::{ConsoleSpeech, DdsConfig, DdsTransport, RosLink, RosSpeech, SpeechTopics};
-use teamtree_executor::{cannot_perform, ArmExecutor, SpokenFaults, StaticWorld, PLACED_WITHIN};
+use teamtree_executor::{
+    cannot_perform, ArmExecutor, SpokenCollisions, SpokenFaults, StaticWorld, PLACED_WITHIN,
+};
 use teamtree_hal::{Clock, Side, Speech, WallClock, World};
 use teamtree_runtime::{
     run_member, Agent, AgentConfig, AgentId, GiveUp, Member, MemberConfig, MemberReport, Rng,
@@ -483,7 +485,14 @@ fn run_baxter(
     .with_velocity_scale(robot.speed_ratio());
     set_potentials(&mut agent, &exec, world.as_ref());
     let o = out.clone();
-    let mut faults = SpokenFaults::new(speech)
+    let mut faults = SpokenFaults::new(speech.clone())
+        .map_err(|e| e.to_string())?
+        .answer_timeout(Duration::from_secs_f64(args.answer_timeout))
+        .printer(Box::new(move |at, what| {
+            o.line(&format!("{:.3} {} {what}", at.as_secs_f64(), o.name))
+        }));
+    let o = out.clone();
+    let mut collisions = SpokenCollisions::new(&plan.tree, speech)
         .map_err(|e| e.to_string())?
         .answer_timeout(Duration::from_secs_f64(args.answer_timeout))
         .printer(Box::new(move |at, what| {
@@ -507,7 +516,7 @@ fn run_baxter(
         &mut m,
         clock,
         &plan.cfg,
-        &mut RobotYields,
+        &mut collisions,
         &mut faults,
         &mut world_done,
         &mut |l| out.line(l),
