@@ -42,4 +42,4 @@ pub use camera_publisher::CameraPublisher;
 pub use dds::{DdsConfig, DdsStats, DdsTransport};
 pub use error::DriverError;
 pub use node::{check_security_dir, RosLink, SECURITY_BUILT_IN, SECURITY_FILES};
-pub use speech::{ConsoleSpeech, RosSpeech, SpeechTopics};
+pub use speech::{ConsoleSpeech, RosListener, RosSpeech, SpeechTopics};

@@ -129,6 +129,75 @@ impl RosSpeech {
     }
 }
 
+/// The other end of [`RosSpeech`]: someone beside the robot (a simulated person on the twin, a
+/// test) who hears what robots say on the sound_play topic and answers on the recogniser's.
+pub struct RosListener {
+    name: String,
+    heard: Mutex<Subscription<SoundRequest>>,
+    answer: Mutex<Publisher<StringMsg>>,
+    _node: Node,
+    _context: ros2_client::Context,
+}
+
+impl RosListener {
+    pub fn new(topics: &SpeechTopics, link: &RosLink) -> Result<RosListener, DriverError> {
+        let (context, mut node) = open_node(link)?;
+        let qos = speech_qos();
+        let heard = subscribe(&mut node, &topics.say, "sound_play", "SoundRequest", &qos)?;
+        let name = crate::dds::topic_name(&topics.listen)?;
+        let t = node
+            .create_topic(&name, MessageTypeName::new("std_msgs", "String"), &qos)
+            .map_err(|e| DriverError::Dds {
+                what: format!("creating topic {}", topics.listen),
+                reason: e.to_string(),
+            })?;
+        let answer = node
+            .create_publisher::<StringMsg>(&t, Some(qos))
+            .map_err(|e| DriverError::Dds {
+                what: format!("publishing on {}", topics.listen),
+                reason: e.to_string(),
+            })?;
+        Ok(RosListener {
+            name: link.node_name.clone(),
+            heard: Mutex::new(heard),
+            answer: Mutex::new(answer),
+            _node: node,
+            _context: context,
+        })
+    }
+
+    fn poisoned(&self) -> HalError {
+        HalError::Connection {
+            endpoint: self.name.clone(),
+            reason: "lock poisoned".into(),
+        }
+    }
+
+    /// Every sentence robots said since the last call (SAY requests only), in order.
+    pub fn heard(&self) -> Result<Vec<String>, HalError> {
+        let s = self.heard.lock().map_err(|_| self.poisoned())?;
+        let mut out = Vec::new();
+        loop {
+            match s.take() {
+                Ok(Some((m, _))) if m.sound == SoundRequest::SAY => out.push(m.arg),
+                Ok(Some(_)) => {}
+                Ok(None) => return Ok(out),
+                Err(e) => tracing::warn!("sound request rejected: {e}"),
+            }
+        }
+    }
+
+    /// Say `text` to the robots' recogniser.
+    pub fn answer(&self, text: &str) -> Result<(), HalError> {
+        let p = self.answer.lock().map_err(|_| self.poisoned())?;
+        p.publish(StringMsg { data: text.into() })
+            .map_err(|e| HalError::Connection {
+                endpoint: self.name.clone(),
+                reason: format!("publishing an answer: {e}"),
+            })
+    }
+}
+
 impl Speech for RosSpeech {
     fn say(&self, text: &str) -> Result<(), HalError> {
         // A reply is what is heard after the question: whatever the recogniser sent before

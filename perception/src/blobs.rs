@@ -28,6 +28,53 @@ pub struct BlobSpec {
     pub min_area_px: f64,
 }
 
+/// OpenCV HSV of an RGB colour (0..1): hue 0..=179, saturation and value 0..=255.
+pub fn hsv_of(rgb: [f64; 3]) -> [f64; 3] {
+    let [r, g, b] = rgb;
+    let max = r.max(g).max(b);
+    let min = r.min(g).min(b);
+    let d = max - min;
+    let hue_deg = if d <= 0.0 {
+        0.0
+    } else if max == r {
+        60.0 * ((g - b) / d)
+    } else if max == g {
+        60.0 * ((b - r) / d + 2.0)
+    } else {
+        60.0 * ((r - g) / d + 4.0)
+    };
+    let hue_deg = hue_deg.rem_euclid(360.0);
+    let sat = if max <= 0.0 { 0.0 } else { d / max };
+    [hue_deg / 2.0, sat * 255.0, max * 255.0]
+}
+
+/// Hue tolerance either side, OpenCV units (2 degrees each).
+pub const HUE_TOLERANCE: f64 = 6.0;
+
+/// Below this saturation (0..255) a colour has no hue to track (white, grey, black, and
+/// skin, which is about 95).
+pub const MIN_SATURATION: f64 = 120.0;
+
+impl BlobSpec {
+    /// The spec for an object of colour `rgb` (0..1): hue within a few degrees (wrapping
+    /// through 0), saturated (the table top and the hand are not), and not in shadow. `None`
+    /// for a colour without a hue to track.
+    pub fn for_color(object: &str, rgb: [f64; 3], min_area_px: f64) -> Option<BlobSpec> {
+        let [h, s, _] = hsv_of(rgb);
+        if s < MIN_SATURATION {
+            return None;
+        }
+        let lo = (h - HUE_TOLERANCE).rem_euclid(180.0).round() as u8;
+        let hi = (h + HUE_TOLERANCE).rem_euclid(180.0).round() as u8;
+        Some(BlobSpec {
+            object: object.to_string(),
+            hsv_low: [lo.min(179), (s * 0.6).clamp(150.0, 255.0) as u8, 50],
+            hsv_high: [hi.min(179), 255, 255],
+            min_area_px,
+        })
+    }
+}
+
 /// One object in one frame.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct BlobObservation {

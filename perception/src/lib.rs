@@ -8,6 +8,8 @@
 //!   counts only skin in front of it (wooden tables are skin-toned).
 //! - [`MarkerDetector`]: ArUco marker poses from the camera intrinsics.
 //! - [`ColorBlobTracker`]: colored objects, and whether one has been moved.
+//! - [`CameraWorld`]: the HAL `World` (objects and a hand in the table frame) seen through one
+//!   calibrated RGB-D camera with the two above.
 //! - [`synth`]: synthetic frames with known answers (tests, benchmark); [`bench`]: per-frame
 //!   timing.
 //!
@@ -18,13 +20,15 @@
 
 pub mod bench;
 mod blobs;
+mod camera_world;
 mod error;
 mod hand;
 pub mod image;
 mod markers;
 pub mod synth;
 
-pub use blobs::{BlobObservation, BlobSpec, ColorBlobTracker};
+pub use blobs::{hsv_of, BlobObservation, BlobSpec, ColorBlobTracker};
+pub use camera_world::CameraWorld;
 pub use error::PerceptionError;
 pub use hand::{HandConfig, HandDetection, HandDetector};
 pub use markers::{MarkerDetector, MarkerDictionary, MarkerPose};

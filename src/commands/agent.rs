@@ -16,6 +16,7 @@ use teamtree_executor::{
     cannot_perform, ArmExecutor, SpokenCollisions, SpokenFaults, StaticWorld, PLACED_WITHIN,
 };
 use teamtree_hal::{Clock, Side, Speech, WallClock, World};
+use teamtree_intent::{IntentConfig, PersonWatcher};
 use teamtree_runtime::{
     run_member, Agent, AgentConfig, AgentId, GiveUp, Member, MemberConfig, MemberReport, Rng,
     RobotYields, TimedExecutor,
@@ -74,6 +75,15 @@ pub struct AgentArgs {
     /// What executes the behaviors.
     #[arg(long, value_enum, default_value_t = RobotKind::None)]
     pub robot: RobotKind,
+    /// This member is a person, not a robot: the lab's camera (--lab, its frames file and
+    /// object colours) watches their hand and the objects, the intent system says what they
+    /// started and finished, and that goes to the team as this member's state. Needs --world
+    /// (where the objects start and go). --name is the person's name.
+    #[arg(long, conflicts_with_all = ["arm"])]
+    pub human: bool,
+    /// The lab camera that watches the person (default: the first with depth).
+    #[arg(long, value_name = "NAME", requires = "human")]
+    pub camera: Option<String>,
     /// Which of Baxter's arms (with --robot baxter).
     #[arg(long, value_parser = parse_side)]
     pub arm: Option<Side>,
@@ -248,13 +258,38 @@ fn check(args: &AgentArgs) -> Result<Plan, String> {
     })
 }
 
+/// What this member is.
+enum Role {
+    /// No robot: timed behaviors.
+    Timed,
+    Baxter(Side, StaticWorld),
+    /// A person watched through the lab's camera.
+    Human(Box<(StaticWorld, teamtree::lab::person::PersonView)>),
+}
+
 /// The world file, checked against the tree: every object of the tree is in it, it names no
 /// object the tree lacks, and this arm can perform every behavior.
 fn check_world(args: &AgentArgs, tree: &FlatTree, side: Side) -> Result<StaticWorld, String> {
-    let path = args
-        .world
-        .as_deref()
-        .ok_or("--robot baxter needs --world FILE (where the objects are and where they go)")?;
+    let world = load_world(args, tree)?;
+    let targets = world.targets();
+    for b in &tree.behaviors {
+        if let Some(why) = tree
+            .node(*b)
+            .behavior()
+            .and_then(|beh| cannot_perform(side, &targets, beh))
+        {
+            return Err(format!("{}: {why}", tree.label(*b)));
+        }
+    }
+    Ok(world)
+}
+
+/// The world file, checked against the tree: every object of the tree is in it, and it names
+/// no object the tree lacks.
+fn load_world(args: &AgentArgs, tree: &FlatTree) -> Result<StaticWorld, String> {
+    let path = args.world.as_deref().ok_or(
+        "--robot baxter and --human need --world FILE (where the objects are and where they go)",
+    )?;
     let world = StaticWorld::load(path).map_err(|e| e.to_string())?;
     let in_tree: BTreeSet<String> = tree
         .behaviors
@@ -272,16 +307,6 @@ fn check_world(args: &AgentArgs, tree: &FlatTree, side: Side) -> Result<StaticWo
         return Err(format!(
             "{path}: the tree's object '{missing}' is not in the world file"
         ));
-    }
-    let targets = world.targets();
-    for b in &tree.behaviors {
-        if let Some(why) = tree
-            .node(*b)
-            .behavior()
-            .and_then(|beh| cannot_perform(side, &targets, beh))
-        {
-            return Err(format!("{}: {why}", tree.label(*b)));
-        }
     }
     Ok(world)
 }
@@ -334,14 +359,37 @@ pub fn run(args: &AgentArgs) -> Result<ExitCode, String> {
         lock: Arc::new(Mutex::new(())),
     };
     // Everything that can be refused is refused before DDS starts.
-    let robot = match args.robot {
-        RobotKind::None => None,
-        RobotKind::Baxter => {
+    let role = match (args.human, args.robot) {
+        (true, RobotKind::Baxter) => {
+            return Err("--human is a person: it drives no robot (leave out --robot)".into())
+        }
+        (true, RobotKind::None) => {
+            let world = load_world(args, &plan.tree)?;
+            let lab_path = args
+                .lab
+                .as_ref()
+                .ok_or("--human watches through a camera of the lab file: give --lab LAB.yaml")?;
+            let lab = teamtree::lab::LabConfig::load(lab_path).map_err(|e| e.to_string())?;
+            let view = teamtree::lab::person::person_view(
+                &lab,
+                &lab_path.display().to_string(),
+                &world,
+                &plan.name,
+                args.camera.as_deref(),
+            )?;
+            Role::Human(Box::new((world, view)))
+        }
+        (false, RobotKind::None) => Role::Timed,
+        (false, RobotKind::Baxter) => {
             let side = args.arm.ok_or("--robot baxter needs --arm left|right")?;
-            Some((side, check_world(args, &plan.tree, side)?))
+            Role::Baxter(side, check_world(args, &plan.tree, side)?)
         }
     };
-    let mut cfg = AgentConfig::robot(&plan.name);
+    let mut cfg = if args.human {
+        AgentConfig::human(&plan.name)
+    } else {
+        AgentConfig::robot(&plan.name)
+    };
     cfg.team = plan.team.clone();
     let mut agent = Agent::new(cfg, plan.tree.clone());
     let transport = DdsTransport::new(&DdsConfig {
@@ -354,8 +402,8 @@ pub fn run(args: &AgentArgs) -> Result<ExitCode, String> {
     })
     .map_err(|e| e.to_string())?;
     up_line(args, &plan, &out, epoch);
-    let report = match robot {
-        None => {
+    let report = match role {
+        Role::Timed => {
             let mut rng = Rng::new(args.seed).fork(&plan.name);
             let exec = TimedExecutor::new(&mut agent, args.durations, &mut rng)
                 .map_err(|e| e.to_string())?;
@@ -376,9 +424,15 @@ pub fn run(args: &AgentArgs) -> Result<ExitCode, String> {
                 m.transport.stats().rejected,
             )
         }
-        Some((side, world)) => {
+        Role::Baxter(side, world) => {
             let (report, rejected) =
                 run_baxter(args, &plan, agent, transport, side, world, &clock, &out)?;
+            summary(&out, &plan, report, rejected)
+        }
+        Role::Human(b) => {
+            let (world, view) = *b;
+            let (report, rejected) =
+                run_human(args, &plan, agent, transport, &world, &view, &clock, &out)?;
             summary(&out, &plan, report, rejected)
         }
     };
@@ -386,8 +440,9 @@ pub fn run(args: &AgentArgs) -> Result<ExitCode, String> {
 }
 
 fn up_line(args: &AgentArgs, plan: &Plan, out: &Out, epoch: f64) {
-    let robot = match (args.robot, args.arm) {
-        (RobotKind::Baxter, Some(side)) => format!("baxter {side} arm"),
+    let robot = match (args.human, args.robot, args.arm) {
+        (true, _, _) => "none (a person, watched by the lab's camera)".into(),
+        (_, RobotKind::Baxter, Some(side)) => format!("baxter {side} arm"),
         _ => "none".into(),
     };
     out.line(&format!(
@@ -522,6 +577,83 @@ fn run_baxter(
         &mut |l| out.line(l),
     )
     .map_err(|e| e.to_string())?;
+    Ok((report, m.transport.stats().rejected))
+}
+
+/// Watch the person through the lab's camera and be their member of the team: the intent
+/// system's Started and Done on the camera's frames become this member's state.
+#[allow(clippy::too_many_arguments)]
+fn run_human(
+    args: &AgentArgs,
+    plan: &Plan,
+    mut agent: Agent,
+    transport: DdsTransport,
+    world: &StaticWorld,
+    view: &teamtree::lab::person::PersonView,
+    clock: &WallClock,
+    out: &Out,
+) -> Result<(MemberReport, u64), String> {
+    let link = RosLink {
+        domain_id: args.domain,
+        only_networks: args.only_network.clone(),
+        node_name: format!(
+            "teamtree_{}_eyes",
+            teamtree_drivers::dds::node_name(&plan.name)
+        ),
+        security: args.security.clone(),
+    };
+    let seen = view.open(&link, world, &plan.name)?;
+    let starts: Vec<(String, [f64; 3])> = view
+        .objects
+        .iter()
+        .map(|(n, p, _)| (n.clone(), *p))
+        .collect();
+    let tracked: Vec<&str> = view
+        .objects
+        .iter()
+        .filter(|(_, _, s)| s.is_some())
+        .map(|(n, _, _)| n.as_str())
+        .collect();
+    out.say(&format!(
+        "watching through camera {} ({}); objects tracked by colour: {}",
+        view.camera.name,
+        view.camera.color,
+        if tracked.is_empty() {
+            "none".to_string()
+        } else {
+            tracked.join(", ")
+        }
+    ));
+    let o = out.clone();
+    let mut watcher = PersonWatcher::new(
+        seen.clone(),
+        plan.tree.clone(),
+        &starts,
+        &view.targets,
+        IntentConfig::default(),
+    )
+    .map_err(|e| e.to_string())?
+    .printer(Box::new(move |at, what| {
+        o.line(&format!("{:.3} {} {what}", at.as_secs_f64(), o.name))
+    }));
+    // A person's agent never claims, so its executor is never asked to run anything.
+    let mut rng = Rng::new(args.seed).fork(&plan.name);
+    let exec = TimedExecutor::new(&mut agent, (0.0, 0.0), &mut rng).map_err(|e| e.to_string())?;
+    let mut m = Member::new(agent, transport, exec);
+    let report = run_member(
+        &mut m,
+        clock,
+        &plan.cfg,
+        &mut RobotYields,
+        &mut watcher,
+        &mut Vec::new,
+        &mut |l| out.line(l),
+    )
+    .map_err(|e| e.to_string())?;
+    let (frames, hands) = seen.sightings();
+    out.say(&format!(
+        "camera frames looked at {frames}, hand seen in {hands}"
+    ));
     Ok((report, m.transport.stats().rejected))
 }
 

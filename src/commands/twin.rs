@@ -33,7 +33,7 @@ teamtree agent --name right --team left,right --robot baxter --arm right --tree 
 Not served yet: the scenario's simulated people and speech; the agents read object positions from the world file."
     )]
     Serve {
-        /// The scenario (its objects, table and robots; its people are not simulated here).
+        /// The scenario (its objects, table, robots and people).
         scenario: PathBuf,
         /// DDS domain id (ROS_DOMAIN_ID).
         #[arg(long, env = "ROS_DOMAIN_ID", default_value_t = 0)]
@@ -51,6 +51,12 @@ Not served yet: the scenario's simulated people and speech; the agents read obje
         /// frame in `table`), for `frames:` in a lab.yaml.
         #[arg(long, value_name = "FILE")]
         frames_out: Option<PathBuf>,
+        /// Write a lab file for the twin (its domain and interfaces, the Kinect with its
+        /// calibration, the objects' colours, the people, speech on ROS), and beside it the
+        /// world and frames files it names (LAB.world.yaml, LAB.frames.yaml) unless
+        /// --world-out / --frames-out say where: all `teamtree agent --lab` needs.
+        #[arg(long, value_name = "LAB.yaml")]
+        lab_out: Option<PathBuf>,
         /// Render the Kinect-like camera (320x240 colour + registered depth + CameraInfo on
         /// /kinect2/twin/{image_color_rect,image_depth_rect,camera_info}) at this many frames
         /// per second of wall time; 0: no camera.
@@ -72,6 +78,7 @@ pub fn run(a: &TwinArgs) -> Result<ExitCode, String> {
         duration,
         world_out,
         frames_out,
+        lab_out,
         camera_rate,
         baxter_camera_rate,
     } = &a.what;
@@ -95,18 +102,13 @@ pub fn run(a: &TwinArgs) -> Result<ExitCode, String> {
         }
     };
     let s = Scenario::load(scenario).map_err(|e| e.to_string())?;
-    if !s.file.agents.humans.is_empty() {
-        eprintln!(
-            "twin serve: the scenario's people ({}) are not simulated on the wire yet; only the robot is served",
-            s.file
-                .agents
-                .humans
-                .iter()
-                .map(|h| h.name.as_str())
-                .collect::<Vec<_>>()
-                .join(", ")
-        );
-    }
+    let beside = |ext: &str| {
+        lab_out
+            .as_ref()
+            .map(|l| l.with_extension("").with_extension(ext))
+    };
+    let world_out = world_out.clone().or_else(|| beside("world.yaml"));
+    let frames_out = frames_out.clone().or_else(|| beside("frames.yaml"));
     let stop = Arc::new(AtomicBool::new(false));
     for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
         signal_hook::flag::register(sig, stop.clone())
@@ -141,6 +143,7 @@ pub fn run(a: &TwinArgs) -> Result<ExitCode, String> {
         teamtree::twin::ServeFiles {
             world: world_out.as_deref(),
             frames: frames_out.as_deref(),
+            lab: lab_out.as_deref(),
         },
         teamtree::twin::CameraServe {
             rate_hz: *camera_rate,

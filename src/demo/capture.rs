@@ -286,7 +286,9 @@ fn demonstrate(
                 .file
                 .objects
                 .iter()
-                .filter_map(|o| paint(&o.color).map(|p| blob_spec(&o.name, p, cfg.min_blob_px)))
+                .filter_map(|o| {
+                    paint(&o.color).and_then(|p| blob_spec(&o.name, p, cfg.min_blob_px))
+                })
                 .collect();
             Eye::camera(twin, "kinect", specs)?
         }

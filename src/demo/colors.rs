@@ -58,41 +58,16 @@ pub fn palette_names() -> Vec<&'static str> {
     PALETTE.iter().map(|p| p.name).collect()
 }
 
-/// OpenCV HSV of an RGB color: hue 0..=179, saturation and value 0..=255.
+/// OpenCV HSV of an RGBA color: hue 0..=179, saturation and value 0..=255.
 pub fn hsv_of(rgba: [f64; 4]) -> [f64; 3] {
-    let (r, g, b) = (rgba[0], rgba[1], rgba[2]);
-    let max = r.max(g).max(b);
-    let min = r.min(g).min(b);
-    let d = max - min;
-    let hue_deg = if d <= 0.0 {
-        0.0
-    } else if max == r {
-        60.0 * ((g - b) / d)
-    } else if max == g {
-        60.0 * ((b - r) / d + 2.0)
-    } else {
-        60.0 * ((r - g) / d + 4.0)
-    };
-    let hue_deg = hue_deg.rem_euclid(360.0);
-    let sat = if max <= 0.0 { 0.0 } else { d / max };
-    [hue_deg / 2.0, sat * 255.0, max * 255.0]
+    teamtree_perception::hsv_of([rgba[0], rgba[1], rgba[2]])
 }
 
-/// Hue tolerance either side, OpenCV units (2° each).
-const HUE_TOLERANCE: f64 = 6.0;
-
-/// The tracker's spec for an object painted `paint`: hue within a few degrees (wrapping through
-/// 0), saturated (the table top and the hand are not), and not in shadow.
-pub fn blob_spec(object: &str, paint: Paint, min_area_px: f64) -> BlobSpec {
-    let [h, s, _] = hsv_of(paint.rgba);
-    let lo = (h - HUE_TOLERANCE).rem_euclid(180.0).round() as u8;
-    let hi = (h + HUE_TOLERANCE).rem_euclid(180.0).round() as u8;
-    BlobSpec {
-        object: object.to_string(),
-        hsv_low: [lo.min(179), (s * 0.6).clamp(150.0, 255.0) as u8, 50],
-        hsv_high: [hi.min(179), 255, 255],
-        min_area_px,
-    }
+/// The tracker's spec for an object painted `paint` ([`BlobSpec::for_color`]; every palette
+/// colour is saturated, so only a colour from elsewhere gives `None`).
+pub fn blob_spec(object: &str, paint: Paint, min_area_px: f64) -> Option<BlobSpec> {
+    let [r, g, b, _] = paint.rgba;
+    BlobSpec::for_color(object, [r, g, b], min_area_px)
 }
 
 #[cfg(test)]
@@ -106,7 +81,7 @@ mod tests {
         assert!((hsv[0] - 15.0).abs() < 1e-9 && (hsv[1] - 255.0).abs() < 1e-9);
         assert!((hsv_of([0.0, 0.0, 1.0, 1.0])[0] - 120.0).abs() < 1e-9);
         // Pink's hue (about 162) stays clear of red (0/179): no wrap.
-        let pink = blob_spec("p", paint("Pink").expect("pink"), 10.0);
+        let pink = blob_spec("p", paint("Pink").expect("pink"), 10.0).expect("saturated");
         assert!(pink.hsv_low[0] < pink.hsv_high[0], "{pink:?}");
         assert!(pink.hsv_high[0] < 175, "{pink:?}");
         // A hue near 0 wraps: low above high.
@@ -117,7 +92,8 @@ mod tests {
                 rgba: [1.0, 0.0, 0.05, 1.0],
             },
             10.0,
-        );
+        )
+        .expect("saturated");
         assert!(red.hsv_low[0] > red.hsv_high[0], "{red:?}");
         assert_eq!(paint("grey"), None);
     }
@@ -127,7 +103,7 @@ mod tests {
         let hues: Vec<(u8, u8)> = PALETTE
             .iter()
             .map(|p| {
-                let b = blob_spec(p.name, *p, 10.0);
+                let b = blob_spec(p.name, *p, 10.0).expect("saturated");
                 (b.hsv_low[0], b.hsv_high[0])
             })
             .collect();
@@ -154,7 +130,7 @@ mod tests {
             [0.55, 0.12, 0.12, 1.0],
         ];
         for p in PALETTE {
-            let spec = blob_spec(p.name, p, 10.0);
+            let spec = blob_spec(p.name, p, 10.0).expect("saturated");
             for o in others {
                 let [h, s, v] = hsv_of(o);
                 let hue_in = if spec.hsv_low[0] <= spec.hsv_high[0] {

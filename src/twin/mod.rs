@@ -1,7 +1,9 @@
 //! The MuJoCo twin on the wire: [`body`] puts the twin's Baxter behind the emulator's robot
-//! protocol, [`serve`] runs it on DDS for `teamtree twin serve`.
+//! protocol, [`serve`] runs it on DDS for `teamtree twin serve`, [`people`] are the
+//! scenario's simulated people acting and answering on it.
 
 pub mod body;
+pub mod people;
 pub mod serve;
 
 pub use body::MujocoBody;

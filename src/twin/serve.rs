@@ -19,6 +19,7 @@ use teamtree_kinematics::nalgebra::{Isometry3, Translation3, UnitQuaternion, Vec
 use teamtree_kinematics::FrameTree;
 
 use super::body::MujocoBody;
+use super::people::TwinPeople;
 use crate::run::{mujoco_twin_with, Scenario};
 
 /// The topics of the twin's Kinect-like camera (kinect2_bridge's layout).
@@ -199,6 +200,51 @@ pub struct ServeFiles<'a> {
     /// A frames file as `teamtree calibrate` writes it: `table` in `base`, and the Kinect's
     /// optical frame in `table` (the twin's exact calibration), for `lab.yaml`.
     pub frames: Option<&'a Path>,
+    /// A lab file naming the frames file (needs `frames`), the Kinect, the objects' colours
+    /// and the people.
+    pub lab: Option<&'a Path>,
+}
+
+/// The lab file of the served twin: `frames` is the path it names for the frames file.
+pub fn lab_file(s: &Scenario, dds: &BaxterDds, frames: &Path, camera: bool) -> String {
+    let nets: Vec<String> = dds.only_networks.iter().map(|a| a.to_string()).collect();
+    let mut y = format!(
+        "# The lab of the MuJoCo twin of {}, written by teamtree twin serve.\nrobot: {{ kind: baxter, domain: {}, only_network: [{}] }}\nframes: {}\n",
+        s.source,
+        dds.domain_id,
+        nets.join(", "),
+        frames.display()
+    );
+    if camera {
+        let t = kinect_topics();
+        y.push_str(&format!(
+            "cameras:\n  - {{ name: kinect, color: {}, depth: {}, info: {}, frame: kinect_rgb_optical_frame }}\n",
+            t.color,
+            t.depth.as_deref().unwrap_or_default(),
+            t.info
+        ));
+    }
+    y.push_str("objects:\n");
+    for o in &s.file.objects {
+        let rgb = crate::run::parse_color(&o.color)
+            .map(|c| c.map(|v| (v.clamp(0.0, 1.0) * 255.0).round() as u8));
+        match rgb {
+            Some([r, g, b, _]) => y.push_str(&format!(
+                "  - {{ name: {}, color: [{r}, {g}, {b}] }}\n",
+                o.name
+            )),
+            None => y.push_str(&format!("  - {{ name: {} }}\n", o.name)),
+        }
+    }
+    let people: Vec<&str> = s
+        .file
+        .agents
+        .humans
+        .iter()
+        .map(|h| h.name.as_str())
+        .collect();
+    y.push_str(&format!("people: [{}]\nspeech: ros\n", people.join(", ")));
+    y
 }
 
 /// The twin's calibration: the table in the base frame, the Kinect (when rendered) in the table.
@@ -244,6 +290,23 @@ pub fn serve(
             )
             .map_err(|e| e.to_string())?;
     }
+    let mut people = TwinPeople::new(s, &dds, s.file.seed)?;
+    if let Some(p) = files.lab {
+        let frames = files
+            .frames
+            .ok_or("a lab file needs the frames file it names (--frames-out)")?;
+        // The lab file names the frames file relative to itself.
+        let rel = match (p.parent(), frames.parent()) {
+            (Some(a), Some(b)) if a == b => frames
+                .file_name()
+                .map(Path::new)
+                .unwrap_or(frames)
+                .to_path_buf(),
+            _ => std::path::absolute(frames).map_err(|e| e.to_string())?,
+        };
+        std::fs::write(p, lab_file(s, &dds, &rel, camera.rate_hz > 0.0))
+            .map_err(|e| format!("{}: {e}", p.display()))?;
+    }
     let body = MujocoBody::new(twin.clone())?;
     let mut cams = served_cameras(&twin, &dds, camera)?;
     let emu = Emulator::spawn_with(
@@ -261,13 +324,22 @@ pub fn serve(
     let done = AtomicBool::new(false);
     let camera_frames = std::thread::scope(|sc| {
         let cam = (!cams.is_empty()).then(|| sc.spawn(|| camera_loop(&mut cams, &done)));
+        let mut acted = Ok(());
         while !stop.load(Ordering::SeqCst) && duration.is_none_or(|d| t0.elapsed() < d) {
             std::thread::sleep(Duration::from_millis(20));
+            if let Some(p) = people.as_mut() {
+                acted = p.step(twin.as_ref());
+                if acted.is_err() {
+                    break;
+                }
+            }
         }
         done.store(true, Ordering::SeqCst);
-        cam.and_then(|h| h.join().ok()).unwrap_or(0)
+        (cam.and_then(|h| h.join().ok()).unwrap_or(0), acted)
     });
+    let (camera_frames, acted) = camera_frames;
     let stats: EmulatorStats = emu.stop().map_err(|e| e.to_string())?;
+    acted?;
     Ok(ServeReport {
         objects: placements(s, &twin),
         sim_s: twin.now().saturating_sub(sim0).as_secs_f64(),

@@ -30,7 +30,7 @@ impl SpokenCollisions {
     pub fn new(tree: &FlatTree, speech: Arc<dyn Speech>) -> Result<SpokenCollisions, IntentError> {
         let hook = DialogueHook::new(
             tree,
-            SpeechAnswers(speech.clone()),
+            SpeechAnswers::new(speech.clone()),
             CollisionPhrases::default(),
             AnswerWords::default(),
         )?;

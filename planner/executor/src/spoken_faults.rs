@@ -21,18 +21,44 @@ use teamtree_tree::NodeId;
 /// A robot pauses this long after robot_retry before it takes the behavior again.
 pub const RETRY_AFTER: Duration = Duration::from_secs(3);
 
-/// Replies heard on a [`Speech`] device, without waiting.
-pub struct SpeechAnswers(pub Arc<dyn Speech>);
+/// Replies heard on a [`Speech`] device, without waiting. A reply is what is heard after
+/// its question: what the device heard before a new question (an answer to another robot
+/// sharing the microphone, a word said to nobody) is dropped when the question first polls,
+/// which can be before the question is spoken.
+pub struct SpeechAnswers {
+    speech: Arc<dyn Speech>,
+    question: Option<String>,
+}
 
-impl AnswerSource for SpeechAnswers {
-    fn poll(&mut self, _question: &str) -> Option<String> {
-        match self.0.listen(Duration::ZERO) {
+impl SpeechAnswers {
+    pub fn new(speech: Arc<dyn Speech>) -> SpeechAnswers {
+        SpeechAnswers {
+            speech,
+            question: None,
+        }
+    }
+
+    fn heard(&self) -> Option<String> {
+        match self.speech.listen(Duration::ZERO) {
             Ok(u) => u.map(|u| u.text),
             Err(e) => {
                 tracing::warn!("speech: {e}");
                 None
             }
         }
+    }
+}
+
+impl AnswerSource for SpeechAnswers {
+    fn poll(&mut self, question: &str) -> Option<String> {
+        if self.question.as_deref() != Some(question) {
+            self.question = Some(question.to_string());
+            while let Some(stale) = self.heard() {
+                tracing::debug!("dropped \"{stale}\", heard before \"{question}\"");
+            }
+            return None;
+        }
+        self.heard()
     }
 }
 
@@ -57,7 +83,7 @@ pub struct SpokenFaults {
 impl SpokenFaults {
     pub fn new(speech: Arc<dyn Speech>) -> Result<SpokenFaults, teamtree_intent::IntentError> {
         let handler = FaultHandler::new(
-            SpeechAnswers(speech.clone()),
+            SpeechAnswers::new(speech.clone()),
             FaultPhrases::default(),
             AnswerWords::default(),
         )?;

@@ -43,6 +43,29 @@ impl Default for CollisionPhrases {
 }
 
 impl CollisionPhrases {
+    /// The person's side of the dialogue: if `line` (something a robot said) asks the
+    /// collision question, or asks it again, the object the person was seen going for.
+    /// `objects` are the tree's objects.
+    pub fn asked_about(&self, line: &str, objects: &[String]) -> Option<String> {
+        let asks = |q: &str| line.contains(q);
+        for h in objects {
+            if asks(&fill(&self.ask, &[("object", h)])) {
+                return Some(h.clone());
+            }
+            let or_form = objects.iter().any(|r| {
+                r != h
+                    && asks(&fill(
+                        &self.ask_or,
+                        &[("human_object", h), ("robot_object", r)],
+                    ))
+            });
+            if or_form {
+                return Some(h.clone());
+            }
+        }
+        None
+    }
+
     pub fn validate(&self) -> Result<(), IntentError> {
         check_phrase("ask", &self.ask, &["{object}"])?;
         check_phrase("robot_continues", &self.robot_continues, &["{object}"])?;
@@ -313,6 +336,22 @@ mod tests {
     }
 
     use crate::dialogue::Turn;
+
+    #[test]
+    fn the_person_tells_which_object_a_question_is_about() {
+        let p = CollisionPhrases::default();
+        let objects: Vec<String> = ["cup", "teacup", "apple"].map(String::from).to_vec();
+        let ask = "It appears that you are going to grab the teacup. Should I grab the teacup?";
+        assert_eq!(p.asked_about(ask, &objects).as_deref(), Some("teacup"));
+        let reask = format!("Sorry, I did not understand. {ask} Please say yes or no.");
+        assert_eq!(p.asked_about(&reask, &objects).as_deref(), Some("teacup"));
+        let or = "It appears that you are going to grab the apple. Should I grab the cup?";
+        assert_eq!(p.asked_about(or, &objects).as_deref(), Some("apple"));
+        assert_eq!(
+            p.asked_about("Alright I will place the cup.", &objects),
+            None
+        );
+    }
 
     #[test]
     fn yes_lets_the_robot_place_it_with_the_seed_words() {

@@ -9,6 +9,8 @@
 //!   Dropped, Unreachable, Positioning) ending in human_finish, robot_finish, collab_finish or
 //!   robot_retry.
 //! - [`EventLog`]: every collision, fault and dialogue turn as structured events.
+//! - [`PersonWatcher`]: the robots' model of a person as a team member, from a `World`'s view
+//!   of their hand and the objects (the tracker above), as a member-loop supervisor.
 //! - [`reach`]: simulated reaches to measure how often and how early intent is inferred.
 //!
 //! Pure Rust: no OpenCV, no ROS. Hand positions come from `teamtree-perception` (or a
@@ -22,6 +24,7 @@ mod events;
 mod fault;
 pub mod reach;
 mod tracker;
+mod watcher;
 
 pub use answer::{Answer, AnswerSource, AnswerWords, ScriptedAnswers};
 pub use collision::{
@@ -35,3 +38,4 @@ pub use fault::{
     FaultHandler, FaultKind, FaultPhrases, FaultResolution,
 };
 pub use tracker::{IntentConfig, IntentTracker, ObjectStatus};
+pub use watcher::{PersonWatcher, WatchPrinter, HAND_GONE};

@@ -1,0 +1,313 @@
+//! [`PersonWatcher`]: the robots' model of one person as a team member, from what a
+//! [`World`] shows of their hand and the objects (a camera's, through `CameraWorld`). The seed's
+//! intent system (4.2) runs on the hand: a reach begins when the hand leaves the place where it
+//! rested, the tracker's Started names the object it is going for, Done comes when that object
+//! is seen at its target, and the way back to rest is not a reach. A hand that stops anywhere
+//! but at the object it went for (or leaves the view) is at rest: the reach is over. The person's agent then says so to the team like any member: `start_observed`,
+//! `stop_observed` (the hand went back, or the tracker changed its mind) and `finish`.
+//!
+//! It plugs into the member loop as the supervisor of a Human agent (which never claims, so its
+//! executor is never asked): `teamtree agent --human`.
+
+use std::collections::BTreeSet;
+use std::sync::Arc;
+use std::time::Duration;
+
+use teamtree_hal::{Time, World};
+use teamtree_runtime::{Agent, RuntimeError, Supervisor};
+use teamtree_tree::{FlatTree, NodeId};
+
+use crate::{IntentConfig, IntentError, IntentTracker};
+
+/// A hand unseen this long has gone back to rest: the reach is over.
+pub const HAND_GONE: Duration = Duration::from_millis(1200);
+
+/// A hand within this of where it rests has not left (metres).
+pub const REST_RADIUS: f64 = 0.04;
+/// A hand still within this of the object it goes for is grasping it, not resting (metres).
+pub const GRASP_RADIUS: f64 = 0.08;
+/// A hand that moved less than [`STILL_WITHIN`] for this long is still.
+pub const STILL_FOR: Duration = Duration::from_millis(600);
+pub const STILL_WITHIN: f64 = 0.015;
+
+/// Where the person's hand is in its cycle.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Phase {
+    /// Still (where, once seen), or out of view.
+    Resting(Option<[f64; 3]>),
+    /// It left its rest: the intent system follows it.
+    Reaching,
+    /// Back from a placement: nothing to infer until it is still.
+    Returning,
+}
+
+/// Whether the hand has kept still for [`STILL_FOR`].
+#[derive(Debug, Clone, Default)]
+struct Stillness {
+    anchor: Option<([f64; 3], Time)>,
+}
+
+impl Stillness {
+    fn update(&mut self, p: [f64; 3], now: Time) -> bool {
+        match self.anchor {
+            Some((a, since)) if dist(a, p) <= STILL_WITHIN => {
+                now.saturating_sub(since) >= STILL_FOR
+            }
+            _ => {
+                self.anchor = Some((p, now));
+                false
+            }
+        }
+    }
+}
+
+fn dist(a: [f64; 3], b: [f64; 3]) -> f64 {
+    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
+}
+
+/// Prints a line as it happens: (when, what).
+pub type WatchPrinter = Box<dyn FnMut(Time, &str) + Send>;
+
+pub struct PersonWatcher {
+    world: Arc<dyn World>,
+    tree: Arc<FlatTree>,
+    tracker: IntentTracker,
+    /// What the model says the person is on.
+    model: Option<NodeId>,
+    /// A reach under way: when the hand was last seen (on the member's clock), and the stamp of
+    /// the last hand observation used.
+    last_seen: Option<Time>,
+    last_stamp: Option<Time>,
+    phase: Phase,
+    still: Stillness,
+    printer: Option<WatchPrinter>,
+    /// Behaviors done, as the tracker knows.
+    finished: BTreeSet<NodeId>,
+    /// Lines said so far, for the caller.
+    pub lines: Vec<(Time, String)>,
+}
+
+fn device(agent: &Agent, e: impl std::fmt::Display) -> RuntimeError {
+    RuntimeError::Agent {
+        agent: agent.id().to_string(),
+        what: format!("watching the person: {e}"),
+    }
+}
+
+impl PersonWatcher {
+    /// Watch through `world`; `objects` are where the tree's objects start and `targets`
+    /// where they go (world frame).
+    pub fn new(
+        world: Arc<dyn World>,
+        tree: Arc<FlatTree>,
+        objects: &[(String, [f64; 3])],
+        targets: &[(String, [f64; 3])],
+        cfg: IntentConfig,
+    ) -> Result<PersonWatcher, IntentError> {
+        let mut tracker = IntentTracker::new(objects, cfg)?;
+        for (name, t) in targets {
+            tracker.set_target(name, *t)?;
+        }
+        Ok(PersonWatcher {
+            world,
+            tree,
+            tracker,
+            model: None,
+            last_seen: None,
+            last_stamp: None,
+            phase: Phase::Resting(None),
+            still: Stillness::default(),
+            printer: None,
+            finished: BTreeSet::new(),
+            lines: Vec::new(),
+        })
+    }
+
+    pub fn printer(mut self, p: WatchPrinter) -> PersonWatcher {
+        self.printer = Some(p);
+        self
+    }
+
+    fn note(&mut self, at: Time, what: String) {
+        if let Some(p) = self.printer.as_mut() {
+            p(at, &what);
+        }
+        self.lines.push((at, what));
+    }
+
+    fn object_of(&self, n: NodeId) -> String {
+        self.tree
+            .node(n)
+            .behavior()
+            .map(|b| b.object.clone())
+            .unwrap_or_default()
+    }
+
+    /// Objects where the world sees them. One that reaches its target is Done: the person's
+    /// when the model has them on it, or when no robot is on it (they placed it unseen);
+    /// what the team finished leaves the tracker's competition.
+    fn follow_objects(&mut self, agent: &mut Agent, now: Time) -> Result<(), RuntimeError> {
+        for b in &self.tree.behaviors {
+            let Some(object) = self.tree.node(*b).behavior().map(|x| x.object.clone()) else {
+                continue;
+            };
+            if agent.is_done(*b) && self.finished.insert(*b) {
+                self.tracker
+                    .set_done(&object)
+                    .map_err(|e| device(agent, e))?;
+            }
+        }
+        let objects = self.world.objects().map_err(|e| device(agent, e))?;
+        for o in objects {
+            let done = self
+                .tracker
+                .move_object(&o.name, o.position)
+                .map_err(|e| device(agent, e))?;
+            let Some(node) = self.tree.find_object(&o.name) else {
+                continue;
+            };
+            let theirs = self.model == Some(node)
+                || (!agent.node_state(node).peer_active && !agent.is_done(node));
+            if !(done && theirs && self.finished.insert(node)) {
+                continue;
+            }
+            if self.model != Some(node) {
+                agent.start_observed(node, now);
+            }
+            agent.finish(node, now);
+            self.model = None;
+            self.phase = Phase::Returning;
+            self.note(
+                now,
+                format!("is seen placing the {} (intent: Done)", o.name),
+            );
+        }
+        Ok(())
+    }
+
+    /// The hand: at rest (still, or out of view), reaching (it left its resting place: the
+    /// tracker runs), or returning (after a placement: ignored until it is still again).
+    fn follow_hand(&mut self, agent: &mut Agent, now: Time) -> Result<(), RuntimeError> {
+        let hand = self
+            .world
+            .hands()
+            .map_err(|e| device(agent, e))?
+            .into_iter()
+            .next();
+        let Some(h) = hand.filter(|h| self.last_stamp != Some(h.stamp)) else {
+            if self
+                .last_seen
+                .is_some_and(|t| now.saturating_sub(t) >= HAND_GONE)
+            {
+                self.last_seen = None;
+                self.come_to_rest(agent, now, None, "hand gone");
+            }
+            return Ok(());
+        };
+        self.last_stamp = Some(h.stamp);
+        self.last_seen = Some(now);
+        let still = self.still.update(h.position, now);
+        match self.phase {
+            Phase::Resting(rest) => {
+                let rest = rest.unwrap_or(h.position);
+                self.phase = Phase::Resting(Some(rest));
+                if dist(h.position, rest) > self.tracker.config().min_travel.max(REST_RADIUS) {
+                    self.tracker.begin_reach(rest);
+                    self.phase = Phase::Reaching;
+                    self.note(now, "the hand leaves its rest: a reach begins".into());
+                }
+            }
+            Phase::Reaching | Phase::Returning if still => {
+                // Still at the object it goes for: grasping; anywhere else: at rest again.
+                let at_object = self.model.is_some_and(|m| {
+                    self.world_position(&self.object_of(m))
+                        .is_some_and(|p| dist(p, h.position) <= GRASP_RADIUS)
+                });
+                if !at_object {
+                    self.come_to_rest(agent, now, Some(h.position), "the hand is back at rest");
+                }
+            }
+            Phase::Returning => {}
+            Phase::Reaching => {
+                let statuses = self
+                    .tracker
+                    .try_update(h.position)
+                    .map_err(|e| device(agent, e))?;
+                for st in statuses.iter().filter(|st| st.chance > 0) {
+                    tracing::debug!(
+                        "hand {:?}: {} sim {:.2} chance {} started {}",
+                        h.position,
+                        st.object,
+                        st.sim_score,
+                        st.chance,
+                        st.started
+                    );
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// The reach is over: what the model had the person on, they are not doing.
+    fn come_to_rest(&mut self, agent: &mut Agent, now: Time, at: Option<[f64; 3]>, why: &str) {
+        self.phase = Phase::Resting(at);
+        if self.model.take().is_some() {
+            agent.stop_observed(now, why);
+            self.note(now, format!("{why}: the reach is over"));
+        }
+    }
+
+    fn world_position(&self, object: &str) -> Option<[f64; 3]> {
+        self.world.object(object).ok().map(|o| o.position)
+    }
+
+    /// What the tracker says the person started, as the person's agent's work.
+    fn model_intent(&mut self, agent: &mut Agent, now: Time) {
+        if self.phase != Phase::Reaching {
+            return;
+        }
+        let inferred = self
+            .tracker
+            .started()
+            .and_then(|o| self.tree.find_object(o))
+            .filter(|n| !agent.is_done(*n));
+        let Some(n) = inferred.filter(|n| self.model != Some(*n)) else {
+            return;
+        };
+        if self.model.is_some() {
+            agent.stop_observed(now, "the intent system changed its mind");
+        }
+        agent.start_observed(n, now);
+        self.model = Some(n);
+        let object = self.object_of(n);
+        self.note(
+            now,
+            format!("is seen going for the {object} (intent: Started)"),
+        );
+    }
+}
+
+impl<F: std::fmt::Debug> Supervisor<F> for PersonWatcher {
+    /// A person's agent never executes: nothing faults.
+    fn fault(
+        &mut self,
+        agent: &mut Agent,
+        node: NodeId,
+        fault: &F,
+        now: Time,
+    ) -> Result<(), RuntimeError> {
+        agent.fail(node, &format!("{fault:?}"), now);
+        Ok(())
+    }
+
+    fn pass(&mut self, agent: &mut Agent, now: Time) -> Result<(), RuntimeError> {
+        // Someone else finished what the model had the person on.
+        if self.model.is_some_and(|m| agent.is_done(m)) {
+            self.model = None;
+        }
+        self.follow_objects(agent, now)?;
+        self.follow_hand(agent, now)?;
+        self.model_intent(agent, now);
+        Ok(())
+    }
+}

@@ -1,0 +1,138 @@
+//! How the lab watches a person (`teamtree agent --human`): the camera of the lab file that
+//! sees the table (colour + registered depth), its calibration from the frames file, and the
+//! colours of the objects, put together as a `teamtree_perception::CameraWorld` over ROS 2.
+//! Everything is checked before anything connects.
+
+use std::sync::Arc;
+use std::time::Duration;
+
+use teamtree_drivers::{CameraTopics, RosCamera, RosLink};
+use teamtree_executor::StaticWorld;
+use teamtree_hal::{Point, World};
+use teamtree_kinematics::nalgebra::Isometry3;
+use teamtree_kinematics::FrameTree;
+use teamtree_perception::{BlobSpec, CameraWorld};
+
+use super::config::{CameraEntry, LabConfig};
+
+/// Smallest colour blob that counts as an object (pixels at 320x240).
+pub const MIN_BLOB_PX: f64 = 40.0;
+
+/// A person's view, checked.
+pub struct PersonView {
+    pub camera: CameraEntry,
+    pub table_from_camera: Isometry3<f64>,
+    /// Every object: where it starts (world frame), and its colour spec when it has a colour.
+    pub objects: Vec<(String, Point, Option<BlobSpec>)>,
+    /// Where each goes.
+    pub targets: Vec<(String, Point)>,
+}
+
+/// Check the lab file and the world file for watching `person` through `camera` (default:
+/// the first camera with depth).
+pub fn person_view(
+    lab: &LabConfig,
+    lab_path: &str,
+    world: &StaticWorld,
+    person: &str,
+    camera: Option<&str>,
+) -> Result<PersonView, String> {
+    if !lab.people.is_empty() && !lab.people.iter().any(|p| p == person) {
+        return Err(format!(
+            "{lab_path}: people does not list '{person}' (it lists {})",
+            lab.people.join(", ")
+        ));
+    }
+    let cam = match camera {
+        Some(name) => lab
+            .cameras
+            .iter()
+            .find(|c| c.name == name)
+            .ok_or_else(|| format!("{lab_path}: no camera '{name}' in cameras"))?,
+        None => lab
+            .cameras
+            .iter()
+            .find(|c| c.depth.is_some())
+            .ok_or_else(|| {
+                format!("{lab_path}: no camera with depth to watch people (cameras: depth: TOPIC)")
+            })?,
+    };
+    if cam.depth.is_none() {
+        return Err(format!(
+            "{lab_path}: camera '{}' has no depth; the hand and the objects need it",
+            cam.name
+        ));
+    }
+    let frames_path = lab.frames.as_ref().ok_or_else(|| {
+        format!("{lab_path}: no frames file (the camera's calibration from teamtree calibrate)")
+    })?;
+    let frames = FrameTree::load(frames_path).map_err(|e| e.to_string())?;
+    let table_from_camera = frames.transform(&cam.frame(), world.frame()).map_err(|e| {
+        format!(
+            "{}: the camera frame '{}' in the world's frame '{}': {e}",
+            frames_path.display(),
+            cam.frame(),
+            world.frame()
+        )
+    })?;
+    let names = world.names();
+    for o in &lab.objects {
+        if !names.contains(&o.name) {
+            return Err(format!(
+                "{lab_path}: object '{}' is not in the world file (it has {})",
+                o.name,
+                names.join(", ")
+            ));
+        }
+    }
+    let observed = world.objects().map_err(|e| e.to_string())?;
+    let objects = observed
+        .iter()
+        .map(|o| {
+            let spec = lab
+                .objects
+                .iter()
+                .find(|e| e.name == o.name)
+                .and_then(|e| e.color)
+                .and_then(|[r, g, b]| {
+                    let c = |v: u8| f64::from(v) / 255.0;
+                    BlobSpec::for_color(&o.name, [c(r), c(g), c(b)], MIN_BLOB_PX)
+                });
+            (o.name.clone(), o.position, spec)
+        })
+        .collect();
+    Ok(PersonView {
+        camera: cam.clone(),
+        table_from_camera,
+        objects,
+        targets: world.targets().into_iter().collect(),
+    })
+}
+
+impl PersonView {
+    /// Subscribe to the camera and build the world it shows.
+    pub fn open(
+        &self,
+        link: &RosLink,
+        world: &StaticWorld,
+        person: &str,
+    ) -> Result<Arc<CameraWorld>, String> {
+        let topics = CameraTopics {
+            color: self.camera.color.clone(),
+            depth: self.camera.depth.clone(),
+            info: self.camera.info.clone(),
+        };
+        let camera = RosCamera::new(&self.camera.name, &topics, link, Duration::from_millis(20))
+            .map_err(|e| format!("camera {}: {e}", self.camera.name))?;
+        CameraWorld::new(
+            Arc::new(camera),
+            world.frame(),
+            world.base_from_world(),
+            self.table_from_camera,
+            &self.objects,
+            person,
+        )
+        .map(Arc::new)
+        .map_err(|e| format!("camera {}: {e}", self.camera.name))
+    }
+}

@@ -1,0 +1,267 @@
+//! The scenario's people on the served twin: each acts by their policy (`teamtree run`'s
+//! [`Person`]: what to reach for next, the hand moving objects in MuJoCo physics, in view of the
+//! cameras), knows what the robots are doing from the team topic (as a person sees the robot
+//! work), and answers the robots' collision questions heard on the sound_play topic on the
+//! recogniser's topic, by their scenario answers. Nothing here tells the robots what a person
+//! does: they must see it (`teamtree agent --human` on the camera topics).
+
+use std::collections::{BTreeMap, VecDeque};
+use std::sync::Arc;
+use std::time::Duration;
+
+use teamtree_drivers::baxter::BaxterDds;
+use teamtree_drivers::{DdsConfig, DdsTransport, RosLink, RosListener, SpeechTopics};
+use teamtree_hal::{Clock, Time};
+use teamtree_intent::CollisionPhrases;
+use teamtree_runtime::{Agent, AgentConfig, Rng, Transport};
+use teamtree_sim::{Point, Twin};
+use teamtree_tree::{FlatTree, NodeId};
+
+use crate::run::person::{answer_of, Person, PersonEvent};
+use crate::run::scenario::{Answer, HumanFile};
+use crate::run::Scenario;
+
+/// One person: their policy and hand, and what they know of the team.
+struct TwinPerson {
+    spec: HumanFile,
+    /// Made when the person begins: once the robots and the person's watcher (the member that
+    /// speaks for them, `teamtree agent --human`) are on the team topic, so that the watcher's
+    /// camera saw the table before the hand came.
+    person: Option<Person>,
+    /// Heard the watcher, and a robot, on the team topic.
+    watched: bool,
+    robots: bool,
+    rng: Rng,
+    /// The team as this person sees it (never published: the robots watch the person).
+    view: Agent,
+    /// Answers decided, and when they are said.
+    replies: VecDeque<(Time, String)>,
+}
+
+impl TwinPerson {
+    /// The hand comes to the table; the scenario's `start_after` counts from now.
+    fn begin(&mut self, twin: &dyn Twin, now: Time) -> Result<(), String> {
+        twin.add_hand(&self.spec.name, self.spec.rest)
+            .map_err(|e| e.to_string())?;
+        let mut spec = self.spec.clone();
+        spec.start_after += now.as_secs_f64();
+        self.person = Some(Person::new(&spec, self.rng.clone(), None));
+        eprintln!(
+            "{:.3} {} comes to the table (watched, and the robots are up)",
+            now.as_secs_f64(),
+            spec.name
+        );
+        Ok(())
+    }
+}
+
+/// Everyone in the scenario, on the twin.
+pub struct TwinPeople {
+    tree: Arc<FlatTree>,
+    people: Vec<TwinPerson>,
+    team: DdsTransport,
+    ears: RosListener,
+    phrases: CollisionPhrases,
+    objects: Vec<String>,
+    targets: BTreeMap<String, Point>,
+    notice: Duration,
+}
+
+impl TwinPeople {
+    /// The people of `s` with their hands at rest on `twin`; `None` when it has none.
+    pub fn new(s: &Scenario, dds: &BaxterDds, seed: u64) -> Result<Option<TwinPeople>, String> {
+        let humans = &s.file.agents.humans;
+        if humans.is_empty() {
+            return Ok(None);
+        }
+        let tree = Arc::new(s.tree.clone());
+        let rng = Rng::new(seed);
+        let people = humans
+            .iter()
+            .map(|h| TwinPerson {
+                spec: h.clone(),
+                person: None,
+                watched: false,
+                robots: false,
+                rng: rng.fork(&h.name),
+                view: Agent::new(AgentConfig::human(&h.name), tree.clone()),
+                replies: VecDeque::new(),
+            })
+            .collect();
+        let team = DdsTransport::new(&DdsConfig {
+            domain_id: dds.domain_id,
+            node_name: "teamtree_twin_people".into(),
+            only_networks: dds.only_networks.clone(),
+            ..DdsConfig::default()
+        })
+        .map_err(|e| format!("the people's view of the team: {e}"))?;
+        let ears = RosListener::new(
+            &SpeechTopics::default(),
+            &RosLink {
+                domain_id: dds.domain_id,
+                only_networks: dds.only_networks.clone(),
+                node_name: "teamtree_twin_people_ears".into(),
+                security: None,
+            },
+        )
+        .map_err(|e| format!("the people's ears: {e}"))?;
+        let objects: Vec<String> = s.file.objects.iter().map(|o| o.name.clone()).collect();
+        Ok(Some(TwinPeople {
+            tree,
+            people,
+            team,
+            ears,
+            phrases: CollisionPhrases::default(),
+            targets: s
+                .file
+                .objects
+                .iter()
+                .map(|o| (o.name.clone(), o.target))
+                .collect(),
+            objects,
+            notice: Duration::from_secs_f64(s.file.camera.notice),
+        }))
+    }
+
+    /// One step at the twin's time: hear the team and the robots, answer, act.
+    pub fn step(&mut self, twin: &dyn Twin) -> Result<(), String> {
+        let now = twin.clock().now();
+        self.watch_team(twin, now)?;
+        self.listen(now)?;
+        self.answer(twin, now)?;
+        self.act(twin, now)
+    }
+
+    /// What the robots claim, work on and finish, as everyone at the table sees it.
+    fn watch_team(&mut self, twin: &dyn Twin, now: Time) -> Result<(), String> {
+        let msgs = self.team.drain().map_err(|e| e.to_string())?;
+        for p in &mut self.people {
+            for m in &msgs {
+                p.view.receive(m.clone(), now);
+            }
+            p.view.refresh(now);
+            if p.person.is_none() {
+                p.watched |= msgs.iter().any(|m| m.from.as_str() == p.spec.name);
+                p.robots |= msgs.iter().any(|m| m.from.as_str() != p.spec.name);
+                if p.watched && p.robots {
+                    p.begin(twin, now)?;
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// A collision question about what a person is on: they decide by their scenario's
+    /// answers, and when they let the robot have it, they move on at once.
+    fn listen(&mut self, now: Time) -> Result<(), String> {
+        for line in self.ears.heard().map_err(|e| e.to_string())? {
+            let Some(object) = self.phrases.asked_about(&line, &self.objects) else {
+                continue;
+            };
+            let Some(node) = self.tree.find_object(&object) else {
+                continue;
+            };
+            // The person reaching for it is the one asked.
+            let Some(p) = self
+                .people
+                .iter_mut()
+                .find(|p| p.person.as_ref().and_then(Person::busy) == Some(node))
+            else {
+                continue;
+            };
+            let answer = answer_of(&p.spec, &object);
+            let think = Duration::from_secs_f64(p.spec.think.clamp(0.2, 2.0));
+            p.replies.push_back((
+                now + think,
+                match answer {
+                    Answer::Yes => "Yes".into(),
+                    Answer::No => "No".into(),
+                },
+            ));
+            eprintln!(
+                "{:.3} {} hears \"{line}\" and will say {answer:?}",
+                now.as_secs_f64(),
+                p.spec.name
+            );
+        }
+        Ok(())
+    }
+
+    /// Say the answers that are due; a "yes" gives the object up to the robot.
+    fn answer(&mut self, twin: &dyn Twin, now: Time) -> Result<(), String> {
+        for p in &mut self.people {
+            while p.replies.front().is_some_and(|(at, _)| *at <= now) {
+                let Some((_, text)) = p.replies.pop_front() else {
+                    break;
+                };
+                self.ears.answer(&text).map_err(|e| e.to_string())?;
+                eprintln!("{:.3} {} says \"{text}\"", now.as_secs_f64(), p.spec.name);
+                let Some(person) = p.person.as_mut() else {
+                    continue;
+                };
+                if let Some(node) = person.busy().filter(|_| text == "Yes") {
+                    person.avoided.insert(node);
+                    let gave_up = person
+                        .give_up(&mut p.view, twin, now, "the robot takes it")
+                        .map_err(|e| format!("{}: {e}", p.spec.name))?;
+                    if let Some(e) = gave_up {
+                        log_event(&self.tree, &p.spec.name, now, &e);
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+
+    fn act(&mut self, twin: &dyn Twin, now: Time) -> Result<(), String> {
+        let targets = &self.targets;
+        let target_of = |o: &str| targets.get(o).copied();
+        let busy: Vec<(usize, NodeId)> = self
+            .people
+            .iter()
+            .enumerate()
+            .filter_map(|(i, p)| p.person.as_ref().and_then(Person::busy).map(|n| (i, n)))
+            .collect();
+        for (i, p) in self.people.iter_mut().enumerate() {
+            let Some(person) = p.person.as_mut() else {
+                continue;
+            };
+            let others: Vec<NodeId> = busy
+                .iter()
+                .filter(|(j, _)| *j != i)
+                .map(|(_, n)| *n)
+                .collect();
+            let events = person
+                .update(
+                    &mut p.view,
+                    &self.tree,
+                    twin,
+                    &target_of,
+                    &others,
+                    self.notice,
+                    now,
+                )
+                .map_err(|e| format!("{}: {e}", p.spec.name))?;
+            for e in events {
+                log_event(&self.tree, &p.spec.name, now, &e);
+            }
+        }
+        Ok(())
+    }
+}
+
+fn log_event(tree: &FlatTree, who: &str, now: Time, e: &PersonEvent) {
+    let object = |n: &NodeId| {
+        tree.node(*n)
+            .behavior()
+            .map(|b| b.object.clone())
+            .unwrap_or_default()
+    };
+    let what = match e {
+        PersonEvent::Reaches(n) => format!("reaches for the {}", object(n)),
+        PersonEvent::Placed(n) => format!("places the {}", object(n)),
+        PersonEvent::GaveUp(n, why) => format!("moves on from the {}: {why}", object(n)),
+        _ => return,
+    };
+    eprintln!("{:.3} {who} {what}", now.as_secs_f64());
+}
