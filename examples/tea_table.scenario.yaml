@@ -1,6 +1,8 @@
 # The seed's tea-table task (chapter 4, Fig. 4.5): Baxter's two arms and one person.
 # The person follows a script to force both collisions of Fig. 4.5: on the cup they let the
-# robot finish ("Yes"); on the apple they keep it ("No") and the robot yields.
+# robot finish ("Yes"); on the apple they keep it ("No") and the robot yields. The apple stands
+# clear of the cup's start and target (boxes of 7 and 8 cm: centres 9 cm apart in y from the
+# start, 10 cm in x from the target), so nothing is pushed when the cup goes or arrives.
 name: tea table
 tree: "(((PLACE cup)AND(PLACE teapot))THEN((PLACE apple)AND(PLACE burger)))"
 agents:
@@ -19,7 +21,7 @@ agents:
 objects:
   - { name: cup, color: white, size: [0.08, 0.08, 0.10], pose: [0.0, 0.30, 0.04], target: [-0.10, 0.15, 0.04] }
   - { name: teapot, color: blue, size: [0.15, 0.12, 0.15], pose: [0.05, -0.30, 0.04], target: [-0.10, -0.15, 0.04] }
-  - { name: apple, color: red, size: [0.07, 0.07, 0.07], pose: [-0.05, 0.20, 0.04], target: [0.05, 0.35, 0.04] }
+  - { name: apple, color: red, size: [0.07, 0.07, 0.07], pose: [0.0, 0.21, 0.04], target: [0.05, 0.35, 0.04] }
   - { name: burger, color: brown, size: [0.10, 0.10, 0.06], pose: [0.0, -0.20, 0.04], target: [0.05, -0.35, 0.04] }
 dialogue: human
 backend: mujoco

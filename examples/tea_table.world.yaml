@@ -7,5 +7,5 @@ table_in_base: [0.65, 0.0, -0.20]
 objects:
   - { name: cup, at: [0.0, 0.30, 0.04], target: [-0.10, 0.15, 0.04] }
   - { name: teapot, at: [0.05, -0.30, 0.04], target: [-0.10, -0.15, 0.04] }
-  - { name: apple, at: [-0.05, 0.20, 0.04], target: [0.05, 0.35, 0.04] }
+  - { name: apple, at: [0.0, 0.21, 0.04], target: [0.05, 0.35, 0.04] }
   - { name: burger, at: [0.0, -0.20, 0.04], target: [0.05, -0.35, 0.04] }

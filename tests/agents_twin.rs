@@ -18,6 +18,14 @@ use agents::{Spec, Team};
 use teamtree_drivers::netns::isolate;
 use teamtree_tree::FlatTree;
 
+/// The twin renders and simulates on every core: one twin test at a time, or the camera's
+/// frame rate (and with it what the intent system sees) depends on the others.
+static ONE_TWIN: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
+fn one_twin() -> std::sync::MutexGuard<'static, ()> {
+    ONE_TWIN.lock().unwrap_or_else(|p| p.into_inner())
+}
+
 const TREE: &str = "(((PLACE cup)AND(PLACE teapot))THEN((PLACE apple)AND(PLACE burger)))";
 const DOMAIN: u16 = 69;
 
@@ -52,6 +60,7 @@ fn arm(name: &str, world: &str, lab: &str) -> Spec {
 
 #[test]
 fn two_agents_do_the_tea_table_on_the_mujoco_twin_over_ros2() {
+    let _one = one_twin();
     if !isolate("two_agents_do_the_tea_table_on_the_mujoco_twin_over_ros2") {
         return;
     }
@@ -170,6 +179,7 @@ fn two_agents_do_the_tea_table_on_the_mujoco_twin_over_ros2() {
 /// grippers.
 #[test]
 fn the_twin_on_the_wire_serves_cyclone_dds_and_lab_check() {
+    let _one = one_twin();
     if !isolate("the_twin_on_the_wire_serves_cyclone_dds_and_lab_check") {
         return;
     }
@@ -306,4 +316,191 @@ fn the_twin_on_the_wire_serves_cyclone_dds_and_lab_check() {
     println!("twin report: {r}");
     assert!(r["camera_frames"].as_u64().unwrap_or(0) > 10, "{r}");
     assert!(r["joint_commands"][0].as_u64().unwrap_or(0) > 100, "{r}");
+}
+
+/// The spec'd end to end: `teamtree twin serve examples/tea_table.scenario.yaml` with its
+/// person acting by their script and answering on the speech topics; `teamtree agent --human`
+/// watching them through the twin's rendered Kinect frames received over ROS (no oracle: the
+/// hand detector and colour blobs on the images); the two arms holding the collision dialogue
+/// through ROS speech. Both Fig. 4.5 collisions are detected and settled (cup: "yes", the robot
+/// goes on; apple: "no", the robot yields and the person places it), every object ends within
+/// 2 cm of its target by the twin's physics, and the invariant checker passes.
+#[test]
+fn two_arms_and_a_person_seen_through_the_camera_do_the_tea_table_over_ros2() {
+    let _one = one_twin();
+    if !isolate("two_arms_and_a_person_seen_through_the_camera_do_the_tea_table_over_ros2") {
+        return;
+    }
+    let domain: u16 = 71;
+    let dir = std::env::temp_dir().join(format!("teamtree-twin-people-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let lab = dir.join("lab.yaml");
+    let scenario = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/examples/tea_table.scenario.yaml"
+    );
+    let mut twin = Command::new(env!("CARGO_BIN_EXE_teamtree"))
+        .args(["twin", "serve", scenario, "--domain", &domain.to_string()])
+        // The Kinect at 10 Hz and no Baxter cameras: two cores serve physics, rendering, the
+        // watcher's OpenCV and both arms' planning.
+        .args(["--camera-rate", "10", "--baxter-camera-rate", "0"])
+        .args([
+            "--only-network",
+            "127.0.0.1",
+            "--duration",
+            "240",
+            "--lab-out",
+        ])
+        .arg(&lab)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("start teamtree twin serve");
+    let mut lines = BufReader::new(twin.stderr.take().expect("stderr")).lines();
+    assert!(
+        lines
+            .by_ref()
+            .map_while(Result::ok)
+            .any(|l| l.contains("Ctrl-C to stop")),
+        "twin serve did not start"
+    );
+    let (said_tx, said) = std::sync::mpsc::channel::<String>();
+    std::thread::spawn(move || {
+        for l in lines.map_while(Result::ok) {
+            eprintln!("twin: {l}");
+            let _ = said_tx.send(l);
+        }
+    });
+    let lab = lab.to_string_lossy().to_string();
+    let world = dir.join("lab.world.yaml").to_string_lossy().to_string();
+    let member = |name: &str, how: &[&str]| Spec {
+        name: name.into(),
+        prefix: vec![],
+        args: how
+            .iter()
+            .copied()
+            .chain([
+                "--tree",
+                TREE,
+                "--world",
+                &world,
+                "--lab",
+                &lab,
+                "--team",
+                "left,right,human1",
+                "--max-time",
+                "150",
+                "--linger",
+                "2",
+            ])
+            .map(str::to_string)
+            .collect(),
+    };
+    let started = Instant::now();
+    let mut team = Team::empty();
+    team.spawn(&member("human1", &["--human"]));
+    // The twin keeps to the wall clock only roughly on a loaded machine: give the arms time to
+    // settle at the end of a motion.
+    let arm = |side| ["--robot", "baxter", "--arm", side, "--settle-time", "4"];
+    team.spawn(&member("left", &arm("left")));
+    team.spawn(&member("right", &arm("right")));
+    let codes = team.finish(Duration::from_secs(200));
+    let wall = started.elapsed();
+    team.dump();
+    let killed = Command::new("kill")
+        .args(["-INT", &twin.id().to_string()])
+        .status()
+        .expect("kill");
+    assert!(killed.success());
+    let out = twin.wait_with_output().expect("twin report");
+    let report: serde_json::Value =
+        serde_json::from_slice(&out.stdout).expect("the twin's JSON report");
+    println!("twin report: {report}");
+    assert_eq!(
+        codes,
+        vec![Some(0); 3],
+        "the person's member and both arms finish"
+    );
+
+    // Both collisions of Fig. 4.5, seen on the camera and settled by dialogue, and no other.
+    let tree = Arc::new(FlatTree::new(
+        &teamtree_tree::load(TREE, "<test>").expect("tree"),
+    ));
+    let t0 = (0..3)
+        .filter_map(|i| agents::epoch_of(&team, i))
+        .fold(f64::INFINITY, f64::min);
+    let settled: Vec<(String, String)> = agents::collisions(&team, &tree, t0)
+        .into_iter()
+        .map(|(c, r)| (tree.label(c.robot_node), format!("{r:?}")))
+        .collect();
+    assert_eq!(
+        settled,
+        [
+            ("PLACE cup".to_string(), "RobotContinues".to_string()),
+            ("PLACE apple".to_string(), "HumanContinues".to_string())
+        ],
+        "the two collisions of Fig. 4.5"
+    );
+    let person: Vec<&str> = team.lines_of(0).collect();
+    for seen in [
+        "is seen going for the cup (intent: Started)",
+        "is seen going for the apple (intent: Started)",
+        "is seen placing the apple (intent: Done)",
+    ] {
+        assert!(
+            person.iter().any(|l| l.contains(seen)),
+            "the watcher said '{seen}': {person:?}"
+        );
+    }
+    // The answers went over the speech topics: the person said them, a robot heard them.
+    let twin_said: Vec<String> = said.try_iter().collect();
+    for answer in ["says \"Yes\"", "says \"No\""] {
+        assert!(
+            twin_said.iter().any(|l| l.contains(answer)),
+            "the person {answer}: {twin_said:?}"
+        );
+    }
+    let heard = |w: &str| {
+        (1..3).any(|i| {
+            team.lines_of(i)
+                .any(|l| l.contains(&format!("heard \"{w}\"")))
+        })
+    };
+    assert!(heard("Yes") && heard("No"), "the robots heard both answers");
+
+    let violations = agents::violations_with_people(&team, &tree, &["human1"], true);
+    assert!(violations.is_empty(), "{violations:?}");
+    let counts = agents::finished_counts(&team);
+    assert_eq!(counts.len(), 4, "{counts:?}");
+    assert!(counts.values().all(|who| who.len() == 1), "{counts:?}");
+    assert_eq!(
+        counts["PLACE apple"],
+        ["human1"],
+        "the person placed the apple"
+    );
+    for o in report["objects"].as_array().expect("objects") {
+        let e = o["error_m"].as_f64().expect("error");
+        assert!(
+            e < 0.02,
+            "{} ended {:.1} mm from its target",
+            o["name"],
+            e * 1e3
+        );
+    }
+    assert_eq!(report["out_of_limits"], serde_json::json!([0, 0]));
+
+    // Beside `teamtree run` of the same scenario (in process, simulated time).
+    let run = Command::new(env!("CARGO_BIN_EXE_teamtree"))
+        .args(["run", scenario, "--json"])
+        .output()
+        .expect("teamtree run");
+    let r: serde_json::Value = serde_json::from_slice(&run.stdout).unwrap_or_default();
+    println!(
+        "FIGURES: tea table with the person over ROS 2 on the MuJoCo twin, seen through the camera: {:.1} s wall for the team (twin {:.1} s simulated in {:.1} s wall); teamtree run of the same scenario: {} s simulated in {} s wall",
+        wall.as_secs_f64(),
+        report["sim_s"].as_f64().unwrap_or(f64::NAN),
+        report["wall_s"].as_f64().unwrap_or(f64::NAN),
+        r["time_s"],
+        r["wall_s"]
+    );
 }

@@ -89,6 +89,23 @@ impl HandTask {
         Ok(())
     }
 
+    /// Stop the hand where it is (a person who is spoken to stops to answer).
+    pub fn pause(&mut self, twin: &dyn Twin) -> Result<(), TwinError> {
+        let h = twin.hand(&self.hand)?;
+        twin.set_hand_target(&self.hand, h.position, self.speed)
+    }
+
+    /// Go on after [`HandTask::pause`]: towards what the phase is heading for.
+    pub fn resume(&mut self, twin: &dyn Twin) -> Result<(), TwinError> {
+        let to = match self.phase {
+            HandPhase::Reaching => twin.object(&self.object)?,
+            HandPhase::Carrying => self.target,
+            HandPhase::Returning | HandPhase::Abandoned => self.rest,
+            HandPhase::Done => return Ok(()),
+        };
+        twin.set_hand_target(&self.hand, to, self.speed)
+    }
+
     /// Advance the task after the twin stepped; returns the phase.
     pub fn update(&mut self, twin: &dyn Twin) -> Result<&HandPhase, TwinError> {
         let h = twin.hand(&self.hand)?;

@@ -258,6 +258,30 @@ impl Person {
         Ok(best.map(|(_, n)| n))
     }
 
+    /// Stop the hand to answer a question (`update` must not be called until
+    /// [`Person::resume_hand`]).
+    pub fn pause_hand(&mut self, twin: &dyn Twin) -> Result<(), TwinError> {
+        match self.task.as_mut() {
+            Some((_, t)) => t.pause(twin),
+            None => Ok(()),
+        }
+    }
+
+    /// Whether the hand holds the object of the behavior it is on.
+    pub fn carrying(&self) -> bool {
+        self.task
+            .as_ref()
+            .is_some_and(|(_, t)| *t.phase() == HandPhase::Carrying)
+    }
+
+    /// Go on after [`Person::pause_hand`].
+    pub fn resume_hand(&mut self, twin: &dyn Twin) -> Result<(), TwinError> {
+        match self.task.as_mut() {
+            Some((_, t)) => t.resume(twin),
+            None => Ok(()),
+        }
+    }
+
     /// Stop the current behavior (told to move on, or it is done already).
     pub fn give_up(
         &mut self,

@@ -13,13 +13,18 @@ use teamtree_drivers::baxter::BaxterDds;
 use teamtree_drivers::{DdsConfig, DdsTransport, RosLink, RosListener, SpeechTopics};
 use teamtree_hal::{Clock, Time};
 use teamtree_intent::CollisionPhrases;
-use teamtree_runtime::{Agent, AgentConfig, Rng, Transport};
+use teamtree_runtime::{Agent, AgentConfig, PeerMessage, Rng, Transport};
 use teamtree_sim::{Point, Twin};
 use teamtree_tree::{FlatTree, NodeId};
 
-use crate::run::person::{answer_of, Person, PersonEvent};
+use crate::run::person::{answer_of, Errand, ErrandKind, Person, PersonEvent};
 use crate::run::scenario::{Answer, HumanFile};
 use crate::run::Scenario;
+
+/// How long a person takes to notice what a robot did (it finished, it started) and act on
+/// it: seeing, understanding and deciding, about a second. (The collision on the apple in
+/// Fig. 4.5 needs the robot to have started before the person goes for it.)
+pub const REACTION: Duration = Duration::from_millis(1000);
 
 /// One person: their policy and hand, and what they know of the team.
 struct TwinPerson {
@@ -60,10 +65,14 @@ pub struct TwinPeople {
     tree: Arc<FlatTree>,
     people: Vec<TwinPerson>,
     team: DdsTransport,
+    /// Team messages a person has not taken in yet, with when they will.
+    seen: VecDeque<(Time, PeerMessage)>,
     ears: RosListener,
     phrases: CollisionPhrases,
     objects: Vec<String>,
     targets: BTreeMap<String, Point>,
+    /// Where each object stood at the start.
+    starts: BTreeMap<String, Point>,
     notice: Duration,
 }
 
@@ -110,6 +119,7 @@ impl TwinPeople {
             tree,
             people,
             team,
+            seen: VecDeque::new(),
             ears,
             phrases: CollisionPhrases::default(),
             targets: s
@@ -117,6 +127,12 @@ impl TwinPeople {
                 .objects
                 .iter()
                 .map(|o| (o.name.clone(), o.target))
+                .collect(),
+            starts: s
+                .file
+                .objects
+                .iter()
+                .map(|o| (o.name.clone(), o.pose))
                 .collect(),
             objects,
             notice: Duration::from_secs_f64(s.file.camera.notice),
@@ -127,14 +143,22 @@ impl TwinPeople {
     pub fn step(&mut self, twin: &dyn Twin) -> Result<(), String> {
         let now = twin.clock().now();
         self.watch_team(twin, now)?;
-        self.listen(now)?;
+        self.listen(twin, now)?;
         self.answer(twin, now)?;
         self.act(twin, now)
     }
 
     /// What the robots claim, work on and finish, as everyone at the table sees it.
+    /// A person takes in what the robots do a reaction time after it happens
+    /// ([`REACTION`]); the messages wait that long.
     fn watch_team(&mut self, twin: &dyn Twin, now: Time) -> Result<(), String> {
-        let msgs = self.team.drain().map_err(|e| e.to_string())?;
+        for m in self.team.drain().map_err(|e| e.to_string())? {
+            self.seen.push_back((now + REACTION, m));
+        }
+        let mut msgs = Vec::new();
+        while self.seen.front().is_some_and(|(at, _)| *at <= now) {
+            msgs.extend(self.seen.pop_front().map(|(_, m)| m));
+        }
         for p in &mut self.people {
             for m in &msgs {
                 p.view.receive(m.clone(), now);
@@ -151,9 +175,9 @@ impl TwinPeople {
         Ok(())
     }
 
-    /// A collision question about what a person is on: they decide by their scenario's
-    /// answers, and when they let the robot have it, they move on at once.
-    fn listen(&mut self, now: Time) -> Result<(), String> {
+    /// A collision question about what a person is on: they stop their hand, decide by their
+    /// scenario's answers and, after answering, move on (yes) or go on (no).
+    fn listen(&mut self, twin: &dyn Twin, now: Time) -> Result<(), String> {
         for line in self.ears.heard().map_err(|e| e.to_string())? {
             let Some(object) = self.phrases.asked_about(&line, &self.objects) else {
                 continue;
@@ -169,6 +193,11 @@ impl TwinPeople {
             else {
                 continue;
             };
+            if let Some(person) = p.person.as_mut() {
+                person
+                    .pause_hand(twin)
+                    .map_err(|e| format!("{}: {e}", p.spec.name))?;
+            }
             let answer = answer_of(&p.spec, &object);
             let think = Duration::from_secs_f64(p.spec.think.clamp(0.2, 2.0));
             p.replies.push_back((
@@ -199,14 +228,45 @@ impl TwinPeople {
                 let Some(person) = p.person.as_mut() else {
                     continue;
                 };
-                if let Some(node) = person.busy().filter(|_| text == "Yes") {
-                    person.avoided.insert(node);
-                    let gave_up = person
-                        .give_up(&mut p.view, twin, now, "the robot takes it")
-                        .map_err(|e| format!("{}: {e}", p.spec.name))?;
-                    if let Some(e) = gave_up {
-                        log_event(&self.tree, &p.spec.name, now, &e);
+                match person.busy().filter(|_| text == "Yes") {
+                    Some(node) => {
+                        person.avoided.insert(node);
+                        // Already in hand: the person puts it back where it stood.
+                        let put_back = person.carrying().then(|| {
+                            let object = self
+                                .tree
+                                .node(node)
+                                .behavior()
+                                .map(|b| b.object.clone())
+                                .unwrap_or_default();
+                            Errand {
+                                kind: ErrandKind::PutBack,
+                                node,
+                                robot: String::new(),
+                                to: self.starts.get(&object).copied().unwrap_or_default(),
+                                object,
+                            }
+                        });
+                        let gave_up = person
+                            .give_up(&mut p.view, twin, now, "the robot takes it")
+                            .map_err(|e| format!("{}: {e}", p.spec.name))?;
+                        if let Some(e) = gave_up {
+                            log_event(&self.tree, &p.spec.name, now, &e);
+                        }
+                        if let Some(e) = put_back {
+                            eprintln!(
+                                "{:.3} {} puts the {} back",
+                                now.as_secs_f64(),
+                                p.spec.name,
+                                e.object
+                            );
+                            person.ask_errand(e);
+                        }
                     }
+                    None if p.replies.is_empty() => person
+                        .resume_hand(twin)
+                        .map_err(|e| format!("{}: {e}", p.spec.name))?,
+                    None => {}
                 }
             }
         }
@@ -223,7 +283,8 @@ impl TwinPeople {
             .filter_map(|(i, p)| p.person.as_ref().and_then(Person::busy).map(|n| (i, n)))
             .collect();
         for (i, p) in self.people.iter_mut().enumerate() {
-            let Some(person) = p.person.as_mut() else {
+            // Someone waiting to answer stands still.
+            let Some(person) = p.person.as_mut().filter(|_| p.replies.is_empty()) else {
                 continue;
             };
             let others: Vec<NodeId> = busy

@@ -286,6 +286,18 @@ pub fn executions(team: &Team, tree: &FlatTree, t0: f64) -> Vec<Execution> {
 
 /// The invariant violations of what the team did (`completed`: every survivor said task done).
 pub fn violations(team: &Team, tree: &Arc<FlatTree>, completed: bool) -> Vec<String> {
+    violations_with_people(team, tree, &[], completed)
+}
+
+/// [`violations`] for a team where `people` are human members (`teamtree agent --human`):
+/// a robot and a person on one behavior is allowed where a robot's line reports the
+/// collision and how the dialogue settled it.
+pub fn violations_with_people(
+    team: &Team,
+    tree: &Arc<FlatTree>,
+    people: &[&str],
+    completed: bool,
+) -> Vec<String> {
     let t0 = (0..team.names.len())
         .filter_map(|i| epoch_of(team, i))
         .fold(f64::INFINITY, f64::min);
@@ -293,17 +305,80 @@ pub fn violations(team: &Team, tree: &Arc<FlatTree>, completed: bool) -> Vec<Str
     let kinds: BTreeMap<AgentId, AgentKind> = team
         .names
         .iter()
-        .map(|n| (AgentId::new(n), AgentKind::Robot))
+        .map(|n| {
+            let kind = if people.contains(&n.as_str()) {
+                AgentKind::Human
+            } else {
+                AgentKind::Robot
+            };
+            (AgentId::new(n), kind)
+        })
         .collect();
     check_run(
         tree,
         &execs,
-        &[],
+        &collisions(team, tree, t0),
         &BTreeMap::new(),
         &kinds,
         Duration::ZERO,
         completed,
     )
+}
+
+/// The collisions the robots report, `<robot> collision with <person> on <label>
+/// (<resolution>)`, on the time line of [`executions`].
+pub fn collisions(
+    team: &Team,
+    tree: &FlatTree,
+    t0: f64,
+) -> Vec<(
+    teamtree_runtime::Collision,
+    teamtree_runtime::CollisionResolution,
+)> {
+    use teamtree_runtime::{Collision, CollisionResolution};
+    let by_label: BTreeMap<String, NodeId> = tree
+        .behaviors
+        .iter()
+        .map(|b| (tree.label(*b), *b))
+        .collect();
+    let mut out = Vec::new();
+    for (i, name) in team.names.iter().enumerate() {
+        let Some(epoch) = epoch_of(team, i) else {
+            continue;
+        };
+        for (t, rest) in team.lines_of(i).filter_map(|l| parse(l, name)) {
+            let Some((human, tail)) = rest
+                .strip_prefix("collision with ")
+                .and_then(|r| r.split_once(" on "))
+            else {
+                continue;
+            };
+            let Some((label, how)) = tail.split_once(" (") else {
+                continue;
+            };
+            let (Some(node), resolution) = (
+                by_label.get(label).copied(),
+                match how.trim_end_matches(')') {
+                    "RobotContinues" => CollisionResolution::RobotContinues,
+                    "HumanContinues" => CollisionResolution::HumanContinues,
+                    _ => continue,
+                },
+            ) else {
+                continue;
+            };
+            out.push((
+                Collision {
+                    at: Time::from_secs_f64((epoch + t - t0).max(0.0)),
+                    robot: AgentId::new(name),
+                    robot_node: node,
+                    human: AgentId::new(human),
+                    human_node: node,
+                },
+                resolution,
+            ));
+        }
+    }
+    out
 }
 
 /// How many times each behavior was finished, by label.

@@ -12,10 +12,11 @@
 
 use std::collections::BTreeMap;
 use std::sync::Arc;
+use std::time::Duration;
 
 use teamtree_hal::{
     Arm, Gripper, GripperStatus, HalError, JointState, JointTrajectory, MotionHandle, MotionStatus,
-    Point, SafeArm, Side, Time, World,
+    Point, SafeArm, Side, Time, TrajectoryPoint, World,
 };
 use teamtree_intent::{
     detect_dropped, detect_missed, detect_positioning, detect_unreachable, Fault,
@@ -60,6 +61,9 @@ struct Job {
     released_at: Option<Point>,
     /// HOLD: the agent released it before the arm got to the hold pose.
     release_asked: bool,
+    /// The motion to the grasp, and when it began (to go back along it).
+    approach: JointTrajectory,
+    since: Time,
 }
 
 /// One arm with its gripper, its kinematics and the world it reads objects from.
@@ -76,7 +80,13 @@ pub struct ArmExecutor {
     /// An injected perception error for the next grasp (the twin's Miss fault).
     view_error: Option<Point>,
     last_release: Option<(String, Point, Point)>,
+    /// The way back after a behavior was given up on its way to the grasp (kept: dropping a
+    /// running motion's handle holds the arm).
+    retreat: Option<Box<dyn MotionHandle>>,
 }
+
+/// Points of a retreat are at least this far apart in time.
+const RETREAT_STEP: Duration = Duration::from_millis(10);
 
 fn other(e: &dyn std::fmt::Display) -> StartRefused<Fault> {
     StartRefused::Other(e.to_string())
@@ -108,6 +118,7 @@ impl ArmExecutor {
             job: None,
             view_error: None,
             last_release: None,
+            retreat: None,
         }
     }
 
@@ -256,6 +267,7 @@ impl ArmExecutor {
         b: &Behavior,
         to: Point,
         plan: &PickPlacePlan,
+        now: Time,
     ) -> Result<(), StartRefused<Fault>> {
         let Segments {
             to_grasp,
@@ -265,6 +277,9 @@ impl ArmExecutor {
             ..
         } = motion::segments(plan);
         let object = &b.object;
+        // A retreat still under way gives way to the new motion.
+        self.retreat = None;
+        let approach = to_grasp.clone();
         let motion = self.arm.send_trajectory(to_grasp).map_err(|e| {
             StartRefused::Other(format!(
                 "the safety wrapper refused the {object} motion: {e}"
@@ -288,6 +303,8 @@ impl ArmExecutor {
             away: (!away.points.is_empty()).then_some(away),
             released_at: None,
             release_asked: false,
+            approach,
+            since: now,
         });
         Ok(())
     }
@@ -395,6 +412,53 @@ impl ArmExecutor {
         self.gripper.open()?;
         Ok(Some(job.node))
     }
+
+    /// Back along the approach it has come (`approach`, begun `elapsed` ago), from where the
+    /// arm is now to where the behavior began: a path the arm has just swept, so it meets
+    /// nothing new, at the approach's own speed.
+    fn retreat_along(
+        &mut self,
+        approach: &JointTrajectory,
+        elapsed: Duration,
+    ) -> Result<(), HalError> {
+        let state = self.arm.joint_state()?;
+        let now: Vec<f64> = approach
+            .joint_names
+            .iter()
+            .map(|n| {
+                state.position(n).ok_or_else(|| HalError::Device {
+                    device: self.name.clone(),
+                    reason: format!("no state for joint {n}"),
+                })
+            })
+            .collect::<Result<_, _>>()?;
+        let point = |t: Duration, positions: Vec<f64>| TrajectoryPoint {
+            time_from_start: t,
+            positions,
+            velocities: Vec::new(),
+            accelerations: Vec::new(),
+        };
+        let mut points = vec![point(Duration::ZERO, now)];
+        for p in approach
+            .points
+            .iter()
+            .rev()
+            .filter(|p| p.time_from_start <= elapsed)
+        {
+            let last = points.last().map_or(Duration::ZERO, |q| q.time_from_start);
+            let t = (elapsed - p.time_from_start).max(last + RETREAT_STEP);
+            points.push(point(t, p.positions.clone()));
+        }
+        if points.len() < 2 {
+            return Ok(());
+        }
+        let back = JointTrajectory {
+            joint_names: approach.joint_names.clone(),
+            points,
+        };
+        self.retreat = Some(self.arm.send_trajectory(back)?);
+        Ok(())
+    }
 }
 
 /// A sentence a person can hear saying why the `side` arm can never perform `behavior` with
@@ -435,7 +499,7 @@ impl Executor for ArmExecutor {
         &mut self,
         node: NodeId,
         behavior: &Behavior,
-        _now: Time,
+        now: Time,
     ) -> Result<Started, StartRefused<Fault>> {
         self.last_release = None;
         let seen = self.world.object(&behavior.object).map_err(|e| other(&e))?;
@@ -444,7 +508,7 @@ impl Executor for ArmExecutor {
         let from = [p[0] + off[0], p[1] + off[1], p[2] + off[2]];
         let to = self.goal(behavior, from)?;
         let plan = self.plan_for(behavior.action, &behavior.object, from, to)?;
-        self.begin(node, behavior, to, &plan)?;
+        self.begin(node, behavior, to, &plan, now)?;
         Ok(Started {
             trajectory: Some(plan.trajectory),
         })
@@ -469,8 +533,22 @@ impl Executor for ArmExecutor {
         }
     }
 
-    fn abort(&mut self, _now: Time) -> Result<Option<NodeId>, HalError> {
-        self.abort_now()
+    /// Given up from outside (a person takes it over, a peer did it): stop, open, and if it
+    /// was still on its way to the grasp, go back the way it came, out of the person's way,
+    /// rather than stay over the object.
+    fn abort(&mut self, now: Time) -> Result<Option<NodeId>, HalError> {
+        let back = self
+            .job
+            .as_ref()
+            .filter(|j| j.phase == Phase::ToGrasp)
+            .map(|j| (j.approach.clone(), now.saturating_sub(j.since)));
+        let node = self.abort_now()?;
+        if let Some((approach, elapsed)) = back {
+            if let Err(e) = self.retreat_along(&approach, elapsed) {
+                tracing::warn!("{}: no retreat, the arm holds where it is: {e}", self.name);
+            }
+        }
+        Ok(node)
     }
 
     fn release(&mut self, node: NodeId, _now: Time) -> Result<(), HalError> {

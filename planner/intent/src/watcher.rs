@@ -158,6 +158,9 @@ impl PersonWatcher {
             }
         }
         let objects = self.world.objects().map_err(|e| device(agent, e))?;
+        for o in objects.iter().filter(|o| o.stamp > Time::ZERO) {
+            tracing::trace!("{} seen at {:.3?} ({:?})", o.name, o.position, o.stamp);
+        }
         for o in objects {
             let done = self
                 .tracker
@@ -176,7 +179,9 @@ impl PersonWatcher {
             }
             agent.finish(node, now);
             self.model = None;
+            // The way back starts now: stillness before it does not count.
             self.phase = Phase::Returning;
+            self.still = Stillness::default();
             self.note(
                 now,
                 format!("is seen placing the {} (intent: Done)", o.name),
@@ -208,9 +213,11 @@ impl PersonWatcher {
         self.last_seen = Some(now);
         let still = self.still.update(h.position, now);
         match self.phase {
-            Phase::Resting(rest) => {
-                let rest = rest.unwrap_or(h.position);
-                self.phase = Phase::Resting(Some(rest));
+            // A rest is where the hand was seen keeping still (not where it came back into
+            // view): a hand seen moving first is on its way somewhere.
+            Phase::Resting(None) if still => self.phase = Phase::Resting(Some(h.position)),
+            Phase::Resting(None) => {}
+            Phase::Resting(Some(rest)) => {
                 if dist(h.position, rest) > self.tracker.config().min_travel.max(REST_RADIUS) {
                     self.tracker.begin_reach(rest);
                     self.phase = Phase::Reaching;
