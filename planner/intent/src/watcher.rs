@@ -318,3 +318,160 @@ impl<F: std::fmt::Debug> Supervisor<F> for PersonWatcher {
         Ok(())
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::sync::Mutex;
+    use teamtree_hal::{HalError, Observed, Pose};
+    use teamtree_runtime::AgentConfig;
+
+    /// What a camera would show: a hand and objects, set by the test frame by frame.
+    #[derive(Default)]
+    struct Scripted {
+        hand: Mutex<Option<Observed>>,
+        objects: Mutex<Vec<Observed>>,
+    }
+
+    fn seen(name: &str, p: [f64; 3], t: Time) -> Observed {
+        Observed {
+            name: name.into(),
+            frame: "table".into(),
+            position: p,
+            stamp: t,
+        }
+    }
+
+    impl World for Scripted {
+        fn frame(&self) -> &str {
+            "table"
+        }
+        fn base_from_world(&self) -> Pose {
+            Pose::default()
+        }
+        fn objects(&self) -> Result<Vec<Observed>, HalError> {
+            Ok(self.objects.lock().unwrap().clone())
+        }
+        fn hands(&self) -> Result<Vec<Observed>, HalError> {
+            Ok(self.hand.lock().unwrap().iter().cloned().collect())
+        }
+    }
+
+    fn lerp(a: [f64; 3], b: [f64; 3], f: f64) -> [f64; 3] {
+        [0, 1, 2].map(|i| a[i] + (b[i] - a[i]) * f)
+    }
+
+    /// A person rests, reaches for the apple, carries it to its target and goes back: the
+    /// model says Started, then Done, and the way back starts nothing.
+    #[test]
+    fn a_reach_a_placement_and_the_way_back() {
+        let tree = Arc::new(FlatTree::new(
+            &teamtree_tree::parse("((PLACE cup)AND(PLACE apple))").expect("tree"),
+        ));
+        let rest = [0.45, 0.25, 0.10];
+        let (apple, goal) = ([0.0, 0.21, 0.04], [0.05, 0.35, 0.04]);
+        let cup = [0.2, -0.2, 0.04];
+        let world = Arc::new(Scripted::default());
+        let mut w = PersonWatcher::new(
+            world.clone(),
+            tree.clone(),
+            &[("cup".into(), cup), ("apple".into(), apple)],
+            &[("cup".into(), [-0.1, 0.15, 0.04]), ("apple".into(), goal)],
+            IntentConfig::default(),
+        )
+        .expect("watcher");
+        let mut agent = Agent::new(AgentConfig::human("human1"), tree.clone());
+        // (from, to, seconds, the hand carries the apple)
+        let legs = [
+            (rest, rest, 1.0, false),
+            (rest, apple, 1.2, false),
+            (apple, goal, 1.0, true),
+            (goal, rest, 1.2, false),
+            (rest, rest, 1.0, false),
+        ];
+        let mut t = 0.0;
+        let mut apple_at = apple;
+        for (from, to, secs, carrying) in legs {
+            let n = (secs / 0.1) as usize;
+            for k in 1..=n {
+                t += 0.1;
+                let now = Time::from_secs_f64(t);
+                let hand = lerp(from, to, k as f64 / n as f64);
+                if carrying {
+                    apple_at = hand;
+                }
+                *world.hand.lock().unwrap() = Some(seen("human1", hand, now));
+                *world.objects.lock().unwrap() =
+                    vec![seen("cup", cup, now), seen("apple", apple_at, now)];
+                Supervisor::<()>::pass(&mut w, &mut agent, now).expect("pass");
+                agent.refresh(now);
+            }
+        }
+        let lines: Vec<&str> = w.lines.iter().map(|(_, l)| l.as_str()).collect();
+        let apple_node = tree.find_object("apple").expect("apple");
+        assert!(agent.is_done(apple_node), "{lines:?}");
+        assert!(!agent.is_done(tree.find_object("cup").expect("cup")));
+        let expected = [
+            "the hand leaves its rest: a reach begins",
+            "is seen going for the apple (intent: Started)",
+            "is seen placing the apple (intent: Done)",
+        ];
+        assert_eq!(lines, expected, "and nothing on the way back");
+    }
+
+    /// A hand that goes out and comes back without taking anything: the model says Started,
+    /// then stops when the hand rests again.
+    #[test]
+    fn a_hand_that_comes_back_stops_the_model() {
+        let tree = Arc::new(FlatTree::new(
+            &teamtree_tree::parse("((PLACE cup)AND(PLACE apple))").expect("tree"),
+        ));
+        let rest = [0.45, 0.25, 0.10];
+        let apple = [0.0, 0.21, 0.04];
+        let world = Arc::new(Scripted::default());
+        let objects = [
+            ("cup".to_string(), [0.2, -0.2, 0.04]),
+            ("apple".into(), apple),
+        ];
+        let mut w = PersonWatcher::new(
+            world.clone(),
+            tree.clone(),
+            &objects,
+            &[],
+            IntentConfig::default(),
+        )
+        .expect("watcher");
+        let mut agent = Agent::new(AgentConfig::human("human1"), tree.clone());
+        let half_way = lerp(rest, apple, 0.7);
+        let mut t = 0.0;
+        for (from, to, secs) in [
+            (rest, rest, 1.0),
+            (rest, half_way, 0.8),
+            (half_way, rest, 0.8),
+            (rest, rest, 1.0),
+        ] {
+            let n = (secs / 0.1) as usize;
+            for k in 1..=n {
+                t += 0.1;
+                let now = Time::from_secs_f64(t);
+                let hand = lerp(from, to, k as f64 / n as f64);
+                *world.hand.lock().unwrap() = Some(seen("human1", hand, now));
+                *world.objects.lock().unwrap() =
+                    objects.iter().map(|(n, p)| seen(n, *p, now)).collect();
+                Supervisor::<()>::pass(&mut w, &mut agent, now).expect("pass");
+                agent.refresh(now);
+            }
+        }
+        let lines: Vec<&str> = w.lines.iter().map(|(_, l)| l.as_str()).collect();
+        assert!(
+            lines.contains(&"is seen going for the apple (intent: Started)"),
+            "{lines:?}"
+        );
+        assert_eq!(
+            lines.last().copied(),
+            Some("the hand is back at rest: the reach is over"),
+            "{lines:?}"
+        );
+        assert!(!agent.is_done(tree.find_object("apple").expect("apple")));
+    }
+}
