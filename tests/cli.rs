@@ -374,3 +374,55 @@ fn output_into_a_closed_pipe_ends_quietly() {
         o.status
     );
 }
+
+/// `teamtree agent --human`: what it needs is checked before anything connects, and each
+/// refusal names what is missing (exit 2).
+#[test]
+fn a_watched_person_is_refused_until_the_lab_can_watch_them() {
+    let dir = std::env::temp_dir().join(format!("teamtree-human-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let frames = dir.join("frames.yaml");
+    std::fs::write(
+        &frames,
+        "root: base\nframes:\n  - { name: table, parent: base, translation: [0.65, 0, -0.2] }\n  - { name: kinect_rgb_optical_frame, parent: table, translation: [0.9, 0, 0.8] }\n",
+    )
+    .expect("frames");
+    let lab = |extra: &str| {
+        let p = dir.join(format!("lab{}.yaml", extra.len()));
+        std::fs::write(
+            &p,
+            format!(
+                "robot: {{ kind: baxter, domain: 0 }}\nframes: {}\ncameras:\n  - {{ name: kinect, color: /k/rgb, depth: /k/depth, info: /k/info }}\n{extra}",
+                frames.display()
+            ),
+        )
+        .expect("lab");
+        p.to_string_lossy().to_string()
+    };
+    let base = [
+        "agent",
+        "--name",
+        "bob",
+        "--human",
+        "--tree",
+        "examples/tea_table.tree",
+        "--world",
+        "examples/tea_table.world.yaml",
+    ];
+    let refused = |extra: &[&str], says: &str| {
+        let mut args = base.to_vec();
+        args.extend_from_slice(extra);
+        let o = teamtree(&args);
+        let err = String::from_utf8_lossy(&o.stderr).into_owned();
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(says), "{args:?} should say '{says}': {err}");
+    };
+    refused(&[], "--lab");
+    refused(&["--robot", "baxter"], "drives no robot");
+    let only_alice = lab("people: [alice]\n");
+    refused(&["--lab", &only_alice], "people does not list 'bob'");
+    let no_such = lab("people: [bob]\nobjects:\n  - { name: spoon, color: [0, 0, 255] }\n");
+    refused(&["--lab", &no_such], "object 'spoon' is not in the world file");
+    let ok_lab = lab("people: [bob]\n");
+    refused(&["--lab", &ok_lab, "--camera", "head"], "no camera 'head'");
+}
