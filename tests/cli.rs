@@ -422,7 +422,10 @@ fn a_watched_person_is_refused_until_the_lab_can_watch_them() {
     let only_alice = lab("people: [alice]\n");
     refused(&["--lab", &only_alice], "people does not list 'bob'");
     let no_such = lab("people: [bob]\nobjects:\n  - { name: spoon, color: [0, 0, 255] }\n");
-    refused(&["--lab", &no_such], "object 'spoon' is not in the world file");
+    refused(
+        &["--lab", &no_such],
+        "object 'spoon' is not in the world file",
+    );
     let ok_lab = lab("people: [bob]\n");
     refused(&["--lab", &ok_lab, "--camera", "head"], "no camera 'head'");
 }

@@ -19,7 +19,7 @@ use teamtree_hal::{Clock, Side, Speech, WallClock, World};
 use teamtree_intent::{IntentConfig, PersonWatcher};
 use teamtree_runtime::{
     run_member, Agent, AgentConfig, AgentId, GiveUp, Member, MemberConfig, MemberReport, Rng,
-    RobotYields, TimedExecutor,
+    RobotYields, TimedExecutor, Watched,
 };
 use teamtree_tree::{FlatTree, NodeId};
 
@@ -586,7 +586,7 @@ fn run_baxter(
 fn run_human(
     args: &AgentArgs,
     plan: &Plan,
-    mut agent: Agent,
+    agent: Agent,
     transport: DdsTransport,
     world: &StaticWorld,
     view: &teamtree::lab::person::PersonView,
@@ -636,10 +636,7 @@ fn run_human(
     .printer(Box::new(move |at, what| {
         o.line(&format!("{:.3} {} {what}", at.as_secs_f64(), o.name))
     }));
-    // A person's agent never claims, so its executor is never asked to run anything.
-    let mut rng = Rng::new(args.seed).fork(&plan.name);
-    let exec = TimedExecutor::new(&mut agent, (0.0, 0.0), &mut rng).map_err(|e| e.to_string())?;
-    let mut m = Member::new(agent, transport, exec);
+    let mut m = Member::new(agent, transport, Watched);
     let report = run_member(
         &mut m,
         clock,

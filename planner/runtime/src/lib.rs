@@ -28,7 +28,7 @@ pub use error::RuntimeError;
 pub use hooks::{Collision, CollisionHook, CollisionResolution, RobotYields};
 pub use member::{
     describe, run_member, ExecEnd, Executed, Executor, GiveUp, Member, MemberConfig, MemberReport,
-    StartRefused, Started, Step, Supervisor, TimedExecutor,
+    StartRefused, Started, Step, Supervisor, TimedExecutor, Watched,
 };
 pub use message::{claim_beats, AgentId, AgentKind, BitSet, Claim, PeerMessage};
 pub use rng::Rng;

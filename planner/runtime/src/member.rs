@@ -337,6 +337,37 @@ impl Executor for TimedExecutor {
     }
 }
 
+/// The executor of a person's member (`teamtree agent --human`): a person is not run, they are
+/// watched. A Human agent never claims, so nothing reaches `start`; should it, the refusal says
+/// why.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Watched;
+
+impl Executor for Watched {
+    type Fault = String;
+
+    fn start(
+        &mut self,
+        _node: NodeId,
+        behavior: &Behavior,
+        _now: Time,
+    ) -> Result<Started, StartRefused<String>> {
+        Err(StartRefused::Other(format!(
+            "a person's member runs nothing: the {} is theirs to do",
+            behavior.object
+        )))
+    }
+    fn poll(&mut self, _now: Time) -> Result<Option<ExecEnd<String>>, HalError> {
+        Ok(None)
+    }
+    fn abort(&mut self, _now: Time) -> Result<Option<NodeId>, HalError> {
+        Ok(None)
+    }
+    fn busy(&self) -> Option<NodeId> {
+        None
+    }
+}
+
 /// Sees what a member's loop cannot decide by itself: a behavior's fault (the seed's dialogue
 /// through the robot's speech), and anything to do on every pass (a retry pause that ends).
 pub trait Supervisor<F> {
