@@ -12,12 +12,12 @@ use std::time::Duration;
 use teamtree_drivers::baxter::BaxterDds;
 use teamtree_drivers::{DdsConfig, DdsTransport, RosLink, RosListener, SpeechTopics};
 use teamtree_hal::{Clock, Time};
-use teamtree_intent::CollisionPhrases;
+use teamtree_intent::{CollisionPhrases, FaultLine, FaultPhrases};
 use teamtree_runtime::{Agent, AgentConfig, PeerMessage, Rng, Transport};
 use teamtree_sim::{Point, Twin};
 use teamtree_tree::{FlatTree, NodeId};
 
-use crate::run::person::{answer_of, Errand, ErrandKind, Person, PersonEvent};
+use crate::run::person::{answer_of, fault_answers_of, Errand, ErrandKind, Person, PersonEvent};
 use crate::run::scenario::{Answer, HumanFile};
 use crate::run::Scenario;
 
@@ -25,6 +25,13 @@ use crate::run::Scenario;
 /// it: seeing, understanding and deciding, about a second. (The collision on the apple in
 /// Fig. 4.5 needs the robot to have started before the person goes for it.)
 pub const REACTION: Duration = Duration::from_millis(1000);
+
+/// An answer decided, said at `at`; a collision answer keeps the hand still until said.
+struct Reply {
+    at: Time,
+    text: String,
+    collision: bool,
+}
 
 /// One person: their policy and hand, and what they know of the team.
 struct TwinPerson {
@@ -40,7 +47,9 @@ struct TwinPerson {
     /// The team as this person sees it (never published: the robots watch the person).
     view: Agent,
     /// Answers decided, and when they are said.
-    replies: VecDeque<(Time, String)>,
+    replies: VecDeque<Reply>,
+    /// The fault dialogue under way: its object, and how many of its questions were answered.
+    fault: Option<(String, usize)>,
 }
 
 impl TwinPerson {
@@ -69,6 +78,7 @@ pub struct TwinPeople {
     seen: VecDeque<(Time, PeerMessage)>,
     ears: RosListener,
     phrases: CollisionPhrases,
+    fault_phrases: FaultPhrases,
     objects: Vec<String>,
     targets: BTreeMap<String, Point>,
     /// Where each object stood at the start.
@@ -95,6 +105,7 @@ impl TwinPeople {
                 rng: rng.fork(&h.name),
                 view: Agent::new(AgentConfig::human(&h.name), tree.clone()),
                 replies: VecDeque::new(),
+                fault: None,
             })
             .collect();
         let team = DdsTransport::new(&DdsConfig {
@@ -122,6 +133,7 @@ impl TwinPeople {
             seen: VecDeque::new(),
             ears,
             phrases: CollisionPhrases::default(),
+            fault_phrases: FaultPhrases::default(),
             targets: s
                 .file
                 .objects
@@ -180,6 +192,7 @@ impl TwinPeople {
     fn listen(&mut self, twin: &dyn Twin, now: Time) -> Result<(), String> {
         for line in self.ears.heard().map_err(|e| e.to_string())? {
             let Some(object) = self.phrases.asked_about(&line, &self.objects) else {
+                self.hear_fault(&line, now);
                 continue;
             };
             let Some(node) = self.tree.find_object(&object) else {
@@ -200,13 +213,11 @@ impl TwinPeople {
             }
             let answer = answer_of(&p.spec, &object);
             let think = Duration::from_secs_f64(p.spec.think.clamp(0.2, 2.0));
-            p.replies.push_back((
-                now + think,
-                match answer {
-                    Answer::Yes => "Yes".into(),
-                    Answer::No => "No".into(),
-                },
-            ));
+            p.replies.push_back(Reply {
+                at: now + think,
+                text: word(answer).into(),
+                collision: true,
+            });
             eprintln!(
                 "{:.3} {} hears \"{line}\" and will say {answer:?}",
                 now.as_secs_f64(),
@@ -216,11 +227,92 @@ impl TwinPeople {
         Ok(())
     }
 
+    /// The seed's fault dialogues (3.3), heard from any robot: the first person at the table
+    /// answers its questions by their scenario's `fault_answers`, in turn, and does what the
+    /// robot then asks (put it back where it stood, place it, help place it).
+    fn hear_fault(&mut self, line: &str, now: Time) {
+        let Some(heard) = self.fault_phrases.heard(line, &self.objects) else {
+            return;
+        };
+        let Some(p) = self.people.iter_mut().find(|p| p.person.is_some()) else {
+            return;
+        };
+        let errand = |kind, o: &str, to: Option<&Point>| {
+            Some(Errand {
+                kind,
+                node: self.tree.find_object(o)?,
+                robot: String::new(),
+                object: o.to_string(),
+                to: *to?,
+            })
+        };
+        let asked_to = match heard {
+            FaultLine::Ask {
+                object,
+                opening,
+                again,
+            } => {
+                // Each question of one dialogue takes the next answer; a re-ask the same.
+                let n = match &mut p.fault {
+                    Some((o, n)) if *o == object && (again || !opening) => {
+                        *n = if again { n.saturating_sub(1) } else { *n };
+                        n
+                    }
+                    slot => &mut slot.insert((object.clone(), 0)).1,
+                };
+                let answers = fault_answers_of(&p.spec, &object);
+                let answer = answers
+                    .get(*n)
+                    .or(answers.last())
+                    .copied()
+                    .unwrap_or(Answer::Yes);
+                *n += 1;
+                p.replies.push_back(Reply {
+                    at: now + Duration::from_secs_f64(p.spec.think.clamp(0.2, 2.0)),
+                    text: word(answer).into(),
+                    collision: false,
+                });
+                eprintln!(
+                    "{:.3} {} hears \"{line}\" and will say {answer:?}",
+                    now.as_secs_f64(),
+                    p.spec.name
+                );
+                None
+            }
+            FaultLine::PutBack(o) => errand(ErrandKind::PutBack, &o, self.starts.get(&o)),
+            FaultLine::HelpPlace(o) => errand(ErrandKind::Nudge, &o, self.targets.get(&o)),
+            FaultLine::PlaceIt(o) => {
+                if let (Some(n), Some(person)) = (self.tree.find_object(&o), p.person.as_mut()) {
+                    person.assigned.insert(n);
+                    eprintln!(
+                        "{:.3} {} will place the {o}",
+                        now.as_secs_f64(),
+                        p.spec.name
+                    );
+                }
+                None
+            }
+        };
+        if let (Some(e), Some(person)) = (asked_to, p.person.as_mut()) {
+            eprintln!(
+                "{:.3} {} is asked to move the {} to {:?}",
+                now.as_secs_f64(),
+                p.spec.name,
+                e.object,
+                e.to
+            );
+            person.ask_errand(e);
+        }
+    }
+
     /// Say the answers that are due; a "yes" gives the object up to the robot.
     fn answer(&mut self, twin: &dyn Twin, now: Time) -> Result<(), String> {
         for p in &mut self.people {
-            while p.replies.front().is_some_and(|(at, _)| *at <= now) {
-                let Some((_, text)) = p.replies.pop_front() else {
+            while p.replies.front().is_some_and(|r| r.at <= now) {
+                let Some(Reply {
+                    text, collision, ..
+                }) = p.replies.pop_front()
+                else {
                     break;
                 };
                 self.ears.answer(&text).map_err(|e| e.to_string())?;
@@ -228,6 +320,9 @@ impl TwinPeople {
                 let Some(person) = p.person.as_mut() else {
                     continue;
                 };
+                if !collision {
+                    continue;
+                }
                 match person.busy().filter(|_| text == "Yes") {
                     Some(node) => {
                         person.avoided.insert(node);
@@ -263,7 +358,7 @@ impl TwinPeople {
                             person.ask_errand(e);
                         }
                     }
-                    None if p.replies.is_empty() => person
+                    None if !p.replies.iter().any(|r| r.collision) => person
                         .resume_hand(twin)
                         .map_err(|e| format!("{}: {e}", p.spec.name))?,
                     None => {}
@@ -284,7 +379,8 @@ impl TwinPeople {
             .collect();
         for (i, p) in self.people.iter_mut().enumerate() {
             // Someone waiting to answer stands still.
-            let Some(person) = p.person.as_mut().filter(|_| p.replies.is_empty()) else {
+            let asked = p.replies.iter().any(|r| r.collision);
+            let Some(person) = p.person.as_mut().filter(|_| !asked) else {
                 continue;
             };
             let others: Vec<NodeId> = busy
@@ -308,6 +404,13 @@ impl TwinPeople {
             }
         }
         Ok(())
+    }
+}
+
+fn word(a: Answer) -> &'static str {
+    match a {
+        Answer::Yes => "Yes",
+        Answer::No => "No",
     }
 }
 

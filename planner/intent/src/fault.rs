@@ -183,7 +183,68 @@ impl Default for FaultPhrases {
     }
 }
 
+/// What a line a robot said in a fault dialogue asks of the person who hears it.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum FaultLine {
+    /// A yes/no question about `object`: `opening` the dialogue's first question (missed,
+    /// dropped, out of reach, positioning), else "Will you place it?"; `again` when re-asked.
+    Ask {
+        object: String,
+        opening: bool,
+        again: bool,
+    },
+    /// "Please place the X in its original position": the robot tries again later.
+    PutBack(String),
+    /// "Please place the X in its final position": the person does it.
+    PlaceIt(String),
+    /// "Thank you for helping me place the X": the person moves it onto its target.
+    HelpPlace(String),
+}
+
 impl FaultPhrases {
+    /// The person's side: what `line` asks of them, for the tree's `objects`.
+    pub fn heard(&self, line: &str, objects: &[String]) -> Option<FaultLine> {
+        let says = |t: &str, o: &str| line.contains(&fill(t, &[("object", o)]));
+        let about = |ts: &[&String]| {
+            objects
+                .iter()
+                .find(|o| ts.iter().any(|t| says(t, o)))
+                .cloned()
+        };
+        let again = self
+            .reask
+            .split("{question}")
+            .next()
+            .is_some_and(|head| !head.is_empty() && line.starts_with(head));
+        let opening = [
+            &self.missed_ask,
+            &self.dropped_ask,
+            &self.unreachable_ask,
+            &self.positioning_ask,
+        ];
+        if let Some(object) = about(&opening) {
+            return Some(FaultLine::Ask {
+                object,
+                opening: true,
+                again,
+            });
+        }
+        if let Some(object) = about(&[&self.will_you_place]) {
+            return Some(FaultLine::Ask {
+                object,
+                opening: false,
+                again,
+            });
+        }
+        if let Some(o) = about(&[&self.put_back]) {
+            return Some(FaultLine::PutBack(o));
+        }
+        if let Some(o) = about(&[&self.you_place]) {
+            return Some(FaultLine::PlaceIt(o));
+        }
+        about(&[&self.positioning_thanks]).map(FaultLine::HelpPlace)
+    }
+
     pub fn validate(&self) -> Result<(), IntentError> {
         let o = ["{object}"];
         for (name, text) in [
@@ -349,6 +410,51 @@ impl<A: AnswerSource> FaultHandler<A> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_person_tells_what_a_fault_line_asks_of_them() {
+        let p = FaultPhrases::default();
+        let objects: Vec<String> = ["cup", "apple"].map(String::from).to_vec();
+        let ask = |object: &str, opening, again| FaultLine::Ask {
+            object: object.into(),
+            opening,
+            again,
+        };
+        assert_eq!(
+            p.heard("I missed the apple. Can we try again?", &objects),
+            Some(ask("apple", true, false))
+        );
+        assert_eq!(
+            p.heard(
+                "Sorry, I did not understand. I dropped the cup. Can we try again? Please say yes or no.",
+                &objects
+            ),
+            Some(ask("cup", true, true))
+        );
+        assert_eq!(
+            p.heard("Will you place the cup?", &objects),
+            Some(ask("cup", false, false))
+        );
+        assert_eq!(
+            p.heard(
+                "Please place the apple in its original position on the table. I will try picking it up later.",
+                &objects
+            ),
+            Some(FaultLine::PutBack("apple".into()))
+        );
+        assert_eq!(
+            p.heard(
+                "Thank you. Please place the cup in its final position.",
+                &objects
+            ),
+            Some(FaultLine::PlaceIt("cup".into()))
+        );
+        assert_eq!(
+            p.heard("Thank you for helping me place the cup.", &objects),
+            Some(FaultLine::HelpPlace("cup".into()))
+        );
+        assert_eq!(p.heard("Alright I will place the cup.", &objects), None);
+    }
     use crate::ScriptedAnswers;
     use teamtree_kinematics::UnreachableReason;
 
