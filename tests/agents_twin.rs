@@ -26,6 +26,42 @@ fn one_twin() -> std::sync::MutexGuard<'static, ()> {
     ONE_TWIN.lock().unwrap_or_else(|p| p.into_inner())
 }
 
+/// `teamtree twin serve SCENARIO ARGS...`, once it is up (it says so when its files are written
+/// and DDS is open); every line it prints on stderr goes to this test's stderr and to the
+/// returned channel.
+fn serve_twin(
+    scenario: &str,
+    args: &[String],
+) -> (std::process::Child, std::sync::mpsc::Receiver<String>) {
+    let mut twin = Command::new(env!("CARGO_BIN_EXE_teamtree"))
+        .args(["twin", "serve", scenario])
+        .args(args)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("start teamtree twin serve");
+    let mut lines = BufReader::new(twin.stderr.take().expect("stderr")).lines();
+    assert!(
+        lines
+            .by_ref()
+            .map_while(Result::ok)
+            .any(|l| l.contains("Ctrl-C to stop")),
+        "twin serve did not start"
+    );
+    let (tx, rx) = std::sync::mpsc::channel::<String>();
+    std::thread::spawn(move || {
+        for l in lines.map_while(Result::ok) {
+            eprintln!("twin: {l}");
+            let _ = tx.send(l);
+        }
+    });
+    (twin, rx)
+}
+
+fn strings(args: &[&str]) -> Vec<String> {
+    args.iter().map(|a| a.to_string()).collect()
+}
+
 const TREE: &str = "(((PLACE cup)AND(PLACE teapot))THEN((PLACE apple)AND(PLACE burger)))";
 const DOMAIN: u16 = 69;
 
@@ -71,35 +107,21 @@ fn two_agents_do_the_tea_table_on_the_mujoco_twin_over_ros2() {
         env!("CARGO_MANIFEST_DIR"),
         "/examples/tea_table_arms.scenario.yaml"
     );
-    let mut twin = Command::new(env!("CARGO_BIN_EXE_teamtree"))
-        .args(["twin", "serve", scenario, "--domain", &DOMAIN.to_string()])
-        // Cameras at a low rate: the agents read the world file; the cameras are tested below.
-        .args(["--camera-rate", "5", "--baxter-camera-rate", "0"])
-        .args([
-            "--only-network",
-            "127.0.0.1",
-            "--duration",
-            "240",
-            "--world-out",
-        ])
-        .arg(&world)
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("start teamtree twin serve");
-    // It says it serves once the world file is written and DDS is up.
-    let err = twin.stderr.take().expect("stderr");
-    let mut lines = BufReader::new(err).lines();
-    let up = lines
-        .by_ref()
-        .map_while(Result::ok)
-        .find(|l| l.contains("Ctrl-C to stop"));
-    assert!(up.is_some(), "twin serve did not start");
-    std::thread::spawn(move || {
-        lines
-            .map_while(Result::ok)
-            .for_each(|l| eprintln!("twin: {l}"))
-    });
+    // Cameras at a low rate: the agents read the world file; the cameras are tested below.
+    let mut args = strings(&["--domain", &DOMAIN.to_string(), "--camera-rate", "5"]);
+    args.extend(strings(&[
+        "--baxter-camera-rate",
+        "0",
+        "--only-network",
+        "127.0.0.1",
+    ]));
+    args.extend(strings(&[
+        "--duration",
+        "240",
+        "--world-out",
+        &world.to_string_lossy(),
+    ]));
+    let (twin, _) = serve_twin(scenario, &args);
 
     let lab = dir.join("lab.yaml");
     std::fs::write(
@@ -190,33 +212,20 @@ fn the_twin_on_the_wire_serves_cyclone_dds_and_lab_check() {
         env!("CARGO_MANIFEST_DIR"),
         "/examples/tea_table_arms.scenario.yaml"
     );
-    let mut twin = Command::new(env!("CARGO_BIN_EXE_teamtree"))
-        .args(["twin", "serve", scenario, "--domain", &domain.to_string()])
-        .args([
+    let frames = dir.join("frames.yaml");
+    let (twin, _) = serve_twin(
+        scenario,
+        &strings(&[
+            "--domain",
+            &domain.to_string(),
             "--only-network",
             "127.0.0.1",
             "--duration",
             "120",
             "--frames-out",
-        ])
-        .arg(dir.join("frames.yaml"))
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("start teamtree twin serve");
-    let mut lines = BufReader::new(twin.stderr.take().expect("stderr")).lines();
-    assert!(
-        lines
-            .by_ref()
-            .map_while(Result::ok)
-            .any(|l| l.contains("Ctrl-C to stop")),
-        "twin serve did not start"
+            &frames.to_string_lossy(),
+        ]),
     );
-    std::thread::spawn(move || {
-        lines
-            .map_while(Result::ok)
-            .for_each(|l| eprintln!("twin: {l}"))
-    });
 
     // lab check: the camera is there, the robot is disabled and its grippers uncalibrated, as
     // a robot just powered on.
@@ -339,38 +348,25 @@ fn two_arms_and_a_person_seen_through_the_camera_do_the_tea_table_over_ros2() {
         env!("CARGO_MANIFEST_DIR"),
         "/examples/tea_table.scenario.yaml"
     );
-    let mut twin = Command::new(env!("CARGO_BIN_EXE_teamtree"))
-        .args(["twin", "serve", scenario, "--domain", &domain.to_string()])
-        // The Kinect at 10 Hz and no Baxter cameras: two cores serve physics, rendering, the
-        // watcher's OpenCV and both arms' planning.
-        .args(["--camera-rate", "10", "--baxter-camera-rate", "0"])
-        .args([
+    // The Kinect at 10 Hz and no Baxter cameras: two cores serve physics, rendering, the
+    // watcher's OpenCV and both arms' planning.
+    let (twin, said) = serve_twin(
+        scenario,
+        &strings(&[
+            "--domain",
+            &domain.to_string(),
+            "--camera-rate",
+            "10",
+            "--baxter-camera-rate",
+            "0",
             "--only-network",
             "127.0.0.1",
             "--duration",
             "240",
             "--lab-out",
-        ])
-        .arg(&lab)
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("start teamtree twin serve");
-    let mut lines = BufReader::new(twin.stderr.take().expect("stderr")).lines();
-    assert!(
-        lines
-            .by_ref()
-            .map_while(Result::ok)
-            .any(|l| l.contains("Ctrl-C to stop")),
-        "twin serve did not start"
+            &lab.to_string_lossy(),
+        ]),
     );
-    let (said_tx, said) = std::sync::mpsc::channel::<String>();
-    std::thread::spawn(move || {
-        for l in lines.map_while(Result::ok) {
-            eprintln!("twin: {l}");
-            let _ = said_tx.send(l);
-        }
-    });
     let lab = lab.to_string_lossy().to_string();
     let world = dir.join("lab.world.yaml").to_string_lossy().to_string();
     let member = |name: &str, how: &[&str]| Spec {

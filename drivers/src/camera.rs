@@ -336,6 +336,28 @@ pub fn sensor_qos(depth: usize) -> QosProfile {
         })
 }
 
+/// A publisher of `pkg/ty` on the ROS topic `topic` with `qos`.
+pub(crate) fn publish_on<M: serde::Serialize>(
+    node: &mut Node,
+    topic: &str,
+    pkg: &str,
+    ty: &str,
+    qos: &QosProfile,
+) -> Result<ros2_client::Publisher<M>, DriverError> {
+    let name = crate::dds::topic_name(topic)?;
+    let t = node
+        .create_topic(&name, MessageTypeName::new(pkg, ty), qos)
+        .map_err(|e| DriverError::Dds {
+            what: format!("creating topic {topic}"),
+            reason: e.to_string(),
+        })?;
+    node.create_publisher::<M>(&t, Some(qos.clone()))
+        .map_err(|e| DriverError::Dds {
+            what: format!("publishing on {topic}"),
+            reason: e.to_string(),
+        })
+}
+
 pub(crate) fn subscribe<M: 'static + serde::de::DeserializeOwned>(
     node: &mut Node,
     topic: &str,

@@ -7,7 +7,6 @@ use ros2_client::{Context, Node, Publisher};
 use teamtree_hal::{CameraIntrinsics, ColorEncoding, ColorImage, DepthImage, Frame, Time};
 
 use crate::camera::{sensor_qos, CameraInfoMsg, CameraTopics, ImageMsg, RegionOfInterest};
-use crate::dds::topic_name;
 use crate::node::{open_node, RosLink};
 use crate::types::Header;
 use crate::DriverError;
@@ -85,22 +84,7 @@ fn writer<M: serde::Serialize>(
     topic: &str,
     ty: &str,
 ) -> Result<Publisher<M>, DriverError> {
-    let qos = sensor_qos(5);
-    let t = node
-        .create_topic(
-            &topic_name(topic)?,
-            ros2_client::MessageTypeName::new("sensor_msgs", ty),
-            &qos,
-        )
-        .map_err(|e| DriverError::Dds {
-            what: format!("creating topic {topic}"),
-            reason: e.to_string(),
-        })?;
-    node.create_publisher::<M>(&t, Some(qos))
-        .map_err(|e| DriverError::Dds {
-            what: format!("publishing on {topic}"),
-            reason: e.to_string(),
-        })
+    crate::camera::publish_on(node, topic, "sensor_msgs", ty, &sensor_qos(5))
 }
 
 impl CameraPublisher {

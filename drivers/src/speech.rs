@@ -7,11 +7,11 @@ use std::sync::Mutex;
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
 use ros2_client::qos::{Durability, History};
-use ros2_client::{MessageTypeName, Node, Publisher, QosProfile, Subscription};
+use ros2_client::{Node, Publisher, QosProfile, Subscription};
 use serde::{Deserialize, Serialize};
 use teamtree_hal::{HalError, Speech, Time as HalTime, Utterance};
 
-use crate::camera::subscribe;
+use crate::camera::{publish_on, subscribe};
 use crate::node::{open_node, RosLink};
 use crate::DriverError;
 
@@ -93,23 +93,7 @@ impl RosSpeech {
         }
         let (context, mut node) = open_node(link)?;
         let qos = speech_qos();
-        let name = crate::dds::topic_name(&topics.say)?;
-        let t = node
-            .create_topic(
-                &name,
-                MessageTypeName::new("sound_play", "SoundRequest"),
-                &qos,
-            )
-            .map_err(|e| DriverError::Dds {
-                what: format!("creating topic {}", topics.say),
-                reason: e.to_string(),
-            })?;
-        let say = node
-            .create_publisher::<SoundRequest>(&t, Some(qos.clone()))
-            .map_err(|e| DriverError::Dds {
-                what: format!("publishing on {}", topics.say),
-                reason: e.to_string(),
-            })?;
+        let say = publish_on(&mut node, &topics.say, "sound_play", "SoundRequest", &qos)?;
         let heard = subscribe(&mut node, &topics.listen, "std_msgs", "String", &qos)?;
         Ok(RosSpeech {
             name: link.node_name.clone(),
@@ -144,19 +128,7 @@ impl RosListener {
         let (context, mut node) = open_node(link)?;
         let qos = speech_qos();
         let heard = subscribe(&mut node, &topics.say, "sound_play", "SoundRequest", &qos)?;
-        let name = crate::dds::topic_name(&topics.listen)?;
-        let t = node
-            .create_topic(&name, MessageTypeName::new("std_msgs", "String"), &qos)
-            .map_err(|e| DriverError::Dds {
-                what: format!("creating topic {}", topics.listen),
-                reason: e.to_string(),
-            })?;
-        let answer = node
-            .create_publisher::<StringMsg>(&t, Some(qos))
-            .map_err(|e| DriverError::Dds {
-                what: format!("publishing on {}", topics.listen),
-                reason: e.to_string(),
-            })?;
+        let answer = publish_on(&mut node, &topics.listen, "std_msgs", "String", &qos)?;
         Ok(RosListener {
             name: link.node_name.clone(),
             heard: Mutex::new(heard),

@@ -14,7 +14,7 @@ use std::sync::Arc;
 use std::time::Duration;
 
 use teamtree_hal::{Time, World};
-use teamtree_runtime::{Agent, RuntimeError, Supervisor};
+use teamtree_runtime::{Agent, GiveUp, RuntimeError, Supervisor};
 use teamtree_tree::{FlatTree, NodeId};
 
 use crate::{IntentConfig, IntentError, IntentTracker};
@@ -303,8 +303,7 @@ impl<F: std::fmt::Debug> Supervisor<F> for PersonWatcher {
         fault: &F,
         now: Time,
     ) -> Result<(), RuntimeError> {
-        agent.fail(node, &format!("{fault:?}"), now);
-        Ok(())
+        GiveUp.fault(agent, node, fault, now)
     }
 
     fn pass(&mut self, agent: &mut Agent, now: Time) -> Result<(), RuntimeError> {
