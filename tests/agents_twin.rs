@@ -58,6 +58,20 @@ fn serve_twin(
     (twin, rx)
 }
 
+/// Stop twin serve (SIGINT) and read its JSON report: where its physics put every object.
+fn stop_twin(twin: std::process::Child) -> serde_json::Value {
+    let killed = Command::new("kill")
+        .args(["-INT", &twin.id().to_string()])
+        .status()
+        .expect("kill");
+    assert!(killed.success());
+    let out = twin.wait_with_output().expect("twin report");
+    let report: serde_json::Value =
+        serde_json::from_slice(&out.stdout).expect("the twin's JSON report");
+    println!("twin report: {report}");
+    report
+}
+
 fn strings(args: &[&str]) -> Vec<String> {
     args.iter().map(|a| a.to_string()).collect()
 }
@@ -151,16 +165,7 @@ fn two_agents_do_the_tea_table_on_the_mujoco_twin_over_ros2() {
     let codes = team.finish(Duration::from_secs(200));
     let wall = started.elapsed();
     team.dump();
-    // Stop the twin (SIGINT) and read where its physics put every object.
-    let killed = Command::new("kill")
-        .args(["-INT", &twin.id().to_string()])
-        .status()
-        .expect("kill");
-    assert!(killed.success());
-    let out = twin.wait_with_output().expect("twin report");
-    let report: serde_json::Value =
-        serde_json::from_slice(&out.stdout).expect("the twin's JSON report");
-    println!("twin report: {report}");
+    let report = stop_twin(twin);
     assert_eq!(codes, vec![Some(0), Some(0)], "both arms finish the task");
     let tree = Arc::new(FlatTree::new(
         &teamtree_tree::load(TREE, "<test>").expect("tree"),
@@ -315,14 +320,7 @@ fn the_twin_on_the_wire_serves_cyclone_dds_and_lab_check() {
     );
     assert_eq!(hand["frame_id"], "left_hand_camera_rgb_optical_frame");
 
-    let killed = Command::new("kill")
-        .args(["-INT", &twin.id().to_string()])
-        .status()
-        .expect("kill");
-    assert!(killed.success());
-    let out = twin.wait_with_output().expect("twin report");
-    let r: serde_json::Value = serde_json::from_slice(&out.stdout).expect("twin report JSON");
-    println!("twin report: {r}");
+    let r = stop_twin(twin);
     assert!(r["camera_frames"].as_u64().unwrap_or(0) > 10, "{r}");
     assert!(r["joint_commands"][0].as_u64().unwrap_or(0) > 100, "{r}");
 }
@@ -403,15 +401,7 @@ fn two_arms_and_a_person_seen_through_the_camera_do_the_tea_table_over_ros2() {
     let codes = team.finish(Duration::from_secs(200));
     let wall = started.elapsed();
     team.dump();
-    let killed = Command::new("kill")
-        .args(["-INT", &twin.id().to_string()])
-        .status()
-        .expect("kill");
-    assert!(killed.success());
-    let out = twin.wait_with_output().expect("twin report");
-    let report: serde_json::Value =
-        serde_json::from_slice(&out.stdout).expect("the twin's JSON report");
-    println!("twin report: {report}");
+    let report = stop_twin(twin);
     assert_eq!(
         codes,
         vec![Some(0); 3],

@@ -336,6 +336,22 @@ pub fn sensor_qos(depth: usize) -> QosProfile {
         })
 }
 
+/// The DDS topic for the ROS topic `topic` of type `pkg/ty`.
+fn ros_topic(
+    node: &mut Node,
+    topic: &str,
+    pkg: &str,
+    ty: &str,
+    qos: &QosProfile,
+) -> Result<rustdds::Topic, DriverError> {
+    let name = crate::dds::topic_name(topic)?;
+    node.create_topic(&name, MessageTypeName::new(pkg, ty), qos)
+        .map_err(|e| DriverError::Dds {
+            what: format!("creating topic {topic}"),
+            reason: e.to_string(),
+        })
+}
+
 /// A publisher of `pkg/ty` on the ROS topic `topic` with `qos`.
 pub(crate) fn publish_on<M: serde::Serialize>(
     node: &mut Node,
@@ -344,13 +360,7 @@ pub(crate) fn publish_on<M: serde::Serialize>(
     ty: &str,
     qos: &QosProfile,
 ) -> Result<ros2_client::Publisher<M>, DriverError> {
-    let name = crate::dds::topic_name(topic)?;
-    let t = node
-        .create_topic(&name, MessageTypeName::new(pkg, ty), qos)
-        .map_err(|e| DriverError::Dds {
-            what: format!("creating topic {topic}"),
-            reason: e.to_string(),
-        })?;
+    let t = ros_topic(node, topic, pkg, ty, qos)?;
     node.create_publisher::<M>(&t, Some(qos.clone()))
         .map_err(|e| DriverError::Dds {
             what: format!("publishing on {topic}"),
@@ -365,13 +375,7 @@ pub(crate) fn subscribe<M: 'static + serde::de::DeserializeOwned>(
     ty: &str,
     qos: &QosProfile,
 ) -> Result<Subscription<M>, DriverError> {
-    let name = crate::dds::topic_name(topic)?;
-    let t = node
-        .create_topic(&name, MessageTypeName::new(pkg, ty), qos)
-        .map_err(|e| DriverError::Dds {
-            what: format!("creating topic {topic}"),
-            reason: e.to_string(),
-        })?;
+    let t = ros_topic(node, topic, pkg, ty, qos)?;
     node.create_subscription::<M>(&t, Some(qos.clone()))
         .map_err(|e| DriverError::Dds {
             what: format!("subscribing to {topic}"),
