@@ -172,12 +172,6 @@ impl RosListener {
 
 impl Speech for RosSpeech {
     fn say(&self, text: &str) -> Result<(), HalError> {
-        // A reply is what is heard after the question: whatever the recogniser sent before
-        // (an answer to another robot sharing the microphone, a stray word) is dropped.
-        {
-            let s = self.heard.lock().map_err(|_| self.poisoned())?;
-            while let Ok(Some(_)) = s.take() {}
-        }
         let p = self.say.lock().map_err(|_| self.poisoned())?;
         p.publish(SoundRequest::say(text, self.volume))
             .map_err(|e| HalError::Connection {
