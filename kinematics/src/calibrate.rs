@@ -21,7 +21,7 @@ use nalgebra::{
     DMatrix, Isometry3, Matrix3, Matrix3x4, Matrix6, Point2, Point3, Rotation3, SymmetricEigen,
     Translation3, UnitQuaternion, Vector2, Vector3, Vector6,
 };
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 
 use crate::frames::{FrameTree, PoseEntry};
 use crate::KinematicsError;
@@ -128,6 +128,17 @@ pub struct TableFit {
 /// plane), the origin is the first point projected onto the plane, and x points from it toward
 /// the next point at least 1 cm away.
 pub fn fit_table(points: &[Point3<f64>]) -> Result<TableFit, KinematicsError> {
+    fit_table_anchored(points, None)
+}
+
+/// As [`fit_table`], but when `anchor` is given the plane comes from the points and the frame's
+/// origin and x axis from the anchor: `(origin, x_toward)`, both projected onto the plane. For
+/// points touched on a flat top, which fix its height and tilt but not where on it the frame
+/// is: that comes from the marks the points were taken at.
+pub fn fit_table_anchored(
+    points: &[Point3<f64>],
+    anchor: Option<(Point3<f64>, Point3<f64>)>,
+) -> Result<TableFit, KinematicsError> {
     const WHAT: &str = "table fit";
     if points.len() < 3 {
         return Err(too_few(WHAT, 3, points.len()));
@@ -156,12 +167,28 @@ pub fn fit_table(points: &[Point3<f64>]) -> Result<TableFit, KinematicsError> {
         z = -z;
     }
     let onto_plane = |p: &Point3<f64>| p - z * z.dot(&(p - centroid));
-    let origin = onto_plane(&points[0]);
-    let x_dir = points[1..]
-        .iter()
-        .map(|p| onto_plane(p) - origin)
-        .find(|d| d.norm() > 0.01)
-        .ok_or_else(|| degenerate(WHAT, "all points are within 1 cm of the first one"))?;
+    let (origin, x_dir) = match anchor {
+        Some((o, x)) => {
+            let origin = onto_plane(&o);
+            let d = onto_plane(&x) - origin;
+            if d.norm() < 0.01 {
+                return Err(degenerate(
+                    WHAT,
+                    "the anchor's x point is within 1 cm of its origin",
+                ));
+            }
+            (origin, d)
+        }
+        None => {
+            let origin = onto_plane(&points[0]);
+            let d = points[1..]
+                .iter()
+                .map(|p| onto_plane(p) - origin)
+                .find(|d| d.norm() > 0.01)
+                .ok_or_else(|| degenerate(WHAT, "all points are within 1 cm of the first one"))?;
+            (origin, d)
+        }
+    };
     let x = x_dir.normalize();
     let y = z.cross(&x);
     let r = Matrix3::from_columns(&[x, y, z]);
@@ -178,7 +205,7 @@ pub fn fit_table(points: &[Point3<f64>]) -> Result<TableFit, KinematicsError> {
 // PnP
 
 /// Pinhole intrinsics in pixels (no distortion: undistort the pixels first).
-#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Intrinsics {
     pub fx: f64,
@@ -615,7 +642,7 @@ pub fn hand_eye(
 }
 
 /// How noisy the hand-eye inputs are: the weights of the refinement.
-#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct HandEyeNoise {
     /// Pixel noise, pixels (standard deviation).
@@ -914,7 +941,7 @@ fn default_base() -> String {
 ///   - [0.70, -0.30, -0.20]
 ///   - [1.00, 0.00, -0.20]
 /// ```
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct TableObservations {
     #[serde(default = "default_table")]
@@ -922,14 +949,21 @@ pub struct TableObservations {
     #[serde(default = "default_base")]
     pub parent: String,
     pub points: Vec<[f64; 3]>,
+    /// Where the frame's origin is and a point on its x axis (both projected onto the fitted
+    /// plane), when the points give only the plane (touched at marks); default: the first
+    /// point and the next one 1 cm or more away.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub origin: Option<[f64; 3]>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub x_toward: Option<[f64; 3]>,
 }
 
 /// One marker seen by a fixed camera.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct MarkerObservation {
     /// A name for the reports (default: its index).
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub id: Option<String>,
     /// Where the marker is in the parent frame, metres.
     pub position: [f64; 3],
@@ -938,7 +972,7 @@ pub struct MarkerObservation {
 }
 
 /// One view of the target by a camera on the arm.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct HandEyeView {
     /// Pose of the mount link in the base at that instant (arm forward kinematics).
@@ -964,7 +998,7 @@ pub struct HandEyeView {
 /// #     pixels: [[u, v], ...]
 /// # noise: {pixel: 1.0, arm_translation: 0.001, arm_rotation_deg: 0.05}   # optional weights
 /// ```
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct CameraObservations {
     #[serde(default = "default_camera")]
@@ -972,14 +1006,14 @@ pub struct CameraObservations {
     #[serde(default = "default_base")]
     pub parent: String,
     pub intrinsics: Intrinsics,
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub markers: Option<Vec<MarkerObservation>>,
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub target: Option<Vec<[f64; 3]>>,
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub views: Option<Vec<HandEyeView>>,
     /// Noise of the hand-eye inputs (weights of the refinement; default 1 px, 1 mm, 0.05 deg).
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub noise: Option<HandEyeNoise>,
 }
 
@@ -991,12 +1025,25 @@ pub struct Calibration {
     /// Pose of `frame` in `parent`.
     pub pose: Isometry3<f64>,
     pub report: Vec<String>,
+    /// How it was solved (`table plane fit`, `PnP`, `hand-eye`), the number of views (camera
+    /// poses: 1 for a fixed camera; points for the table) and the residual in one line, for
+    /// the frames file.
+    pub method: String,
+    pub views: usize,
+    pub residual: String,
 }
 
 impl Calibration {
-    /// Put the calibrated frame into `tree` (its parent must be there).
-    pub fn apply(&self, tree: &mut FrameTree) -> Result<(), KinematicsError> {
-        tree.set(&self.frame, &self.parent, self.pose)
+    /// Put the calibrated frame into `tree` (its parent must be there), recording how and
+    /// when (`secs` since the Unix epoch) it was measured.
+    pub fn apply(&self, tree: &mut FrameTree, secs: u64) -> Result<(), KinematicsError> {
+        let record = crate::frames::CalibrationRecord {
+            date: crate::frames::utc_date(secs),
+            method: self.method.clone(),
+            views: self.views,
+            residual: self.residual.clone(),
+        };
+        tree.set_calibrated(&self.frame, &self.parent, self.pose, record)
     }
 }
 
@@ -1031,9 +1078,23 @@ fn describe(pose: &Isometry3<f64>) -> String {
 
 /// Fit the table from a [`TableObservations`] YAML text; `path` names it in errors.
 pub fn calibrate_table_yaml(text: &str, path: &Path) -> Result<Calibration, KinematicsError> {
-    let obs: TableObservations = parse(text, path)?;
+    calibrate_table(parse(text, path)?)
+}
+
+/// Fit the table from measured points.
+pub fn calibrate_table(obs: TableObservations) -> Result<Calibration, KinematicsError> {
     let points: Vec<Point3<f64>> = obs.points.iter().map(|p| Point3::from(*p)).collect();
-    let fit = fit_table(&points)?;
+    let anchor = match (obs.origin, obs.x_toward) {
+        (Some(o), Some(x)) => Some((Point3::from(o), Point3::from(x))),
+        (None, None) => None,
+        _ => {
+            return Err(KinematicsError::InvalidConfig {
+                what: "table observations".into(),
+                reason: "give both `origin` and `x_toward`, or neither".into(),
+            })
+        }
+    };
+    let fit = fit_table_anchored(&points, anchor)?;
     let report = vec![
         format!(
             "table fit: {} points, plane residual rms {:.2} mm, max {:.2} mm",
@@ -1048,14 +1109,28 @@ pub fn calibrate_table_yaml(text: &str, path: &Path) -> Result<Calibration, Kine
         parent: obs.parent,
         pose: fit.pose,
         report,
+        method: "table plane fit".into(),
+        views: points.len(),
+        residual: format!(
+            "plane residual rms {:.2} mm, max {:.2} mm",
+            fit.rms * 1e3,
+            fit.max * 1e3
+        ),
     })
 }
 
 /// Calibrate a camera from a [`CameraObservations`] YAML text; `path` names it in errors.
 pub fn calibrate_camera_yaml(text: &str, path: &Path) -> Result<Calibration, KinematicsError> {
-    let obs: CameraObservations = parse(text, path)?;
+    calibrate_camera(parse(text, path)?, &path.display().to_string())
+}
+
+/// Calibrate a camera from observations; `source` names them in errors.
+pub fn calibrate_camera(
+    obs: CameraObservations,
+    source: &str,
+) -> Result<Calibration, KinematicsError> {
     let bad = |reason: &str| KinematicsError::InvalidConfig {
-        what: format!("camera observations in {}", path.display()),
+        what: format!("camera observations in {source}"),
         reason: reason.to_string(),
     };
     match (&obs.markers, &obs.target, &obs.views) {
@@ -1092,6 +1167,14 @@ pub fn calibrate_camera_yaml(text: &str, path: &Path) -> Result<Calibration, Kin
                 parent: obs.parent,
                 pose: fit.camera_pose,
                 report,
+                method: "PnP".into(),
+                views: 1,
+                residual: format!(
+                    "reprojection rms {:.3} px, max {:.3} px over {} points",
+                    fit.rms_px,
+                    fit.max_px,
+                    markers.len()
+                ),
             })
         }
         (None, Some(target), Some(views)) => {
@@ -1181,6 +1264,15 @@ pub fn calibrate_camera_yaml(text: &str, path: &Path) -> Result<Calibration, Kin
                 parent: obs.parent,
                 pose: fit.camera_in_mount,
                 report,
+                method: "hand-eye (Park-Martin, refined)".into(),
+                views: views.len(),
+                residual: format!(
+                    "reprojection rms {:.3} px, max {:.3} px; target consistency {:.2} mm, {:.3} deg rms",
+                    refined.rms_px,
+                    max_abs(&refined.residuals_px),
+                    rms(&linear.position_residuals) * 1e3,
+                    rms(&linear.rotation_residuals).to_degrees()
+                ),
             })
         }
         (None, None, None) => Err(bad(
@@ -1397,9 +1489,10 @@ pub(crate) mod tests {
             );
             worst.push((worst_p, worst_r, worst_px));
         }
-        // Markers off the table plane meet the goal (5 mm, 0.5 degrees). Markers all on the
-        // table plane do not quite (the tilt of a plane seen obliquely trades against the
-        // camera's position): their bound is 10 mm, 1 degree.
+        // Markers off the table plane meet the goal (5 mm, 0.5 degrees). Loose markers all on
+        // the table plane, each placed to 1 mm, do not quite (the tilt of a plane seen
+        // obliquely trades against the camera's position): their bound is 10 mm, 1 degree. A
+        // printed board on that plane meets the goal (pnp_on_a_printed_board_meets_the_bounds).
         let (p, r, px) = worst[0];
         assert!(
             p < 0.005 && r.to_degrees() < 0.5 && px < 3.0,
@@ -1409,6 +1502,54 @@ pub(crate) mod tests {
         assert!(
             p < 0.010 && r.to_degrees() < 1.0 && px < 3.0,
             "planar: {p} {r} {px}"
+        );
+    }
+
+    /// The corners of a printed board of 5 x 5 markers of 6 cm (10 cm apart) on the table top,
+    /// where [`markers`] puts its 25 planar markers, printed to 0.1 mm, seen with `px` pixels
+    /// of noise.
+    fn board_corners(seed: u64, px: f64) -> (Vec<Point3<f64>>, Vec<Point2<f64>>) {
+        let mut rng = SplitMix64::new(seed);
+        let camera_t_world = camera_truth().inverse();
+        let (mut pts, mut pix) = (Vec::new(), Vec::new());
+        for i in 0..25 {
+            let c = Point3::new(
+                0.6 + 0.1 * (i % 5) as f64,
+                -0.2 + 0.1 * (i / 5) as f64,
+                -0.2,
+            );
+            for (dx, dy) in [(-0.03, 0.03), (0.03, 0.03), (0.03, -0.03), (-0.03, -0.03)] {
+                let p = c + Vector3::new(dx, dy, 0.0);
+                let q = K.project(&(camera_t_world * p)).expect("in front");
+                let printed = Vector3::new(rng.normal(), rng.normal(), 0.0) * 1e-4;
+                pts.push(p + printed);
+                pix.push(q + Vector2::new(rng.normal(), rng.normal()) * px);
+            }
+        }
+        (pts, pix)
+    }
+
+    #[test]
+    fn pnp_on_a_printed_board_meets_the_bounds_at_1px() {
+        // The case the loose markers miss (all on the table plane, 1 mm + 1 px: 6.9 mm, 0.62
+        // degrees): a board's known geometry gives four exactly placed corners per marker.
+        let (mut worst_p, mut worst_r) = (0.0f64, 0.0f64);
+        for seed in 1..=20 {
+            let (pts, pix) = board_corners(seed, 1.0);
+            let fit = solve_pnp(&pts, &pix, &K).expect("pnp");
+            assert!(fit.planar);
+            let (dp, dr) = error(&fit.camera_pose, &camera_truth());
+            worst_p = worst_p.max(dp);
+            worst_r = worst_r.max(dr);
+        }
+        println!(
+            "pnp on a 5x5 board on the table (100 corners, 0.1 mm print, 1 px noise), 20 seeds: worst position error {:.2} mm, worst rotation error {:.3} deg",
+            worst_p * 1e3,
+            worst_r.to_degrees()
+        );
+        assert!(
+            worst_p < 0.005 && worst_r.to_degrees() < 0.5,
+            "{worst_p} {worst_r}"
         );
     }
 
@@ -1664,8 +1805,8 @@ mod file_tests {
         let fixed = calibrate_camera_yaml(&camera_fixed_yaml(), here).expect("camera");
         check(&fixed, &camera_truth(), 5.0, 0.5);
         let mut tree = FrameTree::new("base");
-        table.apply(&mut tree).expect("table frame");
-        fixed.apply(&mut tree).expect("camera frame");
+        table.apply(&mut tree, 0).expect("table frame");
+        fixed.apply(&mut tree, 0).expect("camera frame");
         let back = FrameTree::from_yaml(&tree.to_yaml_with_header(&table.report)).expect("reads");
         let p = back.transform("camera", "table").expect("frames");
         let q = tree.transform("camera", "table").expect("frames");

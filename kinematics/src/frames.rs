@@ -17,7 +17,14 @@
 //! ```
 //!
 //! Each frame gives its pose in its parent: `translation` (default zero) and at most one of
-//! `quaternion` or `rpy` (default no rotation). Unknown fields are errors. A frame whose parent
+//! `quaternion` or `rpy` (default no rotation). A frame `teamtree calibrate` measured also
+//! says how ([`CalibrationRecord`]):
+//!
+//! ```yaml
+//!     calibration: {date: 2026-12-18T07:01:12Z, method: board PnP on live frames, views: 1,
+//!                   residual: "reprojection rms 0.31 px, max 0.92 px"}
+//! ```
+//! Unknown fields are errors. A frame whose parent
 //! is neither the root nor a listed frame, a frame listed twice, a cycle of parents or a
 //! non-unit quaternion is an error that names the frame. Saving always writes `quaternion`.
 //!
@@ -29,7 +36,7 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion};
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 
 use crate::KinematicsError;
 
@@ -61,6 +68,40 @@ struct FrameEntry {
     quaternion: Option<[f64; 4]>,
     #[serde(default)]
     rpy: Option<[f64; 3]>,
+    #[serde(default)]
+    calibration: Option<CalibrationRecord>,
+}
+
+/// How a frame was calibrated: when (UTC, RFC 3339), by which method, from how many views,
+/// and what was left over.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CalibrationRecord {
+    pub date: String,
+    pub method: String,
+    pub views: usize,
+    pub residual: String,
+}
+
+/// `secs` since the Unix epoch as an RFC 3339 UTC date (`2026-12-18T07:01:12Z`).
+pub fn utc_date(secs: u64) -> String {
+    // Days to the civil date (H. Hinnant's algorithm, proleptic Gregorian).
+    let days = (secs / 86_400) as i64 + 719_468;
+    let era = days.div_euclid(146_097);
+    let doe = days.rem_euclid(146_097);
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let day = doy - (153 * mp + 2) / 5 + 1;
+    let month = if mp < 10 { mp + 3 } else { mp - 9 };
+    let year = yoe + era * 400 + i64::from(month <= 2);
+    let t = secs % 86_400;
+    format!(
+        "{year:04}-{month:02}-{day:02}T{:02}:{:02}:{:02}Z",
+        t / 3600,
+        t / 60 % 60,
+        t % 60
+    )
 }
 
 impl FrameEntry {
@@ -74,15 +115,28 @@ impl FrameEntry {
 }
 
 /// A pose as written in YAML: `translation` plus at most one of `quaternion` (x y z w) or `rpy`.
-#[derive(Debug, Clone, Default, Deserialize)]
+#[derive(Debug, Clone, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PoseEntry {
     #[serde(default)]
     pub translation: [f64; 3],
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub quaternion: Option<[f64; 4]>,
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub rpy: Option<[f64; 3]>,
+}
+
+impl PoseEntry {
+    /// The entry of `pose` (translation and quaternion x y z w).
+    pub fn of(pose: &Isometry3<f64>) -> PoseEntry {
+        let t = pose.translation.vector;
+        let q = pose.rotation.quaternion();
+        PoseEntry {
+            translation: [t.x, t.y, t.z],
+            quaternion: Some([q.i, q.j, q.k, q.w]),
+            rpy: None,
+        }
+    }
 }
 
 impl PoseEntry {
@@ -130,6 +184,7 @@ struct Frame {
     parent: String,
     /// Pose of this frame in its parent (maps points in this frame to the parent).
     pose: Isometry3<f64>,
+    calibration: Option<CalibrationRecord>,
 }
 
 /// Named frames with fixed poses in their parents, all hanging from one root.
@@ -170,6 +225,26 @@ impl FrameTree {
     /// frame).
     pub fn get(&self, frame: &str) -> Option<(&str, Isometry3<f64>)> {
         self.frames.get(frame).map(|f| (f.parent.as_str(), f.pose))
+    }
+
+    /// How `frame` was calibrated, when the file or [`FrameTree::set_calibrated`] says.
+    pub fn calibration(&self, frame: &str) -> Option<&CalibrationRecord> {
+        self.frames.get(frame).and_then(|f| f.calibration.as_ref())
+    }
+
+    /// [`FrameTree::set`], recording how the pose was measured.
+    pub fn set_calibrated(
+        &mut self,
+        frame: &str,
+        parent: &str,
+        pose: Isometry3<f64>,
+        record: CalibrationRecord,
+    ) -> Result<(), KinematicsError> {
+        self.set(frame, parent, pose)?;
+        if let Some(f) = self.frames.get_mut(frame) {
+            f.calibration = Some(record);
+        }
+        Ok(())
     }
 
     /// Add or replace `frame` with pose `pose` (the frame's pose in `parent`: it maps points in
@@ -214,6 +289,7 @@ impl FrameTree {
             Frame {
                 parent: parent.to_string(),
                 pose,
+                calibration: None,
             },
         );
         Ok(())
@@ -319,6 +395,7 @@ impl FrameTree {
                 Frame {
                     parent: entry.parent.clone(),
                     pose: poses[entry.name.as_str()].1,
+                    calibration: entry.calibration.clone(),
                 },
             );
         }
@@ -369,6 +446,16 @@ impl FrameTree {
                 "    quaternion: [{}, {}, {}, {}]  # rpy [{:.6}, {:.6}, {:.6}]",
                 q.i, q.j, q.k, q.w, r, p, y
             );
+            if let Some(c) = &f.calibration {
+                let _ = writeln!(
+                    out,
+                    "    calibration: {{date: {}, method: {}, views: {}, residual: {}}}",
+                    quoted(&c.date),
+                    quoted(&c.method),
+                    c.views,
+                    quoted(&c.residual)
+                );
+            }
         }
         out
     }
@@ -380,6 +467,21 @@ impl FrameTree {
             reason: e.to_string(),
         })
     }
+}
+
+/// A double-quoted YAML scalar.
+fn quoted(s: &str) -> String {
+    let mut q = String::from("\"");
+    for c in s.chars() {
+        match c {
+            '"' => q.push_str("\\\""),
+            '\\' => q.push_str("\\\\"),
+            '\n' => q.push_str("\\n"),
+            c => q.push(c),
+        }
+    }
+    q.push('"');
+    q
 }
 
 /// A YAML scalar for a frame name: plain when safe, double-quoted otherwise.
@@ -396,17 +498,7 @@ fn yaml_str(s: &str) -> String {
     if plain {
         s.to_string()
     } else {
-        let mut q = String::from("\"");
-        for c in s.chars() {
-            match c {
-                '"' => q.push_str("\\\""),
-                '\\' => q.push_str("\\\\"),
-                '\n' => q.push_str("\\n"),
-                c => q.push(c),
-            }
-        }
-        q.push('"');
-        q
+        quoted(s)
     }
 }
 
@@ -430,6 +522,36 @@ frames:
     parent: base
     translation: [0.2, 0.0, 1.0]
 ";
+
+    #[test]
+    fn a_calibration_record_survives_a_round_trip_and_dates_are_utc() {
+        let mut t = FrameTree::new("base");
+        let record = CalibrationRecord {
+            date: utc_date(1_797_577_272),
+            method: "board PnP \"live\"".into(),
+            views: 3,
+            residual: "rms 0.31 px".into(),
+        };
+        assert_eq!(record.date, "2026-12-18T07:01:12Z");
+        assert_eq!(utc_date(0), "1970-01-01T00:00:00Z");
+        assert_eq!(utc_date(951_825_600), "2000-02-29T12:00:00Z");
+        t.set_calibrated(
+            "table",
+            "base",
+            Isometry3::translation(0.7, 0.0, -0.2),
+            record.clone(),
+        )
+        .expect("set");
+        let back = FrameTree::from_yaml(&t.to_yaml()).expect("reads back");
+        assert_eq!(back.calibration("table"), Some(&record));
+        assert_eq!(back, t);
+        t.set("table", "base", Isometry3::identity()).expect("set");
+        assert_eq!(
+            t.calibration("table"),
+            None,
+            "a pose set by hand has no record"
+        );
+    }
 
     #[test]
     fn transform_chains_and_inverts() {

@@ -21,7 +21,7 @@ pub use calibrate::{
     fit_table, hand_eye, refine_hand_eye, solve_pnp, Calibration, HandEyeNoise, Intrinsics,
 };
 pub use error::{KinematicsError, UnreachableReason};
-pub use frames::{FrameTree, PoseEntry};
+pub use frames::{utc_date, CalibrationRecord, FrameTree, PoseEntry};
 pub use ik::{IkFailure, IkOptions, IkSolution, PosturePreference, SplitMix64};
 pub use pick::{diagnose, plan_pick_and_place, Phase, PickPlaceConfig, PickPlacePlan, Waypoint};
 pub use teamtree_urdf::nalgebra;

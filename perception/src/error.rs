@@ -20,6 +20,13 @@ pub enum PerceptionError {
     BadConfig { field: String, reason: String },
     #[error("frame '{frame_id}': {reason}")]
     DepthMismatch { frame_id: String, reason: String },
+    #[error("camera '{camera}' sees {seen} of the board's {of} markers, needs {needed}: bring the board into view, closer, or better lit")]
+    BoardNotSeen {
+        camera: String,
+        seen: usize,
+        needed: usize,
+        of: usize,
+    },
     #[error("unknown object '{object}'")]
     UnknownObject { object: String },
 }

@@ -7,7 +7,11 @@
 //!   `teamtree_intent::IntentTracker`. With a background depth image of the empty scene it
 //!   counts only skin in front of it (wooden tables are skin-toned).
 //! - [`MarkerDetector`]: ArUco marker poses from the camera intrinsics.
+//! - [`BoardDetector`]: a printed grid of markers ([`BoardSpec`]) for calibration: each marker
+//!   corner found with its place on the board.
 //! - [`ColorBlobTracker`]: colored objects, and whether one has been moved.
+//! - [`intrinsics_from_board`]: camera intrinsics from board views (OpenCV `calibrateCamera`);
+//!   [`overlay`]: lines, points and text drawn over a frame, as PNG.
 //! - [`CameraWorld`]: the HAL `World` (objects and a hand in the table frame) seen through one
 //!   calibrated RGB-D camera with the two above.
 //! - [`synth`]: synthetic frames with known answers (tests, benchmark); [`bench`]: per-frame
@@ -20,15 +24,20 @@
 
 pub mod bench;
 mod blobs;
+mod board;
 mod camera_world;
 mod error;
 mod hand;
 pub mod image;
+mod intrinsics;
 mod markers;
+pub mod overlay;
 pub mod synth;
 
 pub use blobs::{hsv_of, BlobObservation, BlobSpec, ColorBlobTracker};
+pub use board::{BoardDetector, BoardSpec, BoardView};
 pub use camera_world::CameraWorld;
 pub use error::PerceptionError;
 pub use hand::{HandConfig, HandDetection, HandDetector};
+pub use intrinsics::{intrinsics_from_board, IntrinsicsFit};
 pub use markers::{MarkerDetector, MarkerDictionary, MarkerPose};

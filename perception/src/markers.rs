@@ -5,7 +5,7 @@ use opencv::calib3d;
 use opencv::core::{Mat, Point2f, Point3f, Ptr, Size, TermCriteria, Vector};
 use opencv::imgproc;
 use opencv::prelude::*;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use teamtree_hal::Frame;
 use teamtree_kinematics::nalgebra::{Isometry3, Matrix3, Rotation3, Translation3, UnitQuaternion};
 
@@ -14,11 +14,15 @@ use crate::image::{camera_matrix, frame_view, shrink_factor, to_gray};
 use crate::PerceptionError;
 
 /// The dictionaries this crate names (OpenCV has more; these cover the usual printed sets).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub enum MarkerDictionary {
+    #[serde(rename = "4x4_50")]
     Dict4x4_50,
+    #[serde(rename = "5x5_100")]
     Dict5x5_100,
+    #[serde(rename = "6x6_250")]
     Dict6x6_250,
+    #[serde(rename = "apriltag_36h11")]
     AprilTag36h11,
 }
 
@@ -33,8 +37,18 @@ impl MarkerDictionary {
         }
     }
 
+    /// How many markers (ids 0..size) the dictionary has.
+    pub fn size(self) -> u32 {
+        match self {
+            MarkerDictionary::Dict4x4_50 => 50,
+            MarkerDictionary::Dict5x5_100 => 100,
+            MarkerDictionary::Dict6x6_250 => 250,
+            MarkerDictionary::AprilTag36h11 => 587,
+        }
+    }
+
     /// Bits along a marker's side (without the black border).
-    fn bits(self) -> i32 {
+    pub(crate) fn bits(self) -> i32 {
         match self {
             MarkerDictionary::Dict4x4_50 => 4,
             MarkerDictionary::Dict5x5_100 => 5,
@@ -87,6 +101,11 @@ pub struct MarkerDetector {
     /// Search frames wider than this on a shrunk copy (0 = always full size). A marker whose
     /// bit cells are only a few pixels wide at the shrunk size may then be missed.
     pub max_work_width: u32,
+    /// Refine corners in a window sized to each marker's bit cell (as on shrunk frames) also
+    /// at full size, instead of OpenCV's fixed 5-pixel window: small markers close together
+    /// (a calibration board 1.3 m from a 320x240 camera: 3-pixel cells, 7-pixel gaps) would
+    /// otherwise pull a corner toward its neighbour's.
+    pub cell_sized_refinement: bool,
 }
 
 impl MarkerDetector {
@@ -111,6 +130,7 @@ impl MarkerDetector {
             bits: dictionary.bits(),
             marker_length,
             max_work_width: 960,
+            cell_sized_refinement: false,
         })
     }
 
@@ -158,7 +178,13 @@ impl MarkerDetector {
                 })
                 .sum();
             let module = perimeter / 4.0 / (self.bits + 2) as f32;
-            let win = ((2 * s + 1) as f32).min(module * 0.45).max(2.0) as i32;
+            let win = if s == 1 {
+                // Full size: the corner is good to about a pixel already; most of a bit cell
+                // of window averages the edges best (measured on the twin's board views).
+                (module * 0.6).clamp(2.0, 5.0) as i32
+            } else {
+                ((2 * s + 1) as f32).min(module * 0.45).max(2.0) as i32
+            };
             imgproc::corner_sub_pix(
                 gray,
                 &mut full,
@@ -202,6 +228,17 @@ impl MarkerDetector {
             )
             .at("detect markers")?;
             self.refine(&gray, &small, s, &mut corners)?;
+        } else if self.cell_sized_refinement {
+            aruco::detect_markers(
+                &gray,
+                &self.dictionary,
+                &mut corners,
+                &mut ids,
+                &self.coarse_params,
+                &mut rejected,
+            )
+            .at("detect markers")?;
+            self.refine(&gray, &gray, 1, &mut corners)?;
         } else {
             aruco::detect_markers(
                 &gray,

@@ -1,0 +1,99 @@
+//! Drawing over a frame for people to look at (calibration checks): polylines, points and
+//! text, encoded as PNG.
+
+use opencv::core::{Mat, MatTraitConst, Point, Scalar, Size, Vector};
+use opencv::imgcodecs;
+use opencv::imgproc;
+use teamtree_hal::Frame;
+
+use crate::error::Stage;
+use crate::image::frame_to_bgr;
+use crate::PerceptionError;
+
+/// What to draw, in pixels; colours RGB.
+#[derive(Debug, Clone, Default)]
+pub struct Overlay {
+    pub lines: Vec<(Vec<[f64; 2]>, bool, [u8; 3])>,
+    pub points: Vec<([f64; 2], [u8; 3])>,
+    pub text: Vec<String>,
+}
+
+/// Frames narrower than this are enlarged (by a whole factor) before drawing, so text reads.
+const MIN_WIDTH: u32 = 640;
+
+fn px(p: &[f64; 2], scale: f64) -> Point {
+    // Pixel centres are at integers: (u + 0.5) * scale - 0.5 in the enlarged image.
+    Point::new(
+        ((p[0] + 0.5) * scale - 0.5).round() as i32,
+        ((p[1] + 0.5) * scale - 0.5).round() as i32,
+    )
+}
+
+fn bgr(c: [u8; 3]) -> Scalar {
+    Scalar::new(c[2] as f64, c[1] as f64, c[0] as f64, 0.0)
+}
+
+/// The frame with `overlay` drawn on it, as PNG bytes. Lines are drawn through points in
+/// order (closed when their flag says), points as small circles, text top left. A frame
+/// narrower than 640 pixels is enlarged by a whole factor first.
+pub fn overlay_png(frame: &Frame, overlay: &Overlay) -> Result<Vec<u8>, PerceptionError> {
+    let small = frame_to_bgr(frame)?;
+    let factor = (MIN_WIDTH / frame.color.width.max(1)).max(1) as i32;
+    let scale = factor as f64;
+    let mut img = Mat::default();
+    imgproc::resize(
+        &small,
+        &mut img,
+        Size::new(small.cols() * factor, small.rows() * factor),
+        0.0,
+        0.0,
+        imgproc::INTER_NEAREST,
+    )
+    .at("enlarge")?;
+    for (pts, closed, colour) in &overlay.lines {
+        let v: Vector<Point> = pts.iter().map(|p| px(p, scale)).collect();
+        let all: Vector<Vector<Point>> = Vector::from_iter([v]);
+        imgproc::polylines(
+            &mut img,
+            &all,
+            *closed,
+            bgr(*colour),
+            1,
+            imgproc::LINE_AA,
+            0,
+        )
+        .at("draw lines")?;
+    }
+    for (p, colour) in &overlay.points {
+        imgproc::circle(
+            &mut img,
+            px(p, scale),
+            3,
+            bgr(*colour),
+            1,
+            imgproc::LINE_AA,
+            0,
+        )
+        .at("draw points")?;
+    }
+    for (i, t) in overlay.text.iter().enumerate() {
+        let at = Point::new(6, 18 + 18 * i as i32);
+        for (colour, thickness) in [([0, 0, 0], 3), ([255, 255, 255], 1)] {
+            imgproc::put_text(
+                &mut img,
+                t,
+                at,
+                imgproc::FONT_HERSHEY_PLAIN,
+                1.2,
+                bgr(colour),
+                thickness,
+                imgproc::LINE_AA,
+                false,
+            )
+            .at("draw text")?;
+        }
+    }
+    let mut buf: Vector<u8> = Vector::new();
+    imgcodecs::imencode(".png", &img, &mut buf, &Vector::new()).at("encode png")?;
+    Ok(buf.as_slice().to_vec())
+}
