@@ -37,7 +37,9 @@ pub use arm::MjArm;
 pub use camera::{CameraMode, MjCamera, OracleView, RenderTiming, Seen};
 pub use error::MujocoError;
 pub use gripper::MjGripper;
-pub use scene::{CameraSpec, HandSpec, ObjectSpec, RenderQuality, SceneSpec, Shape, TableSpec};
+pub use scene::{
+    CameraSpec, HandSpec, ObjectSpec, RenderQuality, SceneSpec, Shape, SheetSpec, TableSpec,
+};
 pub use sim_twin::HAND_REACH;
 pub use twin::{MujocoTwin, Pose};
 pub use world::{

@@ -6,7 +6,9 @@
 //!
 //! Contact groups: robot geoms touch objects and the floor but not each other or the table
 //! (contype 2, conaffinity 1); objects touch everything (1, 3); the table touches objects only
-//! (4, 1); the hand touches nothing (it carries objects through its weld).
+//! (4, 1), and with [`SceneSpec::solid_table`] also the finger pads (4, 9; pads 10, 1: a gripper
+//! pressed onto the table stops on it, as `teamtree calibrate table --touch` needs); the hand
+//! touches nothing (it carries objects through its weld).
 
 use std::collections::{HashMap, HashSet};
 use std::fmt::Write;
@@ -58,6 +60,9 @@ pub mod names {
         format!("human_hand{slot}")
     }
     pub const TABLE: &str = "table";
+    pub fn sheet_texture(sheet: &str) -> String {
+        format!("{sheet}_texture")
+    }
 }
 
 /// One arm to actuate: its joints (in chain order) and the link that carries the gripper.
@@ -127,6 +132,8 @@ struct RobotWriter<'a> {
     damping: HashMap<&'a str, f64>,
     /// Cameras fixed to a link, by link.
     mounted: HashMap<String, Vec<crate::scene::CameraSpec>>,
+    /// The finger pads touch the table.
+    solid_table: bool,
 }
 
 impl RobotWriter<'_> {
@@ -187,7 +194,7 @@ impl RobotWriter<'_> {
             );
         }
         if let Some(gripper) = self.grippers.get(link) {
-            fingers(out, gripper, &pad);
+            fingers(out, gripper, &pad, self.solid_table);
         }
         // MuJoCo cameras look along their -z with +y up: x = link x, y = -link y makes the
         // optical frame (z forward, y down) the link's frame.
@@ -245,15 +252,16 @@ impl RobotWriter<'_> {
 /// The two finger bodies of a parallel gripper, sliding apart along the gripper's y axis;
 /// joint 0 = closed, [`FINGER_TRAVEL`] = open. Pads centred [`FINGER_PAD_Z`] past the
 /// gripper frame's origin.
-fn fingers(out: &mut String, gripper: &str, pad: &str) {
+fn fingers(out: &mut String, gripper: &str, pad: &str, solid_table: bool) {
     let [hw, hd, hl] = FINGER_HALF;
+    let pad_contype = if solid_table { 10 } else { 2 };
     for (side, sign) in [('l', 1.0), ('r', -1.0)] {
         let _ = writeln!(
             out,
             "{pad}<body name=\"{}\" pos=\"0 0 0\" gravcomp=\"1\">\n\
              {pad}  <joint name=\"{}\" type=\"slide\" axis=\"0 {sign} 0\" limited=\"true\" range=\"0 {FINGER_TRAVEL}\" damping=\"2\" armature=\"1\"/>\n\
              {pad}  <inertial pos=\"0 0 0\" mass=\"0.02\" diaginertia=\"1e-5 1e-5 1e-5\"/>\n\
-             {pad}  <geom name=\"{}_pad\" type=\"box\" pos=\"0 {} {FINGER_PAD_Z}\" size=\"{hd} {hw} {hl}\" contype=\"2\" conaffinity=\"1\" condim=\"4\" friction=\"1.5 0.02 0.002\" solref=\"0.004 1\" rgba=\"0.15 0.15 0.15 1\"/>\n\
+             {pad}  <geom name=\"{}_pad\" type=\"box\" pos=\"0 {} {FINGER_PAD_Z}\" size=\"{hd} {hw} {hl}\" contype=\"{pad_contype}\" conaffinity=\"1\" condim=\"4\" friction=\"1.5 0.02 0.002\" solref=\"0.004 1\" rgba=\"0.15 0.15 0.15 1\"/>\n\
              {pad}</body>",
             names::finger(gripper, side),
             names::finger_joint(gripper, side),
@@ -341,6 +349,7 @@ pub fn generate(
             .collect(),
         damping,
         mounted,
+        solid_table: scene.solid_table,
     };
 
     let mut x = String::new();
@@ -376,6 +385,7 @@ pub fn generate(
         "  <visual><global offwidth=\"{offwidth}\" offheight=\"{offheight}\"/><quality shadowsize=\"{}\" offsamples=\"{}\"/><map znear=\"0.02\" zfar=\"20\"/></visual>",
         q.shadow_size, q.offscreen_samples
     );
+    sheet_assets(&mut x, scene);
     let _ = writeln!(x, "  <worldbody>");
     let _ = writeln!(x, "    <light name=\"top\" pos=\"0.5 0 2.5\" dir=\"0 0 -1\" diffuse=\"0.8 0.8 0.8\" ambient=\"0.3 0.3 0.3\"/>");
     let _ = writeln!(
@@ -398,11 +408,12 @@ pub fn generate(
     );
     let _ = writeln!(
         x,
-        "      <geom name=\"table_top\" type=\"box\" pos=\"0 0 {}\" size=\"{} {} {}\" rgba=\"0.6 0.45 0.3 1\" contype=\"4\" conaffinity=\"1\" condim=\"4\"/>",
+        "      <geom name=\"table_top\" type=\"box\" pos=\"0 0 {}\" size=\"{} {} {}\" rgba=\"0.6 0.45 0.3 1\" contype=\"4\" conaffinity=\"{}\" condim=\"4\"/>",
         -t.thickness / 2.0,
         t.size[0] / 2.0,
         t.size[1] / 2.0,
-        t.thickness / 2.0
+        t.thickness / 2.0,
+        if scene.solid_table { 9 } else { 1 }
     );
     let leg_h = (t.top_center[2] - t.thickness - FLOOR_Z).max(0.0);
     if leg_h > 0.0 {
@@ -422,6 +433,7 @@ pub fn generate(
     }
     let _ = writeln!(x, "    </body>");
 
+    sheets(&mut x, scene);
     for o in &scene.objects {
         let base = scene.table_to_world(o.position);
         let centre = [base[0], base[1], base[2] + o.shape.height() / 2.0];
@@ -534,6 +546,85 @@ pub fn generate(
     let _ = writeln!(x, "  </actuator>");
     let _ = writeln!(x, "</mujoco>");
     Ok(x)
+}
+
+/// A texture (filled with the sheet's image once the model is loaded, [`fill_sheets`]) and a
+/// material per sheet.
+fn sheet_assets(x: &mut String, scene: &SceneSpec) {
+    if scene.sheets.is_empty() {
+        return;
+    }
+    let _ = writeln!(x, "  <asset>");
+    for s in &scene.sheets {
+        let _ = writeln!(
+            x,
+            "    <texture name=\"{}\" type=\"2d\" builtin=\"flat\" width=\"{}\" height=\"{}\" rgb1=\"1 1 1\"/>\n    <material name=\"{}\" texture=\"{}\" texrepeat=\"1 1\" texuniform=\"false\" specular=\"0\" shininess=\"0\"/>",
+            names::sheet_texture(&s.name),
+            s.width,
+            s.height,
+            s.name,
+            names::sheet_texture(&s.name),
+        );
+    }
+    let _ = writeln!(x, "  </asset>");
+}
+
+/// Each sheet as a thin box just above the table top that touches nothing.
+fn sheets(x: &mut String, scene: &SceneSpec) {
+    for s in &scene.sheets {
+        const HALF_THICKNESS: f64 = 0.0002;
+        let c =
+            scene.table_to_world([s.position[0], s.position[1], s.position[2] + HALF_THICKNESS]);
+        let _ = writeln!(
+            x,
+            "    <geom name=\"{}\" type=\"box\" pos=\"{}\" euler=\"0 0 {}\" size=\"{} {} {HALF_THICKNESS}\" material=\"{}\" contype=\"0\" conaffinity=\"0\"/>",
+            s.name,
+            v3(c),
+            scene.table.yaw + s.yaw,
+            s.size[0] / 2.0,
+            s.size[1] / 2.0,
+            s.name,
+        );
+    }
+}
+
+/// Copy each sheet's image into its texture of the loaded `model` (before any renderer uploads
+/// the textures).
+pub fn fill_sheets(
+    model: &mut mujoco_rs::prelude::MjModel,
+    scene: &SceneSpec,
+) -> Result<(), MujocoError> {
+    use mujoco_rs::prelude::MjtObjBase;
+    for s in &scene.sheets {
+        let name = names::sheet_texture(&s.name);
+        let id = model
+            .name_to_id(MjtObjBase::mjOBJ_TEXTURE, &name)
+            .ok_or_else(|| MujocoError::Unknown {
+                kind: "texture",
+                name: name.clone(),
+            })?;
+        let adr = usize::try_from(model.tex_adr()[id]).map_err(|_| MujocoError::Load {
+            reason: format!("texture '{name}' is not embedded in the model"),
+        })?;
+        let channels = model.tex_nchannel()[id] as usize;
+        let (w, h) = (
+            model.tex_width()[id] as usize,
+            model.tex_height()[id] as usize,
+        );
+        if (w, h) != (s.width as usize, s.height as usize) || channels == 0 {
+            return Err(MujocoError::Load {
+                reason: format!(
+                    "texture '{name}' is {w}x{h}x{channels}, the sheet {}x{}",
+                    s.width, s.height
+                ),
+            });
+        }
+        let data = &mut model.tex_data_mut()[adr..adr + w * h * channels];
+        for (px, &g) in data.chunks_exact_mut(channels).zip(&s.gray) {
+            px[..channels.min(3)].fill(g);
+        }
+    }
+    Ok(())
 }
 
 /// Where an unused hand waits: out of sight below the floor.

@@ -151,6 +151,25 @@ impl Default for HandSpec {
     }
 }
 
+/// A printed sheet lying flat on the table (a calibration board): seen by the cameras, touched
+/// by nothing (a sheet of paper does not stop an object).
+#[derive(Debug, Clone, PartialEq)]
+pub struct SheetSpec {
+    pub name: String,
+    /// Centre of the sheet in the table frame; z is its height above the top (a hair, so the
+    /// renderer draws it over the table).
+    pub position: [f64; 3],
+    /// Rotation about the table's z axis, radians: 0 = the image's rows along the table's x,
+    /// its top toward the table's +y.
+    pub yaw: f64,
+    /// Width (along the image's rows) and height of the sheet, metres.
+    pub size: [f64; 2],
+    /// The printed image: 8-bit gray, `width` x `height`, rows top to bottom.
+    pub width: u32,
+    pub height: u32,
+    pub gray: Vec<u8>,
+}
+
 /// How the offscreen renderer trades fidelity for speed (MJCF `<visual><quality>`). Without a
 /// GPU (Mesa's llvmpipe) MuJoCo's default 4096-pixel shadow map and 4x multisampling cost
 /// most of a frame; `teamtree bench render` measures each.
@@ -188,6 +207,12 @@ pub struct SceneSpec {
     pub table: TableSpec,
     pub objects: Vec<ObjectSpec>,
     pub cameras: Vec<CameraSpec>,
+    /// Sheets lying on the table (calibration boards).
+    pub sheets: Vec<SheetSpec>,
+    /// The finger pads stop on the table top (touching it for a calibration). Off by default:
+    /// grasps of objects under 5 cm tall put the 7 cm pads' ends below the top (the planner
+    /// does not know the fingers' length), and the twin lets them pass through the table.
+    pub solid_table: bool,
     pub hands: HandSpec,
     /// Offscreen rendering quality of every camera.
     pub render: RenderQuality,
@@ -203,6 +228,8 @@ impl Default for SceneSpec {
             table: TableSpec::default(),
             objects: Vec::new(),
             cameras: vec![CameraSpec::default()],
+            sheets: Vec::new(),
+            solid_table: false,
             hands: HandSpec::default(),
             render: RenderQuality::default(),
             timestep: 0.002,
@@ -319,6 +346,37 @@ impl SceneSpec {
                 return Err(MujocoError::BadScene {
                     field: f("width/height"),
                     reason: format!("{}x{} is outside 1..=4096", c.width, c.height),
+                });
+            }
+        }
+        for (i, sh) in self.sheets.iter().enumerate() {
+            let f = |s: &str| format!("sheets[{i}].{s}");
+            name_ok(&f("name"), &sh.name)?;
+            if !seen.insert(sh.name.as_str()) {
+                return Err(MujocoError::BadScene {
+                    field: f("name"),
+                    reason: format!("'{}' is used twice", sh.name),
+                });
+            }
+            finite(&f("position"), &sh.position)?;
+            finite(&f("yaw"), &[sh.yaw])?;
+            positive(&f("size"), &sh.size)?;
+            let pixels = sh.width as usize * sh.height as usize;
+            if sh.width == 0 || sh.height == 0 || sh.width > 8192 || sh.height > 8192 {
+                return Err(MujocoError::BadScene {
+                    field: f("width/height"),
+                    reason: format!("{}x{} is outside 1..=8192", sh.width, sh.height),
+                });
+            }
+            if sh.gray.len() != pixels {
+                return Err(MujocoError::BadScene {
+                    field: f("gray"),
+                    reason: format!(
+                        "{}x{} needs {pixels} bytes, has {}",
+                        sh.width,
+                        sh.height,
+                        sh.gray.len()
+                    ),
                 });
             }
         }

@@ -55,9 +55,10 @@ impl MujocoTwin {
     ) -> Result<MujocoTwin, MujocoError> {
         let arms = mjcf::arms_of(robot, tips)?;
         let xml = mjcf::generate(&scene, robot, &arms)?;
-        let model = MjModel::from_xml_string(&xml).map_err(|e| MujocoError::Load {
+        let mut model = MjModel::from_xml_string(&xml).map_err(|e| MujocoError::Load {
             reason: e.to_string(),
         })?;
+        mjcf::fill_sheets(&mut model, &scene)?;
         let clock = SimClock::new();
         let limits = |j: &str| robot.joint(j).and_then(|jj| jj.limit.clone());
         let objects: Vec<String> = scene.objects.iter().map(|o| o.name.clone()).collect();
