@@ -37,8 +37,9 @@ enum Command {
     Learn(commands::learn::LearnArgs),
     /// Choose a skill from what a person says, e.g. "I am thirsty" (seed chapter 7).
     Ask(commands::ask::AskArgs),
-    /// Calibrate the table and camera frames from observations into a frames.yaml.
-    Calibrate(commands::kinematics::CalibrateArgs),
+    /// Calibrate the table and camera frames into a frames.yaml: from observation files, or
+    /// collected live on the twin or the lab's robot (touching the table, a board in view).
+    Calibrate(commands::calibrate::CalibrateArgs),
     /// A real lab: `lab check LAB.yaml` prints whether its robot, cameras and calibration
     /// are ready.
     Lab(commands::lab::LabArgs),
@@ -93,9 +94,7 @@ fn main() -> ExitCode {
         Command::Ask(a) => commands::ask::run(a).map(|()| ExitCode::SUCCESS),
         Command::Lab(a) => commands::lab::run(a),
         Command::Twin(a) => commands::twin::run(a),
-        Command::Calibrate(a) => commands::kinematics::calibrate(a)
-            .map(|()| ExitCode::SUCCESS)
-            .map_err(|e| e.to_string()),
+        Command::Calibrate(a) => commands::calibrate::calibrate(a).map(|()| ExitCode::SUCCESS),
         Command::Bench(a) => commands::bench::run(a),
     };
     match result {

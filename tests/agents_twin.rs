@@ -14,7 +14,7 @@ use std::process::{Command, Stdio};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-use agents::{Spec, Team};
+use agents::{serve_twin, stop_twin, Spec, Team};
 use teamtree_drivers::netns::isolate;
 use teamtree_tree::FlatTree;
 
@@ -24,52 +24,6 @@ static ONE_TWIN: std::sync::Mutex<()> = std::sync::Mutex::new(());
 
 fn one_twin() -> std::sync::MutexGuard<'static, ()> {
     ONE_TWIN.lock().unwrap_or_else(|p| p.into_inner())
-}
-
-/// `teamtree twin serve SCENARIO ARGS...`, once it is up (it says so when its files are written
-/// and DDS is open); every line it prints on stderr goes to this test's stderr and to the
-/// returned channel.
-fn serve_twin(
-    scenario: &str,
-    args: &[String],
-) -> (std::process::Child, std::sync::mpsc::Receiver<String>) {
-    let mut twin = Command::new(env!("CARGO_BIN_EXE_teamtree"))
-        .args(["twin", "serve", scenario])
-        .args(args)
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("start teamtree twin serve");
-    let mut lines = BufReader::new(twin.stderr.take().expect("stderr")).lines();
-    assert!(
-        lines
-            .by_ref()
-            .map_while(Result::ok)
-            .any(|l| l.contains("Ctrl-C to stop")),
-        "twin serve did not start"
-    );
-    let (tx, rx) = std::sync::mpsc::channel::<String>();
-    std::thread::spawn(move || {
-        for l in lines.map_while(Result::ok) {
-            eprintln!("twin: {l}");
-            let _ = tx.send(l);
-        }
-    });
-    (twin, rx)
-}
-
-/// Stop twin serve (SIGINT) and read its JSON report: where its physics put every object.
-fn stop_twin(twin: std::process::Child) -> serde_json::Value {
-    let killed = Command::new("kill")
-        .args(["-INT", &twin.id().to_string()])
-        .status()
-        .expect("kill");
-    assert!(killed.success());
-    let out = twin.wait_with_output().expect("twin report");
-    let report: serde_json::Value =
-        serde_json::from_slice(&out.stdout).expect("the twin's JSON report");
-    println!("twin report: {report}");
-    report
 }
 
 fn strings(args: &[&str]) -> Vec<String> {

@@ -429,3 +429,52 @@ fn a_watched_person_is_refused_until_the_lab_can_watch_them() {
     let ok_lab = lab("people: [bob]\n");
     refused(&["--lab", &ok_lab, "--camera", "head"], "no camera 'head'");
 }
+
+#[test]
+fn calibrate_solves_files_prints_the_board_and_refuses_half_given_live_runs() {
+    let dir = std::env::temp_dir().join(format!("teamtree-cli-calibrate-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let frames = dir.join("frames.yaml");
+    let table = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/examples/calibration/table.yaml"
+    );
+    let o = teamtree(&[
+        "calibrate",
+        "table",
+        table,
+        "--frames",
+        &frames.to_string_lossy(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let written = teamtree_kinematics::FrameTree::load(&frames).expect("frames written");
+    let record = written.calibration("table").expect("dated and described");
+    assert_eq!(record.method, "table plane fit");
+    assert_eq!(record.views, 12, "the points of examples/calibration/table.yaml");
+
+    let png = dir.join("board.png");
+    let o = teamtree(&["calibrate", "board", "--out", &png.to_string_lossy()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let bytes = std::fs::read(&png).expect("png");
+    assert_eq!(&bytes[1..4], b"PNG");
+    assert!(stdout(&o).contains("520 x 400 mm"), "{}", stdout(&o));
+
+    for (args, says) in [
+        (vec!["calibrate", "table"], "--touch"),
+        (vec!["calibrate", "table", "--touch"], "--lab LAB.yaml"),
+        (
+            vec!["calibrate", "camera", "--camera", "kinect"],
+            "--lab LAB.yaml",
+        ),
+        (
+            vec!["calibrate", "camera", table, "--camera", "kinect"],
+            "not both",
+        ),
+    ] {
+        let o = teamtree(&args);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(says), "{args:?}: {err}");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

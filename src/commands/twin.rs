@@ -67,6 +67,11 @@ Not served yet: the scenario's simulated people and speech; the agents read obje
         /// many frames per second each; 0: not served.
         #[arg(long, default_value_t = 2.0, value_name = "HZ")]
         baxter_camera_rate: f64,
+        /// Lay the calibration board on the table (the default board, its centre 0.2 m past the
+        /// table origin, long side across) and render anti-aliased, for `teamtree calibrate
+        /// --lab`; the lab file then names the board and the hand cameras.
+        #[arg(long)]
+        calibration_board: bool,
     },
 }
 
@@ -81,6 +86,7 @@ pub fn run(a: &TwinArgs) -> Result<ExitCode, String> {
         lab_out,
         camera_rate,
         baxter_camera_rate,
+        calibration_board,
     } = &a.what;
     if !(baxter_camera_rate.is_finite() && (0.0..=60.0).contains(baxter_camera_rate)) {
         return Err(format!(
@@ -148,6 +154,7 @@ pub fn run(a: &TwinArgs) -> Result<ExitCode, String> {
         teamtree::twin::CameraServe {
             rate_hz: *camera_rate,
             baxter_rate_hz: *baxter_camera_rate,
+            calibration_board: *calibration_board,
         },
         &up,
     )?;

@@ -8,7 +8,6 @@ use std::time::{Duration, Instant};
 
 use teamtree_drivers::baxter::msgs::EndEffectorState;
 use teamtree_drivers::baxter::{BaxterConfig, BaxterDds, BaxterRobot, RobotState};
-use teamtree_drivers::{CameraTopics, RosCamera, RosLink};
 use teamtree_hal::{Camera, Side};
 use teamtree_kinematics::FrameTree;
 
@@ -245,22 +244,10 @@ pub fn check(lab: &LabConfig, window: Duration) -> Result<Readiness, String> {
         .cameras
         .iter()
         .map(|c| {
-            let link = RosLink {
-                domain_id: lab.robot.domain,
-                only_networks: lab.robot.only_network.clone(),
-                node_name: format!(
-                    "teamtree_lab_check_{}",
-                    teamtree_drivers::dds::node_name(&c.name)
-                ),
-                security: None,
-            };
-            let topics = CameraTopics {
-                color: c.color.clone(),
-                depth: c.depth.clone(),
-                info: c.info.clone(),
-            };
-            RosCamera::new(&c.name, &topics, &link, Duration::from_millis(20))
-                .map_err(|e| format!("camera {}: {e}", c.name))
+            super::devices::camera(
+                c,
+                &super::devices::link(lab, &format!("teamtree_lab_check_{}", c.name)),
+            )
         })
         .collect::<Result<Vec<_>, _>>()?;
     let mut seen: Vec<CameraSeen> = cameras.iter().map(|_| CameraSeen::default()).collect();

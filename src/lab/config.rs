@@ -15,7 +15,12 @@
 //!   - { name: teapot, color: [200, 40, 30] }
 //! people: [alice]
 //! speech: ros
+//! board: { markers: [4, 3], marker_length: 0.08, separation: 0.04, at: [0.2, 0.0], yaw_deg: 90 }
 //! ```
+//!
+//! `board` is the calibration board (`teamtree calibrate board` prints it) and where it lies
+//! on the table (its centre in the table frame, its turn about the table's z); a camera with
+//! `mount: left_gripper` rides on that link (a hand camera, calibrated hand-eye).
 
 use std::collections::BTreeSet;
 use std::net::IpAddr;
@@ -23,6 +28,7 @@ use std::path::{Path, PathBuf};
 
 use serde::Deserialize;
 use teamtree_hal::Side;
+use teamtree_perception::{BoardSpec, MarkerDictionary};
 
 /// The robot entry.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
@@ -39,6 +45,10 @@ pub struct RobotEntry {
     /// The arms teamtree drives.
     #[serde(default = "both_arms")]
     pub arms: Vec<String>,
+    /// Joint states older than this stop a motion (the driver's watchdog; default 100 ms, the
+    /// real robot publishes at 100 Hz). A simulated robot on shared cores may need more.
+    #[serde(default)]
+    pub joint_state_timeout_ms: Option<u64>,
 }
 
 fn both_arms() -> Vec<String> {
@@ -60,6 +70,9 @@ pub struct CameraEntry {
     /// The frame name of its calibration in the frames file (default `<name>_rgb_optical_frame`).
     #[serde(default)]
     pub frame: Option<String>,
+    /// The arm link the camera is fixed to (a hand camera); none: fixed in the room.
+    #[serde(default)]
+    pub mount: Option<String>,
 }
 
 impl CameraEntry {
@@ -80,6 +93,48 @@ pub struct ObjectEntry {
     /// RGB, 0..255.
     #[serde(default)]
     pub color: Option<[u8; 3]>,
+}
+
+/// The calibration board as `lab.yaml` writes it.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct BoardFile {
+    #[serde(default = "dict4x4")]
+    dictionary: MarkerDictionary,
+    markers: [u32; 2],
+    marker_length: f64,
+    separation: f64,
+    #[serde(default)]
+    first_id: i32,
+    at: [f64; 2],
+    #[serde(default)]
+    yaw_deg: f64,
+}
+
+fn dict4x4() -> MarkerDictionary {
+    MarkerDictionary::Dict4x4_50
+}
+
+/// The calibration board and where it lies on the table.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BoardEntry {
+    pub spec: BoardSpec,
+    /// The board's centre in the table frame, metres.
+    pub at: [f64; 2],
+    /// Its turn about the table's z axis, degrees.
+    pub yaw_deg: f64,
+}
+
+impl BoardEntry {
+    /// The `board:` line of a lab file.
+    pub fn to_yaml(&self) -> String {
+        let s = &self.spec;
+        let dict = serde_json::to_string(&s.dictionary).unwrap_or_default();
+        format!(
+            "board: {{ dictionary: {dict}, markers: [{}, {}], marker_length: {}, separation: {}, first_id: {}, at: [{}, {}], yaw_deg: {} }}\n",
+            s.markers[0], s.markers[1], s.marker_length, s.separation, s.first_id, self.at[0], self.at[1], self.yaw_deg
+        )
+    }
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
@@ -106,6 +161,8 @@ struct LabFile {
     people: Vec<String>,
     #[serde(default)]
     speech: Option<SpeechEntry>,
+    #[serde(default)]
+    board: Option<BoardFile>,
 }
 
 fn table() -> String {
@@ -126,6 +183,7 @@ pub struct LabConfig {
     pub objects: Vec<ObjectEntry>,
     pub people: Vec<String>,
     pub speech: SpeechEntry,
+    pub board: Option<BoardEntry>,
 }
 
 /// A lab file that cannot be used, with where and why.
@@ -217,6 +275,28 @@ impl LabConfig {
                 ));
             }
         }
+        let board = match f.board {
+            None => None,
+            Some(b) => {
+                let spec = BoardSpec {
+                    dictionary: b.dictionary,
+                    markers: b.markers,
+                    marker_length: b.marker_length,
+                    separation: b.separation,
+                    first_id: b.first_id,
+                };
+                spec.validate()
+                    .map_err(|e| invalid("board", e.to_string()))?;
+                if !(b.at.iter().all(|v| v.is_finite()) && b.yaw_deg.is_finite()) {
+                    return Err(invalid("board.at", "give finite numbers".into()));
+                }
+                Some(BoardEntry {
+                    spec,
+                    at: b.at,
+                    yaw_deg: b.yaw_deg,
+                })
+            }
+        };
         let dir = path.parent().unwrap_or(Path::new("."));
         Ok(LabConfig {
             path: path.to_path_buf(),
@@ -230,6 +310,7 @@ impl LabConfig {
             objects: f.objects,
             people: f.people,
             speech: f.speech.unwrap_or(SpeechEntry::Text),
+            board,
         })
     }
 }
@@ -249,6 +330,27 @@ mod tests {
         assert_eq!(l.cameras[0].frame(), "kinect_rgb_optical_frame");
         assert_eq!(l.table_frame, "table");
         assert_eq!(l.speech, SpeechEntry::Ros);
+    }
+
+    #[test]
+    fn a_board_reads_and_writes_back() {
+        let text = format!(
+            "{LAB}board: {{ markers: [4, 3], marker_length: 0.08, separation: 0.04, at: [0.2, 0.0], yaw_deg: 90 }}\n"
+        );
+        let l = LabConfig::parse(&text, Path::new("lab.yaml")).expect("valid");
+        let b = l.board.clone().expect("a board");
+        assert_eq!(b.spec.markers, [4, 3]);
+        assert_eq!(b.at, [0.2, 0.0]);
+        assert_eq!(b.yaw_deg, 90.0);
+        let again = LabConfig::parse(&format!("{LAB}{}", b.to_yaml()), Path::new("lab.yaml"))
+            .expect("what to_yaml writes reads back");
+        assert_eq!(again.board, Some(b));
+        let bad = text.replace("first_id", "x").replace("[4, 3]", "[0, 3]");
+        let e = LabConfig::parse(&bad, Path::new("lab.yaml")).expect_err("no markers");
+        assert!(
+            matches!(&e, LabError::Invalid { field, .. } if field == "board"),
+            "{e}"
+        );
     }
 
     #[test]

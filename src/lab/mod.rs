@@ -4,7 +4,8 @@
 
 pub mod check;
 pub mod config;
+pub mod devices;
 pub mod person;
 
 pub use check::{check, Readiness, Row};
-pub use config::{LabConfig, LabError};
+pub use config::{BoardEntry, CameraEntry, LabConfig, LabError};

@@ -4,9 +4,8 @@
 //! Everything is checked before anything connects.
 
 use std::sync::Arc;
-use std::time::Duration;
 
-use teamtree_drivers::{CameraTopics, RosCamera, RosLink};
+use teamtree_drivers::RosLink;
 use teamtree_executor::StaticWorld;
 use teamtree_hal::{Point, World};
 use teamtree_kinematics::nalgebra::Isometry3;
@@ -117,13 +116,7 @@ impl PersonView {
         world: &StaticWorld,
         person: &str,
     ) -> Result<Arc<CameraWorld>, String> {
-        let topics = CameraTopics {
-            color: self.camera.color.clone(),
-            depth: self.camera.depth.clone(),
-            info: self.camera.info.clone(),
-        };
-        let camera = RosCamera::new(&self.camera.name, &topics, link, Duration::from_millis(20))
-            .map_err(|e| format!("camera {}: {e}", self.camera.name))?;
+        let camera = super::devices::camera(&self.camera, link)?;
         CameraWorld::new(
             Arc::new(camera),
             world.frame(),

@@ -131,6 +131,24 @@ pub fn mujoco_twin_with(
     mode: teamtree_mujoco::CameraMode,
     extra: &[teamtree_mujoco::CameraSpec],
 ) -> Result<teamtree_mujoco::MujocoTwin, RunError> {
+    mujoco_twin_dressed(
+        s,
+        mode,
+        extra,
+        &[],
+        teamtree_mujoco::RenderQuality::default(),
+    )
+}
+
+/// [`mujoco_twin_with`], with `sheets` lying on the table (a calibration board), the cameras
+/// rendered at `render` quality, and, with sheets, a table the fingers stop on (for touching it).
+pub fn mujoco_twin_dressed(
+    s: &Scenario,
+    mode: teamtree_mujoco::CameraMode,
+    extra: &[teamtree_mujoco::CameraSpec],
+    sheets: &[teamtree_mujoco::SheetSpec],
+    render: teamtree_mujoco::RenderQuality,
+) -> Result<teamtree_mujoco::MujocoTwin, RunError> {
     use teamtree_mujoco::{HandSpec, SceneSpec, Shape, TableSpec};
     let humans = s.file.agents.humans.len();
     let mut objects = Vec::new();
@@ -166,6 +184,9 @@ pub fn mujoco_twin_with(
         cameras: std::iter::once(teamtree_mujoco::CameraSpec::default())
             .chain(extra.iter().cloned())
             .collect(),
+        sheets: sheets.to_vec(),
+        solid_table: !sheets.is_empty(),
+        render,
         ..SceneSpec::default()
     };
     teamtree_mujoco::MujocoTwin::new(

@@ -20,7 +20,9 @@ pub mod scenario;
 mod voice;
 
 // For a caller-built twin (the MuJoCo twin implements the same trait).
-pub use backend::{kinematic_twin, mujoco_twin, mujoco_twin_with, parse_color};
+pub use backend::{
+    kinematic_twin, mujoco_twin, mujoco_twin_dressed, mujoco_twin_with, parse_color,
+};
 pub use engine::{run_on_twin, run_on_twin_seeing};
 pub use engine::{run_scenario, Observer};
 pub use error::RunError;

@@ -8,5 +8,6 @@ pub mod serve;
 
 pub use body::MujocoBody;
 pub use serve::{
-    frames_of, kinect_topics, serve, world_file, CameraServe, Placement, ServeFiles, ServeReport,
+    build_with, frames_of, kinect_topics, serve, world_file, CameraServe, Placement, ServeFiles,
+    ServeReport, BAXTER_CAMERAS,
 };

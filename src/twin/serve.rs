@@ -13,14 +13,14 @@ use std::time::{Duration, Instant};
 use teamtree_drivers::baxter::BaxterDds;
 use teamtree_drivers::emulator::{Emulator, EmulatorConfig, EmulatorStats};
 use teamtree_drivers::{CameraPublisher, CameraTopics, RosLink};
-use teamtree_mujoco::{CameraMode, CameraSpec, MjCamera, MujocoTwin};
+use teamtree_mujoco::{CameraMode, CameraSpec, MjCamera, MujocoTwin, RenderQuality, SheetSpec};
 
 use teamtree_kinematics::nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use teamtree_kinematics::FrameTree;
 
 use super::body::MujocoBody;
 use super::people::TwinPeople;
-use crate::run::{mujoco_twin_with, Scenario};
+use crate::run::{mujoco_twin_dressed, Scenario};
 
 /// The topics of the twin's Kinect-like camera (kinect2_bridge's layout).
 pub fn kinect_topics() -> CameraTopics {
@@ -41,6 +41,9 @@ pub struct CameraServe {
     pub rate_hz: f64,
     /// Frames per second of each of Baxter's head and hand cameras (0: not served).
     pub baxter_rate_hz: f64,
+    /// Lay the calibration board on the table (where `calibrate::rig::twin_board` says) and
+    /// render anti-aliased, for `teamtree calibrate` against the served twin.
+    pub calibration_board: bool,
 }
 
 /// Where one object ended, in the table frame, against its target.
@@ -83,20 +86,43 @@ pub fn world_file(s: &Scenario) -> String {
     y
 }
 
-/// The twin of `s` with its objects where the scenario puts them.
-pub fn build(s: &Scenario, camera: bool) -> Result<Arc<MujocoTwin>, String> {
-    let (mode, extra): (CameraMode, Vec<CameraSpec>) = if camera {
-        (
-            CameraMode::Rendered,
-            BAXTER_CAMERAS
-                .iter()
-                .map(|n| CameraSpec::baxter(n))
-                .collect(),
-        )
+/// The twin of `s` with its objects where the scenario puts them; rendered cameras (the
+/// Kinect and Baxter's) when `camera`, with the calibration board on the table when `board`.
+pub fn build(s: &Scenario, camera: bool, board: bool) -> Result<Arc<MujocoTwin>, String> {
+    let baxter: Vec<CameraSpec> = BAXTER_CAMERAS
+        .iter()
+        .map(|n| CameraSpec::baxter(n))
+        .collect();
+    let sheets = if board {
+        vec![crate::calibrate::rig::board_sheet(
+            &crate::calibrate::rig::twin_board(),
+        )?]
     } else {
-        (CameraMode::Oracle, Vec::new())
+        Vec::new()
     };
-    mujoco_twin_with(s, mode, &extra)
+    let render = if board {
+        crate::calibrate::rig::CALIBRATION_RENDER
+    } else {
+        RenderQuality::default()
+    };
+    build_with(s, camera, &baxter, &sheets, render)
+}
+
+/// The twin of `s`: `extra` cameras besides the Kinect (all rendered when `camera`, else the
+/// oracle and no extra cameras), `sheets` on the table, rendered at `render`.
+pub fn build_with(
+    s: &Scenario,
+    camera: bool,
+    extra: &[CameraSpec],
+    sheets: &[SheetSpec],
+    render: RenderQuality,
+) -> Result<Arc<MujocoTwin>, String> {
+    let (mode, extra) = if camera {
+        (CameraMode::Rendered, extra)
+    } else {
+        (CameraMode::Oracle, &[][..])
+    };
+    mujoco_twin_dressed(s, mode, extra, sheets, render)
         .map(Arc::new)
         .map_err(|e| e.to_string())
 }
@@ -206,16 +232,16 @@ pub struct ServeFiles<'a> {
 }
 
 /// The lab file of the served twin: `frames` is the path it names for the frames file.
-pub fn lab_file(s: &Scenario, dds: &BaxterDds, frames: &Path, camera: bool) -> String {
+pub fn lab_file(s: &Scenario, dds: &BaxterDds, frames: &Path, camera: CameraServe) -> String {
     let nets: Vec<String> = dds.only_networks.iter().map(|a| a.to_string()).collect();
     let mut y = format!(
-        "# The lab of the MuJoCo twin of {}, written by teamtree twin serve.\nrobot: {{ kind: baxter, domain: {}, only_network: [{}] }}\nframes: {}\n",
+        "# The lab of the MuJoCo twin of {}, written by teamtree twin serve.\n# The twin shares its cores with renderers: its joint states may pause past the real\n# robot's 100 ms.\nrobot: {{ kind: baxter, domain: {}, only_network: [{}], joint_state_timeout_ms: 300 }}\nframes: {}\n",
         s.source,
         dds.domain_id,
         nets.join(", "),
         frames.display()
     );
-    if camera {
+    if camera.rate_hz > 0.0 {
         let t = kinect_topics();
         y.push_str(&format!(
             "cameras:\n  - {{ name: kinect, color: {}, depth: {}, info: {}, frame: kinect_rgb_optical_frame }}\n",
@@ -223,6 +249,19 @@ pub fn lab_file(s: &Scenario, dds: &BaxterDds, frames: &Path, camera: bool) -> S
             t.depth.as_deref().unwrap_or_default(),
             t.info
         ));
+        if camera.baxter_rate_hz > 0.0 {
+            for side in ["left", "right"] {
+                let name = format!("{side}_hand_camera");
+                let t = CameraTopics::baxter_hand(&name);
+                y.push_str(&format!(
+                    "  - {{ name: {name}, color: {}, info: {}, mount: {side}_gripper }}\n",
+                    t.color, t.info
+                ));
+            }
+        }
+    }
+    if camera.calibration_board {
+        y.push_str(&crate::calibrate::rig::twin_board().to_yaml());
     }
     y.push_str("objects:\n");
     for o in &s.file.objects {
@@ -275,7 +314,7 @@ pub fn serve(
     camera: CameraServe,
     up: &dyn Fn(),
 ) -> Result<ServeReport, String> {
-    let twin = build(s, camera.rate_hz > 0.0)?;
+    let twin = build(s, camera.rate_hz > 0.0, camera.calibration_board)?;
     if let Some(p) = files.world {
         std::fs::write(p, world_file(s)).map_err(|e| format!("{}: {e}", p.display()))?;
     }
@@ -304,7 +343,7 @@ pub fn serve(
                 .to_path_buf(),
             _ => std::path::absolute(frames).map_err(|e| e.to_string())?,
         };
-        std::fs::write(p, lab_file(s, &dds, &rel, camera.rate_hz > 0.0))
+        std::fs::write(p, lab_file(s, &dds, &rel, camera))
             .map_err(|e| format!("{}: {e}", p.display()))?;
     }
     let body = MujocoBody::new(twin.clone())?;

@@ -1,0 +1,123 @@
+//! Live calibration on the in-process MuJoCo twin, where the true frames are known: the arm
+//! touches the table in physics; the Kinect-like camera and the left hand camera see the board
+//! of ArUco markers lying on the table in frames the twin renders (found by OpenCV); the check
+//! reprojects the result on a live frame and calls a moved camera stale.
+
+use std::path::PathBuf;
+
+use teamtree::calibrate::live::{self, IntrinsicsSource};
+use teamtree::calibrate::{check, Rig};
+use teamtree_hal::Side;
+use teamtree_kinematics::nalgebra::{Isometry3, Translation3};
+
+fn scenario() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../examples/tea_table.scenario.yaml")
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("teamtree_calibration_twin_{}", std::process::id()));
+    std::fs::create_dir_all(&d).expect("temp dir");
+    d.join(name)
+}
+
+fn within(what: &str, r: &live::LiveResult, mm: f64, deg: f64) {
+    let (m, d) = r.error.expect("the twin knows the truth");
+    println!(
+        "FIGURES {what}: {:.2} mm, {:.3} deg from the truth; {} views; {:.1} s wall; {}",
+        m * 1e3,
+        d,
+        r.calibration.views,
+        r.wall_s,
+        r.calibration.residual
+    );
+    assert!(
+        m * 1e3 < mm && d < deg,
+        "{what}: {:.2} mm {d:.3} deg",
+        m * 1e3
+    );
+}
+
+#[test]
+fn table_fixed_camera_and_hand_camera_calibrate_on_the_twin_and_a_moved_camera_is_stale() {
+    let frames = tmp("frames.yaml");
+    let _ = std::fs::remove_file(&frames);
+    let mut rig = Rig::twin(&scenario(), &frames).expect("the twin with the board");
+
+    // A hand camera cannot be calibrated before the table (the board's place is on it).
+    let e = live::hand_camera(
+        &rig,
+        "left_hand_camera",
+        Side::Left,
+        IntrinsicsSource::CameraInfo,
+    )
+    .err()
+    .expect("no table yet");
+    assert!(e.contains("calibrate the table first"), "{e}");
+
+    // The table, guessed 3 cm too high and 1 degree tilted.
+    let truth = rig.truth.clone().expect("truth");
+    let table = truth.transform("table", "base").expect("table");
+    let guess = Translation3::new(0.0, 0.0, 0.03)
+        * table
+        * Isometry3::rotation(teamtree_kinematics::nalgebra::Vector3::x() * 1f64.to_radians());
+    let t = live::touch(&rig, Side::Left, guess).expect("touches the table");
+    within("table (touch, left arm)", &t, 3.0, 0.3);
+    live::write(&mut rig, &t.calibration, "the test").expect("written");
+
+    let k = live::fixed_camera(&rig, "kinect", 5, IntrinsicsSource::CameraInfo)
+        .expect("the kinect sees the board");
+    within("kinect (board PnP, CameraInfo)", &k, 5.0, 0.5);
+    let kb = live::fixed_camera(&rig, "kinect", 3, IntrinsicsSource::Board)
+        .expect("focal length from the board");
+    println!(
+        "FIGURES kinect intrinsics from the board: {}",
+        kb.lines.join("; ")
+    );
+    live::write(&mut rig, &k.calibration, "the test").expect("written");
+
+    let h = live::hand_camera(
+        &rig,
+        "left_hand_camera",
+        Side::Left,
+        IntrinsicsSource::CameraInfo,
+    )
+    .expect("hand-eye on the left hand camera");
+    within("left hand camera (hand-eye)", &h, 5.0, 0.5);
+    println!("FIGURES hand-eye: {}", h.lines.join("; "));
+    let hand_file = live::write(&mut rig, &h.calibration, "the test").expect("written");
+    assert!(
+        hand_file.ends_with("frames.left_gripper.yaml"),
+        "{}",
+        hand_file.display()
+    );
+    let written = teamtree_kinematics::FrameTree::load(&frames).expect("reads back");
+    let record = written
+        .calibration("kinect_rgb_optical_frame")
+        .expect("a record");
+    assert_eq!(record.method, "PnP");
+    assert!(record.date.starts_with("20"), "{}", record.date);
+
+    let png = tmp("check.png");
+    let ok = check::check(&rig, "kinect", &png, Some([0.8, 1.2])).expect("checks");
+    println!(
+        "FIGURES check: {} corners, rms {:.2} px",
+        ok.corners, ok.rms_px
+    );
+    assert!(!ok.stale && ok.rms_px < 1.0, "{ok:?}");
+    assert!(std::fs::metadata(&png).expect("png").len() > 1000);
+    // The camera "moved" 2 cm since: its frames disagree with the calibration.
+    let (parent, pose) = rig.frames.get("kinect_rgb_optical_frame").expect("there");
+    let parent = parent.to_string();
+    rig.frames
+        .set(
+            "kinect_rgb_optical_frame",
+            &parent,
+            Translation3::new(0.02, 0.0, 0.0) * pose,
+        )
+        .expect("set");
+    let moved = check::check(&rig, "kinect", &png, None).expect("checks");
+    assert!(moved.stale, "{moved:?}");
+    if let Some(d) = frames.parent() {
+        let _ = std::fs::remove_dir_all(d);
+    }
+}
