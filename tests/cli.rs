@@ -450,7 +450,10 @@ fn calibrate_solves_files_prints_the_board_and_refuses_half_given_live_runs() {
     let written = teamtree_kinematics::FrameTree::load(&frames).expect("frames written");
     let record = written.calibration("table").expect("dated and described");
     assert_eq!(record.method, "table plane fit");
-    assert_eq!(record.views, 12, "the points of examples/calibration/table.yaml");
+    assert_eq!(
+        record.views, 12,
+        "the points of examples/calibration/table.yaml"
+    );
 
     let png = dir.join("board.png");
     let o = teamtree(&["calibrate", "board", "--out", &png.to_string_lossy()]);

@@ -1031,6 +1031,8 @@ pub struct Calibration {
     pub method: String,
     pub views: usize,
     pub residual: String,
+    /// RMS reprojection error of a camera calibration (pixels); `None` for the table.
+    pub reprojection_px: Option<f64>,
 }
 
 impl Calibration {
@@ -1110,6 +1112,7 @@ pub fn calibrate_table(obs: TableObservations) -> Result<Calibration, Kinematics
         pose: fit.pose,
         report,
         method: "table plane fit".into(),
+        reprojection_px: None,
         views: points.len(),
         residual: format!(
             "plane residual rms {:.2} mm, max {:.2} mm",
@@ -1168,6 +1171,7 @@ pub fn calibrate_camera(
                 pose: fit.camera_pose,
                 report,
                 method: "PnP".into(),
+                reprojection_px: Some(fit.rms_px),
                 views: 1,
                 residual: format!(
                     "reprojection rms {:.3} px, max {:.3} px over {} points",
@@ -1265,6 +1269,7 @@ pub fn calibrate_camera(
                 pose: fit.camera_in_mount,
                 report,
                 method: "hand-eye (Park-Martin, refined)".into(),
+                reprojection_px: Some(refined.rms_px),
                 views: views.len(),
                 residual: format!(
                     "reprojection rms {:.3} px, max {:.3} px; target consistency {:.2} mm, {:.3} deg rms",

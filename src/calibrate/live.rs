@@ -93,6 +93,37 @@ pub fn touch(rig: &Rig, side: Side, guess: Isometry3<f64>) -> Result<LiveResult,
     })
 }
 
+/// The table from points a person guides `side`'s fingertips to and says "here" (the lab's
+/// speech), `points` of them.
+pub fn guided(rig: &Rig, side: Side, points: usize) -> Result<LiveResult, String> {
+    let started = Instant::now();
+    let lab = rig.lab.as_ref().ok_or(
+        "the twin has no hands to guide its arm: use --touch (the arm finds the table itself)",
+    )?;
+    let speech = crate::lab::devices::speech(lab, "teamtree_calibrate_speech")?;
+    let arm = rig.arm(side)?;
+    let kin = kinematics(side)?;
+    let mover = ArmMover::new(arm.as_ref(), &kin, rig.clock.as_ref());
+    let observations = teamtree_calibration::guided::guided_table(
+        &mover,
+        speech.as_ref(),
+        &teamtree_calibration::guided::GuidedPlan::new(points),
+        &rig.table_frame,
+        "base",
+        |i, p| eprintln!("point {}: [{:.4}, {:.4}, {:.4}]", i + 1, p[0], p[1], p[2]),
+    )
+    .map_err(|e| e.to_string())?;
+    let observations_yaml = yaml(&observations)?;
+    let calibration = calibrate_table(observations).map_err(|e| e.to_string())?;
+    Ok(LiveResult {
+        lines: vec![format!("{points} points shown on the {side} arm")],
+        calibration,
+        error: None,
+        wall_s: started.elapsed().as_secs_f64(),
+        observations_yaml,
+    })
+}
+
 /// A fixed camera from the board on the table, over `frames` live frames.
 pub fn fixed_camera(
     rig: &Rig,
@@ -155,6 +186,13 @@ pub fn fixed_camera(
     let observations_yaml = yaml(&views.observations)?;
     let calibration = calibrate_camera(views.observations, &format!("live frames of {camera}"))
         .map_err(|e| e.to_string())?;
+    if let Some(rms) = calibration.reprojection_px {
+        if rms > SUSPECT_RMS_PX && intrinsics == IntrinsicsSource::CameraInfo {
+            lines.push(format!(
+                "reprojection rms {rms:.2} px is high for a printed board: the CameraInfo may be wrong (try --intrinsics board), or the board not flat or not where lab.yaml says"
+            ));
+        }
+    }
     let error = rig
         .truth
         .as_ref()
@@ -168,6 +206,9 @@ pub fn fixed_camera(
         observations_yaml,
     })
 }
+
+/// A board PnP leaving more than this (pixels RMS) suggests wrong intrinsics.
+const SUSPECT_RMS_PX: f64 = 1.0;
 
 /// The camera's optical pose in the tip link as the URDF has it (`<side>_hand_camera` and
 /// `<side>_gripper` both fixed to `<side>_hand`).

@@ -37,6 +37,11 @@ pub const CALIBRATION_RENDER: RenderQuality = RenderQuality {
     offscreen_samples: 4,
 };
 
+/// The in-process twin's physics runs at most this many times the wall clock: free-running, it
+/// got so far ahead between two looks of a procedure thread that a touch pressed on for
+/// hundreds of simulated milliseconds before it was seen and the fingers slid (10-30 mm).
+pub const TWIN_SPEEDUP: f64 = 2.0;
+
 /// The board's pixels a metre in the twin's texture (0.5 mm a pixel).
 const BOARD_PX_PER_M: f64 = 2000.0;
 
@@ -95,13 +100,16 @@ pub struct Rig {
     pub truth: Option<FrameTree>,
     /// The twin itself (the twin only).
     pub twin: Option<Arc<MujocoTwin>>,
+    /// The lab file (the lab only): its speech is opened when a calibration talks to people.
+    pub lab: Option<LabConfig>,
     _stepper: Option<Stepper>,
     _robot: Option<Box<dyn std::any::Any>>,
 }
 
 impl Rig {
     /// The in-process twin of `scenario` with the board on its table, the Kinect and Baxter's
-    /// hand cameras rendered (anti-aliased, as a lens blurs), physics stepped as fast as it runs.
+    /// hand cameras rendered (anti-aliased, as a lens blurs), physics stepped on its own thread
+    /// at up to [`TWIN_SPEEDUP`] times the wall clock.
     pub fn twin(scenario: &Path, frames_path: &Path) -> Result<Rig, String> {
         let s = Scenario::load(scenario).map_err(|e| e.to_string())?;
         let board = twin_board();
@@ -142,8 +150,15 @@ impl Rig {
         let thread = std::thread::Builder::new()
             .name("twin-physics".into())
             .spawn(move || {
+                let (wall0, sim0) = (std::time::Instant::now(), t.now());
                 while !st.load(Ordering::Relaxed) {
-                    t.advance(Duration::from_millis(2));
+                    let ahead = t.now().saturating_sub(sim0).as_secs_f64()
+                        - wall0.elapsed().as_secs_f64() * TWIN_SPEEDUP;
+                    if ahead > 0.0 {
+                        std::thread::sleep(Duration::from_secs_f64(ahead.min(0.01)));
+                    } else {
+                        t.advance(Duration::from_millis(2));
+                    }
                 }
             })
             .map_err(|e| e.to_string())?;
@@ -162,6 +177,7 @@ impl Rig {
             table_frame: "table".into(),
             truth: Some(truth),
             twin: Some(twin),
+            lab: None,
             _stepper: Some(Stepper {
                 stop,
                 thread: Some(thread),
@@ -217,6 +233,7 @@ impl Rig {
             table_frame: lab.table_frame.clone(),
             truth: None,
             twin: None,
+            lab: Some(lab.clone()),
             _stepper: None,
             _robot: Some(Box::new(robot)),
         })

@@ -109,8 +109,15 @@ pub enum CalibrateTarget {
         /// Observations YAML (see the format below); leave out with --touch.
         observations: Option<PathBuf>,
         /// Touch the table with an arm and fit the points (with --lab or --twin).
-        #[arg(long)]
+        #[arg(long, conflicts_with = "guided")]
         touch: bool,
+        /// A person guides the fingertips onto 3+ marks (the first the table origin, the second
+        /// on its x axis) and says "here" at each (the lab's speech: ros, or typed with text).
+        #[arg(long)]
+        guided: bool,
+        /// How many points to show with --guided.
+        #[arg(long, default_value_t = 4)]
+        points: usize,
         /// The arm that touches.
         #[arg(long, default_value = "left")]
         arm: Side,
@@ -241,9 +248,28 @@ pub fn calibrate(args: &CalibrateArgs) -> Result<(), String> {
         CalibrateTarget::Table {
             observations: Some(obs),
             touch: false,
+            guided: false,
             frames,
             ..
         } => from_file(obs, frames.as_deref(), true),
+        CalibrateTarget::Table {
+            observations: None,
+            guided: true,
+            arm,
+            points,
+            live,
+            frames,
+            ..
+        } => {
+            let mut rig = rig(live, frames.as_deref())?;
+            let r = live::guided(&rig, *arm, *points)?;
+            finish(
+                &mut rig,
+                &r,
+                live,
+                &format!("points shown on the {arm} arm"),
+            )
+        }
         CalibrateTarget::Table {
             observations: None,
             touch: true,
@@ -251,6 +277,7 @@ pub fn calibrate(args: &CalibrateArgs) -> Result<(), String> {
             table_guess,
             live,
             frames,
+            ..
         } => {
             let mut rig = rig(live, frames.as_deref())?;
             let guess = match table_guess {
@@ -265,9 +292,10 @@ pub fn calibrate(args: &CalibrateArgs) -> Result<(), String> {
                 &format!("touching it with the {arm} arm"),
             )
         }
-        CalibrateTarget::Table { .. } => {
-            Err("give an observations file, or --touch with --lab or --twin (not both)".into())
-        }
+        CalibrateTarget::Table { .. } => Err(
+            "give an observations file, or --touch (or --guided) with --lab or --twin (not both)"
+                .into(),
+        ),
         CalibrateTarget::Camera {
             observations: Some(obs),
             camera: None,

@@ -6,10 +6,10 @@ use std::sync::Arc;
 use std::time::Duration;
 
 use teamtree_drivers::baxter::{BaxterConfig, BaxterDds, BaxterRobot, WatchdogConfig};
-use teamtree_drivers::{CameraTopics, RosCamera, RosLink};
-use teamtree_hal::{Arm, Side};
+use teamtree_drivers::{CameraTopics, ConsoleSpeech, RosCamera, RosLink, RosSpeech, SpeechTopics};
+use teamtree_hal::{Arm, Side, Speech};
 
-use super::config::{CameraEntry, LabConfig};
+use super::config::{CameraEntry, LabConfig, SpeechEntry};
 
 /// The lab's DDS link for a node named `node` (made a ROS node name).
 pub fn link(lab: &LabConfig, node: &str) -> RosLink {
@@ -83,4 +83,22 @@ pub fn joint_state_rate(robot: &BaxterRobot, window: Duration) -> [f64; 2] {
     std::thread::sleep(window);
     let after = robot.state().limb_states_received;
     [0, 1].map(|i| (after[i] - before[i]) as f64 / window.as_secs_f64())
+}
+
+/// The lab's speech: the robot's speech topics (`speech: ros`), or this terminal (`text`:
+/// prompts printed, answers typed).
+pub fn speech(lab: &LabConfig, node: &str) -> Result<Arc<dyn Speech>, String> {
+    match lab.speech {
+        SpeechEntry::Ros => Ok(Arc::new(
+            RosSpeech::new(&SpeechTopics::default(), &link(lab, node))
+                .map_err(|e| format!("ROS speech: {e}"))?,
+        )),
+        SpeechEntry::Text => Ok(Arc::new(ConsoleSpeech::stdin(Box::new(|text| {
+            eprintln!("robot: {text}")
+        })))),
+        SpeechEntry::Audio => Err(format!(
+            "{}: speech: audio is for `teamtree run --speech-audio`; use ros or text here",
+            lab.path.display()
+        )),
+    }
 }

@@ -14,8 +14,19 @@ fn scenario() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../examples/tea_table.scenario.yaml")
 }
 
-fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("teamtree_calibration_twin_{}", std::process::id()));
+/// One twin at a time: each renders and simulates on every core.
+static ONE_TWIN: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
+fn one_twin() -> std::sync::MutexGuard<'static, ()> {
+    ONE_TWIN.lock().unwrap_or_else(|p| p.into_inner())
+}
+
+/// `name` in a folder of this test's own.
+fn tmp(test: &str, name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!(
+        "teamtree_calibration_twin_{}_{test}",
+        std::process::id()
+    ));
     std::fs::create_dir_all(&d).expect("temp dir");
     d.join(name)
 }
@@ -39,7 +50,8 @@ fn within(what: &str, r: &live::LiveResult, mm: f64, deg: f64) {
 
 #[test]
 fn table_fixed_camera_and_hand_camera_calibrate_on_the_twin_and_a_moved_camera_is_stale() {
-    let frames = tmp("frames.yaml");
+    let _one = one_twin();
+    let frames = tmp("all", "frames.yaml");
     let _ = std::fs::remove_file(&frames);
     let mut rig = Rig::twin(&scenario(), &frames).expect("the twin with the board");
 
@@ -97,7 +109,7 @@ fn table_fixed_camera_and_hand_camera_calibrate_on_the_twin_and_a_moved_camera_i
     assert_eq!(record.method, "PnP");
     assert!(record.date.starts_with("20"), "{}", record.date);
 
-    let png = tmp("check.png");
+    let png = tmp("all", "check.png");
     let ok = check::check(&rig, "kinect", &png, Some([0.8, 1.2])).expect("checks");
     println!(
         "FIGURES check: {} corners, rms {:.2} px",
@@ -117,6 +129,110 @@ fn table_fixed_camera_and_hand_camera_calibrate_on_the_twin_and_a_moved_camera_i
         .expect("set");
     let moved = check::check(&rig, "kinect", &png, None).expect("checks");
     assert!(moved.stale, "{moved:?}");
+    if let Some(d) = frames.parent() {
+        let _ = std::fs::remove_dir_all(d);
+    }
+}
+
+/// The person of the guided calibration: hears the robot's prompts, presses the fingertips onto
+/// the next mark (through the arm, as a hand on the cuff would) and says "here".
+struct GuidingSpeech {
+    prompts: std::sync::Mutex<std::sync::mpsc::Sender<String>>,
+    heard: std::sync::Mutex<std::sync::mpsc::Receiver<String>>,
+}
+
+impl teamtree_hal::Speech for GuidingSpeech {
+    fn say(&self, text: &str) -> Result<(), teamtree_hal::HalError> {
+        let _ = self
+            .prompts
+            .lock()
+            .unwrap_or_else(|p| p.into_inner())
+            .send(text.to_string());
+        Ok(())
+    }
+    fn listen(
+        &self,
+        timeout: std::time::Duration,
+    ) -> Result<Option<teamtree_hal::Utterance>, teamtree_hal::HalError> {
+        let rx = self.heard.lock().unwrap_or_else(|p| p.into_inner());
+        Ok(rx
+            .recv_timeout(timeout)
+            .ok()
+            .map(|text| teamtree_hal::Utterance {
+                stamp: teamtree_hal::Time::ZERO,
+                text,
+                confidence: 1.0,
+            }))
+    }
+}
+
+#[test]
+fn a_person_guides_the_fingertips_to_three_marks_and_says_here() {
+    use teamtree_calibration::touch::{lift, press, TouchPlan};
+    use teamtree_calibration::ArmMover;
+
+    let _one = one_twin();
+    let frames = tmp("guided", "frames.yaml");
+    let rig = Rig::twin(&scenario(), &frames).expect("the twin");
+    let table = rig
+        .truth
+        .as_ref()
+        .expect("truth")
+        .transform("table", "base")
+        .expect("table");
+    let marks = [[-0.15, 0.05], [0.05, 0.05], [-0.15, 0.3]];
+    let (prompt_tx, prompt_rx) = std::sync::mpsc::channel::<String>();
+    let (here_tx, here_rx) = std::sync::mpsc::channel::<String>();
+    let speech = GuidingSpeech {
+        prompts: std::sync::Mutex::new(prompt_tx),
+        heard: std::sync::Mutex::new(here_rx),
+    };
+    let kin =
+        teamtree_kinematics::ArmKinematics::from_model(&teamtree_urdf::baxter(), "left_gripper")
+            .expect("arm");
+    let arm = rig.arm(Side::Left).expect("left");
+    let result = std::thread::scope(|s| {
+        let (arm_p, kin_p, clock) = (arm.clone(), kin.clone(), rig.clock.clone());
+        s.spawn(move || {
+            let mover = ArmMover::new(arm_p.as_ref(), &kin_p, clock.as_ref());
+            let plan = TouchPlan::around(table, 0.26);
+            let mut next = 0;
+            for p in prompt_rx {
+                if p.starts_with("Guide") {
+                    press(&mover, &plan, next, marks[next]).expect("onto the mark");
+                    let _ = here_tx.send("okay, here".into());
+                } else if p.contains("noted") {
+                    lift(&mover, &plan, next, marks[next]).expect("off the mark");
+                    next += 1;
+                }
+            }
+        });
+        let mover = ArmMover::new(arm.as_ref(), &kin, rig.clock.as_ref());
+        let r = teamtree_calibration::guided::guided_table(
+            &mover,
+            &speech,
+            &teamtree_calibration::guided::GuidedPlan::new(3),
+            "table",
+            "base",
+            |_, _| {},
+        );
+        drop(speech);
+        r
+    })
+    .expect("three points shown");
+    let c = teamtree_kinematics::calibrate::calibrate_table(result).expect("fits");
+    // The frame's origin is the first mark, its x axis toward the second.
+    let want = table * Translation3::new(marks[0][0], marks[0][1], 0.0);
+    let dp = (c.pose.translation.vector - want.translation.vector).norm() * 1e3;
+    let normal = (c.pose.rotation * teamtree_kinematics::nalgebra::Vector3::z())
+        .angle(&(want.rotation * teamtree_kinematics::nalgebra::Vector3::z()))
+        .to_degrees();
+    let yaw = c.pose.rotation.angle_to(&want.rotation).to_degrees();
+    println!(
+        "FIGURES guided table (3 points): origin {dp:.2} mm from the first mark, plane tilt {normal:.3} deg, frame {yaw:.3} deg (x from two points 0.2 m apart); {}",
+        c.residual
+    );
+    assert!(dp < 3.0 && normal < 0.3 && yaw < 0.3, "{dp} {normal} {yaw}");
     if let Some(d) = frames.parent() {
         let _ = std::fs::remove_dir_all(d);
     }

@@ -2,7 +2,8 @@
 //! twin and on the robot:
 //!
 //! - [`touch`]: the table frame by touching marks on it with the fingertips
-//!   ([`touch::touch_table`]);
+//!   ([`touch::touch_table`]); [`guided`]: by points a person guides the fingertips to and
+//!   says "here" ([`guided::guided_table`]);
 //! - [`fixed_camera`]: a fixed (Kinect-like) camera from a board of ArUco markers lying at a
 //!   known place, in several live frames ([`fixed_camera::observe_fixed_camera`]);
 //! - [`hand_eye`]: a camera on the arm from arm poses planned to keep the board in view
@@ -13,6 +14,7 @@
 
 mod error;
 pub mod fixed_camera;
+pub mod guided;
 pub mod hand_eye;
 pub mod motion;
 pub mod touch;

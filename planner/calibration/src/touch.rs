@@ -17,6 +17,10 @@ use teamtree_kinematics::nalgebra::{Isometry3, Point3, Translation3, Vector3};
 use crate::motion::{pointing_down, ArmMover};
 use crate::CalibrationError;
 
+/// How far Baxter's long fingers reach past `<side>_gripper` along its approach axis (m); the
+/// twin's pads end there too.
+pub const FINGERTIP_OFFSET: f64 = 0.05;
+
 /// Where and how to touch.
 #[derive(Debug, Clone)]
 pub struct TouchPlan {
@@ -55,7 +59,7 @@ impl TouchPlan {
                 [-0.15, 0.30 * s],
                 [0.05, 0.30 * s],
             ],
-            tip_offset: 0.05,
+            tip_offset: FINGERTIP_OFFSET,
             above: 0.08,
             below: 0.08,
             speed: 0.02,
@@ -138,9 +142,39 @@ fn touch_one(
     index: usize,
     mark: [f64; 2],
 ) -> Result<Touch, CalibrationError> {
+    let touch = press(mover, plan, index, mark)?;
+    lift(mover, plan, index, mark)?;
+    Ok(touch)
+}
+
+/// Above `mark`, the gripper pointing down, the guess's `above` over the top.
+fn above(plan: &TouchPlan, mark: [f64; 2]) -> (Isometry3<f64>, Vector3<f64>, Vector3<f64>) {
     let on_guess = (plan.guess * Point3::new(mark[0], mark[1], 0.0)).coords;
     let up = plan.guess.rotation * Vector3::z();
-    let start = tip_pose(on_guess + up * plan.above, plan);
+    (tip_pose(on_guess + up * plan.above, plan), on_guess, up)
+}
+
+/// Back up clear of the table over `mark`.
+pub fn lift(
+    mover: &ArmMover,
+    plan: &TouchPlan,
+    index: usize,
+    mark: [f64; 2],
+) -> Result<(), CalibrationError> {
+    let (start, _, _) = above(plan, mark);
+    let q_up = mover.solve(&start, &mover.q()?, &format!("touch point {index}"))?;
+    mover.move_to(&q_up)
+}
+
+/// Come down onto `mark` until the fingertips stop on the table, and stay there pressing
+/// lightly: the touch.
+pub fn press(
+    mover: &ArmMover,
+    plan: &TouchPlan,
+    index: usize,
+    mark: [f64; 2],
+) -> Result<Touch, CalibrationError> {
+    let (start, on_guess, up) = above(plan, mark);
     let end = tip_pose(on_guess - up * plan.below, plan);
     let what = format!("touch point {index}");
     let q0 = mover.solve(&start, &mover.q()?, &what)?;
@@ -181,15 +215,11 @@ fn touch_one(
     mover.arm.stop()?;
     mover.pause(Duration::from_millis(300))?;
     let point = fingertip(&mover.tip()?, plan);
-    let touch = Touch {
+    Ok(Touch {
         mark,
         point: [point.x, point.y, point.z],
         below_guess: (point - on_guess).dot(&up),
-    };
-    // Back up clear of the table before the next mark.
-    let q_up = mover.solve(&start, &mover.q()?, &what)?;
-    mover.move_to(&q_up)?;
-    Ok(touch)
+    })
 }
 
 /// The fingertip the line trajectory commands `elapsed` after its start.

@@ -3,7 +3,9 @@
 //! intent system (4.2) runs on the hand: a reach begins when the hand leaves the place where it
 //! rested, the tracker's Started names the object it is going for, Done comes when that object
 //! is seen at its target, and the way back to rest is not a reach. A hand that stops anywhere
-//! but at the object it went for (or leaves the view) is at rest: the reach is over. The person's agent then says so to the team like any member: `start_observed`,
+//! but at the object it went for (or leaves the view) is at rest: the reach is over, unless that
+//! object has left its place, then once it is seen at its target (finished) or
+//! [`PLACE_GRACE`] later (over). The person's agent then says so to the team like any member: `start_observed`,
 //! `stop_observed` (the hand went back, or the tracker changed its mind) and `finish`.
 //!
 //! It plugs into the member loop as the supervisor of a Human agent (which never claims, so its
@@ -21,6 +23,14 @@ use crate::{IntentConfig, IntentError, IntentTracker};
 
 /// A hand unseen this long has gone back to rest: the reach is over.
 pub const HAND_GONE: Duration = Duration::from_millis(1200);
+
+/// The hand came back to rest, but the object it went for has left its place: the watcher
+/// keeps the person on it this long to see where it landed (at its target: finished; it shows
+/// up there a frame or two after the hand, or after an arm out of the camera's way, leaves it).
+pub const PLACE_GRACE: Duration = Duration::from_secs(3);
+
+/// An object this far from where it started has been moved.
+const MOVED: f64 = 0.03;
 
 /// A hand within this of where it rests has not left (metres).
 pub const REST_RADIUS: f64 = 0.04;
@@ -83,6 +93,10 @@ pub struct PersonWatcher {
     printer: Option<WatchPrinter>,
     /// Behaviors done, as the tracker knows.
     finished: BTreeSet<NodeId>,
+    /// Where each object started.
+    starts: Vec<(String, [f64; 3])>,
+    /// The hand is back but the object moved: since when, and why the reach would be over.
+    landing: Option<(Time, String)>,
     /// Lines said so far, for the caller.
     pub lines: Vec<(Time, String)>,
 }
@@ -119,6 +133,8 @@ impl PersonWatcher {
             still: Stillness::default(),
             printer: None,
             finished: BTreeSet::new(),
+            starts: objects.to_vec(),
+            landing: None,
             lines: Vec::new(),
         })
     }
@@ -219,6 +235,10 @@ impl PersonWatcher {
             Phase::Resting(None) => {}
             Phase::Resting(Some(rest)) => {
                 if dist(h.position, rest) > self.tracker.config().min_travel.max(REST_RADIUS) {
+                    if let Some((_, why)) = self.landing.clone() {
+                        // A new reach: the last one is over, wherever its object is.
+                        self.end_reach(agent, now, &why);
+                    }
                     self.tracker.begin_reach(rest);
                     self.phase = Phase::Reaching;
                     self.note(now, "the hand leaves its rest: a reach begins".into());
@@ -255,12 +275,53 @@ impl PersonWatcher {
         Ok(())
     }
 
-    /// The reach is over: what the model had the person on, they are not doing.
+    /// The reach is over: what the model had the person on, they are not doing; unless that
+    /// object has moved, then after [`PLACE_GRACE`] unless it is seen at its target by then.
     fn come_to_rest(&mut self, agent: &mut Agent, now: Time, at: Option<[f64; 3]>, why: &str) {
         self.phase = Phase::Resting(at);
+        let Some(m) = self.model else { return };
+        if self.landing.is_none() && self.moved(&self.object_of(m)) {
+            self.landing = Some((now, why.to_string()));
+            let object = self.object_of(m);
+            self.note(
+                now,
+                format!("{why}, the {object} has moved: watching where it lands"),
+            );
+            return;
+        }
+        self.end_reach(agent, now, why);
+    }
+
+    fn end_reach(&mut self, agent: &mut Agent, now: Time, why: &str) {
+        self.landing = None;
         if self.model.take().is_some() {
             agent.stop_observed(now, why);
             self.note(now, format!("{why}: the reach is over"));
+        }
+    }
+
+    /// A moved object not seen at its target within the grace: the reach is over.
+    fn landed(&mut self, agent: &mut Agent, now: Time) {
+        let Some((since, why)) = self.landing.clone() else {
+            return;
+        };
+        if self.model.is_none() {
+            self.landing = None;
+        } else if now.saturating_sub(since) >= PLACE_GRACE {
+            self.end_reach(agent, now, &why);
+        }
+    }
+
+    /// Whether `object` is now away from where it started.
+    fn moved(&self, object: &str) -> bool {
+        let start = self
+            .starts
+            .iter()
+            .find(|(n, _)| n == object)
+            .map(|(_, p)| *p);
+        match (start, self.world_position(object)) {
+            (Some(s), Some(p)) => dist(s, p) > MOVED,
+            _ => false,
         }
     }
 
@@ -312,6 +373,7 @@ impl<F: std::fmt::Debug> Supervisor<F> for PersonWatcher {
             self.model = None;
         }
         self.follow_objects(agent, now)?;
+        self.landed(agent, now);
         self.follow_hand(agent, now)?;
         self.model_intent(agent, now);
         Ok(())
@@ -472,5 +534,77 @@ mod tests {
             "{lines:?}"
         );
         assert!(!agent.is_done(tree.find_object("apple").expect("apple")));
+    }
+
+    /// The apple is carried off and the hand is back before the camera sees the apple at its
+    /// target (the hand, or an arm backing off, hid it): the person stays on it while it
+    /// lands, and is credited once it shows up there; never showing up ends the reach after
+    /// the grace.
+    #[test]
+    fn a_placement_seen_after_the_hand_is_back_still_counts() {
+        let tree = Arc::new(FlatTree::new(
+            &teamtree_tree::parse("((PLACE cup)AND(PLACE apple))").expect("tree"),
+        ));
+        let rest = [0.45, 0.25, 0.10];
+        let apple = [0.0, 0.21, 0.04];
+        let target = [0.05, 0.35, 0.04];
+        for shows_up in [true, false] {
+            let world = Arc::new(Scripted::default());
+            let objects = [
+                ("cup".to_string(), [0.2, -0.2, 0.04]),
+                ("apple".into(), apple),
+            ];
+            let mut w = PersonWatcher::new(
+                world.clone(),
+                tree.clone(),
+                &objects,
+                &[("apple".into(), target)],
+                IntentConfig::default(),
+            )
+            .expect("watcher");
+            let mut agent = Agent::new(AgentConfig::human("human1"), tree.clone());
+            // Where the camera last saw the apple, phase by phase: at its start, carried (last
+            // seen half way), then (hidden) at its target only after the hand is back.
+            let half_way = lerp(apple, target, 0.5);
+            let phases = [
+                (rest, rest, 1.0, apple),
+                (rest, apple, 1.0, apple),
+                (apple, apple, 0.8, apple),
+                (apple, half_way, 0.5, half_way),
+                (half_way, rest, 0.8, half_way),
+                (rest, rest, 1.5, half_way),
+                (rest, rest, 2.5, if shows_up { target } else { half_way }),
+            ];
+            let mut t = 0.0;
+            for (from, to, secs, apple_at) in phases {
+                let n = (secs / 0.1f64).round() as usize;
+                for k in 1..=n {
+                    t += 0.1;
+                    let now = Time::from_secs_f64(t);
+                    let hand = lerp(from, to, k as f64 / n as f64);
+                    *world.hand.lock().unwrap() = Some(seen("human1", hand, now));
+                    *world.objects.lock().unwrap() =
+                        vec![seen("cup", objects[0].1, now), seen("apple", apple_at, now)];
+                    Supervisor::<()>::pass(&mut w, &mut agent, now).expect("pass");
+                    agent.refresh(now);
+                }
+            }
+            let lines: Vec<&str> = w.lines.iter().map(|(_, l)| l.as_str()).collect();
+            assert!(
+                lines.contains(
+                    &"the hand is back at rest, the apple has moved: watching where it lands"
+                ),
+                "{lines:?}"
+            );
+            let done = agent.is_done(tree.find_object("apple").expect("apple"));
+            assert_eq!(done, shows_up, "{lines:?}");
+            if !shows_up {
+                assert_eq!(
+                    lines.last().copied(),
+                    Some("the hand is back at rest: the reach is over"),
+                    "{lines:?}"
+                );
+            }
+        }
     }
 }
