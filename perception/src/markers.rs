@@ -207,7 +207,9 @@ impl MarkerDetector {
         let mut corners: Vector<Vector<Point2f>> = Vector::new();
         let mut ids: Vector<i32> = Vector::new();
         let mut rejected: Vector<Vector<Point2f>> = Vector::new();
-        if s > 1 {
+        // Where to search, with which parameters, and whether the corners are refined here
+        // (at the shrink factor) rather than by the detector.
+        let small = if s > 1 {
             let mut small = Mat::default();
             imgproc::resize(
                 &gray,
@@ -218,37 +220,28 @@ impl MarkerDetector {
                 imgproc::INTER_AREA,
             )
             .at("shrink for markers")?;
-            aruco::detect_markers(
-                &small,
-                &self.dictionary,
-                &mut corners,
-                &mut ids,
-                &self.coarse_params,
-                &mut rejected,
-            )
-            .at("detect markers")?;
-            self.refine(&gray, &small, s, &mut corners)?;
-        } else if self.cell_sized_refinement {
-            aruco::detect_markers(
-                &gray,
-                &self.dictionary,
-                &mut corners,
-                &mut ids,
-                &self.coarse_params,
-                &mut rejected,
-            )
-            .at("detect markers")?;
-            self.refine(&gray, &gray, 1, &mut corners)?;
+            Some(small)
         } else {
-            aruco::detect_markers(
-                &gray,
-                &self.dictionary,
-                &mut corners,
-                &mut ids,
-                &self.params,
-                &mut rejected,
-            )
-            .at("detect markers")?;
+            None
+        };
+        let refine_here = s > 1 || self.cell_sized_refinement;
+        let params = if refine_here {
+            &self.coarse_params
+        } else {
+            &self.params
+        };
+        let search = small.as_ref().unwrap_or(&gray);
+        aruco::detect_markers(
+            search,
+            &self.dictionary,
+            &mut corners,
+            &mut ids,
+            params,
+            &mut rejected,
+        )
+        .at("detect markers")?;
+        if refine_here {
+            self.refine(&gray, search, s, &mut corners)?;
         }
         let k = camera_matrix(&frame.intrinsics)?;
         let dist = Mat::default();

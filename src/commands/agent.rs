@@ -10,7 +10,7 @@ use std::process::ExitCode;
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
-use teamtree_drivers::baxter::{BaxterConfig, BaxterDds, BaxterRobot, RobotSettings};
+use teamtree_drivers::baxter::{BaxterConfig, BaxterDds, RobotSettings};
 use teamtree_drivers::{ConsoleSpeech, DdsConfig, DdsTransport, RosLink, RosSpeech, SpeechTopics};
 use teamtree_executor::{
     cannot_perform, ArmExecutor, SpokenCollisions, SpokenFaults, StaticWorld, PLACED_WITHIN,
@@ -495,7 +495,7 @@ fn run_baxter(
         domain_id: args.domain,
         only_networks: args.only_network.clone(),
     };
-    let robot = BaxterRobot::connect(BaxterConfig {
+    let robot = teamtree::lab::devices::connect_enabled(BaxterConfig {
         dds: dds.clone(),
         node_name: format!("teamtree_{}", teamtree_drivers::dds::node_name(&plan.name)),
         tolerance: args.goal_tolerance,
@@ -506,14 +506,7 @@ fn run_baxter(
             ..RobotSettings::default()
         }),
         ..BaxterConfig::default()
-    })
-    .map_err(|e| format!("Baxter driver: {e}"))?;
-    robot
-        .wait_for_robot(Duration::from_secs(20))
-        .map_err(|e| format!("Baxter: {e}"))?;
-    robot
-        .enable(Duration::from_secs(10))
-        .map_err(|e| format!("Baxter: {e}"))?;
+    })?;
     let gripper = robot.gripper(side);
     gripper
         .prepare(Duration::from_secs(15))

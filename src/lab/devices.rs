@@ -5,7 +5,9 @@ use std::collections::BTreeMap;
 use std::sync::Arc;
 use std::time::Duration;
 
-use teamtree_drivers::baxter::{BaxterConfig, BaxterDds, BaxterRobot, WatchdogConfig};
+use teamtree_drivers::baxter::{
+    BaxterConfig, BaxterDds, BaxterRobot, RobotSettings, WatchdogConfig,
+};
 use teamtree_drivers::{CameraTopics, ConsoleSpeech, RosCamera, RosLink, RosSpeech, SpeechTopics};
 use teamtree_hal::{Arm, Side, Speech};
 
@@ -38,7 +40,7 @@ pub type Arms = BTreeMap<Side, Arc<dyn Arm>>;
 /// The Baxter driver, connected, the robot enabled; and the lab's arms.
 pub fn robot_arms(lab: &LabConfig, node: &str) -> Result<(BaxterRobot, Arms), String> {
     let defaults = BaxterConfig::default();
-    let robot = BaxterRobot::connect(BaxterConfig {
+    let robot = connect_enabled(BaxterConfig {
         dds: BaxterDds {
             domain_id: lab.robot.domain,
             only_networks: lab.robot.only_network.clone(),
@@ -52,15 +54,11 @@ pub fn robot_arms(lab: &LabConfig, node: &str) -> Result<(BaxterRobot, Arms), St
                 .unwrap_or(defaults.watchdog.joint_state_timeout),
             ..defaults.watchdog
         },
+        // Own the settings (speed ratio 0.3, 100 Hz joint states) as `teamtree agent` does: the
+        // moves are timed to that ratio.
+        settings: Some(RobotSettings::default()),
         ..defaults
-    })
-    .map_err(|e| format!("Baxter driver: {e}"))?;
-    robot
-        .wait_for_robot(Duration::from_secs(20))
-        .map_err(|e| format!("Baxter: {e}"))?;
-    robot
-        .enable(Duration::from_secs(10))
-        .map_err(|e| format!("Baxter: {e}"))?;
+    })?;
     let hz = joint_state_rate(&robot, Duration::from_secs(1));
     if hz.iter().any(|&h| h < 20.0) {
         tracing::warn!(
@@ -75,6 +73,18 @@ pub fn robot_arms(lab: &LabConfig, node: &str) -> Result<(BaxterRobot, Arms), St
         .map(|&side| (side, Arc::new(robot.raw_arm(side)) as Arc<dyn Arm>))
         .collect();
     Ok((robot, arms))
+}
+
+/// Connect the Baxter driver, wait for the robot and enable it (resetting a released e-stop).
+pub fn connect_enabled(cfg: BaxterConfig) -> Result<BaxterRobot, String> {
+    let robot = BaxterRobot::connect(cfg).map_err(|e| format!("Baxter driver: {e}"))?;
+    robot
+        .wait_for_robot(Duration::from_secs(20))
+        .map_err(|e| format!("Baxter: {e}"))?;
+    robot
+        .enable(Duration::from_secs(10))
+        .map_err(|e| format!("Baxter: {e}"))?;
+    Ok(robot)
 }
 
 /// Each limb's joint-state rate over `window` (Hz).
