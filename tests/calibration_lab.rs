@@ -32,18 +32,6 @@ fn teamtree(args: &[&str], dir: &Path) -> String {
     out
 }
 
-/// Kills twin serve if the test fails before stopping it (it would run on for minutes).
-struct Served(Option<std::process::Child>);
-
-impl Drop for Served {
-    fn drop(&mut self) {
-        if let Some(mut c) = self.0.take() {
-            let _ = c.kill();
-            let _ = c.wait();
-        }
-    }
-}
-
 fn error(got: &Isometry3<f64>, truth: &Isometry3<f64>) -> (f64, f64) {
     (
         (got.translation.vector - truth.translation.vector).norm() * 1e3,
@@ -63,7 +51,7 @@ fn calibrate_against_twin_serve_over_ros2() {
         "/examples/tea_table.scenario.yaml"
     );
     let lab = dir.join("lab.yaml");
-    let (child, _) = serve_twin(
+    let (twin, _) = serve_twin(
         scenario,
         &[
             "--domain",
@@ -84,7 +72,6 @@ fn calibrate_against_twin_serve_over_ros2() {
         ]
         .map(String::from),
     );
-    let mut twin = Served(Some(child));
     // The twin's own calibration, before the tools overwrite it.
     let frames = dir.join("lab.frames.yaml");
     let truth = FrameTree::load(&frames).expect("twin serve wrote its frames");
@@ -125,7 +112,7 @@ fn calibrate_against_twin_serve_over_ros2() {
         &["calibrate", "check", &lab_s, "--camera", "kinect", "--json"],
         &dir,
     );
-    let report = stop_twin(twin.0.take().expect("still serving"));
+    let report = stop_twin(twin);
 
     let got = FrameTree::load(&frames).expect("the calibration was written");
     let table = error(

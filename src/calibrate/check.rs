@@ -1,12 +1,15 @@
 //! `teamtree calibrate check`: the board's corners and the table drawn where the calibration
 //! says they are, over a live frame (PNG), with the reprojection error of the corners seen. A
-//! calibration the frames no longer agree with (the camera was bumped or moved) is stale.
+//! calibration the frames no longer agree with (the camera was bumped or moved) is stale. Fixed
+//! cameras and hand cameras (through the arm's forward kinematics now).
 
 use std::path::Path;
 use std::time::Duration;
 
-use teamtree_hal::Camera;
+use teamtree_calibration::ArmMover;
+use teamtree_hal::{Camera, Side};
 use teamtree_kinematics::nalgebra::{Isometry3, Point3};
+use teamtree_kinematics::{ArmKinematics, FrameTree};
 use teamtree_perception::overlay::{overlay_png, Overlay};
 use teamtree_perception::BoardDetector;
 
@@ -31,9 +34,53 @@ const GREEN: [u8; 3] = [40, 220, 40];
 const RED: [u8; 3] = [230, 30, 30];
 const BLUE: [u8; 3] = [40, 120, 255];
 
-/// Check the fixed camera `camera` against the board on the table; draw to `png`. The table's
-/// outline is drawn when `table_size` (x, y extent, metres, centred on the table frame) is
-/// known, else its axes.
+/// Where the calibration puts `camera` in the table frame now (for a hand camera: the table's
+/// calibration, the arm's forward kinematics and the camera's in its mount link), and when it was
+/// calibrated.
+fn camera_in_table(rig: &Rig, camera: &str) -> Result<(Isometry3<f64>, Option<String>), String> {
+    let cam = rig.camera(camera)?;
+    let missing = |path: &Path, parent: &str, e: String| {
+        format!(
+            "{}: no calibration of '{}' in '{parent}' to check ({e})",
+            path.display(),
+            cam.frame
+        )
+    };
+    let Some(mount) = &cam.mount else {
+        let pose = rig
+            .frames
+            .transform(&cam.frame, &rig.table_frame)
+            .map_err(|e| missing(&rig.frames_path, &rig.table_frame, e.to_string()))?;
+        return Ok((
+            pose,
+            rig.frames.calibration(&cam.frame).map(|c| c.date.clone()),
+        ));
+    };
+    let side = Side::BOTH
+        .into_iter()
+        .find(|s| s.chain() == mount)
+        .ok_or_else(|| format!("camera '{camera}' rides on '{mount}', which is no arm's tip"))?;
+    let path = super::live::mounted_frames_file(rig, mount);
+    let tree = FrameTree::load(&path).map_err(|e| missing(&path, mount, e.to_string()))?;
+    let in_mount = tree
+        .transform(&cam.frame, mount)
+        .map_err(|e| missing(&path, mount, e.to_string()))?;
+    let kin = ArmKinematics::from_model(&teamtree_urdf::baxter(), side.chain())
+        .map_err(|e| e.to_string())?;
+    let arm = rig.arm(side)?;
+    let tip = ArmMover::new(arm.as_ref(), &kin, rig.clock.as_ref())
+        .tip()
+        .map_err(|e| e.to_string())?;
+    let table = rig.table_in_base(None)?;
+    Ok((
+        table.inverse() * tip * in_mount,
+        tree.calibration(&cam.frame).map(|c| c.date.clone()),
+    ))
+}
+
+/// Check `camera` against the board on the table; draw to `png`. A hand camera is checked
+/// where the arm is now (put it where the camera sees the board). The table's outline is drawn
+/// when `table_size` (x, y extent, metres, centred on the table frame) is known, else its axes.
 pub fn check(
     rig: &Rig,
     camera: &str,
@@ -41,22 +88,7 @@ pub fn check(
     table_size: Option<[f64; 2]>,
 ) -> Result<CheckReport, String> {
     let cam = rig.camera(camera)?;
-    if cam.mount.is_some() {
-        return Err(format!(
-            "camera '{camera}' rides on the arm; the check covers fixed cameras"
-        ));
-    }
-    let table_from_camera = rig
-        .frames
-        .transform(&cam.frame, &rig.table_frame)
-        .map_err(|e| {
-            format!(
-                "{}: no calibration of '{}' in '{}' to check ({e})",
-                rig.frames_path.display(),
-                cam.frame,
-                rig.table_frame
-            )
-        })?;
+    let (table_from_camera, calibrated) = camera_in_table(rig, camera)?;
     let frame = cam
         .device
         .next_frame(Duration::from_secs(5))
@@ -106,7 +138,6 @@ pub fn check(
     let n = residuals.len();
     let rms = (residuals.iter().map(|r| r * r).sum::<f64>() / n.max(1) as f64).sqrt();
     let max = residuals.iter().fold(0.0f64, |m, r| m.max(*r));
-    let calibrated = rig.frames.calibration(&cam.frame).map(|c| c.date.clone());
     let stale = rms > STALE_PX;
     overlay.text.push(format!(
         "{camera}: {n} corners, rms {rms:.2} px, max {max:.2} px{}",

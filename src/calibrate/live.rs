@@ -310,13 +310,18 @@ pub fn frames_file_for(rig: &Rig, c: &Calibration) -> PathBuf {
     if c.parent == "base" || rig.frames.contains(&c.parent) {
         return rig.frames_path.clone();
     }
+    mounted_frames_file(rig, &c.parent)
+}
+
+/// The frames file of the cameras riding on `mount`: `frames.<mount>.yaml` beside the rig's.
+pub fn mounted_frames_file(rig: &Rig, mount: &str) -> PathBuf {
     let stem = rig
         .frames_path
         .file_stem()
         .map(|s| s.to_string_lossy().into_owned())
         .unwrap_or_else(|| "frames".into());
     rig.frames_path
-        .with_file_name(format!("{stem}.{}.yaml", c.parent))
+        .with_file_name(format!("{stem}.{mount}.yaml"))
 }
 
 /// Write `c` into its frames file (see [`frames_file_for`]), with the report as comments; the

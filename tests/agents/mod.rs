@@ -400,7 +400,7 @@ pub fn finished_counts(team: &Team) -> BTreeMap<String, Vec<String>> {
 pub fn serve_twin(
     scenario: &str,
     args: &[String],
-) -> (std::process::Child, std::sync::mpsc::Receiver<String>) {
+) -> (ServedTwin, std::sync::mpsc::Receiver<String>) {
     let mut twin = Command::new(env!("CARGO_BIN_EXE_teamtree"))
         .args(["twin", "serve", scenario])
         .args(args)
@@ -423,11 +423,25 @@ pub fn serve_twin(
             let _ = tx.send(l);
         }
     });
-    (twin, rx)
+    (ServedTwin(Some(twin)), rx)
+}
+
+/// A running `teamtree twin serve`. Dropped before [`stop_twin`] (a test that failed on the way)
+/// it is killed: otherwise it runs on for its whole `--duration`, on the cores of later tests.
+pub struct ServedTwin(Option<Child>);
+
+impl Drop for ServedTwin {
+    fn drop(&mut self) {
+        if let Some(mut c) = self.0.take() {
+            let _ = c.kill();
+            let _ = c.wait();
+        }
+    }
 }
 
 /// Stop twin serve (SIGINT) and read its JSON report: where its physics put every object.
-pub fn stop_twin(twin: std::process::Child) -> serde_json::Value {
+pub fn stop_twin(mut served: ServedTwin) -> serde_json::Value {
+    let twin = served.0.take().expect("twin serve is running");
     let killed = Command::new("kill")
         .args(["-INT", &twin.id().to_string()])
         .status()

@@ -102,6 +102,14 @@ fn table_fixed_camera_and_hand_camera_calibrate_on_the_twin_and_a_moved_camera_i
         "{}",
         hand_file.display()
     );
+    // The arm is still at its last view: the hand camera checks where it is.
+    let hand_check = check::check(&rig, "left_hand_camera", &tmp("all", "hand.png"), None)
+        .expect("checks the hand camera");
+    println!(
+        "FIGURES hand camera check: {} corners, rms {:.2} px",
+        hand_check.corners, hand_check.rms_px
+    );
+    assert!(!hand_check.stale, "{hand_check:?}");
     let written = teamtree_kinematics::FrameTree::load(&frames).expect("reads back");
     let record = written
         .calibration("kinect_rgb_optical_frame")
