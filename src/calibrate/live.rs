@@ -328,19 +328,35 @@ pub fn mounted_frames_file(rig: &Rig, mount: &str) -> PathBuf {
 /// rig's frames then hold it too.
 pub fn write(rig: &mut Rig, c: &Calibration, source: &str) -> Result<PathBuf, String> {
     let path = frames_file_for(rig, c);
-    let mut tree = if path == rig.frames_path {
-        rig.frames.clone()
-    } else if path.exists() {
-        FrameTree::load(&path).map_err(|e| e.to_string())?
-    } else {
-        FrameTree::new(&c.parent)
+    let base = (path == rig.frames_path).then(|| rig.frames.clone());
+    let tree = save_calibration(&path, base, c, source)?;
+    if path == rig.frames_path {
+        rig.frames = tree;
+    }
+    Ok(path)
+}
+
+/// Put `c` into the frames of `base` (or of the file at `path`, or a new tree rooted at its
+/// parent) and save them to `path`, dated, with `c`'s report as comments; the tree written.
+pub fn save_calibration(
+    path: &Path,
+    base: Option<FrameTree>,
+    c: &Calibration,
+    source: &str,
+) -> Result<FrameTree, String> {
+    let mut tree = match base {
+        Some(t) => t,
+        None if path.exists() => FrameTree::load(path).map_err(|e| e.to_string())?,
+        None => FrameTree::new(&c.parent),
     };
     if !tree.contains(&c.parent) {
         return Err(format!(
-            "{} has no frame '{}' to hang '{}' from",
+            "{} has no frame '{}' to hang '{}' from (its root is '{}'); calibrate '{}' first or write to another file with --frames",
             path.display(),
             c.parent,
-            c.frame
+            c.frame,
+            tree.root(),
+            c.parent
         ));
     }
     c.apply(&mut tree, super::unix_now())
@@ -350,11 +366,8 @@ pub fn write(rig: &mut Rig, c: &Calibration, source: &str) -> Result<PathBuf, St
         c.frame
     )];
     header.extend(c.report.iter().cloned());
-    tree.save(&path, &header).map_err(|e| e.to_string())?;
-    if path == rig.frames_path {
-        rig.frames = tree;
-    }
-    Ok(path)
+    tree.save(path, &header).map_err(|e| e.to_string())?;
+    Ok(tree)
 }
 
 /// Keep the observations a live run produced next to its frames file.

@@ -10,10 +10,9 @@ use teamtree_kinematics::calibrate::{
     calibrate_camera_yaml, calibrate_table_yaml, read_text, Calibration,
 };
 use teamtree_kinematics::nalgebra::{Isometry3, Vector3};
-use teamtree_kinematics::FrameTree;
 
 use teamtree::calibrate::live::{self, IntrinsicsSource, LiveResult};
-use teamtree::calibrate::{unix_now, Rig};
+use teamtree::calibrate::Rig;
 use teamtree::lab::LabConfig;
 
 const CALIBRATE_AFTER_HELP: &str = "\
@@ -374,15 +373,19 @@ pub fn calibrate(args: &CalibrateArgs) -> Result<(), String> {
                     .ok_or_else(|| format!("{} has no `board:`", l.display()))?,
                 None => teamtree::calibrate::rig::twin_board(),
             };
-            let bytes = board.spec.png(dpi / 0.0254).map_err(|e| e.to_string())?;
+            let px_per_m = dpi / 0.0254;
+            let bytes = board.spec.png(px_per_m).map_err(|e| e.to_string())?;
             std::fs::write(out, bytes).map_err(|e| format!("{}: {e}", out.display()))?;
+            // Whole-pixel marker bits: printed at exactly `dpi` the sheet is this much off size.
+            let stretch = board.spec.pixels_per_metre(px_per_m) / px_per_m;
             let [w, h] = board.spec.size();
             println!(
-                "wrote {} ({:.0} x {:.0} mm at {dpi} dpi: print at 100 %, check a marker is {:.0} mm)",
+                "wrote {}: {:.0} x {:.0} mm printed at {:.1} dpi ({:.2} mm markers at {dpi} dpi); print, measure a marker's black square and put it in lab.yaml as board.marker_length",
                 out.display(),
                 w * 1e3,
                 h * 1e3,
-                board.spec.marker_length * 1e3
+                dpi * stretch,
+                board.spec.marker_length * stretch * 1e3
             );
             Ok(())
         }
@@ -402,30 +405,12 @@ fn from_file(observations: &Path, frames: Option<&Path>, table: bool) -> Result<
     for line in &calibration.report {
         println!("{line}");
     }
-    let mut tree = if frames.exists() {
-        FrameTree::load(frames).map_err(|e| e.to_string())?
-    } else {
-        FrameTree::new(&calibration.parent)
-    };
-    if !tree.contains(&calibration.parent) {
-        return Err(format!(
-            "{} has no frame '{}' to hang '{}' from (its root is '{}'); write to another file with --frames",
-            frames.display(),
-            calibration.parent,
-            calibration.frame,
-            tree.root()
-        ));
-    }
-    calibration
-        .apply(&mut tree, unix_now())
-        .map_err(|e| e.to_string())?;
-    let mut header = vec![format!(
-        "'{}' calibrated from {} by teamtree calibrate",
-        calibration.frame,
-        observations.display()
-    )];
-    header.extend(calibration.report.iter().cloned());
-    tree.save(frames, &header).map_err(|e| e.to_string())?;
+    live::save_calibration(
+        frames,
+        None,
+        &calibration,
+        &observations.display().to_string(),
+    )?;
     println!(
         "wrote frame '{}' to {}",
         calibration.frame,
