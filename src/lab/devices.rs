@@ -3,7 +3,7 @@
 
 use std::collections::BTreeMap;
 use std::sync::Arc;
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 use teamtree_drivers::baxter::{
     BaxterConfig, BaxterDds, BaxterRobot, RobotSettings, WatchdogConfig,
@@ -40,6 +40,11 @@ pub type Arms = BTreeMap<Side, Arc<dyn Arm>>;
 /// The Baxter driver, connected, the robot enabled; and the lab's arms.
 pub fn robot_arms(lab: &LabConfig, node: &str) -> Result<(BaxterRobot, Arms), String> {
     let defaults = BaxterConfig::default();
+    let limit = lab
+        .robot
+        .joint_state_timeout_ms
+        .map(Duration::from_millis)
+        .unwrap_or(defaults.watchdog.joint_state_timeout);
     let robot = connect_enabled(BaxterConfig {
         dds: BaxterDds {
             domain_id: lab.robot.domain,
@@ -47,11 +52,7 @@ pub fn robot_arms(lab: &LabConfig, node: &str) -> Result<(BaxterRobot, Arms), St
         },
         node_name: teamtree_drivers::dds::node_name(node),
         watchdog: WatchdogConfig {
-            joint_state_timeout: lab
-                .robot
-                .joint_state_timeout_ms
-                .map(Duration::from_millis)
-                .unwrap_or(defaults.watchdog.joint_state_timeout),
+            joint_state_timeout: limit,
             ..defaults.watchdog
         },
         // Own the settings (speed ratio 0.3, 100 Hz joint states) as `teamtree agent` does: the
@@ -59,14 +60,7 @@ pub fn robot_arms(lab: &LabConfig, node: &str) -> Result<(BaxterRobot, Arms), St
         settings: Some(RobotSettings::default()),
         ..defaults
     })?;
-    let hz = joint_state_rate(&robot, Duration::from_secs(1));
-    if hz.iter().any(|&h| h < 20.0) {
-        tracing::warn!(
-            "joint states arrive at {:.0} / {:.0} Hz (left / right); the driver stops a motion when they are 100 ms old",
-            hz[0],
-            hz[1]
-        );
-    }
+    steady_joint_states(&robot, &lab.arms, limit, Duration::from_secs(20))?;
     let arms = lab
         .arms
         .iter()
@@ -87,12 +81,50 @@ pub fn connect_enabled(cfg: BaxterConfig) -> Result<BaxterRobot, String> {
     Ok(robot)
 }
 
-/// Each limb's joint-state rate over `window` (Hz).
-pub fn joint_state_rate(robot: &BaxterRobot, window: Duration) -> [f64; 2] {
-    let before = robot.state().limb_states_received;
-    std::thread::sleep(window);
-    let after = robot.state().limb_states_received;
-    [0, 1].map(|i| (after[i] - before[i]) as f64 / window.as_secs_f64())
+/// The longest pause between joint states of `arms` seen while watching for `window`.
+fn longest_pause(robot: &BaxterRobot, arms: &[Side], window: Duration) -> Duration {
+    let start = Instant::now();
+    let mut worst = Duration::ZERO;
+    while start.elapsed() < window {
+        let st = robot.state();
+        for side in arms {
+            let i = usize::from(*side == Side::Right);
+            let age = st.limb_state_at[i].map_or(start.elapsed(), |t| t.elapsed());
+            worst = worst.max(age);
+        }
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    worst
+}
+
+/// Wait (at most `within`) until the joint states of `arms` come steadily: no pause over half
+/// the driver's watchdog `limit` for 1.5 s. A robot (or a twin) still starting up pauses longer,
+/// and the first motion would stop on it.
+pub fn steady_joint_states(
+    robot: &BaxterRobot,
+    arms: &[Side],
+    limit: Duration,
+    within: Duration,
+) -> Result<(), String> {
+    let start = Instant::now();
+    loop {
+        let pause = longest_pause(robot, arms, Duration::from_millis(1500));
+        if pause < limit / 2 {
+            return Ok(());
+        }
+        if start.elapsed() > within {
+            return Err(format!(
+                "joint states still pause up to {:.0} ms after {:.0} s (the driver stops a motion when they are {:.0} ms old): is the robot's computer overloaded?",
+                pause.as_secs_f64() * 1e3,
+                within.as_secs_f64(),
+                limit.as_secs_f64() * 1e3
+            ));
+        }
+        tracing::info!(
+            "joint states pause up to {:.0} ms; waiting for them to come steadily",
+            pause.as_secs_f64() * 1e3
+        );
+    }
 }
 
 /// The lab's speech: the robot's speech topics (`speech: ros`), or this terminal (`text`:
