@@ -9,7 +9,7 @@ use std::time::Duration;
 use teamtree_calibration::ArmMover;
 use teamtree_hal::{Camera, Side};
 use teamtree_kinematics::nalgebra::{Isometry3, Point3};
-use teamtree_kinematics::{ArmKinematics, FrameTree};
+use teamtree_kinematics::FrameTree;
 use teamtree_perception::overlay::{overlay_png, Overlay};
 use teamtree_perception::BoardDetector;
 
@@ -65,8 +65,7 @@ fn camera_in_table(rig: &Rig, camera: &str) -> Result<(Isometry3<f64>, Option<St
     let in_mount = tree
         .transform(&cam.frame, mount)
         .map_err(|e| missing(&path, mount, e.to_string()))?;
-    let kin = ArmKinematics::from_model(&teamtree_urdf::baxter(), side.chain())
-        .map_err(|e| e.to_string())?;
+    let kin = super::live::kinematics(side)?;
     let arm = rig.arm(side)?;
     let tip = ArmMover::new(arm.as_ref(), &kin, rig.clock.as_ref())
         .tip()

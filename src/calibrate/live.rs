@@ -38,7 +38,7 @@ pub struct LiveResult {
     pub observations_yaml: String,
 }
 
-fn kinematics(side: Side) -> Result<ArmKinematics, String> {
+pub(crate) fn kinematics(side: Side) -> Result<ArmKinematics, String> {
     ArmKinematics::from_model(&teamtree_urdf::baxter(), side.chain())
         .map_err(|e| format!("Baxter URDF, chain {}: {e}", side.chain()))
 }
@@ -174,14 +174,9 @@ pub fn fixed_camera(
         k.width, k.height, k.fx, k.fy, k.cx, k.cy
     ));
     if intrinsics == IntrinsicsSource::Board {
-        let (b, rms) =
-            intrinsics_from_board(&views.views, k.width, k.height, IntrinsicsFit::FocalOnly)
-                .map_err(|e| e.to_string())?;
-        lines.push(format!(
-            "intrinsics from the board (focal length only): f {:.2} px (CameraInfo {:.2}), rms {rms:.3} px",
-            b.fx, k.fx
-        ));
-        views.observations.intrinsics = teamtree_calibration::fixed_camera::intrinsics_of(&b);
+        let (b, line) = board_intrinsics(&views.views, &k, IntrinsicsFit::FocalOnly)?;
+        lines.push(line);
+        views.observations.intrinsics = b;
     }
     let observations_yaml = yaml(&views.observations)?;
     let calibration = calibrate_camera(views.observations, &format!("live frames of {camera}"))
@@ -205,6 +200,21 @@ pub fn fixed_camera(
         wall_s: started.elapsed().as_secs_f64(),
         observations_yaml,
     })
+}
+
+/// Intrinsics from the board views in place of CameraInfo `k`, with a report line.
+fn board_intrinsics(
+    views: &[teamtree_perception::BoardView],
+    k: &teamtree_hal::CameraIntrinsics,
+    fit: IntrinsicsFit,
+) -> Result<(teamtree_kinematics::calibrate::Intrinsics, String), String> {
+    let (b, rms) =
+        intrinsics_from_board(views, k.width, k.height, fit).map_err(|e| e.to_string())?;
+    let line = format!(
+        "intrinsics from the board ({fit:?}): fx {:.2} fy {:.2} cx {:.2} cy {:.2} (CameraInfo fx {:.2}), rms {rms:.3} px",
+        b.fx, b.fy, b.cx, b.cy, k.fx
+    );
+    Ok((teamtree_calibration::fixed_camera::intrinsics_of(&b), line))
 }
 
 /// A board PnP leaving more than this (pixels RMS) suggests wrong intrinsics.
@@ -270,14 +280,9 @@ pub fn hand_camera(
         views.kept, views.taken, views.corners, views.conditioning.ratio, views.conditioning.max_angle_deg
     )];
     if intrinsics == IntrinsicsSource::Board {
-        let (b, rms) =
-            intrinsics_from_board(&views.views, k.width, k.height, IntrinsicsFit::Pinhole)
-                .map_err(|e| e.to_string())?;
-        lines.push(format!(
-            "intrinsics from the board: fx {:.2} fy {:.2} cx {:.2} cy {:.2} (CameraInfo fx {:.2}), rms {rms:.3} px",
-            b.fx, b.fy, b.cx, b.cy, k.fx
-        ));
-        views.observations.intrinsics = teamtree_calibration::fixed_camera::intrinsics_of(&b);
+        let (b, line) = board_intrinsics(&views.views, &k, IntrinsicsFit::Pinhole)?;
+        lines.push(line);
+        views.observations.intrinsics = b;
     }
     let observations_yaml = yaml(&views.observations)?;
     let calibration = calibrate_camera(views.observations, &format!("live views of {camera}"))

@@ -133,6 +133,11 @@ pub fn observe_fixed_camera(
     })
 }
 
+/// A board corner by its place on the board, to 0.1 mm (corners are distinct by construction).
+pub(crate) fn corner_key(p: &[f64; 3]) -> (i64, i64) {
+    ((p[0] * 1e4).round() as i64, (p[1] * 1e4).round() as i64)
+}
+
 /// A board corner by its place on the board (0.1 mm), with that place, the sum of its pixels
 /// and how many views saw it.
 type CornerSums = BTreeMap<(i64, i64), ([f64; 3], [f64; 2], usize)>;
@@ -144,8 +149,7 @@ pub fn averaged(
     frame: &str,
     intrinsics: Intrinsics,
 ) -> CameraObservations {
-    // Corner key: its board position in 0.1 mm (corners are distinct by construction).
-    let key = |p: &[f64; 3]| ((p[0] * 1e4).round() as i64, (p[1] * 1e4).round() as i64);
+    let key = corner_key;
     let mut sums = CornerSums::new();
     for v in views {
         for (p, px) in v.points.iter().zip(&v.pixels) {

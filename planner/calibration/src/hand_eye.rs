@@ -328,7 +328,7 @@ fn common_corners(
     parent: &str,
     k: &CameraIntrinsics,
 ) -> Result<(CameraObservations, usize), CalibrationError> {
-    let key = |p: &[f64; 3]| ((p[0] * 1e4).round() as i64, (p[1] * 1e4).round() as i64);
+    let key = crate::fixed_camera::corner_key;
     let Some((_, first)) = seen.first() else {
         return Err(CalibrationError::TooFew {
             what: "hand-eye views showing the board".into(),
