@@ -23,6 +23,7 @@ use std::time::Duration;
 use teamtree_hal::Time;
 use teamtree_tree::{Action, FlatKind, FlatTree, Goal, NodeId};
 
+use crate::allocation::{Allocation, AllocationConfig, Choice, Mate, Now};
 use crate::hooks::{Collision, CollisionHook, CollisionResolution};
 use crate::message::{claim_beats, AgentId, AgentKind, BitSet, Claim, PeerMessage};
 use crate::state::{NodeState, Timeline};
@@ -159,6 +160,8 @@ pub struct Agent {
     outbox: Option<PeerMessage>,
     messages_sent: u64,
     started: Option<Time>,
+    /// Time-aware allocation, once durations are known (robots; `None`: the seed's rule).
+    alloc: Option<Allocation>,
 }
 
 impl Agent {
@@ -198,6 +201,7 @@ impl Agent {
             outbox: None,
             messages_sent: 0,
             started: None,
+            alloc: None,
             tree,
         }
     }
@@ -242,6 +246,31 @@ impl Agent {
     }
 
     /// Choose the child a SKILL node runs (from the semantic module). Shared with peers.
+    /// Choose what to claim by expected finish times (see `allocation.rs`) with `cfg`; the
+    /// durations come from [`Agent::set_duration`].
+    pub fn use_time(&mut self, cfg: AllocationConfig) {
+        match self.alloc.as_mut() {
+            Some(a) => a.cfg = cfg,
+            None => self.alloc = Some(Allocation::new(cfg)),
+        }
+    }
+
+    /// This robot's expected duration of `behavior` in seconds (`None`: it cannot do it).
+    /// The first call turns the time-aware allocation on with default settings.
+    pub fn set_duration(&mut self, behavior: NodeId, secs: Option<f64>) {
+        if self.behavior_index(behavior).is_none() {
+            return;
+        }
+        self.alloc
+            .get_or_insert_with(|| Allocation::new(AllocationConfig::default()))
+            .set_duration(behavior, secs);
+    }
+
+    /// What the allocation expects a person to take for one behavior (seconds), if it is on.
+    pub fn person_estimate(&self, person: &AgentId) -> Option<f64> {
+        self.alloc.as_ref().map(|a| a.person_estimate(person))
+    }
+
     pub fn choose_skill(&mut self, skill: NodeId, child: usize) {
         if self.tree.node(skill).goal() == Some(Goal::Skill)
             && child < self.tree.node(skill).children.len()
@@ -315,6 +344,7 @@ impl Agent {
                 }
             }
         }
+        let from = msg.from.clone();
         match self.peers.get_mut(&msg.from) {
             Some(p) if msg.seq <= p.latest.seq => {}
             Some(p) => {
@@ -341,6 +371,23 @@ impl Agent {
                 );
             }
         }
+        self.observe_for_allocation(&from, now);
+    }
+
+    /// Tell the allocation what a peer is on now (work, or a robot's claim).
+    fn observe_for_allocation(&mut self, from: &AgentId, now: Time) {
+        let (Some(a), Some(p)) = (self.alloc.as_mut(), self.peers.get(from)) else {
+            return;
+        };
+        let m = &p.latest;
+        let on = m.working.or(m.claim.map(|c| c.node));
+        let on = on.filter(|n| n.index() < self.tree.len());
+        let (done, bidx) = (&self.done, &self.bidx);
+        let is_done = |n: NodeId| {
+            bidx.get(n.index())
+                .is_some_and(|b| *b != u32::MAX && done.get(*b as usize))
+        };
+        a.observe(from, m.kind == AgentKind::Human, on, &is_done, now);
     }
 
     /// The executor finished `node` (successfully).
@@ -902,6 +949,7 @@ impl Agent {
 
     fn pick(&mut self, now: Time) {
         let mut best: Option<(f64, NodeId)> = None;
+        let mut candidates: Vec<(f64, NodeId)> = Vec::new();
         let live_robots = 1 + self
             .peers
             .values()
@@ -926,8 +974,14 @@ impl Agent {
             if best.is_none_or(|(bp, _)| p > bp) {
                 best = Some((p, b));
             }
+            candidates.push((p, b));
         }
-        if let Some((potential, node)) = best.or(hold_fallback) {
+        let chosen = match self.choose_by_time(&mut candidates, now) {
+            Some(Choice::Take(n)) => Some((self.pot(n), n)),
+            Some(Choice::Leave) => None,
+            None => best.or(hold_fallback),
+        };
+        if let Some((potential, node)) = chosen {
             let claim = Claim {
                 node,
                 potential,
@@ -938,6 +992,53 @@ impl Agent {
                 .push((now, AgentEvent::Claimed { node, potential }));
             self.dirty = true;
         }
+    }
+
+    /// The time-aware choice among `candidates` (potential, node), if it is on and the tree
+    /// allows the rollouts.
+    fn choose_by_time(&mut self, candidates: &mut [(f64, NodeId)], now: Time) -> Option<Choice> {
+        let alloc = self.alloc.as_mut()?;
+        // A roster member not heard from yet is presumed a robot: wait to hear what it is
+        // before weighing who is faster (its acknowledgement is needed to start anyway).
+        if self.peers.values().any(|p| p.live && p.latest.seq == 0) {
+            return Some(Choice::Leave);
+        }
+        candidates.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
+        let nodes: Vec<NodeId> = candidates.iter().map(|c| c.1).collect();
+        let (tree, state, touched, skills) = (&self.tree, &self.state, &self.touched, &self.skills);
+        let done = |n: NodeId| state[n.index()].done;
+        let choice = |n: NodeId| match tree.node(n).goal() {
+            Some(Goal::Or) => tree
+                .node(n)
+                .children
+                .iter()
+                .position(|c| touched[c.index()]),
+            Some(Goal::Skill) => skills.get(&n).map(|c| *c as usize),
+            _ => None,
+        };
+        let mates: Vec<Mate> = self
+            .peers
+            .iter()
+            .filter(|(_, p)| p.live)
+            .map(|(id, p)| Mate {
+                id,
+                human: p.latest.kind == AgentKind::Human,
+                on: p
+                    .latest
+                    .working
+                    .or(p.latest.claim.map(|c| c.node))
+                    .filter(|n| n.index() < tree.len()),
+            })
+            .collect();
+        let view = Now {
+            tree,
+            done: &done,
+            choice: &choice,
+            candidates: &nodes,
+            mates,
+            done_count: self.done.count(),
+        };
+        alloc.choose(&view, now)
     }
 
     fn record_timeline(&mut self, now: Time) {

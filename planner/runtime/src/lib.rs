@@ -9,21 +9,26 @@
 //! - [`Transport`], [`InProcNetwork`]: how states travel (ROS 2 lives in `drivers/`).
 //! - [`CollisionHook`]: where a human's claim meets a robot's work (the dialogue).
 //! - [`Member`], [`run_member`]: one team member's loop with its [`Executor`] plugged in.
+//! - [`schedule`]: the best makespan of a tree over a team (the yardstick), and the list
+//!   schedule the time-aware allocation ([`AllocationConfig`]) rolls out.
 //! - [`simulate`]: the abstract team simulation; [`svg`]: timing diagrams.
 
 mod agent;
+mod allocation;
 mod error;
 mod hooks;
 pub mod invariants;
 mod member;
 mod message;
 mod rng;
+pub mod schedule;
 mod sim;
 mod state;
 pub mod svg;
 mod transport;
 
 pub use agent::{Agent, AgentConfig, AgentEvent, Decision, Status};
+pub use allocation::{AllocationConfig, Choice};
 pub use error::RuntimeError;
 pub use hooks::{Collision, CollisionHook, CollisionResolution, RobotYields};
 pub use member::{

@@ -53,6 +53,9 @@ pub struct SimConfig {
     pub dialogue: DialoguePolicy,
     /// SKILL node -> chosen child, as the semantic module would say; others pick child 0.
     pub skills: Vec<(NodeId, usize)>,
+    /// Robots choose by expected finish times (the time-aware allocation), knowing their own
+    /// durations; `None`: the seed's rule.
+    pub time_aware: Option<crate::AllocationConfig>,
 }
 
 impl Default for SimConfig {
@@ -71,6 +74,7 @@ impl Default for SimConfig {
             human_think: 1.0,
             dialogue: DialoguePolicy::Random(0.5),
             skills: Vec::new(),
+            time_aware: None,
         }
     }
 }
@@ -245,6 +249,12 @@ pub fn simulate(
                 .collect();
             for (i, b) in tree.behaviors.iter().enumerate() {
                 agent.set_potential(*b, 1.0 / durations[i]);
+            }
+            if let (Some(a), AgentKind::Robot) = (&cfg.time_aware, kind) {
+                agent.use_time(a.clone());
+                for (i, b) in tree.behaviors.iter().enumerate() {
+                    agent.set_duration(*b, Some(durations[i]));
+                }
             }
             for (i, n) in tree.nodes.iter().enumerate() {
                 if n.goal() == Some(Goal::Skill) {

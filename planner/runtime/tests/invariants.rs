@@ -9,7 +9,7 @@ use std::time::Duration;
 
 use proptest::prelude::*;
 use teamtree_runtime::{
-    simulate, AgentId, AgentKind, DialoguePolicy, LinkConfig, Outcome, SimConfig,
+    simulate, AgentId, AgentKind, AllocationConfig, DialoguePolicy, LinkConfig, Outcome, SimConfig,
 };
 use teamtree_tree::{validate, Action, FlatTree, Goal, Node, NodeKind};
 
@@ -113,6 +113,36 @@ proptest! {
                 || r.executions.iter().all(|x| x.node != e.node || x.outcome != Outcome::Done),
                 "killed work on {} neither redone nor dropped with its OR branch", tree.label(e.node));
         }
+    }
+
+    /// The time-aware allocation only changes what robots claim and when: random trees, team
+    /// sizes, per-agent speeds (durations drawn per agent and behavior over a wide range),
+    /// loss and dialogue answers keep every invariant, and every run finishes (a robot left
+    /// work for a person who never takes it takes it itself after the bounded wait).
+    #[test]
+    fn time_aware_teams_keep_every_invariant(
+        t in arb_tree(true), robots_n in 1usize..=3, humans in 0usize..=2, link in link(), seed in any::<u64>(),
+        // At least 2 s per behavior, as in the test above: a person who does not look and a
+        // robot that finishes before the person's state reaches it (delays, loss) both do the
+        // step whatever the allocation (seen with 0.6 s robots).
+        dmin in 2.0f64..4.0, dspread in 0.0f64..8.0, notices in 0.0f64..1.0, yes in 0.0f64..1.0,
+        prior in 0.5f64..6.0,
+    ) {
+        prop_assume!(validate(&t).is_ok());
+        let has_hold = t.behaviors().iter().any(|b| b.action == Action::Hold);
+        let robots_n = if has_hold { robots_n.max(2) } else { robots_n };
+        let tree = Arc::new(FlatTree::new(&t));
+        let mut agents = robots(robots_n);
+        agents.extend((1..=humans).map(|i| (AgentId(format!("human{i}")), AgentKind::Human)));
+        let cfg = SimConfig {
+            seed, link, duration: (dmin, dmin + dspread), human_notices: notices,
+            dialogue: DialoguePolicy::Random(yes),
+            time_aware: Some(AllocationConfig { person_prior: prior, ..AllocationConfig::default() }),
+            ..SimConfig::default()
+        };
+        let r = simulate(&tree, &agents, &cfg).map_err(|e| TestCaseError::fail(e.to_string()))?;
+        prop_assert!(r.completed, "{} did not finish", tree.canonical);
+        prop_assert!(r.violations.is_empty(), "{}: {:?}", tree.canonical, r.violations);
     }
 
     #[test]

@@ -1,0 +1,512 @@
+//! Time-aware allocation: which eligible behavior a robot claims, or whether it leaves them
+//! to its teammates for now.
+//!
+//! The seed's rule (chapter 4) is "the behavior with the highest activation potential that the
+//! constraints allow and nobody is on". It knows nothing of time, so a robot that needs 7 s
+//! for a step a free person does in 2 s takes it at once and the whole team waits behind it.
+//! This rule keeps the seed's activation spreading as the source of what is *eligible*, and
+//! only changes which of those a robot *claims*, and when:
+//!
+//! 1. **What a robot knows.** Its own duration per behavior (its planned trajectory plus the
+//!    gripper's waits, [`crate::Agent::set_duration`]); each person's duration, estimated
+//!    online from the reaches it has seen (seen Started to seen done, a mean with the prior
+//!    weighed as [`AllocationConfig::prior_weight`] behaviors); what everyone is on now and
+//!    since when. Other robots are assumed to take what it takes (it cannot know their plans).
+//! 2. **What it weighs.** For each of its best few eligible behaviors (by potential), "take it
+//!    now", and "leave everything for now" (it is free again [`AllocationConfig::replan`]
+//!    later). Each option is rolled out: the rest of the tree is list-scheduled over the whole
+//!    team (each step the ready behavior and teammate that would finish earliest,
+//!    [`crate::schedule::greedy`]), and the option with the earliest expected end of the task
+//!    wins; a tie goes to taking, so that work is never left for nothing. Work is only ever
+//!    left to *people*: an idle robot is rolled out as deciding a moment later, as this one
+//!    does (robots share out work by the claim protocol, as before).
+//!    A robot thus leaves a critical-path step to a free, faster person, and takes a step the
+//!    person would only reach later (work off that path).
+//! 3. **A bounded wait.** A step that stays free for [`AllocationConfig::person_wait`] while
+//!    a person is idle (counted from when it became free, or when the person last stopped,
+//!    whichever is later) is one that person passed on: it is no longer left to them, so the
+//!    robot's next rollout takes it. Steps that become free later get a fresh wait, shorter
+//!    ([`AllocationConfig::person_wait_again`]) while the person has not been seen working
+//!    since they last passed.
+//! 4. **Nothing else changes.** The choice becomes an ordinary claim: the claim protocol, the
+//!    acknowledgements and the tie-break between robots are the same, and a person is never
+//!    blocked or overridden (people are only observed; what they do is theirs). Trees the
+//!    schedule model does not cover (WHILE) keep the seed's rule.
+
+use std::collections::{BTreeMap, BTreeSet};
+use std::hash::{DefaultHasher, Hash, Hasher};
+use std::time::Duration;
+
+use teamtree_hal::Time;
+use teamtree_tree::{FlatTree, NodeId};
+
+use crate::message::AgentId;
+use crate::schedule::{greedy, Problem, WorkerStart};
+
+/// Settings of the time-aware allocation.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AllocationConfig {
+    /// A person's expected duration of one behavior before any is seen, seconds.
+    pub person_prior: f64,
+    /// How many seen behaviors the prior counts as.
+    pub prior_weight: f64,
+    /// How long a free person who is counted on may stay idle before robots stop counting on
+    /// them (from the last change of the team's state).
+    pub person_wait: Duration,
+    /// The wait for a person who passed on a step and has not been seen working since (a
+    /// person who is not there costs every later step less).
+    pub person_wait_again: Duration,
+    /// A robot that leaves the work for now weighs again at least this often.
+    pub replan: Duration,
+    /// Most eligible behaviors weighed per decision (the best by potential).
+    pub candidates: usize,
+}
+
+impl Default for AllocationConfig {
+    fn default() -> Self {
+        AllocationConfig {
+            person_prior: 3.0,
+            prior_weight: 1.0,
+            person_wait: Duration::from_millis(3500),
+            person_wait_again: Duration::from_millis(500),
+            replan: Duration::from_millis(500),
+            candidates: 6,
+        }
+    }
+}
+
+/// What a robot decided.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Choice {
+    Take(NodeId),
+    /// Leave the eligible work to teammates for now.
+    Leave,
+}
+
+/// One teammate as the robot sees it.
+#[derive(Debug, Clone)]
+struct Seen {
+    /// The behavior it is on and since when.
+    on: Option<(NodeId, Time)>,
+    /// Seen durations of its finished behaviors (people only): sum, count.
+    sum: f64,
+    count: u32,
+    /// When it last stopped working (or was first seen idle).
+    idle_since: Time,
+    /// Passed on a step since it was last seen working.
+    passed_since_work: bool,
+}
+
+/// A live teammate for one decision.
+pub(crate) struct Mate<'a> {
+    pub id: &'a AgentId,
+    pub human: bool,
+    /// What it works on (or claims: a claim counts as work from now).
+    pub on: Option<NodeId>,
+}
+
+/// The inputs of one decision, borrowed from the agent.
+pub(crate) struct Now<'a> {
+    pub tree: &'a FlatTree,
+    pub done: &'a dyn Fn(NodeId) -> bool,
+    pub choice: &'a dyn Fn(NodeId) -> Option<usize>,
+    /// Eligible for this robot, best potential first.
+    pub candidates: &'a [NodeId],
+    pub mates: Vec<Mate<'a>>,
+    /// Count of behaviors done in the team.
+    pub done_count: usize,
+}
+
+pub(crate) struct Allocation {
+    pub cfg: AllocationConfig,
+    /// This robot's duration per behavior node (`None`: it cannot do it).
+    own: BTreeMap<NodeId, Option<f64>>,
+    seen: BTreeMap<AgentId, Seen>,
+    /// Since when each step eligible for this robot has been free.
+    free_since: BTreeMap<NodeId, Time>,
+    /// (person, step): the person stayed idle through the bounded wait while it was free.
+    passed: BTreeSet<(AgentId, NodeId)>,
+    cached: Option<(u64, Time, Choice)>,
+}
+
+impl Allocation {
+    pub fn new(cfg: AllocationConfig) -> Allocation {
+        Allocation {
+            cfg,
+            own: BTreeMap::new(),
+            seen: BTreeMap::new(),
+            free_since: BTreeMap::new(),
+            passed: BTreeSet::new(),
+            cached: None,
+        }
+    }
+
+    pub fn set_duration(&mut self, node: NodeId, secs: Option<f64>) {
+        self.own
+            .insert(node, secs.filter(|s| s.is_finite() && *s >= 0.0));
+        self.cached = None;
+    }
+
+    /// A teammate's latest state: starts, stops and (people) seen durations.
+    pub fn observe(
+        &mut self,
+        id: &AgentId,
+        human: bool,
+        on: Option<NodeId>,
+        done: &dyn Fn(NodeId) -> bool,
+        now: Time,
+    ) {
+        let s = self.seen.entry(id.clone()).or_insert(Seen {
+            on: None,
+            sum: 0.0,
+            count: 0,
+            idle_since: now,
+            passed_since_work: false,
+        });
+        if on.is_some() {
+            s.passed_since_work = false;
+        }
+        if s.on.map(|(n, _)| n) == on {
+            return;
+        }
+        if let (Some((n, since)), true) = (s.on, human) {
+            if done(n) {
+                s.sum += now.saturating_sub(since).as_secs_f64();
+                s.count += 1;
+            }
+        }
+        if s.on.is_some() && on.is_none() {
+            s.idle_since = now;
+        }
+        s.on = on.map(|n| (n, now));
+    }
+
+    /// A person's expected duration of one behavior.
+    pub fn person_estimate(&self, id: &AgentId) -> f64 {
+        let (sum, count) = self.seen.get(id).map_or((0.0, 0), |s| (s.sum, s.count));
+        let w = self.cfg.prior_weight.max(0.0);
+        if count == 0 && w == 0.0 {
+            return self.cfg.person_prior;
+        }
+        (self.cfg.person_prior * w + sum) / (w + count as f64)
+    }
+
+    fn own_duration(&self, n: NodeId) -> Option<f64> {
+        self.own.get(&n).copied().flatten()
+    }
+
+    /// What a peer robot is assumed to take: this robot's duration, or its typical one where
+    /// this robot cannot do the behavior (another arm may reach what this one does not).
+    fn peer_duration(&self, n: NodeId) -> Option<f64> {
+        self.own_duration(n).or_else(|| {
+            let known: Vec<f64> = self.own.values().flatten().copied().collect();
+            (!known.is_empty()).then(|| known.iter().sum::<f64>() / known.len() as f64)
+        })
+    }
+
+    /// The decision for `now`, or `None` when the rollouts cannot be made (the tree has a
+    /// WHILE, or nobody could do some step): the seed's rule applies.
+    pub fn choose(&mut self, t: &Now, now: Time) -> Option<Choice> {
+        if self.own.is_empty() || t.candidates.is_empty() {
+            return None;
+        }
+        self.note_passes(t, now);
+        let key = self.key(t);
+        if let Some((k, at, c)) = self.cached {
+            if k == key && now.saturating_sub(at) < self.cfg.replan {
+                return Some(c);
+            }
+        }
+        let choice = self.roll_out(t, now)?;
+        self.cached = Some((key, now, choice));
+        Some(choice)
+    }
+
+    /// The bounded wait: steps free for `person_wait` while an idle person could have come.
+    fn note_passes(&mut self, t: &Now, now: Time) {
+        self.free_since.retain(|n, _| t.candidates.contains(n));
+        for n in t.candidates {
+            self.free_since.entry(*n).or_insert(now);
+        }
+        for m in t.mates.iter().filter(|m| m.human && m.on.is_none()) {
+            let Some(seen) = self.seen.get_mut(m.id) else {
+                continue;
+            };
+            let wait = if seen.passed_since_work {
+                self.cfg.person_wait_again
+            } else {
+                self.cfg.person_wait
+            };
+            for (n, since) in &self.free_since {
+                if now.saturating_sub((*since).max(seen.idle_since)) >= wait {
+                    self.passed.insert((m.id.clone(), *n));
+                    seen.passed_since_work = true;
+                }
+            }
+        }
+    }
+
+    fn key(&self, t: &Now) -> u64 {
+        let mut h = DefaultHasher::new();
+        t.done_count.hash(&mut h);
+        t.candidates.hash(&mut h);
+        self.passed.len().hash(&mut h);
+        for m in &t.mates {
+            (m.id, m.on).hash(&mut h);
+        }
+        h.finish()
+    }
+
+    fn roll_out(&self, t: &Now, now: Time) -> Option<Choice> {
+        // Workers: 0 is this robot, then the live teammates in order.
+        let mut workers = vec![WorkerStart::NOW];
+        let mut under_way = Vec::new();
+        for (i, m) in t.mates.iter().enumerate() {
+            let w = i + 1;
+            let mut start = WorkerStart::NOW;
+            if let Some(n) = m.on {
+                let since = self
+                    .seen
+                    .get(m.id)
+                    .and_then(|s| s.on)
+                    .filter(|(x, _)| *x == n)
+                    .map_or(now, |(_, s)| s);
+                let total = if m.human {
+                    self.person_estimate(m.id)
+                } else {
+                    self.peer_duration(n).unwrap_or(self.cfg.person_prior)
+                };
+                let left = (total - now.saturating_sub(since).as_secs_f64()).max(0.1);
+                under_way.push((n, w, left));
+                start.free_at = left;
+                start.after = Some(n);
+            } else if !m.human {
+                // An idle robot decides for itself, as this one does: it is not left work
+                // (two robots leaving a step to each other would both wait for ever).
+                start.free_at = self.cfg.replan.as_secs_f64();
+            }
+            workers.push(start);
+        }
+        let humans: Vec<Option<&AgentId>> = std::iter::once(None)
+            .chain(t.mates.iter().map(|m| m.human.then_some(m.id)))
+            .collect();
+        let estimates: Vec<f64> = std::iter::once(0.0)
+            .chain(t.mates.iter().map(|m| self.person_estimate(m.id)))
+            .collect();
+        let durations = |w: usize, n: NodeId, _after: Option<NodeId>| -> Option<f64> {
+            if w == 0 {
+                self.own_duration(n)
+            } else if let Some(id) = humans[w] {
+                // Not a step this person passed on.
+                (!self.passed.contains(&(id.clone(), n))).then_some(estimates[w])
+            } else {
+                self.peer_duration(n)
+            }
+        };
+        let makespan = |me: WorkerStart, mine: Option<NodeId>| -> Option<f64> {
+            let mut ws = workers.clone();
+            ws[0] = me;
+            let mut uw = under_way.clone();
+            let mut end = 0.0;
+            if let Some(n) = mine {
+                let d = self.own_duration(n)?;
+                uw.push((n, 0, d));
+                ws[0] = WorkerStart {
+                    free_at: d,
+                    after: Some(n),
+                };
+                end = d;
+            }
+            let s = greedy(&Problem {
+                tree: t.tree,
+                done: t.done,
+                choice: t.choice,
+                workers: ws,
+                under_way: uw,
+                durations: &durations,
+            })
+            .ok()?;
+            Some(s.makespan.max(end))
+        };
+        let leave = makespan(
+            WorkerStart {
+                free_at: self.cfg.replan.as_secs_f64(),
+                after: None,
+            },
+            None,
+        )?;
+        let mut best: Option<(f64, NodeId)> = None;
+        for &c in t.candidates.iter().take(self.cfg.candidates.max(1)) {
+            let Some(m) = makespan(WorkerStart::NOW, Some(c)) else {
+                continue;
+            };
+            if best.is_none_or(|(b, _)| m < b) {
+                best = Some((m, c));
+            }
+        }
+        Some(match best {
+            Some((m, c)) if m <= leave => Choice::Take(c),
+            _ => Choice::Leave,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use std::collections::BTreeSet;
+    use std::sync::Arc;
+
+    use teamtree_tree::parse;
+
+    use super::*;
+    use crate::{Agent, AgentConfig, Decision, RobotYields};
+
+    /// A robot and a person exchanging states directly every 100 ms; `person` acts on the
+    /// person's agent at each tick. Returns what the robot started, and when.
+    fn run(
+        tree: &str,
+        robot_secs: &dyn Fn(&str) -> f64,
+        cfg: AllocationConfig,
+        until: f64,
+        person: &mut dyn FnMut(&mut Agent, Time),
+    ) -> Vec<(f64, String)> {
+        let tree = Arc::new(FlatTree::new(&parse(tree).expect("tree")));
+        let team: BTreeSet<AgentId> = [AgentId::new("robot"), AgentId::new("human")].into();
+        let mut robot = Agent::new(
+            AgentConfig {
+                team: Some(team.clone()),
+                ..AgentConfig::robot("robot")
+            },
+            tree.clone(),
+        );
+        robot.use_time(cfg);
+        for b in &tree.behaviors {
+            let object = tree
+                .node(*b)
+                .behavior()
+                .map(|x| x.object.clone())
+                .unwrap_or_default();
+            robot.set_duration(*b, Some(robot_secs(&object)));
+        }
+        let mut human = Agent::new(
+            AgentConfig {
+                team: Some(team),
+                ..AgentConfig::human("human")
+            },
+            tree.clone(),
+        );
+        let mut started = Vec::new();
+        let mut t = Time::ZERO;
+        while t.as_secs_f64() <= until && !robot.task_done() {
+            person(&mut human, t);
+            human.tick(t, &mut RobotYields);
+            if let Some(m) = human.take_outbox() {
+                robot.receive(m, t);
+            }
+            for d in robot.tick(t, &mut RobotYields) {
+                if let Decision::Start(n) = d {
+                    started.push((t.as_secs_f64(), tree.label(n)));
+                    robot.finish(n, t);
+                }
+            }
+            if let Some(m) = robot.take_outbox() {
+                human.receive(m, t);
+            }
+            t = t + Duration::from_millis(100);
+        }
+        started
+    }
+
+    fn cfg(prior: f64) -> AllocationConfig {
+        AllocationConfig {
+            person_prior: prior,
+            ..AllocationConfig::default()
+        }
+    }
+
+    #[test]
+    fn a_robot_leaves_a_step_to_a_faster_free_person_then_takes_it_after_the_wait() {
+        // The person (2 s) would be faster than the robot (8 s), but never comes.
+        let s = run("(PLACE cup)", &|_| 8.0, cfg(2.0), 10.0, &mut |_, _| {});
+        assert_eq!(s.len(), 1, "{s:?}");
+        let wait = AllocationConfig::default().person_wait.as_secs_f64();
+        assert!(
+            s[0].0 >= wait - 0.1,
+            "took the cup at {} s, before the wait",
+            s[0].0
+        );
+        assert!(s[0].0 <= wait + 1.0, "took the cup only at {} s", s[0].0);
+    }
+
+    #[test]
+    fn a_slower_person_does_not_make_the_robot_wait() {
+        let s = run("(PLACE cup)", &|_| 8.0, cfg(20.0), 10.0, &mut |_, _| {});
+        assert!(s.first().is_some_and(|(t, _)| *t < 1.0), "{s:?}");
+    }
+
+    #[test]
+    fn a_person_who_takes_the_step_is_never_overridden() {
+        let mut person = |h: &mut Agent, t: Time| {
+            let cup = NodeId(0);
+            if t == Time::from_secs_f64(1.0) {
+                h.start_observed(cup, t);
+            }
+            if t == Time::from_secs_f64(3.0) {
+                h.finish(cup, t);
+            }
+        };
+        let s = run("(PLACE cup)", &|_| 8.0, cfg(2.0), 10.0, &mut person);
+        assert!(s.is_empty(), "the robot took the person's step: {s:?}");
+    }
+
+    #[test]
+    fn a_robot_takes_work_off_the_critical_path_and_leaves_the_path_to_the_person() {
+        // a THEN b is the person's (2 s each); c is off that path: the robot (5 s) takes it at
+        // once, and never a or b while the person is expected.
+        let mut person = |h: &mut Agent, t: Time| {
+            let (a, b) = (NodeId(2), NodeId(3));
+            let at = |s: f64| t == Time::from_secs_f64(s);
+            if at(0.5) {
+                h.start_observed(a, t);
+            }
+            if at(2.5) {
+                h.finish(a, t);
+                h.start_observed(b, t);
+            }
+            if at(4.5) {
+                h.finish(b, t);
+            }
+        };
+        let s = run(
+            "(((PLACE a)THEN(PLACE b))AND(PLACE c))",
+            &|_| 5.0,
+            cfg(2.0),
+            10.0,
+            &mut person,
+        );
+        assert_eq!(s.len(), 1, "{s:?}");
+        assert_eq!(s[0].1, "PLACE c");
+        assert!(s[0].0 < 1.0, "{s:?}");
+    }
+
+    #[test]
+    fn seen_reaches_move_the_estimate_from_the_prior() {
+        let mut a = Allocation::new(cfg(4.0));
+        let p = AgentId::new("human");
+        let n = NodeId(1);
+        a.observe(&p, true, Some(n), &|_| false, Time::from_secs_f64(1.0));
+        a.observe(&p, true, None, &|_| true, Time::from_secs_f64(3.0));
+        // (4 * 1 + 2) / 2
+        assert!((a.person_estimate(&p) - 3.0).abs() < 1e-9);
+        // A reach given up (not done) is no sample.
+        a.observe(
+            &p,
+            true,
+            Some(NodeId(2)),
+            &|_| false,
+            Time::from_secs_f64(4.0),
+        );
+        a.observe(&p, true, None, &|_| false, Time::from_secs_f64(9.0));
+        assert!((a.person_estimate(&p) - 3.0).abs() < 1e-9);
+    }
+}
