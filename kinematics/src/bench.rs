@@ -210,3 +210,86 @@ pub fn bench_timing(
     }
     Ok(lines)
 }
+
+/// One PLACE's motion against what the limits allow ([`bench_place`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlaceBenchLine {
+    pub chain: String,
+    /// Stopping at every waypoint (approach, grasp, lift, transport, place, retreat).
+    pub stopping_s: f64,
+    /// Stopping only where the gripper acts (the executor's default).
+    pub blended_s: f64,
+    /// No motion along the blended plan's path, stopping where the gripper acts, can be
+    /// shorter: per motion, its slowest joint's rest-to-rest minimum time for its path length.
+    pub lower_bound_s: f64,
+}
+
+impl std::fmt::Display for PlaceBenchLine {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "place {}: {:.2} s stopping at every waypoint, {:.2} s blended, lower bound {:.2} s for the same path (blended at {:.0} % of the bound's speed; gripper waits not included)",
+            self.chain,
+            self.stopping_s,
+            self.blended_s,
+            self.lower_bound_s,
+            100.0 * self.lower_bound_s / self.blended_s.max(1e-9)
+        )
+    }
+}
+
+/// One pick and place per Baxter arm from the tuck pose (the twins' start), an object 0.2 m
+/// across the table from its target, with the default [`crate::PickPlaceConfig`] timing:
+/// its duration stopping at every waypoint, blended, and the lower bound of
+/// [`crate::timing::path_lower_bound`] for the blended path's three motions.
+pub fn bench_place() -> Result<Vec<PlaceBenchLine>, KinematicsError> {
+    use nalgebra::Isometry3;
+    let model = teamtree_urdf::baxter();
+    let table = Isometry3::translation(0.65, 0.0, -0.20);
+    let mut lines = Vec::new();
+    for (side, y, tuck) in [
+        ("left", 0.2, [-0.08, -1.0, -1.19, 1.94, 0.67, 1.03, -0.5]),
+        ("right", -0.2, [0.08, -1.0, 1.19, 1.94, -0.67, 1.03, 0.5]),
+    ] {
+        let arm = ArmKinematics::from_model(&model, &format!("{side}_gripper"))?;
+        let plan = |blend: bool| {
+            crate::plan_pick_and_place(
+                &arm,
+                &table,
+                &Isometry3::translation(0.05, y, 0.05),
+                &Isometry3::translation(-0.05, y * 0.1, 0.05),
+                &tuck,
+                &crate::PickPlaceConfig {
+                    blend,
+                    ..crate::PickPlaceConfig::default()
+                },
+            )
+        };
+        let stopping = plan(false)?;
+        let blended = plan(true)?;
+        let t = &blended.trajectory;
+        let cuts = [
+            Duration::ZERO,
+            blended.grasp_time,
+            blended.release_time,
+            t.duration(),
+        ];
+        let mut bound = 0.0;
+        for w in cuts.windows(2) {
+            let path: Vec<Vec<f64>> = t
+                .points
+                .iter()
+                .filter(|p| p.time_from_start >= w[0] && p.time_from_start <= w[1])
+                .map(|p| p.positions.clone())
+                .collect();
+            bound += crate::timing::path_lower_bound(&arm, &path, &TimingConfig::default())?;
+        }
+        lines.push(PlaceBenchLine {
+            chain: arm.name().to_string(),
+            stopping_s: stopping.trajectory.duration().as_secs_f64(),
+            blended_s: t.duration().as_secs_f64(),
+            lower_bound_s: bound,
+        });
+    }
+    Ok(lines)
+}

@@ -16,7 +16,9 @@ pub mod pick;
 pub mod timing;
 
 pub use arm::ArmKinematics;
-pub use bench::{bench_ik, bench_timing, IkBenchLine, TimingBenchLine};
+pub use bench::{
+    bench_ik, bench_place, bench_timing, IkBenchLine, PlaceBenchLine, TimingBenchLine,
+};
 pub use calibrate::{
     fit_table, hand_eye, refine_hand_eye, solve_pnp, Calibration, HandEyeNoise, Intrinsics,
 };
@@ -25,4 +27,6 @@ pub use frames::{utc_date, CalibrationRecord, FrameTree, PoseEntry};
 pub use ik::{IkFailure, IkOptions, IkSolution, PosturePreference, SplitMix64};
 pub use pick::{diagnose, plan_pick_and_place, Phase, PickPlaceConfig, PickPlacePlan, Waypoint};
 pub use teamtree_urdf::nalgebra;
-pub use timing::{check_trajectory, concat, time_path, TimingConfig};
+pub use timing::{
+    check_trajectory, concat, path_lower_bound, rest_to_rest_min_time, time_path, TimingConfig,
+};

@@ -59,6 +59,11 @@ pub struct PickPlaceConfig {
     pub timing: TimingConfig,
     /// Null-space preference for the first solve (Baxter: elbow up); None for none.
     pub posture: Option<PosturePreference>,
+    /// Stop only where the gripper acts (at the grasp and at the place): the approach point,
+    /// the top of the lift and the point above the target are passed through without
+    /// stopping, since nothing is touched there. `false`: stop at every waypoint (a PICK,
+    /// whose motion ends at the top of the lift, needs that).
+    pub blend: bool,
 }
 
 impl Default for PickPlaceConfig {
@@ -80,6 +85,7 @@ impl Default for PickPlaceConfig {
             },
             timing: TimingConfig::default(),
             posture: Some(PosturePreference::baxter_elbow_up(None)),
+            blend: true,
         }
     }
 }
@@ -257,6 +263,16 @@ fn cartesian_segment(
 }
 
 /// Every `stride`-th configuration plus the last one.
+/// When `traj` passes nearest to `q` between `from` and `to`.
+fn passing_time(traj: &JointTrajectory, q: &[f64], from: Duration, to: Duration) -> Duration {
+    let d = |p: &[f64]| p.iter().zip(q).map(|(a, b)| (a - b).powi(2)).sum::<f64>();
+    traj.points
+        .iter()
+        .filter(|p| p.time_from_start >= from && p.time_from_start <= to)
+        .min_by(|a, b| d(&a.positions).total_cmp(&d(&b.positions)))
+        .map_or(from, |p| p.time_from_start)
+}
+
 fn thin(path: Vec<Vec<f64>>, stride: usize) -> Vec<Vec<f64>> {
     let n = path.len();
     path.into_iter()
@@ -339,29 +355,50 @@ pub fn plan_pick_and_place(
         .unwrap_or_else(|| q_place.clone());
 
     let stride = cfg.waypoint_stride;
-    let mut traj = time_path(arm, &[current.to_vec(), q_approach.clone()], &cfg.timing)?;
-    let t_approach = traj.duration();
-    let mut path = vec![q_approach.clone()];
-    path.extend(thin(to_grasp, stride));
-    concat(&mut traj, &time_path(arm, &path, &cfg.timing)?);
-    let t_grasp = traj.duration();
-    // grasp -> lift -> transport -> place without stopping, except the lift corner
-    let mut path = vec![q_grasp.clone()];
-    path.extend(thin(to_lift, stride));
-    concat(&mut traj, &time_path(arm, &path, &cfg.timing)?);
-    let t_lift = traj.duration();
-    let mut path = vec![q_lift.clone()];
-    path.extend(thin(to_transport, stride));
-    concat(&mut traj, &time_path(arm, &path, &cfg.timing)?);
-    let t_transport = traj.duration();
-    let mut path = vec![q_transport.clone()];
-    path.extend(thin(to_place, stride));
-    concat(&mut traj, &time_path(arm, &path, &cfg.timing)?);
-    let t_place = traj.duration();
-    let mut path = vec![q_place.clone()];
-    path.extend(thin(to_retreat, stride));
-    concat(&mut traj, &time_path(arm, &path, &cfg.timing)?);
-    let t_retreat = traj.duration();
+    let timed = |path: Vec<Vec<f64>>| time_path(arm, &path, &cfg.timing);
+    let (traj, [t_approach, t_grasp, t_lift, t_transport, t_place, t_retreat]) = if cfg.blend {
+        // Three motions: to the grasp, to the place, away; each stops where the gripper acts.
+        let mut to_grasp_path = vec![current.to_vec(), q_approach.clone()];
+        to_grasp_path.extend(thin(to_grasp, stride));
+        let mut traj = timed(to_grasp_path)?;
+        let t_grasp = traj.duration();
+        let mut carry = vec![q_grasp.clone()];
+        carry.extend(thin(to_lift, stride));
+        carry.extend(thin(to_transport, stride));
+        carry.extend(thin(to_place, stride));
+        concat(&mut traj, &timed(carry)?);
+        let t_place = traj.duration();
+        let mut away = vec![q_place.clone()];
+        away.extend(thin(to_retreat, stride));
+        concat(&mut traj, &timed(away)?);
+        let t_retreat = traj.duration();
+        let t_approach = passing_time(&traj, &q_approach, Duration::ZERO, t_grasp);
+        let t_lift = passing_time(&traj, &q_lift, t_grasp, t_place);
+        let t_transport = passing_time(&traj, &q_transport, t_lift, t_place);
+        (
+            traj,
+            [t_approach, t_grasp, t_lift, t_transport, t_place, t_retreat],
+        )
+    } else {
+        // Six motions, stopping at every waypoint.
+        let mut traj = timed(vec![current.to_vec(), q_approach.clone()])?;
+        let mut times = [Duration::ZERO; 6];
+        times[0] = traj.duration();
+        let legs = [
+            (q_approach.clone(), to_grasp),
+            (q_grasp.clone(), to_lift),
+            (q_lift.clone(), to_transport),
+            (q_transport.clone(), to_place),
+            (q_place.clone(), to_retreat),
+        ];
+        for (i, (from, leg)) in legs.into_iter().enumerate() {
+            let mut path = vec![from];
+            path.extend(thin(leg, stride));
+            concat(&mut traj, &timed(path)?);
+            times[i + 1] = traj.duration();
+        }
+        (traj, times)
+    };
     check_trajectory(arm, &traj, &cfg.timing)?;
 
     let wp = |phase, pose, q: &Vec<f64>, time| Waypoint {
@@ -406,6 +443,58 @@ mod tests {
 
     fn tuck() -> Vec<f64> {
         vec![-0.08, -1.0, -1.19, 1.94, 0.67, 1.03, -0.5]
+    }
+
+    #[test]
+    fn a_blended_plan_stops_only_where_the_gripper_acts_and_is_sooner() {
+        let arm = left();
+        let plan = |blend: bool| {
+            plan_pick_and_place(
+                &arm,
+                &table(),
+                &on_table(0.0, 0.0),
+                &on_table(0.05, 0.2),
+                &tuck(),
+                &PickPlaceConfig {
+                    blend,
+                    ..PickPlaceConfig::default()
+                },
+            )
+            .unwrap()
+        };
+        let (blended, stopping) = (plan(true), plan(false));
+        let t = &blended.trajectory;
+        check_trajectory(&arm, t, &PickPlaceConfig::default().timing).unwrap();
+        let speed_at = |time: Duration| {
+            let p = t
+                .points
+                .iter()
+                .min_by_key(|p| p.time_from_start.abs_diff(time))
+                .unwrap();
+            p.velocities.iter().map(|v| v.abs()).fold(0.0, f64::max)
+        };
+        // At rest where the gripper closes and opens; moving through the top of the lift.
+        assert!(speed_at(blended.grasp_time) < 1e-9);
+        assert!(speed_at(blended.release_time) < 1e-9);
+        let lift = blended.waypoint(Phase::Lift).unwrap();
+        assert!(speed_at(lift.time) > 0.05, "stops at the top of the lift");
+        let times: Vec<Duration> = blended.waypoints.iter().map(|w| w.time).collect();
+        assert!(times.windows(2).all(|w| w[0] <= w[1]), "{times:?}");
+        assert!(
+            t.duration() < stopping.trajectory.duration(),
+            "blended {:?} vs stopping {:?}",
+            t.duration(),
+            stopping.trajectory.duration()
+        );
+        // The stopping plan still stops at the top of the lift (what a PICK needs).
+        let st = &stopping.trajectory;
+        let lift = stopping.waypoint(Phase::Lift).unwrap().time;
+        let p = st
+            .points
+            .iter()
+            .find(|p| p.time_from_start == lift)
+            .unwrap();
+        assert!(p.velocities.iter().all(|v| v.abs() < 1e-9));
     }
 
     #[test]

@@ -89,6 +89,72 @@ impl TimingConfig {
     }
 }
 
+/// Shortest time for one joint to travel `distance` from rest to rest within velocity `v`,
+/// acceleration `a` and jerk `j` (the symmetric seven-phase profile): accelerating from rest
+/// to a peak speed `vp` takes `vp/a + a/j` (or `2 sqrt(vp/j)` below `a^2/j`) and covers
+/// `vp * t / 2`; the peak is `v` when the distance allows it, else found by bisection.
+pub fn rest_to_rest_min_time(distance: f64, v: f64, a: f64, j: f64) -> f64 {
+    let d = distance.abs();
+    if d == 0.0 {
+        return 0.0;
+    }
+    let t_acc = |vp: f64| {
+        if vp >= a * a / j {
+            vp / a + a / j
+        } else {
+            2.0 * (vp / j).sqrt()
+        }
+    };
+    // Accelerate to vp and decelerate back: vp * t_acc(vp) in all.
+    let covered = |vp: f64| vp * t_acc(vp);
+    if covered(v) <= d {
+        return 2.0 * t_acc(v) + (d - covered(v)) / v;
+    }
+    let (mut lo, mut hi) = (0.0, v);
+    for _ in 0..100 {
+        let mid = 0.5 * (lo + hi);
+        if covered(mid) < d {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    2.0 * t_acc(hi)
+}
+
+/// A lower bound on the duration of any motion that follows `path` (joint configurations) from
+/// rest to rest within `config`'s limits: each joint must at least cover its path length
+/// (the sum of its changes between neighbouring points) from rest to rest; the slowest joint
+/// bounds the motion.
+pub fn path_lower_bound(
+    arm: &ArmKinematics,
+    path: &[Vec<f64>],
+    config: &TimingConfig,
+) -> Result<f64, KinematicsError> {
+    let n = arm.dof();
+    config.check(n)?;
+    let v = config.velocities(arm);
+    let a = config
+        .per_joint_acceleration
+        .clone()
+        .unwrap_or_else(|| vec![config.acceleration; n]);
+    let j = config
+        .per_joint_jerk
+        .clone()
+        .unwrap_or_else(|| vec![config.jerk; n]);
+    let mut length = vec![0.0; n];
+    for w in path.windows(2) {
+        arm.check_len(&w[0])?;
+        arm.check_len(&w[1])?;
+        for k in 0..n {
+            length[k] += (w[1][k] - w[0][k]).abs();
+        }
+    }
+    Ok((0..n)
+        .map(|k| rest_to_rest_min_time(length[k], v[k], a[k], j[k]))
+        .fold(0.0, f64::max))
+}
+
 fn daov(v: &[f64]) -> DataArrayOrVec<f64, 0> {
     DataArrayOrVec::Heap(v.to_vec())
 }
@@ -306,6 +372,37 @@ mod tests {
 
     fn left() -> ArmKinematics {
         ArmKinematics::from_model(&baxter(), "left_gripper").unwrap()
+    }
+
+    #[test]
+    fn the_lower_bound_is_ruckigs_time_for_one_joint_and_below_it_for_a_path() {
+        let arm = left();
+        let cfg = TimingConfig::default();
+        let a = vec![0.0, -0.5, 0.0, 1.0, 0.0, 0.5, -1.5];
+        // One joint rest to rest: Ruckig is time-optimal, so the bound is its duration (the
+        // velocity-limited s0 move and the acceleration-limited w2 move).
+        for (k, to) in [(0, 1.5), (6, 1.5), (3, 1.1)] {
+            let mut b = a.clone();
+            b[k] = to;
+            let t = time_path(&arm, &[a.clone(), b.clone()], &cfg).unwrap();
+            let bound = path_lower_bound(&arm, &[a.clone(), b], &cfg).unwrap();
+            assert!(
+                (t.duration().as_secs_f64() - bound).abs() < 0.011,
+                "joint {k}: ruckig {:?} bound {bound}",
+                t.duration()
+            );
+        }
+        // Through waypoints with several joints: never above what Ruckig achieves.
+        let mut b = a.clone();
+        b[0] = 0.8;
+        b[3] = 1.6;
+        let mut c = b.clone();
+        c[1] = 0.2;
+        c[0] = 0.2;
+        let path = vec![a.clone(), b, c];
+        let t = time_path(&arm, &path, &cfg).unwrap();
+        assert!(path_lower_bound(&arm, &path, &cfg).unwrap() <= t.duration().as_secs_f64());
+        assert_eq!(rest_to_rest_min_time(0.0, 1.0, 1.0, 1.0), 0.0);
     }
 
     #[test]

@@ -1,5 +1,5 @@
 //! CLI glue for the kinematics crate: `teamtree bench ik` (IK in the TRAC-IK protocol, plus the
-//! Ruckig timing figures).
+//! Ruckig timing figures and one PLACE's duration against its lower bound).
 
 use std::path::PathBuf;
 
@@ -78,6 +78,9 @@ pub fn bench_ik(args: &BenchIkArgs) -> Result<(), Box<dyn std::error::Error>> {
         )?;
         pb.finish_and_clear();
         for line in &lines {
+            println!("{line}");
+        }
+        for line in teamtree_kinematics::bench_place()? {
             println!("{line}");
         }
     }

@@ -32,6 +32,9 @@ pub const PLACED_WITHIN: f64 = 0.02;
 
 /// Grip force, newtons.
 const GRIP_FORCE: f64 = 40.0;
+/// What one close or open of the gripper is expected to take, for [`ArmExecutor::estimate`]
+/// (the twins' grippers travel in 0.3 s; Baxter's electric gripper in about as long).
+pub const GRIPPER_WAIT: Duration = Duration::from_millis(300);
 
 /// Where a job stands. The arm stops at the grasp and at the release while the fingers move
 /// (a physics twin needs the time, a real gripper too), then goes on with the next segment.
@@ -162,6 +165,23 @@ impl ArmExecutor {
         motion::plan(&self.kin, &table, from, to, &q, &self.cfg).is_ok()
     }
 
+    /// How long `behavior` would take from where the arm is now: its planned trajectory plus
+    /// one close and one open of the gripper ([`GRIPPER_WAIT`] each; none for a PICK's open).
+    /// `None` when this arm cannot do it (no plan, or a behavior kind it cannot perform). For
+    /// the time-aware allocation: a robot knows its plan's duration before it starts.
+    pub fn estimate(&self, behavior: &Behavior) -> Option<f64> {
+        let from = self.world.object(&behavior.object).ok()?.position;
+        let to = self.goal(behavior, from).ok()?;
+        let plan = self
+            .plan_for(behavior.action, &behavior.object, from, to)
+            .ok()?;
+        let waits = match behavior.action {
+            Action::Pick | Action::Hold => 1.0,
+            _ => 2.0,
+        };
+        Some(plan.trajectory.duration().as_secs_f64() + waits * GRIPPER_WAIT.as_secs_f64())
+    }
+
     /// The gripper lets go (an injected fault); the job notices.
     pub fn drop_object(&mut self) -> Result<(), HalError> {
         self.gripper.open().map(|_| ())
@@ -246,9 +266,15 @@ impl ArmExecutor {
     ) -> Result<PickPlacePlan, StartRefused<Fault>> {
         let q = self.arm.joint_state().map_err(|e| other(&e))?.positions;
         let table = motion::isometry(&self.world.base_from_world());
+        // A PICK ends at the top of its lift and a HOLD holds there: both stop at it.
         let cfg = match action {
             Action::Hold => PickPlaceConfig {
                 lift_height: HOLD_HEIGHT,
+                blend: false,
+                ..self.cfg.clone()
+            },
+            Action::Pick => PickPlaceConfig {
+                blend: false,
                 ..self.cfg.clone()
             },
             _ => self.cfg.clone(),

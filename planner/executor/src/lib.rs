@@ -20,7 +20,7 @@ mod spoken_collisions;
 mod spoken_faults;
 mod static_world;
 
-pub use arm::{cannot_perform, shoulder_of, ArmExecutor, PLACED_WITHIN};
+pub use arm::{cannot_perform, shoulder_of, ArmExecutor, GRIPPER_WAIT, PLACED_WITHIN};
 pub use error::ExecutorError;
 pub use motion::GRASP_LIFT;
 pub use spoken_collisions::SpokenCollisions;
