@@ -4,6 +4,10 @@
 # clear of the cup's start and target (boxes of 7 and 8 cm: centres 9 cm apart in y from the
 # start, 10 cm in x from the target), so nothing is pushed when the cup goes or arrives.
 name: tea table
+# The seed's allocation (claim the best-potential step at once), as in Fig. 4.5: the
+# time-aware default would leave the cup and apple to the faster person and no collision
+# would happen (`teamtree bench scenarios --allocation time` measures it that way).
+allocation: seed
 tree: "(((PLACE cup)AND(PLACE teapot))THEN((PLACE apple)AND(PLACE burger)))"
 agents:
   robots:

@@ -1,20 +1,26 @@
 //! `teamtree bench scenarios`: the teamwork figures of the example scenarios on the twin —
 //! task time of the whole team against the robots alone and the people alone (same seed),
 //! idle time per agent, collisions per sub-task, and the twin's speed (simulated seconds per
-//! wall second) per backend and camera mode.
+//! wall second) per backend and camera mode; beside them the yardstick: the best makespan the
+//! same agents could reach (exact search over assignments and orders, `~` where only a bound
+//! was proven) and the team's efficiency (best / team).
 
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Instant;
 
 use indicatif::{ProgressBar, ProgressStyle};
-use teamtree::run::{run_scenario, Backend, Observer, RunReport, Scenario};
+use teamtree::run::{
+    run_scenario, yardstick, AllocationMode, Backend, Observer, RunReport, Scenario,
+};
 
 struct Quiet;
 impl Observer for Quiet {}
 
 #[derive(clap::Args)]
-#[command(after_help = "Example:\n  teamtree bench scenarios --backend kinematic,mujoco")]
+#[command(
+    after_help = "Example:\n  teamtree bench scenarios --backend kinematic,mujoco\n  teamtree bench scenarios --allocation seed   # the seed's rule, for comparison"
+)]
 pub struct BenchScenariosArgs {
     /// Scenario files (default: every examples/*.scenario.yaml).
     pub scenarios: Vec<PathBuf>,
@@ -27,6 +33,10 @@ pub struct BenchScenariosArgs {
     pub camera: Vec<String>,
     #[arg(long)]
     pub seed: Option<u64>,
+    /// How robots choose what to claim: as each scenario says, `time` (by expected finish
+    /// times) or `seed` (the seed's rule) for every scenario.
+    #[arg(long, default_value = "scenario", value_parser = ["scenario", "time", "seed"])]
+    pub allocation: String,
 }
 
 fn examples() -> Result<Vec<PathBuf>, String> {
@@ -70,10 +80,16 @@ pub fn bench_scenarios(a: &BenchScenariosArgs) -> Result<ExitCode, String> {
     let mut rows = Vec::new();
     for f in &files {
         let base = Scenario::load(f).map_err(|e| e.to_string())?;
+        let best = yardstick(&base).ok().map(|y| y.schedule);
         for backend in &a.backend {
             for camera in &a.camera {
                 bar.set_message(format!("{} {backend} {camera}", f.display()));
                 let mut s = base.clone();
+                match a.allocation.as_str() {
+                    "time" => s.file.allocation = AllocationMode::Time,
+                    "seed" => s.file.allocation = AllocationMode::Seed,
+                    _ => {}
+                }
                 s.file.backend = match backend.as_str() {
                     "mujoco" => Backend::Mujoco,
                     _ => Backend::Kinematic,
@@ -111,8 +127,19 @@ pub fn bench_scenarios(a: &BenchScenariosArgs) -> Result<ExitCode, String> {
                     .collect::<Vec<_>>()
                     .join(", ");
                 let subtasks = s.tree.behaviors.len().max(1);
+                let (best_cell, efficiency) = match &best {
+                    Some(b) => (
+                        format!("{}{:.2} s", if b.exact { "" } else { "~" }, b.makespan),
+                        if team.completed {
+                            format!("{:.2}", b.makespan / team.time_s.max(1e-9))
+                        } else {
+                            "0".into()
+                        },
+                    ),
+                    None => ("—".into(), "—".into()),
+                };
                 rows.push(format!(
-                    "| {} | {backend} | {camera} | {} | {} | {} | {idle} | {} ({:.2}) | {} | {:.1}× |",
+                    "| {} | {backend} | {camera} | {} | {} | {} | {best_cell} | {efficiency} | {idle} | {} ({:.2}) | {} | {:.1}× |",
                     f.file_name()
                         .map(|n| n.to_string_lossy().trim_end_matches(".scenario.yaml").to_string())
                         .unwrap_or_else(|| team.name.clone()),
@@ -129,8 +156,8 @@ pub fn bench_scenarios(a: &BenchScenariosArgs) -> Result<ExitCode, String> {
         }
     }
     bar.finish_and_clear();
-    println!("| Scenario | Backend | Camera | Team | Robots alone | People alone | Idle per agent (s) | Collisions (per sub-task) | Faults | Twin speed (sim s / wall s) |");
-    println!("|---|---|---|---|---|---|---|---|---|---|");
+    println!("| Scenario | Backend | Camera | Team | Robots alone | People alone | Best | Efficiency | Idle per agent (s) | Collisions (per sub-task) | Faults | Twin speed (sim s / wall s) |");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|");
     for r in rows {
         println!("{r}");
     }

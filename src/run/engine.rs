@@ -13,8 +13,8 @@ use teamtree_intent::{
 };
 use teamtree_kinematics::ArmKinematics;
 use teamtree_runtime::{
-    Agent, AgentConfig, AgentEvent, AgentId, CollisionResolution, Decision, InProcNetwork,
-    InProcTransport, LinkConfig, PeerMessage, Rng, Transport,
+    Agent, AgentConfig, AgentEvent, AgentId, AllocationConfig, CollisionResolution, Decision,
+    InProcNetwork, InProcTransport, LinkConfig, PeerMessage, Rng, Transport,
 };
 use teamtree_runtime::{ExecEnd, Executor, StartRefused};
 use teamtree_sim::{Point, SpeechMode, SpeechRoom, Twin, TwinWorld};
@@ -29,7 +29,8 @@ use super::report::{
     AgentReport, CollisionReport, ExecOutcome, Execution, FaultReport, Line, ObjectReport,
     RunReport, Sighting, Turn,
 };
-use super::scenario::{Backend, CameraMode, FaultKind, Scenario, SpeechFile};
+use super::scenario::{AllocationMode, Backend, CameraMode, FaultKind, Scenario, SpeechFile};
+use super::timing::{person_prior, robot_durations};
 use super::voice::Voice;
 
 /// Watches a run as it goes: progress lines, and what `--record` writes.
@@ -249,6 +250,15 @@ pub fn run_on_twin_seeing(
             world.clone(),
             targets.clone(),
         );
+        if s.file.allocation == AllocationMode::Time {
+            agent.use_time(AllocationConfig {
+                person_prior: person_prior(s).unwrap_or(AllocationConfig::default().person_prior),
+                ..AllocationConfig::default()
+            });
+            for (b, d) in robot_durations(&tree, &exec) {
+                agent.set_duration(b, d);
+            }
+        }
         // Activation potential: the nearer arm is the better one for an object.
         for b in &tree.behaviors {
             let p = twin

@@ -17,7 +17,9 @@ mod faults;
 pub mod person;
 mod report;
 pub mod scenario;
+pub mod timing;
 mod voice;
+mod yardstick;
 
 // For a caller-built twin (the MuJoCo twin implements the same trait).
 pub use backend::{
@@ -28,5 +30,6 @@ pub use engine::{run_scenario, Observer};
 pub use error::RunError;
 pub use report::Line;
 pub use report::{ExecOutcome, RunReport, Sighting, Turn};
-pub use scenario::{Backend, CameraMode, Scenario, SpeechFile};
+pub use scenario::{AllocationMode, Backend, CameraMode, Scenario, SpeechFile};
 pub use teamtree_executor::PLACED_WITHIN;
+pub use yardstick::{yardstick, Yardstick};

@@ -39,6 +39,11 @@ pub struct ScenarioFile {
     /// espeak-ng speaks every line into a WAV under DIR and pocketsphinx hears the answers.
     #[serde(default)]
     pub speech: SpeechFile,
+    /// How robots choose what to claim: `time` (default: by expected finish times, leaving a
+    /// step to a faster free person; see teamtree-runtime's allocation) or `seed` (the seed's
+    /// rule: the highest activation potential, at once).
+    #[serde(default)]
+    pub allocation: AllocationMode,
     /// Seed of the network delays and the people's reaction times (`--seed` overrides it).
     #[serde(default = "one")]
     pub seed: u64,
@@ -137,6 +142,15 @@ pub enum Policy {
     Slow,
     /// Greedy, and never yields in a dialogue ("No").
     Stubborn,
+}
+
+/// How robots choose what to claim.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum AllocationMode {
+    #[default]
+    Time,
+    Seed,
 }
 
 /// A person's answer to "Should I grab the X?".

@@ -408,7 +408,11 @@ fn demonstrate_learn_confirm_execute_assembles_the_tabletop() {
 /// done) is dropped.
 #[test]
 fn demonstrate_learn_confirm_execute_with_parts_out_of_reach() {
-    let s = scenario();
+    // The seed's allocation: a robot goes for a top at once and finds it out of reach (the
+    // time-aware rule knows from its plans that it cannot reach the tops and leaves them to
+    // the person without asking).
+    let mut s = scenario();
+    s.file.allocation = teamtree::run::AllocationMode::Seed;
     let r = pipeline(&s);
     assert_assembled(&s, &r);
     // The tops lie out of the arms' reach: a robot that goes for one finds that out.

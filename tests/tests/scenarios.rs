@@ -122,6 +122,7 @@ fn an_unreachable_object_is_handed_over_by_the_person() {
     let s = inline(
         r#"
 tree: "(PLACE tea)"
+allocation: seed
 agents:
   robots: [{ name: right, arm: right }]
   humans: [{ name: human1, start_after: 2.0 }]
@@ -301,6 +302,7 @@ fn a_dropped_object_is_put_back_and_retried() {
     let s = inline(
         r#"
 tree: "(PLACE cup)"
+allocation: seed
 agents:
   robots: [{ name: left, arm: left }]
   humans: [{ name: human1, start_after: 60.0 }]
@@ -464,6 +466,7 @@ fn an_or_collision_lets_only_one_alternative_go_on() {
     let s = inline(
         r#"
 tree: "((PLACE tea)OR(PLACE coffee))"
+allocation: seed
 agents:
   robots: [{ name: left, arm: left }]
   humans: [{ name: human1, policy: follow-script, script: [tea], answers: { tea: yes } }]
@@ -505,6 +508,7 @@ fn two_people_and_two_arms_settle_each_pair_by_its_own_dialogue() {
     let s = inline(
         r#"
 tree: "((PLACE cup)AND(PLACE teapot))"
+allocation: seed
 agents:
   robots:
     - { name: left, arm: left }

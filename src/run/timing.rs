@@ -1,0 +1,79 @@
+//! What each teammate of a scenario is expected to take per behavior: robots by their planned
+//! motion (the executor's estimate), people by their policy's reach, carry and think times.
+//! The robots' time-aware allocation starts from these, and `teamtree bench scenarios`'
+//! yardstick (the best makespan) is computed on them.
+
+use teamtree_executor::ArmExecutor;
+use teamtree_sim::Point;
+use teamtree_tree::{FlatTree, NodeId};
+
+use super::scenario::{HumanFile, Policy, Scenario};
+
+fn dist(a: Point, b: Point) -> f64 {
+    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
+}
+
+/// A person's hand speed (m/s) and pause before each choice (s), as their policy moves them
+/// (a slow person: half the speed, twice the pauses).
+pub fn pace(h: &HumanFile) -> (f64, f64) {
+    match h.policy {
+        Policy::Slow => (h.speed * 0.5, h.think * 2.0),
+        _ => (h.speed, h.think),
+    }
+}
+
+/// Seconds a person takes to move `object` from `at` to `target` with the hand starting at
+/// `hand`: the pause before choosing (`paused`), the reach and the carry (the hand goes
+/// straight at its speed).
+pub fn person_duration(h: &HumanFile, hand: Point, at: Point, target: Point, paused: bool) -> f64 {
+    let (speed, think) = pace(h);
+    let pause = if paused { think } else { 0.0 };
+    pause + (dist(hand, at) + dist(at, target)) / speed.max(1e-3)
+}
+
+/// A person's duration for `node` after `after` (their hand where `after`'s object went, and a
+/// pause to choose; for the first, from rest at `start_after` without one), from the
+/// scenario's start and target positions.
+pub fn person_duration_of(
+    s: &Scenario,
+    h: &HumanFile,
+    node: NodeId,
+    after: Option<NodeId>,
+) -> Option<f64> {
+    let object = |n: NodeId| {
+        let name = &s.tree.node(n).behavior()?.object;
+        s.file.objects.iter().find(|o| &o.name == name)
+    };
+    let o = object(node)?;
+    Some(match after.and_then(object) {
+        Some(prev) => person_duration(h, prev.target, o.pose, o.target, true),
+        None => person_duration(h, h.rest, o.pose, o.target, false),
+    })
+}
+
+/// What robots expect of a person before seeing any reach: the mean of the people's
+/// durations over the scenario's behaviors from rest, with the pause.
+pub fn person_prior(s: &Scenario) -> Option<f64> {
+    let v: Vec<f64> = s
+        .file
+        .agents
+        .humans
+        .iter()
+        .flat_map(|h| {
+            s.tree.behaviors.iter().filter_map(move |b| {
+                let name = &s.tree.node(*b).behavior()?.object;
+                let o = s.file.objects.iter().find(|o| &o.name == name)?;
+                Some(person_duration(h, h.rest, o.pose, o.target, true))
+            })
+        })
+        .collect();
+    (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64)
+}
+
+/// The arm's expected duration of every behavior of `tree` from where it is now.
+pub fn robot_durations(tree: &FlatTree, exec: &ArmExecutor) -> Vec<(NodeId, Option<f64>)> {
+    tree.behaviors
+        .iter()
+        .map(|b| (*b, tree.node(*b).behavior().and_then(|x| exec.estimate(x))))
+        .collect()
+}

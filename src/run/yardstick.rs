@@ -1,0 +1,90 @@
+//! The yardstick of a scenario: the shortest makespan its agents could reach together
+//! (`teamtree_runtime::schedule::best` on the durations of `timing.rs`), to measure the team
+//! against. Robots' durations are planned from where the arms start; people's follow their
+//! policy's pace, reaching from where their last object went.
+
+use std::collections::BTreeMap;
+use std::sync::Arc;
+
+use teamtree_executor::ArmExecutor;
+use teamtree_kinematics::ArmKinematics;
+use teamtree_runtime::schedule::{best, Problem, Schedule, WorkerStart};
+use teamtree_sim::{Point, Twin, TwinWorld};
+use teamtree_tree::NodeId;
+
+use super::backend::kinematic_twin;
+use super::error::RunError;
+use super::scenario::Scenario;
+use super::timing::{person_duration_of, robot_durations};
+
+/// The best schedule and who its workers are (robots first, then people, as in the scenario).
+pub struct Yardstick {
+    pub schedule: Schedule,
+    pub workers: Vec<String>,
+}
+
+/// The best makespan of `s`'s tree over its robots and people.
+pub fn yardstick(s: &Scenario) -> Result<Yardstick, RunError> {
+    let twin = Arc::new(kinematic_twin(s)?);
+    let world = Arc::new(TwinWorld::new(twin.clone()));
+    let targets: BTreeMap<String, Point> = s
+        .file
+        .objects
+        .iter()
+        .map(|o| (o.name.clone(), o.target))
+        .collect();
+    let model = teamtree_urdf::baxter();
+    let mut robots: Vec<BTreeMap<NodeId, Option<f64>>> = Vec::new();
+    let mut workers = Vec::new();
+    for (name, side) in &s.sides {
+        let kin = ArmKinematics::from_model(&model, &format!("{side}_gripper")).map_err(|e| {
+            RunError::Device {
+                agent: name.clone(),
+                reason: e.to_string(),
+            }
+        })?;
+        let exec = ArmExecutor::new(
+            name,
+            *side,
+            kin,
+            twin.arm(*side),
+            twin.gripper(*side),
+            world.clone(),
+            targets.clone(),
+        );
+        robots.push(robot_durations(&s.tree, &exec).into_iter().collect());
+        workers.push(name.clone());
+    }
+    let humans = &s.file.agents.humans;
+    workers.extend(humans.iter().map(|h| h.name.clone()));
+    let durations = |w: usize, n: NodeId, after: Option<NodeId>| -> Option<f64> {
+        match robots.get(w) {
+            Some(r) => r.get(&n).copied().flatten(),
+            None => humans
+                .get(w - robots.len())
+                .and_then(|h| person_duration_of(s, h, n, after)),
+        }
+    };
+    let schedule = best(&Problem {
+        tree: &s.tree,
+        done: &|_| false,
+        choice: &|_| None,
+        workers: (0..workers.len())
+            .map(|w| WorkerStart {
+                free_at: w
+                    .checked_sub(robots.len())
+                    .and_then(|h| humans.get(h))
+                    .map_or(0.0, |h| h.start_after),
+                after: None,
+            })
+            .collect(),
+        under_way: Vec::new(),
+        durations: &durations,
+    })
+    .map_err(|e| RunError::Scenario {
+        source_name: s.source.clone(),
+        field: "tree".into(),
+        reason: format!("no yardstick: {e}"),
+    })?;
+    Ok(Yardstick { schedule, workers })
+}
