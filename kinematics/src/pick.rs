@@ -55,6 +55,12 @@ pub struct PickPlaceConfig {
     pub max_joint_step: f64,
     /// Every n-th IK point is handed to Ruckig as a pass-through waypoint.
     pub waypoint_stride: usize,
+    /// The same for the transport at carry height. Its end only (`usize::MAX`) was measured
+    /// 0.6-1.5 s sooner on three Baxter moves with the gripper at most 0.3 mm below the carry
+    /// height; but the arm's other links and the held object then sweep space nobody checked,
+    /// and the ROS 2 tea-table run on the MuJoCo twin failed with it once (the apple ended
+    /// 12 cm off, not analysed): the default stays 4.
+    pub transport_stride: usize,
     pub ik: IkOptions,
     pub timing: TimingConfig,
     /// Null-space preference for the first solve (Baxter: elbow up); None for none.
@@ -79,6 +85,7 @@ impl Default for PickPlaceConfig {
             cartesian_step: 0.01,
             max_joint_step: 0.25,
             waypoint_stride: 4,
+            transport_stride: 4,
             ik: IkOptions {
                 timeout: Duration::from_millis(50),
                 ..IkOptions::default()
@@ -364,7 +371,7 @@ pub fn plan_pick_and_place(
         let t_grasp = traj.duration();
         let mut carry = vec![q_grasp.clone()];
         carry.extend(thin(to_lift, stride));
-        carry.extend(thin(to_transport, stride));
+        carry.extend(thin(to_transport, cfg.transport_stride));
         carry.extend(thin(to_place, stride));
         concat(&mut traj, &timed(carry)?);
         let t_place = traj.duration();

@@ -35,6 +35,9 @@ pub enum BenchWhat {
         loss: f64,
         #[arg(long, default_value_t = 1)]
         seed: u64,
+        /// Robots choose by expected finish times (the time-aware allocation).
+        #[arg(long)]
+        time_aware: bool,
     },
     /// IK success and time in the TRAC-IK protocol (one line per arm), and Ruckig timing figures.
     Ik(super::kinematics::BenchIkArgs),
@@ -112,7 +115,8 @@ pub fn run(a: &BenchArgs) -> Result<ExitCode, String> {
             agents,
             loss,
             seed,
-        } => bench_team(*behaviors, agents, *loss, *seed),
+            time_aware,
+        } => bench_team(*behaviors, agents, *loss, *seed, *time_aware),
         BenchWhat::Perception(a) => super::perceive::bench_perception(a),
         BenchWhat::Intent(a) => super::perceive::bench_intent(a),
         BenchWhat::Scenarios(a) => super::bench_scenarios::bench_scenarios(a),
@@ -247,6 +251,7 @@ fn bench_team(
     agents: &[usize],
     loss: f64,
     seed: u64,
+    time_aware: bool,
 ) -> Result<ExitCode, String> {
     let tree = Arc::new(FlatTree::new(&bench_tree(behaviors)));
     let pb = ProgressBar::new(agents.len() as u64);
@@ -265,6 +270,7 @@ fn bench_team(
                 loss,
                 ..Default::default()
             },
+            time_aware: time_aware.then(teamtree_runtime::AllocationConfig::default),
             ..SimConfig::default()
         };
         let start = Instant::now();

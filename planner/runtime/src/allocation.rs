@@ -43,6 +43,10 @@ use teamtree_tree::{FlatTree, NodeId};
 use crate::message::AgentId;
 use crate::schedule::{greedy, Problem, WorkerStart};
 
+/// Rollouts within this fraction (or [`TIE_SECONDS`]) of the shortest count as a tie.
+const TIE_FRACTION: f64 = 0.01;
+const TIE_SECONDS: f64 = 0.1;
+
 /// Settings of the time-aware allocation.
 #[derive(Debug, Clone, PartialEq)]
 pub struct AllocationConfig {
@@ -60,6 +64,10 @@ pub struct AllocationConfig {
     pub replan: Duration,
     /// Most eligible behaviors weighed per decision (the best by potential).
     pub candidates: usize,
+    /// Rollouts schedule at most this many of the behaviors still to do (the first in tree
+    /// order, with the candidates and the work under way): a list schedule costs about the
+    /// square of its length, and what lies further on weighs alike on every option.
+    pub horizon: usize,
 }
 
 impl Default for AllocationConfig {
@@ -71,6 +79,7 @@ impl Default for AllocationConfig {
             person_wait_again: Duration::from_millis(500),
             replan: Duration::from_millis(500),
             candidates: 6,
+            horizon: 48,
         }
     }
 }
@@ -303,6 +312,17 @@ impl Allocation {
                 self.peer_duration(n)
             }
         };
+        let mut inside: BTreeSet<NodeId> = t
+            .tree
+            .behaviors
+            .iter()
+            .copied()
+            .filter(|b| !(t.done)(*b))
+            .take(self.cfg.horizon.max(1))
+            .collect();
+        inside.extend(t.candidates.iter().copied());
+        inside.extend(under_way.iter().map(|(n, _, _)| *n));
+        let done = |n: NodeId| (t.done)(n) || !inside.contains(&n);
         let makespan = |me: WorkerStart, mine: Option<NodeId>| -> Option<f64> {
             let mut ws = workers.clone();
             ws[0] = me;
@@ -319,7 +339,7 @@ impl Allocation {
             }
             let s = greedy(&Problem {
                 tree: t.tree,
-                done: t.done,
+                done: &done,
                 choice: t.choice,
                 workers: ws,
                 under_way: uw,
@@ -335,19 +355,28 @@ impl Allocation {
             },
             None,
         )?;
-        let mut best: Option<(f64, NodeId)> = None;
-        for &c in t.candidates.iter().take(self.cfg.candidates.max(1)) {
-            let Some(m) = makespan(WorkerStart::NOW, Some(c)) else {
-                continue;
-            };
-            if best.is_none_or(|(b, _)| m < b) {
-                best = Some((m, c));
-            }
+        let options: Vec<(f64, NodeId)> = t
+            .candidates
+            .iter()
+            .take(self.cfg.candidates.max(1))
+            .filter_map(|&c| Some((makespan(WorkerStart::NOW, Some(c))?, c)))
+            .collect();
+        let Some(shortest) = options.iter().map(|o| o.0).reduce(f64::min) else {
+            return Some(Choice::Leave);
+        };
+        if shortest > leave {
+            return Some(Choice::Leave);
         }
-        Some(match best {
-            Some((m, c)) if m <= leave => Choice::Take(c),
-            _ => Choice::Leave,
-        })
+        // Among the options the rollouts cannot tell apart, the seed's choice (candidates come
+        // best potential first): robots then spread over the work as the seed's rule spreads
+        // them, instead of all weighing their way to the same step.
+        let tie = (shortest * TIE_FRACTION).max(TIE_SECONDS);
+        Some(
+            options
+                .iter()
+                .find(|(m, _)| *m <= shortest + tie)
+                .map_or(Choice::Leave, |(_, c)| Choice::Take(*c)),
+        )
     }
 }
 
