@@ -349,7 +349,20 @@ fn two_arms_and_a_person_seen_through_the_camera_do_the_tea_table_over_ros2() {
     team.spawn(&member("human1", &["--human"]));
     // The twin keeps to the wall clock only roughly on a loaded machine: give the arms time to
     // settle at the end of a motion.
-    let arm = |side| ["--robot", "baxter", "--arm", side, "--settle-time", "4"];
+    // The seed's allocation: the arms go for the cup and the apple as in Fig. 4.5, so both
+    // collision dialogues happen (the time-aware default would leave them to the person).
+    let arm = |side| {
+        [
+            "--robot",
+            "baxter",
+            "--arm",
+            side,
+            "--settle-time",
+            "4",
+            "--allocation",
+            "seed",
+        ]
+    };
     team.spawn(&member("left", &arm("left")));
     team.spawn(&member("right", &arm("right")));
     let codes = team.finish(Duration::from_secs(200));

@@ -217,7 +217,7 @@ pub struct PlaceBenchLine {
     pub chain: String,
     /// Stopping at every waypoint (approach, grasp, lift, transport, place, retreat).
     pub stopping_s: f64,
-    /// Stopping only where the gripper acts (the executor's default).
+    /// Stopping only where the gripper acts (`PickPlaceConfig::blend`, off by default).
     pub blended_s: f64,
     /// No motion along the blended plan's path, stopping where the gripper acts, can be
     /// shorter: per motion, its slowest joint's rest-to-rest minimum time for its path length.

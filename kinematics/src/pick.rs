@@ -67,8 +67,11 @@ pub struct PickPlaceConfig {
     pub posture: Option<PosturePreference>,
     /// Stop only where the gripper acts (at the grasp and at the place): the approach point,
     /// the top of the lift and the point above the target are passed through without
-    /// stopping, since nothing is touched there. `false`: stop at every waypoint (a PICK,
-    /// whose motion ends at the top of the lift, needs that).
+    /// stopping, since nothing is touched there (a PICK, whose motion ends at the top of the
+    /// lift, must not blend). Off by default: one PLACE gains only 1.7 % (8.29 -> 8.15 s,
+    /// `teamtree bench ik`), and with it the ROS 2 tea table on the MuJoCo twin failed 2 of 4
+    /// loaded full-suite runs (the arm, sooner over the apple, backs off while the person
+    /// carries it and the apple ends 12 cm off); turn it on once that is understood.
     pub blend: bool,
 }
 
@@ -92,7 +95,7 @@ impl Default for PickPlaceConfig {
             },
             timing: TimingConfig::default(),
             posture: Some(PosturePreference::baxter_elbow_up(None)),
-            blend: true,
+            blend: false,
         }
     }
 }

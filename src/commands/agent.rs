@@ -98,6 +98,12 @@ pub struct AgentArgs {
     /// Seconds to wait for an answer before asking again.
     #[arg(long, default_value_t = 10.0)]
     pub answer_timeout: f64,
+    /// How this robot chooses what to claim: `time` (by expected finish times: its planned
+    /// durations and the durations it sees people take; a step a free, faster person would
+    /// finish sooner is left to them for a bounded wait) or `seed` (the seed's rule: the
+    /// highest activation potential, at once).
+    #[arg(long, default_value = "time", value_parser = ["time", "seed"])]
+    pub allocation: String,
     /// The lab file (see `teamtree lab check`): the robot's DDS domain and interfaces, its
     /// arms and the speech device come from it instead of --domain, --only-network, --speech.
     #[arg(long, value_name = "LAB.yaml", conflicts_with_all = ["only_network"])]
@@ -532,6 +538,9 @@ fn run_baxter(
     )
     .with_velocity_scale(robot.speed_ratio());
     set_potentials(&mut agent, &exec, world.as_ref());
+    if args.allocation == "time" {
+        set_durations(&mut agent, &exec, out);
+    }
     let o = out.clone();
     let mut faults = SpokenFaults::new(speech.clone())
         .map_err(|e| e.to_string())?
@@ -657,6 +666,25 @@ fn set_potentials(agent: &mut Agent, exec: &ArmExecutor, world: &dyn World) {
             .and_then(|beh| world.object(&beh.object).ok())
             .map_or(0.0, |o| exec.potential_at(o.position));
         agent.set_potential(*b, p);
+    }
+}
+
+/// The time-aware allocation from the arm's planned durations (from where it is now); the
+/// seed's rule stays when it can plan none of them (it says so).
+fn set_durations(agent: &mut Agent, exec: &ArmExecutor, out: &Out) {
+    let tree = agent.tree().clone();
+    let estimates: Vec<(NodeId, Option<f64>)> = tree
+        .behaviors
+        .iter()
+        .map(|b| (*b, tree.node(*b).behavior().and_then(|x| exec.estimate(x))))
+        .collect();
+    if estimates.iter().all(|(_, d)| d.is_none()) {
+        out.say("plans none of the behaviors from where the arm is: claims by the seed's rule");
+        return;
+    }
+    agent.use_time(teamtree_runtime::AllocationConfig::default());
+    for (b, d) in estimates {
+        agent.set_duration(b, d);
     }
 }
 

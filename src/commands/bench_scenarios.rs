@@ -80,7 +80,7 @@ pub fn bench_scenarios(a: &BenchScenariosArgs) -> Result<ExitCode, String> {
     let mut rows = Vec::new();
     for f in &files {
         let base = Scenario::load(f).map_err(|e| e.to_string())?;
-        let best = yardstick(&base).ok().map(|y| y.schedule);
+
         for backend in &a.backend {
             for camera in &a.camera {
                 bar.set_message(format!("{} {backend} {camera}", f.display()));
@@ -98,6 +98,7 @@ pub fn bench_scenarios(a: &BenchScenariosArgs) -> Result<ExitCode, String> {
                     "target" => teamtree::run::CameraMode::Target,
                     _ => teamtree::run::CameraMode::Oracle,
                 };
+                let best = yardstick(&s).ok().map(|y| y.schedule);
                 let (team, wall) = timed(&s, a.seed)?;
                 let robots: Vec<String> = s
                     .file

@@ -1,11 +1,41 @@
 //! The twins a scenario runs on: the kinematic twin, and the MuJoCo twin built from the
 //! scenario's table and objects.
 
-use teamtree_sim::{KinematicTwin, ObjectSpec, TwinConfig};
+use std::collections::BTreeMap;
+use std::sync::Arc;
+
+use teamtree_executor::{ArmExecutor, GRASP_LIFT};
+use teamtree_hal::World;
+use teamtree_kinematics::ArmKinematics;
+use teamtree_sim::{KinematicTwin, ObjectSpec, Point, Side, Twin, TwinConfig};
 
 use super::error::RunError;
 use super::scenario::{ObjectFile, Scenario};
-use teamtree_executor::GRASP_LIFT;
+
+/// The executor of the scenario arm `name` on `side` of `twin`: Baxter's kinematics from its
+/// URDF, the twin's arm and gripper, objects read from `world`, `targets` where they go.
+pub fn arm_executor(
+    name: &str,
+    side: Side,
+    twin: &dyn Twin,
+    world: Arc<dyn World>,
+    targets: &BTreeMap<String, Point>,
+) -> Result<ArmExecutor, RunError> {
+    let kin = ArmKinematics::from_model(&teamtree_urdf::baxter(), &format!("{side}_gripper"))
+        .map_err(|e| RunError::Device {
+            agent: name.to_string(),
+            reason: e.to_string(),
+        })?;
+    Ok(ArmExecutor::new(
+        name,
+        side,
+        kin,
+        twin.arm(side),
+        twin.gripper(side),
+        world,
+        targets.clone(),
+    ))
+}
 
 /// The kinematic twin for the scenario.
 pub fn kinematic_twin(s: &Scenario) -> Result<KinematicTwin, RunError> {

@@ -11,7 +11,6 @@ use teamtree_hal::{Clock, JointState, JointTrajectory, Time};
 use teamtree_intent::{
     Fault, FaultKind as SeedFault, FaultResolution, IntentConfig, IntentTracker, ObjectStatus,
 };
-use teamtree_kinematics::ArmKinematics;
 use teamtree_runtime::{
     Agent, AgentConfig, AgentEvent, AgentId, AllocationConfig, CollisionResolution, Decision,
     InProcNetwork, InProcTransport, LinkConfig, PeerMessage, Rng, Transport,
@@ -20,7 +19,7 @@ use teamtree_runtime::{ExecEnd, Executor, StartRefused};
 use teamtree_sim::{Point, SpeechMode, SpeechRoom, Twin, TwinWorld};
 use teamtree_tree::{FlatTree, NodeId};
 
-use super::backend::{kinematic_twin, mujoco_twin};
+use super::backend::{arm_executor, kinematic_twin, mujoco_twin};
 use super::dialogue::DialogueHook;
 use super::error::RunError;
 use super::faults::settle_fault;
@@ -209,7 +208,6 @@ pub fn run_on_twin_seeing(
     let clock_arc: Arc<dyn Clock> = Arc::new(clock.clone());
     let net = InProcNetwork::new(LinkConfig::default(), seed, clock_arc);
     let tree = Arc::new(s.tree.clone());
-    let model = teamtree_urdf::baxter();
     let team: BTreeSet<AgentId> = s
         .sides
         .iter()
@@ -228,12 +226,6 @@ pub fn run_on_twin_seeing(
     let mut base_potential: BTreeMap<(usize, NodeId), f64> = BTreeMap::new();
     let starts: BTreeMap<String, Point> = twin.objects();
     for (name, side) in &s.sides {
-        let kin = ArmKinematics::from_model(&model, &format!("{side}_gripper")).map_err(|e| {
-            RunError::Device {
-                agent: name.clone(),
-                reason: e.to_string(),
-            }
-        })?;
         let mut agent = Agent::new(
             AgentConfig {
                 team: Some(team.clone()),
@@ -241,15 +233,7 @@ pub fn run_on_twin_seeing(
             },
             tree.clone(),
         );
-        let exec = ArmExecutor::new(
-            name,
-            *side,
-            kin,
-            twin.arm(*side),
-            twin.gripper(*side),
-            world.clone(),
-            targets.clone(),
-        );
+        let exec = arm_executor(name, *side, twin, world.clone(), &targets)?;
         if s.file.allocation == AllocationMode::Time {
             agent.use_time(AllocationConfig {
                 person_prior: person_prior(s).unwrap_or(AllocationConfig::default().person_prior),

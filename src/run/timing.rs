@@ -7,7 +7,7 @@ use teamtree_executor::ArmExecutor;
 use teamtree_sim::Point;
 use teamtree_tree::{FlatTree, NodeId};
 
-use super::scenario::{HumanFile, Policy, Scenario};
+use super::scenario::{Backend, HumanFile, Policy, Scenario};
 
 fn dist(a: Point, b: Point) -> f64 {
     ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
@@ -22,13 +22,28 @@ pub fn pace(h: &HumanFile) -> (f64, f64) {
     }
 }
 
+/// How high the twin's hand lifts what it carries on the way (the MuJoCo hand lifts it over
+/// the table; the kinematic one goes straight).
+pub fn carry_lift(s: &Scenario) -> f64 {
+    match s.file.backend {
+        Backend::Mujoco => teamtree_mujoco::HAND_CARRY_LIFT,
+        Backend::Kinematic => 0.0,
+    }
+}
+
 /// Seconds a person takes to move `object` from `at` to `target` with the hand starting at
 /// `hand`: the pause before choosing (`paused`), the reach and the carry (the hand goes
-/// straight at its speed).
-pub fn person_duration(h: &HumanFile, hand: Point, at: Point, target: Point, paused: bool) -> f64 {
+/// straight at its speed, up and down `lift` on the way while carrying).
+pub fn person_duration(
+    h: &HumanFile,
+    hand: Point,
+    (at, target): (Point, Point),
+    paused: bool,
+    lift: f64,
+) -> f64 {
     let (speed, think) = pace(h);
     let pause = if paused { think } else { 0.0 };
-    pause + (dist(hand, at) + dist(at, target)) / speed.max(1e-3)
+    pause + (dist(hand, at) + dist(at, target) + 2.0 * lift) / speed.max(1e-3)
 }
 
 /// A person's duration for `node` after `after` (their hand where `after`'s object went, and a
@@ -45,9 +60,10 @@ pub fn person_duration_of(
         s.file.objects.iter().find(|o| &o.name == name)
     };
     let o = object(node)?;
+    let lift = carry_lift(s);
     Some(match after.and_then(object) {
-        Some(prev) => person_duration(h, prev.target, o.pose, o.target, true),
-        None => person_duration(h, h.rest, o.pose, o.target, false),
+        Some(prev) => person_duration(h, prev.target, (o.pose, o.target), true, lift),
+        None => person_duration(h, h.rest, (o.pose, o.target), false, lift),
     })
 }
 
@@ -63,7 +79,13 @@ pub fn person_prior(s: &Scenario) -> Option<f64> {
             s.tree.behaviors.iter().filter_map(move |b| {
                 let name = &s.tree.node(*b).behavior()?.object;
                 let o = s.file.objects.iter().find(|o| &o.name == name)?;
-                Some(person_duration(h, h.rest, o.pose, o.target, true))
+                Some(person_duration(
+                    h,
+                    h.rest,
+                    (o.pose, o.target),
+                    true,
+                    carry_lift(s),
+                ))
             })
         })
         .collect();

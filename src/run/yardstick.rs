@@ -1,18 +1,18 @@
 //! The yardstick of a scenario: the shortest makespan its agents could reach together
 //! (`teamtree_runtime::schedule::best` on the durations of `timing.rs`), to measure the team
-//! against. Robots' durations are planned from where the arms start; people's follow their
-//! policy's pace, reaching from where their last object went.
+//! against. Robots' durations are planned from where the arms start (later plans in a run start
+//! from the last retreat, often shorter: for robots it is a close, not a strict, bound);
+//! people's follow their policy's pace, reaching from where their last object went, with the
+//! MuJoCo hand's carry lift on that backend.
 
 use std::collections::BTreeMap;
 use std::sync::Arc;
 
-use teamtree_executor::ArmExecutor;
-use teamtree_kinematics::ArmKinematics;
 use teamtree_runtime::schedule::{best, Problem, Schedule, WorkerStart};
-use teamtree_sim::{Point, Twin, TwinWorld};
+use teamtree_sim::{Point, TwinWorld};
 use teamtree_tree::NodeId;
 
-use super::backend::kinematic_twin;
+use super::backend::{arm_executor, kinematic_twin};
 use super::error::RunError;
 use super::scenario::Scenario;
 use super::timing::{person_duration_of, robot_durations};
@@ -33,25 +33,10 @@ pub fn yardstick(s: &Scenario) -> Result<Yardstick, RunError> {
         .iter()
         .map(|o| (o.name.clone(), o.target))
         .collect();
-    let model = teamtree_urdf::baxter();
     let mut robots: Vec<BTreeMap<NodeId, Option<f64>>> = Vec::new();
     let mut workers = Vec::new();
     for (name, side) in &s.sides {
-        let kin = ArmKinematics::from_model(&model, &format!("{side}_gripper")).map_err(|e| {
-            RunError::Device {
-                agent: name.clone(),
-                reason: e.to_string(),
-            }
-        })?;
-        let exec = ArmExecutor::new(
-            name,
-            *side,
-            kin,
-            twin.arm(*side),
-            twin.gripper(*side),
-            world.clone(),
-            targets.clone(),
-        );
+        let exec = arm_executor(name, *side, twin.as_ref(), world.clone(), &targets)?;
         robots.push(robot_durations(&s.tree, &exec).into_iter().collect());
         workers.push(name.clone());
     }

@@ -28,6 +28,9 @@
 //!    robot's next rollout takes it. Steps that become free later get a fresh wait, shorter
 //!    ([`AllocationConfig::person_wait_again`]) while the person has not been seen working
 //!    since they last passed.
+//!    A step this robot cannot plan goes the seed's way after the same wait when nobody in the
+//!    team could do it (four waits when another robot is assumed able): it tries, and the
+//!    executor's Unreachable fault asks for help as before.
 //! 4. **Nothing else changes.** The choice becomes an ordinary claim: the claim protocol, the
 //!    acknowledgements and the tie-break between robots are the same, and a person is never
 //!    blocked or overridden (people are only observed; what they do is theirs). Trees the
@@ -46,6 +49,9 @@ use crate::schedule::{greedy, Problem, WorkerStart};
 /// Rollouts within this fraction (or [`TIE_SECONDS`]) of the shortest count as a tie.
 const TIE_FRACTION: f64 = 0.01;
 const TIE_SECONDS: f64 = 0.1;
+/// A step this robot cannot plan, that others are assumed able to do, goes the seed's way
+/// after this many bounded waits.
+const STUCK_WAITS: u32 = 4;
 
 /// Settings of the time-aware allocation.
 #[derive(Debug, Clone, PartialEq)]
@@ -354,7 +360,7 @@ impl Allocation {
                 after: None,
             },
             None,
-        )?;
+        );
         let options: Vec<(f64, NodeId)> = t
             .candidates
             .iter()
@@ -362,9 +368,23 @@ impl Allocation {
             .filter_map(|&c| Some((makespan(WorkerStart::NOW, Some(c))?, c)))
             .collect();
         let Some(shortest) = options.iter().map(|o| o.0).reduce(f64::min) else {
-            return Some(Choice::Leave);
+            // Nothing this robot can plan: leave it to the team, and go the seed's way (try,
+            // and let the executor's Unreachable fault ask for help) once it has waited the
+            // bounded wait with nobody in the team able to do it, or four times that (another
+            // robot, assumed able, may not be).
+            let stuck = if leave.is_none() {
+                self.cfg.person_wait
+            } else {
+                self.cfg.person_wait * STUCK_WAITS
+            };
+            let waited = t.candidates.iter().any(|c| {
+                self.free_since
+                    .get(c)
+                    .is_some_and(|since| now.saturating_sub(*since) >= stuck)
+            });
+            return (!waited).then_some(Choice::Leave);
         };
-        if shortest > leave {
+        if leave.is_some_and(|l| shortest > l) {
             return Some(Choice::Leave);
         }
         // Among the options the rollouts cannot tell apart, the seed's choice (candidates come
@@ -516,6 +536,38 @@ mod tests {
         assert_eq!(s.len(), 1, "{s:?}");
         assert_eq!(s[0].1, "PLACE c");
         assert!(s[0].0 < 1.0, "{s:?}");
+    }
+
+    #[test]
+    fn a_step_nobody_takes_that_the_robot_cannot_plan_goes_the_seeds_way_after_the_wait() {
+        let tree = Arc::new(FlatTree::new(&parse("(PLACE far)").expect("tree")));
+        let team: BTreeSet<AgentId> = [AgentId::new("robot")].into();
+        let mut robot = Agent::new(
+            AgentConfig {
+                team: Some(team),
+                ..AgentConfig::robot("robot")
+            },
+            tree.clone(),
+        );
+        robot.use_time(cfg(2.0));
+        robot.set_duration(NodeId(0), None);
+        let mut first = None;
+        let mut t = Time::ZERO;
+        while t < Time::from_secs_f64(10.0) && first.is_none() {
+            if robot
+                .tick(t, &mut RobotYields)
+                .contains(&Decision::Start(NodeId(0)))
+            {
+                first = Some(t.as_secs_f64());
+            }
+            robot.take_outbox();
+            t = t + Duration::from_millis(100);
+        }
+        let wait = AllocationConfig::default().person_wait.as_secs_f64();
+        assert!(
+            first.is_some_and(|f| f >= wait - 0.1 && f <= wait + 1.0),
+            "{first:?}"
+        );
     }
 
     #[test]
