@@ -90,6 +90,8 @@ pub struct ArmExecutor {
 
 /// Points of a retreat are at least this far apart in time.
 const RETREAT_STEP: Duration = Duration::from_millis(10);
+/// The first step of a retreat moves no joint faster than this share of its allowed speed.
+const RETREAT_SPEED_SHARE: f64 = 0.5;
 
 fn other(e: &dyn std::fmt::Display) -> StartRefused<Fault> {
     StartRefused::Other(e.to_string())
@@ -439,6 +441,27 @@ impl ArmExecutor {
         Ok(Some(job.node))
     }
 
+    /// Time to move between `a` and `b` (positions of `names`) with no joint faster than
+    /// [`RETREAT_SPEED_SHARE`] of its allowed speed (URDF limit x the velocity scale).
+    fn travel_time(&self, names: &[String], a: &[f64], b: &[f64]) -> Duration {
+        let scale = self.cfg.timing.velocity_scale;
+        let mut t: f64 = 0.0;
+        for (i, name) in names.iter().enumerate() {
+            let (Some(l), Some(x), Some(y)) = (
+                self.kin.limits().iter().find(|l| &l.name == name),
+                a.get(i),
+                b.get(i),
+            ) else {
+                continue;
+            };
+            let v = l.velocity * scale * RETREAT_SPEED_SHARE;
+            if v > 0.0 && v.is_finite() {
+                t = t.max((x - y).abs() / v);
+            }
+        }
+        Duration::from_secs_f64(t)
+    }
+
     /// Back along the approach it has come (`approach`, begun `elapsed` ago), from where the
     /// arm is now to where the behavior began: a path the arm has just swept, so it meets
     /// nothing new, at the approach's own speed.
@@ -464,7 +487,10 @@ impl ArmExecutor {
             velocities: Vec::new(),
             accelerations: Vec::new(),
         };
-        let mut points = vec![point(Duration::ZERO, now)];
+        let mut points = vec![point(Duration::ZERO, now.clone())];
+        // Where the arm is lags where it was commanded to be (more on a loaded twin): the
+        // first step back, to the last commanded point, gets the time that gap needs.
+        let mut offset = None;
         for p in approach
             .points
             .iter()
@@ -472,7 +498,12 @@ impl ArmExecutor {
             .filter(|p| p.time_from_start <= elapsed)
         {
             let last = points.last().map_or(Duration::ZERO, |q| q.time_from_start);
-            let t = (elapsed - p.time_from_start).max(last + RETREAT_STEP);
+            let back = elapsed - p.time_from_start;
+            let offset = *offset.get_or_insert_with(|| {
+                let gap = self.travel_time(&approach.joint_names, &now, &p.positions);
+                gap.saturating_sub(back)
+            });
+            let t = (back + offset).max(last + RETREAT_STEP);
             points.push(point(t, p.positions.clone()));
         }
         if points.len() < 2 {
