@@ -80,6 +80,20 @@ impl TimingConfig {
         Ok(())
     }
 
+    /// Acceleration limit of each of `n` joints.
+    pub fn accelerations(&self, n: usize) -> Vec<f64> {
+        self.per_joint_acceleration
+            .clone()
+            .unwrap_or_else(|| vec![self.acceleration; n])
+    }
+
+    /// Jerk limit of each of `n` joints.
+    pub fn jerks(&self, n: usize) -> Vec<f64> {
+        self.per_joint_jerk
+            .clone()
+            .unwrap_or_else(|| vec![self.jerk; n])
+    }
+
     /// Velocity limit of each joint used for timing.
     pub fn velocities(&self, arm: &ArmKinematics) -> Vec<f64> {
         arm.limits()
@@ -134,14 +148,8 @@ pub fn path_lower_bound(
     let n = arm.dof();
     config.check(n)?;
     let v = config.velocities(arm);
-    let a = config
-        .per_joint_acceleration
-        .clone()
-        .unwrap_or_else(|| vec![config.acceleration; n]);
-    let j = config
-        .per_joint_jerk
-        .clone()
-        .unwrap_or_else(|| vec![config.jerk; n]);
+    let a = config.accelerations(n);
+    let j = config.jerks(n);
     let mut length = vec![0.0; n];
     for w in path.windows(2) {
         arm.check_len(&w[0])?;
@@ -205,14 +213,8 @@ pub fn time_path(
     input.target_position = daov(path[path.len() - 1]);
     input.intermediate_positions = path[1..path.len() - 1].iter().map(|w| daov(w)).collect();
     input.max_velocity = daov(&config.velocities(arm));
-    input.max_acceleration = match &config.per_joint_acceleration {
-        Some(a) => daov(a),
-        None => daov(&vec![config.acceleration; n]),
-    };
-    input.max_jerk = match &config.per_joint_jerk {
-        Some(j) => daov(j),
-        None => daov(&vec![config.jerk; n]),
-    };
+    input.max_acceleration = daov(&config.accelerations(n));
+    input.max_jerk = daov(&config.jerks(n));
     let big = 1e9;
     input.min_position = Some(daov(
         &arm.limits()

@@ -673,11 +673,7 @@ fn set_potentials(agent: &mut Agent, exec: &ArmExecutor, world: &dyn World) {
 /// seed's rule stays when it can plan none of them (it says so).
 fn set_durations(agent: &mut Agent, exec: &ArmExecutor, out: &Out) {
     let tree = agent.tree().clone();
-    let estimates: Vec<(NodeId, Option<f64>)> = tree
-        .behaviors
-        .iter()
-        .map(|b| (*b, tree.node(*b).behavior().and_then(|x| exec.estimate(x))))
-        .collect();
+    let estimates = teamtree::run::timing::robot_durations(&tree, exec);
     if estimates.iter().all(|(_, d)| d.is_none()) {
         out.say("plans none of the behaviors from where the arm is: claims by the seed's rule");
         return;

@@ -214,12 +214,7 @@ pub fn run_on_twin_seeing(
         .map(|(n, _)| AgentId::new(n))
         .chain(s.file.agents.humans.iter().map(|h| AgentId::new(&h.name)))
         .collect();
-    let targets: BTreeMap<String, Point> = s
-        .file
-        .objects
-        .iter()
-        .map(|o| (o.name.clone(), o.target))
-        .collect();
+    let targets = s.targets();
     let rng = Rng::new(seed);
     let mut members = Vec::new();
     // Each robot's activation potential per behavior, to restore after a retry pause.

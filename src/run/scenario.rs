@@ -347,6 +347,15 @@ pub struct Scenario {
 }
 
 impl Scenario {
+    /// Where each object goes (table frame), by name.
+    pub fn targets(&self) -> BTreeMap<String, Point> {
+        self.file
+            .objects
+            .iter()
+            .map(|o| (o.name.clone(), o.target))
+            .collect()
+    }
+
     /// Parse and check a scenario; `source` names it in errors.
     pub fn parse(text: &str, source: &str) -> Result<Scenario, RunError> {
         let file: ScenarioFile = serde_saphyr::from_str(text).map_err(|e| RunError::Scenario {

@@ -9,7 +9,7 @@ use std::collections::BTreeMap;
 use std::sync::Arc;
 
 use teamtree_runtime::schedule::{best, Problem, Schedule, WorkerStart};
-use teamtree_sim::{Point, TwinWorld};
+use teamtree_sim::TwinWorld;
 use teamtree_tree::NodeId;
 
 use super::backend::{arm_executor, kinematic_twin};
@@ -27,12 +27,7 @@ pub struct Yardstick {
 pub fn yardstick(s: &Scenario) -> Result<Yardstick, RunError> {
     let twin = Arc::new(kinematic_twin(s)?);
     let world = Arc::new(TwinWorld::new(twin.clone()));
-    let targets: BTreeMap<String, Point> = s
-        .file
-        .objects
-        .iter()
-        .map(|o| (o.name.clone(), o.target))
-        .collect();
+    let targets = s.targets();
     let mut robots: Vec<BTreeMap<NodeId, Option<f64>>> = Vec::new();
     let mut workers = Vec::new();
     for (name, side) in &s.sides {

@@ -134,12 +134,7 @@ impl TwinPeople {
             ears,
             phrases: CollisionPhrases::default(),
             fault_phrases: FaultPhrases::default(),
-            targets: s
-                .file
-                .objects
-                .iter()
-                .map(|o| (o.name.clone(), o.target))
-                .collect(),
+            targets: s.targets(),
             starts: s
                 .file
                 .objects
