@@ -10,9 +10,10 @@
 //! instead: `numgen random mod 100 < 10 drop` on the host's output to eth0 (package nftables).
 //! The test prints which one it used, and with nftables the packets dropped and passed.
 //!
-//! The cut lasts less than the lease (4 s): a cut host is waited for, not expired. A cut longer
-//! than the lease is a partition, and both sides may then do the same behavior (the runtime
-//! aborts the duplicate only when it sees it after the heal); this test does not claim more.
+//! The cut lasts twice the lease (8 s): the cut host is a minority (one of three votes), so it
+//! starts nothing once cut off and stops the behavior it was on within the lease (it fences),
+//! while the two others, a majority, expire it and go on, taking over its behavior. Asserted
+//! besides: nothing is done twice, and the majority started work during the cut.
 //!
 //! Isolation: the test re-runs itself under `unshare --net --mount` (root); the namespaces are
 //! made with `ip netns add` on a private tmpfs over /run/netns inside that mount namespace, so
@@ -37,7 +38,7 @@ fn cut() -> Duration {
     let ms = std::env::var("TEAMTREE_CUT_MS")
         .ok()
         .and_then(|v| v.parse().ok())
-        .unwrap_or(3000);
+        .unwrap_or(8000);
     Duration::from_millis(ms)
 }
 
@@ -241,18 +242,43 @@ fn agents_on_three_hosts_finish_the_task_through_loss_and_a_cut_link() {
     let healed_at = cut_at + cut_for;
     let codes = team.finish(Duration::from_secs(120));
     team.dump();
-    // The cut was real: while it lasted nobody could collect every live peer's acknowledgement,
-    // so nobody started anything (a start acknowledged just before the cut has 0.5 s to show).
-    let started_during_cut: Vec<&str> = team
+    // The cut host holds one of three votes: once cut off it starts nothing (a start granted
+    // just before the cut has 0.5 s to show) and it stops its behavior within the lease.
+    let cut_index = cut_host - 1;
+    let during = |l: &&agents::Line| l.at > cut_at + Duration::from_millis(500) && l.at < healed_at;
+    let minority_started: Vec<&str> = team
         .lines
         .iter()
-        .filter(|l| l.at > cut_at + Duration::from_millis(500) && l.at < healed_at)
+        .filter(|l| l.agent == cut_index)
+        .filter(during)
         .filter(|l| l.text.contains(" started "))
         .map(|l| l.text.as_str())
         .collect();
     assert!(
-        started_during_cut.is_empty(),
-        "started while h{cut_host} was cut off: {started_during_cut:?}"
+        minority_started.is_empty(),
+        "h{cut_host} started while cut off: {minority_started:?}"
+    );
+    let lease = Duration::from_secs(4);
+    let stopped = team.lines.iter().find(|l| {
+        l.agent == cut_index
+            && (l.text.contains(" fenced") || l.text.contains(" finished "))
+            && l.at > cut_at
+    });
+    assert!(
+        stopped.is_some_and(|l| l.at < cut_at + lease + Duration::from_millis(500)),
+        "h{cut_host} neither fenced nor finished within the lease of the cut: {stopped:?}"
+    );
+    let majority_started = team
+        .lines
+        .iter()
+        .filter(|l| l.agent != cut_index)
+        .filter(during)
+        .filter(|l| l.text.contains(" started "))
+        .count();
+    assert!(
+        majority_started > 0,
+        "the majority started nothing during a cut of {:.1} s",
+        cut().as_secs_f64()
     );
     for (i, n) in names.iter().enumerate() {
         assert_eq!(codes[i], Some(0), "{n} did not finish the task");

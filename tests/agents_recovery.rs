@@ -4,6 +4,11 @@
 //! finish the task: every behavior done exactly once, THEN order kept, nobody on one behavior
 //! at the same time (the runtime's invariants, checked on the agents' printed time lines).
 //!
+//! Then the killed agent is started again under the same name (a new incarnation): its
+//! messages are not dropped as stale, the others' acknowledgements of its old messages do not
+//! count for its new claims, and it waits out its grace before granting anything; it rejoins,
+//! sees the task done and exits 0, and still nothing is done twice.
+//!
 //! The recovery time (kill -> behavior taken by another -> task done) is printed as FIGURES;
 //! nothing here asserts a duration.
 
@@ -80,11 +85,25 @@ fn a_killed_peer_s_behavior_is_taken_over_and_the_task_completes() {
     let taken = team.wait_for(Duration::from_secs(60), |l| {
         l.agent != victim && l.text.ends_with(&format!("started {behavior}"))
     });
+    // The same process again, under the same name, while the others still work.
+    let again = team.spawn(&specs[victim]);
     let codes = team.finish(Duration::from_secs(90));
     team.dump();
     let Some(taken) = taken else {
         panic!("nobody took over {behavior} from {}", names[victim]);
     };
+    assert_eq!(
+        codes[again],
+        Some(0),
+        "the restarted {} did not finish",
+        names[victim]
+    );
+    assert!(
+        team.lines_of(again)
+            .any(|l| l.ends_with(&format!("{} task done", names[victim]))),
+        "the restarted {} never saw the task done",
+        names[victim]
+    );
     let survivors: Vec<usize> = (0..names.len()).filter(|i| *i != victim).collect();
     for &i in &survivors {
         assert_eq!(codes[i], Some(0), "{} did not finish", names[i]);
@@ -113,6 +132,10 @@ fn a_killed_peer_s_behavior_is_taken_over_and_the_task_completes() {
         .max()
         .expect("a survivor saw the task done");
     let finished = agents::finished_counts(&team);
+    assert!(
+        finished.values().all(|by| by.len() == 1),
+        "a behavior finished twice: {finished:?}"
+    );
     assert_eq!(
         finished.get(&behavior).map(Vec::as_slice),
         Some([names[taken.agent].to_string()].as_slice()),

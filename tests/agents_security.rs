@@ -179,6 +179,8 @@ mod secure {
             working: None,
             done,
             skills: Vec::new(),
+            incarnation: 1,
+            grants: Vec::new(),
         }
     }
 

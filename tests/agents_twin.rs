@@ -55,6 +55,9 @@ fn arm(name: &str, world: &str, lab: &str) -> Spec {
             "150",
             "--linger",
             "2",
+            // Fresh processes, none of which ran in the last lease: no restart grace.
+            "--grace",
+            "0",
         ]
         .iter()
         .map(|s| s.to_string())
@@ -340,6 +343,11 @@ fn two_arms_and_a_person_seen_through_the_camera_do_the_tea_table_over_ros2() {
                 "150",
                 "--linger",
                 "2",
+                // Fresh processes, none of which ran in the last lease: no restart grace, so
+                // the arms start at once and meet the person on the cup and the apple as in
+                // Fig. 4.5.
+                "--grace",
+                "0",
             ])
             .map(str::to_string)
             .collect(),

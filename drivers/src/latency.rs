@@ -15,7 +15,7 @@ use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 use serde::{Deserialize, Serialize};
 
 use crate::dds::{DdsConfig, DdsTransport};
-use crate::types::{Ack, ClaimMsg, PeerState};
+use crate::types::{Ack, ClaimMsg, GrantMsg, PeerState};
 use crate::DriverError;
 
 /// The publisher's agent name on the wire (the receiver takes only its samples).
@@ -118,10 +118,12 @@ fn sample(seq: u64, stamp: u64) -> PeerState {
             Ack {
                 agent: "robot2".into(),
                 seq: seq.saturating_sub(1),
+                incarnation: 1,
             },
             Ack {
                 agent: "robot3".into(),
                 seq: seq.saturating_sub(2),
+                incarnation: 1,
             },
         ],
         claim: vec![ClaimMsg {
@@ -132,6 +134,22 @@ fn sample(seq: u64, stamp: u64) -> PeerState {
         working: vec![2],
         done: vec![0b1011],
         skills: Vec::new(),
+        incarnation: 1,
+        // Its own grant and another robot's, as in a three-robot team.
+        grants: vec![
+            GrantMsg {
+                holder: PUBLISHER_NAME.into(),
+                incarnation: 1,
+                node: 2,
+                seq: seq.saturating_sub(3),
+            },
+            GrantMsg {
+                holder: "robot2".into(),
+                incarnation: 1,
+                node: 5,
+                seq: seq.saturating_sub(1),
+            },
+        ],
     }
 }
 

@@ -318,6 +318,10 @@ const BUILTIN: &[(&str, &str)] = &[
         include_str!("../msg/teamtree_msgs/msg/SkillChoice.msg"),
     ),
     (
+        "teamtree_msgs/Grant",
+        include_str!("../msg/teamtree_msgs/msg/Grant.msg"),
+    ),
+    (
         "teamtree_msgs/PeerState",
         include_str!("../msg/teamtree_msgs/msg/PeerState.msg"),
     ),
@@ -613,7 +617,7 @@ mod tests {
                 .iter()
                 .map(|c| c.name.as_str())
                 .collect::<Vec<_>>(),
-            ["KIND_ROBOT", "KIND_HUMAN"]
+            ["KIND_ROBOT", "KIND_HUMAN", "KIND_WITNESS"]
         );
     }
 

@@ -3,7 +3,7 @@
 //! [`RosMessage`] conversions go through the definition-driven codec, whose errors name fields.
 
 use serde::{Deserialize, Serialize};
-use teamtree_runtime::{AgentId, AgentKind, Claim, PeerMessage};
+use teamtree_runtime::{AgentId, AgentKind, Claim, Grant, PeerMessage, Seen};
 use teamtree_tree::NodeId;
 
 use crate::cdr::{self, Value};
@@ -479,6 +479,16 @@ impl RosMessage for JointTrajectory {
 pub struct Ack {
     pub agent: String,
     pub seq: u64,
+    pub incarnation: u64,
+}
+
+/// teamtree_msgs/Grant.
+#[derive(Debug, Clone, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct GrantMsg {
+    pub holder: String,
+    pub incarnation: u64,
+    pub node: u32,
+    pub seq: u64,
 }
 
 /// teamtree_msgs/Claim.
@@ -511,11 +521,14 @@ pub struct PeerState {
     pub working: Vec<u32>,
     pub done: Vec<u64>,
     pub skills: Vec<SkillChoice>,
+    pub incarnation: u64,
+    pub grants: Vec<GrantMsg>,
 }
 
 impl PeerState {
     pub const KIND_ROBOT: u8 = 0;
     pub const KIND_HUMAN: u8 = 1;
+    pub const KIND_WITNESS: u8 = 2;
 }
 
 impl From<&PeerMessage> for PeerState {
@@ -525,6 +538,7 @@ impl From<&PeerMessage> for PeerState {
             kind: match m.kind {
                 AgentKind::Robot => PeerState::KIND_ROBOT,
                 AgentKind::Human => PeerState::KIND_HUMAN,
+                AgentKind::Witness => PeerState::KIND_WITNESS,
             },
             tree_hash: m.tree_hash,
             seq: m.seq,
@@ -532,9 +546,10 @@ impl From<&PeerMessage> for PeerState {
             seen: m
                 .seen
                 .iter()
-                .map(|(a, s)| Ack {
-                    agent: a.0.clone(),
-                    seq: *s,
+                .map(|s| Ack {
+                    agent: s.agent.0.clone(),
+                    seq: s.seq,
+                    incarnation: s.incarnation,
                 })
                 .collect(),
             claim: m
@@ -556,6 +571,17 @@ impl From<&PeerMessage> for PeerState {
                     child: *c,
                 })
                 .collect(),
+            incarnation: m.incarnation,
+            grants: m
+                .grants
+                .iter()
+                .map(|g| GrantMsg {
+                    holder: g.holder.0.clone(),
+                    incarnation: g.incarnation,
+                    node: g.node.0,
+                    seq: g.seq,
+                })
+                .collect(),
         }
     }
 }
@@ -570,10 +596,11 @@ impl TryFrom<&PeerState> for PeerMessage {
         let kind = match p.kind {
             PeerState::KIND_ROBOT => AgentKind::Robot,
             PeerState::KIND_HUMAN => AgentKind::Human,
+            PeerState::KIND_WITNESS => AgentKind::Witness,
             k => {
                 return Err(bad(
                     "kind",
-                    format!("{k} is neither KIND_ROBOT (0) nor KIND_HUMAN (1)"),
+                    format!("{k} is not KIND_ROBOT (0), KIND_HUMAN (1) or KIND_WITNESS (2)"),
                 ))
             }
         };
@@ -599,12 +626,17 @@ impl TryFrom<&PeerState> for PeerMessage {
             from: AgentId(p.from.clone()),
             kind,
             tree_hash: p.tree_hash,
+            incarnation: p.incarnation,
             seq: p.seq,
             stamp: p.stamp,
             seen: p
                 .seen
                 .iter()
-                .map(|a| (AgentId(a.agent.clone()), a.seq))
+                .map(|a| Seen {
+                    agent: AgentId(a.agent.clone()),
+                    incarnation: a.incarnation,
+                    seq: a.seq,
+                })
                 .collect(),
             claim: p.claim.first().map(|c| Claim {
                 node: NodeId(c.node),
@@ -614,6 +646,16 @@ impl TryFrom<&PeerState> for PeerMessage {
             working: p.working.first().map(|n| NodeId(*n)),
             done: p.done.clone(),
             skills: p.skills.iter().map(|s| (NodeId(s.node), s.child)).collect(),
+            grants: p
+                .grants
+                .iter()
+                .map(|g| Grant {
+                    holder: AgentId(g.holder.clone()),
+                    incarnation: g.incarnation,
+                    node: NodeId(g.node),
+                    seq: g.seq,
+                })
+                .collect(),
         })
     }
 }
@@ -633,6 +675,7 @@ impl RosMessage for PeerState {
                     s(vec![
                         ("agent", Value::String(a.agent.clone())),
                         ("seq", Value::U64(a.seq)),
+                        ("incarnation", Value::U64(a.incarnation)),
                     ])
                 }),
             ),
@@ -657,6 +700,18 @@ impl RosMessage for PeerState {
                     ])
                 }),
             ),
+            ("incarnation", Value::U64(self.incarnation)),
+            (
+                "grants",
+                arr(&self.grants, |g| {
+                    s(vec![
+                        ("holder", Value::String(g.holder.clone())),
+                        ("incarnation", Value::U64(g.incarnation)),
+                        ("node", Value::U32(g.node)),
+                        ("seq", Value::U64(g.seq)),
+                    ])
+                }),
+            ),
         ])
     }
     fn from_value(v: &Value) -> Result<Self, DriverError> {
@@ -664,6 +719,7 @@ impl RosMessage for PeerState {
             Ok(Ack {
                 agent: get_string(a, "agent")?,
                 seq: get_u64(a, "seq")?,
+                incarnation: get_u64(a, "incarnation")?,
             })
         })?;
         let claim = each(v, "claim", |c| {
@@ -677,6 +733,14 @@ impl RosMessage for PeerState {
             Ok(SkillChoice {
                 node: get_u32(k, "node")?,
                 child: get_u32(k, "child")?,
+            })
+        })?;
+        let grants = each(v, "grants", |g| {
+            Ok(GrantMsg {
+                holder: get_string(g, "holder")?,
+                incarnation: get_u64(g, "incarnation")?,
+                node: get_u32(g, "node")?,
+                seq: get_u64(g, "seq")?,
             })
         })?;
         Ok(PeerState {
@@ -712,6 +776,8 @@ impl RosMessage for PeerState {
                 "u64",
             )?,
             skills,
+            incarnation: get_u64(v, "incarnation")?,
+            grants,
         })
     }
 }

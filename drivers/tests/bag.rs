@@ -21,7 +21,7 @@ use teamtree_drivers::bag::{
 };
 use teamtree_drivers::cdr;
 use teamtree_drivers::types::{Header, JointState, RosMessage, Time};
-use teamtree_runtime::{AgentId, AgentKind, PeerMessage};
+use teamtree_runtime::{AgentId, AgentKind, PeerMessage, Seen};
 
 fn tmp(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("teamtree-bag-{}", std::process::id()));
@@ -49,11 +49,17 @@ fn peer(i: u64) -> PeerMessage {
         tree_hash: 0xfeed,
         seq: i,
         stamp: i * 1_000_000,
-        seen: vec![(AgentId::new("human1"), i / 2)],
+        seen: vec![Seen {
+            agent: AgentId::new("human1"),
+            incarnation: 1,
+            seq: i / 2,
+        }],
         claim: None,
         working: None,
         done: vec![i],
         skills: vec![],
+        incarnation: 1,
+        grants: vec![],
     }
 }
 

@@ -7,7 +7,8 @@ use proptest::prelude::*;
 use teamtree_drivers::cdr::{self, Value, CDR_LE_HEADER};
 use teamtree_drivers::msg::MsgRegistry;
 use teamtree_drivers::types::{
-    Ack, ClaimMsg, Header, JointCommand, JointState, PeerState, RosMessage, SkillChoice, Time,
+    Ack, ClaimMsg, GrantMsg, Header, JointCommand, JointState, PeerState, RosMessage, SkillChoice,
+    Time,
 };
 use teamtree_drivers::DriverError;
 
@@ -17,12 +18,12 @@ fn reg() -> MsgRegistry {
 
 /// The same four messages serialised once by rosbags 0.11.9 (pip, pure Python, its own CDR
 /// implementation) from the `.msg` files in drivers/msg/: payloads with the encapsulation header.
-/// Script: see the drivers report (`rosbags.typesys.get_typestore(Stores.ROS2_JAZZY).serialize_cdr`).
+/// Script: drivers/tests/interop/rosbags_peer_state.py for PeerState (`rosbags.typesys.get_typestore(Stores.ROS2_JAZZY).serialize_cdr`).
 const ROSBAGS: &[(&str, &str)] = &[
     ("Time", "0001000000f15365f4010000"),
     ("JointState", "00010000010000000200000005000000626173650000000002000000020000006100000003000000626300000100000000000000000000000000f83f000000000100000000000000000000c0"),
     ("JointCommand", "000100000100000002000000000000000000e03f000000000000d0bf02000000080000006c6566745f733000080000006c6566745f733100"),
-    ("PeerState", "00010000030000007231000008070605040302010300000000000000e8030000000000000100000003000000723200000000000005000000000000000100000004000000000000000000e03f030000000000000000000000010000000500000000000000010000000100000002000000"),
+    ("PeerState", "00010000030000007231000008070605040302010300000000000000e80300000000000001000000030000007232000000000000050000000000000002000000000000000100000004000000000000000000e03f03000000000000000000000001000000050000000000000001000000010000000200000000000000020000000000000001000000030000007231000000000000020000000000000004000000000000000300000000000000"),
 ];
 
 fn rosbags(name: &str) -> Vec<u8> {
@@ -147,6 +148,7 @@ fn peer_state() -> PeerState {
         seen: vec![Ack {
             agent: "r2".into(),
             seq: 5,
+            incarnation: 2,
         }],
         claim: vec![ClaimMsg {
             node: 4,
@@ -156,6 +158,13 @@ fn peer_state() -> PeerState {
         working: vec![],
         done: vec![0b101],
         skills: vec![SkillChoice { node: 1, child: 2 }],
+        incarnation: 2,
+        grants: vec![GrantMsg {
+            holder: "r1".into(),
+            incarnation: 2,
+            node: 4,
+            seq: 3,
+        }],
     }
 }
 
@@ -170,16 +179,26 @@ const PEER_STATE_BODY: &[u8] = &[
     3, 0, 0, 0, b'r', b'2', 0,          //  36 seen[0].agent
     0, 0, 0, 0, 0,                      //  43 pad to 8
     5, 0, 0, 0, 0, 0, 0, 0,             //  48 seen[0].seq
-    1, 0, 0, 0,                         //  56 claim: 1 (bounded <=1, same as a sequence)
-    4, 0, 0, 0,                         //  60 claim[0].node
-    0, 0, 0, 0, 0, 0, 0xe0, 0x3f,       //  64 claim[0].potential 0.5
-    3, 0, 0, 0, 0, 0, 0, 0,             //  72 claim[0].seq
-    0, 0, 0, 0,                         //  80 working: empty
-    1, 0, 0, 0,                         //  84 done: 1
-    5, 0, 0, 0, 0, 0, 0, 0,             //  88 done[0]
-    1, 0, 0, 0,                         //  96 skills: 1
-    1, 0, 0, 0,                         // 100 skills[0].node
-    2, 0, 0, 0,                         // 104 skills[0].child
+    2, 0, 0, 0, 0, 0, 0, 0,             //  56 seen[0].incarnation
+    1, 0, 0, 0,                         //  64 claim: 1 (bounded <=1, same as a sequence)
+    4, 0, 0, 0,                         //  68 claim[0].node
+    0, 0, 0, 0, 0, 0, 0xe0, 0x3f,       //  72 claim[0].potential 0.5
+    3, 0, 0, 0, 0, 0, 0, 0,             //  80 claim[0].seq
+    0, 0, 0, 0,                         //  88 working: empty
+    1, 0, 0, 0,                         //  92 done: 1
+    5, 0, 0, 0, 0, 0, 0, 0,             //  96 done[0]
+    1, 0, 0, 0,                         // 104 skills: 1
+    1, 0, 0, 0,                         // 108 skills[0].node
+    2, 0, 0, 0,                         // 112 skills[0].child
+    0, 0, 0, 0,                         // 116 pad to 8
+    2, 0, 0, 0, 0, 0, 0, 0,             // 120 incarnation
+    1, 0, 0, 0,                         // 128 grants: 1
+    3, 0, 0, 0, b'r', b'1', 0,          // 132 grants[0].holder
+    0, 0, 0, 0, 0,                      // 139 pad to 8
+    2, 0, 0, 0, 0, 0, 0, 0,             // 144 grants[0].incarnation
+    4, 0, 0, 0,                         // 152 grants[0].node
+    0, 0, 0, 0,                         // 156 pad to 8
+    3, 0, 0, 0, 0, 0, 0, 0,             // 160 grants[0].seq
 ];
 
 #[test]
@@ -217,7 +236,19 @@ fn every_truncation_of_peer_state_names_a_field() {
 fn peer_state_round_trips_through_the_runtime_message() {
     let m = teamtree_runtime::PeerMessage::try_from(&peer_state()).expect("valid state");
     assert_eq!(m.claim.map(|c| c.node.0), Some(4));
-    assert_eq!(m.seen_of(&teamtree_runtime::AgentId::new("r2")), 5);
+    assert_eq!(m.seen_of(&teamtree_runtime::AgentId::new("r2"), 2), 5);
+    assert_eq!(
+        m.seen_of(&teamtree_runtime::AgentId::new("r2"), 1),
+        0,
+        "an acknowledgement of another incarnation is none"
+    );
+    assert!(m.grants_to(
+        &teamtree_runtime::AgentId::new("r1"),
+        2,
+        teamtree_tree::NodeId(4),
+        3,
+        false
+    ));
     assert_eq!(PeerState::from(&m), peer_state());
     let bad = PeerState {
         kind: 7,
@@ -254,9 +285,27 @@ fn arb_peer_state() -> impl Strategy<Value = PeerState> {
         prop::option::of(any::<u32>()),
         prop::collection::vec(any::<u64>(), 0..4),
         prop::collection::vec((any::<u32>(), any::<u32>()), 0..3),
+        any::<u64>(),
+        prop::collection::vec(
+            ("[a-z0-9]{0,8}", any::<u64>(), any::<u32>(), any::<u64>()),
+            0..3,
+        ),
     )
         .prop_map(
-            |(from, kind, tree_hash, seq, stamp, seen, claim, working, done, skills)| PeerState {
+            |(
+                from,
+                kind,
+                tree_hash,
+                seq,
+                stamp,
+                seen,
+                claim,
+                working,
+                done,
+                skills,
+                incarnation,
+                grants,
+            )| PeerState {
                 from,
                 kind,
                 tree_hash,
@@ -264,7 +313,11 @@ fn arb_peer_state() -> impl Strategy<Value = PeerState> {
                 stamp,
                 seen: seen
                     .into_iter()
-                    .map(|(agent, seq)| Ack { agent, seq })
+                    .map(|(agent, seq)| Ack {
+                        agent,
+                        seq,
+                        incarnation: seq / 3,
+                    })
                     .collect(),
                 claim: claim
                     .into_iter()
@@ -279,6 +332,16 @@ fn arb_peer_state() -> impl Strategy<Value = PeerState> {
                 skills: skills
                     .into_iter()
                     .map(|(node, child)| SkillChoice { node, child })
+                    .collect(),
+                incarnation,
+                grants: grants
+                    .into_iter()
+                    .map(|(holder, incarnation, node, seq)| GrantMsg {
+                        holder,
+                        incarnation,
+                        node,
+                        seq,
+                    })
                     .collect(),
             },
         )
@@ -319,4 +382,72 @@ proptest! {
         prop_assert_eq!(&payload[4..], &serde_cdr(&p)[..]);
         prop_assert_eq!(PeerState::from_payload(&r, &payload).expect("decode"), p);
     }
+}
+
+/// A state as a member of a team of eight robots and two people publishes it mid-task: seven
+/// robot peers and two people seen, a grant for each robot's work, its own claim, and the done
+/// set of a tree of `behaviors` behaviors.
+fn team_state(behaviors: usize) -> PeerState {
+    let robots: Vec<String> = (1..=8).map(|i| format!("robot{i}")).collect();
+    PeerState {
+        from: robots[0].clone(),
+        kind: PeerState::KIND_ROBOT,
+        tree_hash: u64::MAX,
+        seq: u64::MAX / 3,
+        stamp: u64::MAX / 5,
+        seen: robots[1..]
+            .iter()
+            .cloned()
+            .chain(["human1".to_string(), "human2".to_string()])
+            .map(|agent| Ack {
+                agent,
+                seq: 1 << 40,
+                incarnation: 1_766_000_000_000,
+            })
+            .collect(),
+        claim: vec![ClaimMsg {
+            node: u32::MAX,
+            potential: 0.5,
+            seq: 1 << 40,
+        }],
+        working: vec![],
+        done: vec![u64::MAX; behaviors.div_ceil(64)],
+        skills: vec![SkillChoice { node: 1, child: 2 }; 4],
+        incarnation: 1_766_000_000_000,
+        grants: robots
+            .iter()
+            .map(|holder| GrantMsg {
+                holder: holder.clone(),
+                incarnation: 1_766_000_000_000,
+                node: u32::MAX,
+                seq: 1 << 40,
+            })
+            .collect(),
+    }
+}
+
+/// The whole state goes in one RTPS DATA submessage of one UDP datagram on an Ethernet MTU
+/// (1 500 bytes less IP, UDP and RTPS headers: 1 400 bytes of payload kept) for trees of up to
+/// several thousand behaviors in a team of eight robots, so `done` needs no delta encoding.
+#[test]
+fn a_large_teams_state_fits_one_datagram() {
+    let r = reg();
+    const BUDGET: usize = 1400;
+    let size = |n: usize| team_state(n).to_payload(&r).expect("encode").len();
+    let mut largest = 0;
+    let mut n = 64;
+    while size(n) <= BUDGET {
+        largest = n;
+        n += 64;
+    }
+    println!(
+        "FIGURES: PeerState of 8 robots + 2 people: {} bytes with an empty done set, {} bytes for 1 000 behaviors; the largest tree within {BUDGET} bytes has {largest} behaviors",
+        size(0),
+        size(1000)
+    );
+    assert!(
+        largest >= 5000,
+        "only {largest} behaviors fit in {BUDGET} bytes"
+    );
+    assert!(size(1000) < BUDGET);
 }

@@ -17,7 +17,7 @@ use std::time::{Duration, Instant};
 
 use teamtree_drivers::types::PeerState;
 use teamtree_drivers::{DdsConfig, DdsTransport};
-use teamtree_runtime::{AgentId, AgentKind, Claim, PeerMessage, Transport};
+use teamtree_runtime::{AgentId, AgentKind, Claim, Grant, PeerMessage, Seen, Transport};
 use teamtree_tree::NodeId;
 
 fn loopback(domain: u16, name: &str) -> DdsConfig {
@@ -36,7 +36,11 @@ fn msg(from: &str, seq: u64) -> PeerMessage {
         tree_hash: 0xfeed,
         seq,
         stamp: seq * 1000,
-        seen: vec![(AgentId::new("b"), 2)],
+        seen: vec![Seen {
+            agent: AgentId::new("b"),
+            incarnation: 1,
+            seq: 2,
+        }],
         claim: Some(Claim {
             node: NodeId(3),
             potential: 0.75,
@@ -45,6 +49,13 @@ fn msg(from: &str, seq: u64) -> PeerMessage {
         working: None,
         done: vec![0b11],
         skills: vec![(NodeId(1), 0)],
+        incarnation: 1,
+        grants: vec![Grant {
+            holder: AgentId::new(from),
+            incarnation: 1,
+            node: NodeId(3),
+            seq,
+        }],
     }
 }
 

@@ -140,6 +140,20 @@ pub struct AgentArgs {
     /// governance.p7s and permissions.p7s, as for an SROS2 enclave.
     #[arg(long, value_name = "DIR")]
     pub security: Option<std::path::PathBuf>,
+    /// A voter without an arm (run it on the lab PC): it grants the robots' claims and never
+    /// claims or works, so a pair of robots keeps a majority when one is cut off. Needs --team.
+    #[arg(long, conflicts_with_all = ["human", "arm"], requires = "team")]
+    pub witness: bool,
+    /// The robot (or witness) of the roster whose vote breaks a tie: with two robots and no
+    /// witness, it alone goes on when they are split (the other stops). Give every member the
+    /// same one.
+    #[arg(long, value_name = "NAME", requires = "team")]
+    pub primary: Option<String>,
+    /// Seconds after start in which this member grants nothing (not even to itself): a
+    /// restarted member has forgotten what it granted, and a holder may rely on that for up
+    /// to a lease (4 s). Set 0 only for a member that has certainly not run in the last lease.
+    #[arg(long, default_value_t = 4.0)]
+    pub grace: f64,
 }
 
 fn parse_side(s: &str) -> Result<Side, String> {
@@ -235,6 +249,12 @@ fn check(args: &AgentArgs) -> Result<Plan, String> {
             return Err(format!("--{flag} {v} must be a positive number"));
         }
     }
+    if !(args.grace >= 0.0 && args.grace.is_finite()) {
+        return Err(format!(
+            "--grace {} must be a non-negative number of seconds",
+            args.grace
+        ));
+    }
     if let Some(m) = args.max_time {
         if !(m > 0.0 && m.is_finite()) {
             return Err(format!(
@@ -252,6 +272,11 @@ fn check(args: &AgentArgs) -> Result<Plan, String> {
         .map(AgentId::new)
         .chain([AgentId::new(name)])
         .collect();
+    if let Some(p) = args.primary.as_deref() {
+        if !team.contains(&AgentId::new(p.trim())) {
+            return Err(format!("--primary {p} is not in --team"));
+        }
+    }
     Ok(Plan {
         name: name.to_string(),
         tree,
@@ -393,10 +418,20 @@ pub fn run(args: &AgentArgs) -> Result<ExitCode, String> {
     };
     let mut cfg = if args.human {
         AgentConfig::human(&plan.name)
+    } else if args.witness {
+        AgentConfig::witness(&plan.name)
     } else {
         AgentConfig::robot(&plan.name)
     };
     cfg.team = plan.team.clone();
+    cfg.grace = Duration::from_secs_f64(args.grace);
+    cfg.primary = args.primary.as_deref().map(AgentId::new);
+    // A restart under the same name is a later incarnation: the wall clock at start (ms).
+    cfg.incarnation = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map(|d| d.as_millis() as u64)
+        .unwrap_or(1)
+        .max(1);
     let mut agent = Agent::new(cfg, plan.tree.clone());
     let transport = DdsTransport::new(&DdsConfig {
         domain_id: args.domain,

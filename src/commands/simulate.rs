@@ -3,7 +3,8 @@ use std::sync::Arc;
 use std::time::Duration;
 
 use teamtree_runtime::{
-    simulate, svg, AgentId, AgentKind, DialoguePolicy, LinkConfig, Outcome, SimConfig, SimReport,
+    simulate, svg, AgentId, AgentKind, Cut, DialoguePolicy, LinkConfig, Outcome, Restart,
+    SimConfig, SimReport,
 };
 use teamtree_tree::FlatTree;
 
@@ -12,10 +13,15 @@ use teamtree_tree::FlatTree;
 #[derive(clap::Args)]
 #[command(
     after_help = "Agents whose name starts with 'human' are simulated people: they pick behaviors \
-themselves (sometimes without looking at the robot), and the robot settles each collision by dialogue.\n\n\
+themselves (sometimes without looking at the robot), and the robot settles each collision by dialogue. \
+Agents whose name starts with 'witness' only vote (a lab PC that gives a pair of robots a majority).\n\n\
 Examples:\n  teamtree simulate '((PLACE cup)THEN((PLACE tea)AND(PLACE sugar)))' --agents robot1,robot2\n  \
 teamtree simulate examples/tea_table.tree --agents robot1,human1 --svg timeline.svg\n  \
-teamtree simulate examples/tabletop.tree --agents robot1,robot2,robot3 --loss 0.3 --kill robot1@5 --json"
+teamtree simulate examples/tabletop.yaml --agents robot1,robot2,robot3 --loss 0.3 --kill robot1@5 --json\n  \
+teamtree simulate examples/tabletop.yaml --agents robot1,robot2,robot3 --cut robot1@2..14 --restart robot2@16+1\n\n\
+A robot starts a behavior only on the grants of a majority of the robots (planner/runtime/PROTOCOL.md): \
+the side of a cut without one stops within the lease (4 s) and starts nothing until it heals; two robots \
+need --primary to go on alone."
 )]
 pub struct SimulateArgs {
     /// The task tree: notation or a file.
@@ -37,6 +43,22 @@ pub struct SimulateArgs {
     /// Kill an agent at a time: NAME@SECONDS (repeatable).
     #[arg(long, value_parser = parse_kill)]
     pub kill: Vec<(String, f64)>,
+    /// Cut robots off from the other robots: NAME[+NAME...]@FROM..UNTIL seconds (repeatable).
+    #[arg(long, value_parser = parse_cut)]
+    pub cut: Vec<Cut>,
+    /// The same, one way: what those robots send is lost, they still hear the others.
+    #[arg(long, value_parser = parse_cut)]
+    pub one_way_cut: Vec<Cut>,
+    /// Restart an agent's process: NAME@SECONDS+DOWN (it comes back DOWN seconds later as a
+    /// new incarnation; repeatable).
+    #[arg(long, value_parser = parse_restart)]
+    pub restart: Vec<Restart>,
+    /// The robot whose vote breaks a tie (a pair of robots without a witness).
+    #[arg(long)]
+    pub primary: Option<String>,
+    /// Probability that one message to one receiver arrives twice (0..1).
+    #[arg(long, default_value_t = 0.0)]
+    pub duplicate: f64,
     /// Robots see done behaviors in the world after this many milliseconds (camera); off by
     /// default, so only messages tell them.
     #[arg(long)]
@@ -69,6 +91,11 @@ impl SimulateArgs {
             delay_ms: (1.0, 20.0),
             durations: (2.0, 6.0),
             kill: Vec::new(),
+            cut: Vec::new(),
+            one_way_cut: Vec::new(),
+            restart: Vec::new(),
+            primary: None,
+            duplicate: 0.0,
             perception_ms: None,
             dialogue: DialoguePolicy::Random(0.5),
             notice: 0.7,
@@ -110,6 +137,49 @@ fn parse_kill(s: &str) -> Result<(String, f64), String> {
     Ok((n.to_string(), t))
 }
 
+fn seconds(s: &str) -> Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(x) if x >= 0.0 && x.is_finite() => Ok(x),
+        _ => Err(format!("'{s}' is not a non-negative number of seconds")),
+    }
+}
+
+fn parse_cut(s: &str) -> Result<Cut, String> {
+    let (names, span) = s
+        .split_once('@')
+        .ok_or_else(|| format!("'{s}' is not NAME[+NAME...]@FROM..UNTIL"))?;
+    let (from, until) = parse_range(span)?;
+    let side: std::collections::BTreeSet<AgentId> = names
+        .split('+')
+        .map(str::trim)
+        .filter(|n| !n.is_empty())
+        .map(AgentId::new)
+        .collect();
+    if side.is_empty() {
+        return Err(format!("'{s}' names no agent"));
+    }
+    Ok(Cut {
+        from: Duration::from_secs_f64(from),
+        until: Duration::from_secs_f64(until),
+        side,
+        one_way: false,
+    })
+}
+
+fn parse_restart(s: &str) -> Result<Restart, String> {
+    let (name, when) = s
+        .split_once('@')
+        .ok_or_else(|| format!("'{s}' is not NAME@SECONDS+DOWN"))?;
+    let (at, down) = when
+        .split_once('+')
+        .ok_or_else(|| format!("'{s}' is not NAME@SECONDS+DOWN"))?;
+    Ok(Restart {
+        agent: AgentId::new(name.trim()),
+        at: Duration::from_secs_f64(seconds(at)?),
+        down: Duration::from_secs_f64(seconds(down)?),
+    })
+}
+
 fn parse_dialogue(s: &str) -> Result<DialoguePolicy, String> {
     match s {
         "let-robot" | "yes" => Ok(DialoguePolicy::LetRobot),
@@ -129,6 +199,9 @@ pub fn run(a: &SimulateArgs) -> Result<ExitCode, String> {
     if !(0.0..=1.0).contains(&a.loss) {
         return Err(format!("--loss {} must be within 0..1", a.loss));
     }
+    if !(0.0..=1.0).contains(&a.duplicate) {
+        return Err(format!("--duplicate {} must be within 0..1", a.duplicate));
+    }
     if !(0.0..=1.0).contains(&a.notice) {
         return Err(format!("--notice {} must be within 0..1", a.notice));
     }
@@ -142,6 +215,8 @@ pub fn run(a: &SimulateArgs) -> Result<ExitCode, String> {
                 AgentId::new(n),
                 if n.starts_with("human") {
                     AgentKind::Human
+                } else if n.starts_with("witness") {
+                    AgentKind::Witness
                 } else {
                     AgentKind::Robot
                 },
@@ -157,6 +232,7 @@ pub fn run(a: &SimulateArgs) -> Result<ExitCode, String> {
             delay_min: Duration::from_secs_f64(a.delay_ms.0 / 1e3),
             delay_max: Duration::from_secs_f64(a.delay_ms.1 / 1e3),
             loss: a.loss,
+            duplicate: a.duplicate,
         },
         duration: a.durations,
         max_time: a.max_time.map(Duration::from_secs_f64),
@@ -165,6 +241,17 @@ pub fn run(a: &SimulateArgs) -> Result<ExitCode, String> {
             .iter()
             .map(|(n, t)| (AgentId::new(n), Duration::from_secs_f64(*t)))
             .collect(),
+        cuts: a
+            .cut
+            .iter()
+            .cloned()
+            .chain(a.one_way_cut.iter().map(|c| Cut {
+                one_way: true,
+                ..c.clone()
+            }))
+            .collect(),
+        restarts: a.restart.clone(),
+        primary: a.primary.as_deref().map(AgentId::new),
         perception: a.perception_ms.map(Duration::from_millis),
         dialogue: a.dialogue,
         human_notices: a.notice,
@@ -263,6 +350,7 @@ fn print_readable(tree: &FlatTree, r: &SimReport) {
         let kind = match a.kind {
             AgentKind::Robot => "robot",
             AgentKind::Human => "human",
+            AgentKind::Witness => "witness",
         };
         let killed = a
             .killed_at

@@ -115,8 +115,8 @@ impl CollisionHook for DialogueHook {
         let known = self.people.contains_key(c.human.as_str());
         self.voice.ask(Asked::new(
             &format!(
-                "collision {} {} {}",
-                c.human, c.human_node.0, c.robot_node.0
+                "collision {} {} {} {}",
+                c.human, c.human_node.0, c.robot_node.0, c.episode
             ),
             c.robot.as_str(),
             c.human.as_str(),

@@ -208,12 +208,28 @@ pub fn run_on_twin_seeing(
     let clock_arc: Arc<dyn Clock> = Arc::new(clock.clone());
     let net = InProcNetwork::new(LinkConfig::default(), seed, clock_arc);
     let tree = Arc::new(s.tree.clone());
-    let team: BTreeSet<AgentId> = s
+    let mut team: BTreeSet<AgentId> = s
         .sides
         .iter()
         .map(|(n, _)| AgentId::new(n))
         .chain(s.file.agents.humans.iter().map(|h| AgentId::new(&h.name)))
         .collect();
+    // The lab PC that runs this loop is a witness (a voter without an arm, PROTOCOL.md): a
+    // pair of arms keeps a majority when one of them dies.
+    let witness_id = ["lab", "lab-witness", "teamtree-lab"]
+        .iter()
+        .map(|n| AgentId::new(n))
+        .find(|n| !team.contains(n))
+        .unwrap_or_else(|| AgentId::new("teamtree-lab-witness"));
+    team.insert(witness_id.clone());
+    let mut witness = Agent::new(
+        AgentConfig {
+            team: Some(team.clone()),
+            ..AgentConfig::witness(witness_id.as_str())
+        },
+        tree.clone(),
+    );
+    let mut witness_link = net.endpoint(&witness_id);
     let targets = s.targets();
     let rng = Rng::new(seed);
     let mut members = Vec::new();
@@ -708,6 +724,14 @@ pub fn run_on_twin_seeing(
                     .map_err(|e| RunError::Network(e.to_string()))?;
             }
         }
+        tick_witness(
+            &mut witness,
+            &mut witness_link,
+            &world_done,
+            t,
+            &mut hook,
+            &mut log,
+        )?;
         // Errands the fault dialogues asked for, done or not.
         for (e, failed_by) in errands_done {
             let Some(ri) = members
@@ -889,6 +913,32 @@ pub fn run_on_twin_seeing(
 }
 
 /// Begin an execution record; its index.
+/// One pass of the lab's witness: hear the team, see the world, vote, publish.
+fn tick_witness(
+    witness: &mut Agent,
+    link: &mut InProcTransport,
+    world_done: &[NodeId],
+    t: Time,
+    hook: &mut DialogueHook,
+    log: &mut Log,
+) -> Result<(), RunError> {
+    for msg in link.drain().map_err(|e| RunError::Network(e.to_string()))? {
+        witness.receive(msg, t);
+    }
+    for n in world_done {
+        witness.observe_done(*n);
+    }
+    witness.tick(t, hook);
+    witness.take_events();
+    witness.take_changes();
+    if let Some(msg) = witness.take_outbox() {
+        log.observer.peer_state(t, &msg).map_err(RunError::Record)?;
+        link.publish(&msg)
+            .map_err(|e| RunError::Network(e.to_string()))?;
+    }
+    Ok(())
+}
+
 fn open(executions: &mut Vec<Execution>, agent: &str, object: String, t: Time) -> usize {
     executions.push(Execution {
         agent: agent.to_string(),

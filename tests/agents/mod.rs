@@ -373,6 +373,7 @@ pub fn collisions(
                     robot_node: node,
                     human: AgentId::new(human),
                     human_node: node,
+                    episode: 0,
                 },
                 resolution,
             ));

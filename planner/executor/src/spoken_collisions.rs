@@ -184,6 +184,7 @@ mod tests {
                 robot_node: cup,
                 human: AgentId::new("human1"),
                 human_node: cup,
+                episode: 1,
             };
             r = hook.on_collision(&c);
             if r != CollisionResolution::Pending {

@@ -180,7 +180,8 @@ pub fn collision_dialogue(
     )
 }
 
-type Key = (AgentId, NodeId, AgentId, NodeId);
+/// (person, their node, robot, its node, episode): one dialogue per meeting.
+type Key = (AgentId, NodeId, AgentId, NodeId, u64);
 
 /// A [`CollisionHook`] that settles each collision by the dialogue, asking `source` for the
 /// person's replies. Every turn goes to [`DialogueHook::log`]; settled outcomes (with the undo
@@ -297,7 +298,13 @@ impl<A: AnswerSource> DialogueHook<A> {
 
 impl<A: AnswerSource> CollisionHook for DialogueHook<A> {
     fn on_collision(&mut self, c: &Collision) -> CollisionResolution {
-        let key = (c.human.clone(), c.human_node, c.robot.clone(), c.robot_node);
+        let key = (
+            c.human.clone(),
+            c.human_node,
+            c.robot.clone(),
+            c.robot_node,
+            c.episode,
+        );
         if let Some(o) = self.settled.get(&key) {
             return o.resolution();
         }
@@ -435,6 +442,7 @@ mod tests {
             robot_node: r,
             human: AgentId("human1".into()),
             human_node: h,
+            episode: 1,
         };
         // First call: asked, got "what?", re-asked: pending.
         assert_eq!(

@@ -3,18 +3,22 @@
 //! Each tick: merge what peers said, spread activation down and status/potential up, decide,
 //! and say what changed. Nothing here blocks or sleeps; time comes from the caller.
 //!
-//! The claim protocol (no central server, no sleeping):
+//! The claim protocol (no central server, no sleeping; PROTOCOL.md has the argument):
 //! 1. An idle robot picks the eligible behavior with the highest activation potential that
-//!    nobody else is on, and publishes a [`Claim`] carrying the sequence number of that message.
-//! 2. It starts once every live robot peer has published a state that has seen the claim
-//!    (`seen[me] >= claim.seq`) and that shows no work on a conflicting behavior and no better
-//!    claim on one ([`claim_beats`]: potential, then agent id). Conflicting means the same
-//!    behavior, or behaviors in two different children of one OR.
-//! 3. Otherwise it withdraws and picks again. Because every state message reflects the sender's
-//!    status at the time it was sent, two robots can never both see a clear acknowledgement for
-//!    conflicting claims (the doc of `Agent::try_start` gives the argument).
-//! 4. A peer that has been silent for longer than the lease no longer counts: its claims and
-//!    work expire and the others take its unfinished behaviors.
+//!    nobody else is on, and publishes a [`Claim`].
+//! 2. Every robot is also a voter: it grants at most one of any set of conflicting claims
+//!    (the same behavior, or behaviors in two children of one OR) at a time, work first, then
+//!    claims best first ([`claim_beats`]: potential, then agent id), and publishes its
+//!    [`Grant`]s. A grant lasts while its holder still shows the claim or the work and has
+//!    been heard within the lease.
+//! 3. The claimer starts once voters holding a majority of the roster's votes grant it (its
+//!    own vote counted), each grant backed by an acknowledgement recent enough that the
+//!    voter's lease cannot have run out. A claimer that sees a better conflicting claim
+//!    withdraws and picks again.
+//! 4. A worker that no longer holds such a majority fences itself: it stops the behavior
+//!    before any voter's lease on it can expire, so a majority that has expired it can give
+//!    the work to someone else. A minority therefore starts nothing and stops within the
+//!    lease, while the majority goes on claiming unrelated work without waiting for it.
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::sync::Arc;
@@ -25,7 +29,7 @@ use teamtree_tree::{Action, FlatKind, FlatTree, Goal, NodeId};
 
 use crate::allocation::{Allocation, AllocationConfig, Choice, Mate, Now};
 use crate::hooks::{Collision, CollisionHook, CollisionResolution};
-use crate::message::{claim_beats, AgentId, AgentKind, BitSet, Claim, PeerMessage};
+use crate::message::{claim_beats, AgentId, AgentKind, BitSet, Claim, Grant, PeerMessage, Seen};
 use crate::state::{NodeState, Timeline};
 
 #[derive(Debug, Clone)]
@@ -43,6 +47,25 @@ pub struct AgentConfig {
     /// with the same tree, and the agent listens for `discovery` before its first claim.
     pub team: Option<BTreeSet<AgentId>>,
     pub discovery: Duration,
+    /// Which start of this agent's process this is; it must grow with every restart under
+    /// the same name (the CLI takes the wall clock at start).
+    pub incarnation: u64,
+    /// Grant nothing (not even to itself) for this long after the first tick: a voter that
+    /// restarted has forgotten what it granted before, and a holder may rely on that for up to
+    /// a lease. `teamtree agent` waits a lease; a first start that is known to be one may not.
+    pub grace: Duration,
+    /// A worker stops this long before a voter's lease on its grant could run out: the arm's
+    /// stopping time, a tick, and the difference of clock rates over a lease.
+    pub fence_margin: Duration,
+    /// A roster voter whose vote breaks a tie (two robots, no witness): it alone is a majority
+    /// of two. `None`: every vote weighs the same.
+    pub primary: Option<AgentId>,
+    /// A robot that went silent while working may have finished (on the far side of a cut, its
+    /// "done" cannot arrive): its behavior is in doubt for this long after it expires, and
+    /// nobody takes it until then unless the robot is heard again or the world shows it
+    /// done. Longer protects against doing it twice across longer cuts; shorter recovers the
+    /// work of a robot that died sooner.
+    pub in_doubt: Duration,
 }
 
 impl AgentConfig {
@@ -55,11 +78,23 @@ impl AgentConfig {
             threshold: 0.5,
             team: None,
             discovery: Duration::from_secs(1),
+            incarnation: 1,
+            grace: Duration::ZERO,
+            fence_margin: Duration::from_secs(1),
+            primary: None,
+            in_doubt: Duration::from_secs(8),
         }
     }
     pub fn human(id: &str) -> AgentConfig {
         AgentConfig {
             kind: AgentKind::Human,
+            ..AgentConfig::robot(id)
+        }
+    }
+    /// A voter without an arm: it grants robots' claims and never claims.
+    pub fn witness(id: &str) -> AgentConfig {
+        AgentConfig {
+            kind: AgentKind::Witness,
             ..AgentConfig::robot(id)
         }
     }
@@ -119,6 +154,15 @@ pub enum AgentEvent {
     PeerReturned {
         peer: AgentId,
     },
+    /// The worker lost the majority's grants: it stopped (`node`) or starts nothing (`None`).
+    /// `votes` and `needed` are vote weights (two per vote, three for the primary).
+    Fenced {
+        node: Option<NodeId>,
+        votes: u32,
+        needed: u32,
+    },
+    /// A majority grants again after a fence.
+    Unfenced,
     Refused {
         from: AgentId,
         reason: String,
@@ -151,8 +195,23 @@ pub struct Agent {
     seq: u64,
     last_sent: Option<Time>,
     dirty: bool,
-    acked: BTreeMap<AgentId, u64>,
-    collisions_seen: BTreeSet<(AgentId, NodeId, NodeId)>,
+    acked: BTreeMap<AgentId, (u64, u64)>,
+    /// This voter's grants, as last published.
+    grants: Vec<Grant>,
+    /// The claim (its seq) the current work started on: the grants it holds are for it.
+    work_seq: u64,
+    /// (seq, when) of this agent's recent messages: an acknowledgement of seq k by a voter
+    /// means the voter heard this agent after the time k was sent.
+    sent: std::collections::VecDeque<(u64, Time)>,
+    /// Without a majority of votes in contact (a minority side, a lone voter).
+    fenced: bool,
+    /// Behaviors a silent robot was on: (who, until when) nobody takes them.
+    doubt: BTreeMap<NodeId, (AgentId, Time)>,
+    /// Episodes whose outcome was logged.
+    collisions_seen: BTreeSet<u64>,
+    /// Overlaps with people going on now: (person, my node, their node) -> episode.
+    episodes: BTreeMap<(AgentId, NodeId, NodeId), u64>,
+    next_episode: u64,
     /// Nodes this agent handed to a human in a dialogue: not taken back while the human is on them.
     yielded: BTreeSet<NodeId>,
     events: Vec<(Time, AgentEvent)>,
@@ -194,7 +253,14 @@ impl Agent {
             last_sent: None,
             dirty: true,
             acked: BTreeMap::new(),
+            grants: Vec::new(),
+            work_seq: 0,
+            sent: std::collections::VecDeque::new(),
+            fenced: false,
+            doubt: BTreeMap::new(),
             collisions_seen: BTreeSet::new(),
+            episodes: BTreeMap::new(),
+            next_episode: 1,
             yielded: BTreeSet::new(),
             events: Vec::new(),
             changes: Vec::new(),
@@ -208,6 +274,9 @@ impl Agent {
 
     pub fn id(&self) -> &AgentId {
         &self.cfg.id
+    }
+    pub fn incarnation(&self) -> u64 {
+        self.cfg.incarnation
     }
     pub fn kind(&self) -> AgentKind {
         self.cfg.kind
@@ -332,6 +401,16 @@ impl Agent {
                 return;
             }
         }
+        if let Some(reason) = self.garbled(&msg) {
+            self.events.push((
+                now,
+                AgentEvent::Refused {
+                    from: msg.from.clone(),
+                    reason,
+                },
+            ));
+            return;
+        }
         // Done and skill choices only grow: merge them from any message, even a stale one.
         if self.done.union_words(&msg.done) {
             self.dirty = true;
@@ -346,7 +425,7 @@ impl Agent {
         }
         let from = msg.from.clone();
         match self.peers.get_mut(&msg.from) {
-            Some(p) if msg.seq <= p.latest.seq => {}
+            Some(p) if !msg.newer_than(&p.latest) => {}
             Some(p) => {
                 if !p.live {
                     self.events.push((
@@ -372,6 +451,43 @@ impl Agent {
             }
         }
         self.observe_for_allocation(&from, now);
+    }
+
+    /// Why a message with our tree hash cannot be a real agent's state, if it cannot: a claim
+    /// or work on something that is not one of the tree's behaviors, done bits past the
+    /// behaviors, or a seq that jumps further ahead than any agent sends between two messages
+    /// that arrive (a million: days of heartbeats), which would silence the real sender.
+    fn garbled(&self, msg: &PeerMessage) -> Option<String> {
+        let not_behavior = |n: NodeId| self.behavior_index(n).is_none();
+        if let Some(c) = msg.claim.filter(|c| not_behavior(c.node)) {
+            return Some(format!("claim on node {}, not a behavior", c.node.0));
+        }
+        if let Some(w) = msg.working.filter(|w| not_behavior(*w)) {
+            return Some(format!("working on node {}, not a behavior", w.0));
+        }
+        let nb = self.tree.behaviors.len();
+        let extra = msg.done.iter().enumerate().any(|(i, w)| {
+            let first = i * 64;
+            if first >= nb {
+                *w != 0
+            } else {
+                nb - first < 64 && *w >> (nb - first) != 0
+            }
+        });
+        if extra {
+            return Some(format!("done bits past the tree's {nb} behaviors"));
+        }
+        const JUMP: u64 = 1_000_000;
+        if let Some(p) = self.peers.get(&msg.from) {
+            let same = p.latest.incarnation == msg.incarnation && p.latest.seq > 0;
+            if same && msg.seq > p.latest.seq.saturating_add(JUMP) {
+                return Some(format!(
+                    "seq {} jumps from {} (more than {JUMP} ahead)",
+                    msg.seq, p.latest.seq
+                ));
+            }
+        }
+        None
     }
 
     /// Tell the allocation what a peer is on now (work, or a robot's claim).
@@ -526,6 +642,8 @@ impl Agent {
         if self.cfg.kind == AgentKind::Robot {
             self.check_working(now, hook, &mut decisions);
             self.release_holds(now, &mut decisions);
+            self.vote(now);
+            self.check_fence(now, &mut decisions);
             if let Status::Claiming(c) = self.status {
                 self.try_start(c, now, &mut decisions);
             }
@@ -533,12 +651,17 @@ impl Agent {
                 && self
                     .started
                     .is_some_and(|s| now.saturating_sub(s) < self.cfg.discovery);
-            if self.status == Status::Idle && !listening {
+            // Without contact to a majority nothing could start: claim nothing (and send no
+            // claim at the tick rate) until a majority is heard again.
+            if self.status == Status::Idle && !listening && !self.fenced {
                 self.pick(now);
             }
             if !decisions.is_empty() || matches!(self.status, Status::Claiming(_)) {
                 self.propagate(now);
+                self.vote(now);
             }
+        } else if self.cfg.kind == AgentKind::Witness {
+            self.vote(now);
         }
         self.record_timeline(now);
         self.prepare_message(now);
@@ -557,6 +680,7 @@ impl Agent {
                     from: id,
                     kind: AgentKind::Robot,
                     tree_hash: self.tree.hash,
+                    incarnation: 0,
                     seq: 0,
                     stamp: 0,
                     seen: Vec::new(),
@@ -564,6 +688,7 @@ impl Agent {
                     working: None,
                     done: Vec::new(),
                     skills: Vec::new(),
+                    grants: Vec::new(),
                 },
                 heard_at: now,
                 live: true,
@@ -578,8 +703,18 @@ impl Agent {
                 self.events
                     .push((now, AgentEvent::PeerExpired { peer: id.clone() }));
                 self.dirty = true;
+                if let (Some(w), AgentKind::Robot) = (p.latest.working, p.latest.kind) {
+                    if w.index() < self.tree.len() {
+                        self.doubt.insert(w, (id.clone(), now + self.cfg.in_doubt));
+                    }
+                }
             }
         }
+        let done = |n: &NodeId| self.state[n.index()].done;
+        let peers = &self.peers;
+        self.doubt.retain(|n, (who, until)| {
+            now < *until && !done(n) && peers.get(who).is_none_or(|p| !p.live)
+        });
     }
 
     /// The work and claims of every live peer and of this agent, for blocking and touching.
@@ -664,6 +799,9 @@ impl Agent {
         }
         for c in &claims {
             self.mark_conflicts(c.node, &mut blocked_at);
+        }
+        for n in self.doubt.keys() {
+            self.mark_conflicts(*n, &mut blocked_at);
         }
         for st in self.state.iter_mut() {
             st.activation_level = 0.0;
@@ -793,8 +931,13 @@ impl Agent {
         decisions: &mut Vec<Decision>,
     ) {
         let Status::Working { node, .. } = self.status else {
+            self.episodes.clear();
             return;
         };
+        // Done by anyone else (a peer's message, a person seen finishing, the world): stop.
+        if self.state[node.index()].done {
+            return self.abort(node, now, "someone else has done it", decisions);
+        }
         let others: Vec<(AgentId, NodeId, AgentKind)> = self
             .peers
             .iter()
@@ -802,20 +945,32 @@ impl Agent {
             .filter_map(|(id, p)| p.latest.working.map(|w| (id.clone(), w, p.latest.kind)))
             .filter(|(_, w, _)| w.index() < self.tree.len() && self.conflicts(node, *w))
             .collect();
+        // An overlap that is over ends its episode; the next one is a new dialogue.
+        self.episodes
+            .retain(|(p, n, w), _| *n == node && others.iter().any(|(q, x, _)| q == p && x == w));
         for (peer, w, kind) in others {
             match kind {
                 AgentKind::Human => {
+                    let episode = match self.episodes.get(&(peer.clone(), node, w)) {
+                        Some(e) => *e,
+                        None => {
+                            let e = self.next_episode;
+                            self.next_episode += 1;
+                            self.episodes.insert((peer.clone(), node, w), e);
+                            e
+                        }
+                    };
                     let collision = Collision {
                         at: now,
                         robot: self.cfg.id.clone(),
                         robot_node: node,
                         human: peer.clone(),
                         human_node: w,
+                        episode,
                     };
                     let resolution = hook.on_collision(&collision);
-                    let key = (peer.clone(), node, w);
                     if resolution != CollisionResolution::Pending
-                        && self.collisions_seen.insert(key)
+                        && self.collisions_seen.insert(episode)
                     {
                         self.events.push((
                             now,
@@ -836,6 +991,7 @@ impl Agent {
                         return;
                     }
                 }
+                AgentKind::Witness => {}
                 AgentKind::Robot => {
                     // Only after a healed partition: the smaller id keeps the work.
                     if peer < self.cfg.id {
@@ -889,12 +1045,12 @@ impl Agent {
         }
     }
 
-    /// Step 2 of the protocol. Suppose robots X and Y both started conflicting claims cX, cY,
-    /// X on Y's state y1 (which has seen cX) and Y on X's state x1 (which has seen cY). If both
-    /// x1 and y1 show the other's claim, both applied the same tie-break, so one of them
-    /// withdrew. If x1 predates cX, then cY < x1 < cX < y1, so y1 shows Y claiming or working
-    /// (X would not start) unless Y started after sending y1 — but by then Y had received cX,
-    /// whose claim Y evaluates before starting. Either way only one starts.
+    /// Step 3 of the protocol: start on a majority of grants. Two conflicting claims cannot
+    /// both start: each needs grants from voters holding more than half the votes, so one
+    /// voter granted both, and a voter grants at most one of a conflicting set at a time; it
+    /// lets a grant go only once the holder shows it no longer claims or works on it, or
+    /// after a lease without hearing it, by which time the holder has fenced itself
+    /// ([`Agent::check_fence`]). PROTOCOL.md gives the whole argument.
     fn try_start(&mut self, claim: Claim, now: Time, decisions: &mut Vec<Decision>) {
         let node = claim.node;
         let st = self.state[node.index()];
@@ -907,7 +1063,6 @@ impl Agent {
         if st.done || st.activation_level <= self.cfg.threshold {
             return withdraw(self, "no longer eligible".into());
         }
-        let mut acked = true;
         let mut loss: Option<String> = None;
         for (id, p) in self.peers.iter().filter(|(_, p)| p.live) {
             let m = &p.latest;
@@ -932,18 +1087,326 @@ impl Agent {
                     break;
                 }
             }
-            if m.seen_of(&self.cfg.id) < claim.seq {
-                acked = false;
-            }
+        }
+        if loss.is_none() {
+            loss = self.granted_elsewhere(node);
         }
         if let Some(reason) = loss {
             return withdraw(self, reason);
         }
-        if acked {
+        let (votes, needed) = self.votes_for(node, claim.seq, false, now);
+        if votes >= needed {
+            self.work_seq = claim.seq;
             self.status = Status::Working { node, since: now };
             self.events.push((now, AgentEvent::Started { node }));
             decisions.push(Decision::Start(node));
             self.dirty = true;
+        }
+    }
+
+    /// Why `node` cannot get a majority any more: voters holding enough votes have granted a
+    /// conflicting claim to someone this agent does not hear (one it hears it weighs itself:
+    /// the better claim wins, work wins).
+    fn granted_elsewhere(&self, node: NodeId) -> Option<String> {
+        let me = &self.cfg.id;
+        let mut taken = 0;
+        let mut holder = None;
+        let unheard = |h: &AgentId| self.peers.get(h).is_none_or(|p| !p.live);
+        for (id, p) in self.peers.iter().filter(|(_, p)| p.live) {
+            let g = p.latest.grants.iter().find(|g| {
+                &g.holder != me
+                    && unheard(&g.holder)
+                    && g.node.index() < self.tree.len()
+                    && self.conflicts(node, g.node)
+            });
+            if let Some(g) = g {
+                taken += self.weight(id);
+                holder.get_or_insert_with(|| g.holder.clone());
+            }
+        }
+        let (total, needed) = self.vote_totals();
+        (total.saturating_sub(taken) < needed).then(|| {
+            format!(
+                "the voters granted {} to {}",
+                self.tree.label(node),
+                holder.map(|h| h.0).unwrap_or_default()
+            )
+        })
+    }
+
+    /// The voters of this team: the roster's members not known to be people (a member not
+    /// heard from yet counts, and it grants nothing until heard), or without a roster every
+    /// robot ever heard and this agent.
+    fn voters(&self) -> Vec<AgentId> {
+        let mut v: Vec<AgentId> = match &self.cfg.team {
+            Some(team) => team
+                .iter()
+                .filter(|id| {
+                    *id == &self.cfg.id
+                        || self
+                            .peers
+                            .get(*id)
+                            .is_none_or(|p| p.latest.kind != AgentKind::Human)
+                })
+                .cloned()
+                .collect(),
+            None => self
+                .peers
+                .iter()
+                .filter(|(_, p)| p.latest.kind != AgentKind::Human)
+                .map(|(id, _)| id.clone())
+                .collect(),
+        };
+        if self.cfg.kind != AgentKind::Human && !v.contains(&self.cfg.id) {
+            v.push(self.cfg.id.clone());
+        }
+        v
+    }
+
+    /// Two per vote, three for the primary: the primary breaks a tie and nothing else.
+    fn weight(&self, id: &AgentId) -> u32 {
+        if self.cfg.primary.as_ref() == Some(id) {
+            3
+        } else {
+            2
+        }
+    }
+
+    /// (all votes, the votes a majority needs).
+    fn vote_totals(&self) -> (u32, u32) {
+        let total: u32 = self.voters().iter().map(|v| self.weight(v)).sum();
+        (total, total / 2 + 1)
+    }
+
+    /// When this agent sent its message `seq` (kept for two leases).
+    fn sent_at(&self, seq: u64) -> Option<Time> {
+        self.sent.iter().find(|(s, _)| *s == seq).map(|(_, t)| *t)
+    }
+
+    /// Votes that grant this agent `node` now and whose lease on it lasts past the fence
+    /// margin, and the votes a majority needs. A voter's lease on a grant lasts until a lease
+    /// after it last heard this agent, which is after this agent sent the message it
+    /// acknowledges.
+    fn votes_for(&self, node: NodeId, seq: u64, working: bool, now: Time) -> (u32, u32) {
+        let (_, needed) = self.vote_totals();
+        let me = &self.cfg.id;
+        let inc = self.cfg.incarnation;
+        let mut votes = 0;
+        if self
+            .grants
+            .iter()
+            .any(|g| &g.holder == me && g.node == node && (g.seq == seq || working && g.seq == 0))
+        {
+            votes += self.weight(me);
+        }
+        let voters = self.voters();
+        let keep = self.cfg.lease.saturating_sub(self.cfg.fence_margin);
+        for (id, p) in self.peers.iter().filter(|(id, _)| voters.contains(id)) {
+            let m = &p.latest;
+            if !m.grants_to(me, inc, node, seq, working) {
+                continue;
+            }
+            let fresh = self
+                .sent_at(m.seen_of(me, inc))
+                .is_some_and(|t| now.saturating_sub(t) < keep);
+            if fresh {
+                votes += self.weight(id);
+            }
+        }
+        (votes, needed)
+    }
+
+    /// Step 4: a worker without a majority of fresh grants stops before any voter's lease on
+    /// its work can run out; an idle or claiming robot without one only notes it.
+    fn check_fence(&mut self, now: Time, decisions: &mut Vec<Decision>) {
+        let working = match self.status {
+            Status::Working { node, .. } => Some(node),
+            _ => None,
+        };
+        let (votes, needed) = match working {
+            Some(node) => self.votes_for(node, self.work_seq, true, now),
+            None => {
+                let (_, needed) = self.vote_totals();
+                (self.contact_votes(now), needed)
+            }
+        };
+        if votes >= needed {
+            if self.fenced {
+                self.fenced = false;
+                self.events.push((now, AgentEvent::Unfenced));
+            }
+            return;
+        }
+        if let Some(node) = working {
+            self.events.push((
+                now,
+                AgentEvent::Fenced {
+                    node: Some(node),
+                    votes,
+                    needed,
+                },
+            ));
+            self.fenced = true;
+            let reason = format!("fenced: {votes} of the {needed} votes a majority needs");
+            self.abort(node, now, &reason, decisions);
+        } else if !self.fenced
+            && self
+                .started
+                .is_some_and(|s| now.saturating_sub(s) > self.cfg.lease)
+        {
+            self.fenced = true;
+            self.events.push((
+                now,
+                AgentEvent::Fenced {
+                    node: None,
+                    votes,
+                    needed,
+                },
+            ));
+        }
+    }
+
+    /// Votes of the voters this agent is in two-way contact with (its own included): each has
+    /// acknowledged a message sent within the lease less the fence margin.
+    fn contact_votes(&self, now: Time) -> u32 {
+        let me = &self.cfg.id;
+        let keep = self.cfg.lease.saturating_sub(self.cfg.fence_margin);
+        let voters = self.voters();
+        let mut votes = if voters.contains(me) {
+            self.weight(me)
+        } else {
+            0
+        };
+        for (id, p) in self.peers.iter().filter(|(id, _)| voters.contains(id)) {
+            let fresh = self
+                .sent_at(p.latest.seen_of(me, self.cfg.incarnation))
+                .is_some_and(|t| now.saturating_sub(t) < keep);
+            if fresh {
+                votes += self.weight(id);
+            }
+        }
+        votes
+    }
+
+    /// Step 2: what this voter grants now. Grants it holds stay while their holder still
+    /// shows the claim or the work and is live; then work it sees, then claims best first,
+    /// each if it conflicts with nothing granted. Nothing in the grace after a (re)start.
+    fn vote(&mut self, now: Time) {
+        let graced = self
+            .started
+            .is_some_and(|s| now.saturating_sub(s) < self.cfg.grace);
+        let mut out: Vec<Grant> = Vec::new();
+        if !graced {
+            let asks = self.asks();
+            let conflicts_granted = |out: &[Grant], g: &Grant, this: &Agent| {
+                out.iter()
+                    .any(|o| o.holder != g.holder && this.conflicts(o.node, g.node))
+            };
+            // A held grant stays while its holder asks for it: the same claim, or work on
+            // its node.
+            let same = |held: &Grant, ask: &Grant, claim: &Option<Claim>| {
+                held.holder == ask.holder
+                    && held.incarnation == ask.incarnation
+                    && held.node == ask.node
+                    && (claim.is_none() || held.seq == ask.seq)
+            };
+            for g in &self.grants {
+                if asks.iter().any(|(a, c)| same(g, a, c)) && !conflicts_granted(&out, g, self) {
+                    out.push(g.clone());
+                }
+            }
+            let held =
+                |out: &[Grant], a: &Grant, c: &Option<Claim>| out.iter().any(|g| same(g, a, c));
+            for (g, c) in asks.iter().filter(|(_, c)| c.is_none()) {
+                if !held(&out, g, c) && !conflicts_granted(&out, g, self) {
+                    out.push(g.clone());
+                }
+            }
+            let mut claims: Vec<&(Grant, Option<Claim>)> =
+                asks.iter().filter(|(_, c)| c.is_some()).collect();
+            claims.sort_by(|a, b| {
+                let (Some(ca), Some(cb)) = (&a.1, &b.1) else {
+                    return std::cmp::Ordering::Equal;
+                };
+                if claim_beats((&a.0.holder, ca), (&b.0.holder, cb)) {
+                    std::cmp::Ordering::Less
+                } else {
+                    std::cmp::Ordering::Greater
+                }
+            });
+            for (g, c) in claims {
+                if !held(&out, g, c) && !conflicts_granted(&out, g, self) && !self.ruled_out(g.node)
+                {
+                    out.push(g.clone());
+                }
+            }
+        }
+        if out != self.grants {
+            self.grants = out;
+            self.dirty = true;
+        }
+    }
+
+    /// What the live robots (this one included) claim or work on: a grant each would need,
+    /// with the claim (`None` for work).
+    fn asks(&self) -> Vec<(Grant, Option<Claim>)> {
+        let n = self.tree.len();
+        let mut asks = Vec::new();
+        let ask = |holder: &AgentId, inc: u64, node: NodeId, seq: u64| Grant {
+            holder: holder.clone(),
+            incarnation: inc,
+            node,
+            seq,
+        };
+        let (me, inc) = (&self.cfg.id, self.cfg.incarnation);
+        match self.status {
+            Status::Claiming(c) => asks.push((ask(me, inc, c.node, c.seq), Some(c))),
+            Status::Working { node, .. } => asks.push((ask(me, inc, node, 0), None)),
+            Status::Idle => {}
+        }
+        for (id, p) in self.peers.iter().filter(|(_, p)| p.live) {
+            let m = &p.latest;
+            if m.kind != AgentKind::Robot {
+                continue;
+            }
+            if let Some(w) = m.working.filter(|w| w.index() < n) {
+                asks.push((ask(id, m.incarnation, w, 0), None));
+            } else if let Some(c) = m.claim.filter(|c| c.node.index() < n) {
+                asks.push((ask(id, m.incarnation, c.node, c.seq), Some(c)));
+            }
+        }
+        asks
+    }
+
+    /// A behavior this voter will not grant a claim on: done, in doubt (or conflicting with a
+    /// behavior in doubt), or an alternative of an OR one of whose other children has work done.
+    fn ruled_out(&self, node: NodeId) -> bool {
+        if self.state[node.index()].done || self.doubt.keys().any(|d| self.conflicts(*d, node)) {
+            return true;
+        }
+        let mut cur = node;
+        while let Some(p) = self.tree.node(cur).parent {
+            if self.tree.node(p).goal() == Some(Goal::Or)
+                && self
+                    .tree
+                    .node(p)
+                    .children
+                    .iter()
+                    .any(|c| *c != cur && self.touched_done(*c))
+            {
+                return true;
+            }
+            cur = p;
+        }
+        false
+    }
+
+    /// Some behavior under `n` is done.
+    fn touched_done(&self, n: NodeId) -> bool {
+        let node = self.tree.node(n);
+        match node.kind {
+            FlatKind::Behavior(_) => self.state[n.index()].done,
+            FlatKind::Goal(_) => node.children.iter().any(|c| self.touched_done(*c)),
         }
     }
 
@@ -1019,7 +1482,7 @@ impl Agent {
         let mates: Vec<Mate> = self
             .peers
             .iter()
-            .filter(|(_, p)| p.live)
+            .filter(|(_, p)| p.live && p.latest.kind != AgentKind::Witness)
             .map(|(id, p)| Mate {
                 id,
                 human: p.latest.kind == AgentKind::Human,
@@ -1069,7 +1532,7 @@ impl Agent {
         // Acknowledge every claim we have not acknowledged yet.
         for (id, p) in &self.peers {
             if let Some(c) = p.latest.claim {
-                if self.acked.get(id).copied().unwrap_or(0) < c.seq {
+                if self.acked.get(id).copied().unwrap_or((0, 0)) < (p.latest.incarnation, c.seq) {
                     self.dirty = true;
                 }
             }
@@ -1087,20 +1550,37 @@ impl Agent {
             Status::Claiming(c) => (Some(c), None),
             Status::Working { node, .. } => (None, Some(node)),
         };
-        let seen: Vec<(AgentId, u64)> = self
+        let seen: Vec<Seen> = self
             .peers
             .iter()
-            .map(|(id, p)| (id.clone(), p.latest.seq))
+            .filter(|(_, p)| p.latest.incarnation > 0 || p.latest.seq > 0)
+            .map(|(id, p)| Seen {
+                agent: id.clone(),
+                incarnation: p.latest.incarnation,
+                seq: p.latest.seq,
+            })
             .collect();
         for (id, p) in &self.peers {
             if let Some(c) = p.latest.claim {
-                self.acked.insert(id.clone(), c.seq.max(p.latest.seq));
+                self.acked
+                    .insert(id.clone(), (p.latest.incarnation, c.seq.max(p.latest.seq)));
             }
+        }
+        self.sent.push_back((self.seq, now));
+        let keep = self.cfg.lease * 2;
+        while self.sent.len() > 1
+            && self
+                .sent
+                .front()
+                .is_some_and(|(_, t)| now.saturating_sub(*t) > keep)
+        {
+            self.sent.pop_front();
         }
         self.outbox = Some(PeerMessage {
             from: self.cfg.id.clone(),
             kind: self.cfg.kind,
             tree_hash: self.tree.hash,
+            incarnation: self.cfg.incarnation,
             seq: self.seq,
             stamp: now.0,
             seen,
@@ -1108,6 +1588,7 @@ impl Agent {
             working,
             done: self.done.words().to_vec(),
             skills: self.skills.iter().map(|(s, c)| (*s, *c)).collect(),
+            grants: self.grants.clone(),
         });
         self.messages_sent += 1;
         self.last_sent = Some(now);

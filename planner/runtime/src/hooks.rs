@@ -13,6 +13,10 @@ pub struct Collision {
     pub human: AgentId,
     /// What the intent system says the human started (the same node, or another OR child).
     pub human_node: NodeId,
+    /// Which meeting of this robot with this person on these nodes (numbered by the robot):
+    /// an overlap that ends and begins again (a retry, the person back after moving on) is a
+    /// new episode and gets its own dialogue.
+    pub episode: u64,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -21,7 +25,7 @@ pub enum CollisionResolution {
     RobotContinues,
     /// "No": the robot stops, goes back to active and takes the next eligible node.
     HumanContinues,
-    /// The dialogue has not finished; ask again next tick.
+    /// The dialogue has not finished; ask again next tick. The robot holds still meanwhile.
     Pending,
 }
 

@@ -21,8 +21,8 @@ fn behaviors_under(tree: &FlatTree, n: NodeId, out: &mut Vec<NodeId>) {
 
 /// Every violation of: each required behavior done exactly once (and nothing else done); THEN
 /// order across agents; an OR completes exactly one child; no two agents on conflicting
-/// behaviors at once (a person and a robot only until their dialogue resolves it, or for the
-/// `detection` time it takes to notice); the run ends.
+/// behaviors at once (a person and a robot only while a dialogue about those two behaviors
+/// settles it, or for the `detection` time it takes to notice); the run ends.
 pub fn check_run(
     tree: &FlatTree,
     executions: &[Execution],
@@ -38,7 +38,11 @@ pub fn check_run(
     }
     let mut done_by: BTreeMap<NodeId, Vec<&Execution>> = BTreeMap::new();
     let mut started: BTreeMap<NodeId, Vec<&Execution>> = BTreeMap::new();
-    for e in executions {
+    // A start that found the work already done in the world moved nothing.
+    for e in executions
+        .iter()
+        .filter(|e| e.outcome != Outcome::AlreadyDone)
+    {
         started.entry(e.node).or_default().push(e);
         if e.outcome == Outcome::Done {
             done_by.entry(e.node).or_default().push(e);
@@ -128,9 +132,22 @@ pub fn check_run(
     }
     // Mutual exclusion on one behavior, and on two alternatives of one OR.
     let kind = |e: &Execution| kinds.get(&e.agent).copied().unwrap_or(AgentKind::Robot);
+    // A dialogue excuses the overlap it was about: this robot and this person, on these two
+    // behaviors, settled while both were on them.
     let resolved = |a: &Execution, b: &Execution| {
+        let (robot, human) = if kind(a) == AgentKind::Human {
+            (b, a)
+        } else {
+            (a, b)
+        };
+        let (from, to) = (a.start.max(b.start), a.end.min(b.end));
         collisions.iter().any(|(c, _)| {
-            (c.robot == a.agent && c.human == b.agent) || (c.robot == b.agent && c.human == a.agent)
+            c.robot == robot.agent
+                && c.human == human.agent
+                && c.robot_node == robot.node
+                && c.human_node == human.node
+                && c.at >= from
+                && c.at <= to
         })
     };
     let overlap = |a: &Execution, b: &Execution| a.start < b.end && b.start < a.end;

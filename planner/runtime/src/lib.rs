@@ -35,11 +35,11 @@ pub use member::{
     describe, run_member, ExecEnd, Executed, Executor, GiveUp, Member, MemberConfig, MemberReport,
     StartRefused, Started, Step, Supervisor, TimedExecutor, Watched,
 };
-pub use message::{claim_beats, AgentId, AgentKind, BitSet, Claim, PeerMessage};
+pub use message::{claim_beats, AgentId, AgentKind, BitSet, Claim, Grant, PeerMessage, Seen};
 pub use rng::Rng;
 pub use sim::{
-    simulate, AgentSummary, AgentTimeline, DialoguePolicy, Execution, LogLine, Outcome, SimConfig,
-    SimReport,
+    simulate, AgentSummary, AgentTimeline, Cut, DialoguePolicy, Execution, LogLine, Outcome,
+    Restart, SimConfig, SimReport,
 };
 pub use state::{NodeState, Timeline};
 pub use transport::{InProcNetwork, InProcTransport, LinkConfig, Transport};

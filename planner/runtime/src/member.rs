@@ -609,6 +609,15 @@ fn describe_refusal<F: std::fmt::Debug>(tree: &FlatTree, n: NodeId, r: &StartRef
     }
 }
 
+/// Vote weights (two per vote, three for the primary) as votes: "2", "1.5".
+pub fn votes_text(weight: u32) -> String {
+    if weight % 2 == 0 {
+        (weight / 2).to_string()
+    } else {
+        format!("{}.5", weight / 2)
+    }
+}
+
 /// One line for an agent event.
 pub fn describe(tree: &FlatTree, e: &AgentEvent) -> String {
     let l = |n: &NodeId| tree.label(*n);
@@ -634,6 +643,21 @@ pub fn describe(tree: &FlatTree, e: &AgentEvent) -> String {
         AgentEvent::PeerExpired { peer } => format!("peer {peer} expired"),
         AgentEvent::PeerReturned { peer } => format!("peer {peer} returned"),
         AgentEvent::Refused { from, reason } => format!("refused {from} ({reason})"),
+        AgentEvent::Fenced {
+            node,
+            votes,
+            needed,
+        } => {
+            let (v, n) = (votes_text(*votes), votes_text(*needed));
+            match node {
+                Some(x) => format!(
+                    "fenced: stopped {} ({v} of the {n} votes a majority needs)",
+                    l(x)
+                ),
+                None => format!("fenced: {v} of the {n} votes a majority needs, starts nothing"),
+            }
+        }
+        AgentEvent::Unfenced => "a majority grants again".to_string(),
     }
 }
 

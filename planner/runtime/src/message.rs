@@ -27,6 +27,9 @@ pub enum AgentKind {
     Robot,
     /// Observed, not asked: its state comes from the intent system and it never acknowledges.
     Human,
+    /// A voter without an arm (`teamtree agent --witness`, e.g. on the lab PC): it grants
+    /// claims like a robot and never claims or works, so two robots have a majority on a split.
+    Witness,
 }
 
 /// A robot's bid for a behavior. `seq` is the sequence number of the first message that carried
@@ -48,19 +51,46 @@ pub fn claim_beats(a: (&AgentId, &Claim), b: (&AgentId, &Claim)) -> bool {
     }
 }
 
+/// What one voter has granted: `holder` (in its process start `incarnation`) may work on
+/// `node` as far as this voter is concerned. A voter grants at most one of any set of
+/// conflicting claims at a time (PROTOCOL.md).
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Grant {
+    pub holder: AgentId,
+    pub incarnation: u64,
+    pub node: NodeId,
+    /// The claim granted (its `seq`), or 0 for work the voter saw under way: a claim made
+    /// again is a new request, not the old grant.
+    pub seq: u64,
+}
+
+/// The newest message received from one peer: its name, its process start and its `seq`.
+/// It acknowledges that peer's claims, and tells the peer when this agent last heard it.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Seen {
+    pub agent: AgentId,
+    pub incarnation: u64,
+    pub seq: u64,
+}
+
 /// The state one agent publishes about itself, whole, every time: peers keep only the newest
-/// by `seq`, and the done set only grows, so lost, repeated or reordered messages are harmless.
+/// by (`incarnation`, `seq`), and the done set only grows, so lost, repeated or reordered
+/// messages are harmless.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct PeerMessage {
     pub from: AgentId,
     pub kind: AgentKind,
     /// [`teamtree_tree::FlatTree::hash`]: messages about another tree are refused.
     pub tree_hash: u64,
+    /// Which start of the sender's process this is (grows with every restart): a restarted
+    /// agent's messages replace its old ones whatever their `seq`, and acknowledgements of its
+    /// old messages do not count for its new claims.
+    pub incarnation: u64,
     pub seq: u64,
     /// Sender's clock, nanoseconds.
     pub stamp: u64,
-    /// Highest `seq` received from each peer: the acknowledgement of their claims.
-    pub seen: Vec<(AgentId, u64)>,
+    /// The newest message received from each peer.
+    pub seen: Vec<Seen>,
     pub claim: Option<Claim>,
     pub working: Option<NodeId>,
     /// Done behaviors as a bit set over the tree's behavior list (bit i = `behaviors[i]`),
@@ -68,15 +98,41 @@ pub struct PeerMessage {
     pub done: Vec<u64>,
     /// SKILL choices the sender knows: (SKILL node, chosen child index).
     pub skills: Vec<(NodeId, u32)>,
+    /// The claims this agent grants as a voter (robots and witnesses; people grant nothing).
+    pub grants: Vec<Grant>,
 }
 
 impl PeerMessage {
-    pub fn seen_of(&self, agent: &AgentId) -> u64 {
+    /// The highest `seq` of `agent`'s incarnation `incarnation` this message has seen (0: none).
+    pub fn seen_of(&self, agent: &AgentId, incarnation: u64) -> u64 {
         self.seen
             .iter()
-            .find(|(a, _)| a == agent)
-            .map(|(_, s)| *s)
+            .find(|s| &s.agent == agent && s.incarnation == incarnation)
+            .map(|s| s.seq)
             .unwrap_or(0)
+    }
+
+    /// Whether this message grants `holder` (incarnation `incarnation`) the behavior `node`
+    /// for its claim `seq` (or for its work on it, when `working`).
+    pub fn grants_to(
+        &self,
+        holder: &AgentId,
+        incarnation: u64,
+        node: NodeId,
+        seq: u64,
+        working: bool,
+    ) -> bool {
+        self.grants.iter().any(|g| {
+            &g.holder == holder
+                && g.incarnation == incarnation
+                && g.node == node
+                && (g.seq == seq || working && g.seq == 0)
+        })
+    }
+
+    /// Newer than `other` from the same sender: a later incarnation, or a later `seq` in it.
+    pub fn newer_than(&self, other: &PeerMessage) -> bool {
+        (self.incarnation, self.seq) > (other.incarnation, other.seq)
     }
 }
 

@@ -15,6 +15,7 @@ use teamtree_tree::{FlatTree, Goal, NodeId};
 use crate::agent::{Agent, AgentConfig, AgentEvent, Decision, Status};
 use crate::hooks::{Collision, CollisionHook, CollisionResolution};
 use crate::invariants::check_run;
+use crate::member::votes_text;
 use crate::transport::{InProcNetwork, InProcTransport, LinkConfig, Transport};
 use crate::{AgentId, AgentKind, Rng, RuntimeError, Timeline};
 
@@ -27,6 +28,35 @@ pub enum DialoguePolicy {
     KeepIt,
     /// "Yes" with this probability.
     Random(f64),
+}
+
+/// A network partition: from `from` to `until`, nothing passes between the robots (and
+/// witnesses) of `side` and the others, or with `one_way` only what `side` sends is lost (it
+/// still hears the others). People are not cut off: robots see them through their cameras,
+/// not over the network.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Cut {
+    pub from: Duration,
+    pub until: Duration,
+    pub side: BTreeSet<AgentId>,
+    pub one_way: bool,
+}
+
+/// An agent's process stops at `at` (its work is lost, as with a kill) and starts again under
+/// the same name `down` later: a new incarnation that has forgotten everything.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Restart {
+    pub agent: AgentId,
+    pub at: Duration,
+    pub down: Duration,
+}
+
+/// Where one [`Restart`] stands.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Restarting {
+    Pending,
+    Down,
+    Back,
 }
 
 #[derive(Debug, Clone)]
@@ -42,7 +72,15 @@ pub struct SimConfig {
     pub max_time: Option<Duration>,
     /// Agents killed (process gone, network cut) at a time.
     pub kills: Vec<(AgentId, Duration)>,
-    /// Agents see done behaviors in the world (objects at their targets) after this latency.
+    /// Partitions and one-way cuts of the network.
+    pub cuts: Vec<Cut>,
+    /// Agents whose process restarts.
+    pub restarts: Vec<Restart>,
+    /// The robot whose vote breaks a tie (two robots and no witness).
+    pub primary: Option<AgentId>,
+    /// Agents see done behaviors in the world (objects at their targets) after this latency;
+    /// a robot that starts a behavior the world already shows done finds its object at the
+    /// target and does nothing ([`Outcome::AlreadyDone`]).
     pub perception: Option<Duration>,
     pub lease: Duration,
     pub heartbeat: Duration,
@@ -67,6 +105,9 @@ impl Default for SimConfig {
             duration: (2.0, 6.0),
             max_time: None,
             kills: Vec::new(),
+            cuts: Vec::new(),
+            restarts: Vec::new(),
+            primary: None,
             perception: None,
             lease: Duration::from_secs(4),
             heartbeat: Duration::from_millis(250),
@@ -89,6 +130,8 @@ pub enum Outcome {
     Killed,
     /// Still running when the simulation stopped.
     Unfinished,
+    /// Started, but the world already showed it done: nothing moved.
+    AlreadyDone,
 }
 
 /// One agent working one behavior from `start` to `end`.
@@ -210,6 +253,20 @@ pub fn simulate(
             });
         }
     }
+    for r in &cfg.restarts {
+        if !ids.contains(&r.agent) {
+            return Err(RuntimeError::Config {
+                what: format!("cannot restart '{}': not in the team", r.agent),
+            });
+        }
+    }
+    for c in &cfg.cuts {
+        if let Some(a) = c.side.iter().find(|a| !ids.contains(a)) {
+            return Err(RuntimeError::Config {
+                what: format!("cannot cut '{a}' off: not in the team"),
+            });
+        }
+    }
     if cfg.duration.0 <= 0.0 || cfg.duration.1 < cfg.duration.0 {
         return Err(RuntimeError::Config {
             what: format!(
@@ -232,46 +289,15 @@ pub fn simulate(
     let mut members: Vec<Member> = agents
         .iter()
         .map(|(id, kind)| {
-            let mut c = if *kind == AgentKind::Robot {
-                AgentConfig::robot(id.as_str())
-            } else {
-                AgentConfig::human(id.as_str())
-            };
-            c.lease = cfg.lease;
-            c.heartbeat = cfg.heartbeat;
-            c.team = Some(team.clone());
-            let mut agent = Agent::new(c, tree.clone());
             let mut rng = root_rng.fork(id.as_str());
             let durations: Vec<f64> = tree
                 .behaviors
                 .iter()
                 .map(|_| rng.range_f64(cfg.duration.0, cfg.duration.1))
                 .collect();
-            for (i, b) in tree.behaviors.iter().enumerate() {
-                agent.set_potential(*b, 1.0 / durations[i]);
-            }
-            if let (Some(a), AgentKind::Robot) = (&cfg.time_aware, kind) {
-                agent.use_time(a.clone());
-                for (i, b) in tree.behaviors.iter().enumerate() {
-                    agent.set_duration(*b, Some(durations[i]));
-                }
-            }
-            for (i, n) in tree.nodes.iter().enumerate() {
-                if n.goal() == Some(Goal::Skill) {
-                    let s = NodeId(i as u32);
-                    agent.choose_skill(
-                        s,
-                        cfg.skills
-                            .iter()
-                            .find(|(k, _)| *k == s)
-                            .map(|(_, c)| *c)
-                            .unwrap_or(0),
-                    );
-                }
-            }
             Member {
                 transport: network.endpoint(id),
-                agent,
+                agent: new_agent(tree, cfg, &team, id, *kind, &durations, 1),
                 rng,
                 durations,
                 alive: true,
@@ -283,6 +309,13 @@ pub fn simulate(
             }
         })
         .collect();
+    let mut restarted = vec![Restarting::Pending; cfg.restarts.len()];
+    let robot_ids: BTreeSet<AgentId> = agents
+        .iter()
+        .filter(|(_, k)| *k != AgentKind::Human)
+        .map(|(a, _)| a.clone())
+        .collect();
+    let mut cut_links: BTreeSet<(AgentId, AgentId)> = BTreeSet::new();
     let max_time = cfg.max_time.unwrap_or_else(|| {
         let serial: f64 = cfg.duration.1 * tree.behaviors.len() as f64;
         Duration::from_secs_f64(serial * 2.0 + 120.0)
@@ -313,6 +346,46 @@ pub fn simulate(
     while t <= Time::ZERO + max_time {
         clock.set(t);
         ticks += 1;
+        apply_cuts(&network, &cfg.cuts, &robot_ids, t, &mut cut_links);
+        // Restarts: the process goes (its work is lost), then a new incarnation comes.
+        for (ri, r) in cfg.restarts.iter().enumerate() {
+            let Some(m) = members.iter_mut().find(|m| *m.agent.id() == r.agent) else {
+                continue;
+            };
+            if restarted[ri] == Restarting::Pending && t >= Time::ZERO + r.at && m.alive {
+                restarted[ri] = Restarting::Down;
+                m.alive = false;
+                network.set_down(&r.agent, true);
+                if let Some(e) = m.current.take() {
+                    executions[e].end = t;
+                    executions[e].outcome = Outcome::Killed;
+                    ends[e] = None;
+                }
+                say(&mut log, t, &r.agent, "stops (restart)".into());
+            } else if restarted[ri] == Restarting::Down && t >= Time::ZERO + r.at + r.down {
+                restarted[ri] = Restarting::Back;
+                let incarnation = m.agent.incarnation() + 1;
+                m.agent = new_agent(
+                    tree,
+                    cfg,
+                    &team,
+                    &r.agent,
+                    m.agent.kind(),
+                    &m.durations,
+                    incarnation,
+                );
+                m.alive = true;
+                m.seen_world = 0;
+                m.next_think = t;
+                network.set_down(&r.agent, false);
+                say(
+                    &mut log,
+                    t,
+                    &r.agent,
+                    format!("starts again (incarnation {incarnation})"),
+                );
+            }
+        }
         // Kills.
         for (victim, when) in &cfg.kills {
             if t >= Time::ZERO + *when {
@@ -391,6 +464,25 @@ pub fn simulate(
             let decisions = m.agent.tick(t, &mut dialogue);
             for d in decisions {
                 match d {
+                    Decision::Start(node)
+                        if m.agent.kind() == AgentKind::Robot
+                            && cfg.perception.is_some_and(|lat| {
+                                world_done
+                                    .iter()
+                                    .any(|(at, n)| *n == node && *at + lat <= t)
+                            }) =>
+                    {
+                        // The arm finds the object already at its target: nothing to do.
+                        executions.push(Execution {
+                            node,
+                            agent: m.agent.id().clone(),
+                            start: t,
+                            end: t,
+                            outcome: Outcome::AlreadyDone,
+                        });
+                        ends.push(None);
+                        m.agent.finish(node, t);
+                    }
                     Decision::Start(node) => {
                         let dur = if tree
                             .node(node)
@@ -513,6 +605,21 @@ pub fn simulate(
                     AgentEvent::Refused { from, reason } => {
                         format!("refuses state from {from}: {reason}")
                     }
+                    AgentEvent::Fenced {
+                        node,
+                        votes,
+                        needed,
+                    } => {
+                        let (v, n) = (votes_text(votes), votes_text(needed));
+                        match node {
+                            Some(x) => format!(
+                                "fenced    {}: {v} of the {n} votes a majority needs",
+                                tree.label(x)
+                            ),
+                            None => format!("fenced: {v} of the {n} votes, starts nothing"),
+                        }
+                    }
+                    AgentEvent::Unfenced => "a majority grants again".to_string(),
                 };
                 say(&mut log, at, &id, text);
             }
@@ -549,15 +656,17 @@ pub fn simulate(
                 m.transport.publish(&msg)?;
             }
         }
-        if members
-            .iter()
-            .filter(|m| m.alive)
-            .all(|m| m.agent.task_done())
+        if members.iter().any(|m| m.alive)
+            && members
+                .iter()
+                .filter(|m| m.alive)
+                .all(|m| m.agent.task_done())
         {
             completed = true;
             break;
         }
-        if members.iter().all(|m| !m.alive) {
+        let coming_back = restarted.contains(&Restarting::Down);
+        if members.iter().all(|m| !m.alive) && !coming_back {
             break;
         }
         t = t + cfg.tick;
@@ -614,6 +723,88 @@ pub fn simulate(
         network: network.stats(),
         ticks,
     })
+}
+
+/// One simulated agent, as configured, knowing its behavior `durations`.
+fn new_agent(
+    tree: &Arc<FlatTree>,
+    cfg: &SimConfig,
+    team: &BTreeSet<AgentId>,
+    id: &AgentId,
+    kind: AgentKind,
+    durations: &[f64],
+    incarnation: u64,
+) -> Agent {
+    let mut c = match kind {
+        AgentKind::Robot => AgentConfig::robot(id.as_str()),
+        AgentKind::Human => AgentConfig::human(id.as_str()),
+        AgentKind::Witness => AgentConfig::witness(id.as_str()),
+    };
+    c.lease = cfg.lease;
+    c.heartbeat = cfg.heartbeat;
+    c.team = Some(team.clone());
+    c.primary = cfg.primary.clone();
+    c.incarnation = incarnation;
+    c.in_doubt = cfg.lease * 2;
+    // A restarted voter has forgotten its grants: it waits them out.
+    if incarnation > 1 {
+        c.grace = cfg.lease;
+    }
+    let mut agent = Agent::new(c, tree.clone());
+    for (i, b) in tree.behaviors.iter().enumerate() {
+        agent.set_potential(*b, 1.0 / durations[i]);
+    }
+    if let (Some(a), AgentKind::Robot) = (&cfg.time_aware, kind) {
+        agent.use_time(a.clone());
+        for (i, b) in tree.behaviors.iter().enumerate() {
+            agent.set_duration(*b, Some(durations[i]));
+        }
+    }
+    for (i, n) in tree.nodes.iter().enumerate() {
+        if n.goal() == Some(Goal::Skill) {
+            let s = NodeId(i as u32);
+            let child = cfg
+                .skills
+                .iter()
+                .find(|(k, _)| *k == s)
+                .map(|(_, c)| *c)
+                .unwrap_or(0);
+            agent.choose_skill(s, child);
+        }
+    }
+    agent
+}
+
+/// Cut the links between `robots` of every cut under way at `t` and restore the others (`cut`
+/// is what is cut).
+fn apply_cuts(
+    network: &InProcNetwork,
+    cuts: &[Cut],
+    robots: &BTreeSet<AgentId>,
+    t: Time,
+    cut: &mut BTreeSet<(AgentId, AgentId)>,
+) {
+    let mut want = BTreeSet::new();
+    for c in cuts
+        .iter()
+        .filter(|c| t >= Time::ZERO + c.from && t < Time::ZERO + c.until)
+    {
+        for a in c.side.iter().filter(|a| robots.contains(*a)) {
+            for b in robots.iter().filter(|b| !c.side.contains(*b)) {
+                want.insert((a.clone(), b.clone()));
+                if !c.one_way {
+                    want.insert((b.clone(), a.clone()));
+                }
+            }
+        }
+    }
+    for (a, b) in cut.difference(&want) {
+        network.set_link_cut(a, b, false);
+    }
+    for (a, b) in want.difference(cut) {
+        network.set_link_cut(a, b, true);
+    }
+    *cut = want;
 }
 
 fn chosen_skills(tree: &FlatTree, members: &[Member]) -> BTreeMap<NodeId, usize> {

@@ -25,6 +25,9 @@ pub struct LinkConfig {
     pub delay_max: Duration,
     /// Probability that one message to one receiver is lost.
     pub loss: f64,
+    /// Probability that one message to one receiver arrives twice (each copy with its own
+    /// delay).
+    pub duplicate: f64,
 }
 
 impl Default for LinkConfig {
@@ -33,6 +36,7 @@ impl Default for LinkConfig {
             delay_min: Duration::from_millis(1),
             delay_max: Duration::from_millis(20),
             loss: 0.0,
+            duplicate: 0.0,
         }
     }
 }
@@ -52,6 +56,8 @@ struct Net {
     queues: BTreeMap<AgentId, BinaryHeap<Pending>>,
     /// Endpoints cut off from the network (a killed agent, a broken cable).
     down: std::collections::BTreeSet<AgentId>,
+    /// Directed links that carry nothing (from, to): a partition, a one-way cut.
+    cut: std::collections::BTreeSet<(AgentId, AgentId)>,
     sent: u64,
     delivered: u64,
     lost: u64,
@@ -75,6 +81,7 @@ impl InProcNetwork {
             store: Vec::new(),
             queues: BTreeMap::new(),
             down: Default::default(),
+            cut: Default::default(),
             sent: 0,
             delivered: 0,
             lost: 0,
@@ -100,6 +107,18 @@ impl InProcNetwork {
             n.down.insert(id.clone());
         } else {
             n.down.remove(id);
+        }
+    }
+
+    /// Cut (`true`) or restore the link from `from` to `to` only: messages sent on it while
+    /// cut are lost (those already under way still arrive).
+    pub fn set_link_cut(&self, from: &AgentId, to: &AgentId, cut: bool) {
+        let mut n = self.lock();
+        let key = (from.clone(), to.clone());
+        if cut {
+            n.cut.insert(key);
+        } else {
+            n.cut.remove(&key);
         }
     }
 
@@ -138,20 +157,23 @@ impl Transport for InProcTransport {
         let idx = n.store.len();
         let mut any = false;
         for r in receivers {
-            if n.rng.chance(n.link.loss) {
+            if n.rng.chance(n.link.loss) || n.cut.contains(&(self.id.clone(), r.clone())) {
                 n.lost += 1;
                 continue;
             }
-            let span = n.link.delay_max.saturating_sub(n.link.delay_min).as_nanos() as f64;
-            let delay = n.link.delay_min + Duration::from_nanos((span * n.rng.f64()) as u64);
-            n.counter += 1;
-            let key = (now + delay, n.counter);
-            if let Some(q) = n.queues.get_mut(&r) {
-                q.push(Pending {
-                    at: std::cmp::Reverse(key),
-                    idx,
-                });
-                any = true;
+            let copies = if n.rng.chance(n.link.duplicate) { 2 } else { 1 };
+            for _ in 0..copies {
+                let span = n.link.delay_max.saturating_sub(n.link.delay_min).as_nanos() as f64;
+                let delay = n.link.delay_min + Duration::from_nanos((span * n.rng.f64()) as u64);
+                n.counter += 1;
+                let key = (now + delay, n.counter);
+                if let Some(q) = n.queues.get_mut(&r) {
+                    q.push(Pending {
+                        at: std::cmp::Reverse(key),
+                        idx,
+                    });
+                    any = true;
+                }
             }
         }
         n.store.push(any.then(|| msg.clone()));
@@ -192,6 +214,7 @@ mod tests {
             from: AgentId::new(from),
             kind: AgentKind::Robot,
             tree_hash: 1,
+            incarnation: 1,
             seq,
             stamp: 0,
             seen: vec![],
@@ -199,6 +222,7 @@ mod tests {
             working: None,
             done: vec![],
             skills: vec![],
+            grants: vec![],
         }
     }
 
@@ -209,6 +233,7 @@ mod tests {
             delay_min: Duration::from_millis(10),
             delay_max: Duration::from_millis(10),
             loss: 0.0,
+            duplicate: 0.0,
         };
         let net = InProcNetwork::new(link, 1, Arc::new(clock.clone()));
         let mut a = net.endpoint(&AgentId::new("a"));
@@ -231,6 +256,7 @@ mod tests {
             delay_min: Duration::from_millis(1),
             delay_max: Duration::from_millis(50),
             loss: 0.3,
+            duplicate: 0.0,
         };
         let net = InProcNetwork::new(link, 42, Arc::new(clock.clone()));
         let mut a = net.endpoint(&AgentId::new("a"));
@@ -244,6 +270,29 @@ mod tests {
         let rate = 1.0 - got.len() as f64 / 2000.0;
         assert!((0.25..0.35).contains(&rate), "loss {rate}");
         assert!(got.windows(2).any(|w| w[1] < w[0]), "random delays reorder");
+    }
+
+    #[test]
+    fn a_one_way_cut_stops_one_direction_and_duplicates_arrive_twice() {
+        let clock = SimClock::new();
+        let link = LinkConfig {
+            duplicate: 1.0,
+            ..LinkConfig::default()
+        };
+        let net = InProcNetwork::new(link, 5, Arc::new(clock.clone()));
+        let (ia, ib) = (AgentId::new("a"), AgentId::new("b"));
+        let mut a = net.endpoint(&ia);
+        let mut b = net.endpoint(&ib);
+        net.set_link_cut(&ia, &ib, true);
+        a.publish(&msg("a", 1)).expect("publish");
+        b.publish(&msg("b", 1)).expect("publish");
+        clock.advance(Duration::from_secs(1));
+        assert!(b.drain().expect("drain").is_empty(), "a -> b is cut");
+        assert_eq!(a.drain().expect("drain").len(), 2, "b -> a, duplicated");
+        net.set_link_cut(&ia, &ib, false);
+        a.publish(&msg("a", 2)).expect("publish");
+        clock.advance(Duration::from_secs(1));
+        assert_eq!(b.drain().expect("drain").len(), 2, "healed");
     }
 
     #[test]

@@ -170,6 +170,7 @@ fn heavy_loss_and_reordering_break_no_invariant() {
         delay_min: Duration::from_millis(5),
         delay_max: Duration::from_millis(400),
         loss: 0.3,
+        duplicate: 0.1,
     };
     for seed in 0..10 {
         let r = run(
@@ -287,4 +288,168 @@ fn every_agent_records_every_nodes_timeline_ending_done() {
             "{agent}: {root:?}"
         );
     }
+}
+
+const WIDE: &str = "((PLACE a)AND(PLACE b)AND(PLACE c)AND(PLACE d)AND(PLACE e)AND(PLACE f)AND(PLACE g)AND(PLACE h)AND(PLACE i)AND(PLACE j)AND(PLACE k)AND(PLACE l)AND(PLACE m)AND(PLACE n)AND(PLACE o)AND(PLACE p)AND(PLACE q)AND(PLACE r)AND(PLACE s)AND(PLACE t))";
+
+fn secs(t: teamtree_hal::Time) -> f64 {
+    t.as_secs_f64()
+}
+
+/// Cut robot1 and robot2 off from robot3..robot5 at 3 s until 20 s: the majority goes on
+/// claiming and finishing work during the cut without waiting for the silent two; the two
+/// stop what they were doing within the lease (fenced) and start nothing until the heal.
+fn cut_two_of_five(one_way: bool) {
+    let t = tree(WIDE);
+    let side: std::collections::BTreeSet<AgentId> =
+        [AgentId::new("robot1"), AgentId::new("robot2")].into();
+    let cfg = SimConfig {
+        duration: (4.0, 6.0),
+        cuts: vec![teamtree_runtime::Cut {
+            from: Duration::from_secs(3),
+            until: Duration::from_secs(20),
+            side: side.clone(),
+            one_way,
+        }],
+        perception: Some(Duration::from_millis(300)),
+        ..SimConfig::default()
+    };
+    let r = run(&t, &robots(5), &cfg);
+    assert!(r.completed);
+    let lease = 4.0;
+    let during = |e: &&teamtree_runtime::Execution| {
+        secs(e.start) >= 3.0 + lease && secs(e.start) < 20.0 && e.outcome == Outcome::Done
+    };
+    let majority_done = r
+        .executions
+        .iter()
+        .filter(during)
+        .filter(|e| !side.contains(&e.agent))
+        .count();
+    assert!(
+        majority_done >= 4,
+        "the majority finished {majority_done} behaviors during the cut: {:#?}",
+        r.log
+    );
+    for e in r.executions.iter().filter(|e| side.contains(&e.agent)) {
+        assert!(
+            !(secs(e.start) >= 3.0 + lease && secs(e.start) < 20.0),
+            "{} started {} at {:.2}s inside the cut",
+            e.agent,
+            t.label(e.node),
+            secs(e.start)
+        );
+        if secs(e.start) < 3.0 + lease && secs(e.end) > 3.0 {
+            assert!(
+                secs(e.end) <= 3.0 + lease,
+                "{} worked on {} until {:.2}s",
+                e.agent,
+                t.label(e.node),
+                secs(e.end)
+            );
+        }
+    }
+    assert!(
+        r.log
+            .iter()
+            .any(|l| side.contains(&l.agent) && l.text.contains("fenced")),
+        "{:#?}",
+        r.log
+    );
+}
+
+#[test]
+fn the_majority_works_through_a_cut_and_the_minority_fences() {
+    cut_two_of_five(false);
+}
+
+#[test]
+fn a_robot_that_cannot_send_fences_though_it_hears_the_team() {
+    cut_two_of_five(true);
+}
+
+/// A robot restarts under the same name mid-behavior: its new incarnation's messages are not
+/// taken for stale ones, it waits out the grace, rejoins and works again; its lost work is
+/// done once by someone.
+#[test]
+fn a_restarted_robot_rejoins_without_double_work() {
+    let t = tree(WIDE);
+    let cfg = SimConfig {
+        duration: (3.0, 4.0),
+        restarts: vec![teamtree_runtime::Restart {
+            agent: AgentId::new("robot1"),
+            at: Duration::from_secs(2),
+            down: Duration::from_secs(1),
+        }],
+        perception: Some(Duration::from_millis(300)),
+        ..SimConfig::default()
+    };
+    let r = run(&t, &robots(3), &cfg);
+    assert!(r.completed);
+    let killed: Vec<_> = r
+        .executions
+        .iter()
+        .filter(|e| e.outcome == Outcome::Killed)
+        .collect();
+    assert_eq!(killed.len(), 1, "robot1 was mid-behavior at 2 s");
+    assert!(
+        r.executions
+            .iter()
+            .any(|e| e.agent == AgentId::new("robot1") && secs(e.start) > 3.0 + 4.0),
+        "robot1 works again after its grace: {:#?}",
+        r.log
+    );
+    assert!(r.log.iter().any(|l| l.text.contains("incarnation 2")));
+}
+
+/// Two robots without a witness: a split leaves neither a majority, so neither moves; with a
+/// primary, the primary goes on alone.
+#[test]
+fn a_split_pair_stops_unless_one_is_primary() {
+    let t = tree(WIDE);
+    let side: std::collections::BTreeSet<AgentId> = [AgentId::new("robot1")].into();
+    let cut = teamtree_runtime::Cut {
+        from: Duration::from_secs(3),
+        until: Duration::from_secs(40),
+        side,
+        one_way: false,
+    };
+    let base = SimConfig {
+        duration: (4.0, 5.0),
+        cuts: vec![cut],
+        perception: Some(Duration::from_millis(300)),
+        ..SimConfig::default()
+    };
+    let started_inside = |r: &SimReport, who: &str| {
+        r.executions
+            .iter()
+            .filter(|e| e.agent == AgentId::new(who))
+            .filter(|e| secs(e.start) >= 7.0 && secs(e.start) < 40.0)
+            .count()
+    };
+    let r = run(&t, &robots(2), &base);
+    assert_eq!(started_inside(&r, "robot1"), 0);
+    assert_eq!(started_inside(&r, "robot2"), 0);
+    assert!(r.completed, "after the heal the pair finishes");
+    let r = run(
+        &t,
+        &robots(2),
+        &SimConfig {
+            primary: Some(AgentId::new("robot2")),
+            ..base.clone()
+        },
+    );
+    assert_eq!(started_inside(&r, "robot1"), 0);
+    assert!(started_inside(&r, "robot2") >= 3, "{:#?}", r.log);
+    // A witness (a voter without an arm) on robot2's side does the same without a primary.
+    let mut team = robots(2);
+    team.push((AgentId::new("witness"), AgentKind::Witness));
+    let r = run(&t, &team, &base);
+    assert!(r.completed);
+    assert_eq!(started_inside(&r, "robot1"), 0);
+    assert!(started_inside(&r, "robot2") >= 3, "{:#?}", r.log);
+    assert!(r
+        .executions
+        .iter()
+        .all(|e| e.agent != AgentId::new("witness")));
 }

@@ -1,21 +1,23 @@
 # The whole state one teamtree agent publishes about itself, every time it changes and on every
-# heartbeat (mirrors teamtree_runtime::PeerMessage). Peers keep only the newest by seq; the done
-# set only grows, so lost, repeated or reordered messages are harmless.
+# heartbeat (mirrors teamtree_runtime::PeerMessage). Peers keep only the newest by
+# (incarnation, seq); the done set only grows, so lost, repeated or reordered messages are
+# harmless.
 
 uint8 KIND_ROBOT=0
 uint8 KIND_HUMAN=1
+uint8 KIND_WITNESS=2
 
 # The agent's name, unique in the team ("robot1").
 string from
-# KIND_ROBOT or KIND_HUMAN.
+# KIND_ROBOT, KIND_HUMAN or KIND_WITNESS (a voter without an arm).
 uint8 kind
 # FNV-1a of the tree's canonical notation: messages about another tree are refused.
 uint64 tree_hash
-# Sequence number of this message (grows by one per message).
+# Sequence number of this message (grows by one per message, from 1 at each process start).
 uint64 seq
 # Sender's clock, nanoseconds since the sender started.
 uint64 stamp
-# Highest seq received from each peer: the acknowledgement of their claims.
+# The newest message received from each peer: the acknowledgement of their claims.
 teamtree_msgs/Ack[] seen
 # The behavior this agent bids for, if any.
 teamtree_msgs/Claim[<=1] claim
@@ -25,3 +27,7 @@ uint32[<=1] working
 uint64[] done
 # SKILL choices the sender knows.
 teamtree_msgs/SkillChoice[] skills
+# Which start of the sender's process this is: grows with every restart under the same name.
+uint64 incarnation
+# The claims the sender grants as a voter (robots and witnesses; people grant nothing).
+teamtree_msgs/Grant[] grants
