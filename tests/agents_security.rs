@@ -328,14 +328,17 @@ mod secure {
         let forger = {
             let stop = stop.clone();
             let hash = tree.hash;
+            let behaviors = tree.behaviors.len();
             std::thread::spawn(move || {
                 let mut plain = transport(domain, "forger", None);
                 let mut sent = 0;
                 while !stop.load(Ordering::Relaxed) {
                     sent += 1;
-                    // A state from "robot1" (a team member) saying every node is done.
+                    // A state from "robot1" (a team member) saying every node is done (every
+                    // behavior's bit, and no bit past them: such a state is refused as garbled).
+                    let all = (1u64 << behaviors) - 1;
                     let forged =
-                        PeerState::from(&state("robot1", 1_000_000 + sent, hash, vec![u64::MAX]));
+                        PeerState::from(&state("robot1", 1_000_000 + sent, hash, vec![all]));
                     if plain.publish_state(forged).is_err() {
                         break;
                     }

@@ -53,6 +53,22 @@ pub enum BenchWhat {
     /// MuJoCo offscreen rendering per frame (colour + depth) by size and quality, where the
     /// time goes, and MuJoCo's Python renderer on the same scene (--python).
     Render(super::bench_render::BenchRenderArgs),
+    /// Mutation fuzzing of every parser a stranger can feed (peer states and other CDR
+    /// messages, tree notation and YAML, scenario and lab YAML, URDF, MCAP): panics, empty
+    /// errors and hangs (an input over 1 s) per parser. Exit 1 on any finding.
+    Fuzz {
+        /// Mutated inputs per parser (after its corpus).
+        #[arg(long, default_value_t = 1_000_000)]
+        inputs: u64,
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Only the parsers whose name contains this (e.g. URDF, MCAP, PeerState).
+        #[arg(long)]
+        only: Option<String>,
+        /// One JSON document (a list of reports) on standard output.
+        #[arg(long)]
+        json: bool,
+    },
 }
 
 /// A tree of `n` behaviors: groups of five alternate AND and THEN, and the groups of a level
@@ -122,6 +138,12 @@ pub fn run(a: &BenchArgs) -> Result<ExitCode, String> {
         BenchWhat::Scenarios(a) => super::bench_scenarios::bench_scenarios(a),
         BenchWhat::PeerLatency(a) => super::bench_peer::run(a, &["bench", "peer-latency"]),
         BenchWhat::Render(a) => super::bench_render::run(a),
+        BenchWhat::Fuzz {
+            inputs,
+            seed,
+            only,
+            json,
+        } => bench_fuzz(*inputs, *seed, only.as_deref(), *json),
         BenchWhat::Ik(a) => super::kinematics::bench_ik(a)
             .map(|()| ExitCode::SUCCESS)
             .map_err(|e| e.to_string()),
@@ -293,6 +315,59 @@ fn bench_team(
         println!("{l}");
     }
     Ok(ExitCode::SUCCESS)
+}
+
+fn bench_fuzz(inputs: u64, seed: u64, only: Option<&str>, json: bool) -> Result<ExitCode, String> {
+    let targets: Vec<_> = teamtree::fuzz::targets()?
+        .into_iter()
+        .filter(|t| only.is_none_or(|o| t.name.to_lowercase().contains(&o.to_lowercase())))
+        .collect();
+    if targets.is_empty() {
+        return Err(format!(
+            "--only {}: no parser by that name",
+            only.unwrap_or_default()
+        ));
+    }
+    let mut reports = Vec::new();
+    for t in &targets {
+        let pb = ProgressBar::new(inputs + t.corpus.len() as u64);
+        pb.set_style(
+            ProgressStyle::with_template("{msg:28} {bar:30} {pos}/{len} inputs, eta {eta}")
+                .unwrap_or_else(|_| ProgressStyle::default_bar()),
+        );
+        pb.set_message(t.name);
+        let r = teamtree::fuzz::fuzz(t, inputs, seed, &mut |n| pb.set_position(n));
+        pb.finish_and_clear();
+        if !json {
+            println!(
+                "fuzz {:28} {:>9} inputs ({:>8} accepted, {:>9} rejected): {} panics, {} empty errors, {} hangs; {:.1} us per input, slowest {:.1} ms",
+                r.target,
+                r.inputs,
+                r.accepted,
+                r.rejected,
+                r.panic_count,
+                r.silent_rejections,
+                r.hangs,
+                r.per_input_us,
+                r.slowest_ms
+            );
+            for (msg, input) in &r.panics {
+                println!("  panic: {msg}\n  on: {input:?}");
+            }
+        }
+        reports.push(r);
+    }
+    if json {
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&reports).map_err(|e| e.to_string())?
+        );
+    }
+    Ok(if reports.iter().all(|r| r.clean()) {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(1)
+    })
 }
 
 #[cfg(test)]

@@ -31,6 +31,8 @@ pub const PLACE_GRACE: Duration = Duration::from_secs(3);
 
 /// An object this far from where it started has been moved.
 const MOVED: f64 = 0.03;
+/// An object not seen for this long may have been moved (hidden by a hand or an arm).
+const UNSEEN: Duration = Duration::from_millis(500);
 
 /// A hand within this of where it rests has not left (metres).
 pub const REST_RADIUS: f64 = 0.04;
@@ -280,7 +282,7 @@ impl PersonWatcher {
     fn come_to_rest(&mut self, agent: &mut Agent, now: Time, at: Option<[f64; 3]>, why: &str) {
         self.phase = Phase::Resting(at);
         let Some(m) = self.model else { return };
-        if self.landing.is_none() && self.moved(&self.object_of(m)) {
+        if self.landing.is_none() && self.moved(&self.object_of(m), now) {
             self.landing = Some((now, why.to_string()));
             let object = self.object_of(m);
             self.note(
@@ -312,15 +314,18 @@ impl PersonWatcher {
         }
     }
 
-    /// Whether `object` is now away from where it started.
-    fn moved(&self, object: &str) -> bool {
+    /// Whether `object` may have left where it started: seen away from it, or not seen for
+    /// [`UNSEEN`] (behind the hand or an arm: where it shows up again decides).
+    fn moved(&self, object: &str, now: Time) -> bool {
         let start = self
             .starts
             .iter()
             .find(|(n, _)| n == object)
             .map(|(_, p)| *p);
-        match (start, self.world_position(object)) {
-            (Some(s), Some(p)) => dist(s, p) > MOVED,
+        match (start, self.world.object(object).ok()) {
+            (Some(s), Some(o)) => {
+                dist(s, o.position) > MOVED || now.saturating_sub(o.stamp) > UNSEEN
+            }
             _ => false,
         }
     }

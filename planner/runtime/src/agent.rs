@@ -1247,7 +1247,11 @@ impl Agent {
                 },
             ));
             self.fenced = true;
-            let reason = format!("fenced: {votes} of the {needed} votes a majority needs");
+            let reason = format!(
+                "fenced: {} of the {} votes a majority needs",
+                crate::member::votes_text(votes),
+                crate::member::votes_text(needed)
+            );
             self.abort(node, now, &reason, decisions);
         } else if !self.fenced
             && self
