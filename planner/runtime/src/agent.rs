@@ -60,8 +60,9 @@ pub struct AgentConfig {
     /// A roster voter whose vote breaks a tie (two robots, no witness): it alone is a majority
     /// of two. `None`: every vote weighs the same.
     pub primary: Option<AgentId>,
-    /// A robot that went silent while working may have finished (on the far side of a cut, its
-    /// "done" cannot arrive): its behavior is in doubt for this long after it expires, and
+    /// A robot that went silent while working (or claiming: it may have started since) may
+    /// have finished (on the far side of a cut, its "done" cannot arrive): its behavior is in
+    /// doubt for this long after it expires, and
     /// nobody takes it until then unless the robot is heard again or the world shows it
     /// done. Longer protects against doing it twice across longer cuts; shorter recovers the
     /// work of a robot that died sooner.
@@ -703,7 +704,10 @@ impl Agent {
                 self.events
                     .push((now, AgentEvent::PeerExpired { peer: id.clone() }));
                 self.dirty = true;
-                if let (Some(w), AgentKind::Robot) = (p.latest.working, p.latest.kind) {
+                // Its work, or its claim: a claim this agent last saw may have got its
+                // majority and started just before the silence (a cut right after a start).
+                let on = p.latest.working.or(p.latest.claim.map(|c| c.node));
+                if let (Some(w), AgentKind::Robot) = (on, p.latest.kind) {
                     if w.index() < self.tree.len() {
                         self.doubt.insert(w, (id.clone(), now + self.cfg.in_doubt));
                     }

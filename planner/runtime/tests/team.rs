@@ -453,3 +453,54 @@ fn a_split_pair_stops_unless_one_is_primary() {
         .iter()
         .all(|e| e.agent != AgentId::new("witness")));
 }
+
+/// A robot cut off the moment it starts (the message that says so is lost): the others last
+/// saw only its claim, yet they hold that behavior in doubt, and nobody does it twice though
+/// nobody sees the world (seen over DDS before the fix: the cut host finished, another redid).
+#[test]
+fn a_robot_cut_off_as_it_starts_is_not_redone_behind_its_back() {
+    let t = tree("((PLACE a)AND(PLACE b)AND(PLACE c)AND(PLACE d))");
+    // Shorter than the fence's 3 s: it finishes behind the cut.
+    let base = SimConfig {
+        duration: (1.0, 2.0),
+        ..SimConfig::default()
+    };
+    let free = run(&t, &robots(3), &base);
+    let start = free
+        .executions
+        .iter()
+        .find(|e| e.agent == AgentId::new("robot1"))
+        .map(|e| e.start)
+        .expect("robot1 works");
+    let side: std::collections::BTreeSet<AgentId> = [AgentId::new("robot1")].into();
+    let cut = SimConfig {
+        cuts: vec![teamtree_runtime::Cut {
+            from: start.saturating_sub(teamtree_hal::Time::ZERO),
+            until: start.saturating_sub(teamtree_hal::Time::ZERO) + Duration::from_secs(8),
+            side,
+            one_way: false,
+        }],
+        ..base
+    };
+    let r = run(&t, &robots(3), &cut);
+    assert!(r.completed);
+    let node = free
+        .executions
+        .iter()
+        .find(|e| e.agent == AgentId::new("robot1"))
+        .map(|e| e.node)
+        .expect("robot1's first behavior");
+    let done: Vec<&AgentId> = r
+        .executions
+        .iter()
+        .filter(|e| e.node == node && e.outcome == Outcome::Done)
+        .map(|e| &e.agent)
+        .collect();
+    assert_eq!(
+        done.len(),
+        1,
+        "{} done by {done:?}: {:#?}",
+        t.label(node),
+        r.log
+    );
+}
