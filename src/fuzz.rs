@@ -235,12 +235,17 @@ fn urdf_target() -> Target {
     }
 }
 
-/// Peer states as agents of a three-robot team publish them mid-task.
-fn agent_states() -> Vec<PeerMessage> {
-    let tree = Arc::new(FlatTree::new(
+/// The tree the peer-state corpus is about.
+fn team_tree() -> Arc<FlatTree> {
+    Arc::new(FlatTree::new(
         &teamtree_tree::parse("((PLACE cup)THEN((PLACE tea)AND(PLACE sugar)AND(PLACE milk)))")
             .unwrap_or_else(|_| teamtree_tree::Node::place("cup")),
-    ));
+    ))
+}
+
+/// Peer states as agents of a three-robot team publish them mid-task.
+fn agent_states() -> Vec<PeerMessage> {
+    let tree = team_tree();
     let names = ["robot1", "robot2", "robot3"];
     let team: std::collections::BTreeSet<AgentId> = names.iter().map(|n| AgentId::new(n)).collect();
     let mut agents: Vec<Agent> = names
@@ -281,10 +286,7 @@ fn peer_state_target(reg: Arc<MsgRegistry>) -> Result<Target, String> {
         .map(|m| PeerState::from(m).to_payload(&reg))
         .collect::<Result<Vec<_>, _>>()
         .map_err(|e| e.to_string())?;
-    let tree = Arc::new(FlatTree::new(
-        &teamtree_tree::parse("((PLACE cup)THEN((PLACE tea)AND(PLACE sugar)AND(PLACE milk)))")
-            .map_err(|e| e.to_string())?,
-    ));
+    let tree = team_tree();
     Ok(Target {
         name: "PeerState (CDR -> agent)",
         corpus,

@@ -1204,16 +1204,8 @@ impl Agent {
             votes += self.weight(me);
         }
         let voters = self.voters();
-        let keep = self.cfg.lease.saturating_sub(self.cfg.fence_margin);
         for (id, p) in self.peers.iter().filter(|(id, _)| voters.contains(id)) {
-            let m = &p.latest;
-            if !m.grants_to(me, inc, node, seq, working) {
-                continue;
-            }
-            let fresh = self
-                .sent_at(m.seen_of(me, inc))
-                .is_some_and(|t| now.saturating_sub(t) < keep);
-            if fresh {
+            if p.latest.grants_to(me, inc, node, seq, working) && self.acked_recently(p, now) {
                 votes += self.weight(id);
             }
         }
@@ -1278,7 +1270,6 @@ impl Agent {
     /// acknowledged a message sent within the lease less the fence margin.
     fn contact_votes(&self, now: Time) -> u32 {
         let me = &self.cfg.id;
-        let keep = self.cfg.lease.saturating_sub(self.cfg.fence_margin);
         let voters = self.voters();
         let mut votes = if voters.contains(me) {
             self.weight(me)
@@ -1286,14 +1277,19 @@ impl Agent {
             0
         };
         for (id, p) in self.peers.iter().filter(|(id, _)| voters.contains(id)) {
-            let fresh = self
-                .sent_at(p.latest.seen_of(me, self.cfg.incarnation))
-                .is_some_and(|t| now.saturating_sub(t) < keep);
-            if fresh {
+            if self.acked_recently(p, now) {
                 votes += self.weight(id);
             }
         }
         votes
+    }
+
+    /// Whether `p`'s newest message acknowledges a message of this incarnation sent less than
+    /// the lease less the fence margin ago: until then `p`'s lease on this agent cannot run out.
+    fn acked_recently(&self, p: &PeerView, now: Time) -> bool {
+        let keep = self.cfg.lease.saturating_sub(self.cfg.fence_margin);
+        self.sent_at(p.latest.seen_of(&self.cfg.id, self.cfg.incarnation))
+            .is_some_and(|t| now.saturating_sub(t) < keep)
     }
 
     /// Step 2: what this voter grants now. Grants it holds stay while their holder still
