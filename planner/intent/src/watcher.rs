@@ -92,6 +92,9 @@ pub struct PersonWatcher {
     last_stamp: Option<Time>,
     phase: Phase,
     still: Stillness,
+    /// Where the hand rested before its last reach: a hand that paused on the way (to listen
+    /// to a question) and then heads back there is going back, not reaching again.
+    home: Option<[f64; 3]>,
     printer: Option<WatchPrinter>,
     /// Behaviors done, as the tracker knows.
     finished: BTreeSet<NodeId>,
@@ -133,6 +136,7 @@ impl PersonWatcher {
             last_stamp: None,
             phase: Phase::Resting(None),
             still: Stillness::default(),
+            home: None,
             printer: None,
             finished: BTreeSet::new(),
             starts: objects.to_vec(),
@@ -233,15 +237,26 @@ impl PersonWatcher {
         match self.phase {
             // A rest is where the hand was seen keeping still (not where it came back into
             // view): a hand seen moving first is on its way somewhere.
-            Phase::Resting(None) if still => self.phase = Phase::Resting(Some(h.position)),
+            Phase::Resting(None) if still => {
+                self.phase = Phase::Resting(Some(h.position));
+                self.home.get_or_insert(h.position);
+            }
             Phase::Resting(None) => {}
             Phase::Resting(Some(rest)) => {
                 if dist(h.position, rest) > self.tracker.config().min_travel.max(REST_RADIUS) {
+                    if self.heads_home(rest, h.position) {
+                        self.phase = Phase::Returning;
+                        self.note(now, "the hand goes back to where it rested".into());
+                        return Ok(());
+                    }
                     if let Some((_, why)) = self.landing.clone() {
                         // A new reach: the last one is over, wherever its object is.
                         self.end_reach(agent, now, &why);
                     }
                     self.tracker.begin_reach(rest);
+                    if self.home.is_none_or(|h| dist(h, rest) <= REST_RADIUS) {
+                        self.home = Some(rest);
+                    }
                     self.phase = Phase::Reaching;
                     self.note(now, "the hand leaves its rest: a reach begins".into());
                 }
@@ -253,6 +268,9 @@ impl PersonWatcher {
                         .is_some_and(|p| dist(p, h.position) <= GRASP_RADIUS)
                 });
                 if !at_object {
+                    if self.phase == Phase::Returning {
+                        self.home = Some(h.position);
+                    }
                     self.come_to_rest(agent, now, Some(h.position), "the hand is back at rest");
                 }
             }
@@ -277,12 +295,21 @@ impl PersonWatcher {
         Ok(())
     }
 
+    /// Whether a hand that rested at `rest`, away from its home, now moves toward home.
+    fn heads_home(&self, rest: [f64; 3], at: [f64; 3]) -> bool {
+        self.home.is_some_and(|home| {
+            dist(rest, home) > REST_RADIUS && dist(at, home) < dist(rest, home) - REST_RADIUS
+        })
+    }
+
     /// The reach is over: what the model had the person on, they are not doing; unless that
     /// object has moved, then after [`PLACE_GRACE`] unless it is seen at its target by then.
     fn come_to_rest(&mut self, agent: &mut Agent, now: Time, at: Option<[f64; 3]>, why: &str) {
         self.phase = Phase::Resting(at);
         let Some(m) = self.model else { return };
-        if self.landing.is_none() && self.moved(&self.object_of(m), now) {
+        // An object a teammate is working on moves in their hands, not the person's.
+        let robots = agent.node_state(m).peer_active;
+        if self.landing.is_none() && !robots && self.moved(&self.object_of(m), now) {
             self.landing = Some((now, why.to_string()));
             let object = self.object_of(m);
             self.note(
@@ -539,6 +566,66 @@ mod tests {
             "{lines:?}"
         );
         assert!(!agent.is_done(tree.find_object("apple").expect("apple")));
+    }
+
+    /// The person stops half way to listen (the robot asks about the apple), then goes back
+    /// to where they rested: one reach, over when the hand stopped, and the way back is not a
+    /// second reach (over ROS 2 a pause of 0.6 s once made it one, for the object an arm was
+    /// carrying past the hand).
+    #[test]
+    fn a_pause_half_way_and_the_way_back_are_one_reach() {
+        let tree = Arc::new(FlatTree::new(
+            &teamtree_tree::parse("((PLACE cup)AND(PLACE apple))").expect("tree"),
+        ));
+        let rest = [0.45, 0.25, 0.10];
+        let apple = [0.0, 0.21, 0.04];
+        let world = Arc::new(Scripted::default());
+        let objects = [
+            ("cup".to_string(), [0.2, -0.2, 0.04]),
+            ("apple".into(), apple),
+        ];
+        let mut w = PersonWatcher::new(
+            world.clone(),
+            tree.clone(),
+            &objects,
+            &[],
+            IntentConfig::default(),
+        )
+        .expect("watcher");
+        let mut agent = Agent::new(AgentConfig::human("human1"), tree.clone());
+        let half_way = lerp(rest, apple, 0.6);
+        let mut t = 0.0;
+        for (from, to, secs) in [
+            (rest, rest, 1.0),
+            (rest, half_way, 0.8),
+            (half_way, half_way, 1.0),
+            (half_way, rest, 0.8),
+            (rest, rest, 1.0),
+            (rest, half_way, 0.8),
+        ] {
+            let n = (secs / 0.1f64).round() as usize;
+            for k in 1..=n {
+                t += 0.1;
+                let now = Time::from_secs_f64(t);
+                let hand = lerp(from, to, k as f64 / n as f64);
+                *world.hand.lock().unwrap() = Some(seen("human1", hand, now));
+                *world.objects.lock().unwrap() =
+                    objects.iter().map(|(n, p)| seen(n, *p, now)).collect();
+                Supervisor::<()>::pass(&mut w, &mut agent, now).expect("pass");
+                agent.refresh(now);
+            }
+        }
+        let lines: Vec<&str> = w.lines.iter().map(|(_, l)| l.as_str()).collect();
+        let expected = [
+            "the hand leaves its rest: a reach begins",
+            "is seen going for the apple (intent: Started)",
+            "the hand is back at rest: the reach is over",
+            "the hand goes back to where it rested",
+            // Home again, a new reach is one.
+            "the hand leaves its rest: a reach begins",
+            "is seen going for the apple (intent: Started)",
+        ];
+        assert_eq!(lines, expected);
     }
 
     /// The apple is carried off and the hand is back before the camera sees the apple at its
