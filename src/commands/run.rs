@@ -15,7 +15,8 @@ use teamtree_hal::{JointState, JointTrajectory, Time};
 use teamtree_intent::ObjectStatus;
 use teamtree_runtime::{svg, PeerMessage};
 
-use teamtree::run::{run_scenario, Line, Observer, Scenario, SpeechFile, Turn};
+use teamtree::run::live::Live;
+use teamtree::run::{run_scenario, Hold, Line, Observer, Scenario, SpeechFile, Turn};
 
 /// Run a whole scenario on the twin, headless: Baxter's arms and simulated people as agents,
 /// real IK-planned motions, collisions settled by dialogue.
@@ -68,6 +69,28 @@ pub struct RunArgs {
     /// as it would on the robot. Default: the scenario's `speech` (text).
     #[arg(long, value_name = "DIR")]
     pub speech_audio: Option<PathBuf>,
+    /// Serve the live view while the run goes: every agent's tree, the timing diagram, the
+    /// transcript and the open question, in a browser. Default address 127.0.0.1 on a free
+    /// port; the address and the token (for answers and pause/resume/stop) are printed on
+    /// standard error. The run is paced to the wall clock (--pace).
+    #[arg(long, value_name = "ADDR", num_args = 0..=1, default_missing_value = "127.0.0.1:0")]
+    pub serve: Option<std::net::SocketAddr>,
+    /// With --serve: allow an address other than loopback (anyone who reaches it sees the
+    /// lab; the token travels in clear).
+    #[arg(long, requires = "serve")]
+    pub serve_remote: bool,
+    /// With --serve: simulated seconds per wall second (0: as fast as the twin goes).
+    #[arg(long, value_name = "FACTOR", default_value_t = 1.0, requires = "serve")]
+    pub pace: f64,
+    /// With --serve: who answers the robots' questions: the simulated person (person, the
+    /// default) or whoever answers on the page (page: the simulated person keeps quiet; a
+    /// question nobody answers ends the seed's way, the robot yields).
+    #[arg(long, value_name = "WHO", default_value = "person", value_parser = ["person", "page"], requires = "serve")]
+    pub answers: String,
+    /// With --serve: seconds the page stays up after the run ends (Stop on the page ends it
+    /// sooner).
+    #[arg(long, value_name = "SECS", default_value_t = 30.0, requires = "serve")]
+    pub linger: f64,
 }
 
 struct Console {
@@ -78,6 +101,8 @@ struct Console {
     observer: String,
     /// Progress lines that could not be written to the bag.
     record_errors: Vec<String>,
+    live: Option<Live>,
+    answers_from_page: bool,
 }
 
 fn stamp(t: Time) -> RosTime {
@@ -88,6 +113,9 @@ impl Observer for Console {
     fn line(&mut self, line: &Line) {
         if self.print {
             println!("{line}");
+        }
+        if let Some(live) = &self.live {
+            live.line(line.at, &line.agent, &line.text);
         }
         let Some(bag) = self.bag.as_mut() else {
             return;
@@ -199,7 +227,32 @@ impl Observer for Console {
         }
         Ok(())
     }
+    fn hold(&mut self, t: Time) -> Hold {
+        self.live.as_mut().map_or(Hold::Go, |l| l.hold(t))
+    }
+    fn answers(&mut self) -> Vec<String> {
+        self.live
+            .as_mut()
+            .map(Live::take_answers)
+            .unwrap_or_default()
+    }
+    fn question(&mut self, robot: &str, text: &str) {
+        if let Some(live) = &self.live {
+            live.question(robot, text);
+        }
+    }
+    fn question_closed(&mut self) {
+        if let Some(live) = &self.live {
+            live.question_closed();
+        }
+    }
+    fn answers_elsewhere(&self) -> bool {
+        self.answers_from_page
+    }
     fn peer_state(&mut self, at: Time, msg: &PeerMessage) -> Result<(), String> {
+        if let Some(live) = &self.live {
+            live.peer_state(at, msg);
+        }
         let Some(bag) = self.bag.as_mut() else {
             return Ok(());
         };
@@ -285,7 +338,37 @@ pub fn run(a: &RunArgs) -> Result<ExitCode, String> {
         ),
         None => None,
     };
+    let live = match a.serve {
+        Some(addr) => {
+            if !(a.pace >= 0.0 && a.pace.is_finite()) {
+                return Err(format!("--pace {} must be 0 or more", a.pace));
+            }
+            if !(a.linger >= 0.0 && a.linger <= 86_400.0) {
+                return Err(format!("--linger {} must be 0 to 86400 seconds", a.linger));
+            }
+            let people: Vec<String> = scenario
+                .file
+                .agents
+                .humans
+                .iter()
+                .map(|h| h.name.clone())
+                .collect();
+            let live = Live::start(
+                std::sync::Arc::new(scenario.tree.clone()),
+                addr,
+                a.serve_remote,
+                a.pace,
+                &people,
+            )
+            .map_err(|e| e.to_string())?;
+            eprintln!("live view: {}  token: {}", live.url(), live.token());
+            Some(live)
+        }
+        None => None,
+    };
     let mut console = Console {
+        live,
+        answers_from_page: a.answers == "page",
         print: !a.json,
         bag,
         ros,
@@ -306,6 +389,17 @@ pub fn run(a: &RunArgs) -> Result<ExitCode, String> {
     }
     let report = run_scenario(&scenario, a.seed, &mut console).map_err(|e| e.to_string())?;
     let wall_s = wall.elapsed().as_secs_f64();
+    if let Some(live) = console.live.as_mut() {
+        eprintln!(
+            "live view: the run is over; the page stays up {:.0} s (Stop on the page ends it)",
+            a.linger
+        );
+        live.finish(
+            report.completed,
+            report.time_s,
+            std::time::Duration::from_secs_f64(a.linger.max(0.0)),
+        );
+    }
     if let Some(bag) = console.bag.take() {
         let stats = bag.finish().map_err(|e| e.to_string())?;
         if !a.json {

@@ -61,6 +61,32 @@ pub trait Observer {
     ) -> Result<(), String> {
         Ok(())
     }
+    /// Whether the run goes on past `t` (a live view may pause here, pace the run to the wall
+    /// clock, or stop it).
+    fn hold(&mut self, _t: Time) -> Hold {
+        Hold::Go
+    }
+    /// Answers to the open question from elsewhere than the simulated person (the live
+    /// view's page), said in the room as the person being asked.
+    fn answers(&mut self) -> Vec<String> {
+        Vec::new()
+    }
+    /// A robot asked a question (`text`) in a dialogue; it is open until `question_closed`.
+    fn question(&mut self, _robot: &str, _text: &str) {}
+    fn question_closed(&mut self) {}
+    /// Whether answers come only through [`Observer::answers`] (the simulated people keep
+    /// quiet).
+    fn answers_elsewhere(&self) -> bool {
+        false
+    }
+}
+
+/// What [`Observer::hold`] says.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Hold {
+    Go,
+    /// Stop now: every arm holds where it is, the run ends unfinished.
+    Stop,
 }
 
 enum Role {
@@ -124,6 +150,11 @@ impl Log<'_> {
             resolution,
         };
         self.observer.dialogue(&turn).map_err(RunError::Record)?;
+        if turn.resolution.is_some() {
+            self.observer.question_closed();
+        } else if turn.text.trim_end().ends_with('?') {
+            self.observer.question(&turn.speaker, &turn.text);
+        }
         self.turns.push(turn);
         Ok(())
     }
@@ -322,6 +353,9 @@ pub fn run_on_twin_seeing(
         reason: e.to_string(),
     })?;
     let voice = Voice::new(room);
+    if observer.answers_elsewhere() {
+        voice.answers_from_elsewhere();
+    }
     let mut hook = DialogueHook::new(
         tree.clone(),
         s.file.dialogue,
@@ -358,6 +392,17 @@ pub fn run_on_twin_seeing(
 
     loop {
         ticks += 1;
+        if log.observer.hold(t) == Hold::Stop {
+            log.say(
+                t,
+                "lab",
+                "stopped from the live view: every arm holds where it is".into(),
+            );
+            break;
+        }
+        for text in log.observer.answers() {
+            voice.answer(&text);
+        }
         // robot_retry: the pause is over, the robot may take the behavior again.
         retries.retain(|(when, mi, node)| {
             if *when > t {

@@ -14,6 +14,7 @@ mod engine;
 mod error;
 pub mod eyes;
 mod faults;
+pub mod live;
 pub mod person;
 mod report;
 pub mod scenario;
@@ -26,7 +27,7 @@ pub use backend::{
     kinematic_twin, mujoco_twin, mujoco_twin_dressed, mujoco_twin_with, parse_color,
 };
 pub use engine::{run_on_twin, run_on_twin_seeing};
-pub use engine::{run_scenario, Observer};
+pub use engine::{run_scenario, Hold, Observer};
 pub use error::RunError;
 pub use report::Line;
 pub use report::{ExecOutcome, RunReport, Sighting, Turn};

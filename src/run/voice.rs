@@ -52,6 +52,9 @@ struct Shared {
     errors: Vec<String>,
     /// How much of the room's log has been turned into turns.
     drained: usize,
+    /// Whether the simulated person answers (false: answers come from elsewhere, the live
+    /// view's page, through [`Voice::answer`]).
+    scripted: bool,
 }
 
 /// The robot's voice in a run: its speech device, the room, and who is being asked.
@@ -71,6 +74,7 @@ impl Voice {
                 last_question: None,
                 errors: Vec::new(),
                 drained: 0,
+                scripted: true,
             })),
         }
     }
@@ -90,9 +94,28 @@ impl Voice {
         self.room.speech_as(&robot)
     }
 
+    /// The simulated people stop answering: every answer comes through [`Voice::answer`].
+    pub fn answers_from_elsewhere(&self) {
+        self.lock().scripted = false;
+    }
+
+    /// The person being asked says `text` (an answer given on the live view's page): the
+    /// robot hears it through its speech device like a spoken one. Nobody asked: ignored.
+    pub fn answer(&self, text: &str) {
+        let person = self.lock().asked.as_ref().map(|a| a.person.clone());
+        if let Some(person) = person {
+            if let Err(e) = self.room.person_says(&person, text) {
+                self.lock().errors.push(e.to_string());
+            }
+        }
+    }
+
     /// Set who the next questions are for (the same key again keeps the dialogue's state).
-    pub fn ask(&self, asked: Asked) {
+    pub fn ask(&self, mut asked: Asked) {
         let mut g = self.lock();
+        if !g.scripted {
+            asked.answers.clear();
+        }
         if g.asked.as_ref().map(|a| &a.key) != Some(&asked.key) {
             g.last_question = None;
             g.asked = Some(asked);

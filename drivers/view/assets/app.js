@@ -1,0 +1,252 @@
+// teamtree live view: one EventSource, a model updated by each event, drawn at the next frame.
+// Trees are built once per agent (SVG) and updated by changing each node's data-state, so an
+// update costs what changed, not the tree's size.
+"use strict";
+
+const SVG = "http://www.w3.org/2000/svg";
+const view = {
+  tree: null, agents: new Map(), bars: [], lines: [], question: null,
+  status: "connecting", t: 0, dirty: new Set(), timingDirty: true, scheduled: false,
+  // For tests and benchmarks: events applied, frames drawn, the last frame's cost (ms).
+  events: 0, frames: 0, lastFrameMs: 0,
+};
+window.teamtreeView = view;
+
+function el(tag, attrs, parent) {
+  const e = document.createElementNS(SVG, tag);
+  for (const [k, v] of Object.entries(attrs || {})) e.setAttribute(k, v);
+  if (parent) parent.appendChild(e);
+  return e;
+}
+
+function token() {
+  const typed = document.getElementById("token").value.trim();
+  if (typed) return typed;
+  const m = /token=([0-9a-f]+)/.exec(location.hash);
+  return m ? m[1] : "";
+}
+
+function notice(text) { document.getElementById("notice").textContent = text; }
+
+async function send(path, body) {
+  const r = await fetch(path, {
+    method: "POST",
+    headers: { "Content-Type": "application/json", "Authorization": "Bearer " + token() },
+    body: JSON.stringify(body),
+  });
+  const reply = await r.json().catch(() => ({}));
+  notice(r.ok ? "sent" : (reply.error || ("refused: " + r.status)));
+  return r.ok;
+}
+
+// ---- the tree of one agent ----------------------------------------------------------------
+
+function layout(tree) {
+  const nodes = tree.nodes, pos = new Array(nodes.length);
+  let leaf = 0, depth = 0;
+  const slot = 96, row = 44;
+  (function place(id, d) {
+    const n = nodes[id];
+    depth = Math.max(depth, d);
+    if (n.children.length === 0) {
+      pos[id] = { x: leaf++ * slot + slot / 2, y: d * row + 16 };
+    } else {
+      n.children.forEach(c => place(c, d + 1));
+      const xs = n.children.map(c => pos[c].x);
+      pos[id] = { x: (Math.min(...xs) + Math.max(...xs)) / 2, y: d * row + 16 };
+    }
+  })(0, 0);
+  return { pos, width: Math.max(leaf, 1) * slot, height: (depth + 1) * row };
+}
+
+function drawAgent(name) {
+  const a = view.agents.get(name);
+  const box = document.createElement("div");
+  box.className = "agent";
+  box.dataset.agent = name;
+  const h = document.createElement("h2");
+  h.textContent = name + " (" + a.kind + ")";
+  box.appendChild(h);
+  const { pos, width, height } = view.layout;
+  const svg = el("svg", { width, height, viewBox: `0 0 ${width} ${height}` }, box);
+  for (const n of view.tree.nodes) {
+    if (n.parent !== null) {
+      const p = pos[n.parent], c = pos[n.id];
+      el("path", { class: "edge", d: `M${p.x},${p.y + 11} L${c.x},${c.y - 11}` }, svg);
+    }
+  }
+  a.elements = view.tree.nodes.map(n => {
+    const g = el("g", { class: "node", "data-node": n.id, "data-state": "inactive" }, svg);
+    const w = n.kind === "behavior" ? 88 : 48;
+    el("rect", { x: pos[n.id].x - w / 2, y: pos[n.id].y - 11, width: w, height: 22 }, g);
+    const t = el("text", { x: pos[n.id].x, y: pos[n.id].y }, g);
+    t.textContent = n.label.length > 14 ? n.label.slice(0, 13) + "…" : n.label;
+    el("title", {}, g);
+    return g;
+  });
+  document.getElementById("trees").appendChild(box);
+}
+
+function states(a) {
+  const nodes = view.tree.nodes, done = new Set(a.done), s = new Array(nodes.length);
+  const isDone = id => {
+    const n = nodes[id];
+    if (n.kind === "behavior") return done.has(id);
+    const kids = n.children.map(isDone);
+    return (n.kind === "OR" || n.kind === "SKILL") ? kids.some(x => x) : kids.every(x => x);
+  };
+  for (const n of nodes) s[n.id] = isDone(n.id) ? "done" : "inactive";
+  for (const [node, state] of [[a.claim, "claimed"], [a.working, "working"]]) {
+    if (node === null || node === undefined) continue;
+    s[node] = state;
+    for (let p = nodes[node].parent; p !== null; p = nodes[p].parent) {
+      if (s[p] === "inactive") s[p] = "active";
+    }
+  }
+  return s;
+}
+
+function whoOn(node) {
+  const who = [];
+  for (const [name, a] of view.agents) {
+    if (a.working === node) who.push(name + " works on it");
+    else if (a.claim === node) who.push(name + " claims it");
+  }
+  return who;
+}
+
+function updateAgent(name) {
+  const a = view.agents.get(name);
+  if (!a.elements) drawAgent(name);
+  const s = states(a);
+  a.elements.forEach((g, id) => {
+    if (g.getAttribute("data-state") !== s[id]) g.setAttribute("data-state", s[id]);
+    const n = view.tree.nodes[id];
+    const who = whoOn(id);
+    g.lastChild.textContent = n.name + " — " + s[id] + (who.length ? "; " + who.join(", ") : "");
+  });
+}
+
+// ---- the timing diagram (Fig. 4.5) --------------------------------------------------------
+
+function drawTiming() {
+  const svg = document.getElementById("timing");
+  while (svg.firstChild) svg.removeChild(svg.firstChild);
+  const names = [...view.agents.keys()];
+  const lane = 26, left = 90, width = Math.max(svg.clientWidth || 900, 300) - left - 10;
+  const end = Math.max(view.t, ...view.bars.map(b => b.end || view.t), 10);
+  const x = t => left + (t / end) * width;
+  svg.setAttribute("height", names.length * lane + 24);
+  names.forEach((n, i) => {
+    const l = el("text", { class: "lane", x: 4, y: i * lane + lane / 2 }, svg);
+    l.textContent = n;
+  });
+  view.bars.forEach((b, i) => {
+    const row = names.indexOf(b.agent);
+    if (row < 0) return;
+    const x0 = x(b.start), x1 = x(b.end === null ? view.t : b.end);
+    const r = el("rect", {
+      class: "bar", "data-bar": i, "data-agent": b.agent, "data-outcome": b.outcome || "",
+      x: x0, y: row * lane + 3, width: Math.max(x1 - x0, 1), height: lane - 6,
+    }, svg);
+    el("title", {}, r).textContent =
+      `${b.agent}: ${b.label} ${b.start.toFixed(2)}–${b.end === null ? "…" : b.end.toFixed(2)} s ${b.outcome || "under way"}`;
+    const t = el("text", { class: "barlabel", x: x0 + 3, y: row * lane + lane / 2 }, svg);
+    t.textContent = b.label.replace(/^PLACE /, "");
+  });
+  const axis = el("text", { class: "lane", x: left, y: names.length * lane + 14 }, svg);
+  axis.textContent = `0 – ${end.toFixed(1)} s`;
+}
+
+// ---- the rest -----------------------------------------------------------------------------
+
+function drawQuestion() {
+  const q = view.question, box = document.getElementById("question");
+  box.hidden = !q;
+  box.dataset.question = q ? q.id : "";
+  if (!q) return;
+  document.getElementById("question-robot").textContent = q.robot;
+  document.getElementById("question-person").textContent = q.person;
+  document.getElementById("question-text").textContent = q.text;
+}
+
+function addLine(l) {
+  const li = document.createElement("li");
+  li.textContent = `${l.t.toFixed(2)} ${l.agent}: ${l.text}`;
+  const list = document.getElementById("transcript");
+  list.appendChild(li);
+  list.scrollTop = list.scrollHeight;
+}
+
+function frame() {
+  view.scheduled = false;
+  const t0 = performance.now();
+  for (const name of view.dirty) updateAgent(name);
+  view.dirty.clear();
+  if (view.timingDirty) drawTiming();
+  view.timingDirty = false;
+  const st = document.getElementById("status");
+  st.textContent = view.status;
+  st.dataset.status = view.status;
+  document.getElementById("clock").textContent = `t = ${view.t.toFixed(1)} s`;
+  drawQuestion();
+  view.frames++;
+  view.lastFrameMs = performance.now() - t0;
+}
+
+function schedule() {
+  if (!view.scheduled) { view.scheduled = true; requestAnimationFrame(frame); }
+}
+
+function apply(e) {
+  view.events++;
+  switch (e.type) {
+    case "snapshot":
+      view.tree = e.tree;
+      view.layout = layout(e.tree);
+      document.getElementById("trees").replaceChildren();
+      document.getElementById("transcript").replaceChildren();
+      view.agents = new Map(e.agents.map(a => [a.name, a]));
+      view.bars = e.bars; view.lines = e.lines; view.question = e.question;
+      view.status = e.status; view.t = e.t;
+      e.lines.forEach(addLine);
+      for (const n of view.agents.keys()) view.dirty.add(n);
+      break;
+    case "agent": {
+      const old = view.agents.get(e.agent.name);
+      if (old) e.agent.elements = old.elements;
+      view.agents.set(e.agent.name, e.agent);
+      // Who works where shows on every panel's hover text.
+      for (const n of view.agents.keys()) view.dirty.add(n);
+      view.t = Math.max(view.t, e.agent.t);
+      break;
+    }
+    case "bar": view.bars[e.index] = e.bar; break;
+    case "line": view.lines.push(e.line); addLine(e.line); break;
+    case "question": view.question = e.question; break;
+    case "status": view.status = e.status; view.t = Math.max(view.t, e.t); break;
+    case "clock": view.t = Math.max(view.t, e.t); break;
+  }
+  view.timingDirty = true;
+  schedule();
+}
+
+function connect() {
+  const es = new EventSource("/api/events");
+  es.onmessage = m => apply(JSON.parse(m.data));
+  es.onerror = () => {
+    if (view.status !== "finished" && view.status !== "stopped") {
+      view.status = "disconnected"; schedule();
+    }
+  };
+}
+
+for (const b of document.querySelectorAll("button[data-action]")) {
+  b.addEventListener("click", () => send("/api/control", { action: b.dataset.action }));
+}
+for (const b of document.querySelectorAll("button[data-answer]")) {
+  b.addEventListener("click", () => {
+    if (view.question) send("/api/answer", { question: view.question.id, text: b.dataset.answer });
+  });
+}
+connect();

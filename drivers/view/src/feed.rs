@@ -1,0 +1,460 @@
+//! [`Feed`]: what the page shows, built from what any team already publishes (each agent's
+//! `PeerMessage`, the lines and dialogue turns of a run), and what the page sends back
+//! ([`Control`]s). Every change is kept in the model (a page that connects late gets the whole
+//! picture at once) and broadcast as one JSON event to the pages connected.
+//!
+//! The timing diagram is derived from the messages alone: an agent's bar on a behavior opens
+//! when its `working` names it and closes when `working` changes; it ended in *done* when the
+//! agent's own message then counts the behavior done, else *stopped*. So the same feed serves a
+//! run on the twin, a team on a DDS domain and a replayed bag.
+
+use std::collections::{BTreeMap, BTreeSet, VecDeque};
+use std::sync::{Arc, Mutex, MutexGuard};
+
+use serde::Serialize;
+use serde_json::{json, Value};
+use teamtree_runtime::{AgentKind, PeerMessage};
+use teamtree_tree::{FlatKind, FlatTree, NodeId};
+use tokio::sync::broadcast;
+
+/// What the page asks of the team. Controls and answers come only with the right token.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Control {
+    Pause,
+    Resume,
+    /// Stop the run: every arm holds where it is.
+    Stop,
+    /// The person's answer to the open question `question`, as if spoken.
+    Answer {
+        question: u64,
+        person: String,
+        text: String,
+    },
+}
+
+/// Where the run is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum RunStatus {
+    Running,
+    Paused,
+    Stopped,
+    Finished,
+}
+
+#[derive(Debug, Clone, Serialize)]
+struct AgentView {
+    name: String,
+    kind: &'static str,
+    /// The sender's clock at its last message (s).
+    t: f64,
+    done: Vec<usize>,
+    working: Option<usize>,
+    claim: Option<usize>,
+}
+
+#[derive(Debug, Clone, Serialize)]
+struct Bar {
+    agent: String,
+    node: usize,
+    label: String,
+    start: f64,
+    end: Option<f64>,
+    outcome: Option<&'static str>,
+}
+
+#[derive(Debug, Clone, Serialize)]
+struct Said {
+    t: f64,
+    agent: String,
+    text: String,
+}
+
+/// An open question of a dialogue.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct Question {
+    pub id: u64,
+    pub robot: String,
+    pub person: String,
+    pub text: String,
+}
+
+struct Model {
+    t: f64,
+    status: RunStatus,
+    agents: BTreeMap<String, AgentView>,
+    bars: Vec<Bar>,
+    /// Index of each agent's open bar.
+    open: BTreeMap<String, usize>,
+    lines: Vec<Said>,
+    question: Option<Question>,
+    next_question: u64,
+}
+
+/// The live view's model and its subscribers; shared by the run loop and the server.
+pub struct Feed {
+    tree: Arc<FlatTree>,
+    tree_json: Value,
+    model: Mutex<Model>,
+    events: broadcast::Sender<Arc<str>>,
+    controls: Mutex<VecDeque<Control>>,
+}
+
+/// Events a slow page may fall behind by before it is sent a fresh snapshot instead.
+const BACKLOG: usize = 4096;
+
+fn kind_name(k: AgentKind) -> &'static str {
+    match k {
+        AgentKind::Robot => "robot",
+        AgentKind::Human => "human",
+        AgentKind::Witness => "witness",
+    }
+}
+
+/// The tree as the page draws it: every node with its label, kind, parent and children.
+fn tree_json(tree: &FlatTree) -> Value {
+    let nodes: Vec<Value> = tree
+        .nodes
+        .iter()
+        .enumerate()
+        .map(|(i, n)| {
+            let id = NodeId(i as u32);
+            let kind = match &n.kind {
+                FlatKind::Behavior(_) => "behavior".to_string(),
+                FlatKind::Goal(g) => g.to_string(),
+            };
+            let label = match &n.kind {
+                FlatKind::Behavior(b) => b.to_string(),
+                FlatKind::Goal(g) => g.to_string(),
+            };
+            json!({
+                "id": i,
+                "label": label,
+                "name": tree.label(id),
+                "kind": kind,
+                "parent": n.parent.map(|p| p.index()),
+                "children": n.children.iter().map(|c| c.index()).collect::<Vec<_>>(),
+            })
+        })
+        .collect();
+    json!({ "nodes": nodes, "canonical": tree.canonical, "behaviors": tree.behaviors.iter().map(|b| b.index()).collect::<Vec<_>>() })
+}
+
+impl Feed {
+    pub fn new(tree: Arc<FlatTree>) -> Arc<Feed> {
+        let (events, _) = broadcast::channel(BACKLOG);
+        Arc::new(Feed {
+            tree_json: tree_json(&tree),
+            tree,
+            model: Mutex::new(Model {
+                t: 0.0,
+                status: RunStatus::Running,
+                agents: BTreeMap::new(),
+                bars: Vec::new(),
+                open: BTreeMap::new(),
+                lines: Vec::new(),
+                question: None,
+                next_question: 1,
+            }),
+            events,
+            controls: Mutex::new(VecDeque::new()),
+        })
+    }
+
+    pub fn tree(&self) -> &FlatTree {
+        &self.tree
+    }
+
+    fn model(&self) -> MutexGuard<'_, Model> {
+        self.model.lock().unwrap_or_else(|p| p.into_inner())
+    }
+
+    fn send(&self, event: Value) {
+        // No page connected is not an error.
+        let _ = self.events.send(Arc::from(event.to_string()));
+    }
+
+    /// New events from now on.
+    pub fn subscribe(&self) -> broadcast::Receiver<Arc<str>> {
+        self.events.subscribe()
+    }
+
+    /// Everything the page needs to draw the present: the tree, every agent, the bars, the
+    /// transcript, the open question and the status.
+    pub fn snapshot(&self) -> Value {
+        let m = self.model();
+        json!({
+            "type": "snapshot",
+            "t": m.t,
+            "status": m.status,
+            "tree": self.tree_json,
+            "agents": m.agents.values().collect::<Vec<_>>(),
+            "bars": m.bars,
+            "lines": m.lines,
+            "question": m.question,
+        })
+    }
+
+    /// The same snapshot and a subscription taken under one lock: nothing falls between.
+    pub fn snapshot_and_subscribe(&self) -> (Value, broadcast::Receiver<Arc<str>>) {
+        let _m = self.model();
+        let rx = self.events.subscribe();
+        drop(_m);
+        (self.snapshot(), rx)
+    }
+
+    /// One agent's message at `t` (seconds on the run's clock).
+    pub fn peer_state(&self, t: f64, msg: &PeerMessage) {
+        let name = msg.from.to_string();
+        let done: Vec<usize> = self
+            .tree
+            .behaviors
+            .iter()
+            .enumerate()
+            .filter(|(i, _)| {
+                msg.done
+                    .get(i / 64)
+                    .is_some_and(|w| w & (1u64 << (i % 64)) != 0)
+            })
+            .map(|(_, b)| b.index())
+            .collect();
+        let valid = |n: NodeId| n.index() < self.tree.len();
+        let view = AgentView {
+            name: name.clone(),
+            kind: kind_name(msg.kind),
+            t,
+            working: msg.working.filter(|n| valid(*n)).map(|n| n.index()),
+            claim: msg
+                .claim
+                .as_ref()
+                .map(|c| c.node)
+                .filter(|n| valid(*n))
+                .map(|n| n.index()),
+            done,
+        };
+        let mut m = self.model();
+        m.t = m.t.max(t);
+        let mut events = Vec::new();
+        let was = m.agents.get(&name).and_then(|a| a.working);
+        if was != view.working {
+            if let Some(i) = m.open.remove(&name) {
+                let finished = was.is_some_and(|n| view.done.contains(&n));
+                let bar = &mut m.bars[i];
+                bar.end = Some(t);
+                bar.outcome = Some(if finished { "done" } else { "stopped" });
+                events.push(json!({"type": "bar", "index": i, "bar": bar}));
+            }
+            if let Some(n) = view.working {
+                let bar = Bar {
+                    agent: name.clone(),
+                    node: n,
+                    label: self.tree.label(NodeId(n as u32)),
+                    start: t,
+                    end: None,
+                    outcome: None,
+                };
+                let i = m.bars.len();
+                events.push(json!({"type": "bar", "index": i, "bar": bar}));
+                m.bars.push(bar);
+                m.open.insert(name.clone(), i);
+            }
+        }
+        let changed = m.agents.get(&name).is_none_or(|a| {
+            a.done != view.done || a.working != view.working || a.claim != view.claim
+        });
+        if changed {
+            events.push(json!({"type": "agent", "agent": view}));
+        }
+        m.agents.insert(name, view);
+        drop(m);
+        for e in events {
+            self.send(e);
+        }
+    }
+
+    /// A line of the run (a robot's report, a fault, what someone said).
+    pub fn line(&self, t: f64, agent: &str, text: &str) {
+        let said = Said {
+            t,
+            agent: agent.to_string(),
+            text: text.to_string(),
+        };
+        let mut m = self.model();
+        m.t = m.t.max(t);
+        m.lines.push(said.clone());
+        drop(m);
+        self.send(json!({"type": "line", "line": said}));
+    }
+
+    /// A robot asks `person` a question: it is open until answered or replaced.
+    pub fn ask(&self, robot: &str, person: &str, text: &str) -> u64 {
+        let mut m = self.model();
+        if let Some(q) = m
+            .question
+            .as_ref()
+            .filter(|q| q.robot == robot && q.person == person && q.text == text)
+        {
+            return q.id;
+        }
+        let q = Question {
+            id: m.next_question,
+            robot: robot.to_string(),
+            person: person.to_string(),
+            text: text.to_string(),
+        };
+        m.next_question += 1;
+        m.question = Some(q.clone());
+        drop(m);
+        self.send(json!({"type": "question", "question": q}));
+        q.id
+    }
+
+    /// The open question, if any.
+    pub fn question(&self) -> Option<Question> {
+        self.model().question.clone()
+    }
+
+    /// The question is settled (answered by voice or on the page, or the dialogue ended).
+    pub fn close_question(&self) {
+        let mut m = self.model();
+        if m.question.take().is_some() {
+            drop(m);
+            self.send(json!({"type": "question", "question": Value::Null}));
+        }
+    }
+
+    pub fn status(&self) -> RunStatus {
+        self.model().status
+    }
+
+    pub fn set_status(&self, status: RunStatus, t: f64) {
+        let mut m = self.model();
+        m.t = m.t.max(t);
+        if m.status == status {
+            return;
+        }
+        m.status = status;
+        let t = m.t;
+        drop(m);
+        self.send(json!({"type": "status", "status": status, "t": t}));
+    }
+
+    /// The run's clock moved on (bars under way grow on the page).
+    pub fn clock(&self, t: f64) {
+        let mut m = self.model();
+        if t - m.t < 0.1 {
+            return;
+        }
+        m.t = t;
+        drop(m);
+        self.send(json!({"type": "clock", "t": t}));
+    }
+
+    /// Queue what the page sent (the server checked the token).
+    pub fn push_control(&self, c: Control) {
+        self.controls
+            .lock()
+            .unwrap_or_else(|p| p.into_inner())
+            .push_back(c);
+    }
+
+    /// What the page sent since the last call, oldest first.
+    pub fn take_controls(&self) -> Vec<Control> {
+        self.controls
+            .lock()
+            .unwrap_or_else(|p| p.into_inner())
+            .drain(..)
+            .collect()
+    }
+
+    /// Agents seen so far, with their kinds.
+    pub fn agents(&self) -> BTreeSet<String> {
+        self.model().agents.keys().cloned().collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use teamtree_runtime::AgentId;
+
+    fn tree() -> Arc<FlatTree> {
+        Arc::new(FlatTree::new(
+            &teamtree_tree::parse("((PLACE cup)THEN(PLACE apple))").expect("tree"),
+        ))
+    }
+
+    fn msg(tree: &FlatTree, from: &str, working: Option<NodeId>, done: &[usize]) -> PeerMessage {
+        let mut bits = vec![0u64; tree.behaviors.len().div_ceil(64)];
+        for i in done {
+            bits[i / 64] |= 1 << (i % 64);
+        }
+        PeerMessage {
+            from: AgentId::new(from),
+            kind: AgentKind::Robot,
+            tree_hash: tree.hash,
+            incarnation: 1,
+            seq: 1,
+            stamp: 0,
+            seen: Vec::new(),
+            claim: None,
+            working,
+            done: bits,
+            skills: Vec::new(),
+            grants: Vec::new(),
+        }
+    }
+
+    /// Bars open on `working`, close done when the agent then counts the behavior done,
+    /// stopped otherwise; a page that connects late gets them in the snapshot.
+    #[test]
+    fn bars_follow_the_messages() {
+        let t = tree();
+        let feed = Feed::new(t.clone());
+        let mut rx = feed.subscribe();
+        let (cup, apple) = (t.behaviors[0], t.behaviors[1]);
+        feed.peer_state(0.1, &msg(&t, "left", Some(cup), &[]));
+        feed.peer_state(2.0, &msg(&t, "left", None, &[0]));
+        feed.peer_state(2.1, &msg(&t, "left", Some(apple), &[0]));
+        feed.peer_state(3.0, &msg(&t, "left", None, &[0]));
+        let snap = feed.snapshot();
+        let bars = snap["bars"].as_array().expect("bars");
+        assert_eq!(bars.len(), 2, "{snap}");
+        assert_eq!(bars[0]["outcome"], "done");
+        assert_eq!(bars[0]["label"], "PLACE cup");
+        assert_eq!(bars[1]["outcome"], "stopped");
+        assert_eq!(snap["agents"][0]["done"], json!([cup.index()]));
+        let mut kinds = Vec::new();
+        while let Ok(e) = rx.try_recv() {
+            let v: Value = serde_json::from_str(&e).expect("json");
+            kinds.push(v["type"].as_str().unwrap_or("").to_string());
+        }
+        assert_eq!(
+            kinds,
+            ["bar", "agent", "bar", "agent", "bar", "agent", "bar", "agent"]
+        );
+    }
+
+    /// A message naming a node past the tree (a garbled one) shows nothing there.
+    #[test]
+    fn nodes_past_the_tree_are_ignored() {
+        let t = tree();
+        let feed = Feed::new(t.clone());
+        feed.peer_state(0.1, &msg(&t, "left", Some(NodeId(99)), &[]));
+        let snap = feed.snapshot();
+        assert_eq!(snap["agents"][0]["working"], Value::Null);
+        assert!(snap["bars"].as_array().expect("bars").is_empty());
+    }
+
+    /// The same question again keeps its id; closing it tells the page.
+    #[test]
+    fn questions_open_and_close() {
+        let feed = Feed::new(tree());
+        let a = feed.ask("left", "human1", "Should I grab the cup?");
+        assert_eq!(feed.ask("left", "human1", "Should I grab the cup?"), a);
+        let b = feed.ask("left", "human1", "Should I grab the apple?");
+        assert_ne!(a, b);
+        feed.close_question();
+        assert_eq!(feed.question(), None);
+    }
+}

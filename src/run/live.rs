@@ -1,0 +1,149 @@
+//! `teamtree run --serve`: the run as the live view's [`Feed`] sees it, paced to the wall clock
+//! so a person can follow it, and what the page sends back (pause, resume, stop, answers).
+
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use teamtree_hal::Time;
+use teamtree_runtime::PeerMessage;
+use teamtree_tree::FlatTree;
+use teamtree_view::{Control, Feed, RunStatus, ViewError, ViewServer};
+
+use super::engine::Hold;
+
+/// How often a paused run looks at the page again.
+const PAUSE_POLL: Duration = Duration::from_millis(20);
+
+pub struct Live {
+    feed: Arc<Feed>,
+    server: ViewServer,
+    /// Simulated seconds per wall second (0: as fast as the twin goes).
+    pace: f64,
+    /// Wall time and run time at the last (re)start of pacing.
+    anchor: Option<(Instant, Time)>,
+    paused: bool,
+    answers: Vec<String>,
+    /// Whom questions are put to, for the page (the one person, or "the person").
+    person: String,
+}
+
+impl Live {
+    pub fn start(
+        tree: Arc<FlatTree>,
+        addr: std::net::SocketAddr,
+        allow_remote: bool,
+        pace: f64,
+        people: &[String],
+    ) -> Result<Live, ViewError> {
+        let feed = Feed::new(tree);
+        let server = ViewServer::start(feed.clone(), addr, allow_remote)?;
+        Ok(Live {
+            feed,
+            server,
+            pace,
+            anchor: None,
+            paused: false,
+            answers: Vec::new(),
+            person: match people {
+                [one] => one.clone(),
+                _ => "the person".into(),
+            },
+        })
+    }
+
+    pub fn url(&self) -> String {
+        self.server.url()
+    }
+
+    pub fn token(&self) -> &str {
+        &self.server.token
+    }
+
+    pub fn line(&self, at: f64, agent: &str, text: &str) {
+        self.feed.line(at, agent, text);
+    }
+
+    pub fn peer_state(&self, at: Time, msg: &PeerMessage) {
+        self.feed.peer_state(at.as_secs_f64(), msg);
+    }
+
+    pub fn question(&self, robot: &str, text: &str) {
+        self.feed.ask(robot, &self.person, text);
+    }
+
+    pub fn question_closed(&self) {
+        self.feed.close_question();
+    }
+
+    pub fn take_answers(&mut self) -> Vec<String> {
+        std::mem::take(&mut self.answers)
+    }
+
+    /// Apply what the page sent; `Stop` wins.
+    fn controls(&mut self, t: Time) -> Hold {
+        for c in self.feed.take_controls() {
+            match c {
+                Control::Pause => {
+                    self.paused = true;
+                    self.feed.set_status(RunStatus::Paused, t.as_secs_f64());
+                }
+                Control::Resume => {
+                    self.paused = false;
+                    self.anchor = None;
+                    self.feed.set_status(RunStatus::Running, t.as_secs_f64());
+                }
+                Control::Stop => {
+                    self.feed.set_status(RunStatus::Stopped, t.as_secs_f64());
+                    return Hold::Stop;
+                }
+                Control::Answer { text, .. } => {
+                    self.feed.close_question();
+                    self.answers.push(text);
+                }
+            }
+        }
+        Hold::Go
+    }
+
+    /// Before the run goes past `t`: the page's controls, a pause, and the pace.
+    pub fn hold(&mut self, t: Time) -> Hold {
+        if self.controls(t) == Hold::Stop {
+            return Hold::Stop;
+        }
+        while self.paused {
+            std::thread::sleep(PAUSE_POLL);
+            if self.controls(t) == Hold::Stop {
+                return Hold::Stop;
+            }
+        }
+        self.feed.clock(t.as_secs_f64());
+        if self.pace > 0.0 {
+            let (wall, at) = *self.anchor.get_or_insert((Instant::now(), t));
+            let due =
+                wall + Duration::from_secs_f64(t.saturating_sub(at).as_secs_f64() / self.pace);
+            if let Some(wait) = due.checked_duration_since(Instant::now()) {
+                std::thread::sleep(wait);
+            }
+        }
+        Hold::Go
+    }
+
+    /// The run is over: the page says how, and stays up `linger` (or until stopped from it).
+    pub fn finish(&mut self, completed: bool, t: f64, linger: Duration) {
+        if self.feed.status() != RunStatus::Stopped {
+            let status = if completed {
+                RunStatus::Finished
+            } else {
+                RunStatus::Stopped
+            };
+            self.feed.set_status(status, t);
+        }
+        let until = Instant::now() + linger;
+        while Instant::now() < until {
+            if self.feed.take_controls().contains(&Control::Stop) {
+                break;
+            }
+            std::thread::sleep(PAUSE_POLL * 5);
+        }
+    }
+}

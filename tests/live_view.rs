@@ -1,0 +1,328 @@
+//! The live view in a real browser: Debian's headless Chromium driven through ChromeDriver
+//! (WebDriver, fantoccini) while `teamtree run --serve --answers page` runs the tea table of
+//! Fig. 4.5 on the kinematic twin. The page shows both arms', the witness' and the person's
+//! trees, their nodes change state as the run goes, a wrong token is refused and changes
+//! nothing, pause holds the run's clock, the two collision questions appear and the answers
+//! clicked on the page settle them the way they say; the end states on the page are the
+//! report's. A screenshot of the end is kept under the test's target folder.
+
+use std::collections::{BTreeMap, BTreeSet};
+use std::io::{BufRead, BufReader, Read};
+use std::net::TcpStream;
+use std::path::PathBuf;
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+use fantoccini::{Client, ClientBuilder, Locator};
+use hyper_util::client::legacy::connect::HttpConnector;
+use serde_json::{json, Value};
+
+/// A child process killed when the test ends, however it ends.
+struct Reaped(Child);
+
+impl Drop for Reaped {
+    fn drop(&mut self) {
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
+}
+
+fn free_port() -> u16 {
+    std::net::TcpListener::bind("127.0.0.1:0")
+        .and_then(|l| l.local_addr())
+        .map(|a| a.port())
+        .expect("a free port on loopback")
+}
+
+fn chromedriver() -> (Reaped, u16) {
+    let port = free_port();
+    let child = Command::new("chromedriver")
+        .arg(format!("--port={port}"))
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .expect("chromedriver (Debian's chromium-driver, installed by scripts/setup)");
+    let deadline = Instant::now() + Duration::from_secs(20);
+    while TcpStream::connect(("127.0.0.1", port)).is_err() {
+        assert!(
+            Instant::now() < deadline,
+            "chromedriver did not listen on {port}"
+        );
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    (Reaped(child), port)
+}
+
+async fn browser(port: u16, profile: &std::path::Path) -> Client {
+    let args = [
+        "--headless=new",
+        "--no-sandbox",
+        "--disable-gpu",
+        "--disable-quic",
+        "--no-first-run",
+        "--disable-background-networking",
+        "--disable-component-update",
+        "--disable-sync",
+        "--window-size=1400,1000",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .chain([format!("--user-data-dir={}", profile.display())])
+    .collect::<Vec<_>>();
+    let mut caps = serde_json::Map::new();
+    caps.insert(
+        "goog:chromeOptions".into(),
+        json!({ "binary": "/usr/bin/chromium", "args": args }),
+    );
+    ClientBuilder::new(HttpConnector::new())
+        .capabilities(caps)
+        .connect(&format!("http://127.0.0.1:{port}"))
+        .await
+        .expect("a Chromium session through chromedriver")
+}
+
+/// What the page's script knows, read from the page.
+async fn page(c: &Client, js: &str) -> Value {
+    c.execute(js, vec![]).await.expect("script on the page")
+}
+
+/// Each agent panel's node states, as drawn: agent -> node -> state.
+async fn drawn_states(c: &Client) -> BTreeMap<String, BTreeMap<u64, String>> {
+    let v = page(
+        c,
+        "const out = {};
+         for (const box of document.querySelectorAll('.agent')) {
+           const s = {};
+           for (const g of box.querySelectorAll('g.node')) s[g.dataset.node] = g.dataset.state;
+           out[box.dataset.agent] = s;
+         }
+         return out;",
+    )
+    .await;
+    serde_json::from_value::<BTreeMap<String, BTreeMap<String, String>>>(v)
+        .expect("states")
+        .into_iter()
+        .map(|(a, s)| {
+            let s = s
+                .into_iter()
+                .map(|(n, st)| (n.parse().expect("node id"), st))
+                .collect();
+            (a, s)
+        })
+        .collect()
+}
+
+async fn set_token(c: &Client, token: &str) {
+    let input = c.find(Locator::Id("token")).await.expect("token field");
+    input.clear().await.expect("clear");
+    input.send_keys(token).await.expect("type the token");
+}
+
+async fn click(c: &Client, id: &str) {
+    c.find(Locator::Id(id))
+        .await
+        .expect("button")
+        .click()
+        .await
+        .expect("click");
+}
+
+async fn text_of(c: &Client, id: &str) -> String {
+    c.find(Locator::Id(id))
+        .await
+        .expect("element")
+        .text()
+        .await
+        .expect("text")
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn the_page_follows_a_run_and_its_answers_settle_the_collisions() {
+    let mut run = Command::new(env!("CARGO_BIN_EXE_teamtree"))
+        .args([
+            "run",
+            "examples/tea_table.scenario.yaml",
+            "--backend",
+            "kinematic",
+            "--json",
+            "--serve",
+            "--answers",
+            "page",
+            "--pace",
+            "1",
+            "--linger",
+            "60",
+        ])
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("teamtree run");
+    let stdout = run.stdout.take().expect("stdout");
+    let stderr = run.stderr.take().expect("stderr");
+    let run = Reaped(run);
+    let mut lines = BufReader::new(stderr).lines();
+    let first = lines
+        .next()
+        .expect("a line on stderr")
+        .expect("readable stderr");
+    // "live view: http://127.0.0.1:PORT/  token: HEX"
+    let url = first
+        .split_whitespace()
+        .find(|w| w.starts_with("http://127.0.0.1:"))
+        .unwrap_or_else(|| panic!("no address in {first:?}"))
+        .to_string();
+    let token = first
+        .rsplit("token: ")
+        .next()
+        .unwrap_or_default()
+        .trim()
+        .to_string();
+    assert_eq!(token.len(), 32, "{first:?}");
+    std::thread::spawn(move || for _ in lines.by_ref() {});
+
+    let (_driver, port) = chromedriver();
+    let profile = std::env::temp_dir().join(format!("teamtree-live-view-{}", std::process::id()));
+    let c = browser(port, &profile).await;
+    c.goto(&url).await.expect("the page");
+
+    // The four members' trees.
+    let deadline = Instant::now() + Duration::from_secs(20);
+    loop {
+        let agents: BTreeSet<String> = drawn_states(&c).await.into_keys().collect();
+        if agents.len() == 4 {
+            let want: BTreeSet<String> = ["human1", "lab", "left", "right"]
+                .iter()
+                .map(|s| s.to_string())
+                .collect();
+            assert_eq!(agents, want);
+            break;
+        }
+        assert!(Instant::now() < deadline, "the page drew {agents:?}");
+        tokio::time::sleep(Duration::from_millis(100)).await;
+    }
+
+    // A wrong token is refused and changes nothing.
+    set_token(&c, "0123456789abcdef0123456789abcdef").await;
+    click(&c, "pause").await;
+    tokio::time::sleep(Duration::from_millis(600)).await;
+    let notice = text_of(&c, "notice").await;
+    assert!(notice.contains("token"), "the page says why: {notice:?}");
+    assert_eq!(text_of(&c, "status").await, "running");
+
+    // Pause holds the run's clock; resume lets it go on.
+    set_token(&c, &token).await;
+    click(&c, "pause").await;
+    let deadline = Instant::now() + Duration::from_secs(5);
+    while text_of(&c, "status").await != "paused" {
+        assert!(Instant::now() < deadline, "never paused");
+        tokio::time::sleep(Duration::from_millis(50)).await;
+    }
+    let t0 = page(&c, "return window.teamtreeView.t;").await;
+    tokio::time::sleep(Duration::from_millis(1500)).await;
+    let t1 = page(&c, "return window.teamtreeView.t;").await;
+    assert_eq!(t0, t1, "the clock stood still while paused");
+    click(&c, "resume").await;
+
+    // Answer what is asked the way Fig. 4.5's person does: the robot takes the cup, the
+    // person keeps the apple. Watch the node states change meanwhile.
+    let mut answered = Vec::new();
+    let mut seen: BTreeMap<(String, u64), BTreeSet<String>> = BTreeMap::new();
+    let deadline = Instant::now() + Duration::from_secs(120);
+    loop {
+        for (agent, states) in drawn_states(&c).await {
+            for (node, st) in states {
+                seen.entry((agent.clone(), node)).or_default().insert(st);
+            }
+        }
+        let open = page(&c, "return window.teamtreeView.question;").await;
+        if let Some(id) = open.get("id").and_then(Value::as_u64) {
+            if !answered.iter().any(|(q, _)| *q == id) {
+                let text = text_of(&c, "question-text").await;
+                let yes = text.contains("cup");
+                click(&c, if yes { "answer-yes" } else { "answer-no" }).await;
+                answered.push((id, text));
+            }
+        }
+        let status = text_of(&c, "status").await;
+        if status == "finished" || status == "stopped" {
+            assert_eq!(status, "finished");
+            break;
+        }
+        assert!(Instant::now() < deadline, "the run did not finish");
+        tokio::time::sleep(Duration::from_millis(100)).await;
+    }
+    assert!(
+        answered.len() >= 2,
+        "both collision questions were put on the page: {answered:?}"
+    );
+    // PLACE cup on the left arm's panel went from inactive through working to done.
+    let tree = page(&c, "return window.teamtreeView.tree;").await;
+    let cup = tree["nodes"]
+        .as_array()
+        .expect("nodes")
+        .iter()
+        .find(|n| n["label"] == "PLACE cup")
+        .and_then(|n| n["id"].as_u64())
+        .expect("PLACE cup");
+    let cup_states = &seen[&("left".to_string(), cup)];
+    for st in ["working", "done"] {
+        assert!(
+            cup_states.contains(st),
+            "left's PLACE cup was {cup_states:?}"
+        );
+    }
+    let end = drawn_states(&c).await;
+
+    let shots = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("live_view");
+    std::fs::create_dir_all(&shots).expect("artifact folder");
+    let png = c.screenshot().await.expect("screenshot");
+    std::fs::write(shots.join("tea_table.png"), &png).expect("screenshot written");
+    println!("screenshot: {}", shots.join("tea_table.png").display());
+
+    // Stop ends the linger; the report is the run's.
+    click(&c, "stop").await;
+    let _ = c.close().await;
+    let mut out = String::new();
+    let mut stdout = stdout;
+    stdout.read_to_string(&mut out).expect("report");
+    drop(run);
+    let report: Value = serde_json::from_str(out.trim()).expect("one JSON report");
+    assert_eq!(report["completed"], true, "{report}");
+    let settled: Vec<(String, String)> = report["collisions"]
+        .as_array()
+        .expect("collisions")
+        .iter()
+        .map(|c| {
+            (
+                c["object"].as_str().unwrap_or_default().to_string(),
+                c["resolution"].as_str().unwrap_or_default().to_string(),
+            )
+        })
+        .collect();
+    assert!(
+        settled.contains(&("cup".into(), "robot-continues".into())),
+        "{settled:?}"
+    );
+    assert!(
+        settled.contains(&("apple".into(), "human-continues".into())),
+        "{settled:?}"
+    );
+    // The answers came from the page, not the simulated person.
+    let heard: Vec<&str> = report["dialogue"]
+        .as_array()
+        .expect("dialogue")
+        .iter()
+        .filter(|t| t["speaker"] == "human1")
+        .filter_map(|t| t["text"].as_str())
+        .collect();
+    assert!(heard.contains(&"Yes") && heard.contains(&"No"), "{heard:?}");
+    // Every behavior ends done on every member's panel, as in the report.
+    for (agent, states) in &end {
+        for b in tree["behaviors"].as_array().expect("behaviors") {
+            let b = b.as_u64().expect("id");
+            assert_eq!(states[&b], "done", "{agent}'s node {b}");
+        }
+    }
+    let _ = std::fs::remove_dir_all(&profile);
+}
