@@ -48,6 +48,9 @@ enum Command {
     Twin(commands::twin::TwinArgs),
     /// Benchmarks: runtime tick cost, team runs, IK and trajectory timing.
     Bench(commands::bench::BenchArgs),
+    /// The live view in a browser, of a recorded run (`view RUN.mcap`, with a time slider)
+    /// or of a team on a DDS domain now (`view --ros-domain N --tree TREE`).
+    View(commands::view::ViewArgs),
 }
 
 /// Die quietly of SIGPIPE when whoever reads our output goes away (`teamtree run ... | head -1`),
@@ -96,6 +99,7 @@ fn main() -> ExitCode {
         Command::Twin(a) => commands::twin::run(a),
         Command::Calibrate(a) => commands::calibrate::calibrate(a).map(|()| ExitCode::SUCCESS),
         Command::Bench(a) => commands::bench::run(a),
+        Command::View(a) => commands::view::run(a),
     };
     match result {
         Ok(code) => code,

@@ -4,7 +4,9 @@
 //! trees, their nodes change state as the run goes, a wrong token is refused and changes
 //! nothing, pause holds the run's clock, the two collision questions appear and the answers
 //! clicked on the page settle them the way they say; the end states on the page are the
-//! report's. A screenshot of the end is kept under the test's target folder.
+//! report's. A screenshot of the end is kept under the test's target folder. A recorded run
+//! replayed with `teamtree view RUN.mcap` ends in the report's states, and its slider goes
+//! back to the start and forth to the end.
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::io::{BufRead, BufReader, Read};
@@ -136,37 +138,24 @@ async fn text_of(c: &Client, id: &str) -> String {
         .expect("text")
 }
 
-#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-async fn the_page_follows_a_run_and_its_answers_settle_the_collisions() {
-    let mut run = Command::new(env!("CARGO_BIN_EXE_teamtree"))
-        .args([
-            "run",
-            "examples/tea_table.scenario.yaml",
-            "--backend",
-            "kinematic",
-            "--json",
-            "--serve",
-            "--answers",
-            "page",
-            "--pace",
-            "1",
-            "--linger",
-            "60",
-        ])
+/// `teamtree ARGS` serving a page: the process, the page's address and token (from the first
+/// line on standard error: "live view: http://127.0.0.1:PORT/  token: HEX"), and its stdout.
+fn served(args: &[&str]) -> (Reaped, String, String, std::process::ChildStdout) {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_teamtree"))
+        .args(args)
         .current_dir(env!("CARGO_MANIFEST_DIR"))
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
         .spawn()
-        .expect("teamtree run");
-    let stdout = run.stdout.take().expect("stdout");
-    let stderr = run.stderr.take().expect("stderr");
-    let run = Reaped(run);
+        .expect("teamtree");
+    let stdout = child.stdout.take().expect("stdout");
+    let stderr = child.stderr.take().expect("stderr");
+    let child = Reaped(child);
     let mut lines = BufReader::new(stderr).lines();
     let first = lines
         .next()
         .expect("a line on stderr")
         .expect("readable stderr");
-    // "live view: http://127.0.0.1:PORT/  token: HEX"
     let url = first
         .split_whitespace()
         .find(|w| w.starts_with("http://127.0.0.1:"))
@@ -180,27 +169,51 @@ async fn the_page_follows_a_run_and_its_answers_settle_the_collisions() {
         .to_string();
     assert_eq!(token.len(), 32, "{first:?}");
     std::thread::spawn(move || for _ in lines.by_ref() {});
+    (child, url, token, stdout)
+}
 
-    let (_driver, port) = chromedriver();
-    let profile = std::env::temp_dir().join(format!("teamtree-live-view-{}", std::process::id()));
-    let c = browser(port, &profile).await;
-    c.goto(&url).await.expect("the page");
-
-    // The four members' trees.
+/// Wait until the page has drawn the tea table's four members.
+async fn four_members(c: &Client) {
+    let want: BTreeSet<String> = ["human1", "lab", "left", "right"]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
     let deadline = Instant::now() + Duration::from_secs(20);
     loop {
-        let agents: BTreeSet<String> = drawn_states(&c).await.into_keys().collect();
-        if agents.len() == 4 {
-            let want: BTreeSet<String> = ["human1", "lab", "left", "right"]
-                .iter()
-                .map(|s| s.to_string())
-                .collect();
-            assert_eq!(agents, want);
-            break;
+        let agents: BTreeSet<String> = drawn_states(c).await.into_keys().collect();
+        if agents == want {
+            return;
         }
         assert!(Instant::now() < deadline, "the page drew {agents:?}");
         tokio::time::sleep(Duration::from_millis(100)).await;
     }
+}
+
+fn profile(name: &str) -> PathBuf {
+    std::env::temp_dir().join(format!("teamtree-{name}-{}", std::process::id()))
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn the_page_follows_a_run_and_its_answers_settle_the_collisions() {
+    let (run, url, token, stdout) = served(&[
+        "run",
+        "examples/tea_table.scenario.yaml",
+        "--backend",
+        "kinematic",
+        "--json",
+        "--serve",
+        "--answers",
+        "page",
+        "--pace",
+        "1",
+        "--linger",
+        "60",
+    ]);
+    let (_driver, port) = chromedriver();
+    let profile = profile("live-view");
+    let c = browser(port, &profile).await;
+    c.goto(&url).await.expect("the page");
+    four_members(&c).await;
 
     // A wrong token is refused and changes nothing.
     set_token(&c, "0123456789abcdef0123456789abcdef").await;
@@ -325,4 +338,116 @@ async fn the_page_follows_a_run_and_its_answers_settle_the_collisions() {
         }
     }
     let _ = std::fs::remove_dir_all(&profile);
+}
+
+/// A recorded run replayed: the end shows the report's states and who did what; the slider
+/// takes the page back to the start (nothing done) and forth to the end.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_replayed_bag_ends_in_the_reports_states() {
+    let dir = profile("replay-bag");
+    std::fs::create_dir_all(&dir).expect("folder");
+    let bag = dir.join("tea_table.mcap");
+    let out = Command::new(env!("CARGO_BIN_EXE_teamtree"))
+        .args([
+            "run",
+            "examples/tea_table.scenario.yaml",
+            "--backend",
+            "kinematic",
+            "--json",
+            "--record",
+        ])
+        .arg(&bag)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .expect("teamtree run");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let report: Value = serde_json::from_slice(&out.stdout).expect("report");
+    let bag_arg = bag.to_string_lossy().to_string();
+    let (_view, url, _token, _) = served(&["view", &bag_arg, "--for-secs", "120"]);
+    let (_driver, port) = chromedriver();
+    let profile = dir.join("browser");
+    let c = browser(port, &profile).await;
+    c.goto(&url).await.expect("the page");
+    four_members(&c).await;
+
+    let tree = page(&c, "return window.teamtreeView.tree;").await;
+    let behaviors: Vec<u64> = tree["behaviors"]
+        .as_array()
+        .expect("behaviors")
+        .iter()
+        .filter_map(Value::as_u64)
+        .collect();
+    let all_done = |states: &BTreeMap<String, BTreeMap<u64, String>>| {
+        states.values().all(|s| {
+            behaviors
+                .iter()
+                .all(|b| s.get(b).map(String::as_str) == Some("done"))
+        })
+    };
+    assert!(
+        all_done(&drawn_states(&c).await),
+        "{:?}",
+        drawn_states(&c).await
+    );
+    // Who placed what, from the drawn bars, is the report's.
+    let drawn = page(
+        &c,
+        "const out = {};
+         for (const r of document.querySelectorAll('#timing rect.bar[data-outcome=done]')) {
+           const b = window.teamtreeView.bars[r.dataset.bar];
+           (out[r.dataset.agent] = out[r.dataset.agent] || []).push(b.label.replace(/^PLACE /, ''));
+         }
+         return out;",
+    )
+    .await;
+    for a in report["agents"].as_array().expect("agents") {
+        let name = a["name"].as_str().expect("name");
+        let mut want: Vec<&str> = a["done"]
+            .as_array()
+            .expect("done")
+            .iter()
+            .filter_map(Value::as_str)
+            .collect();
+        let mut got: Vec<&str> = drawn[name]
+            .as_array()
+            .map(|v| v.iter().filter_map(Value::as_str).collect())
+            .unwrap_or_default();
+        want.sort();
+        got.sort();
+        assert_eq!(got, want, "{name}: drawn {drawn}");
+    }
+
+    // Back to the start, then to the end.
+    for (to, done) in [("0", false), ("seek.max", true)] {
+        page(
+            &c,
+            &format!(
+                "const seek = document.getElementById('seek');
+                 seek.value = {to};
+                 seek.dispatchEvent(new Event('input'));
+                 return true;"
+            ),
+        )
+        .await;
+        let deadline = Instant::now() + Duration::from_secs(10);
+        loop {
+            let states = drawn_states(&c).await;
+            let any_done = states.values().any(|s| {
+                behaviors
+                    .iter()
+                    .any(|b| s.get(b).map(String::as_str) == Some("done"))
+            });
+            if (done && all_done(&states)) || (!done && !any_done && states.len() == 4) {
+                break;
+            }
+            assert!(Instant::now() < deadline, "seek to {to}: {states:?}");
+            tokio::time::sleep(Duration::from_millis(100)).await;
+        }
+    }
+    let _ = c.close().await;
+    let _ = std::fs::remove_dir_all(&dir);
 }

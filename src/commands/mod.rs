@@ -18,6 +18,7 @@ pub mod perceive;
 pub mod run;
 pub mod simulate;
 pub mod twin;
+pub mod view;
 
 /// Read a tree given as notation on the command line or as a file (notation or YAML).
 pub fn load_tree(arg: &str) -> Result<teamtree_tree::Node, String> {

@@ -323,7 +323,17 @@ pub fn run(a: &RunArgs) -> Result<ExitCode, String> {
         scenario.file.speech = SpeechFile::Audio { dir: dir.clone() };
     }
     let bag = match &a.record {
-        Some(p) => Some(BagWriter::create(p, BagOptions::default()).map_err(|e| e.to_string())?),
+        Some(p) => {
+            let mut bag = BagWriter::create(p, BagOptions::default()).map_err(|e| e.to_string())?;
+            // The tree goes with the bag: `teamtree view RUN.mcap` needs nothing else.
+            let meta = [
+                ("tree".to_string(), scenario.tree.canonical.clone()),
+                ("scenario".to_string(), scenario.source.clone()),
+            ];
+            bag.write_metadata(super::view::BAG_METADATA, meta.into_iter().collect())
+                .map_err(|e| e.to_string())?;
+            Some(bag)
+        }
         None => None,
     };
     let ros = match a.ros_domain {

@@ -26,6 +26,7 @@ const OP_SCHEMA: u8 = 0x03;
 const OP_CHANNEL: u8 = 0x04;
 const OP_MESSAGE: u8 = 0x05;
 const OP_CHUNK: u8 = 0x06;
+const OP_METADATA: u8 = 0x0C;
 const OP_DATA_END: u8 = 0x0F;
 
 /// A schema record.
@@ -73,6 +74,8 @@ pub struct BagScan {
     /// Chunks read / skipped because they were damaged or unsupported.
     pub chunks: u64,
     pub chunks_skipped: u64,
+    /// Metadata records by name (e.g. `teamtree`: the tree a run executed).
+    pub metadata: BTreeMap<String, BTreeMap<String, String>>,
     /// Messages skipped (unknown channel, bad record).
     pub messages_skipped: u64,
     /// The data section ended properly (a DataEnd or Footer record was reached).
@@ -156,6 +159,7 @@ fn record_name(op: u8) -> &'static str {
         OP_MESSAGE => "Message",
         OP_CHUNK => "Chunk",
         OP_DATA_END => "DataEnd",
+        OP_METADATA => "Metadata",
         _ => "record",
     }
 }
@@ -363,19 +367,7 @@ fn apply(
             let schema_id = f.u16("schema_id")?;
             let topic = f.string("topic")?;
             let message_encoding = f.string("message_encoding")?;
-            let map = f.len_u32("metadata")?;
-            let mut m = Fields {
-                buf: map,
-                pos: 0,
-                base: at + f.pos - map.len(),
-                record: "Channel metadata",
-            };
-            let mut metadata = BTreeMap::new();
-            while m.pos < map.len() {
-                let k = m.string("key")?;
-                let v = m.string("value")?;
-                metadata.insert(k, v);
-            }
+            let metadata = string_map(&mut f, at, "Channel metadata")?;
             scan.channels.insert(
                 id,
                 ChannelInfo {
@@ -405,11 +397,38 @@ fn apply(
             on_message(ch, &msg);
             scan.messages += 1;
         }
+        OP_METADATA => {
+            let name = f.string("name")?;
+            let map = string_map(&mut f, at, "Metadata metadata")?;
+            scan.metadata.insert(name, map);
+        }
         OP_DATA_END | OP_FOOTER => return Ok(Step::End),
         // Indexes, attachments, metadata, statistics: not needed to read the messages.
         _ => {}
     }
     Ok(Step::Go)
+}
+
+/// A `map<string, string>` field: its byte length, then key and value strings.
+fn string_map(
+    f: &mut Fields,
+    at: usize,
+    record: &'static str,
+) -> Result<BTreeMap<String, String>, DriverError> {
+    let map = f.len_u32("metadata")?;
+    let mut m = Fields {
+        buf: map,
+        pos: 0,
+        base: at + f.pos - map.len(),
+        record,
+    };
+    let mut out = BTreeMap::new();
+    while m.pos < map.len() {
+        let k = m.string("key")?;
+        let v = m.string("value")?;
+        out.insert(k, v);
+    }
+    Ok(out)
 }
 
 /// Read a file from disk and scan it (see [`scan_bytes`]).

@@ -242,6 +242,22 @@ impl BagWriter {
         self.write(PEER_STATE_TOPIC, log_time, &PeerState::from(msg))
     }
 
+    /// Record a named map of strings (an MCAP Metadata record), e.g. the task tree a run
+    /// executes, so that a reader of the bag knows it without the scenario.
+    pub fn write_metadata(
+        &mut self,
+        name: &str,
+        entries: BTreeMap<String, String>,
+    ) -> Result<(), DriverError> {
+        let path = self.path.clone();
+        self.writer()?
+            .write_metadata(&mcap::records::Metadata {
+                name: name.to_string(),
+                metadata: entries,
+            })
+            .map_err(|e| mcap_err(&path, "writing metadata", e))
+    }
+
     /// Close the open chunk and flush the file to the OS.
     pub fn flush(&mut self) -> Result<(), DriverError> {
         let path = self.path.clone();

@@ -202,6 +202,8 @@ function apply(e) {
   view.events++;
   switch (e.type) {
     case "snapshot":
+      view.replay = e.replay;
+      showReplay(e);
       view.tree = e.tree;
       view.layout = layout(e.tree);
       document.getElementById("trees").replaceChildren();
@@ -230,6 +232,50 @@ function apply(e) {
   view.timingDirty = true;
   schedule();
 }
+
+// ---- a replay: the slider asks the server for the run at another time ---------------------
+
+let seeking = false, wanted = null, playing = null;
+
+async function seekTo(t) {
+  wanted = t;
+  if (seeking) return;
+  seeking = true;
+  while (wanted !== null) {
+    const at = wanted;
+    wanted = null;
+    await fetch("/api/seek?t=" + encodeURIComponent(at)).catch(() => {});
+  }
+  seeking = false;
+}
+
+function showReplay(e) {
+  const box = document.getElementById("replay");
+  box.hidden = !e.replay;
+  if (!e.replay) return;
+  const s = document.getElementById("seek");
+  s.max = e.replay.end;
+  if (!seeking) s.value = e.t;
+  document.getElementById("seek-at").textContent =
+    `${e.t.toFixed(2)} / ${e.replay.end.toFixed(2)} s`;
+}
+
+document.getElementById("seek").addEventListener("input", ev => {
+  seekTo(parseFloat(ev.target.value));
+});
+document.getElementById("play").addEventListener("click", () => {
+  const button = document.getElementById("play");
+  if (playing) { clearInterval(playing); playing = null; button.textContent = "Play"; return; }
+  const s = document.getElementById("seek");
+  if (parseFloat(s.value) >= parseFloat(s.max)) s.value = 0;
+  button.textContent = "Pause";
+  playing = setInterval(() => {
+    const t = Math.min(parseFloat(s.value) + 0.1, parseFloat(s.max));
+    s.value = t;
+    seekTo(t);
+    if (t >= parseFloat(s.max)) { clearInterval(playing); playing = null; button.textContent = "Play"; }
+  }, 100);
+});
 
 function connect() {
   const es = new EventSource("/api/events");

@@ -9,6 +9,7 @@
 //! run on the twin, a team on a DDS domain and a replayed bag.
 
 use std::collections::{BTreeMap, BTreeSet, VecDeque};
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex, MutexGuard};
 
 use serde::Serialize;
@@ -32,10 +33,27 @@ pub enum Control {
     },
 }
 
+/// One recorded event of a run, for a replay ([`Feed::replay`]).
+#[derive(Debug, Clone, PartialEq)]
+pub enum Recorded {
+    Peer(PeerMessage),
+    Line {
+        agent: String,
+        text: String,
+    },
+    /// A dialogue turn: a robot's question opens, a turn with a resolution closes.
+    Turn {
+        speaker: String,
+        text: String,
+        resolution: Option<String>,
+    },
+}
+
 /// Where the run is.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Default)]
 #[serde(rename_all = "lowercase")]
 pub enum RunStatus {
+    #[default]
     Running,
     Paused,
     Stopped,
@@ -79,6 +97,7 @@ pub struct Question {
     pub text: String,
 }
 
+#[derive(Default)]
 struct Model {
     t: f64,
     status: RunStatus,
@@ -98,6 +117,10 @@ pub struct Feed {
     model: Mutex<Model>,
     events: broadcast::Sender<Arc<str>>,
     controls: Mutex<VecDeque<Control>>,
+    /// A replay's events, by time; `None` for a live team.
+    timeline: Option<Vec<(f64, Recorded)>>,
+    /// Set while a seek rebuilds the model: the pages get one snapshot, not every event.
+    muted: AtomicBool,
 }
 
 /// Events a slow page may fall behind by before it is sent a fresh snapshot instead.
@@ -142,23 +165,91 @@ fn tree_json(tree: &FlatTree) -> Value {
 
 impl Feed {
     pub fn new(tree: Arc<FlatTree>) -> Arc<Feed> {
+        Arc::new(Feed::with_timeline(tree, None))
+    }
+
+    fn with_timeline(tree: Arc<FlatTree>, timeline: Option<Vec<(f64, Recorded)>>) -> Feed {
         let (events, _) = broadcast::channel(BACKLOG);
-        Arc::new(Feed {
+        Feed {
             tree_json: tree_json(&tree),
             tree,
             model: Mutex::new(Model {
-                t: 0.0,
-                status: RunStatus::Running,
-                agents: BTreeMap::new(),
-                bars: Vec::new(),
-                open: BTreeMap::new(),
-                lines: Vec::new(),
-                question: None,
                 next_question: 1,
+                ..Model::default()
             }),
             events,
             controls: Mutex::new(VecDeque::new()),
-        })
+            timeline,
+            muted: AtomicBool::new(false),
+        }
+    }
+
+    /// A recorded run (events at their run times, in any order), shown at its end; the page
+    /// moves through it with [`Feed::seek`].
+    pub fn replay(tree: Arc<FlatTree>, mut events: Vec<(f64, Recorded)>) -> Arc<Feed> {
+        events.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let end = events.last().map_or(0.0, |e| e.0);
+        let feed = Arc::new(Feed::with_timeline(tree, Some(events)));
+        feed.seek(end);
+        feed
+    }
+
+    /// The end of a replay's timeline (`None` for a live team).
+    pub fn replay_end(&self) -> Option<f64> {
+        self.timeline
+            .as_ref()
+            .map(|t| t.last().map_or(0.0, |e| e.0))
+    }
+
+    /// Show a replay as it was at `t`: the model is rebuilt from the events up to then and
+    /// every page is sent the new snapshot. A live team cannot seek: false.
+    pub fn seek(&self, t: f64) -> bool {
+        let Some(timeline) = &self.timeline else {
+            return false;
+        };
+        let end = self.replay_end().unwrap_or(0.0);
+        // A slider gives the end back rounded: within a millisecond of it is the end.
+        let t = if t.is_finite() && t < end - 1e-3 {
+            t.max(0.0)
+        } else {
+            end
+        };
+        self.muted.store(true, Ordering::SeqCst);
+        *self.model() = Model {
+            next_question: 1,
+            ..Model::default()
+        };
+        for (at, e) in timeline.iter().take_while(|(at, _)| *at <= t) {
+            self.apply(*at, e);
+        }
+        {
+            let mut m = self.model();
+            m.t = t;
+            m.status = if t >= end {
+                RunStatus::Finished
+            } else {
+                RunStatus::Paused
+            };
+        }
+        self.muted.store(false, Ordering::SeqCst);
+        self.send(self.snapshot());
+        true
+    }
+
+    /// One recorded event, as it happened live.
+    pub fn apply(&self, t: f64, e: &Recorded) {
+        match e {
+            Recorded::Peer(m) => self.peer_state(t, m),
+            Recorded::Line { agent, text } => self.line(t, agent, text),
+            Recorded::Turn {
+                resolution: Some(_),
+                ..
+            } => self.close_question(),
+            Recorded::Turn { speaker, text, .. } if text.trim_end().ends_with('?') => {
+                self.ask(speaker, "the person", text);
+            }
+            Recorded::Turn { .. } => {}
+        }
     }
 
     pub fn tree(&self) -> &FlatTree {
@@ -170,6 +261,9 @@ impl Feed {
     }
 
     fn send(&self, event: Value) {
+        if self.muted.load(Ordering::SeqCst) {
+            return;
+        }
         // No page connected is not an error.
         let _ = self.events.send(Arc::from(event.to_string()));
     }
@@ -192,6 +286,7 @@ impl Feed {
             "bars": m.bars,
             "lines": m.lines,
             "question": m.question,
+            "replay": self.replay_end().map(|end| json!({ "end": end })),
         })
     }
 
@@ -444,6 +539,46 @@ mod tests {
         let snap = feed.snapshot();
         assert_eq!(snap["agents"][0]["working"], Value::Null);
         assert!(snap["bars"].as_array().expect("bars").is_empty());
+    }
+
+    /// A replay shows its end; a seek rebuilds the model at that time and sends the pages
+    /// one snapshot, not the events it replays; a live feed cannot seek.
+    #[test]
+    fn a_replay_seeks_back_and_forth() {
+        let t = tree();
+        let cup = t.behaviors[0];
+        let events = vec![
+            (2.0, Recorded::Peer(msg(&t, "left", None, &[0]))),
+            (0.1, Recorded::Peer(msg(&t, "left", Some(cup), &[]))),
+            (
+                1.0,
+                Recorded::Line {
+                    agent: "left".into(),
+                    text: "takes the cup".into(),
+                },
+            ),
+        ];
+        let feed = Feed::replay(t.clone(), events);
+        assert_eq!(feed.replay_end(), Some(2.0));
+        assert_eq!(feed.status(), RunStatus::Finished);
+        assert_eq!(feed.snapshot()["agents"][0]["done"], json!([cup.index()]));
+        let mut rx = feed.subscribe();
+        assert!(feed.seek(0.5));
+        let snap = feed.snapshot();
+        assert_eq!(snap["agents"][0]["working"], json!(cup.index()));
+        assert_eq!(snap["lines"].as_array().map(Vec::len), Some(0));
+        assert_eq!(feed.status(), RunStatus::Paused);
+        let sent: Vec<String> = std::iter::from_fn(|| rx.try_recv().ok())
+            .map(|e| e.to_string())
+            .collect();
+        assert_eq!(sent.len(), 1, "{sent:?}");
+        assert!(sent[0].contains("\"snapshot\""));
+        assert!(
+            feed.seek(1.9995),
+            "within a millisecond of the end is the end"
+        );
+        assert_eq!(feed.status(), RunStatus::Finished);
+        assert!(!Feed::new(t).seek(1.0));
     }
 
     /// The same question again keeps its id; closing it tells the page.

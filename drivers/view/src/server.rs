@@ -5,7 +5,7 @@
 //! Routes: `GET /` (the page), `GET /app.js`, `GET /style.css`, `GET /api/snapshot` (the
 //! present as one JSON document), `GET /api/events` (server-sent events: a snapshot, then every
 //! change), `POST /api/control` (`{"action": "pause" | "resume" | "stop"}`), `POST /api/answer`
-//! (`{"question": ID, "text": "Yes"}`). Controls and answers carry `Authorization: Bearer TOKEN`;
+//! (`{"question": ID, "text": "Yes"}`), `GET /api/seek?t=S` (a replay shown at S seconds). Controls and answers carry `Authorization: Bearer TOKEN`;
 //! a wrong or missing token gets 401 and changes nothing.
 
 use std::convert::Infallible;
@@ -13,7 +13,7 @@ use std::net::SocketAddr;
 use std::sync::Arc;
 use std::thread::JoinHandle;
 
-use axum::extract::State;
+use axum::extract::{Query, State};
 use axum::http::{header, HeaderMap, StatusCode};
 use axum::response::sse::{Event, KeepAlive, Sse};
 use axum::response::{IntoResponse, Response};
@@ -150,6 +150,7 @@ fn router(app: App) -> Router {
         )
         .route("/api/snapshot", get(snapshot))
         .route("/api/events", get(events))
+        .route("/api/seek", get(seek))
         .route("/api/control", post(control))
         .route("/api/answer", post(answer))
         .with_state(app)
@@ -184,6 +185,26 @@ async fn events(State(app): State<App>) -> Sse<impl Stream<Item = Result<Event, 
         Some((Ok(Event::default().data(data)), (rx, feed)))
     });
     Sse::new(head.chain(tail)).keep_alive(KeepAlive::default())
+}
+
+#[derive(Deserialize)]
+struct SeekQuery {
+    t: f64,
+}
+
+/// A replay shown at another time (viewing: no token).
+async fn seek(
+    State(app): State<App>,
+    query: Result<Query<SeekQuery>, axum::extract::rejection::QueryRejection>,
+) -> Response {
+    let Ok(Query(q)) = query else {
+        return refuse(StatusCode::BAD_REQUEST, "expected ?t=SECONDS");
+    };
+    if app.feed.seek(q.t) {
+        (StatusCode::OK, Json(json!({ "t": q.t }))).into_response()
+    } else {
+        refuse(StatusCode::CONFLICT, "a live team cannot be moved in time")
+    }
 }
 
 fn authorised(app: &App, headers: &HeaderMap) -> bool {

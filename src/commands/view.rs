@@ -1,0 +1,247 @@
+//! `teamtree view`: the live view of a recorded run (an MCAP bag, with a time slider) or of a
+//! team working on a DDS domain now (its agents' PeerState).
+
+use std::collections::BTreeMap;
+use std::net::{IpAddr, SocketAddr};
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use teamtree_drivers::bag::{read_bag, PEER_STATE_TOPIC};
+use teamtree_drivers::intent_topics::{DialogueTurn, RunEvent, DIALOGUE_TOPIC, EVENTS_TOPIC};
+use teamtree_drivers::types::{PeerState, RosMessage};
+use teamtree_drivers::{DdsConfig, DdsTransport};
+use teamtree_runtime::PeerMessage;
+use teamtree_tree::FlatTree;
+use teamtree_view::{Feed, Recorded, ViewServer};
+
+use crate::commands::load_tree;
+
+/// A run's events at their run times.
+type Timeline = Vec<(f64, Recorded)>;
+
+/// The metadata record a run's bag carries its tree in (`teamtree run --record`).
+pub const BAG_METADATA: &str = "teamtree";
+
+/// Serve the live view of a recorded bag (with a time slider) or of a team on a DDS domain.
+#[derive(clap::Args)]
+#[command(
+    after_help = "Examples:\n  teamtree run examples/tea_table.scenario.yaml --record run.mcap\n  teamtree view run.mcap\n  teamtree view --ros-domain 7 --tree examples/tea_table.tree --only-network 127.0.0.1"
+)]
+pub struct ViewArgs {
+    /// An MCAP bag recorded by `teamtree run --record` (which carries its tree) or by
+    /// `teamtree bag record` on the team's topics (give --tree).
+    #[arg(required_unless_present = "ros_domain")]
+    pub bag: Option<PathBuf>,
+    /// Watch the team working on this ROS 2 domain now (subscribes to PeerState).
+    #[arg(long, value_name = "DOMAIN", conflicts_with = "bag")]
+    pub ros_domain: Option<u16>,
+    /// The task tree (a file in notation or YAML, or notation): needed for a DDS domain and
+    /// for a bag that does not carry it; must be the tree the agents run.
+    #[arg(long, value_name = "TREE")]
+    pub tree: Option<String>,
+    /// The team topic (ROS name) on the DDS domain.
+    #[arg(long, default_value = teamtree_drivers::dds::DEFAULT_TOPIC)]
+    pub topic: String,
+    /// Use only the interface with this address (e.g. 127.0.0.1); repeatable.
+    #[arg(long, value_name = "ADDR", requires = "ros_domain")]
+    pub only_network: Vec<IpAddr>,
+    /// Where to serve the page (default: loopback, a free port; printed on start).
+    #[arg(long, value_name = "ADDR", default_value = "127.0.0.1:0")]
+    pub serve: SocketAddr,
+    /// Allow an address other than loopback.
+    #[arg(long)]
+    pub serve_remote: bool,
+    /// Stop after this many seconds (default: until interrupted).
+    #[arg(long, value_name = "SECS")]
+    pub for_secs: Option<f64>,
+}
+
+pub fn run(a: &ViewArgs) -> Result<ExitCode, String> {
+    let until = match a.for_secs {
+        Some(s) if s.is_finite() && s >= 0.0 => Some(Instant::now() + Duration::from_secs_f64(s)),
+        Some(s) => return Err(format!("--for-secs {s} must be 0 or more")),
+        None => None,
+    };
+    let given = a
+        .tree
+        .as_deref()
+        .map(|t| load_tree(t).map(|n| Arc::new(FlatTree::new(&n))))
+        .transpose()?;
+    match (&a.bag, a.ros_domain) {
+        (Some(bag), _) => {
+            let (tree, events) = replay_of(bag, given)?;
+            let feed = Feed::replay(tree, events);
+            let server = start(a, feed.clone())?;
+            eprintln!(
+                "replaying {} ({:.2} s) at {}",
+                bag.display(),
+                feed.replay_end().unwrap_or(0.0),
+                server.url()
+            );
+            serve_until(until, || Ok(()))
+        }
+        (None, Some(domain)) => {
+            let tree = given.ok_or("--ros-domain needs --tree: PeerState names nodes by index")?;
+            watch_domain(a, domain, tree, until)
+        }
+        (None, None) => Err("give a bag or --ros-domain".into()),
+    }
+}
+
+fn start(a: &ViewArgs, feed: Arc<Feed>) -> Result<ViewServer, String> {
+    let server = ViewServer::start(feed, a.serve, a.serve_remote).map_err(|e| e.to_string())?;
+    eprintln!("live view: {}  token: {}", server.url(), server.token);
+    Ok(server)
+}
+
+/// Keep serving (calling `each` ten times a second) until `until` or an interrupt.
+fn serve_until(
+    until: Option<Instant>,
+    mut each: impl FnMut() -> Result<(), String>,
+) -> Result<ExitCode, String> {
+    while until.is_none_or(|u| Instant::now() < u) {
+        each()?;
+        std::thread::sleep(Duration::from_millis(100));
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// The team on `domain`: every PeerState as it comes, at seconds since the view started.
+fn watch_domain(
+    a: &ViewArgs,
+    domain: u16,
+    tree: Arc<FlatTree>,
+    until: Option<Instant>,
+) -> Result<ExitCode, String> {
+    let mut dds = DdsTransport::new(&DdsConfig {
+        domain_id: domain,
+        topic: a.topic.clone(),
+        node_name: "teamtree_view".into(),
+        only_networks: a.only_network.clone(),
+        ..DdsConfig::default()
+    })
+    .map_err(|e| format!("--ros-domain {domain}: {e}"))?;
+    let feed = Feed::new(tree.clone());
+    let _server = start(a, feed.clone())?;
+    let t0 = Instant::now();
+    let mut refused = 0u64;
+    serve_until(until, || {
+        let t = t0.elapsed().as_secs_f64();
+        for s in dds.drain_states() {
+            match PeerMessage::try_from(&s) {
+                Ok(m) if m.tree_hash == tree.hash => feed.peer_state(t, &m),
+                Ok(m) => {
+                    refused += 1;
+                    if refused == 1 {
+                        eprintln!(
+                            "{} runs another tree (hash {:016x}, --tree gives {:016x}): not shown",
+                            m.from, m.tree_hash, tree.hash
+                        );
+                    }
+                }
+                Err(e) => tracing::warn!("a garbled PeerState: {e}"),
+            }
+        }
+        feed.clock(t);
+        Ok(())
+    })
+}
+
+/// The bag's tree (its metadata, or `given`) and its events at run time.
+fn replay_of(
+    bag: &Path,
+    given: Option<Arc<FlatTree>>,
+) -> Result<(Arc<FlatTree>, Timeline), String> {
+    let (scan, messages) = read_bag(bag).map_err(|e| e.to_string())?;
+    let recorded = scan
+        .metadata
+        .get(BAG_METADATA)
+        .and_then(|m| m.get("tree"))
+        .map(|t| {
+            teamtree_tree::load(t, &format!("{} (metadata)", bag.display()))
+                .map(|n| Arc::new(FlatTree::new(&n)))
+                .map_err(|e| e.to_string())
+        })
+        .transpose()?;
+    let tree = given.or(recorded).ok_or_else(|| {
+        format!(
+            "{} does not carry its tree (recorded by another tool?): give --tree",
+            bag.display()
+        )
+    })?;
+    let reg = teamtree_drivers::bag::full_registry().map_err(|e| e.to_string())?;
+    let topics: BTreeMap<u16, &str> = scan
+        .channels
+        .values()
+        .map(|c| (c.id, c.topic.as_str()))
+        .collect();
+    // A run's bag is stamped with the run's clock; one recorded from a live team, with the
+    // wall clock: it starts at its first message.
+    let first = messages.iter().map(|m| m.log_time).min().unwrap_or(0);
+    let origin = if first > 1_000_000_000_000_000 {
+        first
+    } else {
+        0
+    };
+    let mut events = Vec::new();
+    let mut bad: Vec<String> = Vec::new();
+    let mut other_tree = 0usize;
+    for m in &messages {
+        let t = m.log_time.saturating_sub(origin) as f64 * 1e-9;
+        let decoded = match topics.get(&m.channel_id).copied() {
+            Some(PEER_STATE_TOPIC) => PeerState::from_payload(&reg, &m.data)
+                .and_then(|s| PeerMessage::try_from(&s))
+                .map(|p| {
+                    if p.tree_hash != tree.hash {
+                        other_tree += 1;
+                        None
+                    } else {
+                        Some(Recorded::Peer(p))
+                    }
+                }),
+            Some(EVENTS_TOPIC) => RunEvent::from_payload(&reg, &m.data).map(|e| {
+                Some(Recorded::Line {
+                    agent: e.agent,
+                    text: e.text,
+                })
+            }),
+            Some(DIALOGUE_TOPIC) => DialogueTurn::from_payload(&reg, &m.data).map(|d| {
+                Some(Recorded::Turn {
+                    speaker: d.speaker,
+                    text: d.text,
+                    resolution: (!d.resolution.is_empty()).then_some(d.resolution),
+                })
+            }),
+            _ => Ok(None),
+        };
+        match decoded {
+            Ok(Some(e)) => events.push((t, e)),
+            Ok(None) => {}
+            Err(e) => bad.push(format!("message {} at {t:.3} s: {e}", m.sequence)),
+        }
+    }
+    if let Some(first) = bad.first() {
+        eprintln!(
+            "{}: {} message(s) could not be decoded and are not shown; the first: {first}",
+            bag.display(),
+            bad.len()
+        );
+    }
+    if other_tree > 0 {
+        let shown = events
+            .iter()
+            .filter(|(_, e)| matches!(e, Recorded::Peer(_)))
+            .count();
+        if shown == 0 {
+            return Err(format!(
+                "none of the {other_tree} peer states in {} runs the tree given (hash {:016x})",
+                bag.display(),
+                tree.hash
+            ));
+        }
+        eprintln!("{other_tree} peer state(s) of another tree are not shown");
+    }
+    Ok((tree, events))
+}
