@@ -118,3 +118,138 @@ fn three_agent_processes_finish_the_task_once_each() {
         wall.as_secs_f64()
     );
 }
+
+/// GET `path` from `addr` (HTTP/1.1, loopback): the body.
+fn http_get(addr: &str, path: &str) -> String {
+    use std::io::{Read, Write};
+    let mut c = std::net::TcpStream::connect(addr).expect("the view listens");
+    write!(
+        c,
+        "GET {path} HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n"
+    )
+    .expect("send");
+    let mut out = String::new();
+    c.read_to_string(&mut out).expect("reply");
+    out.split_once("\r\n\r\n")
+        .map(|(_, b)| b.to_string())
+        .unwrap_or_default()
+}
+
+/// `teamtree view --ros-domain` watches two agent processes on DDS: it sees both, their work
+/// as bars on the timing diagram (one per behavior, by whoever finished it) and every behavior
+/// done in each one's state. The first agent serves a view of its own (`agent --serve`) that
+/// hears the other too and refuses controls (it only watches).
+#[test]
+fn the_live_view_watches_a_team_on_its_domain() {
+    use std::io::BufRead;
+    if !isolate("the_live_view_watches_a_team_on_its_domain") {
+        return;
+    }
+    let tree = "((PLACE cup)THEN((PLACE tea)AND(PLACE sugar)))";
+    let mut view = Command::new(env!("CARGO_BIN_EXE_teamtree"))
+        .args(["view", "--ros-domain", "44", "--tree", tree])
+        .args(["--only-network", "127.0.0.1", "--for-secs", "120"])
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("spawn the view");
+    let mut lines = std::io::BufReader::new(view.stderr.take().expect("stderr")).lines();
+    let first = lines.next().expect("a line").expect("stderr");
+    let addr = first
+        .split_whitespace()
+        .find_map(|w| w.strip_prefix("http://"))
+        .map(|w| w.trim_end_matches('/').to_string())
+        .unwrap_or_else(|| panic!("no address in {first:?}"));
+    std::thread::spawn(move || for _ in lines.by_ref() {});
+    let names = ["robot1", "robot2"];
+    let mut children: Vec<_> = names
+        .iter()
+        .enumerate()
+        .map(|(i, n)| {
+            Command::new(env!("CARGO_BIN_EXE_teamtree"))
+                .args(["agent", "--name", n, "--tree", tree, "--domain", "44"])
+                .args(["--only-network", "127.0.0.1", "--team", &names.join(",")])
+                .args(["--durations", "1.0..1.5", "--seed", &(i + 1).to_string()])
+                .args(["--max-time", "60", "--linger", "3"])
+                .args(if i == 0 { &["--serve"][..] } else { &[][..] })
+                .stdout(std::process::Stdio::piped())
+                .stderr(std::process::Stdio::piped())
+                .spawn()
+                .expect("spawn agent")
+        })
+        .collect();
+    // robot1's own view, while it works: both robots, and no controls.
+    let mut err = std::io::BufReader::new(children[0].stderr.take().expect("stderr")).lines();
+    let own = err
+        .by_ref()
+        .map_while(Result::ok)
+        .find_map(|l| {
+            l.split_whitespace()
+                .find_map(|w| w.strip_prefix("http://"))
+                .map(|w| w.trim_end_matches('/').to_string())
+        })
+        .expect("robot1 prints its view's address");
+    // Keep reading: a closed pipe would end robot1 at its next warning.
+    std::thread::spawn(move || for _ in err.by_ref() {});
+    let deadline = Instant::now() + std::time::Duration::from_secs(30);
+    loop {
+        let snap: serde_json::Value =
+            serde_json::from_str(&http_get(&own, "/api/snapshot")).expect("a JSON snapshot");
+        let heard = snap["agents"].as_array().map_or(0, Vec::len);
+        if heard == 2 {
+            assert_eq!(snap["controls"], false);
+            break;
+        }
+        assert!(Instant::now() < deadline, "robot1's view: {snap}");
+        std::thread::sleep(std::time::Duration::from_millis(100));
+    }
+    let outputs: Vec<_> = children
+        .into_iter()
+        .map(|c| c.wait_with_output().expect("agent output"))
+        .collect();
+    let mut finished: BTreeMap<String, String> = BTreeMap::new();
+    for (n, o) in names.iter().zip(&outputs) {
+        assert!(o.status.success(), "{n} did not finish the task");
+        for l in String::from_utf8_lossy(&o.stdout).lines() {
+            let mut parts = l.splitn(3, ' ');
+            let (_, who, rest) = (parts.next(), parts.next(), parts.next().unwrap_or(""));
+            if let (Some(who), Some(b)) = (who, rest.strip_prefix("finished ")) {
+                finished.insert(b.to_string(), who.to_string());
+            }
+        }
+    }
+    let snap: serde_json::Value =
+        serde_json::from_str(&http_get(&addr, "/api/snapshot")).expect("a JSON snapshot");
+    let _ = view.kill();
+    let _ = view.wait();
+    let agents: Vec<&str> = snap["agents"]
+        .as_array()
+        .expect("agents")
+        .iter()
+        .filter_map(|a| a["name"].as_str())
+        .collect();
+    assert_eq!(agents, names, "{snap}");
+    for a in snap["agents"].as_array().expect("agents") {
+        assert_eq!(
+            a["done"].as_array().map(Vec::len),
+            Some(3),
+            "{} ends with every behavior done: {snap}",
+            a["name"]
+        );
+    }
+    let bars: BTreeMap<String, String> = snap["bars"]
+        .as_array()
+        .expect("bars")
+        .iter()
+        .filter(|b| b["outcome"] == "done")
+        .map(|b| {
+            (
+                b["label"].as_str().unwrap_or_default().to_string(),
+                b["agent"].as_str().unwrap_or_default().to_string(),
+            )
+        })
+        .collect();
+    assert_eq!(
+        bars, finished,
+        "the view's bars are the agents' own account"
+    );
+}

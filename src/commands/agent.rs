@@ -140,6 +140,14 @@ pub struct AgentArgs {
     /// governance.p7s and permissions.p7s, as for an SROS2 enclave.
     #[arg(long, value_name = "DIR")]
     pub security: Option<std::path::PathBuf>,
+    /// Serve the live view of the team as this agent's process hears it on the wire (every
+    /// member's tree and the timing diagram; watching only). Default address 127.0.0.1 on a
+    /// free port, printed on standard error.
+    #[arg(long, value_name = "ADDR", num_args = 0..=1, default_missing_value = "127.0.0.1:0")]
+    pub serve: Option<std::net::SocketAddr>,
+    /// With --serve: allow an address other than loopback.
+    #[arg(long, requires = "serve")]
+    pub serve_remote: bool,
     /// A voter without an arm (run it on the lab PC): it grants the robots' claims and never
     /// claims or works, so a pair of robots keeps a majority when one is cut off. Needs --team.
     #[arg(long, conflicts_with_all = ["human", "arm"], requires = "team")]
@@ -442,6 +450,26 @@ pub fn run(args: &AgentArgs) -> Result<ExitCode, String> {
         ..DdsConfig::default()
     })
     .map_err(|e| e.to_string())?;
+    let _watch = match args.serve {
+        Some(addr) => {
+            let w = super::view::TeamWatch::start(
+                DdsConfig {
+                    domain_id: args.domain,
+                    topic: args.topic.clone(),
+                    node_name: format!("{}_view", plan.name),
+                    only_networks: args.only_network.clone(),
+                    security: args.security.clone(),
+                    ..DdsConfig::default()
+                },
+                plan.tree.clone(),
+                addr,
+                args.serve_remote,
+            )?;
+            eprintln!("live view: {}  token: {}", w.url(), w.token());
+            Some(w)
+        }
+        None => None,
+    };
     up_line(args, &plan, &out, epoch);
     let report = match role {
         Role::Timed => {

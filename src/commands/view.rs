@@ -5,6 +5,7 @@ use std::collections::BTreeMap;
 use std::net::{IpAddr, SocketAddr};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
@@ -123,30 +124,125 @@ fn watch_domain(
         ..DdsConfig::default()
     })
     .map_err(|e| format!("--ros-domain {domain}: {e}"))?;
-    let feed = Feed::new(tree.clone());
+    let feed = Feed::new(tree);
+    feed.watch_only();
     let _server = start(a, feed.clone())?;
-    let t0 = Instant::now();
-    let mut refused = 0u64;
+    let mut pump = Pump::new(feed);
     serve_until(until, || {
-        let t = t0.elapsed().as_secs_f64();
+        pump.drain(&mut dds);
+        Ok(())
+    })
+}
+
+/// Moves what a DDS reader heard into a feed.
+struct Pump {
+    feed: Arc<Feed>,
+    t0: Instant,
+    /// Messages of another tree (said once).
+    refused: u64,
+}
+
+impl Pump {
+    fn new(feed: Arc<Feed>) -> Pump {
+        Pump {
+            feed,
+            t0: Instant::now(),
+            refused: 0,
+        }
+    }
+
+    fn drain(&mut self, dds: &mut DdsTransport) {
+        let t = self.t0.elapsed().as_secs_f64();
+        let hash = self.feed.tree().hash;
         for s in dds.drain_states() {
             match PeerMessage::try_from(&s) {
-                Ok(m) if m.tree_hash == tree.hash => feed.peer_state(t, &m),
+                Ok(m) if m.tree_hash == hash => self.feed.peer_state(t, &m),
                 Ok(m) => {
-                    refused += 1;
-                    if refused == 1 {
+                    self.refused += 1;
+                    if self.refused == 1 {
                         eprintln!(
-                            "{} runs another tree (hash {:016x}, --tree gives {:016x}): not shown",
-                            m.from, m.tree_hash, tree.hash
+                            "{} runs another tree (hash {:016x}, the view's is {hash:016x}): not shown",
+                            m.from, m.tree_hash
                         );
                     }
                 }
                 Err(e) => tracing::warn!("a garbled PeerState: {e}"),
             }
         }
-        feed.clock(t);
-        Ok(())
-    })
+        self.feed.clock(t);
+    }
+}
+
+/// The team on a DDS domain in the live view, from a thread of its own while the caller works
+/// (`teamtree agent --serve`: the page shows what the whole team says on the wire). Dropping it
+/// stops it.
+pub struct TeamWatch {
+    server: ViewServer,
+    stop: Arc<AtomicBool>,
+    thread: Option<std::thread::JoinHandle<()>>,
+}
+
+impl TeamWatch {
+    pub fn start(
+        dds: DdsConfig,
+        tree: Arc<FlatTree>,
+        addr: SocketAddr,
+        allow_remote: bool,
+    ) -> Result<TeamWatch, String> {
+        let feed = Feed::new(tree);
+        feed.watch_only();
+        let server =
+            ViewServer::start(feed.clone(), addr, allow_remote).map_err(|e| e.to_string())?;
+        let stop = Arc::new(AtomicBool::new(false));
+        let (ready_tx, ready) = std::sync::mpsc::channel();
+        let stopping = stop.clone();
+        let thread = std::thread::Builder::new()
+            .name("teamtree-view-dds".into())
+            .spawn(move || {
+                let mut reader = match DdsTransport::new(&dds) {
+                    Ok(r) => {
+                        let _ = ready_tx.send(Ok(()));
+                        r
+                    }
+                    Err(e) => {
+                        let _ = ready_tx.send(Err(e.to_string()));
+                        return;
+                    }
+                };
+                let mut pump = Pump::new(feed);
+                while !stopping.load(Ordering::SeqCst) {
+                    pump.drain(&mut reader);
+                    std::thread::sleep(Duration::from_millis(50));
+                }
+            })
+            .map_err(|e| format!("the live view's DDS reader: {e}"))?;
+        ready
+            .recv()
+            .map_err(|_| "the live view's DDS reader ended at start".to_string())?
+            .map_err(|e| format!("the live view's DDS reader: {e}"))?;
+        Ok(TeamWatch {
+            server,
+            stop,
+            thread: Some(thread),
+        })
+    }
+
+    pub fn url(&self) -> String {
+        self.server.url()
+    }
+
+    pub fn token(&self) -> &str {
+        &self.server.token
+    }
+}
+
+impl Drop for TeamWatch {
+    fn drop(&mut self) {
+        self.stop.store(true, Ordering::SeqCst);
+        if let Some(t) = self.thread.take() {
+            let _ = t.join();
+        }
+    }
 }
 
 /// The bag's tree (its metadata, or `given`) and its events at run time.

@@ -204,6 +204,7 @@ function apply(e) {
     case "snapshot":
       view.replay = e.replay;
       showReplay(e);
+      document.querySelector(".controls").hidden = !e.controls;
       view.tree = e.tree;
       view.layout = layout(e.tree);
       document.getElementById("trees").replaceChildren();

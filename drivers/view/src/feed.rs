@@ -121,6 +121,8 @@ pub struct Feed {
     timeline: Option<Vec<(f64, Recorded)>>,
     /// Set while a seek rebuilds the model: the pages get one snapshot, not every event.
     muted: AtomicBool,
+    /// Whether anyone acts on controls and answers (false: a view that only watches).
+    controlled: AtomicBool,
 }
 
 /// Events a slow page may fall behind by before it is sent a fresh snapshot instead.
@@ -179,8 +181,9 @@ impl Feed {
             }),
             events,
             controls: Mutex::new(VecDeque::new()),
-            timeline,
+            timeline: timeline.clone(),
             muted: AtomicBool::new(false),
+            controlled: AtomicBool::new(timeline.is_none()),
         }
     }
 
@@ -192,6 +195,17 @@ impl Feed {
         let feed = Arc::new(Feed::with_timeline(tree, Some(events)));
         feed.seek(end);
         feed
+    }
+
+    /// Nobody acts on controls and answers here (a view of a team run elsewhere): the server
+    /// refuses them instead of queueing them for nobody.
+    pub fn watch_only(&self) {
+        self.controlled.store(false, Ordering::SeqCst);
+    }
+
+    /// Whether controls and answers are acted on.
+    pub fn controlled(&self) -> bool {
+        self.controlled.load(Ordering::SeqCst)
     }
 
     /// The end of a replay's timeline (`None` for a live team).
@@ -287,6 +301,7 @@ impl Feed {
             "lines": m.lines,
             "question": m.question,
             "replay": self.replay_end().map(|end| json!({ "end": end })),
+            "controls": self.controlled(),
         })
     }
 

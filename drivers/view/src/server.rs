@@ -238,6 +238,12 @@ async fn control(
             "a control needs the token printed on start",
         );
     }
+    if !app.feed.controlled() {
+        return refuse(
+            StatusCode::FORBIDDEN,
+            "this view only watches: the team is controlled where it runs",
+        );
+    }
     let Some(Json(body)) = body else {
         return refuse(
             StatusCode::BAD_REQUEST,
@@ -278,6 +284,12 @@ async fn answer(
         return refuse(
             StatusCode::UNAUTHORIZED,
             "an answer needs the token printed on start",
+        );
+    }
+    if !app.feed.controlled() {
+        return refuse(
+            StatusCode::FORBIDDEN,
+            "this view only watches: answer where the team runs",
         );
     }
     let Some(Json(body)) = body else {

@@ -138,6 +138,25 @@ fn controls_and_answers_need_the_token() {
 }
 
 #[test]
+fn a_view_that_only_watches_refuses_controls() {
+    let f = feed();
+    f.watch_only();
+    let s = start(&f);
+    let (code, _, body) = request(
+        &s,
+        "POST",
+        "/api/control",
+        Some(&s.token),
+        r#"{"action":"stop"}"#,
+    );
+    assert_eq!(code, 403);
+    assert!(body.contains("only watches"), "{body}");
+    assert!(f.take_controls().is_empty());
+    let (_, _, snap) = request(&s, "GET", "/api/snapshot", None, "");
+    assert!(snap.contains(r#""controls":false"#), "{snap}");
+}
+
+#[test]
 fn the_event_stream_starts_with_a_snapshot_then_each_change() {
     let f = feed();
     let s = start(&f);
