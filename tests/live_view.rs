@@ -286,6 +286,18 @@ async fn the_page_follows_a_run_and_its_answers_settle_the_collisions() {
         );
     }
     let end = drawn_states(&c).await;
+    // The object status table: the intent system's belief about the person and each object.
+    let rows = page(
+        &c,
+        "return [...document.querySelectorAll('#objects tbody tr')].map(r => [r.dataset.person, r.dataset.object, r.dataset.done]);",
+    )
+    .await;
+    let rows: Vec<(String, String, String)> = serde_json::from_value(rows).expect("rows");
+    assert!(
+        rows.iter()
+            .any(|(p, o, done)| p == "human1" && o == "apple" && done == "true"),
+        "{rows:?}"
+    );
 
     let shots = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("live_view");
     std::fs::create_dir_all(&shots).expect("artifact folder");

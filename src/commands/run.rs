@@ -278,6 +278,9 @@ impl Observer for Console {
         Ok(())
     }
     fn object_status(&mut self, at: Time, person: &str, s: &ObjectStatus) -> Result<(), String> {
+        if let Some(live) = &self.live {
+            live.object_status(at, person, s);
+        }
         let msg = RosObjectStatus {
             stamp: stamp(at),
             observer: self.observer.clone(),

@@ -10,12 +10,14 @@ use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use teamtree_drivers::bag::{read_bag, PEER_STATE_TOPIC};
-use teamtree_drivers::intent_topics::{DialogueTurn, RunEvent, DIALOGUE_TOPIC, EVENTS_TOPIC};
+use teamtree_drivers::intent_topics::{
+    DialogueTurn, ObjectStatus, RunEvent, DIALOGUE_TOPIC, EVENTS_TOPIC, OBJECT_STATUS_TOPIC,
+};
 use teamtree_drivers::types::{PeerState, RosMessage};
 use teamtree_drivers::{DdsConfig, DdsTransport};
 use teamtree_runtime::PeerMessage;
 use teamtree_tree::FlatTree;
-use teamtree_view::{Feed, Recorded, ViewServer};
+use teamtree_view::{Feed, ObjectRow, Recorded, ViewServer};
 
 use crate::commands::load_tree;
 
@@ -302,6 +304,17 @@ fn replay_of(
                     agent: e.agent,
                     text: e.text,
                 })
+            }),
+            Some(OBJECT_STATUS_TOPIC) => ObjectStatus::from_payload(&reg, &m.data).map(|o| {
+                Some(Recorded::Object(ObjectRow {
+                    person: o.person,
+                    object: o.object,
+                    sim_score: o.sim_score,
+                    chance: o.chance,
+                    started: o.started,
+                    done: o.done,
+                    t,
+                }))
             }),
             Some(DIALOGUE_TOPIC) => DialogueTurn::from_payload(&reg, &m.data).map(|d| {
                 Some(Recorded::Turn {

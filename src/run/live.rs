@@ -67,6 +67,18 @@ impl Live {
         self.feed.peer_state(at.as_secs_f64(), msg);
     }
 
+    pub fn object_status(&self, at: Time, person: &str, s: &teamtree_intent::ObjectStatus) {
+        self.feed.object_status(teamtree_view::ObjectRow {
+            person: person.to_string(),
+            object: s.object.clone(),
+            sim_score: s.sim_score,
+            chance: s.chance,
+            started: s.started,
+            done: s.done,
+            t: at.as_secs_f64(),
+        });
+    }
+
     pub fn question(&self, robot: &str, text: &str) {
         self.feed.ask(robot, &self.person, text);
     }

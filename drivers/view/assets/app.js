@@ -5,7 +5,7 @@
 
 const SVG = "http://www.w3.org/2000/svg";
 const view = {
-  tree: null, agents: new Map(), bars: [], lines: [], question: null,
+  tree: null, agents: new Map(), bars: [], lines: [], question: null, objects: new Map(),
   status: "connecting", t: 0, dirty: new Set(), timingDirty: true, scheduled: false,
   // For tests and benchmarks: events applied, frames drawn, the last frame's cost (ms).
   events: 0, frames: 0, lastFrameMs: 0,
@@ -154,6 +154,14 @@ function drawTiming() {
     const t = el("text", { class: "barlabel", x: x0 + 3, y: row * lane + lane / 2 }, svg);
     t.textContent = b.label.replace(/^PLACE /, "");
   });
+  for (const l of view.lines) {
+    const kind = lineKind(l.text), row = names.indexOf(l.agent);
+    if (!kind || row < 0) continue;
+    const m = el("line", {
+      class: "mark " + kind, x1: x(l.t), x2: x(l.t), y1: row * lane, y2: row * lane + lane,
+    }, svg);
+    el("title", {}, m).textContent = `${l.t.toFixed(2)} s ${l.agent}: ${l.text}`;
+  }
   const axis = el("text", { class: "lane", x: left, y: names.length * lane + 14 }, svg);
   axis.textContent = `0 – ${end.toFixed(1)} s`;
 }
@@ -170,12 +178,39 @@ function drawQuestion() {
   document.getElementById("question-text").textContent = q.text;
 }
 
+// Faults and collisions stand out in the transcript and as marks on the timing diagram.
+function lineKind(text) {
+  if (/^FAULT/.test(text)) return "fault";
+  if (/^COLLISION/.test(text)) return "collision";
+  return "";
+}
+
 function addLine(l) {
   const li = document.createElement("li");
   li.textContent = `${l.t.toFixed(2)} ${l.agent}: ${l.text}`;
+  const kind = lineKind(l.text);
+  if (kind) li.className = kind;
   const list = document.getElementById("transcript");
   list.appendChild(li);
   list.scrollTop = list.scrollHeight;
+}
+
+function drawObjects() {
+  const body = document.querySelector("#objects tbody");
+  const rows = [...view.objects.values()].sort((a, b) =>
+    (a.person + a.object).localeCompare(b.person + b.object));
+  body.replaceChildren(...rows.map(o => {
+    const tr = document.createElement("tr");
+    tr.dataset.person = o.person; tr.dataset.object = o.object;
+    tr.dataset.started = o.started; tr.dataset.done = o.done;
+    for (const v of [o.person, o.object, o.sim_score.toFixed(2), o.chance,
+                     o.started ? "yes" : "", o.done ? "yes" : ""]) {
+      const td = document.createElement("td");
+      td.textContent = v;
+      tr.appendChild(td);
+    }
+    return tr;
+  }));
 }
 
 function frame() {
@@ -190,6 +225,8 @@ function frame() {
   st.dataset.status = view.status;
   document.getElementById("clock").textContent = `t = ${view.t.toFixed(1)} s`;
   drawQuestion();
+  if (view.objectsDirty) drawObjects();
+  view.objectsDirty = false;
   view.frames++;
   view.lastFrameMs = performance.now() - t0;
 }
@@ -212,6 +249,8 @@ function apply(e) {
       view.agents = new Map(e.agents.map(a => [a.name, a]));
       view.bars = e.bars; view.lines = e.lines; view.question = e.question;
       view.status = e.status; view.t = e.t;
+      view.objects = new Map((e.objects || []).map(o => [o.person + "\u0000" + o.object, o]));
+      view.objectsDirty = true;
       e.lines.forEach(addLine);
       for (const n of view.agents.keys()) view.dirty.add(n);
       break;
@@ -227,6 +266,10 @@ function apply(e) {
     case "bar": view.bars[e.index] = e.bar; break;
     case "line": view.lines.push(e.line); addLine(e.line); break;
     case "question": view.question = e.question; break;
+    case "object":
+      view.objects.set(e.object.person + "\u0000" + e.object.object, e.object);
+      view.objectsDirty = true;
+      break;
     case "status": view.status = e.status; view.t = Math.max(view.t, e.t); break;
     case "clock": view.t = Math.max(view.t, e.t); break;
   }

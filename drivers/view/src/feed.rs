@@ -41,6 +41,8 @@ pub enum Recorded {
         agent: String,
         text: String,
     },
+    /// The intent system's belief about one object for one person.
+    Object(ObjectRow),
     /// A dialogue turn: a robot's question opens, a turn with a resolution closes.
     Turn {
         speaker: String,
@@ -88,6 +90,20 @@ struct Said {
     text: String,
 }
 
+/// One row of the object status table: what the intent system believes `person` does with
+/// `object` (seed Table 4.1: SimScore, Chance, Started, Done).
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct ObjectRow {
+    pub person: String,
+    pub object: String,
+    pub sim_score: f64,
+    pub chance: u32,
+    pub started: bool,
+    pub done: bool,
+    /// When it last changed (s).
+    pub t: f64,
+}
+
 /// An open question of a dialogue.
 #[derive(Debug, Clone, Serialize, PartialEq)]
 pub struct Question {
@@ -108,6 +124,7 @@ struct Model {
     lines: Vec<Said>,
     question: Option<Question>,
     next_question: u64,
+    objects: BTreeMap<(String, String), ObjectRow>,
 }
 
 /// The live view's model and its subscribers; shared by the run loop and the server.
@@ -255,6 +272,7 @@ impl Feed {
         match e {
             Recorded::Peer(m) => self.peer_state(t, m),
             Recorded::Line { agent, text } => self.line(t, agent, text),
+            Recorded::Object(row) => self.object_status(ObjectRow { t, ..row.clone() }),
             Recorded::Turn {
                 resolution: Some(_),
                 ..
@@ -300,6 +318,7 @@ impl Feed {
             "bars": m.bars,
             "lines": m.lines,
             "question": m.question,
+            "objects": m.objects.values().collect::<Vec<_>>(),
             "replay": self.replay_end().map(|end| json!({ "end": end })),
             "controls": self.controlled(),
         })
@@ -394,6 +413,16 @@ impl Feed {
         m.lines.push(said.clone());
         drop(m);
         self.send(json!({"type": "line", "line": said}));
+    }
+
+    /// The intent system's belief about one object for one person changed.
+    pub fn object_status(&self, row: ObjectRow) {
+        let mut m = self.model();
+        m.t = m.t.max(row.t);
+        m.objects
+            .insert((row.person.clone(), row.object.clone()), row.clone());
+        drop(m);
+        self.send(json!({"type": "object", "object": row}));
     }
 
     /// A robot asks `person` a question: it is open until answered or replaced.

@@ -10,7 +10,7 @@ mod assets;
 pub mod feed;
 pub mod server;
 
-pub use feed::{Control, Feed, Question, Recorded, RunStatus};
+pub use feed::{Control, Feed, ObjectRow, Question, Recorded, RunStatus};
 pub use server::ViewServer;
 
 use std::net::SocketAddr;
