@@ -189,8 +189,27 @@ async fn four_members(c: &Client) {
     }
 }
 
-fn profile(name: &str) -> PathBuf {
-    std::env::temp_dir().join(format!("teamtree-{name}-{}", std::process::id()))
+/// A browser profile folder; on drop, the Chromium that used it is ended (chromedriver killed
+/// by its guard leaves its browser running) and the folder removed.
+struct Profile(PathBuf);
+
+impl Profile {
+    fn path(&self) -> &std::path::Path {
+        &self.0
+    }
+}
+
+impl Drop for Profile {
+    fn drop(&mut self) {
+        let _ = Command::new("pkill")
+            .args(["-f", &format!("user-data-dir={}", self.0.display())])
+            .status();
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
+fn profile(name: &str) -> Profile {
+    Profile(std::env::temp_dir().join(format!("teamtree-{name}-{}", std::process::id())))
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
@@ -211,7 +230,7 @@ async fn the_page_follows_a_run_and_its_answers_settle_the_collisions() {
     ]);
     let (_driver, port) = chromedriver();
     let profile = profile("live-view");
-    let c = browser(port, &profile).await;
+    let c = browser(port, profile.path()).await;
     c.goto(&url).await.expect("the page");
     four_members(&c).await;
 
@@ -349,7 +368,6 @@ async fn the_page_follows_a_run_and_its_answers_settle_the_collisions() {
             assert_eq!(states[&b], "done", "{agent}'s node {b}");
         }
     }
-    let _ = std::fs::remove_dir_all(&profile);
 }
 
 /// A recorded run replayed: the end shows the report's states and who did what; the slider
@@ -357,8 +375,8 @@ async fn the_page_follows_a_run_and_its_answers_settle_the_collisions() {
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_replayed_bag_ends_in_the_reports_states() {
     let dir = profile("replay-bag");
-    std::fs::create_dir_all(&dir).expect("folder");
-    let bag = dir.join("tea_table.mcap");
+    std::fs::create_dir_all(dir.path()).expect("folder");
+    let bag = dir.path().join("tea_table.mcap");
     let out = Command::new(env!("CARGO_BIN_EXE_teamtree"))
         .args([
             "run",
@@ -381,8 +399,7 @@ async fn a_replayed_bag_ends_in_the_reports_states() {
     let bag_arg = bag.to_string_lossy().to_string();
     let (_view, url, _token, _) = served(&["view", &bag_arg, "--for-secs", "120"]);
     let (_driver, port) = chromedriver();
-    let profile = dir.join("browser");
-    let c = browser(port, &profile).await;
+    let c = browser(port, &dir.path().join("browser")).await;
     c.goto(&url).await.expect("the page");
     four_members(&c).await;
 
@@ -461,5 +478,79 @@ async fn a_replayed_bag_ends_in_the_reports_states() {
         }
     }
     let _ = c.close().await;
-    let _ = std::fs::remove_dir_all(&dir);
+}
+
+fn stats(v: &Value) -> (f64, f64, f64, usize) {
+    let mut xs: Vec<f64> = v
+        .as_array()
+        .map(|a| a.iter().filter_map(Value::as_f64).collect())
+        .unwrap_or_default();
+    xs.sort_by(f64::total_cmp);
+    let at = |p: f64| {
+        xs.get(((xs.len().max(1) - 1) as f64 * p).round() as usize)
+            .copied()
+            .unwrap_or(f64::NAN)
+    };
+    (
+        at(0.5),
+        at(0.99),
+        xs.last().copied().unwrap_or(f64::NAN),
+        xs.len(),
+    )
+}
+
+/// Benchmark (run with `--ignored --nocapture`, release): the page in Chromium with 8 agents on
+/// a 1 000-behavior tree, 80 state changes a second (`teamtree bench view`): how long one frame
+/// takes to draw what came, and how long from the server sending an update to the frame that
+/// drew it.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+#[ignore]
+async fn bench_the_page_with_8_agents_on_1000_behaviors() {
+    let (bench, url, _, stdout) = served(&[
+        "bench",
+        "view",
+        "--agents",
+        "8",
+        "--behaviors",
+        "1000",
+        "--rate",
+        "10",
+        "--secs",
+        "15",
+        "--serve-wait",
+        "6",
+        "--json",
+    ]);
+    let (_driver, port) = chromedriver();
+    let profile = profile("bench-view");
+    let c = browser(port, profile.path()).await;
+    c.goto(&url).await.expect("the page");
+    // Steady state: measured once the eight trees are drawn (their first drawing is the
+    // costly frame, reported apart).
+    let deadline = Instant::now() + Duration::from_secs(60);
+    while drawn_states(&c).await.len() < 8 {
+        assert!(Instant::now() < deadline, "the page never drew eight trees");
+        tokio::time::sleep(Duration::from_millis(50)).await;
+    }
+    let first = page(
+        &c,
+        "const v = window.teamtreeView; const m = Math.max(...v.frameMs); v.frameMs = []; v.latencyMs = []; return m;",
+    )
+    .await;
+    let mut out = String::new();
+    let mut stdout = stdout;
+    stdout.read_to_string(&mut out).expect("the bench's report");
+    drop(bench);
+    let frames = page(&c, "return window.teamtreeView.frameMs;").await;
+    let lat = page(&c, "return window.teamtreeView.latencyMs;").await;
+    let (f50, f99, fmax, nf) = stats(&frames);
+    let (l50, l99, lmax, nl) = stats(&lat);
+    println!("FIGURES: server side {}", out.trim());
+    println!(
+        "FIGURES: Chromium, 8 agents x 1000 behaviors: costliest frame while the 8 trees were first drawn {first} ms; steady state; \
+         per frame median {f50:.2} ms, p99 {f99:.2} ms, max {fmax:.2} ms ({nf} frames); \
+         server send -> drawn median {l50:.1} ms, p99 {l99:.1} ms, max {lmax:.1} ms ({nl} events)"
+    );
+    let _ = c.close().await;
+    assert!(nf > 0 && nl > 0);
 }

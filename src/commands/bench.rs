@@ -48,6 +48,9 @@ pub enum BenchWhat {
     /// The example scenarios on the twin: team vs robots alone vs people alone, idle time,
     /// collisions per sub-task, twin speed per backend and camera mode.
     Scenarios(super::bench_scenarios::BenchScenariosArgs),
+    /// The live view under load: N agents on an M-behavior tree; latency from a state change
+    /// to a client of the event stream (median, p99) and the server's CPU.
+    View(super::bench_view::BenchViewArgs),
     /// Peer-state latency between two processes over DDS (median, p99).
     PeerLatency(super::bench_peer::PeerLatencyArgs),
     /// MuJoCo offscreen rendering per frame (colour + depth) by size and quality, where the
@@ -138,6 +141,7 @@ pub fn run(a: &BenchArgs) -> Result<ExitCode, String> {
         BenchWhat::Scenarios(a) => super::bench_scenarios::bench_scenarios(a),
         BenchWhat::PeerLatency(a) => super::bench_peer::run(a, &["bench", "peer-latency"]),
         BenchWhat::Render(a) => super::bench_render::run(a),
+        BenchWhat::View(a) => super::bench_view::run(a),
         BenchWhat::Fuzz {
             inputs,
             seed,

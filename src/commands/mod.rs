@@ -8,6 +8,7 @@ pub mod bench;
 pub mod bench_peer;
 pub mod bench_render;
 pub mod bench_scenarios;
+pub mod bench_view;
 pub mod calibrate;
 pub mod check;
 pub mod demo;

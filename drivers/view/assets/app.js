@@ -7,9 +7,14 @@ const SVG = "http://www.w3.org/2000/svg";
 const view = {
   tree: null, agents: new Map(), bars: [], lines: [], question: null, objects: new Map(),
   status: "connecting", t: 0, dirty: new Set(), timingDirty: true, scheduled: false,
-  // For tests and benchmarks: events applied, frames drawn, the last frame's cost (ms).
-  events: 0, frames: 0, lastFrameMs: 0,
+  // For tests and benchmarks: events applied, frames drawn, the last frame's cost (ms), each
+  // frame's cost, and per event the time from the server sending it to the frame that drew it
+  // (ms, same machine's clock).
+  events: 0, frames: 0, lastFrameMs: 0, frameMs: [], latencyMs: [], pendingSent: [],
+  timingDrawnAt: 0,
 };
+// The timing diagram is redrawn at most this often (ms) while the run goes.
+const TIMING_EVERY = 250;
 window.teamtreeView = view;
 
 function el(tag, attrs, parent) {
@@ -75,6 +80,11 @@ function drawAgent(name) {
       el("path", { class: "edge", d: `M${p.x},${p.y + 11} L${c.x},${c.y - 11}` }, svg);
     }
   }
+  // Who works on a node, on hover (computed then, not on every update).
+  svg.addEventListener("mouseover", ev => {
+    const g = ev.target.closest && ev.target.closest("g.node");
+    if (g) describe(name, g);
+  });
   a.elements = view.tree.nodes.map(n => {
     const g = el("g", { class: "node", "data-node": n.id, "data-state": "inactive" }, svg);
     const w = n.kind === "behavior" ? 88 : 48;
@@ -115,55 +125,90 @@ function whoOn(node) {
   return who;
 }
 
+function describe(name, g) {
+  const id = parseInt(g.dataset.node, 10), n = view.tree.nodes[id];
+  const who = whoOn(id);
+  g.lastChild.textContent =
+    n.name + " — " + g.dataset.state + " for " + name + (who.length ? "; " + who.join(", ") : "");
+}
+
 function updateAgent(name) {
   const a = view.agents.get(name);
   if (!a.elements) drawAgent(name);
   const s = states(a);
   a.elements.forEach((g, id) => {
     if (g.getAttribute("data-state") !== s[id]) g.setAttribute("data-state", s[id]);
-    const n = view.tree.nodes[id];
-    const who = whoOn(id);
-    g.lastChild.textContent = n.name + " — " + s[id] + (who.length ? "; " + who.join(", ") : "");
   });
 }
 
 // ---- the timing diagram (Fig. 4.5) --------------------------------------------------------
 
-function drawTiming() {
+// Bars and marks are drawn once, in seconds, inside a group scaled to the width: as the run
+// goes only the scale and the bars under way change. Labels (in pixels) are redrawn with
+// `full`, at most every TIMING_EVERY ms.
+const timing = { names: null, bars: [], marks: 0 };
+
+function drawTiming(full) {
   const svg = document.getElementById("timing");
-  while (svg.firstChild) svg.removeChild(svg.firstChild);
   const names = [...view.agents.keys()];
   const lane = 26, left = 90, width = Math.max(svg.clientWidth || 900, 300) - left - 10;
-  const end = Math.max(view.t, ...view.bars.map(b => b.end || view.t), 10);
-  const x = t => left + (t / end) * width;
-  svg.setAttribute("height", names.length * lane + 24);
-  names.forEach((n, i) => {
-    const l = el("text", { class: "lane", x: 4, y: i * lane + lane / 2 }, svg);
-    l.textContent = n;
-  });
+  const end = Math.max(view.t, 10);
+  if (timing.names !== names.join(",")) {
+    svg.replaceChildren();
+    names.forEach((n, i) => {
+      el("text", { class: "lane", x: 4, y: i * lane + lane / 2 }, svg).textContent = n;
+    });
+    timing.scaled = el("g", {}, svg);
+    timing.labels = el("g", {}, svg);
+    timing.axis = el("text", { class: "lane", x: left, y: names.length * lane + 14 }, svg);
+    timing.names = names.join(",");
+    timing.bars = [];
+    timing.marks = 0;
+    svg.setAttribute("height", names.length * lane + 24);
+  }
+  timing.scaled.setAttribute("transform", `translate(${left},0) scale(${width / end},1)`);
   view.bars.forEach((b, i) => {
-    const row = names.indexOf(b.agent);
-    if (row < 0) return;
-    const x0 = x(b.start), x1 = x(b.end === null ? view.t : b.end);
-    const r = el("rect", {
-      class: "bar", "data-bar": i, "data-agent": b.agent, "data-outcome": b.outcome || "",
-      x: x0, y: row * lane + 3, width: Math.max(x1 - x0, 1), height: lane - 6,
-    }, svg);
-    el("title", {}, r).textContent =
+    let r = timing.bars[i];
+    if (!r) {
+      const row = names.indexOf(b.agent);
+      if (row < 0) return;
+      r = el("rect", {
+        class: "bar", "data-bar": i, "data-agent": b.agent,
+        x: b.start, y: row * lane + 3, height: lane - 6,
+      }, timing.scaled);
+      el("title", {}, r);
+      timing.bars[i] = r;
+    }
+    if (r.final) return;
+    r.setAttribute("width", Math.max((b.end === null ? view.t : b.end) - b.start, 0.001));
+    r.setAttribute("data-outcome", b.outcome || "");
+    r.firstChild.textContent =
       `${b.agent}: ${b.label} ${b.start.toFixed(2)}–${b.end === null ? "…" : b.end.toFixed(2)} s ${b.outcome || "under way"}`;
-    const t = el("text", { class: "barlabel", x: x0 + 3, y: row * lane + lane / 2 }, svg);
-    t.textContent = b.label.replace(/^PLACE /, "");
+    r.final = b.end !== null;
   });
-  for (const l of view.lines) {
+  for (; timing.marks < view.lines.length; timing.marks++) {
+    const l = view.lines[timing.marks];
     const kind = lineKind(l.text), row = names.indexOf(l.agent);
     if (!kind || row < 0) continue;
     const m = el("line", {
-      class: "mark " + kind, x1: x(l.t), x2: x(l.t), y1: row * lane, y2: row * lane + lane,
-    }, svg);
+      class: "mark " + kind, x1: l.t, x2: l.t, y1: row * lane, y2: row * lane + lane,
+    }, timing.scaled);
     el("title", {}, m).textContent = `${l.t.toFixed(2)} s ${l.agent}: ${l.text}`;
   }
-  const axis = el("text", { class: "lane", x: left, y: names.length * lane + 14 }, svg);
-  axis.textContent = `0 – ${end.toFixed(1)} s`;
+  if (full) {
+    const px = t => left + (t / end) * width;
+    const labels = [];
+    view.bars.forEach(b => {
+      const row = names.indexOf(b.agent);
+      const x0 = px(b.start), x1 = px(b.end === null ? view.t : b.end);
+      if (row < 0 || x1 - x0 < 30 || labels.length > 400) return;
+      const t = el("text", { class: "barlabel", x: x0 + 3, y: row * lane + lane / 2 });
+      t.textContent = b.label.replace(/^PLACE /, "");
+      labels.push(t);
+    });
+    timing.labels.replaceChildren(...labels);
+    timing.axis.textContent = `0 – ${end.toFixed(1)} s`;
+  }
 }
 
 // ---- the rest -----------------------------------------------------------------------------
@@ -218,8 +263,15 @@ function frame() {
   const t0 = performance.now();
   for (const name of view.dirty) updateAgent(name);
   view.dirty.clear();
-  if (view.timingDirty) drawTiming();
-  view.timingDirty = false;
+  const over = view.status === "finished" || view.status === "stopped";
+  const full = over || t0 - view.timingDrawnAt >= TIMING_EVERY;
+  if (view.timingDirty) {
+    drawTiming(full);
+    if (full) view.timingDrawnAt = t0;
+    // Labels catch up at the next full redraw.
+    view.timingDirty = !full;
+    if (!full) schedule();
+  }
   const st = document.getElementById("status");
   st.textContent = view.status;
   st.dataset.status = view.status;
@@ -229,6 +281,12 @@ function frame() {
   view.objectsDirty = false;
   view.frames++;
   view.lastFrameMs = performance.now() - t0;
+  view.frameMs.push(view.lastFrameMs);
+  const now = Date.now();
+  for (const sent of view.pendingSent) view.latencyMs.push(now - sent);
+  view.pendingSent = [];
+  if (view.latencyMs.length > 100000) view.latencyMs.splice(0, 50000);
+  if (view.frameMs.length > 100000) view.frameMs.splice(0, 50000);
 }
 
 function schedule() {
@@ -237,6 +295,7 @@ function schedule() {
 
 function apply(e) {
   view.events++;
+  if (e.sent) view.pendingSent.push(e.sent);
   switch (e.type) {
     case "snapshot":
       view.replay = e.replay;
@@ -245,6 +304,7 @@ function apply(e) {
       view.tree = e.tree;
       view.layout = layout(e.tree);
       document.getElementById("trees").replaceChildren();
+      timing.names = null;
       document.getElementById("transcript").replaceChildren();
       view.agents = new Map(e.agents.map(a => [a.name, a]));
       view.bars = e.bars; view.lines = e.lines; view.question = e.question;
@@ -258,8 +318,7 @@ function apply(e) {
       const old = view.agents.get(e.agent.name);
       if (old) e.agent.elements = old.elements;
       view.agents.set(e.agent.name, e.agent);
-      // Who works where shows on every panel's hover text.
-      for (const n of view.agents.keys()) view.dirty.add(n);
+      view.dirty.add(e.agent.name);
       view.t = Math.max(view.t, e.agent.t);
       break;
     }

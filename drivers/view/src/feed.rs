@@ -292,9 +292,16 @@ impl Feed {
         self.model.lock().unwrap_or_else(|p| p.into_inner())
     }
 
-    fn send(&self, event: Value) {
+    fn send(&self, mut event: Value) {
         if self.muted.load(Ordering::SeqCst) {
             return;
+        }
+        // When it left (ms since the epoch): the page measures how long until it drew it.
+        if let Some(o) = event.as_object_mut() {
+            let ms = std::time::SystemTime::now()
+                .duration_since(std::time::UNIX_EPOCH)
+                .map_or(0.0, |d| d.as_secs_f64() * 1e3);
+            o.insert("sent".into(), json!(ms));
         }
         // No page connected is not an error.
         let _ = self.events.send(Arc::from(event.to_string()));
@@ -308,7 +315,10 @@ impl Feed {
     /// Everything the page needs to draw the present: the tree, every agent, the bars, the
     /// transcript, the open question and the status.
     pub fn snapshot(&self) -> Value {
-        let m = self.model();
+        self.snapshot_of(&self.model())
+    }
+
+    fn snapshot_of(&self, m: &Model) -> Value {
         json!({
             "type": "snapshot",
             "t": m.t,
@@ -326,10 +336,11 @@ impl Feed {
 
     /// The same snapshot and a subscription taken under one lock: nothing falls between.
     pub fn snapshot_and_subscribe(&self) -> (Value, broadcast::Receiver<Arc<str>>) {
-        let _m = self.model();
+        let m = self.model();
+        // Every change is sent while the model is held: what the snapshot has is not sent
+        // again, what it lacks comes on the stream.
         let rx = self.events.subscribe();
-        drop(_m);
-        (self.snapshot(), rx)
+        (self.snapshot_of(&m), rx)
     }
 
     /// One agent's message at `t` (seconds on the run's clock).
@@ -395,10 +406,10 @@ impl Feed {
             events.push(json!({"type": "agent", "agent": view}));
         }
         m.agents.insert(name, view);
-        drop(m);
         for e in events {
             self.send(e);
         }
+        drop(m);
     }
 
     /// A line of the run (a robot's report, a fault, what someone said).
@@ -411,8 +422,8 @@ impl Feed {
         let mut m = self.model();
         m.t = m.t.max(t);
         m.lines.push(said.clone());
-        drop(m);
         self.send(json!({"type": "line", "line": said}));
+        drop(m);
     }
 
     /// The intent system's belief about one object for one person changed.
@@ -421,8 +432,8 @@ impl Feed {
         m.t = m.t.max(row.t);
         m.objects
             .insert((row.person.clone(), row.object.clone()), row.clone());
-        drop(m);
         self.send(json!({"type": "object", "object": row}));
+        drop(m);
     }
 
     /// A robot asks `person` a question: it is open until answered or replaced.
@@ -443,8 +454,8 @@ impl Feed {
         };
         m.next_question += 1;
         m.question = Some(q.clone());
-        drop(m);
         self.send(json!({"type": "question", "question": q}));
+        drop(m);
         q.id
     }
 
@@ -457,8 +468,8 @@ impl Feed {
     pub fn close_question(&self) {
         let mut m = self.model();
         if m.question.take().is_some() {
-            drop(m);
             self.send(json!({"type": "question", "question": Value::Null}));
+            drop(m);
         }
     }
 
@@ -474,8 +485,8 @@ impl Feed {
         }
         m.status = status;
         let t = m.t;
-        drop(m);
         self.send(json!({"type": "status", "status": status, "t": t}));
+        drop(m);
     }
 
     /// The run's clock moved on (bars under way grow on the page).
@@ -485,8 +496,8 @@ impl Feed {
             return;
         }
         m.t = t;
-        drop(m);
         self.send(json!({"type": "clock", "t": t}));
+        drop(m);
     }
 
     /// Queue what the page sent (the server checked the token).

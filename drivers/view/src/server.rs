@@ -92,13 +92,15 @@ impl ViewServer {
                             return;
                         }
                     };
-                    let served = axum::serve(listener, router(app))
-                        .with_graceful_shutdown(async {
-                            let _ = rx.await;
-                        })
-                        .await;
-                    if let Err(e) = served {
-                        tracing::error!("the live view stopped: {e}");
+                    // Stop at once when told: a page's event stream never ends by itself,
+                    // so waiting for open connections would keep the caller from exiting.
+                    tokio::select! {
+                        served = axum::serve(listener, router(app)) => {
+                            if let Err(e) = served {
+                                tracing::error!("the live view stopped: {e}");
+                            }
+                        }
+                        _ = rx => {}
                     }
                 });
                 // Open event streams end with the runtime.

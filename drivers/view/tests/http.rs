@@ -190,6 +190,34 @@ fn the_event_stream_starts_with_a_snapshot_then_each_change() {
     assert_eq!(data[1]["line"]["text"], "takes the cup");
 }
 
+/// A page's event stream never ends by itself: stopping the server must not wait for it.
+#[test]
+fn the_server_stops_while_a_page_is_connected() {
+    let f = feed();
+    let s = start(&f);
+    let mut c = TcpStream::connect(s.addr).expect("connect");
+    c.set_read_timeout(Some(Duration::from_secs(5)))
+        .expect("timeout");
+    write!(c, "GET /api/events HTTP/1.1\r\nHost: x\r\n\r\n").expect("send");
+    let mut r = BufReader::new(c);
+    let mut line = String::new();
+    while !line.starts_with("data: ") {
+        line.clear();
+        assert!(
+            r.read_line(&mut line).expect("stream") > 0,
+            "the stream ended"
+        );
+    }
+    let (done, stopped) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        drop(s);
+        let _ = done.send(());
+    });
+    stopped
+        .recv_timeout(Duration::from_secs(30))
+        .expect("the server stopped with a page connected");
+}
+
 #[test]
 fn only_loopback_unless_asked() {
     let f = feed();
