@@ -116,7 +116,8 @@ fn client(
 }
 
 pub fn run(a: &BenchViewArgs) -> Result<ExitCode, String> {
-    if a.agents == 0 || a.behaviors == 0 || !(a.rate > 0.0) || !(a.secs > 0.0) {
+    let positive = |x: f64| x > 0.0 && x.is_finite();
+    if a.agents == 0 || a.behaviors == 0 || !positive(a.rate) || !positive(a.secs) {
         return Err("--agents, --behaviors, --rate and --secs must be positive".into());
     }
     let tree = Arc::new(FlatTree::new(&super::bench::bench_tree(a.behaviors)));
