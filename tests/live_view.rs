@@ -304,6 +304,30 @@ async fn the_page_follows_a_run_and_its_answers_settle_the_collisions() {
             "left's PLACE cup was {cup_states:?}"
         );
     }
+    // Hovering a node tells its activation level and potential for that agent.
+    let node = format!(".agent[data-agent=left] g.node[data-node='{cup}']");
+    page(
+        &c,
+        &format!(
+            "document.querySelector(\"{node}\").dispatchEvent(new MouseEvent('mouseover', {{ bubbles: true }})); return true;"
+        ),
+    )
+    .await;
+    let deadline = Instant::now() + Duration::from_secs(10);
+    loop {
+        let title = page(
+            &c,
+            &format!("return document.querySelector(\"{node} title\").textContent;"),
+        )
+        .await;
+        let title = title.as_str().unwrap_or_default().to_string();
+        if title.contains("activation level") && title.contains("potential") {
+            assert!(title.starts_with("PLACE cup"), "{title}");
+            break;
+        }
+        assert!(Instant::now() < deadline, "hover: {title:?}");
+        tokio::time::sleep(Duration::from_millis(100)).await;
+    }
     let end = drawn_states(&c).await;
     // The object status table: the intent system's belief about the person and each object.
     let rows = page(

@@ -13,7 +13,8 @@ use teamtree_drivers::types::{
 use teamtree_drivers::{BagOptions, BagWriter, RosLink};
 use teamtree_hal::{JointState, JointTrajectory, Time};
 use teamtree_intent::ObjectStatus;
-use teamtree_runtime::{svg, PeerMessage};
+use teamtree_runtime::{svg, Agent, PeerMessage, Timeline};
+use teamtree_tree::NodeId;
 
 use teamtree::run::live::Live;
 use teamtree::run::{run_scenario, Hold, Line, Observer, Scenario, SpeechFile, Turn};
@@ -226,6 +227,11 @@ impl Observer for Console {
                 .map_err(|e| e.to_string())?;
         }
         Ok(())
+    }
+    fn agent_ticked(&mut self, t: Time, agent: &Agent, changes: &[(Time, NodeId, Timeline)]) {
+        if let Some(live) = self.live.as_mut() {
+            live.agent_ticked(t, agent, changes);
+        }
     }
     fn hold(&mut self, t: Time) -> Hold {
         self.live.as_mut().map_or(Hold::Go, |l| l.hold(t))

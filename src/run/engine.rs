@@ -13,7 +13,7 @@ use teamtree_intent::{
 };
 use teamtree_runtime::{
     Agent, AgentConfig, AgentEvent, AgentId, AllocationConfig, CollisionResolution, Decision,
-    InProcNetwork, InProcTransport, LinkConfig, PeerMessage, Rng, Transport,
+    InProcNetwork, InProcTransport, LinkConfig, PeerMessage, Rng, Timeline, Transport,
 };
 use teamtree_runtime::{ExecEnd, Executor, StartRefused};
 use teamtree_sim::{Point, SpeechMode, SpeechRoom, Twin, TwinWorld};
@@ -61,6 +61,9 @@ pub trait Observer {
     ) -> Result<(), String> {
         Ok(())
     }
+    /// An agent ticked at `t`: its node states as it sees them, and the timeline changes of
+    /// this tick (inactive, active, working, done per behavior, seed Fig. 4.5).
+    fn agent_ticked(&mut self, _t: Time, _agent: &Agent, _changes: &[(Time, NodeId, Timeline)]) {}
     /// Whether the run goes on past `t` (a live view may pause here, pace the run to the wall
     /// clock, or stop it).
     fn hold(&mut self, _t: Time) -> Hold {
@@ -761,7 +764,9 @@ pub fn run_on_twin_seeing(
                     _ => {}
                 }
             }
-            timelines[mi].1.extend(m.agent.take_changes());
+            let changes = m.agent.take_changes();
+            log.observer.agent_ticked(t, &m.agent, &changes);
+            timelines[mi].1.extend(changes);
             if let Some(msg) = m.agent.take_outbox() {
                 log.observer.peer_state(t, &msg).map_err(RunError::Record)?;
                 m.transport

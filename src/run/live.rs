@@ -5,8 +5,8 @@ use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use teamtree_hal::Time;
-use teamtree_runtime::PeerMessage;
-use teamtree_tree::FlatTree;
+use teamtree_runtime::{Agent, PeerMessage, Timeline};
+use teamtree_tree::{FlatTree, NodeId};
 use teamtree_view::{Control, Feed, RunStatus, ViewError, ViewServer};
 
 use super::engine::Hold;
@@ -25,7 +25,13 @@ pub struct Live {
     answers: Vec<String>,
     /// Whom questions are put to, for the page (the one person, or "the person").
     person: String,
+    tree: Arc<FlatTree>,
+    /// When each agent's levels were last taken.
+    levels_at: std::collections::BTreeMap<String, Time>,
 }
+
+/// How often (run time) the agents' activation levels are taken for the page.
+const LEVELS_EVERY: Duration = Duration::from_millis(500);
 
 impl Live {
     pub fn start(
@@ -35,7 +41,7 @@ impl Live {
         pace: f64,
         people: &[String],
     ) -> Result<Live, ViewError> {
-        let feed = Feed::new(tree);
+        let feed = Feed::new(tree.clone());
         let server = ViewServer::start(feed.clone(), addr, allow_remote)?;
         Ok(Live {
             feed,
@@ -48,6 +54,8 @@ impl Live {
                 [one] => one.clone(),
                 _ => "the person".into(),
             },
+            tree,
+            levels_at: Default::default(),
         })
     }
 
@@ -77,6 +85,36 @@ impl Live {
             done: s.done,
             t: at.as_secs_f64(),
         });
+    }
+
+    /// What an agent sees after its tick: the behaviors it finds eligible, and (at most every
+    /// [`LEVELS_EVERY`] of run time) every node's activation level and potential.
+    pub fn agent_ticked(&mut self, t: Time, agent: &Agent, changes: &[(Time, NodeId, Timeline)]) {
+        let name = agent.id().as_str();
+        if !changes.is_empty() {
+            let eligible: Vec<usize> = self
+                .tree
+                .behaviors
+                .iter()
+                .filter(|b| agent.timeline_state(**b) == Timeline::Active)
+                .map(|b| b.index())
+                .collect();
+            self.feed.eligible(name, eligible);
+        }
+        let due = self
+            .levels_at
+            .get(name)
+            .is_none_or(|at| t >= *at + LEVELS_EVERY);
+        if due {
+            let levels = (0..self.tree.len())
+                .map(|i| {
+                    let s = agent.node_state(NodeId(i as u32));
+                    [s.activation_level, s.activation_potential]
+                })
+                .collect();
+            self.feed.set_levels(name, levels);
+            self.levels_at.insert(name.to_string(), t);
+        }
     }
 
     pub fn question(&self, robot: &str, text: &str) {

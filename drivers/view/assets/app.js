@@ -106,6 +106,8 @@ function states(a) {
     return (n.kind === "OR" || n.kind === "SKILL") ? kids.some(x => x) : kids.every(x => x);
   };
   for (const n of nodes) s[n.id] = isDone(n.id) ? "done" : "inactive";
+  // What the agent itself calls eligible (a run on the twin says so; DDS and bags do not).
+  for (const id of a.eligible || []) if (s[id] === "inactive") s[id] = "active";
   for (const [node, state] of [[a.claim, "claimed"], [a.working, "working"]]) {
     if (node === null || node === undefined) continue;
     s[node] = state;
@@ -125,11 +127,27 @@ function whoOn(node) {
   return who;
 }
 
-function describe(name, g) {
+// Activation level and potential per agent, fetched on hover (at most twice a second).
+const levelCache = new Map();
+
+async function levelsOf(name) {
+  const c = levelCache.get(name);
+  if (c && performance.now() - c.at < 500) return c.levels;
+  const r = await fetch("/api/levels?agent=" + encodeURIComponent(name)).catch(() => null);
+  const levels = r && r.ok ? await r.json() : null;
+  levelCache.set(name, { at: performance.now(), levels });
+  return levels;
+}
+
+async function describe(name, g) {
   const id = parseInt(g.dataset.node, 10), n = view.tree.nodes[id];
   const who = whoOn(id);
-  g.lastChild.textContent =
-    n.name + " — " + g.dataset.state + " for " + name + (who.length ? "; " + who.join(", ") : "");
+  const text = n.name + " — " + g.dataset.state + " for " + name + (who.length ? "; " + who.join(", ") : "");
+  g.lastChild.textContent = text;
+  const levels = await levelsOf(name);
+  if (levels && levels[id]) {
+    g.lastChild.textContent = text + `; activation level ${levels[id][0].toFixed(3)}, potential ${levels[id][1].toFixed(3)}`;
+  }
 }
 
 function updateAgent(name) {

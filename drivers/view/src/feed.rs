@@ -71,6 +71,9 @@ struct AgentView {
     done: Vec<usize>,
     working: Option<usize>,
     claim: Option<usize>,
+    /// Behaviors this agent sees as eligible (seed Fig. 4.5 "active"), when it says so (a
+    /// run on the twin; not on the wire).
+    eligible: Vec<usize>,
 }
 
 #[derive(Debug, Clone, Serialize)]
@@ -125,6 +128,8 @@ struct Model {
     question: Option<Question>,
     next_question: u64,
     objects: BTreeMap<(String, String), ObjectRow>,
+    /// Per agent, each node's (activation level, activation potential), when known.
+    levels: BTreeMap<String, Vec<[f64; 2]>>,
 }
 
 /// The live view's model and its subscribers; shared by the run loop and the server.
@@ -371,8 +376,13 @@ impl Feed {
                 .filter(|n| valid(*n))
                 .map(|n| n.index()),
             done,
+            eligible: Vec::new(),
         };
         let mut m = self.model();
+        let mut view = view;
+        if let Some(old) = m.agents.get(&name) {
+            view.eligible.clone_from(&old.eligible);
+        }
         m.t = m.t.max(t);
         let mut events = Vec::new();
         let was = m.agents.get(&name).and_then(|a| a.working);
@@ -410,6 +420,31 @@ impl Feed {
             self.send(e);
         }
         drop(m);
+    }
+
+    /// Behaviors `agent` sees as eligible now (what its timeline calls active).
+    pub fn eligible(&self, agent: &str, eligible: Vec<usize>) {
+        let mut m = self.model();
+        let Some(a) = m.agents.get_mut(agent) else {
+            return;
+        };
+        if a.eligible == eligible {
+            return;
+        }
+        a.eligible = eligible;
+        let view = a.clone();
+        self.send(json!({"type": "agent", "agent": view}));
+        drop(m);
+    }
+
+    /// Each node's activation level and potential as `agent` sees them (shown on hover).
+    pub fn set_levels(&self, agent: &str, levels: Vec<[f64; 2]>) {
+        self.model().levels.insert(agent.to_string(), levels);
+    }
+
+    /// What [`Feed::set_levels`] last said of `agent`.
+    pub fn levels(&self, agent: &str) -> Option<Vec<[f64; 2]>> {
+        self.model().levels.get(agent).cloned()
     }
 
     /// A line of the run (a robot's report, a fault, what someone said).
@@ -634,6 +669,31 @@ mod tests {
         );
         assert_eq!(feed.status(), RunStatus::Finished);
         assert!(!Feed::new(t).seek(1.0));
+    }
+
+    /// What an agent calls eligible survives its next message (the wire does not carry it);
+    /// levels are kept per agent for the page's hover.
+    #[test]
+    fn eligibility_and_levels_are_kept_per_agent() {
+        let t = tree();
+        let feed = Feed::new(t.clone());
+        feed.eligible("left", vec![t.behaviors[0].index()]);
+        assert!(
+            feed.snapshot()["agents"]
+                .as_array()
+                .is_some_and(Vec::is_empty),
+            "unknown agent: nothing"
+        );
+        feed.peer_state(0.1, &msg(&t, "left", None, &[]));
+        feed.eligible("left", vec![t.behaviors[0].index()]);
+        feed.peer_state(0.2, &msg(&t, "left", Some(t.behaviors[1]), &[]));
+        assert_eq!(
+            feed.snapshot()["agents"][0]["eligible"],
+            json!([t.behaviors[0].index()])
+        );
+        feed.set_levels("left", vec![[1.0, 0.5]; t.len()]);
+        assert_eq!(feed.levels("left").map(|l| l.len()), Some(t.len()));
+        assert_eq!(feed.levels("right"), None);
     }
 
     /// The same question again keeps its id; closing it tells the page.

@@ -5,7 +5,8 @@
 //! Routes: `GET /` (the page), `GET /app.js`, `GET /style.css`, `GET /api/snapshot` (the
 //! present as one JSON document), `GET /api/events` (server-sent events: a snapshot, then every
 //! change), `POST /api/control` (`{"action": "pause" | "resume" | "stop"}`), `POST /api/answer`
-//! (`{"question": ID, "text": "Yes"}`), `GET /api/seek?t=S` (a replay shown at S seconds). Controls and answers carry `Authorization: Bearer TOKEN`;
+//! (`{"question": ID, "text": "Yes"}`), `GET /api/seek?t=S` (a replay shown at S seconds), `GET /api/levels?agent=A` (A's activation
+//! level and potential per node, when the team says them). Controls and answers carry `Authorization: Bearer TOKEN`;
 //! a wrong or missing token gets 401 and changes nothing.
 
 use std::convert::Infallible;
@@ -153,6 +154,7 @@ fn router(app: App) -> Router {
         .route("/api/snapshot", get(snapshot))
         .route("/api/events", get(events))
         .route("/api/seek", get(seek))
+        .route("/api/levels", get(levels))
         .route("/api/control", post(control))
         .route("/api/answer", post(answer))
         .with_state(app)
@@ -206,6 +208,28 @@ async fn seek(
         (StatusCode::OK, Json(json!({ "t": q.t }))).into_response()
     } else {
         refuse(StatusCode::CONFLICT, "a live team cannot be moved in time")
+    }
+}
+
+#[derive(Deserialize)]
+struct LevelsQuery {
+    agent: String,
+}
+
+/// One agent's activation level and potential per node (`[[level, potential], ...]`).
+async fn levels(
+    State(app): State<App>,
+    query: Result<Query<LevelsQuery>, axum::extract::rejection::QueryRejection>,
+) -> Response {
+    let Ok(Query(q)) = query else {
+        return refuse(StatusCode::BAD_REQUEST, "expected ?agent=NAME");
+    };
+    match app.feed.levels(&q.agent) {
+        Some(l) => (StatusCode::OK, Json(json!(l))).into_response(),
+        None => refuse(
+            StatusCode::NOT_FOUND,
+            &format!("no activation known for '{}'", q.agent),
+        ),
     }
 }
 
