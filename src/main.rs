@@ -5,9 +5,16 @@ mod commands;
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
+use commands::CliError;
 
 #[derive(Parser)]
-#[command(name = "teamtree", version, about = "Robots and people working one THEN/AND/OR task tree as teammates", long_about = None)]
+#[command(
+    name = "teamtree",
+    version,
+    about = "Robots and people working one THEN/AND/OR task tree as teammates",
+    long_about = None,
+    after_help = "Exit codes: 0 done; 1 the task was not completed or a check failed; 2 bad input (usage, a malformed file, an unknown name); 3 a runtime failure (a device, the network, the disk)."
+)]
 struct Cli {
     /// More log output (-v info, -vv debug); logs go to standard error.
     #[arg(short, long, action = clap::ArgAction::Count, global = true)]
@@ -85,27 +92,33 @@ fn main() -> ExitCode {
         .with_env_filter(filter)
         .with_writer(std::io::stderr)
         .init();
-    let result = match &cli.command {
-        Command::Check(a) => commands::check::run(a),
+    let result: Result<ExitCode, CliError> = match &cli.command {
+        Command::Check(a) => commands::check::run(a).map_err(CliError::from),
         Command::Run(a) => commands::run::run(a),
-        Command::Simulate(a) => commands::simulate::run(a),
+        Command::Simulate(a) => commands::simulate::run(a).map_err(CliError::from),
         Command::Agent(a) => commands::agent::run(a),
-        Command::Bag(a) => commands::bag::run(a),
-        Command::BaxterEmulator(a) => commands::baxter::run(a),
-        Command::Demo(a) => commands::demo::run(a),
-        Command::Learn(a) => commands::learn::run(a).map(|()| ExitCode::SUCCESS),
-        Command::Ask(a) => commands::ask::run(a).map(|()| ExitCode::SUCCESS),
-        Command::Lab(a) => commands::lab::run(a),
-        Command::Twin(a) => commands::twin::run(a),
-        Command::Calibrate(a) => commands::calibrate::calibrate(a).map(|()| ExitCode::SUCCESS),
-        Command::Bench(a) => commands::bench::run(a),
+        Command::Bag(a) => commands::bag::run(a).map_err(CliError::from),
+        Command::BaxterEmulator(a) => commands::baxter::run(a).map_err(CliError::from),
+        Command::Demo(a) => commands::demo::run(a).map_err(CliError::from),
+        Command::Learn(a) => commands::learn::run(a)
+            .map(|()| ExitCode::SUCCESS)
+            .map_err(CliError::from),
+        Command::Ask(a) => commands::ask::run(a)
+            .map(|()| ExitCode::SUCCESS)
+            .map_err(CliError::from),
+        Command::Lab(a) => commands::lab::run(a).map_err(CliError::from),
+        Command::Twin(a) => commands::twin::run(a).map_err(CliError::from),
+        Command::Calibrate(a) => commands::calibrate::calibrate(a)
+            .map(|()| ExitCode::SUCCESS)
+            .map_err(CliError::from),
+        Command::Bench(a) => commands::bench::run(a).map_err(CliError::from),
         Command::View(a) => commands::view::run(a),
     };
     match result {
         Ok(code) => code,
         Err(e) => {
             eprintln!("error: {e}");
-            ExitCode::from(2)
+            ExitCode::from(e.exit_code())
         }
     }
 }

@@ -481,3 +481,64 @@ fn calibrate_solves_files_prints_the_board_and_refuses_half_given_live_runs() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// Exit codes: 2 for what the user gave (a missing scenario, an address the rules refuse),
+/// 3 for what the machine could not do (a bag on a disk path that does not exist, a port that
+/// is taken); the help says which is which.
+#[test]
+fn bad_input_exits_2_and_a_runtime_failure_3() {
+    let help = stdout(&teamtree(&["--help"]));
+    assert!(help.contains("Exit codes: 0 done; 1 "), "{help}");
+    let o = teamtree(&["run", "examples/no_such.scenario.yaml"]);
+    assert_eq!(
+        o.status.code(),
+        Some(2),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let o = teamtree(&[
+        "run",
+        "examples/tea_table.scenario.yaml",
+        "--backend",
+        "kinematic",
+        "--serve",
+        "0.0.0.0:0",
+    ]);
+    assert_eq!(
+        o.status.code(),
+        Some(2),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--serve-remote"));
+    let o = teamtree(&[
+        "run",
+        "examples/tea_table.scenario.yaml",
+        "--backend",
+        "kinematic",
+        "--record",
+        "/nonexistent-teamtree-dir/run.mcap",
+    ]);
+    assert_eq!(
+        o.status.code(),
+        Some(3),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let taken = std::net::TcpListener::bind("127.0.0.1:0").expect("a port");
+    let addr = taken.local_addr().expect("addr").to_string();
+    let o = teamtree(&[
+        "run",
+        "examples/tea_table.scenario.yaml",
+        "--backend",
+        "kinematic",
+        "--serve",
+        &addr,
+    ]);
+    assert_eq!(
+        o.status.code(),
+        Some(3),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+}

@@ -381,7 +381,7 @@ fn with_lab(args: &AgentArgs) -> Result<AgentArgs, String> {
     Ok(a)
 }
 
-pub fn run(args: &AgentArgs) -> Result<ExitCode, String> {
+pub fn run(args: &AgentArgs) -> Result<ExitCode, super::CliError> {
     let args = &with_lab(args)?;
     let plan = check(args)?;
     let clock = WallClock::new();
@@ -449,7 +449,7 @@ pub fn run(args: &AgentArgs) -> Result<ExitCode, String> {
         security: args.security.clone(),
         ..DdsConfig::default()
     })
-    .map_err(|e| e.to_string())?;
+    .map_err(super::CliError::runtime)?;
     let _watch = match args.serve {
         Some(addr) => {
             let w = super::view::TeamWatch::start(
@@ -464,7 +464,8 @@ pub fn run(args: &AgentArgs) -> Result<ExitCode, String> {
                 plan.tree.clone(),
                 addr,
                 args.serve_remote,
-            )?;
+            )
+            .map_err(super::CliError::runtime)?;
             eprintln!("live view: {}  token: {}", w.url(), w.token());
             Some(w)
         }

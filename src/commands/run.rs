@@ -16,6 +16,7 @@ use teamtree_intent::ObjectStatus;
 use teamtree_runtime::{svg, Agent, PeerMessage, Timeline};
 use teamtree_tree::NodeId;
 
+use super::{view_error, CliError};
 use teamtree::run::live::Live;
 use teamtree::run::{run_scenario, Hold, Line, Observer, Scenario, SpeechFile, Turn};
 
@@ -312,7 +313,7 @@ fn write_file(path: &Path, text: &str) -> Result<(), String> {
     std::fs::write(path, text).map_err(|e| format!("cannot write {}: {e}", path.display()))
 }
 
-pub fn run(a: &RunArgs) -> Result<ExitCode, String> {
+pub fn run(a: &RunArgs) -> Result<ExitCode, CliError> {
     let mut scenario = Scenario::load(&a.scenario).map_err(|e| e.to_string())?;
     if !a.only.is_empty() {
         scenario = scenario.with_only(&a.only).map_err(|e| e.to_string())?;
@@ -333,14 +334,14 @@ pub fn run(a: &RunArgs) -> Result<ExitCode, String> {
     }
     let bag = match &a.record {
         Some(p) => {
-            let mut bag = BagWriter::create(p, BagOptions::default()).map_err(|e| e.to_string())?;
+            let mut bag = BagWriter::create(p, BagOptions::default()).map_err(CliError::runtime)?;
             // The tree goes with the bag: `teamtree view RUN.mcap` needs nothing else.
             let meta = [
                 ("tree".to_string(), scenario.tree.canonical.clone()),
                 ("scenario".to_string(), scenario.source.clone()),
             ];
             bag.write_metadata(super::view::BAG_METADATA, meta.into_iter().collect())
-                .map_err(|e| e.to_string())?;
+                .map_err(CliError::runtime)?;
             Some(bag)
         }
         None => None,
@@ -353,17 +354,17 @@ pub fn run(a: &RunArgs) -> Result<ExitCode, String> {
                 node_name: "run".into(),
                 ..RosLink::default()
             })
-            .map_err(|e| format!("--ros-domain {domain_id}: {e}"))?,
+            .map_err(|e| CliError::runtime(format!("--ros-domain {domain_id}: {e}")))?,
         ),
         None => None,
     };
     let live = match a.serve {
         Some(addr) => {
             if !(a.pace >= 0.0 && a.pace.is_finite()) {
-                return Err(format!("--pace {} must be 0 or more", a.pace));
+                return Err(format!("--pace {} must be 0 or more", a.pace).into());
             }
             if !(a.linger >= 0.0 && a.linger <= 86_400.0) {
-                return Err(format!("--linger {} must be 0 to 86400 seconds", a.linger));
+                return Err(format!("--linger {} must be 0 to 86400 seconds", a.linger).into());
             }
             let people: Vec<String> = scenario
                 .file
@@ -379,7 +380,7 @@ pub fn run(a: &RunArgs) -> Result<ExitCode, String> {
                 a.pace,
                 &people,
             )
-            .map_err(|e| e.to_string())?;
+            .map_err(view_error)?;
             eprintln!("live view: {}  token: {}", live.url(), live.token());
             Some(live)
         }
@@ -406,7 +407,7 @@ pub fn run(a: &RunArgs) -> Result<ExitCode, String> {
     if !scenario.conversation.is_empty() && !a.json {
         println!("{:>8.2}s  robot    runs {}", 0.0, scenario.tree.canonical);
     }
-    let report = run_scenario(&scenario, a.seed, &mut console).map_err(|e| e.to_string())?;
+    let report = run_scenario(&scenario, a.seed, &mut console).map_err(super::run_error)?;
     let wall_s = wall.elapsed().as_secs_f64();
     if let Some(live) = console.live.as_mut() {
         eprintln!(
@@ -420,7 +421,7 @@ pub fn run(a: &RunArgs) -> Result<ExitCode, String> {
         );
     }
     if let Some(bag) = console.bag.take() {
-        let stats = bag.finish().map_err(|e| e.to_string())?;
+        let stats = bag.finish().map_err(CliError::runtime)?;
         if !a.json {
             if let Some(p) = &a.record {
                 println!("recorded {} messages to {}", stats.messages, p.display());
@@ -428,10 +429,10 @@ pub fn run(a: &RunArgs) -> Result<ExitCode, String> {
         }
     }
     if let Some(e) = console.record_errors.first() {
-        return Err(format!(
+        return Err(CliError::Runtime(format!(
             "{} progress line(s) could not be recorded, the first: {e}",
             console.record_errors.len()
-        ));
+        )));
     }
     if let Some(p) = &a.svg {
         let end = Time::from_secs_f64(report.time_s);

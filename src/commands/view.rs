@@ -19,7 +19,7 @@ use teamtree_runtime::PeerMessage;
 use teamtree_tree::FlatTree;
 use teamtree_view::{Feed, ObjectRow, Recorded, ViewServer};
 
-use crate::commands::load_tree;
+use crate::commands::{load_tree, view_error, CliError};
 
 /// A run's events at their run times.
 type Timeline = Vec<(f64, Recorded)>;
@@ -61,20 +61,21 @@ pub struct ViewArgs {
     pub for_secs: Option<f64>,
 }
 
-pub fn run(a: &ViewArgs) -> Result<ExitCode, String> {
+pub fn run(a: &ViewArgs) -> Result<ExitCode, CliError> {
     let until = match a.for_secs {
         Some(s) if s.is_finite() && s >= 0.0 => Some(Instant::now() + Duration::from_secs_f64(s)),
-        Some(s) => return Err(format!("--for-secs {s} must be 0 or more")),
+        Some(s) => return Err(CliError::Input(format!("--for-secs {s} must be 0 or more"))),
         None => None,
     };
     let given = a
         .tree
         .as_deref()
         .map(|t| load_tree(t).map(|n| Arc::new(FlatTree::new(&n))))
-        .transpose()?;
+        .transpose()
+        .map_err(CliError::Input)?;
     match (&a.bag, a.ros_domain) {
         (Some(bag), _) => {
-            let (tree, events) = replay_of(bag, given)?;
+            let (tree, events) = replay_of(bag, given).map_err(CliError::Input)?;
             let feed = Feed::replay(tree, events);
             let server = start(a, feed.clone())?;
             eprintln!(
@@ -86,15 +87,17 @@ pub fn run(a: &ViewArgs) -> Result<ExitCode, String> {
             serve_until(until, || Ok(()))
         }
         (None, Some(domain)) => {
-            let tree = given.ok_or("--ros-domain needs --tree: PeerState names nodes by index")?;
+            let tree = given.ok_or(CliError::from(
+                "--ros-domain needs --tree: PeerState names nodes by index",
+            ))?;
             watch_domain(a, domain, tree, until)
         }
-        (None, None) => Err("give a bag or --ros-domain".into()),
+        (None, None) => Err(CliError::from("give a bag or --ros-domain")),
     }
 }
 
-fn start(a: &ViewArgs, feed: Arc<Feed>) -> Result<ViewServer, String> {
-    let server = ViewServer::start(feed, a.serve, a.serve_remote).map_err(|e| e.to_string())?;
+fn start(a: &ViewArgs, feed: Arc<Feed>) -> Result<ViewServer, CliError> {
+    let server = ViewServer::start(feed, a.serve, a.serve_remote).map_err(view_error)?;
     eprintln!("live view: {}  token: {}", server.url(), server.token);
     Ok(server)
 }
@@ -102,8 +105,8 @@ fn start(a: &ViewArgs, feed: Arc<Feed>) -> Result<ViewServer, String> {
 /// Keep serving (calling `each` ten times a second) until `until` or an interrupt.
 fn serve_until(
     until: Option<Instant>,
-    mut each: impl FnMut() -> Result<(), String>,
-) -> Result<ExitCode, String> {
+    mut each: impl FnMut() -> Result<(), CliError>,
+) -> Result<ExitCode, CliError> {
     while until.is_none_or(|u| Instant::now() < u) {
         each()?;
         std::thread::sleep(Duration::from_millis(100));
@@ -117,7 +120,7 @@ fn watch_domain(
     domain: u16,
     tree: Arc<FlatTree>,
     until: Option<Instant>,
-) -> Result<ExitCode, String> {
+) -> Result<ExitCode, CliError> {
     let mut dds = DdsTransport::new(&DdsConfig {
         domain_id: domain,
         topic: a.topic.clone(),
@@ -125,7 +128,7 @@ fn watch_domain(
         only_networks: a.only_network.clone(),
         ..DdsConfig::default()
     })
-    .map_err(|e| format!("--ros-domain {domain}: {e}"))?;
+    .map_err(|e| CliError::runtime(format!("--ros-domain {domain}: {e}")))?;
     let feed = Feed::new(tree);
     feed.watch_only();
     let _server = start(a, feed.clone())?;

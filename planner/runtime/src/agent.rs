@@ -377,8 +377,19 @@ impl Agent {
         if msg.from == self.cfg.id {
             return;
         }
+        tracing::trace!(
+            agent = %self.cfg.id,
+            at = ?now,
+            "from {} #{} seq {}: claim {:?} working {:?}, acknowledges {:?}",
+            msg.from,
+            msg.incarnation,
+            msg.seq,
+            msg.claim.as_ref().map(|c| (c.node.0, c.seq)),
+            msg.working.map(|n| n.0),
+            msg.seen.iter().map(|s| (s.agent.as_str(), s.seq)).collect::<Vec<_>>()
+        );
         if msg.tree_hash != self.tree.hash {
-            self.events.push((
+            self.note((
                 now,
                 AgentEvent::Refused {
                     from: msg.from.clone(),
@@ -392,7 +403,7 @@ impl Agent {
         }
         if let Some(team) = &self.cfg.team {
             if !team.contains(&msg.from) {
-                self.events.push((
+                self.note((
                     now,
                     AgentEvent::Refused {
                         from: msg.from.clone(),
@@ -403,7 +414,7 @@ impl Agent {
             }
         }
         if let Some(reason) = self.garbled(&msg) {
-            self.events.push((
+            self.note((
                 now,
                 AgentEvent::Refused {
                     from: msg.from.clone(),
@@ -429,6 +440,7 @@ impl Agent {
             Some(p) if !msg.newer_than(&p.latest) => {}
             Some(p) => {
                 if !p.live {
+                    tracing::debug!(agent = %self.cfg.id, at = ?now, "{} is heard again", msg.from);
                     self.events.push((
                         now,
                         AgentEvent::PeerReturned {
@@ -517,7 +529,7 @@ impl Agent {
         if let Some(i) = self.behavior_index(node) {
             self.done.set(i);
         }
-        self.events.push((now, AgentEvent::Finished { node }));
+        self.note((now, AgentEvent::Finished { node }));
         self.dirty = true;
     }
 
@@ -548,7 +560,7 @@ impl Agent {
     pub fn fail(&mut self, node: NodeId, reason: &str, now: Time) {
         if matches!(self.status, Status::Working { node: w, .. } if w == node) {
             self.status = Status::Idle;
-            self.events.push((
+            self.note((
                 now,
                 AgentEvent::Failed {
                     node,
@@ -562,14 +574,14 @@ impl Agent {
     /// Start `node` without the claim protocol: how a human's model follows the intent system.
     pub fn start_observed(&mut self, node: NodeId, now: Time) {
         self.status = Status::Working { node, since: now };
-        self.events.push((now, AgentEvent::Started { node }));
+        self.note((now, AgentEvent::Started { node }));
         self.dirty = true;
     }
 
     /// Stop working without finishing (a human who changed their mind).
     pub fn stop_observed(&mut self, now: Time, reason: &str) {
         if let Status::Working { node, .. } = self.status {
-            self.events.push((
+            self.note((
                 now,
                 AgentEvent::Aborted {
                     node,
@@ -587,6 +599,13 @@ impl Agent {
     }
 
     /// Timeline changes (every node, goals included) since the last call.
+    /// Record an event for the caller and log it (`RUST_LOG=teamtree_runtime=debug` shows the
+    /// claims, starts, aborts, fences and expired leases of every agent).
+    fn note(&mut self, (at, event): (Time, AgentEvent)) {
+        tracing::debug!(agent = %self.cfg.id, at = ?at, "{event:?}");
+        self.events.push((at, event));
+    }
+
     pub fn take_changes(&mut self) -> Vec<(Time, NodeId, Timeline)> {
         std::mem::take(&mut self.changes)
     }
@@ -701,6 +720,7 @@ impl Agent {
         for (id, p) in self.peers.iter_mut() {
             if p.live && now.saturating_sub(p.heard_at) > self.cfg.lease {
                 p.live = false;
+                tracing::debug!(agent = %self.cfg.id, at = ?now, "the lease of {id} expired");
                 self.events
                     .push((now, AgentEvent::PeerExpired { peer: id.clone() }));
                 self.dirty = true;
@@ -976,7 +996,7 @@ impl Agent {
                     if resolution != CollisionResolution::Pending
                         && self.collisions_seen.insert(episode)
                     {
-                        self.events.push((
+                        self.note((
                             now,
                             AgentEvent::Collision {
                                 collision,
@@ -1014,7 +1034,7 @@ impl Agent {
 
     fn abort(&mut self, node: NodeId, now: Time, reason: &str, decisions: &mut Vec<Decision>) {
         self.status = Status::Idle;
-        self.events.push((
+        self.note((
             now,
             AgentEvent::Aborted {
                 node,
@@ -1102,7 +1122,7 @@ impl Agent {
         if votes >= needed {
             self.work_seq = claim.seq;
             self.status = Status::Working { node, since: now };
-            self.events.push((now, AgentEvent::Started { node }));
+            self.note((now, AgentEvent::Started { node }));
             decisions.push(Decision::Start(node));
             self.dirty = true;
         }
@@ -1229,12 +1249,12 @@ impl Agent {
         if votes >= needed {
             if self.fenced {
                 self.fenced = false;
-                self.events.push((now, AgentEvent::Unfenced));
+                self.note((now, AgentEvent::Unfenced));
             }
             return;
         }
         if let Some(node) = working {
-            self.events.push((
+            self.note((
                 now,
                 AgentEvent::Fenced {
                     node: Some(node),
@@ -1255,7 +1275,7 @@ impl Agent {
                 .is_some_and(|s| now.saturating_sub(s) > self.cfg.lease)
         {
             self.fenced = true;
-            self.events.push((
+            self.note((
                 now,
                 AgentEvent::Fenced {
                     node: None,
@@ -1346,6 +1366,14 @@ impl Agent {
             }
         }
         if out != self.grants {
+            tracing::debug!(
+                agent = %self.cfg.id,
+                at = ?now,
+                "grants {:?}",
+                out.iter()
+                    .map(|g| format!("{}#{} node {} seq {}", g.holder, g.incarnation, g.node.0, g.seq))
+                    .collect::<Vec<_>>()
+            );
             self.grants = out;
             self.dirty = true;
         }
@@ -1455,8 +1483,7 @@ impl Agent {
                 seq: self.seq + 1,
             };
             self.status = Status::Claiming(claim);
-            self.events
-                .push((now, AgentEvent::Claimed { node, potential }));
+            self.note((now, AgentEvent::Claimed { node, potential }));
             self.dirty = true;
         }
     }
