@@ -148,6 +148,55 @@ fn round_trip_keeps_payloads_schemas_and_order() {
     );
 }
 
+/// Bags written by another tool (the Python `mcap` writer, as `ros2 bag record` and Foxglove
+/// write them) with zstd- and lz4-compressed chunks: every message is read, none malformed.
+#[test]
+fn compressed_bags_from_the_python_writer_are_read() {
+    let script = r#"
+import sys
+from mcap.writer import CompressionType
+from mcap_ros2.writer import Writer
+for name, kind in (("zstd", CompressionType.ZSTD), ("lz4", CompressionType.LZ4)):
+    with open(sys.argv[1] + "." + name + ".mcap", "wb") as f:
+        w = Writer(f, compression=kind, chunk_size=4096)
+        schema = w.register_msgdef("std_msgs/String", "string data")
+        for i in range(500):
+            w.write_message(topic="/chatter", schema=schema, message={"data": "hello %d" % i},
+                            log_time=i * 1000000, publish_time=i * 1000000, sequence=i)
+        w.finish()
+print("ok")
+"#;
+    let base = tmp("python_compressed");
+    let out = Command::new("python3")
+        .arg("-c")
+        .arg(script)
+        .arg(&base)
+        .output()
+        .expect("python3 must be installed for this test");
+    assert!(
+        out.status.success(),
+        "the python writer failed: {}{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    for kind in ["zstd", "lz4"] {
+        let path = std::path::PathBuf::from(format!("{}.{kind}.mcap", base.display()));
+        let (scan, messages) = read_bag(&path).expect("read");
+        assert!(scan.problems.is_empty(), "{kind}: {:?}", scan.problems);
+        assert_eq!(scan.chunks_skipped, 0, "{kind}");
+        assert!(scan.chunks > 1, "{kind}: several chunks");
+        assert_eq!(messages.len(), 500, "{kind}");
+        let last = &messages[499];
+        assert_eq!(last.log_time, 499_000_000);
+        assert!(
+            String::from_utf8_lossy(&last.data).contains("hello 499"),
+            "{kind}: the payload decompressed"
+        );
+        let info = bag_info(&path).expect("info");
+        assert_eq!((info.messages, info.malformed), (500, 0), "{kind}");
+    }
+}
+
 #[test]
 fn standard_python_readers_decode_the_bag() {
     let path = tmp("python.mcap");

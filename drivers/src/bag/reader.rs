@@ -236,7 +236,12 @@ pub fn scan_bytes(
                 Ok(records) => {
                     scan.chunks += 1;
                     let mut p = 0;
-                    let cbase = at + (content.len() - records.len());
+                    // Offsets in a compressed chunk count from the chunk's start.
+                    let cbase = match &records {
+                        std::borrow::Cow::Borrowed(r) => at + (content.len() - r.len()),
+                        std::borrow::Cow::Owned(_) => at,
+                    };
+                    let records: &[u8] = &records;
                     while let Some(inner) = next_record(records, p, cbase) {
                         match inner {
                             Ok((iop, icontent, iat)) => {
@@ -286,8 +291,50 @@ pub fn scan_bytes(
     Ok(scan)
 }
 
-/// The records of an uncompressed chunk whose CRC (if set) matches.
-fn read_chunk(content: &[u8], at: usize) -> Result<&[u8], DriverError> {
+/// `records` decompressed as `compression` says (MCAP: "" none, "zstd", "lz4" frames).
+fn decompress<'a>(
+    compression: &str,
+    records: &'a [u8],
+    size: u64,
+    at: usize,
+) -> Result<std::borrow::Cow<'a, [u8]>, DriverError> {
+    use std::io::Read;
+    let bad = |what: String| DriverError::Invalid {
+        field: "mcap Chunk records".into(),
+        offset: at,
+        what,
+    };
+    let cap = usize::try_from(size).unwrap_or(usize::MAX).min(1 << 30);
+    let mut out = Vec::with_capacity(cap);
+    match compression {
+        "" => return Ok(std::borrow::Cow::Borrowed(records)),
+        "zstd" => {
+            let d = ruzstd::decoding::StreamingDecoder::new(records)
+                .map_err(|e| bad(format!("not zstd: {e}")))?;
+            // No more than the chunk says (a byte over shows the lie): no decompression bomb.
+            d.take(size.saturating_add(1))
+                .read_to_end(&mut out)
+                .map_err(|e| bad(format!("zstd: {e}")))?;
+        }
+        "lz4" => {
+            lz4_flex::frame::FrameDecoder::new(records)
+                .take(size.saturating_add(1))
+                .read_to_end(&mut out)
+                .map_err(|e| bad(format!("lz4: {e}")))?;
+        }
+        other => {
+            return Err(DriverError::Invalid {
+                field: "mcap Chunk compression".into(),
+                offset: at,
+                what: format!("'{other}' is not a compression this reader knows (zstd, lz4)"),
+            })
+        }
+    }
+    Ok(std::borrow::Cow::Owned(out))
+}
+
+/// The records of a chunk (decompressed) whose size and CRC (if set) match.
+fn read_chunk(content: &[u8], at: usize) -> Result<std::borrow::Cow<'_, [u8]>, DriverError> {
     let mut f = Fields {
         buf: content,
         pos: 0,
@@ -301,23 +348,17 @@ fn read_chunk(content: &[u8], at: usize) -> Result<&[u8], DriverError> {
     let compression = f.string("compression")?;
     let len_at = at + f.pos;
     let n = f.u64("records length")?;
-    let records = f.take(usize::try_from(n).unwrap_or(usize::MAX), "records")?;
-    if !compression.is_empty() {
-        return Err(DriverError::Invalid {
-            field: "mcap Chunk compression".into(),
-            offset: at,
-            what: format!("'{compression}' chunks are not supported (uncompressed only)"),
-        });
-    }
-    if size != n {
+    let stored = f.take(usize::try_from(n).unwrap_or(usize::MAX), "records")?;
+    let records = decompress(&compression, stored, size, at)?;
+    if size != records.len() as u64 {
         return Err(DriverError::Invalid {
             field: "mcap Chunk uncompressed_size".into(),
             offset: len_at,
-            what: format!("says {size} bytes, records hold {n}"),
+            what: format!("says {size} bytes, records hold {}", records.len()),
         });
     }
     if crc != 0 {
-        let got = crc32fast::hash(records);
+        let got = crc32fast::hash(&records);
         if got != crc {
             return Err(DriverError::Invalid {
                 field: "mcap Chunk records".into(),
