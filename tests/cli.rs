@@ -542,3 +542,60 @@ fn bad_input_exits_2_and_a_runtime_failure_3() {
         String::from_utf8_lossy(&o.stderr)
     );
 }
+
+/// `check --json` and `bag info --json` print one document with the documented fields.
+#[test]
+fn check_and_bag_info_speak_json() {
+    let o = teamtree(&[
+        "check",
+        "((Place Cup)THEN((Place Tea)AND(Place Sugar)))",
+        "--json",
+    ]);
+    assert_eq!(o.status.code(), Some(0));
+    let v = json(&o);
+    assert_eq!(
+        v["canonical"],
+        "((PLACE cup)THEN((PLACE tea)AND(PLACE sugar)))"
+    );
+    assert_eq!(
+        v["behaviors"],
+        serde_json::json!(["PLACE cup", "PLACE tea", "PLACE sugar"])
+    );
+    assert_eq!(v["goals"], serde_json::json!({"AND": 1, "THEN": 1}));
+    assert_eq!(v["depth"], 3);
+    assert_eq!(v["hash"].as_str().map(str::len), Some(16));
+    let dir = std::env::temp_dir().join(format!("teamtree-cli-json-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("dir");
+    let bag = dir.join("run.mcap");
+    let bag_arg = bag.to_string_lossy().to_string();
+    let o = teamtree(&[
+        "run",
+        "examples/tea_table.scenario.yaml",
+        "--backend",
+        "kinematic",
+        "--json",
+        "--record",
+        &bag_arg,
+    ]);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let o = teamtree(&["bag", "info", &bag_arg, "--json"]);
+    assert_eq!(o.status.code(), Some(0), "{}", stdout(&o));
+    let v = json(&o);
+    assert_eq!(v["profile"], "ros2");
+    assert_eq!(v["complete"], true);
+    assert_eq!(v["malformed"], 0);
+    assert!(v["messages"].as_u64().is_some_and(|n| n > 100), "{v}");
+    let topics: Vec<&str> = v["channels"]
+        .as_object()
+        .expect("channels")
+        .values()
+        .filter_map(|c| c["topic"].as_str())
+        .collect();
+    assert!(topics.contains(&"/teamtree/peer_state"), "{topics:?}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -73,6 +73,11 @@ pub struct RecordArgs {
 #[derive(clap::Args, Debug, Clone)]
 pub struct InfoArgs {
     pub file: PathBuf,
+    /// One JSON document on standard output: path, profile, channels (by id: topic, schema,
+    /// encodings, messages, malformed, bytes, first/last log time in ns), messages, malformed,
+    /// start, end, chunks, chunks_skipped, messages_skipped, complete, problems.
+    #[arg(long)]
+    pub json: bool,
 }
 
 #[derive(clap::Args, Debug, Clone)]
@@ -121,7 +126,14 @@ pub fn run(args: &BagArgs) -> Result<ExitCode, String> {
         }
         BagCommand::Info(a) => {
             let info = bag_info(&a.file).map_err(|e| e.to_string())?;
-            print!("{info}");
+            if a.json {
+                println!(
+                    "{}",
+                    serde_json::to_string(&info).map_err(|e| e.to_string())?
+                );
+            } else {
+                print!("{info}");
+            }
             Ok(if info.problems.is_empty() {
                 ExitCode::SUCCESS
             } else {

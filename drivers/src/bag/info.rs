@@ -56,7 +56,7 @@ pub fn registry_from_schema(name: &str, text: &str) -> Result<MsgRegistry, Drive
 }
 
 /// One channel's figures.
-#[derive(Debug, Clone, Default, PartialEq, Eq)]
+#[derive(Debug, Clone, Default, PartialEq, Eq, serde::Serialize)]
 pub struct ChannelSummary {
     pub topic: String,
     pub schema: String,
@@ -70,8 +70,8 @@ pub struct ChannelSummary {
     pub last_log_time: Option<u64>,
 }
 
-/// What `bag info` prints.
-#[derive(Debug, Clone, Default, PartialEq)]
+/// What `bag info` prints (`--json`: these fields; times in nanoseconds).
+#[derive(Debug, Clone, Default, PartialEq, serde::Serialize)]
 pub struct BagInfo {
     pub path: String,
     pub profile: Option<String>,

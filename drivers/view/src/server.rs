@@ -244,6 +244,24 @@ fn authorised(app: &App, headers: &HeaderMap) -> bool {
     a.len() == b.len() && a.iter().zip(b).fold(0u8, |acc, (x, y)| acc | (x ^ y)) == 0
 }
 
+/// The one check before a control or an answer (`what`): the token, then whether anyone here
+/// acts on it. `None`: go on.
+fn admit(app: &App, headers: &HeaderMap, what: &str) -> Option<Response> {
+    if !authorised(app, headers) {
+        return Some(refuse(
+            StatusCode::UNAUTHORIZED,
+            &format!("{what} needs the token printed on start"),
+        ));
+    }
+    if !app.feed.controlled() {
+        return Some(refuse(
+            StatusCode::FORBIDDEN,
+            &format!("this view only watches: {what} goes where the team runs"),
+        ));
+    }
+    None
+}
+
 fn refuse(status: StatusCode, why: &str) -> Response {
     (status, Json(json!({ "error": why }))).into_response()
 }
@@ -258,17 +276,8 @@ async fn control(
     headers: HeaderMap,
     body: Option<Json<ControlBody>>,
 ) -> Response {
-    if !authorised(&app, &headers) {
-        return refuse(
-            StatusCode::UNAUTHORIZED,
-            "a control needs the token printed on start",
-        );
-    }
-    if !app.feed.controlled() {
-        return refuse(
-            StatusCode::FORBIDDEN,
-            "this view only watches: the team is controlled where it runs",
-        );
+    if let Some(refused) = admit(&app, &headers, "a control") {
+        return refused;
     }
     let Some(Json(body)) = body else {
         return refuse(
@@ -306,17 +315,8 @@ async fn answer(
     headers: HeaderMap,
     body: Option<Json<AnswerBody>>,
 ) -> Response {
-    if !authorised(&app, &headers) {
-        return refuse(
-            StatusCode::UNAUTHORIZED,
-            "an answer needs the token printed on start",
-        );
-    }
-    if !app.feed.controlled() {
-        return refuse(
-            StatusCode::FORBIDDEN,
-            "this view only watches: answer where the team runs",
-        );
+    if let Some(refused) = admit(&app, &headers, "an answer") {
+        return refused;
     }
     let Some(Json(body)) = body else {
         return refuse(
