@@ -355,11 +355,18 @@ impl ArmExecutor {
                 }
                 s if s.status == GripperStatus::Moving => {}
                 _ => {
-                    job.motion = match job.carry.take() {
-                        Some(t) => self.arm.send_trajectory(t)?,
+                    let carry = job.carry.take();
+                    let motion = match carry {
+                        Some(t) => {
+                            let t = self.from_here(t)?;
+                            self.arm.send_trajectory(t)?
+                        }
                         None => self.gripper.grip(GRIP_FORCE)?,
                     };
-                    job.phase = Phase::Carrying;
+                    if let Some(job) = self.job.as_mut() {
+                        job.motion = motion;
+                        job.phase = Phase::Carrying;
+                    }
                 }
             },
             Phase::Carrying => match job.action {
@@ -374,11 +381,18 @@ impl ArmExecutor {
             Phase::Holding => {}
             Phase::Opening => {
                 if self.gripper.state()?.status != GripperStatus::Moving {
-                    job.motion = match job.away.take() {
-                        Some(t) => self.arm.send_trajectory(t)?,
+                    let away = job.away.take();
+                    let motion = match away {
+                        Some(t) => {
+                            let t = self.from_here(t)?;
+                            self.arm.send_trajectory(t)?
+                        }
                         None => self.gripper.open()?,
                     };
-                    job.phase = Phase::Away;
+                    if let Some(job) = self.job.as_mut() {
+                        job.motion = motion;
+                        job.phase = Phase::Away;
+                    }
                 }
             }
             Phase::Away => return self.finish(),
@@ -460,6 +474,33 @@ impl ArmExecutor {
             }
         }
         Duration::from_secs_f64(t)
+    }
+
+    /// A segment planned earlier (the carry after the grasp, the way away after the release),
+    /// made to start from where the arm is: the arm stands a few milliradians off the planned
+    /// point after a stop (it lags under load, an object pushes back), and over the first 10 ms
+    /// sample that reads as a joint speed past the limit (a loaded ROS 2 run: 0.98 rad/s on
+    /// left_e0 against 0.45, and the agent stopped). The whole segment is delayed by the time
+    /// that gap needs at [`RETREAT_SPEED_SHARE`] of the allowed speed, less the first sample's.
+    fn from_here(&self, mut t: JointTrajectory) -> Result<JointTrajectory, HalError> {
+        let Some(first) = t.points.first() else {
+            return Ok(t);
+        };
+        let state = self.arm.joint_state()?;
+        let now: Vec<f64> = t
+            .joint_names
+            .iter()
+            .zip(&first.positions)
+            .map(|(n, planned)| state.position(n).unwrap_or(*planned))
+            .collect();
+        let gap = self.travel_time(&t.joint_names, &now, &first.positions);
+        let delay = gap.saturating_sub(first.time_from_start);
+        if delay > Duration::ZERO {
+            for p in &mut t.points {
+                p.time_from_start += delay;
+            }
+        }
+        Ok(t)
     }
 
     /// Back along the approach it has come (`approach`, begun `elapsed` ago), from where the
