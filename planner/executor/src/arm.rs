@@ -358,7 +358,7 @@ impl ArmExecutor {
                     let carry = job.carry.take();
                     let motion = match carry {
                         Some(t) => {
-                            let t = self.from_here(t)?;
+                            let t = self.starting_here(t)?;
                             self.arm.send_trajectory(t)?
                         }
                         None => self.gripper.grip(GRIP_FORCE)?,
@@ -384,7 +384,7 @@ impl ArmExecutor {
                     let away = job.away.take();
                     let motion = match away {
                         Some(t) => {
-                            let t = self.from_here(t)?;
+                            let t = self.starting_here(t)?;
                             self.arm.send_trajectory(t)?
                         }
                         None => self.gripper.open()?,
@@ -482,7 +482,7 @@ impl ArmExecutor {
     /// sample that reads as a joint speed past the limit (a loaded ROS 2 run: 0.98 rad/s on
     /// left_e0 against 0.45, and the agent stopped). The whole segment is delayed by the time
     /// that gap needs at [`RETREAT_SPEED_SHARE`] of the allowed speed, less the first sample's.
-    fn from_here(&self, mut t: JointTrajectory) -> Result<JointTrajectory, HalError> {
+    fn starting_here(&self, mut t: JointTrajectory) -> Result<JointTrajectory, HalError> {
         let Some(first) = t.points.first() else {
             return Ok(t);
         };
