@@ -599,3 +599,31 @@ fn check_and_bag_info_speak_json() {
     assert!(topics.contains(&"/teamtree/peer_state"), "{topics:?}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// `ask --json`: the chosen skill, the ranking and the refinement dialogue as one document; a
+/// request with no known word is bad input (exit 2, said on stderr).
+#[test]
+fn ask_speaks_json_and_refuses_unknown_words_with_2() {
+    let o = teamtree(&["ask", "I am thirsty", "--answers", "yes,no", "--json"]);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let v = json(&o);
+    assert_eq!(v["chosen"]["skill"], "tea making", "{v}");
+    assert!(v["ranking"].as_array().is_some_and(|r| r.len() >= 2), "{v}");
+    let d = &v["dialogue"];
+    assert_eq!(d["outcome"], "run", "{d}");
+    assert_eq!(d["dropped"], serde_json::json!(["sugar"]));
+    assert_eq!(d["tree"], "((PLACE cup)THEN(PLACE tea))");
+    assert_eq!(d["turns"][0]["speaker"], "robot");
+    let o = teamtree(&["ask", "xyzzy qwerty"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        String::from_utf8_lossy(&o.stderr).contains("no word of"),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+}

@@ -44,11 +44,67 @@ pub struct AskArgs {
     /// Also print the load time and the choice's latency (median and max of 50 runs).
     #[arg(long)]
     pub bench: bool,
+    /// One JSON document on standard output: utterance, tagged, words, ranking (skill, score,
+    /// max, mean, best_object, missing, runnable), chosen (skill, object, score, tree), why
+    /// (word, object, shared, atoms), and with --answers the dialogue (turns, outcome, tree).
+    #[arg(long)]
+    pub json: bool,
 }
 
-fn exit_2(e: &SemanticError) -> ! {
-    eprintln!("teamtree ask: {e}");
-    std::process::exit(2)
+/// The refinement dialogue run on the given answers: the turns, and how it ended.
+struct Refined {
+    turns: Vec<(&'static str, String)>,
+    /// "run", "declined" or "unfinished" (the answers ran out).
+    outcome: &'static str,
+    tree: Option<String>,
+    dropped: Vec<String>,
+    chosen: Vec<String>,
+}
+
+fn refine(
+    skill: &teamtree_semantic::Skill,
+    tree: &teamtree_tree::Node,
+    object: &str,
+    answers: &[String],
+) -> Refined {
+    let mut out = Refined {
+        turns: Vec::new(),
+        outcome: "unfinished",
+        tree: None,
+        dropped: Vec::new(),
+        chosen: Vec::new(),
+    };
+    let objects = [object.to_string()];
+    let mut dialogue = RefineDialogue::new(skill, tree, &objects);
+    let mut turn = dialogue.turn();
+    let mut given = answers.iter();
+    loop {
+        match turn {
+            Turn::Ask(q) => {
+                out.turns.push(("robot", q.to_string()));
+                let Some(a) = given.next() else {
+                    return out;
+                };
+                out.turns.push(("person", a.clone()));
+                turn = dialogue.answer(a);
+            }
+            Turn::Done(DialogueOutcome::Declined) => {
+                out.outcome = "declined";
+                return out;
+            }
+            Turn::Done(DialogueOutcome::Run {
+                tree,
+                dropped,
+                chosen,
+            }) => {
+                out.outcome = "run";
+                out.tree = Some(tree.to_string());
+                out.dropped = dropped;
+                out.chosen = chosen;
+                return out;
+            }
+        }
+    }
 }
 
 pub fn run(args: &AskArgs) -> Result<(), String> {
@@ -83,16 +139,55 @@ pub fn run(args: &AskArgs) -> Result<(), String> {
     let t1 = Instant::now();
     let result = choose_skill_with(&memory, &skills, &args.utterance, &objects, aggregation);
     let first_ms = t1.elapsed().as_secs_f64() * 1e3;
-    let choice = match result {
-        Ok(c) => c,
-        Err(
-            e @ (SemanticError::NoKnownWord { .. }
-            | SemanticError::NoSkillAvailable { .. }
-            | SemanticError::BestSkillLacks { .. }
-            | SemanticError::NoRelation { .. }),
-        ) => exit_2(&e),
-        Err(e) => return Err(e.to_string()),
-    };
+    // Nothing to choose (no known word, no skill, no relation) is the input's: exit 2.
+    let choice = result.map_err(|e: SemanticError| e.to_string())?;
+    let refined = args.answers.as_ref().map(|answers| {
+        refine(
+            &skills.skills[choice.skill],
+            &choice.tree,
+            &choice.object,
+            answers,
+        )
+    });
+    if args.json {
+        let skill = &skills.skills[choice.skill];
+        let ex = &choice.explanation;
+        let v = serde_json::json!({
+            "utterance": args.utterance,
+            "tagged": choice.tagged.iter().map(|w| serde_json::json!({"word": w.text, "tag": w.tag.to_string()})).collect::<Vec<_>>(),
+            "words": choice.table.words,
+            "ranking": choice.ranking.iter().map(|r| serde_json::json!({
+                "skill": skills.skills[r.skill].name,
+                "score": r.score,
+                "max": r.max,
+                "mean": r.mean,
+                "best_object": r.best_object,
+                "missing": r.missing,
+                "runnable": r.tree.is_some(),
+            })).collect::<Vec<_>>(),
+            "chosen": {
+                "skill": skill.name,
+                "object": choice.object,
+                "score": choice.ranking.first().map_or(0.0, |r| r.score),
+                "tree": choice.tree.to_string(),
+            },
+            "why": {
+                "word": ex.word,
+                "object": ex.object,
+                "shared": ex.shared,
+                "atoms": ex.atoms.iter().map(|a| a.to_string()).collect::<Vec<_>>(),
+            },
+            "dialogue": refined.as_ref().map(|d| serde_json::json!({
+                "turns": d.turns.iter().map(|(who, text)| serde_json::json!({"speaker": who, "text": text})).collect::<Vec<_>>(),
+                "outcome": d.outcome,
+                "tree": d.tree,
+                "dropped": d.dropped,
+                "chosen": d.chosen,
+            })),
+        });
+        println!("{v}");
+        return Ok(());
+    }
 
     let tagged: Vec<String> = choice
         .tagged
@@ -141,42 +236,23 @@ pub fn run(args: &AskArgs) -> Result<(), String> {
         println!("  {a}");
     }
 
-    if let Some(answers) = &args.answers {
+    if let Some(d) = &refined {
         println!();
-        let mut dialogue =
-            RefineDialogue::new(skill, &choice.tree, std::slice::from_ref(&choice.object));
-        let mut turn = dialogue.turn();
-        let mut given = answers.iter();
-        loop {
-            match turn {
-                Turn::Ask(q) => {
-                    println!("robot:  {q}");
-                    let Some(a) = given.next() else {
-                        println!("(no more answers given; dialogue stops here)");
-                        break;
-                    };
-                    println!("person: {a}");
-                    turn = dialogue.answer(a);
+        for (who, text) in &d.turns {
+            println!("{:7} {text}", format!("{who}:"));
+        }
+        match d.outcome {
+            "declined" => println!("declined: {} will not run", skill.name),
+            "run" => {
+                if !d.dropped.is_empty() {
+                    println!("dropped: {}", d.dropped.join(", "));
                 }
-                Turn::Done(DialogueOutcome::Declined) => {
-                    println!("declined: {} will not run", skill.name);
-                    break;
+                if !d.chosen.is_empty() {
+                    println!("chosen: {}", d.chosen.join(", "));
                 }
-                Turn::Done(DialogueOutcome::Run {
-                    tree,
-                    dropped,
-                    chosen,
-                }) => {
-                    if !dropped.is_empty() {
-                        println!("dropped: {}", dropped.join(", "));
-                    }
-                    if !chosen.is_empty() {
-                        println!("chosen: {}", chosen.join(", "));
-                    }
-                    println!("final tree: {tree}");
-                    break;
-                }
+                println!("final tree: {}", d.tree.as_deref().unwrap_or_default());
             }
+            _ => println!("(no more answers given; dialogue stops here)"),
         }
     }
 
