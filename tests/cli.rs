@@ -627,3 +627,41 @@ fn ask_speaks_json_and_refuses_unknown_words_with_2() {
         String::from_utf8_lossy(&o.stderr)
     );
 }
+
+/// `learn --json`, once and against a truth: the documented fields, parsed.
+#[test]
+fn learn_speaks_json() {
+    let o = teamtree(&["learn", "examples/fig6_2_demos.yaml", "--json"]);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let v = json(&o);
+    assert_eq!(v["good_accepted"], v["good"], "{v}");
+    assert!(
+        v["tree"].as_str().is_some_and(|t| t.starts_with('(')),
+        "{v}"
+    );
+    let o = teamtree(&[
+        "learn",
+        "examples/fig6_2_demos.yaml",
+        "--truth",
+        "examples/fig6_2_truth.tree",
+        "--runs",
+        "3",
+        "--json",
+    ]);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let v = json(&o);
+    assert_eq!(v["runs"], 3);
+    let correct = v["correct"].as_u64().expect("correct");
+    let wrong = v["wrong"].as_array().map_or(0, Vec::len) as u64;
+    assert_eq!(correct + wrong, 3, "{v}");
+}

@@ -67,6 +67,11 @@ pub struct LearnArgs {
     /// name).
     #[arg(long, requires = "execute")]
     pub task: Option<String>,
+    /// One JSON document on standard output. Learning once: method, seed, good_accepted,
+    /// good, bad_accepted, bad, language_size, fitness, tree. With --truth: method, first_seed,
+    /// runs, correct, time_ms_mean, time_ms_max, wrong (seed and tree of each miss).
+    #[arg(long, conflicts_with = "confirm")]
+    pub json: bool,
 }
 
 /// Confirm, then execute (seed 6.3.2-6.3.3): show the tree, ask on standard input, and on
@@ -187,6 +192,21 @@ pub fn run(args: &LearnArgs) -> Result<(), String> {
             })
             .map_err(|e| e.to_string())?;
             pb.finish_and_clear();
+            if args.json {
+                let v = serde_json::json!({
+                    "method": method.name(),
+                    "seed": args.seed,
+                    "good_accepted": learned.good_accepted,
+                    "good": demos.good.len(),
+                    "bad_accepted": learned.bad_accepted,
+                    "bad": demos.bad.len(),
+                    "language_size": learned.language_size,
+                    "fitness": learned.fitness,
+                    "tree": learned.tree.to_string(),
+                });
+                println!("{v}");
+                return Ok(());
+            }
             println!("method: {}, seed {}", method.name(), args.seed);
             println!(
                 "accepts {}/{} good and {}/{} bad demonstrations; {} complete sequences; fitness (eq. 6.1) {}",
@@ -217,6 +237,19 @@ pub fn run(args: &LearnArgs) -> Result<(), String> {
             .map_err(|e| e.to_string())?;
             pb.finish_and_clear();
             let secs = report.total_time.as_secs_f64();
+            if args.json {
+                let v = serde_json::json!({
+                    "method": method.name(),
+                    "first_seed": args.seed,
+                    "runs": report.runs,
+                    "correct": report.correct,
+                    "time_ms_mean": secs * 1000.0 / report.runs as f64,
+                    "time_ms_max": report.max_time.as_secs_f64() * 1000.0,
+                    "wrong": report.wrong.iter().map(|(seed, tree)| serde_json::json!({"seed": seed, "tree": tree.to_string()})).collect::<Vec<_>>(),
+                });
+                println!("{v}");
+                return Ok(());
+            }
             println!(
                 "method: {}, seeds {}..{}",
                 method.name(),
