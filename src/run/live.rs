@@ -25,7 +25,6 @@ pub struct Live {
     answers: Vec<String>,
     /// Whom questions are put to, for the page (the one person, or "the person").
     person: String,
-    tree: Arc<FlatTree>,
     /// When each agent's levels were last taken.
     levels_at: std::collections::BTreeMap<String, Time>,
 }
@@ -41,7 +40,7 @@ impl Live {
         pace: f64,
         people: &[String],
     ) -> Result<Live, ViewError> {
-        let feed = Feed::new(tree.clone());
+        let feed = Feed::new(tree);
         let server = ViewServer::start(feed.clone(), addr, allow_remote)?;
         Ok(Live {
             feed,
@@ -54,7 +53,6 @@ impl Live {
                 [one] => one.clone(),
                 _ => "the person".into(),
             },
-            tree,
             levels_at: Default::default(),
         })
     }
@@ -93,7 +91,8 @@ impl Live {
         let name = agent.id().as_str();
         if !changes.is_empty() {
             let eligible: Vec<usize> = self
-                .tree
+                .feed
+                .tree()
                 .behaviors
                 .iter()
                 .filter(|b| agent.timeline_state(**b) == Timeline::Active)
@@ -106,7 +105,7 @@ impl Live {
             .get(name)
             .is_none_or(|at| t >= *at + LEVELS_EVERY);
         if due {
-            let levels = (0..self.tree.len())
+            let levels = (0..self.feed.tree().len())
                 .map(|i| {
                     let s = agent.node_state(NodeId(i as u32));
                     [s.activation_level, s.activation_potential]

@@ -8,7 +8,7 @@
 //! agent's own message then counts the behavior done, else *stopped*. So the same feed serves a
 //! run on the twin, a team on a DDS domain and a replayed bag.
 
-use std::collections::{BTreeMap, BTreeSet, VecDeque};
+use std::collections::{BTreeMap, VecDeque};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex, MutexGuard};
 
@@ -550,11 +550,6 @@ impl Feed {
             .unwrap_or_else(|p| p.into_inner())
             .drain(..)
             .collect()
-    }
-
-    /// Agents seen so far, with their kinds.
-    pub fn agents(&self) -> BTreeSet<String> {
-        self.model().agents.keys().cloned().collect()
     }
 }
 
