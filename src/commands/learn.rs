@@ -17,8 +17,12 @@ pub enum LearnMethod {
     /// Constraint inference: the most specific tree that accepts every good and no bad
     /// demonstration (deterministic).
     Infer,
-    /// The seed's genetic algorithm (Algorithms 1 and 2, fitness eq. 6.1/6.2).
+    /// The seed's genetic algorithm as the lab's public code runs it (its fitness subtracts
+    /// the bad demonstrations a rule rejects; it needs fewer bad demonstrations than good ones).
     SeedGa,
+    /// The genetic algorithm as the dissertation's text describes it (Algorithms 1 and 2,
+    /// eq. 6.1/6.2 subtracting the bad demonstrations a rule fits).
+    ThesisGa,
 }
 
 #[derive(Debug, Clone, clap::Args)]
@@ -28,15 +32,16 @@ pub struct LearnArgs {
     /// Seed of the first run (each run is reproducible from its seed).
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
-    /// GA generations (seed-ga; default 100).
+    /// GA generations (seed-ga, thesis-ga; default 20, the lab's).
     #[arg(long)]
     pub generations: Option<usize>,
-    /// GA population (seed-ga; default 100).
+    /// GA population (seed-ga, thesis-ga; default 1000, the lab's; seed-ga grows it to about
+    /// 4.3 times that).
     #[arg(long)]
     pub population: Option<usize>,
     #[arg(long, value_enum, default_value_t = LearnMethod::Infer)]
     pub method: LearnMethod,
-    /// seed-ga: score 0 for chromosomes that miss a good demonstration (not in the seed).
+    /// thesis-ga: score 0 for chromosomes that miss a good demonstration (not in the seed).
     #[arg(long)]
     pub all_good: bool,
     /// Ground-truth tree file (notation or YAML; `#` lines are comments) to compare with.
@@ -174,16 +179,17 @@ pub fn run(args: &LearnArgs) -> Result<(), String> {
     let method = match args.method {
         LearnMethod::Infer => Method::Infer,
         LearnMethod::SeedGa => Method::SeedGa,
+        LearnMethod::ThesisGa => Method::ThesisGa,
     };
     if args.confirm {
         return confirm_and_run(args, &demos, &config, method);
     }
     match &args.truth {
         None => {
-            let total = if method == Method::SeedGa {
-                config.generations as u64
-            } else {
+            let total = if method == Method::Infer {
                 1
+            } else {
+                config.generations as u64
             };
             let pb = bar(total, "learning");
             let learned = learn(&demos, method, &config, args.seed, &mut |p| {

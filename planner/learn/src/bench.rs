@@ -96,52 +96,92 @@ pub fn random_demos(
     )
 }
 
+/// A good demonstration with a mistake a person makes: two neighbours swapped (or, when no
+/// swap breaks it, one object left out), so the truth no longer accepts it. A single object is
+/// left as it is (an empty demonstration is not one).
+pub fn with_mistake(word: &[u8], truth: &Expr, rng: &mut Rng) -> Vec<u8> {
+    let mut w = word.to_vec();
+    for _ in 0..20 {
+        if w.len() < 2 {
+            break;
+        }
+        let i = rng.below(w.len() - 1);
+        w.swap(i, i + 1);
+        if !truth.accepts(&w) {
+            return w;
+        }
+        w.swap(i, i + 1);
+    }
+    // Leaving an object out always breaks a complete sequence (OR branches share no object).
+    if w.len() > 1 {
+        let i = rng.below(w.len());
+        w.remove(i);
+    }
+    w
+}
+
+/// What a trial is made of: random truths over `objects` objects, `good` demonstrations drawn
+/// from their language (`noisy` of them then given a mistake, [`with_mistake`]) and `bad`
+/// broken ones.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Case {
+    pub objects: usize,
+    pub good: usize,
+    pub bad: usize,
+    pub noisy: usize,
+}
+
 /// One line of the scaling table.
 #[derive(Debug, Clone)]
 pub struct BenchRow {
     pub method: Method,
-    pub objects: usize,
-    pub good: usize,
-    pub bad: usize,
+    pub case: Case,
     pub trials: usize,
     /// Learned trees with the truth's language.
     pub correct: usize,
     /// Learned trees that accept every good and no bad demonstration.
     pub consistent: usize,
+    /// Runs that learned nothing (an error such as [`LearnError::NothingLearned`]).
+    pub failed: usize,
     pub mean: Duration,
     pub max: Duration,
 }
 
-/// `trials` random truths with `objects` objects, `good` and `bad` demonstrations each.
+/// `trials` random truths and demonstrations as `case` says, learned by `method`.
 pub fn bench(
     method: Method,
     config: &GaConfig,
-    objects: usize,
-    good: usize,
-    bad: usize,
+    case: Case,
     trials: usize,
     seed: u64,
 ) -> Result<BenchRow, LearnError> {
     let mut rng = Rng::new(seed);
     let mut row = BenchRow {
         method,
-        objects,
-        good,
-        bad,
+        case,
         trials,
         correct: 0,
         consistent: 0,
+        failed: 0,
         mean: Duration::ZERO,
         max: Duration::ZERO,
     };
     let mut total = Duration::ZERO;
     let mut alphabet = Alphabet::new();
-    for name in names(objects) {
+    for name in names(case.objects) {
         alphabet.intern(&name)?;
     }
     for t in 0..trials {
-        let truth = random_tree(objects, &mut rng);
-        let (g, b) = random_demos(&truth, objects, good, bad, &mut rng);
+        let truth = random_tree(case.objects, &mut rng);
+        let (mut g, b) = random_demos(&truth, case.objects, case.good, case.bad, &mut rng);
+        for word in g.iter_mut().take(case.noisy) {
+            let ids = alphabet.ids(word).unwrap_or_default();
+            let broken = with_mistake(&ids, &truth, &mut rng);
+            *word = broken
+                .iter()
+                .map(|&o| alphabet.name(o).to_string())
+                .collect();
+        }
         let demos = Demos::from_names(&g, &b, "bench")?;
         let mut a = demos.alphabet.clone();
         let truth_here = Expr::from_node(&truth.to_node(&alphabet), &mut a)?;
@@ -152,10 +192,18 @@ pub fn bench(
             config,
             seed.wrapping_add(t as u64),
             &mut |_| {},
-        )?;
+        );
         let took = start.elapsed();
         total += took;
         row.max = row.max.max(took);
+        let learned = match learned {
+            Ok(l) => l,
+            Err(LearnError::NothingLearned { .. }) => {
+                row.failed += 1;
+                continue;
+            }
+            Err(e) => return Err(e),
+        };
         if language::same_language_expr(&learned.expr, &truth_here) {
             row.correct += 1;
         }
@@ -190,6 +238,13 @@ mod tests {
                 let ids = alphabet.ids(w).unwrap_or_default();
                 assert!(!ids.is_empty() && !truth.accepts_prefix(&ids), "{w:?}");
             }
+            let word = truth.sample(1, &mut rng).pop().unwrap_or_default();
+            let broken = with_mistake(&word, &truth, &mut rng);
+            assert!(truth.accepts(&word), "{word:?}");
+            assert!(
+                word.len() == 1 || !truth.accepts(&broken),
+                "{word:?} {broken:?}"
+            );
         }
     }
 }

@@ -32,18 +32,19 @@ use crate::language::{positions, seq_mask, Eval, Expr, MAX_OBJECTS};
 /// Every parameter of the seed's GA; defaults from the seed where it gives them.
 #[derive(Debug, Clone, PartialEq)]
 pub struct GaConfig {
-    /// k, individuals per generation (the seed does not say; 100).
+    /// k, individuals per generation (the seed does not say; the lab's code: 1 000). The lab's
+    /// GA (`seed-ga`) draws this many at first and grows from there.
     pub population: usize,
-    /// MAX_ITERS (the seed does not say; 100).
+    /// MAX_ITERS (the seed does not say; the lab's code: 20).
     pub generations: usize,
     /// Share of the next generation selected (by roulette) from the previous one: 0.7.
     pub keep_fraction: f64,
     /// Share of new individuals drawn from the whole dictionary: 0.15 (the rest, 0.15, are new
     /// individuals over the objects alone).
     pub dict_fraction: f64,
-    /// p_c, probability that a pair of offspring is crossed over (one point): 0.5 (DEAP's usual).
+    /// p_c, probability that a pair of offspring is crossed over (one point): the lab's 0.8.
     pub crossover_prob: f64,
-    /// p_m, probability that an offspring is mutated (Algorithm 2): 0.2 (DEAP's usual).
+    /// p_m, probability that an offspring is mutated (Algorithm 2): the lab's 0.4.
     pub mutation_prob: f64,
     /// w_constraint of eq. 6.2 for THEN, AND, OR: 4, 1, 1.
     pub weights: [f64; 3],
@@ -64,12 +65,12 @@ pub struct GaConfig {
 impl Default for GaConfig {
     fn default() -> GaConfig {
         GaConfig {
-            population: 100,
-            generations: 100,
+            population: 1000,
+            generations: 20,
             keep_fraction: 0.7,
             dict_fraction: 0.15,
-            crossover_prob: 0.5,
-            mutation_prob: 0.2,
+            crossover_prob: 0.8,
+            mutation_prob: 0.4,
             weights: [4.0, 1.0, 1.0],
             leaf_multiplier: 1.0,
             threshold: None,

@@ -66,6 +66,19 @@ pub enum LearnError {
         value: String,
         why: &'static str,
     },
+    #[error("{method} learned nothing: {why}")]
+    NothingLearned {
+        method: &'static str,
+        why: &'static str,
+    },
+    #[error("gene ({left} {constraint} {right}) names rule {missing}; only {rules} are stored")]
+    UnknownRule {
+        left: u32,
+        constraint: String,
+        right: u32,
+        missing: u32,
+        rules: usize,
+    },
     #[error("{path}: {source}")]
     Io {
         path: String,

@@ -9,9 +9,14 @@
 //! - [`Method::Infer`] (the default, [`infer`]): constraint inference — the most specific tree
 //!   (fewest complete sequences) accepting every good demonstration, then a local search that
 //!   also rejects the bad ones.
-//! - [`Method::SeedGa`] ([`seed_ga`], [`chromosome`]): the seed's GA, faithful — compression-
-//!   encoded chromosomes `(left, constraint, right)`, fitness eq. 6.1/6.2, Algorithms 1 and 2;
-//!   every parameter in [`GaConfig`].
+//! - [`Method::SeedGa`] ([`seed_ga`]): the seed's GA as the lab's public code runs it, quirks
+//!   included (its fitness subtracts the bad demonstrations a rule *rejects*); the one to
+//!   compare with the seed's reported rates.
+//! - [`Method::ThesisGa`] ([`thesis_ga`], [`chromosome`]): the GA as the dissertation's text
+//!   describes it (Algorithms 1 and 2, eq. 6.1/6.2 with the bad demonstrations a rule *fits*
+//!   subtracted, mirrored AND/OR genes merged, a fixed population).
+//! - Every GA parameter is in [`GaConfig`]; its defaults are the lab's (population 1 000,
+//!   20 generations, crossover 0.8, mutation 0.4).
 //! - [`Demos`] reads DEMOS.yaml.
 //! - [`compare_runs`]: learn under many seeds and count the trees with the truth's language.
 //!
@@ -25,6 +30,7 @@ pub mod infer;
 pub mod language;
 mod rng;
 pub mod seed_ga;
+pub mod thesis_ga;
 
 use std::time::{Duration, Instant};
 
@@ -44,8 +50,10 @@ pub enum Method {
     /// Constraint inference plus local search (deterministic; the seed is not used).
     #[default]
     Infer,
-    /// The seed's GA (Algorithms 1 and 2).
+    /// The seed's GA as the lab's code runs it ([`seed_ga`]).
     SeedGa,
+    /// The GA as the dissertation's text describes it ([`thesis_ga`]).
+    ThesisGa,
 }
 
 impl Method {
@@ -53,6 +61,7 @@ impl Method {
         match self {
             Method::Infer => "infer",
             Method::SeedGa => "seed-ga",
+            Method::ThesisGa => "thesis-ga",
         }
     }
 }
@@ -101,6 +110,7 @@ pub fn learn(
             e
         }
         Method::SeedGa => seed_ga::run(demos, config, seed, progress)?.tree,
+        Method::ThesisGa => thesis_ga::run(demos, config, seed, progress)?.tree,
     };
     let (good_accepted, bad_accepted) = demos.score(&expr);
     Ok(Learned {

@@ -95,17 +95,26 @@ fn every_method_is_checked_against_the_truth_language_over_fixed_seeds() {
         "wrong: {:?}",
         infer.wrong
     );
-    // The seed's GA with every chromosome required to fit all good demonstrations: seeds
-    // 0..20 give 8 trees with the truth's language (37 of seeds 0..100); the others tie with
-    // the truth on eq. 6.1, e.g. (blue THEN pink) AND (green THEN yellow) before the tops, or
-    // leave an object out.
+    // The seed's GA as the lab's code runs it: 14 of seeds 0..20 (70 of 0..100; the lab's
+    // program, run here under its own random numbers, 17 of 20). The misses tie with the truth
+    // on the lab's fitness (e.g. (blue THEN pink) AND (green THEN yellow) before the tops) or
+    // never store it.
+    let lab = runs(Method::SeedGa, &GaConfig::default(), 20);
+    assert!(
+        lab.correct >= 12,
+        "{} of 20; wrong: {:?}",
+        lab.correct,
+        lab.wrong
+    );
+    // The dissertation's text with every chromosome required to fit all good demonstrations:
+    // 11 of seeds 0..20 (54 of 0..100).
     let all_good = GaConfig {
         all_good_required: true,
         ..GaConfig::default()
     };
-    let ga = runs(Method::SeedGa, &all_good, 20);
+    let ga = runs(Method::ThesisGa, &all_good, 20);
     assert!(
-        ga.correct >= 4,
+        ga.correct >= 8,
         "{} of 20; wrong: {:?}",
         ga.correct,
         ga.wrong
@@ -116,10 +125,7 @@ fn every_method_is_checked_against_the_truth_language_over_fixed_seeds() {
 #[test]
 fn same_seed_same_tree() {
     let (demos, _) = fig62();
-    let cfg = GaConfig {
-        generations: 30,
-        ..GaConfig::default()
-    };
+    let cfg = GaConfig::default();
     let run = |seed| match learn(&demos, Method::SeedGa, &cfg, seed, &mut |_| {}) {
         Ok(l) => (l.tree.to_string(), l.fitness),
         Err(e) => panic!("{e}"),

@@ -1,0 +1,162 @@
+#!/usr/bin/env python3
+"""Score genes and run whole GA runs with the lab's own code, for planner/learn/tests/data/.
+
+The lab's repository (anima-unr/Distributed_Collaborative_Task_Tree_GA_learning_executing)
+carries no licence, so none of its code is in teamtree; this script imports it from a checkout:
+
+    python3 scripts/lab-ga-oracle.py PATH/TO/CHECKOUT > planner/learn/tests/data/lab_ga_scores.txt
+
+    python3 scripts/lab-ga-oracle.py PATH/TO/CHECKOUT runs > planner/learn/tests/data/lab_ga_runs.txt
+
+It needs numpy (and DEAP for `runs`). For each demonstration set it draws genes over the rules stored so far (a fixed
+numpy seed, biased toward recent rules so deep rules are scored too), calls the lab's
+`task_ops.taskFitness` on each in order, and writes the score and the rule number the gene was
+stored under (-1 if not). planner/learn/tests/lab_ga.rs replays the same genes through
+`teamtree_learn::seed_ga::RuleBook` and requires the same numbers.
+
+`runs` runs the lab's `hierarchicalGA.main_algo` on Fig. 6.2 (its ROS, speech and display
+imports stubbed) with numpy's and Python's random draws replaced by teamtree's generator
+(xoshiro256** seeded by SplitMix64; `below` by rejection, `unit` from 53 bits), so a seed means
+the same draws in both programs; it writes the number of rules stored and the tree per seed.
+"""
+import os
+import sys
+
+import numpy as np
+
+SETS = [
+    ("fig6_2",
+     [[0, 1, 2, 3, 4], [0, 1, 3, 2, 5], [1, 0, 3, 2, 4]],
+     [[3, 5, 2, 0, 1], [2, 3, 4, 0, 1]], 6),
+    # (((o0 THEN o1) AND (o2 OR o3)) THEN ((o4 AND o5) THEN (o6 OR o7))), partial bad ones.
+    ("eight_objects",
+     [[0, 1, 2, 4, 5, 6], [2, 0, 1, 5, 4, 7], [0, 3, 1, 4, 5, 7], [3, 0, 1, 5, 4, 6]],
+     [[1, 0, 2, 4, 5, 6], [0, 1, 2, 3, 4, 5, 6], [4, 5, 0, 1], [0, 1, 6]], 8),
+]
+GENES = 3000
+
+
+def main():
+    src = os.path.join(sys.argv[1], "launching_file_from_web", "src")
+    sys.path.insert(0, src)
+    import task_ops
+
+    print("# Scores from the lab's task_ops.taskFitness (scripts/lab-ga-oracle.py).")
+    print("# demos NAME OBJECTS / good ... / bad ... / gene LEFT OP RIGHT SCORE STORED_AS")
+    for name, good, bad, n in SETS:
+        for attr in ("rule_dict", "funct_dict", "bad_funct_dict", "child_dict",
+                     "constraints_dict"):
+            setattr(task_ops, attr, {})
+        task_ops.last_rule_number = 0
+        task_ops.SAVE_THRESH = len(good)
+        task_ops.initRules(n)
+        print(f"demos {name} {n}")
+        for g in good:
+            print("good", *g)
+        for b in bad:
+            print("bad", *b)
+        rng = np.random.RandomState(17)
+        for _ in range(GENES):
+            last = task_ops.get_last_rule_number() + 1
+            def draw():
+                if last > n and rng.random_sample() < 0.5:
+                    low = max(n, last - max(1, last // 5))
+                    return int(rng.randint(low, last))
+                return int(rng.randint(last))
+            left, op, right = draw(), "TAO"[rng.randint(3)], draw()
+            score = task_ops.taskFitness((left, op, right), good, bad)
+            key = f"{left}{op}{right}"
+            stored = task_ops.funct_dict[key][1] if key in task_ops.funct_dict else -1
+            print("gene", left, op, right, int(score), stored)
+
+
+M64 = (1 << 64) - 1
+
+
+class Rng:
+    """teamtree_learn::Rng, bit for bit."""
+
+    def __init__(self, seed):
+        st, self.s = seed, []
+        for _ in range(4):
+            st = (st + 0x9E3779B97F4A7C15) & M64
+            z = st
+            z = ((z ^ (z >> 30)) * 0xBF58476D1CE4E5B9) & M64
+            z = ((z ^ (z >> 27)) * 0x94D049BB133111EB) & M64
+            self.s.append(z ^ (z >> 31))
+
+    def next(self):
+        s = self.s
+        rotl = lambda x, k: ((x << k) | (x >> (64 - k))) & M64
+        result = (rotl((s[1] * 5) & M64, 7) * 9) & M64
+        t = (s[1] << 17) & M64
+        s[2] ^= s[0]
+        s[3] ^= s[1]
+        s[1] ^= s[2]
+        s[0] ^= s[3]
+        s[2] ^= t
+        s[3] = rotl(s[3], 45)
+        return result
+
+    def below(self, n):
+        zone = M64 - (M64 % n)
+        while True:
+            v = self.next()
+            if v < zone:
+                return v % n
+
+    def unit(self):
+        return (self.next() >> 11) * (1.0 / (1 << 53))
+
+
+RUNS = [(seed, 200, 10) for seed in range(6)] + [(seed, 1000, 20) for seed in range(4)]
+
+
+def runs():
+    import contextlib
+    import io
+    import random
+    import tempfile
+    import types
+
+    src = os.path.join(sys.argv[1], "launching_file_from_web", "src")
+    sys.path.insert(0, src)
+    for name in ("rospy", "sound_play", "sound_play.libsoundplay", "std_msgs", "std_msgs.msg",
+                 "PIL", "parse_task_tree", "reorder", "publishing_command",
+                 "publishing_command_display", "GoogleSpeechToText"):
+        sys.modules[name] = types.ModuleType(name)
+    sys.modules["rospy"].Publisher = lambda *a, **k: types.SimpleNamespace(publish=print)
+    sys.modules["sound_play.libsoundplay"].SoundClient = object
+    sys.modules["std_msgs.msg"].String = str
+    for name in ("Image", "ImageDraw", "ImageFont"):
+        setattr(sys.modules["PIL"], name, None)
+    sys.modules["GoogleSpeechToText"].say = print
+    import hierarchicalGA as hga
+    import task_ops
+
+    hga.time = types.SimpleNamespace(time=lambda: 0.0, sleep=lambda s: None)
+    os.chdir(tempfile.mkdtemp())  # main_algo writes output.txt into the working directory
+    rng = None
+    np.random.randint = lambda n, size=None: rng.below(int(n))
+    np.random.random = lambda: rng.unit()
+    random.random = lambda: rng.unit()
+    random.randint = lambda a, b: a + rng.below(b - a + 1)
+    print("# Whole runs of the lab's hierarchicalGA.main_algo on Fig. 6.2 under teamtree's Rng")
+    print("# (scripts/lab-ga-oracle.py runs): seed population generations rules tree")
+    for seed, population, generations in RUNS:
+        hga.pop_size, hga.NUM_ITERS = population, generations
+        task_ops.string, task_ops.last_rule_number = [], 0
+        for attr in ("rule_dict", "funct_dict", "bad_funct_dict", "child_dict",
+                     "constraints_dict"):
+            setattr(task_ops, attr, {})
+        rng = Rng(seed)
+        with contextlib.redirect_stdout(io.StringIO()):
+            hga.main_algo()
+        print(seed, population, generations, len(task_ops.rule_dict), hga.str_tree.strip())
+
+
+if __name__ == "__main__":
+    if sys.argv[2:] == ["runs"]:
+        runs()
+    else:
+        main()
