@@ -103,9 +103,7 @@ fn main() -> ExitCode {
         Command::Learn(a) => commands::learn::run(a)
             .map(|()| ExitCode::SUCCESS)
             .map_err(CliError::from),
-        Command::Ask(a) => commands::ask::run(a)
-            .map(|()| ExitCode::SUCCESS)
-            .map_err(CliError::from),
+        Command::Ask(a) => commands::ask::run(a),
         Command::Lab(a) => commands::lab::run(a).map_err(CliError::from),
         Command::Twin(a) => commands::twin::run(a).map_err(CliError::from),
         Command::Calibrate(a) => commands::calibrate::calibrate(a)

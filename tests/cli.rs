@@ -619,12 +619,53 @@ fn ask_speaks_json_and_refuses_unknown_words_with_2() {
     assert_eq!(d["dropped"], serde_json::json!(["sugar"]));
     assert_eq!(d["tree"], "((PLACE cup)THEN(PLACE tea))");
     assert_eq!(d["turns"][0]["speaker"], "robot");
-    let o = teamtree(&["ask", "xyzzy qwerty"]);
+    assert_eq!(v["method"], "fused");
+    assert!(
+        v["ranking"][0]["embedding"]["score"].as_f64().is_some(),
+        "{v}"
+    );
+    let o = teamtree(&["ask", "xyzzy qwerty", "--method", "seed"]);
     assert_eq!(o.status.code(), Some(2));
     assert!(
         String::from_utf8_lossy(&o.stderr).contains("no word of"),
         "{}",
         String::from_utf8_lossy(&o.stderr)
+    );
+}
+
+/// A request no skill fits: the robot says so and asks (exit 1, the task not started).
+#[test]
+fn ask_says_when_no_skill_fits() {
+    let o = teamtree(&[
+        "ask",
+        "I am cold",
+        "--skills",
+        "examples/skills-kitchen.yaml",
+    ]);
+    assert_eq!(
+        o.status.code(),
+        Some(1),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(
+        stdout(&o).contains("robot: Sorry, I don't know how to help with \"I am cold\"."),
+        "{}",
+        stdout(&o)
+    );
+    let o = teamtree(&[
+        "ask",
+        "I am cold",
+        "--skills",
+        "examples/skills-kitchen.yaml",
+        "--json",
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    let v = json(&o);
+    assert!(v["chosen"].is_null(), "{v}");
+    assert!(
+        v["no_fit"]["score"].as_f64() < v["no_fit"]["threshold"].as_f64(),
+        "{v}"
     );
 }
 

@@ -1,15 +1,32 @@
 //! `teamtree ask "It is hot outside"`: choose a skill from an utterance and the objects on the
 //! table (seed chapter 7), print the tagged words, the word × object score table (like the
-//! seed's Table 7.1), the chosen object and skill, and why. Exit code 2 when no word is known
-//! or no skill can run with the objects given.
+//! seed's Table 7.1), the chosen object and skill, and why. By default the score fuses a
+//! sentence embedding (all-MiniLM-L6-v2, run locally) with the seed's; `--method seed` is the
+//! seed's alone. Exit code 1 when no skill fits what was said (the robot says so and asks),
+//! 2 when no word is known (seed method) or no skill can run with the objects given, 3 when the
+//! embedding model is missing.
 
 use std::path::PathBuf;
+use std::process::ExitCode;
 use std::time::Instant;
 
+use teamtree_embed::MiniLm;
 use teamtree_semantic::{
-    choose_skill_with, Aggregation, DialogueOutcome, MemoryConfig, RefineDialogue, SemanticError,
-    SemanticMemory, SkillSet, Turn, DEFAULT_WORDNET_DIR,
+    choose, Aggregation, Choice, DialogueOutcome, MemoryConfig, Method, RefineDialogue, Selection,
+    SemanticError, SemanticMemory, SkillIndex, SkillSet, Turn, DEFAULT_WORDNET_DIR,
 };
+
+use super::CliError;
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum AskMethod {
+    /// The seed's: Jaccard over WordNet and commonsense atoms.
+    Seed,
+    /// Sentence embeddings only (the skills' names, descriptions, words and examples).
+    Embedding,
+    /// Embedding plus the seed's score.
+    Fused,
+}
 
 /// The skills used when `--skills` is not given.
 const DEFAULT_SKILLS: &str = include_str!("../../examples/skills.yaml");
@@ -41,12 +58,21 @@ pub struct AskArgs {
     /// the resulting tree.
     #[arg(long, value_delimiter = ',')]
     pub answers: Option<Vec<String>>,
+    /// How skills are scored.
+    #[arg(long, value_enum, default_value_t = AskMethod::Fused)]
+    pub method: AskMethod,
+    /// Directory of the sentence-embedding model (default: $TEAMTREE_EMBED_MODEL, else
+    /// ~/.local/share/teamtree/all-MiniLM-L6-v2, which scripts/setup fills).
+    #[arg(long)]
+    pub embed_model: Option<PathBuf>,
     /// Also print the load time and the choice's latency (median and max of 50 runs).
     #[arg(long)]
     pub bench: bool,
-    /// One JSON document on standard output: utterance, tagged, words, ranking (skill, score,
-    /// max, mean, best_object, missing, runnable), chosen (skill, object, score, tree), why
-    /// (word, object, shared, atoms), and with --answers the dialogue (turns, outcome, tree).
+    /// One JSON document on standard output: utterance, method, tagged, words, ranking (skill,
+    /// score, seed, embedding {score, text}, max, mean, best_object, missing, runnable), chosen
+    /// (skill, object, score, tree), why (word, object, shared, atoms, nearest), and with
+    /// --answers the dialogue (turns, outcome, tree). When no skill fits: utterance, method,
+    /// chosen null, no_fit (best, nearest, score, threshold), said.
     #[arg(long)]
     pub json: bool,
 }
@@ -107,7 +133,88 @@ fn refine(
     }
 }
 
-pub fn run(args: &AskArgs) -> Result<(), String> {
+/// The model and the skills' embedded texts, for the embedding methods.
+struct Embedded {
+    model: MiniLm,
+    index: SkillIndex,
+    load_ms: f64,
+}
+
+fn load_embedding(args: &AskArgs, skills: &SkillSet) -> Result<Option<Embedded>, CliError> {
+    if args.method == AskMethod::Seed {
+        return Ok(None);
+    }
+    let t = Instant::now();
+    let dir = teamtree_embed::locate(args.embed_model.as_deref()).map_err(CliError::runtime)?;
+    let model = MiniLm::load(&dir).map_err(CliError::runtime)?;
+    let index = SkillIndex::new(skills, &model).map_err(CliError::runtime)?;
+    Ok(Some(Embedded {
+        model,
+        index,
+        load_ms: t.elapsed().as_secs_f64() * 1e3,
+    }))
+}
+
+fn selection<'a>(args: &AskArgs, embedded: &'a Option<Embedded>) -> Selection<'a> {
+    let aggregation = if args.aggregate == "max" {
+        Aggregation::Max
+    } else {
+        Aggregation::Mean
+    };
+    let mut sel = match (args.method, embedded) {
+        (AskMethod::Embedding, Some(e)) => {
+            Selection::with_embedding(Method::Embedding, &e.model, &e.index)
+        }
+        (AskMethod::Fused, Some(e)) => Selection::with_embedding(Method::Fused, &e.model, &e.index),
+        _ => Selection::seed(aggregation),
+    };
+    sel.aggregation = aggregation;
+    sel
+}
+
+/// No skill fits: the robot says so and asks; exit 1 (nothing to do yet).
+fn no_fit(args: &AskArgs, e: &SemanticError) -> Result<ExitCode, CliError> {
+    let said = format!(
+        "Sorry, I don't know how to help with \"{}\". What would you like me to do?",
+        args.utterance.trim()
+    );
+    if args.json {
+        let no_fit = match e {
+            SemanticError::NoSkillFits {
+                best,
+                nearest,
+                score,
+                threshold,
+                ..
+            } => {
+                serde_json::json!({"best": best, "nearest": nearest, "score": score, "threshold": threshold})
+            }
+            _ => serde_json::Value::Null,
+        };
+        let v = serde_json::json!({
+            "utterance": args.utterance,
+            "method": method_name(args.method),
+            "chosen": null,
+            "no_fit": no_fit,
+            "said": said,
+        });
+        println!("{v}");
+    } else {
+        println!("robot: {said}");
+        eprintln!("{e}");
+    }
+    Ok(ExitCode::from(1))
+}
+
+fn method_name(m: AskMethod) -> &'static str {
+    match m {
+        AskMethod::Seed => "seed",
+        AskMethod::Embedding => "embedding",
+        AskMethod::Fused => "fused",
+    }
+}
+
+pub fn run(args: &AskArgs) -> Result<ExitCode, CliError> {
     let skills = match &args.skills {
         Some(path) => SkillSet::load(path),
         None => SkillSet::from_yaml(DEFAULT_SKILLS, "built-in examples/skills.yaml"),
@@ -120,6 +227,7 @@ pub fn run(args: &AskArgs) -> Result<(), String> {
     };
     let t0 = Instant::now();
     let memory = SemanticMemory::load(&config).map_err(|e| e.to_string())?;
+    let embedded = load_embedding(args, &skills)?;
     let load_ms = t0.elapsed().as_secs_f64() * 1e3;
     let objects: Vec<String> = if args.objects.is_empty() {
         skills.objects()
@@ -130,17 +238,17 @@ pub fn run(args: &AskArgs) -> Result<(), String> {
             .filter(|o| !o.is_empty())
             .collect()
     };
-
-    let aggregation = if args.aggregate == "max" {
-        Aggregation::Max
-    } else {
-        Aggregation::Mean
-    };
+    let sel = selection(args, &embedded);
     let t1 = Instant::now();
-    let result = choose_skill_with(&memory, &skills, &args.utterance, &objects, aggregation);
+    let result = choose(&memory, &skills, &args.utterance, &objects, &sel);
     let first_ms = t1.elapsed().as_secs_f64() * 1e3;
-    // Nothing to choose (no known word, no skill, no relation) is the input's: exit 2.
-    let choice = result.map_err(|e: SemanticError| e.to_string())?;
+    let choice: Choice = match result {
+        Ok(c) => c,
+        Err(e @ SemanticError::NoSkillFits { .. }) => return no_fit(args, &e),
+        Err(e @ SemanticError::Embedding { .. }) => return Err(CliError::runtime(e)),
+        // Nothing to choose (no known word, no skill, no relation) is the input's: exit 2.
+        Err(e) => return Err(CliError::Input(e.to_string())),
+    };
     let refined = args.answers.as_ref().map(|answers| {
         refine(
             &skills.skills[choice.skill],
@@ -154,11 +262,14 @@ pub fn run(args: &AskArgs) -> Result<(), String> {
         let ex = &choice.explanation;
         let v = serde_json::json!({
             "utterance": args.utterance,
+            "method": method_name(args.method),
             "tagged": choice.tagged.iter().map(|w| serde_json::json!({"word": w.text, "tag": w.tag.to_string()})).collect::<Vec<_>>(),
             "words": choice.table.words,
             "ranking": choice.ranking.iter().map(|r| serde_json::json!({
                 "skill": skills.skills[r.skill].name,
                 "score": r.score,
+                "seed": r.seed,
+                "embedding": r.embedding.as_ref().map(|n| serde_json::json!({"score": n.score, "text": n.text})),
                 "max": r.max,
                 "mean": r.mean,
                 "best_object": r.best_object,
@@ -176,6 +287,7 @@ pub fn run(args: &AskArgs) -> Result<(), String> {
                 "object": ex.object,
                 "shared": ex.shared,
                 "atoms": ex.atoms.iter().map(|a| a.to_string()).collect::<Vec<_>>(),
+                "nearest": choice.ranking.first().and_then(|r| r.embedding.as_ref()).map(|n| serde_json::json!({"score": n.score, "text": n.text})),
             },
             "dialogue": refined.as_ref().map(|d| serde_json::json!({
                 "turns": d.turns.iter().map(|(who, text)| serde_json::json!({"speaker": who, "text": text})).collect::<Vec<_>>(),
@@ -186,7 +298,7 @@ pub fn run(args: &AskArgs) -> Result<(), String> {
             })),
         });
         println!("{v}");
-        return Ok(());
+        return Ok(ExitCode::SUCCESS);
     }
 
     let tagged: Vec<String> = choice
@@ -200,7 +312,8 @@ pub fn run(args: &AskArgs) -> Result<(), String> {
     print!("{}", choice.table.render());
     println!();
     println!(
-        "skills ({} of their objects on the table; runnable first):",
+        "skills (method {}; seed score: {} of their objects on the table; runnable first):",
+        method_name(args.method),
         args.aggregate
     );
     for r in &choice.ranking {
@@ -210,8 +323,11 @@ pub fn run(args: &AskArgs) -> Result<(), String> {
             (Some(_), true) => "all objects present".to_string(),
             (Some(_), false) => format!("runs without {}", r.missing.join(", ")),
         };
+        let near = r.embedding.as_ref().map_or(String::new(), |n| {
+            format!("embedding {:.3} near \"{}\"; ", n.score, n.text)
+        });
         println!(
-            "  {:20} {:.5}  (max {:.5} via {:10} mean {:.5})  {state}",
+            "  {:20} {:.5}  ({near}seed max {:.5} via {:10} mean {:.5})  {state}",
             s.name,
             r.score,
             r.max,
@@ -260,13 +376,14 @@ pub fn run(args: &AskArgs) -> Result<(), String> {
         let mut times = Vec::with_capacity(50);
         for _ in 0..50 {
             let t = Instant::now();
-            let _ = choose_skill_with(&memory, &skills, &args.utterance, &objects, aggregation);
+            let _ = choose(&memory, &skills, &args.utterance, &objects, &sel);
             times.push(t.elapsed().as_secs_f64() * 1e3);
         }
         times.sort_by(f64::total_cmp);
         println!();
         println!(
-            "bench: load {load_ms:.1} ms ({} synsets, {} lemmas, {} commonsense atoms); choice: first {first_ms:.2} ms, median {:.2} ms, max {:.2} ms over 50",
+            "bench: load {load_ms:.1} ms (of it the embedding model and the skills' texts {:.1} ms; {} synsets, {} lemmas, {} commonsense atoms); choice: first {first_ms:.2} ms, median {:.2} ms, max {:.2} ms over 50",
+            embedded.as_ref().map_or(0.0, |e| e.load_ms),
             memory.wordnet().synset_count(),
             memory.wordnet().lemma_count(),
             memory.commonsense_atoms(),
@@ -274,5 +391,5 @@ pub fn run(args: &AskArgs) -> Result<(), String> {
             times[49]
         );
     }
-    Ok(())
+    Ok(ExitCode::SUCCESS)
 }

@@ -17,9 +17,18 @@
 //!    gets no sandwich because the cup is missing; the error names what is missing.
 //!
 //! Only objects on the table count; objects no skill uses (a teapot) still get a column.
+//!
+//! [`choose`] ranks by one of three scores ([`Method`]): the seed's (above), the
+//! sentence-embedding score (the cosine of the request and the skill's nearest text, see
+//! [`crate::embedding`]), or both fused: `embedding + FUSE_WEIGHT * seed / best seed`. With an
+//! embedding, a request whose best skill scores below [`FIT_THRESHOLD`] fits no skill
+//! ([`SemanticError::NoSkillFits`]): "I am cold" with only kitchen skills. Both constants were
+//! chosen on planner/semantic/tests/data/dev_requests.yaml and the skills' own examples, never
+//! on the held-out requests.
 
 use teamtree_tree::Node;
 
+use crate::embedding::{Embedder, Nearest, SkillIndex};
 use crate::error::{Result, SemanticError};
 use crate::memory::{AtomSet, AtomText, ConceptId, SemanticMemory};
 use crate::skills::{available_tree, object_class, SkillSet};
@@ -37,6 +46,77 @@ pub enum Aggregation {
 
 /// See rule 5 of the module doc.
 pub const RELATIVE_FLOOR: f64 = 0.25;
+
+/// Weight of the seed's score (relative to the best skill's) in the fused score.
+pub const FUSE_WEIGHT: f64 = 0.2;
+
+/// Below this embedding similarity no skill fits the request.
+pub const FIT_THRESHOLD: f32 = 0.4;
+
+/// Which score ranks the skills.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Method {
+    /// The seed's: Jaccard over WordNet and commonsense atoms (eq. 7.1).
+    #[default]
+    Seed,
+    /// Sentence embeddings only.
+    Embedding,
+    /// Embedding plus the seed's score.
+    Fused,
+}
+
+impl Method {
+    pub fn name(self) -> &'static str {
+        match self {
+            Method::Seed => "seed",
+            Method::Embedding => "embedding",
+            Method::Fused => "fused",
+        }
+    }
+}
+
+/// How [`choose`] scores: the method, the aggregation of the seed's object scores, and the
+/// embedder with the skills' embedded texts (needed by [`Method::Embedding`] and
+/// [`Method::Fused`]).
+#[derive(Clone, Copy)]
+pub struct Selection<'a> {
+    pub method: Method,
+    pub aggregation: Aggregation,
+    pub embedding: Option<(&'a dyn Embedder, &'a SkillIndex)>,
+    /// Skip skill texts equal to this (to score a skill's own example as a new request).
+    pub leave_out: Option<&'a str>,
+    /// Weight of the seed's score in [`Method::Fused`] ([`FUSE_WEIGHT`]).
+    pub fuse_weight: f64,
+    /// Embedding similarity below which no skill fits ([`FIT_THRESHOLD`]).
+    pub fit_threshold: f32,
+}
+
+impl<'a> Selection<'a> {
+    /// The seed's method alone.
+    pub fn seed(aggregation: Aggregation) -> Selection<'a> {
+        Selection {
+            method: Method::Seed,
+            aggregation,
+            embedding: None,
+            leave_out: None,
+            fuse_weight: FUSE_WEIGHT,
+            fit_threshold: FIT_THRESHOLD,
+        }
+    }
+
+    /// `method` with an embedder and the skills' embedded texts, default weights.
+    pub fn with_embedding(
+        method: Method,
+        embedder: &'a dyn Embedder,
+        index: &'a SkillIndex,
+    ) -> Selection<'a> {
+        Selection {
+            method,
+            embedding: Some((embedder, index)),
+            ..Selection::seed(Aggregation::Mean)
+        }
+    }
+}
 
 /// Words × objects similarity scores, like the seed's Table 7.1.
 #[derive(Debug, Clone, PartialEq)]
@@ -92,8 +172,12 @@ impl ScoreTable {
 #[derive(Debug, Clone, PartialEq)]
 pub struct SkillScore {
     pub skill: usize,
-    /// The aggregate the ranking uses (also when it cannot run; 0 without objects on the table).
+    /// The score the ranking uses (the method's; also when it cannot run).
     pub score: f64,
+    /// The seed's score: the aggregate of its objects on the table (0 without any).
+    pub seed: f64,
+    /// Its nearest text and similarity, when an embedding was used.
+    pub embedding: Option<Nearest>,
     /// Best score among its objects on the table.
     pub max: f64,
     /// Mean score over its objects on the table.
@@ -132,6 +216,7 @@ pub struct Choice {
     /// Every skill: those that can run first, each group best first.
     pub ranking: Vec<SkillScore>,
     pub explanation: Explanation,
+    pub method: Method,
 }
 
 /// The scored words of an utterance: content words the memory knows, each lemma once.
@@ -159,8 +244,8 @@ pub fn score_table(
     objects: &[String],
 ) -> Result<(Vec<TaggedWord>, ScoreTable)> {
     let tagged = tag(memory.wordnet(), utterance);
-    let words = scored_words(memory, &tagged);
-    if words.is_empty() {
+    let table = table_for(memory, &tagged, objects);
+    if table.words.is_empty() {
         let tagged_text = tagged
             .iter()
             .map(|w| format!("{}/{}", w.text, w.tag))
@@ -171,6 +256,12 @@ pub fn score_table(
             tagged: tagged_text,
         });
     }
+    Ok((tagged, table))
+}
+
+/// The seed's score table for tagged words (no rows when no word is known).
+fn table_for(memory: &SemanticMemory, tagged: &[TaggedWord], objects: &[String]) -> ScoreTable {
+    let words = scored_words(memory, tagged);
     let mut classes: Vec<String> = Vec::new();
     for o in objects {
         let c = object_class(o);
@@ -194,14 +285,11 @@ pub fn score_table(
             object_atoms.iter().map(|b| a.jaccard(b)).collect()
         })
         .collect();
-    Ok((
-        tagged,
-        ScoreTable {
-            words: words.into_iter().map(|(w, _)| w).collect(),
-            objects: classes,
-            scores,
-        },
-    ))
+    ScoreTable {
+        words: words.into_iter().map(|(w, _)| w).collect(),
+        objects: classes,
+        scores,
+    }
 }
 
 /// Choose the skill for `utterance` with `objects` on the table (see the module doc for the
@@ -224,46 +312,140 @@ pub fn choose_skill_with(
     objects: &[String],
     aggregation: Aggregation,
 ) -> Result<Choice> {
-    let (tagged, table) = score_table(memory, utterance, objects)?;
+    choose(
+        memory,
+        skills,
+        utterance,
+        objects,
+        &Selection::seed(aggregation),
+    )
+}
+
+/// One skill's seed score from the table.
+fn seed_score(
+    skill: usize,
+    skills: &SkillSet,
+    table: &ScoreTable,
+    aggregation: Aggregation,
+) -> SkillScore {
     let present = |o: &str| table.objects.iter().any(|x| x == o);
-    let mut ranking: Vec<SkillScore> = skills
-        .skills
+    let s = &skills.skills[skill];
+    let (on, missing): (Vec<String>, Vec<String>) =
+        s.objects().into_iter().partition(|o| present(o));
+    let tree = available_tree(&s.tree, &present);
+    let mut best: Option<(f64, String)> = None;
+    let mut sum = 0.0;
+    for o in &on {
+        let v = table.object_score(o).map_or(0.0, |(v, _)| v);
+        sum += v;
+        if best.as_ref().is_none_or(|(b, _)| v > *b) {
+            best = Some((v, o.clone()));
+        }
+    }
+    let max = best.as_ref().map_or(0.0, |b| b.0);
+    let mean = if on.is_empty() {
+        0.0
+    } else {
+        sum / on.len() as f64
+    };
+    let seed = match aggregation {
+        Aggregation::Mean => mean,
+        Aggregation::Max => max,
+    };
+    SkillScore {
+        skill,
+        score: seed,
+        seed,
+        embedding: None,
+        max,
+        mean,
+        best_object: best.map(|b| b.1),
+        tree,
+        missing,
+    }
+}
+
+/// Put the method's score on every skill; with an embedding, `Err` when nothing fits.
+fn apply_method(
+    ranking: &mut [SkillScore],
+    skills: &SkillSet,
+    utterance: &str,
+    selection: &Selection,
+) -> Result<()> {
+    if selection.method == Method::Seed {
+        return Ok(());
+    }
+    let Some((embedder, index)) = selection.embedding else {
+        return Err(SemanticError::Embedding {
+            model: "no model".to_string(),
+            text: utterance.to_string(),
+            source: format!(
+                "the {} method needs a sentence-embedding model",
+                selection.method.name()
+            )
+            .into(),
+        });
+    };
+    let request = index.embed_request(embedder, utterance)?;
+    let nearest = index.nearest(&request, selection.leave_out);
+    let best_seed = ranking.iter().map(|r| r.seed).fold(0.0, f64::max);
+    for r in ranking.iter_mut() {
+        let n = nearest.get(r.skill).cloned().unwrap_or(Nearest {
+            score: 0.0,
+            text: String::new(),
+        });
+        let relative = if best_seed > 0.0 {
+            r.seed / best_seed
+        } else {
+            0.0
+        };
+        r.score = match selection.method {
+            Method::Fused => f64::from(n.score) + selection.fuse_weight * relative,
+            _ => f64::from(n.score),
+        };
+        r.embedding = Some(n);
+    }
+    let Some(top) = ranking
         .iter()
-        .enumerate()
-        .map(|(i, s)| {
-            let objs = s.objects();
-            let (on, missing): (Vec<String>, Vec<String>) =
-                objs.into_iter().partition(|o| present(o));
-            let tree = available_tree(&s.tree, &present);
-            let mut best: Option<(f64, String)> = None;
-            let mut sum = 0.0;
-            for o in &on {
-                let v = table.object_score(o).map_or(0.0, |(v, _)| v);
-                sum += v;
-                if best.as_ref().is_none_or(|(b, _)| v > *b) {
-                    best = Some((v, o.clone()));
-                }
-            }
-            let max = best.as_ref().map_or(0.0, |b| b.0);
-            let mean = if on.is_empty() {
-                0.0
-            } else {
-                sum / on.len() as f64
-            };
-            SkillScore {
-                skill: i,
-                score: match aggregation {
-                    Aggregation::Mean => mean,
-                    Aggregation::Max => max,
-                },
-                max,
-                mean,
-                best_object: best.map(|b| b.1),
-                tree,
-                missing,
-            }
-        })
+        .filter_map(|r| r.embedding.as_ref().map(|n| (r.skill, n)))
+        .max_by(|a, b| a.1.score.total_cmp(&b.1.score))
+    else {
+        return Ok(());
+    };
+    if top.1.score < selection.fit_threshold {
+        return Err(SemanticError::NoSkillFits {
+            utterance: utterance.to_string(),
+            best: skills.skills[top.0].name.clone(),
+            nearest: top.1.text.clone(),
+            score: top.1.score,
+            threshold: selection.fit_threshold,
+        });
+    }
+    Ok(())
+}
+
+/// Choose the skill for `utterance` with `objects` on the table, scored as `selection` says
+/// (see the module doc).
+pub fn choose(
+    memory: &SemanticMemory,
+    skills: &SkillSet,
+    utterance: &str,
+    objects: &[String],
+    selection: &Selection,
+) -> Result<Choice> {
+    let (tagged, table) = match score_table(memory, utterance, objects) {
+        Ok(t) => t,
+        Err(SemanticError::NoKnownWord { .. }) if selection.method != Method::Seed => {
+            let tagged = tag(memory.wordnet(), utterance);
+            let table = table_for(memory, &tagged, objects);
+            (tagged, table)
+        }
+        Err(e) => return Err(e),
+    };
+    let mut ranking: Vec<SkillScore> = (0..skills.skills.len())
+        .map(|i| seed_score(i, skills, &table, selection.aggregation))
         .collect();
+    apply_method(&mut ranking, skills, utterance, selection)?;
     ranking.sort_by(|a, b| {
         (b.tree.is_some())
             .cmp(&a.tree.is_some())
@@ -305,7 +487,7 @@ pub fn choose_skill_with(
             });
         }
     }
-    if top.score <= 0.0 {
+    if top.score <= 0.0 && selection.method == Method::Seed {
         return Err(SemanticError::NoRelation {
             utterance: utterance.to_string(),
             words: table.words.join(", "),
@@ -350,5 +532,6 @@ pub fn choose_skill_with(
         table,
         ranking,
         explanation,
+        method: selection.method,
     })
 }

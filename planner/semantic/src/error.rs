@@ -56,6 +56,23 @@ pub enum SemanticError {
     },
     #[error("no skill can run with the objects on the table ({present}): {missing}")]
     NoSkillAvailable { present: String, missing: String },
+    #[error("{model} could not embed \"{text}\": {source}")]
+    Embedding {
+        model: String,
+        text: String,
+        #[source]
+        source: Box<dyn std::error::Error + Send + Sync>,
+    },
+    #[error(
+        "no skill fits \"{utterance}\": the nearest is {best} (\"{nearest}\", similarity {score:.2} < {threshold:.2})"
+    )]
+    NoSkillFits {
+        utterance: String,
+        best: String,
+        nearest: String,
+        score: f32,
+        threshold: f32,
+    },
 }
 
 pub type Result<T> = std::result::Result<T, SemanticError>;

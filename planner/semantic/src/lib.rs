@@ -35,6 +35,7 @@
 pub mod choose;
 pub mod commonsense;
 pub mod dialogue;
+pub mod embedding;
 mod error;
 pub mod lexicon;
 pub mod memory;
@@ -43,11 +44,12 @@ pub mod tagger;
 pub mod wordnet;
 
 pub use choose::{
-    choose_skill, choose_skill_with, score_table, Aggregation, Choice, Explanation, ScoreTable,
-    SkillScore,
+    choose, choose_skill, choose_skill_with, score_table, Aggregation, Choice, Explanation, Method,
+    ScoreTable, Selection, SkillScore, FIT_THRESHOLD, FUSE_WEIGHT,
 };
 pub use commonsense::{parse_table, CommonsenseAtom, DEFAULT_TABLE};
 pub use dialogue::{classify_answer, Answer, DialogueOutcome, RefineDialogue, Turn};
+pub use embedding::{cosine, EmbedFailure, Embedder, Nearest, SkillIndex};
 pub use error::{Result, SemanticError};
 pub use memory::{AtomSet, AtomText, ConceptId, MemoryConfig, SemanticMemory, DEFAULT_WORDNET_DIR};
 pub use skills::{available_tree, object_class, Skill, SkillSet};

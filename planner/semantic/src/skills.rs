@@ -4,8 +4,13 @@
 //! skills:
 //!   - name: tea making
 //!     words: [tea]          # optional: what the robot calls it ("Do you want tea?")
+//!     description: brew a hot cup of tea with sugar        # optional
+//!     examples: ["I am thirsty", "I'd like a cup of tea"]  # optional example requests
 //!     tree: "((Place Cup)THEN((Place Tea)AND(Place Sugar)))"
 //! ```
+//!
+//! The name, description, words and examples are what the sentence-embedding score compares
+//! a request with ([`Skill::texts`]).
 //!
 //! `tree` is notation or the YAML tree form of `teamtree_tree::yaml`. Object names ending in
 //! digits (`bread1`, `bread2`) are instances of one object class (`bread`): that is the
@@ -32,14 +37,21 @@ struct SkillEntry {
     tree: YamlNode,
     #[serde(default)]
     words: Vec<String>,
+    #[serde(default)]
+    description: Option<String>,
+    #[serde(default)]
+    examples: Vec<String>,
 }
 
-/// One skill: a name, its tree, and the words the robot uses for it.
+/// One skill: a name, its tree, the words the robot uses for it, and optionally what it is
+/// and how people ask for it.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Skill {
     pub name: String,
     pub tree: Node,
     pub words: Vec<String>,
+    pub description: Option<String>,
+    pub examples: Vec<String>,
 }
 
 impl Skill {
@@ -48,6 +60,23 @@ impl Skill {
         self.words
             .first()
             .map_or(self.name.as_str(), String::as_str)
+    }
+
+    /// What a request is compared with by the embedding score: the name, the description,
+    /// the words and the example requests, each once.
+    pub fn texts(&self) -> Vec<String> {
+        let mut out: Vec<String> = vec![self.name.clone()];
+        let rest = self
+            .description
+            .iter()
+            .chain(&self.words)
+            .chain(&self.examples);
+        for t in rest {
+            if !out.contains(t) {
+                out.push(t.clone());
+            }
+        }
+        out
     }
 
     /// The object classes the skill uses, in tree order, each once.
@@ -110,13 +139,23 @@ impl SkillSet {
             let tree = teamtree_tree::yaml::to_node(&entry.tree, &format!("skills[{i}].tree"))
                 .map_err(tree_err)?;
             teamtree_tree::validate(&tree).map_err(tree_err)?;
-            let words = entry
-                .words
-                .into_iter()
-                .map(|w| w.trim().to_string())
-                .filter(|w| !w.is_empty())
-                .collect();
-            skills.push(Skill { name, tree, words });
+            let trimmed = |v: Vec<String>| -> Vec<String> {
+                v.into_iter()
+                    .map(|w| w.trim().to_string())
+                    .filter(|w| !w.is_empty())
+                    .collect()
+            };
+            let description = entry
+                .description
+                .map(|d| d.trim().to_string())
+                .filter(|d| !d.is_empty());
+            skills.push(Skill {
+                name,
+                tree,
+                words: trimmed(entry.words),
+                description,
+                examples: trimmed(entry.examples),
+            });
         }
         Ok(SkillSet { skills })
     }
