@@ -706,3 +706,94 @@ fn learn_speaks_json() {
     let wrong = v["wrong"].as_array().map_or(0, Vec::len) as u64;
     assert_eq!(correct + wrong, 3, "{v}");
 }
+
+/// Demonstrations captured on the twin become a new skill (`learn --as-skill`); asked for in
+/// words nobody wrote into it, `ask` chooses it, and a scenario whose request says the same
+/// runs it to the end.
+#[test]
+fn demonstrations_become_a_skill_that_is_asked_for_and_runs() {
+    let dir = std::env::temp_dir().join(format!("teamtree-cli-as-skill-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let path = |name: &str| dir.join(name).to_string_lossy().to_string();
+    let o = teamtree(&[
+        "demo",
+        "examples/tabletop_demo.scenario.yaml",
+        "--script",
+        "examples/tabletop_demo.script.yaml",
+        "--out",
+        &path("demos.yaml"),
+        "--quiet",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    std::fs::copy("examples/skills-home.yaml", dir.join("skills.yaml")).expect("copy skills");
+    let demos = path("demos.yaml");
+    let learn = |extra: &[&str]| {
+        let mut a = vec![
+            "learn",
+            &demos,
+            "--as-skill",
+            "tabletop assembly",
+            "--words",
+            "the tabletop",
+            "--description",
+            "assemble the small table from its two legs, two bars and a top",
+            "--skills-file",
+        ];
+        let file = path("skills.yaml");
+        a.push(&file);
+        a.extend_from_slice(extra);
+        teamtree(&a)
+    };
+    let o = learn(&["--json"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v = json(&o);
+    assert_eq!(v["skill_added"]["name"], "tabletop assembly", "{v}");
+    assert_eq!(v["language_size"], 8, "{v}");
+    // A second time the name is taken: refused, and the file keeps both its old skills and the
+    // new one.
+    let o = learn(&[]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("already has a skill named"));
+    let text = std::fs::read_to_string(dir.join("skills.yaml")).expect("skills");
+    assert!(text.contains("# Eight household skills") && text.contains("tea making"));
+    let request = "Can you help me put the little table together?";
+    // The embedding alone: the fused score adds the seed's, which knows none of the parts'
+    // names (blue_leg, ...) and so lifts every other skill over this one (docs/skills.md).
+    let o = teamtree(&[
+        "ask",
+        request,
+        "--skills",
+        &path("skills.yaml"),
+        "--method",
+        "embedding",
+        "--json",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v = json(&o);
+    assert_eq!(v["chosen"]["skill"], "tabletop assembly", "{v}");
+    // The tabletop scenario with the request in place of its tree.
+    let scenario =
+        std::fs::read_to_string("examples/tabletop_demo.scenario.yaml").expect("scenario");
+    let tree_line = scenario
+        .lines()
+        .find(|l| l.starts_with("tree:"))
+        .expect("a tree line");
+    let with_request = scenario.replace(
+        tree_line,
+        &format!(
+            "request: {{ by: human1, utterance: \"{request}\", skills: skills.yaml, method: embedding, answers: [\"yes\"] }}"
+        ),
+    );
+    std::fs::write(dir.join("scenario.yaml"), with_request).expect("write scenario");
+    let o = teamtree(&["run", &path("scenario.yaml"), "--json"]);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}{}",
+        stdout(&o),
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let v = json(&o);
+    assert_eq!(v["completed"], true, "{v}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -72,6 +72,23 @@ pub struct LearnArgs {
     /// name).
     #[arg(long, requires = "execute")]
     pub task: Option<String>,
+    /// Add the learned tree to a skills file as a new skill of this name (its objects are the
+    /// demonstrations'), so that `ask` and a scenario's request can choose it.
+    #[arg(long, value_name = "NAME", conflicts_with_all = ["truth", "confirm"])]
+    pub as_skill: Option<String>,
+    /// With --as-skill: the skills file to add it to (created when missing).
+    #[arg(long, requires = "as_skill", default_value = "skills.yaml")]
+    pub skills_file: PathBuf,
+    /// With --as-skill: what the robot calls the skill ("Do you want the tabletop?"),
+    /// comma-separated.
+    #[arg(long, requires = "as_skill", value_delimiter = ',')]
+    pub words: Vec<String>,
+    /// With --as-skill: a short description, for the sentence-embedding score.
+    #[arg(long, requires = "as_skill")]
+    pub description: Option<String>,
+    /// With --as-skill: an example request (repeat for more).
+    #[arg(long = "example", requires = "as_skill")]
+    pub examples: Vec<String>,
     /// One JSON document on standard output. Learning once: method, seed, good_accepted,
     /// good, bad_accepted, bad, language_size, fitness, tree. With --truth: method, first_seed,
     /// runs, correct, time_ms_mean, time_ms_max, wrong (seed and tree of each miss).
@@ -166,6 +183,32 @@ fn bar(total: u64, what: &str) -> ProgressBar {
     pb
 }
 
+/// `--as-skill`: the learned tree becomes a skill in `--skills-file`; returns (name, file).
+fn add_as_skill(
+    args: &LearnArgs,
+    name: &str,
+    tree: &teamtree_tree::Node,
+) -> Result<(String, String), String> {
+    let name = name.trim();
+    if name.is_empty() {
+        return Err("--as-skill needs a name".to_string());
+    }
+    let skill = teamtree_semantic::Skill {
+        name: name.to_string(),
+        tree: tree.clone(),
+        words: args
+            .words
+            .iter()
+            .map(|w| w.trim().to_string())
+            .filter(|w| !w.is_empty())
+            .collect(),
+        description: args.description.clone(),
+        examples: args.examples.clone(),
+    };
+    teamtree_semantic::add_skill_to_file(&args.skills_file, &skill).map_err(|e| e.to_string())?;
+    Ok((name.to_string(), args.skills_file.display().to_string()))
+}
+
 pub fn run(args: &LearnArgs) -> Result<(), String> {
     let demos = Demos::load(&args.demos).map_err(|e| e.to_string())?;
     let defaults = GaConfig::default();
@@ -198,8 +241,13 @@ pub fn run(args: &LearnArgs) -> Result<(), String> {
             })
             .map_err(|e| e.to_string())?;
             pb.finish_and_clear();
+            let added = match &args.as_skill {
+                Some(name) => Some(add_as_skill(args, name, &learned.tree)?),
+                None => None,
+            };
             if args.json {
                 let v = serde_json::json!({
+                    "skill_added": added.as_ref().map(|(name, file)| serde_json::json!({"name": name, "file": file})),
                     "method": method.name(),
                     "seed": args.seed,
                     "good_accepted": learned.good_accepted,
@@ -223,6 +271,9 @@ pub fn run(args: &LearnArgs) -> Result<(), String> {
                 learned.language_size,
                 learned.fitness
             );
+            if let Some((name, file)) = &added {
+                println!("added skill '{name}' to {file}");
+            }
             println!("{}", learned.tree);
         }
         Some(path) => {

@@ -73,6 +73,20 @@ pub struct RequestFile {
     /// robot takes its default.
     #[serde(default)]
     pub answers: Vec<String>,
+    /// How the skill is chosen: `seed` (default; WordNet and commonsense atoms), `embedding`
+    /// or `fused` (with the sentence-embedding model, see docs/skills.md).
+    #[serde(default)]
+    pub method: RequestMethod,
+}
+
+/// [`RequestFile::method`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum RequestMethod {
+    #[default]
+    Seed,
+    Embedding,
+    Fused,
 }
 
 fn default_requester() -> String {
@@ -605,7 +619,8 @@ fn choose_from_request(
     conversation: &mut Vec<(String, String)>,
 ) -> Result<teamtree_tree::Node, String> {
     use teamtree_semantic::{
-        choose_skill, DialogueOutcome, MemoryConfig, RefineDialogue, SemanticMemory, SkillSet, Turn,
+        choose, Aggregation, DialogueOutcome, MemoryConfig, Method, RefineDialogue, Selection,
+        SemanticMemory, SkillIndex, SkillSet, Turn,
     };
     let base = std::path::Path::new(source)
         .parent()
@@ -614,8 +629,28 @@ fn choose_from_request(
     let skills = SkillSet::load(&path).map_err(|e| e.to_string())?;
     let memory = SemanticMemory::load(&MemoryConfig::default()).map_err(|e| e.to_string())?;
     conversation.push((r.by.clone(), r.utterance.clone()));
+    let method = match r.method {
+        RequestMethod::Seed => Method::Seed,
+        RequestMethod::Embedding => Method::Embedding,
+        RequestMethod::Fused => Method::Fused,
+    };
+    let model = match method {
+        Method::Seed => None,
+        _ => {
+            let dir = teamtree_embed::locate(None).map_err(|e| e.to_string())?;
+            Some(teamtree_embed::MiniLm::load(&dir).map_err(|e| e.to_string())?)
+        }
+    };
+    let index = match &model {
+        Some(m) => Some(SkillIndex::new(&skills, m).map_err(|e| e.to_string())?),
+        None => None,
+    };
+    let selection = match (&model, &index) {
+        (Some(m), Some(i)) => Selection::with_embedding(method, m, i),
+        _ => Selection::seed(Aggregation::Mean),
+    };
     let choice =
-        choose_skill(&memory, &skills, &r.utterance, objects).map_err(|e| e.to_string())?;
+        choose(&memory, &skills, &r.utterance, objects, &selection).map_err(|e| e.to_string())?;
     let skill = skills
         .skills
         .get(choice.skill)

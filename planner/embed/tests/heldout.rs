@@ -105,10 +105,7 @@ fn similar_requests_are_near_and_unrelated_ones_far() {
     };
     let near = teamtree_semantic::cosine(&v("I am thirsty"), &v("I would like something to drink"));
     let far = teamtree_semantic::cosine(&v("I am thirsty"), &v("wipe the table"));
-    assert!(
-        near > 0.4 && far < 0.25,
-        "near {near}, far {far}"
-    );
+    assert!(near > 0.4 && far < 0.25, "near {near}, far {far}");
     let unit: f32 = v("tea").iter().map(|x| x * x).sum();
     assert!((unit - 1.0).abs() < 1e-4, "unit length: {unit}");
 }

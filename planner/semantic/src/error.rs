@@ -14,6 +14,12 @@ pub enum SemanticError {
         #[source]
         source: std::io::Error,
     },
+    #[error("cannot write {path}: {source}")]
+    Write {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
     #[error("{path}:{line}: malformed WordNet entry: {what}")]
     WordNetFormat {
         path: PathBuf,

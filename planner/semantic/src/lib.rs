@@ -52,6 +52,8 @@ pub use dialogue::{classify_answer, Answer, DialogueOutcome, RefineDialogue, Tur
 pub use embedding::{cosine, EmbedFailure, Embedder, Nearest, SkillIndex};
 pub use error::{Result, SemanticError};
 pub use memory::{AtomSet, AtomText, ConceptId, MemoryConfig, SemanticMemory, DEFAULT_WORDNET_DIR};
-pub use skills::{available_tree, object_class, Skill, SkillSet};
+pub use skills::{
+    add_skill_to_file, available_tree, object_class, skill_entry_yaml, Skill, SkillSet,
+};
 pub use tagger::{tag, tokenize, TaggedWord, WordClass};
 pub use wordnet::{WnPos, WordNet};

@@ -197,6 +197,70 @@ impl SkillSet {
     }
 }
 
+/// A skill as an entry of a skills file (strings quoted, the tree in notation).
+pub fn skill_entry_yaml(skill: &Skill) -> String {
+    let q = |t: &str| serde_json::Value::String(t.to_string()).to_string();
+    let list = |v: &[String]| v.iter().map(|t| q(t)).collect::<Vec<_>>().join(", ");
+    let mut out = format!("  - name: {}\n", q(&skill.name));
+    if !skill.words.is_empty() {
+        out.push_str(&format!("    words: [{}]\n", list(&skill.words)));
+    }
+    if let Some(d) = &skill.description {
+        out.push_str(&format!("    description: {}\n", q(d)));
+    }
+    if !skill.examples.is_empty() {
+        out.push_str(&format!("    examples: [{}]\n", list(&skill.examples)));
+    }
+    out.push_str(&format!("    tree: {}\n", q(&skill.tree.to_string())));
+    out
+}
+
+/// Add `skill` to the skills file at `path` (created when missing), keeping what the file
+/// already says, comments included. Refused when the file does not parse or already has a
+/// skill of that name; the file is replaced only once the result parses.
+pub fn add_skill_to_file(path: &Path, skill: &Skill) -> Result<SkillSet> {
+    let source_name = path.display().to_string();
+    let existing = match std::fs::read_to_string(path) {
+        Ok(t) => Some(t),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => None,
+        Err(source) => {
+            return Err(SemanticError::Read {
+                path: path.to_path_buf(),
+                source,
+            })
+        }
+    };
+    let mut text = match &existing {
+        Some(t) => {
+            let set = SkillSet::from_yaml(t, &source_name)?;
+            if set.find(&skill.name).is_some() {
+                return Err(SemanticError::SkillsFile {
+                    source_name,
+                    what: format!("already has a skill named '{}'", skill.name),
+                });
+            }
+            let mut t = t.clone();
+            if !t.ends_with('\n') {
+                t.push('\n');
+            }
+            t
+        }
+        None => "# Skills for `teamtree ask --skills` and SKILL nodes (see examples/skills.yaml).\nskills:\n".to_string(),
+    };
+    text.push_str(&skill_entry_yaml(skill));
+    let set = SkillSet::from_yaml(&text, &source_name)?;
+    let tmp = path.with_extension("yaml.tmp");
+    let write = |p: &Path| -> std::io::Result<()> {
+        std::fs::write(p, &text)?;
+        std::fs::rename(p, path)
+    };
+    write(&tmp).map_err(|source| SemanticError::Write {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    Ok(set)
+}
+
 /// The part of `node` that can run with the objects for which `present(class)` holds, or
 /// `None` when it cannot run at all:
 /// - a behavior needs its object;
