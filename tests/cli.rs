@@ -757,17 +757,9 @@ fn demonstrations_become_a_skill_that_is_asked_for_and_runs() {
     let text = std::fs::read_to_string(dir.join("skills.yaml")).expect("skills");
     assert!(text.contains("# Eight household skills") && text.contains("tea making"));
     let request = "Can you help me put the little table together?";
-    // The embedding alone: the fused score adds the seed's, which knows none of the parts'
-    // names (blue_leg, ...) and so lifts every other skill over this one (docs/skills.md).
-    let o = teamtree(&[
-        "ask",
-        request,
-        "--skills",
-        &path("skills.yaml"),
-        "--method",
-        "embedding",
-        "--json",
-    ]);
+    // The fused default: WordNet knows none of the parts (blue_leg, ...), so the new skill's
+    // seed term counts as average instead of as unrelated.
+    let o = teamtree(&["ask", request, "--skills", &path("skills.yaml"), "--json"]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let v = json(&o);
     assert_eq!(v["chosen"]["skill"], "tabletop assembly", "{v}");
@@ -781,7 +773,7 @@ fn demonstrations_become_a_skill_that_is_asked_for_and_runs() {
     let with_request = scenario.replace(
         tree_line,
         &format!(
-            "request: {{ by: human1, utterance: \"{request}\", skills: skills.yaml, method: embedding, answers: [\"yes\"] }}"
+            "request: {{ by: human1, utterance: \"{request}\", skills: skills.yaml, method: fused, answers: [\"yes\"] }}"
         ),
     );
     std::fs::write(dir.join("scenario.yaml"), with_request).expect("write scenario");

@@ -20,7 +20,8 @@
 //!
 //! [`choose`] ranks by one of three scores ([`Method`]): the seed's (above), the
 //! sentence-embedding score (the cosine of the request and the skill's nearest text, see
-//! [`crate::embedding`]), or both fused: `embedding + FUSE_WEIGHT * seed / best seed`. With an
+//! [`crate::embedding`]), or both fused: `embedding + FUSE_WEIGHT * seed / best seed` (a skill
+//! none of whose objects the memory knows counts as the average known skill). With an
 //! embedding, a request whose best skill scores below [`FIT_THRESHOLD`] fits no skill
 //! ([`SemanticError::NoSkillFits`]): "I am cold" with only kitchen skills. Both constants were
 //! chosen on planner/semantic/tests/data/dev_requests.yaml and the skills' own examples, never
@@ -127,6 +128,8 @@ pub struct ScoreTable {
     pub objects: Vec<String>,
     /// `scores[w][o]`.
     pub scores: Vec<Vec<f64>>,
+    /// Whether the memory knows each object (an unknown one scores 0 for every word).
+    pub known: Vec<bool>,
 }
 
 impl ScoreTable {
@@ -176,6 +179,9 @@ pub struct SkillScore {
     pub score: f64,
     /// The seed's score: the aggregate of its objects on the table (0 without any).
     pub seed: f64,
+    /// Whether the memory knows any of its objects on the table (if not, `seed` is 0 for want
+    /// of knowledge, not of relation; the fused score then counts it as average).
+    pub seed_known: bool,
     /// Its nearest text and similarity, when an embedding was used.
     pub embedding: Option<Nearest>,
     /// Best score among its objects on the table.
@@ -285,10 +291,15 @@ fn table_for(memory: &SemanticMemory, tagged: &[TaggedWord], objects: &[String])
             object_atoms.iter().map(|b| a.jaccard(b)).collect()
         })
         .collect();
+    let known = classes
+        .iter()
+        .map(|o| memory.object_concept(o).is_some())
+        .collect();
     ScoreTable {
         words: words.into_iter().map(|(w, _)| w).collect(),
         objects: classes,
         scores,
+        known,
     }
 }
 
@@ -352,10 +363,19 @@ fn seed_score(
         Aggregation::Mean => mean,
         Aggregation::Max => max,
     };
+    let seed_known = on.iter().any(|o| {
+        table
+            .objects
+            .iter()
+            .position(|x| x == o)
+            .and_then(|i| table.known.get(i).copied())
+            .unwrap_or(false)
+    });
     SkillScore {
         skill,
         score: seed,
         seed,
+        seed_known,
         embedding: None,
         max,
         mean,
@@ -389,18 +409,33 @@ fn apply_method(
     let request = index.embed_request(embedder, utterance)?;
     let nearest = index.nearest(&request, selection.leave_out);
     let best_seed = ranking.iter().map(|r| r.seed).fold(0.0, f64::max);
+    let relative = |r: &SkillScore| {
+        if best_seed > 0.0 {
+            r.seed / best_seed
+        } else {
+            0.0
+        }
+    };
+    let known: Vec<f64> = ranking
+        .iter()
+        .filter(|r| r.seed_known)
+        .map(relative)
+        .collect();
+    // A skill whose objects the memory does not know (a learned skill's blue_leg) has no seed
+    // evidence either way: it counts as the average known skill.
+    let average = if known.is_empty() {
+        0.0
+    } else {
+        known.iter().sum::<f64>() / known.len() as f64
+    };
     for r in ranking.iter_mut() {
         let n = nearest.get(r.skill).cloned().unwrap_or(Nearest {
             score: 0.0,
             text: String::new(),
         });
-        let relative = if best_seed > 0.0 {
-            r.seed / best_seed
-        } else {
-            0.0
-        };
+        let seed_term = if r.seed_known { relative(r) } else { average };
         r.score = match selection.method {
-            Method::Fused => f64::from(n.score) + selection.fuse_weight * relative,
+            Method::Fused => f64::from(n.score) + selection.fuse_weight * seed_term,
             _ => f64::from(n.score),
         };
         r.embedding = Some(n);

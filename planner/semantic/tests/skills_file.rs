@@ -36,9 +36,12 @@ fn a_new_file_then_an_added_skill_then_a_refused_duplicate() {
         Err(e) => panic!("{e}"),
     };
     assert_eq!(set.skills.len(), 2);
-    let err = add_skill_to_file(&path, &first).err().map(|e| e.to_string());
+    let err = add_skill_to_file(&path, &first)
+        .err()
+        .map(|e| e.to_string());
     assert!(
-        err.as_deref().is_some_and(|e| e.contains("already has a skill named 'tabletop'")),
+        err.as_deref()
+            .is_some_and(|e| e.contains("already has a skill named 'tabletop'")),
         "{err:?}"
     );
     let after = std::fs::read_to_string(&path).unwrap_or_default();
