@@ -109,6 +109,16 @@ fn every_gene_scores_and_is_stored_as_in_the_labs_code() {
     }
 }
 
+fn fig6_2() -> Demos {
+    match Demos::load(std::path::Path::new(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../examples/fig6_2_demos.yaml"
+    ))) {
+        Ok(d) => d,
+        Err(e) => panic!("{e}"),
+    }
+}
+
 fn demos(good: &[&[&str]], bad: &[&[&str]]) -> Demos {
     let v = |d: &[&[&str]]| -> Vec<Vec<String>> {
         d.iter()
@@ -125,54 +135,18 @@ fn demos(good: &[&[&str]], bad: &[&[&str]]) -> Demos {
 fn with_as_many_bad_demonstrations_as_good_the_lab_ga_cannot_store_the_truth() {
     // Fig. 6.2 and a third bad demonstration: the truth fits 3 good and rejects 3 bad, so the
     // lab's fitness gives it (3 - 3) * 72 = 0 and it is never stored; inference still learns it.
-    let d = demos(
-        &[
-            &[
-                "blue_leg",
-                "green_leg",
-                "yellow_bar",
-                "pink_bar",
-                "orange_top",
-            ],
-            &[
-                "blue_leg",
-                "green_leg",
-                "pink_bar",
-                "yellow_bar",
-                "purple_top",
-            ],
-            &[
-                "green_leg",
-                "blue_leg",
-                "pink_bar",
-                "yellow_bar",
-                "orange_top",
-            ],
-        ],
-        &[
-            &[
-                "pink_bar",
-                "purple_top",
-                "yellow_bar",
-                "blue_leg",
-                "green_leg",
-            ],
-            &[
-                "yellow_bar",
-                "pink_bar",
-                "orange_top",
-                "blue_leg",
-                "green_leg",
-            ],
-            &[
-                "orange_top",
-                "blue_leg",
-                "green_leg",
-                "yellow_bar",
-                "pink_bar",
-            ],
-        ],
-    );
+    let mut d = fig6_2();
+    let third = d
+        .alphabet
+        .ids(&[
+            "orange_top",
+            "blue_leg",
+            "green_leg",
+            "yellow_bar",
+            "pink_bar",
+        ])
+        .unwrap_or_default();
+    d.bad.push(third);
     let truth = match teamtree_tree::parse("((((PLACE green_leg)AND(PLACE blue_leg))THEN((PLACE yellow_bar)AND(PLACE pink_bar)))THEN((PLACE orange_top)OR(PLACE purple_top)))") {
         Ok(t) => t,
         Err(e) => panic!("{e}"),
@@ -224,13 +198,7 @@ fn lab_notation(e: &teamtree_learn::Expr, demos: &Demos) -> String {
 fn whole_runs_store_the_same_rules_and_end_with_the_same_tree_as_the_labs_program() {
     // tests/data/lab_ga_runs.txt: the lab's hierarchicalGA.main_algo on Fig. 6.2, its random
     // draws taken from teamtree's Rng under each seed (scripts/lab-ga-oracle.py runs).
-    let demos = match Demos::load(std::path::Path::new(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../examples/fig6_2_demos.yaml"
-    ))) {
-        Ok(d) => d,
-        Err(e) => panic!("{e}"),
-    };
+    let demos = fig6_2();
     let mut checked = 0;
     for line in include_str!("data/lab_ga_runs.txt").lines() {
         if line.starts_with('#') || line.trim().is_empty() {
