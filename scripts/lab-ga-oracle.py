@@ -14,6 +14,12 @@ numpy seed, biased toward recent rules so deep rules are scored too), calls the 
 stored under (-1 if not). planner/learn/tests/lab_ga.rs replays the same genes through
 `teamtree_learn::seed_ga::RuleBook` and requires the same numbers.
 
+    python3 scripts/lab-ga-oracle.py PATH/TO/CHECKOUT rates FIRST LAST
+
+`rates` runs the unmodified program under its own random numbers (`np.random.seed(s)`,
+`random.seed(s)` for s in FIRST..LAST) and prints, per seed, the tree and whether its language
+is Fig. 6.2's truth (about 45 s per seed here; 34 of seeds 0..40 on 2026-12-18).
+
 `runs` runs the lab's `hierarchicalGA.main_algo` on Fig. 6.2 (its ROS, speech and display
 imports stubbed) with numpy's and Python's random draws replaced by teamtree's generator
 (xoshiro256** seeded by SplitMix64; `below` by rejection, `unit` from 53 bits), so a seed means
@@ -112,11 +118,8 @@ class Rng:
 RUNS = [(seed, 200, 10) for seed in range(6)] + [(seed, 1000, 20) for seed in range(4)]
 
 
-def runs():
-    import contextlib
-    import io
-    import random
-    import tempfile
+def lab_modules():
+    """Import the lab's hierarchicalGA with its ROS, speech and display imports stubbed."""
     import types
 
     src = os.path.join(sys.argv[1], "launching_file_from_web", "src")
@@ -135,6 +138,83 @@ def runs():
     import task_ops
 
     hga.time = types.SimpleNamespace(time=lambda: 0.0, sleep=lambda s: None)
+    return hga, task_ops
+
+
+def reset(task_ops):
+    task_ops.string, task_ops.last_rule_number = [], 0
+    for attr in ("rule_dict", "funct_dict", "bad_funct_dict", "child_dict", "constraints_dict"):
+        setattr(task_ops, attr, {})
+
+
+def language(tree):
+    """The complete sequences of a tree in the lab's notation, (THEN(PLACE a)(PLACE b))."""
+    import itertools
+
+    pos = 0
+
+    def node():
+        nonlocal pos
+        pos += 1  # "("
+        if tree.startswith("PLACE ", pos):
+            end = tree.index(")", pos)
+            name, pos = tree[pos + 6:end], end + 1
+            return {(name,)}
+        op = next(o for o in ("THEN", "AND", "OR") if tree.startswith(o, pos))
+        pos += len(op)
+        a, b = node(), node()
+        pos += 1  # ")"
+        if op == "THEN":
+            return {x + y for x in a for y in b}
+        if op == "OR":
+            return a | b
+        out = set()
+        for x in a:
+            for y in b:
+                for at in itertools.combinations(range(len(x) + len(y)), len(x)):
+                    xs, ys = iter(x), iter(y)
+                    out.add(tuple(next(xs) if k in at else next(ys)
+                                  for k in range(len(x) + len(y))))
+        return out
+
+    return node()
+
+
+TRUTH = "(THEN(THEN(AND(PLACE green_leg)(PLACE blue_leg))(AND(PLACE yellow_bar)(PLACE pink_bar)))(OR(PLACE orange_top)(PLACE purple_top)))"
+
+
+def rates(first, last):
+    import contextlib
+    import io
+    import random
+    import tempfile
+
+    hga, task_ops = lab_modules()
+    draw = np.random.randint
+    # numpy 2 refuses int() of the one-element arrays the lab's size=1 draws return.
+    np.random.randint = lambda n, size=None: draw(n)
+    os.chdir(tempfile.mkdtemp())
+    truth, correct = language(TRUTH), 0
+    for seed in range(first, last):
+        reset(task_ops)
+        np.random.seed(seed)
+        random.seed(seed)
+        with contextlib.redirect_stdout(io.StringIO()):
+            hga.main_algo()
+        tree = hga.str_tree.strip()
+        ok = language(tree) == truth
+        correct += ok
+        print(seed, ok, tree, flush=True)
+    print(f"# {correct} of {last - first} learned the truth's language")
+
+
+def runs():
+    import contextlib
+    import io
+    import random
+    import tempfile
+
+    hga, task_ops = lab_modules()
     os.chdir(tempfile.mkdtemp())  # main_algo writes output.txt into the working directory
     rng = None
     np.random.randint = lambda n, size=None: rng.below(int(n))
@@ -145,10 +225,7 @@ def runs():
     print("# (scripts/lab-ga-oracle.py runs): seed population generations rules tree")
     for seed, population, generations in RUNS:
         hga.pop_size, hga.NUM_ITERS = population, generations
-        task_ops.string, task_ops.last_rule_number = [], 0
-        for attr in ("rule_dict", "funct_dict", "bad_funct_dict", "child_dict",
-                     "constraints_dict"):
-            setattr(task_ops, attr, {})
+        reset(task_ops)
         rng = Rng(seed)
         with contextlib.redirect_stdout(io.StringIO()):
             hga.main_algo()
@@ -158,5 +235,7 @@ def runs():
 if __name__ == "__main__":
     if sys.argv[2:] == ["runs"]:
         runs()
+    elif sys.argv[2:3] == ["rates"]:
+        rates(int(sys.argv[3]), int(sys.argv[4]))
     else:
         main()
