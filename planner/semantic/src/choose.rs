@@ -250,7 +250,7 @@ pub fn score_table(
     objects: &[String],
 ) -> Result<(Vec<TaggedWord>, ScoreTable)> {
     let tagged = tag(memory.wordnet(), utterance);
-    let table = table_for(memory, &tagged, objects);
+    let table = table_for(memory, scored_words(memory, &tagged), objects);
     if table.words.is_empty() {
         let tagged_text = tagged
             .iter()
@@ -265,9 +265,12 @@ pub fn score_table(
     Ok((tagged, table))
 }
 
-/// The seed's score table for tagged words (no rows when no word is known).
-fn table_for(memory: &SemanticMemory, tagged: &[TaggedWord], objects: &[String]) -> ScoreTable {
-    let words = scored_words(memory, tagged);
+/// The seed's score table for the scored words (no rows when there are none).
+fn table_for(
+    memory: &SemanticMemory,
+    words: Vec<(String, ConceptId)>,
+    objects: &[String],
+) -> ScoreTable {
     let mut classes: Vec<String> = Vec::new();
     for o in objects {
         let c = object_class(o);
@@ -277,6 +280,7 @@ fn table_for(memory: &SemanticMemory, tagged: &[TaggedWord], objects: &[String])
     }
     let object_atoms: Vec<AtomSet> = classes
         .iter()
+        .filter(|_| !words.is_empty())
         .map(|o| {
             memory
                 .object_concept(o)
@@ -468,14 +472,20 @@ pub fn choose(
     objects: &[String],
     selection: &Selection,
 ) -> Result<Choice> {
-    let (tagged, table) = match score_table(memory, utterance, objects) {
-        Ok(t) => t,
-        Err(SemanticError::NoKnownWord { .. }) if selection.method != Method::Seed => {
-            let tagged = tag(memory.wordnet(), utterance);
-            let table = table_for(memory, &tagged, objects);
-            (tagged, table)
-        }
-        Err(e) => return Err(e),
+    let (tagged, table) = match selection.method {
+        // The embedding alone needs no word scores (3-4 ms of atoms), only the objects.
+        Method::Embedding => (
+            tag(memory.wordnet(), utterance),
+            table_for(memory, Vec::new(), objects),
+        ),
+        _ => match score_table(memory, utterance, objects) {
+            Ok(t) => t,
+            Err(SemanticError::NoKnownWord { .. }) if selection.method != Method::Seed => (
+                tag(memory.wordnet(), utterance),
+                table_for(memory, Vec::new(), objects),
+            ),
+            Err(e) => return Err(e),
+        },
     };
     let mut ranking: Vec<SkillScore> = (0..skills.skills.len())
         .map(|i| seed_score(i, skills, &table, selection.aggregation))
