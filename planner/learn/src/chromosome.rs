@@ -28,6 +28,7 @@ use teamtree_tree::Goal;
 
 use crate::demos::Demos;
 use crate::language::{positions, seq_mask, Eval, Expr, MAX_OBJECTS};
+use crate::rng::Rng;
 
 /// Every parameter of the seed's GA; defaults from the seed where it gives them.
 #[derive(Debug, Clone, PartialEq)]
@@ -165,6 +166,28 @@ pub struct Chromosome {
     pub left: u32,
     pub constraint: Goal,
     pub right: u32,
+}
+
+impl Chromosome {
+    /// One-point crossover of two 3-gene chromosomes (DEAP's `cxOnePoint`): cut after the
+    /// first gene (constraint and right swap) or the second (right swaps), each half the time.
+    pub fn crossover(a: &mut Chromosome, b: &mut Chromosome, rng: &mut Rng) {
+        if rng.below(2) == 0 {
+            std::mem::swap(&mut a.constraint, &mut b.constraint);
+        }
+        std::mem::swap(&mut a.right, &mut b.right);
+    }
+}
+
+/// DEAP's `varAnd` crossover step: consecutive pairs `(0, 1), (2, 3), ...` are crossed, each
+/// with probability `p`.
+pub fn cross_pairs(pop: &mut [Chromosome], p: f64, rng: &mut Rng) {
+    for i in (1..pop.len()).step_by(2) {
+        if rng.unit() < p {
+            let (a, b) = pop.split_at_mut(i);
+            Chromosome::crossover(&mut a[i - 1], &mut b[0], rng);
+        }
+    }
 }
 
 /// One dictionary entry: an object or a stored chromosome, with what it makes of each

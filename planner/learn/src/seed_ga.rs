@@ -47,7 +47,7 @@ use std::collections::HashMap;
 
 use teamtree_tree::Goal;
 
-use crate::chromosome::{Chromosome, GaConfig};
+use crate::chromosome::{cross_pairs, Chromosome, GaConfig};
 use crate::demos::Demos;
 use crate::language::Expr;
 use crate::rng::Rng;
@@ -334,15 +334,6 @@ fn mutate(c: &mut Chromosome, rng: &mut Rng, bound: usize) {
     }
 }
 
-/// DEAP's `cxOnePoint` on three genes: cut after the first (constraint and right swap) or the
-/// second (right swaps), each half the time.
-fn crossover(a: &mut Chromosome, b: &mut Chromosome, rng: &mut Rng) {
-    if rng.below(2) == 0 {
-        std::mem::swap(&mut a.constraint, &mut b.constraint);
-    }
-    std::mem::swap(&mut a.right, &mut b.right);
-}
-
 /// DEAP's `selRoulette`: `k` draws from the individuals sorted by fitness (highest first,
 /// stable), each the first whose running sum exceeds `u * total`; none when the total is 0.
 fn roulette(pop: &[Chromosome], fit: &[f64], k: usize, rng: &mut Rng) -> Vec<Chromosome> {
@@ -384,12 +375,7 @@ fn next_generation(
     let bound = book.last_rule_number();
     offspring.extend((0..fresh).map(|_| gene(rng, bound)));
     offspring.extend((0..fresh).map(|_| gene(rng, book.objects)));
-    for i in (1..offspring.len()).step_by(2) {
-        if rng.unit() < config.crossover_prob {
-            let (a, b) = offspring.split_at_mut(i);
-            crossover(&mut a[i - 1], &mut b[0], rng);
-        }
-    }
+    cross_pairs(&mut offspring, config.crossover_prob, rng);
     for c in offspring.iter_mut() {
         if rng.unit() < config.mutation_prob {
             mutate(c, rng, bound);

@@ -16,7 +16,7 @@
 
 use teamtree_tree::Goal;
 
-use crate::chromosome::{Chromosome, Dictionary, GaConfig, CONSTRAINTS};
+use crate::chromosome::{cross_pairs, Chromosome, Dictionary, GaConfig, CONSTRAINTS};
 use crate::demos::Demos;
 use crate::language::Expr;
 use crate::rng::Rng;
@@ -81,15 +81,6 @@ fn mutate(c: Chromosome, rng: &mut Rng, dict_len: usize, config: &GaConfig) -> C
     m
 }
 
-/// One-point crossover of two 3-gene chromosomes.
-fn crossover(a: &mut Chromosome, b: &mut Chromosome, rng: &mut Rng) {
-    if rng.below(2) == 0 {
-        // Cut after the first gene: constraint and right swap.
-        std::mem::swap(&mut a.constraint, &mut b.constraint);
-    }
-    std::mem::swap(&mut a.right, &mut b.right);
-}
-
 /// Run Algorithms 1 and 2 on `demos`.
 pub fn run(
     demos: &Demos,
@@ -151,12 +142,7 @@ pub fn run(
             offspring.push(new_individual(&mut rng, n, config));
         }
         // Line 15.
-        for i in (1..offspring.len()).step_by(2) {
-            if rng.unit() < config.crossover_prob {
-                let (a, b) = offspring.split_at_mut(i);
-                crossover(&mut a[i - 1], &mut b[0], &mut rng);
-            }
-        }
+        cross_pairs(&mut offspring, config.crossover_prob, &mut rng);
         // Line 16.
         for c in offspring.iter_mut() {
             if rng.unit() < config.mutation_prob {
@@ -231,7 +217,7 @@ mod tests {
                 right: 3,
             },
         );
-        crossover(&mut a, &mut b, &mut rng);
+        Chromosome::crossover(&mut a, &mut b, &mut rng);
         assert_eq!((a.left, b.left, a.right, b.right), (0, 2, 3, 1));
     }
 
