@@ -10,10 +10,10 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Instant;
 
-use teamtree_embed::MiniLm;
+use teamtree_embed::SkillEmbedding;
 use teamtree_semantic::{
     choose, Aggregation, Choice, DialogueOutcome, MemoryConfig, Method, RefineDialogue, Selection,
-    SemanticError, SemanticMemory, SkillIndex, SkillSet, Turn, DEFAULT_WORDNET_DIR,
+    SemanticError, SemanticMemory, SkillSet, Turn, DEFAULT_WORDNET_DIR,
 };
 
 use super::CliError;
@@ -135,8 +135,7 @@ fn refine(
 
 /// The model and the skills' embedded texts, for the embedding methods.
 struct Embedded {
-    model: MiniLm,
-    index: SkillIndex,
+    skills: SkillEmbedding,
     load_ms: f64,
 }
 
@@ -145,12 +144,10 @@ fn load_embedding(args: &AskArgs, skills: &SkillSet) -> Result<Option<Embedded>,
         return Ok(None);
     }
     let t = Instant::now();
-    let dir = teamtree_embed::locate(args.embed_model.as_deref()).map_err(CliError::runtime)?;
-    let model = MiniLm::load(&dir).map_err(CliError::runtime)?;
-    let index = SkillIndex::new(skills, &model).map_err(CliError::runtime)?;
+    let loaded =
+        SkillEmbedding::load(args.embed_model.as_deref(), skills).map_err(CliError::runtime)?;
     Ok(Some(Embedded {
-        model,
-        index,
+        skills: loaded,
         load_ms: t.elapsed().as_secs_f64() * 1e3,
     }))
 }
@@ -161,15 +158,15 @@ fn selection<'a>(args: &AskArgs, embedded: &'a Option<Embedded>) -> Selection<'a
     } else {
         Aggregation::Mean
     };
-    let mut sel = match (args.method, embedded) {
-        (AskMethod::Embedding, Some(e)) => {
-            Selection::with_embedding(Method::Embedding, &e.model, &e.index)
-        }
-        (AskMethod::Fused, Some(e)) => Selection::with_embedding(Method::Fused, &e.model, &e.index),
-        _ => Selection::seed(aggregation),
+    let method = match args.method {
+        AskMethod::Seed => Method::Seed,
+        AskMethod::Embedding => Method::Embedding,
+        AskMethod::Fused => Method::Fused,
     };
-    sel.aggregation = aggregation;
-    sel
+    match embedded {
+        Some(e) => e.skills.selection(method, aggregation),
+        None => Selection::seed(aggregation),
+    }
 }
 
 /// No skill fits: the robot says so and asks; exit 1 (nothing to do yet).

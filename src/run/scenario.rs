@@ -620,7 +620,7 @@ fn choose_from_request(
 ) -> Result<teamtree_tree::Node, String> {
     use teamtree_semantic::{
         choose, Aggregation, DialogueOutcome, MemoryConfig, Method, RefineDialogue, Selection,
-        SemanticMemory, SkillIndex, SkillSet, Turn,
+        SemanticMemory, SkillSet, Turn,
     };
     let base = std::path::Path::new(source)
         .parent()
@@ -634,20 +634,13 @@ fn choose_from_request(
         RequestMethod::Embedding => Method::Embedding,
         RequestMethod::Fused => Method::Fused,
     };
-    let model = match method {
+    let embedding = match method {
         Method::Seed => None,
-        _ => {
-            let dir = teamtree_embed::locate(None).map_err(|e| e.to_string())?;
-            Some(teamtree_embed::MiniLm::load(&dir).map_err(|e| e.to_string())?)
-        }
+        _ => Some(teamtree_embed::SkillEmbedding::load(None, &skills).map_err(|e| e.to_string())?),
     };
-    let index = match &model {
-        Some(m) => Some(SkillIndex::new(&skills, m).map_err(|e| e.to_string())?),
-        None => None,
-    };
-    let selection = match (&model, &index) {
-        (Some(m), Some(i)) => Selection::with_embedding(method, m, i),
-        _ => Selection::seed(Aggregation::Mean),
+    let selection = match &embedding {
+        Some(e) => e.selection(method, Aggregation::Mean),
+        None => Selection::seed(Aggregation::Mean),
     };
     let choice =
         choose(&memory, &skills, &r.utterance, objects, &selection).map_err(|e| e.to_string())?;

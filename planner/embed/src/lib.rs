@@ -15,7 +15,9 @@ use std::path::{Path, PathBuf};
 use candle_core::{DType, Device, Tensor};
 use candle_nn::VarBuilder;
 use candle_transformers::models::bert::{BertModel, Config};
-use teamtree_semantic::{EmbedFailure, Embedder};
+use teamtree_semantic::{
+    Aggregation, EmbedFailure, Embedder, Method, Selection, SemanticError, SkillIndex, SkillSet,
+};
 
 /// The model's name in reports.
 pub const MODEL: &str = "all-MiniLM-L6-v2";
@@ -50,6 +52,11 @@ pub enum EmbedError {
         path: PathBuf,
         #[source]
         source: Box<dyn std::error::Error + Send + Sync>,
+    },
+    #[error("cannot embed the skills' texts: {source}")]
+    Index {
+        #[source]
+        source: SemanticError,
     },
     #[error("the model failed: {source}")]
     Model {
@@ -154,5 +161,32 @@ impl Embedder for MiniLm {
 
     fn model(&self) -> &str {
         MODEL
+    }
+}
+
+/// The model with a skill set's texts embedded: what the embedding methods of
+/// [`teamtree_semantic::choose`] need.
+pub struct SkillEmbedding {
+    pub model: MiniLm,
+    pub index: SkillIndex,
+}
+
+impl SkillEmbedding {
+    /// Load the model (from `dir`, else where [`locate`] finds it) and embed `skills`' texts.
+    pub fn load(dir: Option<&Path>, skills: &SkillSet) -> Result<SkillEmbedding, EmbedError> {
+        let model = MiniLm::load(&locate(dir)?)?;
+        let index =
+            SkillIndex::new(skills, &model).map_err(|source| EmbedError::Index { source })?;
+        Ok(SkillEmbedding { model, index })
+    }
+
+    /// How to choose by `method` with this model (the seed's method needs none of it).
+    pub fn selection(&self, method: Method, aggregation: Aggregation) -> Selection<'_> {
+        let mut sel = match method {
+            Method::Seed => Selection::seed(aggregation),
+            _ => Selection::with_embedding(method, &self.model, &self.index),
+        };
+        sel.aggregation = aggregation;
+        sel
     }
 }
