@@ -176,6 +176,16 @@ impl<T: Transport, E: Executor> Member<T, E> {
         hook: &mut dyn CollisionHook,
     ) -> Result<Vec<Step<E::Fault>>, RuntimeError> {
         let decisions = self.agent.tick(now, hook);
+        self.carry_out(decisions, now)
+    }
+
+    /// Phase 4 alone: carry out decisions of a tick the caller made (to speak a dialogue's
+    /// lines between the tick and the motions it starts).
+    pub fn carry_out(
+        &mut self,
+        decisions: Vec<Decision>,
+        now: Time,
+    ) -> Result<Vec<Step<E::Fault>>, RuntimeError> {
         let mut steps = Vec::new();
         for d in decisions {
             match d {
@@ -259,10 +269,12 @@ impl<T: Transport, E: Executor> Member<T, E> {
 }
 
 /// Waits a duration per behavior (drawn once per behavior from a range); a faster behavior
-/// gets a higher activation potential, so the team gives each to whoever is quicker.
+/// gets a higher activation potential, so the team gives each to whoever is quicker. A HOLD is
+/// held until the agent releases it (its siblings are done), as an arm holds.
 pub struct TimedExecutor {
     durations: Vec<(NodeId, Duration)>,
-    current: Option<(NodeId, Time)>,
+    /// The behavior in hand and when it ends (`None`: a HOLD, until released).
+    current: Option<(NodeId, Option<Time>)>,
 }
 
 impl TimedExecutor {
@@ -290,10 +302,15 @@ impl TimedExecutor {
                 (*b, Duration::from_secs_f64(d))
             })
             .collect();
-        Ok(TimedExecutor {
+        Ok(TimedExecutor::with_durations(durations))
+    }
+
+    /// Each behavior's duration given (a behavior not listed takes no time).
+    pub fn with_durations(durations: Vec<(NodeId, Duration)>) -> TimedExecutor {
+        TimedExecutor {
             durations,
             current: None,
-        })
+        }
     }
 
     fn duration(&self, node: NodeId) -> Duration {
@@ -311,15 +328,17 @@ impl Executor for TimedExecutor {
     fn start(
         &mut self,
         node: NodeId,
-        _behavior: &Behavior,
+        behavior: &Behavior,
         now: Time,
     ) -> Result<Started, StartRefused<String>> {
-        self.current = Some((node, now + self.duration(node)));
+        let until =
+            (behavior.action != teamtree_tree::Action::Hold).then(|| now + self.duration(node));
+        self.current = Some((node, until));
         Ok(Started::default())
     }
     fn poll(&mut self, now: Time) -> Result<Option<ExecEnd<String>>, HalError> {
         match self.current {
-            Some((node, until)) if now >= until => {
+            Some((node, Some(until))) if now >= until => {
                 self.current = None;
                 Ok(Some(ExecEnd::Done(node)))
             }
@@ -329,11 +348,17 @@ impl Executor for TimedExecutor {
     fn abort(&mut self, _now: Time) -> Result<Option<NodeId>, HalError> {
         Ok(self.current.take().map(|(n, _)| n))
     }
+    fn release(&mut self, node: NodeId, _now: Time) -> Result<(), HalError> {
+        if self.current.is_some_and(|(n, _)| n == node) {
+            self.current = None;
+        }
+        Ok(())
+    }
     fn busy(&self) -> Option<NodeId> {
         self.current.map(|(n, _)| n)
     }
     fn wake_at(&self) -> Option<Time> {
-        self.current.map(|(_, until)| until)
+        self.current.and_then(|(_, until)| until)
     }
 }
 

@@ -15,8 +15,8 @@ use teamtree_tree::{FlatTree, Goal, NodeId};
 use crate::agent::{Agent, AgentConfig, AgentEvent, Decision, Status};
 use crate::hooks::{Collision, CollisionHook, CollisionResolution};
 use crate::invariants::check_run;
-use crate::member::votes_text;
-use crate::transport::{InProcNetwork, InProcTransport, LinkConfig, Transport};
+use crate::member::{votes_text, Member, Step, TimedExecutor};
+use crate::transport::{InProcNetwork, InProcTransport, LinkConfig};
 use crate::{AgentId, AgentKind, Rng, RuntimeError, Timeline};
 
 /// How a simulated person answers "Should I grab the cup?".
@@ -214,9 +214,10 @@ impl CollisionHook for SimDialogue {
     }
 }
 
-struct Member {
-    agent: Agent,
-    transport: InProcTransport,
+/// One simulated agent: a runtime member (robots execute through its timed executor; people
+/// are simulated here and only observed by their agent), and what the simulation keeps.
+struct Seat {
+    member: Member<InProcTransport, TimedExecutor>,
     rng: Rng,
     durations: Vec<f64>,
     alive: bool,
@@ -286,7 +287,7 @@ pub fn simulate(
         told_to_move_on: Vec::new(),
     };
     let team: BTreeSet<AgentId> = agents.iter().map(|(a, _)| a.clone()).collect();
-    let mut members: Vec<Member> = agents
+    let mut members: Vec<Seat> = agents
         .iter()
         .map(|(id, kind)| {
             let mut rng = root_rng.fork(id.as_str());
@@ -295,9 +296,10 @@ pub fn simulate(
                 .iter()
                 .map(|_| rng.range_f64(cfg.duration.0, cfg.duration.1))
                 .collect();
-            Member {
-                transport: network.endpoint(id),
-                agent: new_agent(tree, cfg, &team, id, *kind, &durations, 1),
+            let transport = network.endpoint(id);
+            let agent = new_agent(tree, cfg, &team, id, *kind, &durations, 1);
+            Seat {
+                member: Member::new(agent, transport, timed(tree, &durations)),
                 rng,
                 durations,
                 alive: true,
@@ -349,7 +351,7 @@ pub fn simulate(
         apply_cuts(&network, &cfg.cuts, &robot_ids, t, &mut cut_links);
         // Restarts: the process goes (its work is lost), then a new incarnation comes.
         for (ri, r) in cfg.restarts.iter().enumerate() {
-            let Some(m) = members.iter_mut().find(|m| *m.agent.id() == r.agent) else {
+            let Some(m) = members.iter_mut().find(|m| *m.member.agent.id() == r.agent) else {
                 continue;
             };
             if restarted[ri] == Restarting::Pending && t >= Time::ZERO + r.at && m.alive {
@@ -364,13 +366,14 @@ pub fn simulate(
                 say(&mut log, t, &r.agent, "stops (restart)".into());
             } else if restarted[ri] == Restarting::Down && t >= Time::ZERO + r.at + r.down {
                 restarted[ri] = Restarting::Back;
-                let incarnation = m.agent.incarnation() + 1;
-                m.agent = new_agent(
+                let incarnation = m.member.agent.incarnation() + 1;
+                m.member.executor = timed(tree, &m.durations);
+                m.member.agent = new_agent(
                     tree,
                     cfg,
                     &team,
                     &r.agent,
-                    m.agent.kind(),
+                    m.member.agent.kind(),
                     &m.durations,
                     incarnation,
                 );
@@ -391,7 +394,7 @@ pub fn simulate(
             if t >= Time::ZERO + *when {
                 if let Some(m) = members
                     .iter_mut()
-                    .find(|m| m.agent.id() == victim && m.alive)
+                    .find(|m| m.member.agent.id() == victim && m.alive)
                 {
                     m.alive = false;
                     m.killed_at = Some(t);
@@ -408,12 +411,14 @@ pub fn simulate(
         for (human, node) in std::mem::take(&mut dialogue.told_to_move_on) {
             if let Some(m) = members
                 .iter_mut()
-                .find(|m| *m.agent.id() == human && m.alive)
+                .find(|m| *m.member.agent.id() == human && m.alive)
             {
                 m.avoided.insert(node);
-                if let (Status::Working { node: w, .. }, Some(e)) = (m.agent.status(), m.current) {
+                if let (Status::Working { node: w, .. }, Some(e)) =
+                    (m.member.agent.status(), m.current)
+                {
                     if w == node {
-                        m.agent.stop_observed(t, "the robot takes it");
+                        m.member.agent.stop_observed(t, "the robot takes it");
                         executions[e].end = t;
                         executions[e].outcome = Outcome::Aborted;
                         m.current = None;
@@ -426,46 +431,46 @@ pub fn simulate(
         // People see each other reach: none picks what another person is on.
         let mut people_busy: Vec<(AgentId, NodeId)> = members
             .iter()
-            .filter(|m| m.alive && m.agent.kind() == AgentKind::Human)
+            .filter(|m| m.alive && m.member.agent.kind() == AgentKind::Human)
             .filter_map(|m| {
                 m.current
-                    .map(|e| (m.agent.id().clone(), executions[e].node))
+                    .map(|e| (m.member.agent.id().clone(), executions[e].node))
             })
             .collect();
         for (mi, m) in members.iter_mut().enumerate() {
             if !m.alive {
                 continue;
             }
-            for msg in m.transport.drain()? {
-                m.agent.receive(msg, t);
-            }
+            m.member.receive(t)?;
             // People see the table; robots see it only if the scenario gives them perception.
-            let latency = if m.agent.kind() == AgentKind::Human {
+            let latency = if m.member.agent.kind() == AgentKind::Human {
                 Some(Duration::ZERO)
             } else {
                 cfg.perception
             };
             if let Some(lat) = latency {
                 while m.seen_world < world_done.len() && world_done[m.seen_world].0 + lat <= t {
-                    m.agent.observe_done(world_done[m.seen_world].1);
+                    m.member.agent.observe_done(world_done[m.seen_world].1);
                     m.seen_world += 1;
                 }
             }
             // A person stops when they see that what they reached for is already done.
-            if let (Status::Working { node, .. }, Some(e)) = (m.agent.status(), m.current) {
-                if m.agent.kind() == AgentKind::Human && m.agent.is_done(node) {
-                    m.agent.stop_observed(t, "it is already done");
+            if let (Status::Working { node, .. }, Some(e)) = (m.member.agent.status(), m.current) {
+                if m.member.agent.kind() == AgentKind::Human && m.member.agent.is_done(node) {
+                    m.member.agent.stop_observed(t, "it is already done");
                     executions[e].end = t;
                     executions[e].outcome = Outcome::Aborted;
                     ends[e] = None;
                     m.current = None;
                 }
             }
-            let decisions = m.agent.tick(t, &mut dialogue);
+            let decisions = m.member.agent.tick(t, &mut dialogue);
+            let robot = m.member.agent.kind() == AgentKind::Robot;
+            let mut to_execute = Vec::new();
             for d in decisions {
                 match d {
                     Decision::Start(node)
-                        if m.agent.kind() == AgentKind::Robot
+                        if robot
                             && cfg.perception.is_some_and(|lat| {
                                 world_done
                                     .iter()
@@ -475,36 +480,15 @@ pub fn simulate(
                         // The arm finds the object already at its target: nothing to do.
                         executions.push(Execution {
                             node,
-                            agent: m.agent.id().clone(),
+                            agent: m.member.agent.id().clone(),
                             start: t,
                             end: t,
                             outcome: Outcome::AlreadyDone,
                         });
                         ends.push(None);
-                        m.agent.finish(node, t);
+                        m.member.agent.finish(node, t);
                     }
-                    Decision::Start(node) => {
-                        let dur = if tree
-                            .node(node)
-                            .behavior()
-                            .is_some_and(|b| b.action == teamtree_tree::Action::Hold)
-                        {
-                            f64::INFINITY
-                        } else {
-                            bidx.get(&node)
-                                .map(|i| m.durations[*i])
-                                .unwrap_or(cfg.duration.0)
-                        };
-                        executions.push(Execution {
-                            node,
-                            agent: m.agent.id().clone(),
-                            start: t,
-                            end: t,
-                            outcome: Outcome::Unfinished,
-                        });
-                        ends.push(dur.is_finite().then(|| t + Duration::from_secs_f64(dur)));
-                        m.current = Some(executions.len() - 1);
-                    }
+                    d if robot => to_execute.push(d),
                     Decision::Abort(_) => {
                         if let Some(e) = m.current.take() {
                             executions[e].end = t;
@@ -512,57 +496,88 @@ pub fn simulate(
                             ends[e] = None;
                         }
                     }
-                    Decision::Release(node) => {
+                    // A person's agent never starts or holds anything: the person acts.
+                    Decision::Start(_) | Decision::Release(_) => {}
+                }
+            }
+            for step in m.member.carry_out(to_execute, t)? {
+                match step {
+                    Step::Started { node, .. } => {
+                        executions.push(Execution {
+                            node,
+                            agent: m.member.agent.id().clone(),
+                            start: t,
+                            end: t,
+                            outcome: Outcome::Unfinished,
+                        });
+                        ends.push(None);
+                        m.current = Some(executions.len() - 1);
+                    }
+                    Step::Aborted { .. } => {
+                        if let Some(e) = m.current.take() {
+                            executions[e].end = t;
+                            executions[e].outcome = Outcome::Aborted;
+                        }
+                    }
+                    Step::Released { node, .. } => {
                         if let Some(e) = m.current.take() {
                             executions[e].end = t;
                             executions[e].outcome = Outcome::Done;
-                            ends[e] = None;
                             world_done.push((t, node));
                         }
                     }
+                    Step::Refused { .. } | Step::Ended { .. } => {}
                 }
             }
             // A simulated person decides what to do next.
-            if m.agent.kind() == AgentKind::Human
-                && m.agent.status() == Status::Idle
+            if m.member.agent.kind() == AgentKind::Human
+                && m.member.agent.status() == Status::Idle
                 && t >= m.next_think
             {
                 let others: Vec<NodeId> = people_busy
                     .iter()
-                    .filter(|(h, _)| h != m.agent.id())
+                    .filter(|(h, _)| h != m.member.agent.id())
                     .map(|(_, n)| *n)
                     .collect();
                 let clear = |b: &NodeId| {
-                    !m.avoided.contains(b) && !others.iter().any(|o| m.agent.conflicts(*o, *b))
+                    !m.avoided.contains(b)
+                        && !others.iter().any(|o| m.member.agent.conflicts(*o, *b))
                 };
-                let free: Vec<NodeId> = m.agent.eligible().into_iter().filter(clear).collect();
-                let allowed: Vec<NodeId> = m.agent.allowed().into_iter().filter(clear).collect();
+                let free: Vec<NodeId> = m
+                    .member
+                    .agent
+                    .eligible()
+                    .into_iter()
+                    .filter(clear)
+                    .collect();
+                let allowed: Vec<NodeId> =
+                    m.member.agent.allowed().into_iter().filter(clear).collect();
                 let pick = if !allowed.is_empty() && m.rng.chance(1.0 - cfg.human_notices) {
                     Some(allowed[m.rng.below(allowed.len())])
                 } else {
                     (!free.is_empty()).then(|| free[m.rng.below(free.len())])
                 };
                 if let Some(node) = pick {
-                    m.agent.start_observed(node, t);
+                    m.member.agent.start_observed(node, t);
                     let dur = bidx
                         .get(&node)
                         .map(|i| m.durations[*i])
                         .unwrap_or(cfg.duration.0);
                     executions.push(Execution {
                         node,
-                        agent: m.agent.id().clone(),
+                        agent: m.member.agent.id().clone(),
                         start: t,
                         end: t,
                         outcome: Outcome::Unfinished,
                     });
                     ends.push(Some(t + Duration::from_secs_f64(dur)));
                     m.current = Some(executions.len() - 1);
-                    people_busy.push((m.agent.id().clone(), node));
+                    people_busy.push((m.member.agent.id().clone(), node));
                 }
                 m.next_think = t + Duration::from_secs_f64(cfg.human_think);
             }
-            for (at, ev) in m.agent.take_events() {
-                let id = m.agent.id().clone();
+            for (at, ev) in m.member.agent.take_events() {
+                let id = m.member.agent.id().clone();
                 let text = match ev {
                     AgentEvent::Claimed { node, potential } => {
                         format!("claims   {} (potential {potential:.3})", tree.label(node))
@@ -623,44 +638,52 @@ pub fn simulate(
                 };
                 say(&mut log, at, &id, text);
             }
-            timelines[mi].extend(m.agent.take_changes());
+            timelines[mi].extend(m.member.agent.take_changes());
         }
-        // Behaviors that end now.
+        // Behaviors that end now: a robot's executor says so, a person's time is up.
         for m in members.iter_mut().filter(|m| m.alive) {
+            if m.member.agent.kind() == AgentKind::Robot {
+                if let Some(Step::Ended { end, .. }) = m.member.progress(t)? {
+                    if let Some(e) = m.current.take() {
+                        executions[e].end = t;
+                        executions[e].outcome = Outcome::Done;
+                        world_done.push((t, end.node()));
+                    }
+                }
+                continue;
+            }
             if let Some(e) = m.current {
                 if ends[e].is_some_and(|end| end <= t) {
                     let node = executions[e].node;
                     executions[e].end = t;
                     executions[e].outcome = Outcome::Done;
-                    m.agent.finish(node, t);
+                    m.member.agent.finish(node, t);
                     world_done.push((t, node));
                     m.current = None;
-                    if m.agent.kind() == AgentKind::Human {
+                    if m.member.agent.kind() == AgentKind::Human {
                         m.next_think = t + Duration::from_secs_f64(cfg.human_think);
                     }
                 }
             }
         }
         for m in members.iter_mut().filter(|m| m.alive) {
-            for (at, ev) in m.agent.take_events() {
+            for (at, ev) in m.member.agent.take_events() {
                 if let AgentEvent::Finished { node } = ev {
                     say(
                         &mut log,
                         at,
-                        m.agent.id(),
+                        m.member.agent.id(),
                         format!("finishes {}", tree.label(node)),
                     );
                 }
             }
-            if let Some(msg) = m.agent.take_outbox() {
-                m.transport.publish(&msg)?;
-            }
+            m.member.publish()?;
         }
         if members.iter().any(|m| m.alive)
             && members
                 .iter()
                 .filter(|m| m.alive)
-                .all(|m| m.agent.task_done())
+                .all(|m| m.member.agent.task_done())
         {
             completed = true;
             break;
@@ -674,8 +697,8 @@ pub fn simulate(
 
     for (mi, m) in members.iter_mut().enumerate() {
         if m.alive {
-            m.agent.refresh(t);
-            timelines[mi].extend(m.agent.take_changes());
+            m.member.agent.refresh(t);
+            timelines[mi].extend(m.member.agent.take_changes());
         }
     }
     let skills = chosen_skills(tree, &members);
@@ -694,15 +717,17 @@ pub fn simulate(
     let agents = members
         .iter()
         .map(|m| {
-            let mine = executions.iter().filter(|e| e.agent == *m.agent.id());
+            let mine = executions
+                .iter()
+                .filter(|e| e.agent == *m.member.agent.id());
             AgentSummary {
-                id: m.agent.id().clone(),
-                kind: m.agent.kind(),
+                id: m.member.agent.id().clone(),
+                kind: m.member.agent.kind(),
                 behaviors_done: mine.clone().filter(|e| e.outcome == Outcome::Done).count(),
                 busy_s: mine
                     .map(|e| e.end.saturating_sub(e.start).as_secs_f64())
                     .sum(),
-                messages_sent: m.agent.messages_sent(),
+                messages_sent: m.member.agent.messages_sent(),
                 killed_at: m.killed_at.map(Time::as_secs_f64),
             }
         })
@@ -715,7 +740,7 @@ pub fn simulate(
         log,
         timelines: members
             .iter()
-            .map(|m| m.agent.id().clone())
+            .map(|m| m.member.agent.id().clone())
             .zip(timelines)
             .collect(),
         agents,
@@ -807,12 +832,23 @@ fn apply_cuts(
     *cut = want;
 }
 
-fn chosen_skills(tree: &FlatTree, members: &[Member]) -> BTreeMap<NodeId, usize> {
+/// A robot's executor: each behavior takes its drawn duration (a HOLD, until released).
+fn timed(tree: &FlatTree, durations: &[f64]) -> TimedExecutor {
+    TimedExecutor::with_durations(
+        tree.behaviors
+            .iter()
+            .zip(durations)
+            .map(|(b, d)| (*b, Duration::from_secs_f64(*d)))
+            .collect(),
+    )
+}
+
+fn chosen_skills(tree: &FlatTree, members: &[Seat]) -> BTreeMap<NodeId, usize> {
     let mut out = BTreeMap::new();
     for (i, n) in tree.nodes.iter().enumerate() {
         if n.goal() == Some(Goal::Skill) {
             let id = NodeId(i as u32);
-            if let Some(c) = members.iter().find_map(|m| m.agent.skill_choice(id)) {
+            if let Some(c) = members.iter().find_map(|m| m.member.agent.skill_choice(id)) {
                 out.insert(id, c);
             }
         }
