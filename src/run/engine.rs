@@ -1,6 +1,8 @@
 //! The run loop: every robot arm and every simulated person is its own
-//! `teamtree_runtime::Agent` over the in-process network; each tick merges peer states,
-//! decides, executes on the twin, and steps the twin.
+//! `teamtree_runtime::Agent` over the in-process network, each a runtime [`Member`] whose
+//! phases (receive, observe, tick, execute, progress, publish) are the ones `teamtree agent`
+//! runs; a pass here adds what only a twin has (stepping physics, simulated people, injected
+//! faults) as named phases of [`RunLoop::pass`].
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::sync::Arc;
@@ -8,27 +10,27 @@ use std::time::Duration;
 
 use teamtree_executor::{ArmExecutor, PLACED_WITHIN};
 use teamtree_hal::{Clock, JointState, JointTrajectory, Time};
-use teamtree_intent::{
-    Fault, FaultKind as SeedFault, FaultResolution, IntentConfig, IntentTracker, ObjectStatus,
-};
+use teamtree_intent::{Fault, IntentConfig, IntentTracker, ObjectStatus};
 use teamtree_runtime::{
     Agent, AgentConfig, AgentEvent, AgentId, AllocationConfig, CollisionResolution, Decision,
-    InProcNetwork, InProcTransport, LinkConfig, PeerMessage, Rng, Timeline, Transport,
+    ExecEnd, Executor, InProcNetwork, InProcTransport, LinkConfig, Member, PeerMessage, Rng,
+    StartRefused, Step, Timeline, Watched,
 };
-use teamtree_runtime::{ExecEnd, Executor, StartRefused};
 use teamtree_sim::{Point, SpeechMode, SpeechRoom, Twin, TwinWorld};
 use teamtree_tree::{FlatTree, NodeId};
 
 use super::backend::{arm_executor, kinematic_twin, mujoco_twin};
 use super::dialogue::DialogueHook;
 use super::error::RunError;
-use super::faults::settle_fault;
+use super::log::Log;
 use super::person::{Errand, ErrandKind, Person, PersonEvent};
 use super::report::{
     AgentReport, CollisionReport, ExecOutcome, Execution, FaultReport, Line, ObjectReport,
     RunReport, Sighting, Turn,
 };
 use super::scenario::{AllocationMode, Backend, CameraMode, FaultKind, Scenario, SpeechFile};
+use super::seat::{member_error, Body, Seat};
+use super::settle::{settle_raised, FaultBook, FaultCx};
 use super::timing::{person_prior, robot_durations};
 use super::voice::Voice;
 
@@ -92,87 +94,6 @@ pub enum Hold {
     Stop,
 }
 
-enum Role {
-    Robot(Box<ArmExecutor>),
-    Person(Box<Person>),
-}
-
-struct Member {
-    agent: Agent,
-    transport: InProcTransport,
-    role: Role,
-    alive: bool,
-    /// Index into the executions of what this member is on.
-    current: Option<usize>,
-}
-
-fn dist(a: Point, b: Point) -> f64 {
-    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
-}
-
-fn object_of(tree: &FlatTree, node: NodeId) -> String {
-    tree.node(node)
-        .behavior()
-        .map(|b| b.object.clone())
-        .unwrap_or_default()
-}
-
-fn secs(t: Time) -> f64 {
-    t.as_secs_f64()
-}
-
-struct Log<'a> {
-    lines: Vec<Line>,
-    turns: Vec<Turn>,
-    observer: &'a mut dyn Observer,
-}
-
-impl Log<'_> {
-    /// A dialogue turn: a progress line, the report, and the observer (bag, ROS 2).
-    #[allow(clippy::too_many_arguments)]
-    fn turn(
-        &mut self,
-        at: Time,
-        topic: &str,
-        speaker: &str,
-        text: &str,
-        heard: Option<&str>,
-        object: &str,
-        resolution: Option<String>,
-    ) -> Result<(), RunError> {
-        let heard = heard
-            .map(|h| format!(" (heard \"{h}\")"))
-            .unwrap_or_default();
-        self.say(at, speaker, format!("says \"{text}\"{heard}"));
-        let turn = Turn {
-            at: secs(at),
-            topic: topic.to_string(),
-            speaker: speaker.to_string(),
-            text: text.to_string(),
-            object: object.to_string(),
-            resolution,
-        };
-        self.observer.dialogue(&turn).map_err(RunError::Record)?;
-        if turn.resolution.is_some() {
-            self.observer.question_closed();
-        } else if turn.text.trim_end().ends_with('?') {
-            self.observer.question(&turn.speaker, &turn.text);
-        }
-        self.turns.push(turn);
-        Ok(())
-    }
-
-    fn say(&mut self, at: Time, agent: &str, text: String) {
-        let line = Line {
-            at: secs(at),
-            agent: agent.to_string(),
-            text,
-        };
-        self.observer.line(&line);
-        self.lines.push(line);
-    }
-}
-
 /// Run a scenario to the end (task done or `max_time`), headless. `seed` overrides the
 /// scenario's.
 pub fn run_scenario(
@@ -224,233 +145,274 @@ pub fn run_on_twin(
 pub fn run_on_twin_seeing(
     s: &Scenario,
     twin_arc: Arc<dyn Twin>,
-    mut eyes: Option<super::eyes::HandEye>,
+    eyes: Option<super::eyes::HandEye>,
     seed: Option<u64>,
     observer: &mut dyn Observer,
 ) -> Result<RunReport, RunError> {
-    let twin: &dyn Twin = twin_arc.as_ref();
-    let world = Arc::new(TwinWorld::new(twin_arc.clone()));
     let seed = seed.unwrap_or(s.file.seed);
-    let speech = match &s.file.speech {
-        SpeechFile::Text => SpeechMode::Text,
-        SpeechFile::Audio { dir } => SpeechMode::Audio(dir.clone()),
-    };
-    for o in &s.file.objects {
-        twin.object(&o.name)?;
-    }
-    let clock = twin.clock();
-    let clock_arc: Arc<dyn Clock> = Arc::new(clock.clone());
-    let net = InProcNetwork::new(LinkConfig::default(), seed, clock_arc);
-    let tree = Arc::new(s.tree.clone());
-    let mut team: BTreeSet<AgentId> = s
-        .sides
-        .iter()
-        .map(|(n, _)| AgentId::new(n))
-        .chain(s.file.agents.humans.iter().map(|h| AgentId::new(&h.name)))
-        .collect();
-    // The lab PC that runs this loop is a witness (a voter without an arm, PROTOCOL.md): a
-    // pair of arms keeps a majority when one of them dies.
-    let witness_id = ["lab", "lab-witness", "teamtree-lab"]
-        .iter()
-        .map(|n| AgentId::new(n))
-        .find(|n| !team.contains(n))
-        .unwrap_or_else(|| AgentId::new("teamtree-lab-witness"));
-    team.insert(witness_id.clone());
-    let mut witness = Agent::new(
-        AgentConfig {
-            team: Some(team.clone()),
-            ..AgentConfig::witness(witness_id.as_str())
-        },
-        tree.clone(),
-    );
-    let mut witness_link = net.endpoint(&witness_id);
-    let targets = s.targets();
-    let rng = Rng::new(seed);
-    let mut members = Vec::new();
-    // Each robot's activation potential per behavior, to restore after a retry pause.
-    let mut base_potential: BTreeMap<(usize, NodeId), f64> = BTreeMap::new();
-    let starts: BTreeMap<String, Point> = twin.objects();
-    for (name, side) in &s.sides {
-        let mut agent = Agent::new(
-            AgentConfig {
-                team: Some(team.clone()),
-                ..AgentConfig::robot(name)
-            },
-            tree.clone(),
-        );
-        let exec = arm_executor(name, *side, twin, world.clone(), &targets)?;
-        if s.file.allocation == AllocationMode::Time {
-            agent.use_time(AllocationConfig {
-                person_prior: person_prior(s).unwrap_or(AllocationConfig::default().person_prior),
-                ..AllocationConfig::default()
-            });
-            for (b, d) in robot_durations(&tree, &exec) {
-                agent.set_duration(b, d);
-            }
-        }
-        // Activation potential: the nearer arm is the better one for an object.
-        for b in &tree.behaviors {
-            let p = twin
-                .object(&object_of(&tree, *b))
-                .map(|p| exec.potential_at(p))
-                .unwrap_or(0.0);
-            agent.set_potential(*b, p);
-            base_potential.insert((members.len(), *b), p);
-        }
-        members.push(Member {
-            transport: net.endpoint(agent.id()),
-            agent,
-            role: Role::Robot(Box::new(exec)),
-            alive: true,
-            current: None,
-        });
-    }
-    for h in &s.file.agents.humans {
-        twin.add_hand(&h.name, h.rest)?;
-        world.watch_hand(&h.name);
-        let tracker = match s.file.camera.mode {
-            CameraMode::Target => None,
-            CameraMode::Oracle | CameraMode::Render => {
-                let objects: Vec<(String, Point)> = twin.objects().into_iter().collect();
-                let mut tr =
-                    IntentTracker::new(&objects, IntentConfig::default()).map_err(|e| {
-                        RunError::Scenario {
-                            source_name: s.source.clone(),
-                            field: "objects".into(),
-                            reason: format!("the intent system refuses them: {e}"),
-                        }
-                    })?;
-                for (name, g) in &targets {
-                    tr.set_target(name, *g).map_err(|e| RunError::Scenario {
-                        source_name: s.source.clone(),
-                        field: "objects".into(),
-                        reason: format!("the intent system refuses the target of '{name}': {e}"),
-                    })?;
-                }
-                Some(tr)
-            }
-        };
-        let agent = Agent::new(
-            AgentConfig {
-                team: Some(team.clone()),
-                ..AgentConfig::human(&h.name)
-            },
-            tree.clone(),
-        );
-        members.push(Member {
-            transport: net.endpoint(agent.id()),
-            agent,
-            role: Role::Person(Box::new({
-                let p = Person::new(h, rng.fork(&h.name), tracker);
-                match eyes.take() {
-                    Some(e) => p.seen_through(e),
-                    None => p,
-                }
-            })),
-            alive: true,
-            current: None,
-        });
-    }
-    let room = SpeechRoom::new(clock.clone(), speech, "robot").map_err(|e| RunError::Device {
-        agent: "speech".into(),
-        reason: e.to_string(),
-    })?;
-    let voice = Voice::new(room);
-    if observer.answers_elsewhere() {
-        voice.answers_from_elsewhere();
-    }
-    let mut hook = DialogueHook::new(
-        tree.clone(),
-        s.file.dialogue,
-        &s.file.agents.humans,
-        voice.clone(),
-    )?;
-    let mut faults: Vec<_> = s.file.faults.iter().map(|f| (f.clone(), false)).collect();
-    let tick = Duration::from_secs_f64(s.file.tick);
-    let notice = Duration::from_secs_f64(s.file.camera.notice);
-    let max_time = Time::from_secs_f64(s.file.max_time);
-    let mut log = Log {
-        lines: Vec::new(),
-        turns: Vec::new(),
-        observer,
-    };
-    let mut executions: Vec<Execution> = Vec::new();
-    let mut collisions = Vec::new();
-    let mut fault_reports = Vec::new();
-    let mut timelines: Vec<(AgentId, Vec<_>)> = members
-        .iter()
-        .map(|m| (m.agent.id().clone(), Vec::new()))
-        .collect();
-    let mut completed = false;
-    let mut ticks = 0u64;
-    let mut next_poses = Time::ZERO;
-    // Injected perception errors waiting for a robot's next grasp.
-    let mut pending_miss: BTreeMap<String, Point> = BTreeMap::new();
-    // Faults detected this tick, settled once every member has ticked.
-    let mut raised: Vec<(usize, NodeId, Fault)> = Vec::new();
-    // robot_retry: (when, robot member, behavior) its potential comes back.
-    let mut retries: Vec<(Time, usize, NodeId)> = Vec::new();
-    let mut t = clock.now();
-    let target_of = |o: &str| targets.get(o).copied();
+    let mut run = RunLoop::new(s, twin_arc.as_ref(), twin_arc.clone(), eyes, seed, observer)?;
+    while run.pass()? == Pass::Again {}
+    run.report(seed)
+}
 
-    loop {
-        ticks += 1;
-        if log.observer.hold(t) == Hold::Stop {
-            log.say(
-                t,
+/// Whether the run goes on after a pass.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Pass {
+    Again,
+    Over,
+}
+
+/// Everything one run holds: the twin, the team's seats (each a runtime member with its
+/// executor), the lab's witness, the dialogues, and what the report will say.
+struct RunLoop<'a> {
+    s: &'a Scenario,
+    twin: &'a dyn Twin,
+    tree: Arc<FlatTree>,
+    targets: BTreeMap<String, Point>,
+    /// Where each object stood at the start.
+    starts: BTreeMap<String, Point>,
+    net: InProcNetwork,
+    seats: Vec<Seat>,
+    /// The lab PC that runs this loop is a witness (a voter without an arm, PROTOCOL.md): a
+    /// pair of arms keeps a majority when one of them dies.
+    witness: Member<InProcTransport, Watched>,
+    hook: DialogueHook,
+    voice: Voice,
+    log: Log<'a>,
+    /// Injected faults of the scenario, and whether each fired.
+    injected: Vec<(super::scenario::FaultFile, bool)>,
+    /// Each robot's activation potential per behavior, to restore after a retry pause.
+    base_potential: BTreeMap<(usize, NodeId), f64>,
+    /// Injected perception errors waiting for a robot's next grasp.
+    pending_miss: BTreeMap<String, Point>,
+    /// Faults detected this tick, settled once every member has ticked.
+    raised: Vec<(usize, NodeId, Fault)>,
+    faults: FaultBook,
+    executions: Vec<Execution>,
+    collisions: Vec<CollisionReport>,
+    timelines: Vec<teamtree_runtime::AgentTimeline>,
+    tick: Duration,
+    notice: Duration,
+    max_time: Time,
+    next_poses: Time,
+    t: Time,
+    ticks: u64,
+    completed: bool,
+}
+
+impl<'a> RunLoop<'a> {
+    fn new(
+        s: &'a Scenario,
+        twin: &'a dyn Twin,
+        twin_arc: Arc<dyn Twin>,
+        mut eyes: Option<super::eyes::HandEye>,
+        seed: u64,
+        observer: &'a mut dyn Observer,
+    ) -> Result<RunLoop<'a>, RunError> {
+        let world = Arc::new(TwinWorld::new(twin_arc));
+        for o in &s.file.objects {
+            twin.object(&o.name)?;
+        }
+        let clock = twin.clock();
+        let clock_arc: Arc<dyn Clock> = Arc::new(clock.clone());
+        let net = InProcNetwork::new(LinkConfig::default(), seed, clock_arc);
+        let tree = Arc::new(s.tree.clone());
+        let mut team: BTreeSet<AgentId> = s
+            .sides
+            .iter()
+            .map(|(n, _)| AgentId::new(n))
+            .chain(s.file.agents.humans.iter().map(|h| AgentId::new(&h.name)))
+            .collect();
+        let witness_id = ["lab", "lab-witness", "teamtree-lab"]
+            .iter()
+            .map(|n| AgentId::new(n))
+            .find(|n| !team.contains(n))
+            .unwrap_or_else(|| AgentId::new("teamtree-lab-witness"));
+        team.insert(witness_id.clone());
+        let witness = Member::new(
+            Agent::new(
+                AgentConfig {
+                    team: Some(team.clone()),
+                    ..AgentConfig::witness(witness_id.as_str())
+                },
+                tree.clone(),
+            ),
+            net.endpoint(&witness_id),
+            Watched,
+        );
+        let targets = s.targets();
+        let starts: BTreeMap<String, Point> = twin.objects();
+        let mut seats = Vec::new();
+        let mut base_potential = BTreeMap::new();
+        for (name, side) in &s.sides {
+            let exec = arm_executor(name, *side, twin, world.clone(), &targets)?;
+            let agent = robot_agent(s, twin, &tree, &team, name, &exec, |b, p| {
+                base_potential.insert((seats.len(), b), p);
+            });
+            let link = net.endpoint(agent.id());
+            seats.push(Seat::new(Member::new(
+                agent,
+                link,
+                Body::Arm(Box::new(exec)),
+            )));
+        }
+        let rng = Rng::new(seed);
+        for h in &s.file.agents.humans {
+            twin.add_hand(&h.name, h.rest)?;
+            world.watch_hand(&h.name);
+            let tracker = intent_tracker(s, twin, &targets)?;
+            let agent = Agent::new(
+                AgentConfig {
+                    team: Some(team.clone()),
+                    ..AgentConfig::human(&h.name)
+                },
+                tree.clone(),
+            );
+            let p = Person::new(h, rng.fork(&h.name), tracker);
+            let p = match eyes.take() {
+                Some(e) => p.seen_through(e),
+                None => p,
+            };
+            let link = net.endpoint(agent.id());
+            seats.push(Seat::new(Member::new(
+                agent,
+                link,
+                Body::Person(Box::new(p)),
+            )));
+        }
+        let speech = match &s.file.speech {
+            SpeechFile::Text => SpeechMode::Text,
+            SpeechFile::Audio { dir } => SpeechMode::Audio(dir.clone()),
+        };
+        let room =
+            SpeechRoom::new(clock.clone(), speech, "robot").map_err(|e| RunError::Device {
+                agent: "speech".into(),
+                reason: e.to_string(),
+            })?;
+        let voice = Voice::new(room);
+        if observer.answers_elsewhere() {
+            voice.answers_from_elsewhere();
+        }
+        let hook = DialogueHook::new(
+            tree.clone(),
+            s.file.dialogue,
+            &s.file.agents.humans,
+            voice.clone(),
+        )?;
+        let timelines = seats.iter().map(|m| (m.id().clone(), Vec::new())).collect();
+        Ok(RunLoop {
+            s,
+            twin,
+            tree,
+            targets,
+            starts,
+            net,
+            seats,
+            witness,
+            hook,
+            voice,
+            log: Log {
+                lines: Vec::new(),
+                turns: Vec::new(),
+                observer,
+            },
+            injected: s.file.faults.iter().map(|f| (f.clone(), false)).collect(),
+            base_potential,
+            pending_miss: BTreeMap::new(),
+            raised: Vec::new(),
+            faults: FaultBook::default(),
+            executions: Vec::new(),
+            collisions: Vec::new(),
+            timelines,
+            tick: Duration::from_secs_f64(s.file.tick),
+            notice: Duration::from_secs_f64(s.file.camera.notice),
+            max_time: Time::from_secs_f64(s.file.max_time),
+            next_poses: Time::ZERO,
+            t: clock.now(),
+            ticks: 0,
+            completed: false,
+        })
+    }
+
+    /// One pass of the loop, in its phases: the live view's word, faults, what the table
+    /// shows, the people's dialogues, every member's tick, the witness, errands, fault
+    /// dialogues, completion, then the twin steps and the devices run on.
+    fn pass(&mut self) -> Result<Pass, RunError> {
+        self.ticks += 1;
+        if self.log.observer.hold(self.t) == Hold::Stop {
+            self.log.say(
+                self.t,
                 "lab",
                 "stopped from the live view: every arm holds where it is".into(),
             );
-            break;
+            return Ok(Pass::Over);
         }
-        for text in log.observer.answers() {
-            voice.answer(&text);
+        for text in self.log.observer.answers() {
+            self.voice.answer(&text);
         }
-        // robot_retry: the pause is over, the robot may take the behavior again.
-        retries.retain(|(when, mi, node)| {
+        self.end_retry_pauses();
+        self.inject_faults()?;
+        let world_done = self.table_done();
+        self.undo_or_losers();
+        self.move_people_on()?;
+        let errands = self.tick_members(&world_done)?;
+        self.tick_witness(&world_done)?;
+        self.follow_errands(errands);
+        self.settle_faults()?;
+        if self.task_over() {
+            return Ok(Pass::Over);
+        }
+        self.step_twin()?;
+        self.poll_devices()?;
+        Ok(Pass::Again)
+    }
+
+    /// robot_retry: the pause is over, the robot may take the behavior again.
+    fn end_retry_pauses(&mut self) {
+        let (t, seats, base) = (self.t, &mut self.seats, &self.base_potential);
+        self.faults.retries.retain(|(when, mi, node)| {
             if *when > t {
                 return true;
             }
-            if let Some(p) = base_potential.get(&(*mi, *node)) {
-                members[*mi].agent.set_potential(*node, *p);
+            if let Some(p) = base.get(&(*mi, *node)) {
+                seats[*mi].member.agent.set_potential(*node, *p);
             }
             false
         });
-        // Injected faults.
-        for (f, fired) in faults.iter_mut() {
+    }
+
+    /// The scenario's injected faults that are due: a robot killed, a grip let go, a view off.
+    fn inject_faults(&mut self) -> Result<(), RunError> {
+        let t = self.t;
+        for (f, fired) in self.injected.iter_mut() {
             if *fired || t < Time::from_secs_f64(f.at) {
                 continue;
             }
             *fired = true;
-            let Some(m) = members
-                .iter_mut()
-                .find(|m| m.agent.id().as_str() == f.agent)
-            else {
+            let Some(m) = self.seats.iter_mut().find(|m| m.id().as_str() == f.agent) else {
                 continue;
             };
-            let Role::Robot(r) = &mut m.role else {
+            let device = |e: teamtree_hal::HalError| RunError::Device {
+                agent: f.agent.clone(),
+                reason: e.to_string(),
+            };
+            let Body::Arm(r) = &mut m.member.executor else {
                 continue;
             };
             let what = match f.kind {
                 FaultKind::Kill => {
                     m.alive = false;
-                    net.set_down(m.agent.id(), true);
-                    r.abort(t).map_err(|e| RunError::Device {
-                        agent: f.agent.clone(),
-                        reason: e.to_string(),
-                    })?;
-                    close(&mut executions, &mut m.current, t, ExecOutcome::Killed);
+                    self.net.set_down(m.member.agent.id(), true);
+                    r.abort(t).map_err(device)?;
+                    close(&mut self.executions, &mut m.current, t, ExecOutcome::Killed);
                     "killed (injected): its arm stops and it goes silent".to_string()
                 }
                 FaultKind::Drop => {
-                    r.drop_object().map_err(|e| RunError::Device {
-                        agent: f.agent.clone(),
-                        reason: e.to_string(),
-                    })?;
+                    r.drop_object().map_err(device)?;
                     "the gripper lets go (injected)".to_string()
                 }
                 FaultKind::Miss => {
-                    pending_miss.insert(f.agent.clone(), f.offset);
+                    self.pending_miss.insert(f.agent.clone(), f.offset);
                     let o = f.offset;
                     format!(
                         "its view of the next object it takes is off by {:.0} mm (injected)",
@@ -458,71 +420,79 @@ pub fn run_on_twin_seeing(
                     )
                 }
             };
-            log.say(t, &f.agent, format!("FAULT: {what}"));
-            fault_reports.push(FaultReport {
+            self.log.say(t, &f.agent, format!("FAULT: {what}"));
+            self.faults.reports.push(FaultReport {
                 at: secs(t),
                 agent: f.agent.clone(),
                 what,
                 resolution: None,
             });
         }
-        // The table as the cameras see it (oracle): objects resting at their targets.
-        let busy_objects: BTreeSet<String> = members
+        Ok(())
+    }
+
+    /// The table as the cameras see it (oracle): behaviors whose object rests at its target
+    /// and is in nobody's hands.
+    fn table_done(&self) -> Vec<NodeId> {
+        let busy_objects: BTreeSet<String> = self
+            .seats
             .iter()
             .filter(|m| m.alive)
-            .filter_map(|m| match &m.role {
-                Role::Robot(r) => r.busy(),
-                Role::Person(p) => p.busy(),
-            })
-            .map(|n| object_of(&tree, n))
+            .filter_map(|m| m.member.executor.busy())
+            .map(|n| object_of(&self.tree, n))
             .collect();
-        let objects = twin.objects();
-        let world_done: Vec<NodeId> = tree
+        let objects = self.twin.objects();
+        self.tree
             .behaviors
             .iter()
             .copied()
             .filter(|b| {
-                let o = object_of(&tree, *b);
+                let o = object_of(&self.tree, *b);
                 !busy_objects.contains(&o)
-                    && match (objects.get(&o), targets.get(&o)) {
+                    && match (objects.get(&o), self.targets.get(&o)) {
                         (Some(p), Some(g)) => dist(*p, *g) <= PLACED_WITHIN,
                         _ => false,
                     }
             })
-            .collect();
-        // People told to move on by a dialogue.
-        // OR collisions: the loser's alternative is taken back if it was moved already.
-        for (who, undo) in std::mem::take(&mut hook.undos) {
-            let (Some(start), Ok(now_at)) =
-                (starts.get(&undo.object).copied(), twin.object(&undo.object))
-            else {
+            .collect()
+    }
+
+    /// OR collisions: the loser's alternative is taken back if it was moved already.
+    fn undo_or_losers(&mut self) {
+        for (who, undo) in std::mem::take(&mut self.hook.undos) {
+            let (Some(start), Ok(now_at)) = (
+                self.starts.get(&undo.object).copied(),
+                self.twin.object(&undo.object),
+            ) else {
                 continue;
             };
             if dist(start, now_at) <= PLACED_WITHIN {
                 continue;
             }
-            let Some(node) = tree.find_object(&undo.object) else {
+            let Some(node) = self.tree.find_object(&undo.object) else {
                 continue;
             };
-            let robot = members
+            let robot = self
+                .seats
                 .iter()
-                .find(|m| matches!(m.role, Role::Robot(_)))
-                .map(|m| m.agent.id().to_string())
+                .find(|m| m.arm().is_some())
+                .map(|m| m.id().to_string())
                 .unwrap_or_default();
-            match members
+            match self
+                .seats
                 .iter_mut()
-                .find(|m| *m.agent.id() == who)
-                .map(|m| &mut m.role)
+                .find(|m| *m.id() == who)
+                .and_then(Seat::person_mut)
             {
-                Some(Role::Person(p)) => p.ask_errand(Errand {
+                Some(p) => p.ask_errand(Errand {
                     kind: ErrandKind::PutBack,
                     node,
                     robot,
                     object: undo.object.clone(),
                     to: start,
                 }),
-                _ => log.say(
-                    t,
+                None => self.log.say(
+                    self.t,
                     who.as_str(),
                     format!(
                         "leaves the {} where it is: a robot does not yet put an OR alternative back",
@@ -531,274 +501,359 @@ pub fn run_on_twin_seeing(
                 ),
             }
         }
-        for (human, node) in std::mem::take(&mut hook.told_to_move_on) {
-            if let Some(m) = members.iter_mut().find(|m| *m.agent.id() == human) {
-                if let Role::Person(p) = &mut m.role {
-                    p.avoided.insert(node);
-                    if p.busy() == Some(node) {
-                        if let Some(PersonEvent::GaveUp(n, why)) =
-                            p.give_up(&mut m.agent, twin, t, "the robot takes it")?
-                        {
-                            log.say(
-                                t,
-                                &p.name,
-                                format!("moves on from the {}: {why}", object_of(&tree, n)),
-                            );
-                        }
-                        close(&mut executions, &mut m.current, t, ExecOutcome::GaveUp);
-                    }
-                }
-            }
-        }
-        let people_busy: Vec<(AgentId, NodeId)> = members
-            .iter()
-            .filter_map(|m| match &m.role {
-                Role::Person(p) => p.busy().map(|n| (m.agent.id().clone(), n)),
-                Role::Robot(_) => None,
-            })
-            .collect();
-        let mut errands_done: Vec<(Errand, Option<AgentId>)> = Vec::new();
-        for (mi, m) in members.iter_mut().enumerate() {
-            if !m.alive {
+    }
+
+    /// People told to move on by a dialogue.
+    fn move_people_on(&mut self) -> Result<(), RunError> {
+        let t = self.t;
+        for (human, node) in std::mem::take(&mut self.hook.told_to_move_on) {
+            let Some(m) = self.seats.iter_mut().find(|m| *m.id() == human) else {
+                continue;
+            };
+            let Body::Person(p) = &mut m.member.executor else {
+                continue;
+            };
+            p.avoided.insert(node);
+            if p.busy() != Some(node) {
                 continue;
             }
-            let id = m.agent.id().clone();
-            for msg in m
-                .transport
-                .drain()
-                .map_err(|e| RunError::Network(e.to_string()))?
+            if let Some(PersonEvent::GaveUp(n, why)) =
+                p.give_up(&mut m.member.agent, self.twin, t, "the robot takes it")?
             {
-                m.agent.receive(msg, t);
+                self.log.say(
+                    t,
+                    &p.name,
+                    format!("moves on from the {}: {why}", object_of(&self.tree, n)),
+                );
             }
-            for n in &world_done {
-                m.agent.observe_done(*n);
+            close(&mut self.executions, &mut m.current, t, ExecOutcome::GaveUp);
+        }
+        Ok(())
+    }
+
+    /// Every live member's pass through the runtime's member phases: receive, observe, tick,
+    /// execute (an arm) or follow the person's hand, then publish. The errands people ended.
+    fn tick_members(&mut self, world_done: &[NodeId]) -> Result<Vec<ErrandEnd>, RunError> {
+        let people_busy: Vec<(AgentId, NodeId)> = self
+            .seats
+            .iter()
+            .filter_map(|m| Some((m.id().clone(), m.person()?.busy()?)))
+            .collect();
+        let mut errands = Vec::new();
+        for mi in 0..self.seats.len() {
+            if !self.seats[mi].alive {
+                continue;
             }
-            let decisions = m.agent.tick(t, &mut hook);
-            for spoken in hook.take_lines() {
-                log.turn(
-                    spoken.at,
-                    "collision",
-                    &spoken.speaker,
-                    &spoken.text,
-                    spoken.heard.as_deref(),
-                    &spoken.object,
-                    spoken.resolution,
-                )?;
+            let t = self.t;
+            let seat = &mut self.seats[mi];
+            seat.member.receive(t).map_err(member_error)?;
+            seat.member.observe(world_done);
+            let decisions = seat.member.agent.tick(t, &mut self.hook);
+            self.speak_dialogue_lines(mi)?;
+            if self.seats[mi].arm().is_some() {
+                self.execute(mi, decisions)?;
+            } else {
+                errands.extend(self.follow_person(mi, &people_busy)?);
             }
-            for e in voice.take_errors() {
-                log.say(t, id.as_str(), format!("SPEECH: {e}"));
-            }
-            match &mut m.role {
-                Role::Robot(r) => {
-                    for d in decisions {
-                        match d {
-                            Decision::Start(node) => {
-                                let object = object_of(&tree, node);
-                                let Some(behavior) = tree.node(node).behavior() else {
-                                    continue;
-                                };
-                                if !targets.contains_key(&object) {
-                                    continue;
-                                }
-                                if let Some(offset) = pending_miss.remove(id.as_str()) {
-                                    r.inject_view_error(offset);
-                                }
-                                match r.start(node, behavior, t) {
-                                    Ok(started) => {
-                                        let traj = started.trajectory.unwrap_or_default();
-                                        log.say(t, id.as_str(), format!("takes the {object}"));
-                                        log.observer
-                                            .command(id.as_str(), t, &traj)
-                                            .map_err(RunError::Record)?;
-                                        m.current =
-                                            Some(open(&mut executions, id.as_str(), object, t));
-                                    }
-                                    Err(StartRefused::Fault(fault)) => {
-                                        raised.push((mi, node, fault));
-                                    }
-                                    Err(StartRefused::Other(reason)) => {
-                                        // Cannot start: report it, and leave it to the others.
-                                        m.agent.set_potential(node, 0.0);
-                                        m.agent.fail(node, &reason, t);
-                                        log.say(t, id.as_str(), format!("FAULT: {reason}"));
-                                        fault_reports.push(FaultReport {
-                                            at: secs(t),
-                                            agent: id.to_string(),
-                                            what: reason,
-                                            resolution: None,
-                                        });
-                                    }
-                                }
-                            }
-                            Decision::Abort(node) => {
-                                r.abort(t).map_err(|e| RunError::Device {
-                                    agent: id.to_string(),
-                                    reason: e.to_string(),
-                                })?;
-                                log.say(
-                                    t,
-                                    id.as_str(),
-                                    format!("stops and leaves the {}", object_of(&tree, node)),
-                                );
-                                close(&mut executions, &mut m.current, t, ExecOutcome::Yielded);
-                            }
-                            Decision::Release(node) => {
-                                r.release(node, t).map_err(|e| RunError::Device {
-                                    agent: id.to_string(),
-                                    reason: e.to_string(),
-                                })?;
-                            }
-                        }
-                    }
-                }
-                Role::Person(p) => {
-                    let others: Vec<NodeId> = people_busy
-                        .iter()
-                        .filter(|(h, _)| *h != id)
-                        .map(|(_, n)| *n)
-                        .collect();
-                    let events =
-                        p.update(&mut m.agent, &tree, twin, &target_of, &others, notice, t)?;
-                    for status in p.take_statuses() {
-                        log.observer
-                            .object_status(t, &p.name, &status)
-                            .map_err(RunError::Record)?;
-                    }
-                    for ev in events {
-                        match ev {
-                            PersonEvent::Reaches(n) => {
-                                let object = object_of(&tree, n);
-                                log.say(t, id.as_str(), format!("reaches for the {object}"));
-                                m.current = Some(open(&mut executions, id.as_str(), object, t));
-                            }
-                            PersonEvent::Started(n) => log.say(
-                                t,
-                                id.as_str(),
-                                format!(
-                                    "is seen going for the {} (intent: Started)",
-                                    object_of(&tree, n)
-                                ),
-                            ),
-                            PersonEvent::Done(n) => log.say(
-                                t,
-                                id.as_str(),
-                                format!(
-                                    "is seen placing the {} (intent: Done)",
-                                    object_of(&tree, n)
-                                ),
-                            ),
-                            PersonEvent::Placed(n) => {
-                                log.say(
-                                    t,
-                                    id.as_str(),
-                                    format!("places the {}", object_of(&tree, n)),
-                                );
-                                close(&mut executions, &mut m.current, t, ExecOutcome::Placed);
-                            }
-                            PersonEvent::GaveUp(n, why) => {
-                                log.say(
-                                    t,
-                                    id.as_str(),
-                                    format!("moves on from the {}: {why}", object_of(&tree, n)),
-                                );
-                                close(&mut executions, &mut m.current, t, ExecOutcome::GaveUp);
-                            }
-                            PersonEvent::ErrandBegun(e) => {
-                                log.say(t, id.as_str(), errand_text(&e, false));
-                                m.current =
-                                    Some(open(&mut executions, id.as_str(), e.object.clone(), t));
-                            }
-                            PersonEvent::ErrandDone(e) => {
-                                log.say(t, id.as_str(), errand_text(&e, true));
-                                close(&mut executions, &mut m.current, t, ExecOutcome::Helped);
-                                errands_done.push((e, None));
-                            }
-                            PersonEvent::ErrandFailed(e, why) => {
-                                log.say(
-                                    t,
-                                    id.as_str(),
-                                    format!("cannot {}: {why}", errand_text(&e, false)),
-                                );
-                                close(&mut executions, &mut m.current, t, ExecOutcome::Failed);
-                                errands_done.push((e, Some(id.clone())));
-                            }
-                        }
-                    }
-                }
-            }
-            for (at, ev) in m.agent.take_events() {
-                match ev {
-                    AgentEvent::Collision {
-                        collision,
-                        resolution,
-                    } => {
-                        let object = object_of(&tree, collision.robot_node);
-                        let res = match resolution {
-                            CollisionResolution::RobotContinues => "robot-continues",
-                            CollisionResolution::HumanContinues => "human-continues",
-                            CollisionResolution::Pending => "pending",
-                        };
-                        log.say(
-                            at,
-                            id.as_str(),
-                            format!("COLLISION with {} on the {object}: {res}", collision.human),
-                        );
-                        collisions.push(CollisionReport {
-                            at: secs(at),
-                            robot: collision.robot.to_string(),
-                            human: collision.human.to_string(),
-                            object,
-                            resolution: res.to_string(),
-                        });
-                    }
-                    AgentEvent::Failed { node, reason } => log.say(
-                        at,
-                        id.as_str(),
-                        format!("gives up the {} for now: {reason}", object_of(&tree, node)),
-                    ),
-                    AgentEvent::PeerExpired { peer } => log.say(
-                        at,
-                        id.as_str(),
-                        format!("lost contact with {peer}: its claims expire"),
-                    ),
-                    _ => {}
-                }
-            }
-            let changes = m.agent.take_changes();
-            log.observer.agent_ticked(t, &m.agent, &changes);
-            timelines[mi].1.extend(changes);
-            if let Some(msg) = m.agent.take_outbox() {
-                log.observer.peer_state(t, &msg).map_err(RunError::Record)?;
-                m.transport
-                    .publish(&msg)
-                    .map_err(|e| RunError::Network(e.to_string()))?;
+            self.publish(mi)?;
+        }
+        Ok(errands)
+    }
+
+    /// The collision dialogue's lines of the tick just made, and speech errors.
+    fn speak_dialogue_lines(&mut self, mi: usize) -> Result<(), RunError> {
+        for spoken in self.hook.take_lines() {
+            self.log.turn(
+                spoken.at,
+                "collision",
+                &spoken.speaker,
+                &spoken.text,
+                spoken.heard.as_deref(),
+                &spoken.object,
+                spoken.resolution,
+            )?;
+        }
+        let id = self.seats[mi].id().to_string();
+        for e in self.voice.take_errors() {
+            self.log.say(self.t, &id, format!("SPEECH: {e}"));
+        }
+        Ok(())
+    }
+
+    /// A robot carries out its decisions on its arm (the runtime's one executor).
+    fn execute(&mut self, mi: usize, decisions: Vec<Decision>) -> Result<(), RunError> {
+        let t = self.t;
+        let seat = &mut self.seats[mi];
+        let id = seat.id().to_string();
+        if decisions.iter().any(|d| matches!(d, Decision::Start(_))) {
+            if let (Some(offset), Body::Arm(r)) =
+                (self.pending_miss.remove(&id), &mut seat.member.executor)
+            {
+                r.inject_view_error(offset);
             }
         }
-        tick_witness(
-            &mut witness,
-            &mut witness_link,
-            &world_done,
+        let steps = seat.member.carry_out(decisions, t).map_err(member_error)?;
+        for step in steps {
+            match step {
+                Step::Started { node, started, .. } => {
+                    let object = object_of(&self.tree, node);
+                    let traj = started.trajectory.unwrap_or_default();
+                    self.log.say(t, &id, format!("takes the {object}"));
+                    self.log
+                        .observer
+                        .command(&id, t, &traj)
+                        .map_err(RunError::Record)?;
+                    self.seats[mi].current = Some(open(&mut self.executions, &id, object, t));
+                }
+                Step::Refused {
+                    node,
+                    refused: StartRefused::Fault(fault),
+                    ..
+                } => self.raised.push((mi, node, fault)),
+                Step::Refused {
+                    refused: StartRefused::Other(reason),
+                    ..
+                } => {
+                    // The member gave it up and left it to the others.
+                    self.log.say(t, &id, format!("FAULT: {reason}"));
+                    self.faults.reports.push(FaultReport {
+                        at: secs(t),
+                        agent: id.clone(),
+                        what: reason,
+                        resolution: None,
+                    });
+                }
+                Step::Aborted { node, .. } => {
+                    self.log.say(
+                        t,
+                        &id,
+                        format!("stops and leaves the {}", object_of(&self.tree, node)),
+                    );
+                    let seat = &mut self.seats[mi];
+                    close(
+                        &mut self.executions,
+                        &mut seat.current,
+                        t,
+                        ExecOutcome::Yielded,
+                    );
+                }
+                Step::Released { .. } | Step::Ended { .. } => {}
+            }
+        }
+        Ok(())
+    }
+
+    /// A simulated person acts by their policy; what the robots' model of them says.
+    fn follow_person(
+        &mut self,
+        mi: usize,
+        people_busy: &[(AgentId, NodeId)],
+    ) -> Result<Vec<ErrandEnd>, RunError> {
+        let t = self.t;
+        let targets = &self.targets;
+        let target_of = |o: &str| targets.get(o).copied();
+        let seat = &mut self.seats[mi];
+        let id = seat.id().clone();
+        let Body::Person(p) = &mut seat.member.executor else {
+            return Ok(Vec::new());
+        };
+        let others: Vec<NodeId> = people_busy
+            .iter()
+            .filter(|(h, _)| *h != id)
+            .map(|(_, n)| *n)
+            .collect();
+        let events = p.update(
+            &mut seat.member.agent,
+            &self.tree,
+            self.twin,
+            &target_of,
+            &others,
+            self.notice,
             t,
-            &mut hook,
-            &mut log,
         )?;
-        // Errands the fault dialogues asked for, done or not.
-        for (e, failed_by) in errands_done {
-            let Some(ri) = members
-                .iter()
-                .position(|m| m.agent.id().as_str() == e.robot)
-            else {
+        for status in p.take_statuses() {
+            self.log
+                .observer
+                .object_status(t, &p.name, &status)
+                .map_err(RunError::Record)?;
+        }
+        let mut errands = Vec::new();
+        for ev in events {
+            if let Some(e) = self.person_event(mi, ev) {
+                errands.push(e);
+            }
+        }
+        Ok(errands)
+    }
+
+    /// Log one event of a person and keep the execution records; an errand that ended.
+    fn person_event(&mut self, mi: usize, ev: PersonEvent) -> Option<ErrandEnd> {
+        let t = self.t;
+        let id = self.seats[mi].id().to_string();
+        let object = |n: NodeId| object_of(&self.tree, n);
+        let (text, record) = match ev {
+            PersonEvent::Reaches(n) => (
+                format!("reaches for the {}", object(n)),
+                Record::Open(object(n)),
+            ),
+            PersonEvent::Started(n) => (
+                format!("is seen going for the {} (intent: Started)", object(n)),
+                Record::Keep,
+            ),
+            PersonEvent::Done(n) => (
+                format!("is seen placing the {} (intent: Done)", object(n)),
+                Record::Keep,
+            ),
+            PersonEvent::Placed(n) => (
+                format!("places the {}", object(n)),
+                Record::Close(ExecOutcome::Placed),
+            ),
+            PersonEvent::GaveUp(n, why) => (
+                format!("moves on from the {}: {why}", object(n)),
+                Record::Close(ExecOutcome::GaveUp),
+            ),
+            PersonEvent::ErrandBegun(e) => {
+                let text = errand_text(&e, false);
+                (text, Record::Open(e.object))
+            }
+            PersonEvent::ErrandDone(e) => {
+                self.log.say(t, &id, errand_text(&e, true));
+                let seat = &mut self.seats[mi];
+                close(
+                    &mut self.executions,
+                    &mut seat.current,
+                    t,
+                    ExecOutcome::Helped,
+                );
+                return Some((e, None));
+            }
+            PersonEvent::ErrandFailed(e, why) => {
+                self.log
+                    .say(t, &id, format!("cannot {}: {why}", errand_text(&e, false)));
+                let seat = &mut self.seats[mi];
+                close(
+                    &mut self.executions,
+                    &mut seat.current,
+                    t,
+                    ExecOutcome::Failed,
+                );
+                return Some((e, Some(AgentId::new(&id))));
+            }
+        };
+        self.log.say(t, &id, text);
+        let seat = &mut self.seats[mi];
+        match record {
+            Record::Open(object) => {
+                seat.current = Some(open(&mut self.executions, &id, object, t));
+            }
+            Record::Close(outcome) => close(&mut self.executions, &mut seat.current, t, outcome),
+            Record::Keep => {}
+        }
+        None
+    }
+
+    /// The member's events of this pass into the log and the report, its timeline changes to
+    /// the observer, and its state on the network.
+    fn publish(&mut self, mi: usize) -> Result<(), RunError> {
+        let id = self.seats[mi].id().to_string();
+        let events = self.seats[mi].member.agent.take_events();
+        for (at, ev) in events {
+            self.agent_event(&id, at, ev);
+        }
+        let t = self.t;
+        let seat = &mut self.seats[mi];
+        let changes = seat.member.agent.take_changes();
+        self.log
+            .observer
+            .agent_ticked(t, &seat.member.agent, &changes);
+        self.timelines[mi].1.extend(changes);
+        if let Some(msg) = seat.member.publish().map_err(member_error)? {
+            self.log
+                .observer
+                .peer_state(t, &msg)
+                .map_err(RunError::Record)?;
+        }
+        Ok(())
+    }
+
+    fn agent_event(&mut self, id: &str, at: Time, ev: AgentEvent) {
+        match ev {
+            AgentEvent::Collision {
+                collision,
+                resolution,
+            } => {
+                let object = object_of(&self.tree, collision.robot_node);
+                let res = match resolution {
+                    CollisionResolution::RobotContinues => "robot-continues",
+                    CollisionResolution::HumanContinues => "human-continues",
+                    CollisionResolution::Pending => "pending",
+                };
+                self.log.say(
+                    at,
+                    id,
+                    format!("COLLISION with {} on the {object}: {res}", collision.human),
+                );
+                self.collisions.push(CollisionReport {
+                    at: secs(at),
+                    robot: collision.robot.to_string(),
+                    human: collision.human.to_string(),
+                    object,
+                    resolution: res.to_string(),
+                });
+            }
+            AgentEvent::Failed { node, reason } => self.log.say(
+                at,
+                id,
+                format!(
+                    "gives up the {} for now: {reason}",
+                    object_of(&self.tree, node)
+                ),
+            ),
+            AgentEvent::PeerExpired { peer } => self.log.say(
+                at,
+                id,
+                format!("lost contact with {peer}: its claims expire"),
+            ),
+            _ => {}
+        }
+    }
+
+    /// One pass of the lab's witness: hear the team, see the world, vote, publish.
+    fn tick_witness(&mut self, world_done: &[NodeId]) -> Result<(), RunError> {
+        let t = self.t;
+        let w = &mut self.witness;
+        w.receive(t).map_err(member_error)?;
+        w.observe(world_done);
+        w.agent.tick(t, &mut self.hook);
+        w.agent.take_events();
+        w.agent.take_changes();
+        if let Some(msg) = w.publish().map_err(member_error)? {
+            self.log
+                .observer
+                .peer_state(t, &msg)
+                .map_err(RunError::Record)?;
+        }
+        Ok(())
+    }
+
+    /// Errands the fault dialogues asked for, done or not.
+    fn follow_errands(&mut self, errands: Vec<ErrandEnd>) {
+        for (e, failed_by) in errands {
+            let Some(ri) = self.seats.iter().position(|m| m.id().as_str() == e.robot) else {
                 continue;
             };
             match (e.kind, failed_by) {
                 // The object is within the robot's reach now: it takes it first.
-                (ErrandKind::HandOver, None) => members[ri].agent.set_potential(e.node, 1e3),
+                (ErrandKind::HandOver, None) => {
+                    self.seats[ri].member.agent.set_potential(e.node, 1e3)
+                }
                 // The person could not bring it: they do it themselves if they can.
                 (ErrandKind::HandOver, Some(p)) => {
-                    if let Some(Role::Person(p)) = members
+                    if let Some(p) = self
+                        .seats
                         .iter_mut()
-                        .find(|m| *m.agent.id() == p)
-                        .map(|m| &mut m.role)
+                        .find(|m| *m.id() == p)
+                        .and_then(Seat::person_mut)
                     {
                         p.assigned.insert(e.node);
                     }
@@ -806,189 +861,268 @@ pub fn run_on_twin_seeing(
                 _ => {}
             }
         }
+    }
+
+    fn settle_faults(&mut self) -> Result<(), RunError> {
         settle_raised(
-            std::mem::take(&mut raised),
-            &mut members,
-            twin,
+            std::mem::take(&mut self.raised),
+            &mut self.seats,
             &FaultCx {
-                targets: &targets,
-                starts: &starts,
+                twin: self.twin,
+                targets: &self.targets,
+                starts: &self.starts,
+                voice: &self.voice,
             },
-            &mut log,
-            &mut fault_reports,
-            &mut retries,
-            &voice,
-            t,
-        )?;
-        // Done when every agent's tree is done and no hand still carries an object.
-        if members.iter().filter(|m| m.alive).all(|m| {
-            m.agent.task_done()
-                && match &m.role {
-                    Role::Person(p) => p.busy().is_none() && !p.has_errands(),
-                    Role::Robot(r) => r.busy().is_none(),
-                }
-        }) {
-            completed = true;
-            break;
+            &mut self.log,
+            &mut self.faults,
+            self.t,
+        )
+    }
+
+    /// Done when every agent's tree is done and no hand still carries an object; over too at
+    /// `max_time` or when nobody is left.
+    fn task_over(&mut self) -> bool {
+        let live = || self.seats.iter().filter(|m| m.alive);
+        if live().all(|m| m.member.agent.task_done() && m.settled()) {
+            self.completed = true;
+            return true;
         }
-        if t >= max_time || members.iter().all(|m| !m.alive) {
-            break;
-        }
-        twin.step(tick)?;
-        t = clock.now();
-        if t >= next_poses {
-            log.observer
-                .object_poses(t, &twin.objects())
+        self.t >= self.max_time || self.seats.iter().all(|m| !m.alive)
+    }
+
+    fn step_twin(&mut self) -> Result<(), RunError> {
+        self.twin.step(self.tick)?;
+        self.t = self.twin.clock().now();
+        if self.t >= self.next_poses {
+            self.log
+                .observer
+                .object_poses(self.t, &self.twin.objects())
                 .map_err(RunError::Record)?;
-            next_poses = t + POSES_EVERY;
+            self.next_poses = self.t + POSES_EVERY;
         }
-        // The robots' devices ran on: grasp, carry, release, check.
-        for (mi, m) in members.iter_mut().enumerate().filter(|(_, m)| m.alive) {
-            let id = m.agent.id().clone();
-            let Role::Robot(r) = &mut m.role else {
+        Ok(())
+    }
+
+    /// The robots' devices ran on: grasp, carry, release, check (the member's progress).
+    fn poll_devices(&mut self) -> Result<(), RunError> {
+        let t = self.t;
+        for mi in 0..self.seats.len() {
+            if !self.seats[mi].alive || self.seats[mi].arm().is_none() {
                 continue;
-            };
-            let end = r.poll(t).map_err(|e| RunError::Device {
-                agent: id.to_string(),
-                reason: e.to_string(),
-            })?;
-            match end {
-                Some(ExecEnd::Done(node)) => {
-                    m.agent.finish(node, t);
-                    log.say(
-                        t,
-                        id.as_str(),
-                        format!("placed the {}", object_of(&tree, node)),
-                    );
-                    close(&mut executions, &mut m.current, t, ExecOutcome::Placed);
+            }
+            let id = self.seats[mi].id().to_string();
+            let seat = &mut self.seats[mi];
+            let step = seat.member.progress(t).map_err(member_error)?;
+            let outcome = match step {
+                Some(Step::Ended {
+                    end: ExecEnd::Done(node),
+                    ..
+                }) => {
+                    let text = format!("placed the {}", object_of(&self.tree, node));
+                    self.log.say(t, &id, text);
+                    Some(ExecOutcome::Placed)
                 }
-                Some(ExecEnd::Failed(node, reason)) => {
-                    m.agent.fail(node, &reason, t);
-                    log.say(t, id.as_str(), format!("FAULT: {reason}"));
-                    fault_reports.push(FaultReport {
+                Some(Step::Ended {
+                    end: ExecEnd::Failed(_, reason),
+                    ..
+                }) => {
+                    self.log.say(t, &id, format!("FAULT: {reason}"));
+                    self.faults.reports.push(FaultReport {
                         at: secs(t),
-                        agent: id.to_string(),
+                        agent: id.clone(),
                         what: reason,
                         resolution: None,
                     });
-                    close(&mut executions, &mut m.current, t, ExecOutcome::Failed);
+                    Some(ExecOutcome::Failed)
                 }
-                Some(ExecEnd::Fault(node, fault)) => {
-                    raised.push((mi, node, fault));
-                    close(&mut executions, &mut m.current, t, ExecOutcome::Failed);
+                Some(Step::Ended {
+                    end: ExecEnd::Fault(node, fault),
+                    ..
+                }) => {
+                    self.raised.push((mi, node, fault));
+                    Some(ExecOutcome::Failed)
                 }
-                None => {}
+                _ => None,
+            };
+            let seat = &mut self.seats[mi];
+            if let Some(o) = outcome {
+                close(&mut self.executions, &mut seat.current, t, o);
             }
-            let js = r.joint_state().map_err(|e| RunError::Device {
-                agent: id.to_string(),
-                reason: e.to_string(),
-            })?;
-            log.observer
-                .joint_state(id.as_str(), &js)
-                .map_err(RunError::Record)?;
-        }
-    }
-    for (mi, m) in members.iter_mut().enumerate() {
-        m.agent.refresh(t);
-        timelines[mi].1.extend(m.agent.take_changes());
-    }
-    let end = secs(t);
-    for e in executions.iter_mut() {
-        if e.outcome == ExecOutcome::Unfinished {
-            e.end = end;
-        }
-    }
-    let agents = members
-        .iter()
-        .map(|m| {
-            let name = m.agent.id().to_string();
-            let mine = || executions.iter().filter(|e| e.agent == name);
-            let busy: f64 = mine().map(|e| e.end - e.start).sum::<f64>() + 0.0;
-            AgentReport {
-                kind: match m.role {
-                    Role::Robot(_) => "robot".into(),
-                    Role::Person(_) => "human".into(),
-                },
-                done: mine()
-                    .filter(|e| e.outcome == ExecOutcome::Placed)
-                    .map(|e| e.object.clone())
-                    .collect(),
-                busy_s: busy,
-                idle_s: (end - busy).max(0.0),
-                name,
+            if let Some(r) = seat.arm() {
+                let js = r.joint_state().map_err(|e| RunError::Device {
+                    agent: id.clone(),
+                    reason: e.to_string(),
+                })?;
+                self.log
+                    .observer
+                    .joint_state(&id, &js)
+                    .map_err(RunError::Record)?;
             }
-        })
-        .collect();
-    let objects = twin
-        .objects()
-        .into_iter()
-        .filter_map(|(name, p)| {
-            let g = *targets.get(&name)?;
-            Some(ObjectReport {
-                error_m: dist(p, g),
-                moved_m: starts.get(&name).map_or(f64::NAN, |s0| dist(p, *s0)),
-                name,
-                position: p,
-                target: g,
+        }
+        Ok(())
+    }
+
+    /// What happened: executions, agents' busy and idle time, objects, sightings, timelines.
+    fn report(mut self, seed: u64) -> Result<RunReport, RunError> {
+        let t = self.t;
+        for (mi, m) in self.seats.iter_mut().enumerate() {
+            m.member.agent.refresh(t);
+            self.timelines[mi].1.extend(m.member.agent.take_changes());
+        }
+        let end = secs(t);
+        for e in self.executions.iter_mut() {
+            if e.outcome == ExecOutcome::Unfinished {
+                e.end = end;
+            }
+        }
+        let agents = self
+            .seats
+            .iter()
+            .map(|m| agent_report(m, &self.executions, end))
+            .collect();
+        let objects = self
+            .twin
+            .objects()
+            .into_iter()
+            .filter_map(|(name, p)| {
+                let g = *self.targets.get(&name)?;
+                Some(ObjectReport {
+                    error_m: dist(p, g),
+                    moved_m: self.starts.get(&name).map_or(f64::NAN, |s0| dist(p, *s0)),
+                    name,
+                    position: p,
+                    target: g,
+                })
             })
+            .collect();
+        let sightings = self
+            .seats
+            .iter()
+            .filter_map(|m| {
+                let (frames, found) = m.person()?.sightings()?;
+                Some(Sighting {
+                    person: m.id().to_string(),
+                    frames,
+                    found,
+                })
+            })
+            .collect();
+        Ok(RunReport {
+            sightings,
+            name: self
+                .s
+                .file
+                .name
+                .clone()
+                .unwrap_or_else(|| self.s.source.clone()),
+            seed,
+            completed: self.completed,
+            time_s: end,
+            ticks: self.ticks,
+            lines: self.log.lines,
+            executions: self.executions,
+            agents,
+            collisions: self.collisions,
+            faults: self.faults.reports,
+            dialogue: self.log.turns,
+            objects,
+            timelines: self.timelines,
         })
-        .collect();
-    let sightings = members
-        .iter()
-        .filter_map(|m| match &m.role {
-            Role::Person(p) => p.sightings().map(|(frames, found)| Sighting {
-                person: m.agent.id().to_string(),
-                frames,
-                found,
-            }),
-            _ => None,
-        })
-        .collect();
-    Ok(RunReport {
-        sightings,
-        name: s.file.name.clone().unwrap_or_else(|| s.source.clone()),
-        seed,
-        completed,
-        time_s: end,
-        ticks,
-        lines: log.lines,
-        executions,
-        agents,
-        collisions,
-        faults: fault_reports,
-        dialogue: log.turns,
-        objects,
-        timelines,
-    })
+    }
+}
+
+/// An errand a person ended, and who failed it (`None`: done).
+type ErrandEnd = (Errand, Option<AgentId>);
+
+/// What a person's event does to their execution records.
+enum Record {
+    Open(String),
+    Close(ExecOutcome),
+    Keep,
+}
+
+/// A robot's agent: on the team, its planned durations for the time-aware allocation, and the
+/// nearer arm's higher activation potential for each object (`base(behavior, potential)`).
+fn robot_agent(
+    s: &Scenario,
+    twin: &dyn Twin,
+    tree: &Arc<FlatTree>,
+    team: &BTreeSet<AgentId>,
+    name: &str,
+    exec: &ArmExecutor,
+    mut base: impl FnMut(NodeId, f64),
+) -> Agent {
+    let mut agent = Agent::new(
+        AgentConfig {
+            team: Some(team.clone()),
+            ..AgentConfig::robot(name)
+        },
+        tree.clone(),
+    );
+    if s.file.allocation == AllocationMode::Time {
+        agent.use_time(AllocationConfig {
+            person_prior: person_prior(s).unwrap_or(AllocationConfig::default().person_prior),
+            ..AllocationConfig::default()
+        });
+        for (b, d) in robot_durations(tree, exec) {
+            agent.set_duration(b, d);
+        }
+    }
+    for b in &tree.behaviors {
+        let p = twin
+            .object(&object_of(tree, *b))
+            .map(|p| exec.potential_at(p))
+            .unwrap_or(0.0);
+        agent.set_potential(*b, p);
+        base(*b, p);
+    }
+    agent
+}
+
+/// The intent system watching a person's hand, when the scenario's camera gives one.
+fn intent_tracker(
+    s: &Scenario,
+    twin: &dyn Twin,
+    targets: &BTreeMap<String, Point>,
+) -> Result<Option<IntentTracker>, RunError> {
+    if s.file.camera.mode == CameraMode::Target {
+        return Ok(None);
+    }
+    let refused = |what: String| RunError::Scenario {
+        source_name: s.source.clone(),
+        field: "objects".into(),
+        reason: what,
+    };
+    let objects: Vec<(String, Point)> = twin.objects().into_iter().collect();
+    let mut tr = IntentTracker::new(&objects, IntentConfig::default())
+        .map_err(|e| refused(format!("the intent system refuses them: {e}")))?;
+    for (name, g) in targets {
+        tr.set_target(name, *g).map_err(|e| {
+            refused(format!(
+                "the intent system refuses the target of '{name}': {e}"
+            ))
+        })?;
+    }
+    Ok(Some(tr))
+}
+
+fn agent_report(m: &Seat, executions: &[Execution], end: f64) -> AgentReport {
+    let name = m.id().to_string();
+    let mine = || executions.iter().filter(|e| e.agent == name);
+    let busy: f64 = mine().map(|e| e.end - e.start).sum::<f64>() + 0.0;
+    AgentReport {
+        kind: if m.arm().is_some() { "robot" } else { "human" }.into(),
+        done: mine()
+            .filter(|e| e.outcome == ExecOutcome::Placed)
+            .map(|e| e.object.clone())
+            .collect(),
+        busy_s: busy,
+        idle_s: (end - busy).max(0.0),
+        name,
+    }
 }
 
 /// Begin an execution record; its index.
-/// One pass of the lab's witness: hear the team, see the world, vote, publish.
-fn tick_witness(
-    witness: &mut Agent,
-    link: &mut InProcTransport,
-    world_done: &[NodeId],
-    t: Time,
-    hook: &mut DialogueHook,
-    log: &mut Log,
-) -> Result<(), RunError> {
-    for msg in link.drain().map_err(|e| RunError::Network(e.to_string()))? {
-        witness.receive(msg, t);
-    }
-    for n in world_done {
-        witness.observe_done(*n);
-    }
-    witness.tick(t, hook);
-    witness.take_events();
-    witness.take_changes();
-    if let Some(msg) = witness.take_outbox() {
-        log.observer.peer_state(t, &msg).map_err(RunError::Record)?;
-        link.publish(&msg)
-            .map_err(|e| RunError::Network(e.to_string()))?;
-    }
-    Ok(())
-}
-
 fn open(executions: &mut Vec<Execution>, agent: &str, object: String, t: Time) -> usize {
     executions.push(Execution {
         agent: agent.to_string(),
@@ -1011,16 +1145,6 @@ fn close(executions: &mut [Execution], current: &mut Option<usize>, t: Time, out
 /// How often the observer is given the objects' poses.
 const POSES_EVERY: Duration = Duration::from_millis(100);
 
-/// A robot waits this long after robot_retry before it takes the behavior again.
-const RETRY_AFTER: Duration = Duration::from_secs(3);
-
-/// What settling a fault needs to know about the task.
-struct FaultCx<'a> {
-    targets: &'a BTreeMap<String, Point>,
-    /// Where each object stood at the start ("its original position").
-    starts: &'a BTreeMap<String, Point>,
-}
-
 fn errand_text(e: &Errand, done: bool) -> String {
     match (e.kind, done) {
         (ErrandKind::PutBack, false) => format!("puts the {} back where it was", e.object),
@@ -1034,173 +1158,17 @@ fn errand_text(e: &Errand, done: bool) -> String {
     }
 }
 
-fn fault_word(k: SeedFault) -> &'static str {
-    match k {
-        SeedFault::Missed => "missed",
-        SeedFault::Dropped => "dropped",
-        SeedFault::Unreachable => "unreachable",
-        SeedFault::Positioning => "positioning",
-    }
+fn dist(a: Point, b: Point) -> f64 {
+    teamtree_hal::distance(a, b)
 }
 
-/// A point on the way from `from` towards the robot's shoulder that `robot` can take the
-/// object from and still place it at `target`: where a person hands it over.
-fn handover_point(
-    robot: &ArmExecutor,
-    twin: &dyn Twin,
-    side_y: f64,
-    from: Point,
-    target: Point,
-) -> Option<Point> {
-    let o = twin.table_origin();
-    // The shoulder in the table frame (the table's pose is a translation from the base).
-    let shoulder = [-o[0], side_y - o[1]];
-    (1..=8).map(|k| f64::from(k) / 9.0).find_map(|f| {
-        let p = [
-            from[0] + f * (shoulder[0] - from[0]),
-            from[1] + f * (shoulder[1] - from[1]),
-            from[2],
-        ];
-        robot.can_plan(p, target).then_some(p)
-    })
+fn object_of(tree: &FlatTree, node: NodeId) -> String {
+    tree.node(node)
+        .behavior()
+        .map(|b| b.object.clone())
+        .unwrap_or_default()
 }
 
-/// Settle the faults detected this tick (seed 3.3): an unreachable object goes to another arm
-/// that can reach it; otherwise the robot asks a person, whose policy answers, and the
-/// resolution decides who finishes: robot_retry (the robot pauses the behavior and tries it
-/// again later; the person puts a moved object back first), human_finish (the person does
-/// it), robot_finish (the person brings an out-of-reach object within reach, the robot
-/// finishes), collab_finish (the person moves a badly placed object onto its target).
-#[allow(clippy::too_many_arguments)]
-fn settle_raised(
-    raised: Vec<(usize, NodeId, Fault)>,
-    members: &mut [Member],
-    twin: &dyn Twin,
-    cx: &FaultCx,
-    log: &mut Log,
-    reports: &mut Vec<FaultReport>,
-    retries: &mut Vec<(Time, usize, NodeId)>,
-    voice: &Voice,
-    t: Time,
-) -> Result<(), RunError> {
-    for (ri, node, fault) in raised {
-        let robot = members[ri].agent.id().to_string();
-        let what = format!(
-            "{} the {}: {}",
-            fault_word(fault.kind),
-            fault.object,
-            fault.detail
-        );
-        log.say(t, &robot, format!("FAULT: {what}"));
-        members[ri].agent.fail(node, &what, t);
-        let mut report = FaultReport {
-            at: secs(t),
-            agent: robot.clone(),
-            what,
-            resolution: None,
-        };
-        let (Some(target), Ok(now_at)) = (
-            cx.targets.get(&fault.object).copied(),
-            twin.object(&fault.object),
-        ) else {
-            reports.push(report);
-            continue;
-        };
-        if fault.kind == SeedFault::Unreachable {
-            members[ri].agent.set_potential(node, 0.0);
-            let other = members.iter().enumerate().find_map(|(i, m)| match &m.role {
-                Role::Robot(r) if i != ri && m.alive && r.can_plan(now_at, target) => {
-                    Some(m.agent.id().to_string())
-                }
-                _ => None,
-            });
-            if let Some(other) = other {
-                log.say(t, &robot, format!("leaves the {} to {other}", fault.object));
-                report.resolution = Some(format!("another arm ({other})"));
-                reports.push(report);
-                continue;
-            }
-        }
-        let Some(pi) = members
-            .iter()
-            .position(|m| m.alive && matches!(m.role, Role::Person(_)))
-        else {
-            // Nobody to ask: try again later (an unreachable object stays out of reach).
-            if fault.kind != SeedFault::Unreachable {
-                members[ri].agent.set_potential(node, 0.0);
-                retries.push((t + RETRY_AFTER, ri, node));
-                report.resolution = Some("robot_retry (nobody to ask)".into());
-            }
-            reports.push(report);
-            continue;
-        };
-        let Role::Person(p) = &members[pi].role else {
-            continue;
-        };
-        let spec = p.spec.clone();
-        let settled = settle_fault(&fault, &robot, &spec, voice, t)?;
-        let res = settled.resolution;
-        let last = settled.turns.len().saturating_sub(1);
-        for (i, (who, text, heard)) in settled.turns.iter().enumerate() {
-            let end = (i == last).then(|| res.as_str().to_string());
-            log.turn(t, "fault", who, text, heard.as_deref(), &fault.object, end)?;
-        }
-        report.resolution = Some(res.as_str().to_string());
-        log.say(t, &robot, format!("fault settled: {}", res.as_str()));
-        reports.push(report);
-        // The robot leaves the behavior alone until the resolution says otherwise.
-        members[ri].agent.set_potential(node, 0.0);
-        let side_y = match &members[ri].role {
-            Role::Robot(r) => r.shoulder_y(),
-            Role::Person(_) => 0.0,
-        };
-        let handover = match (&members[ri].role, res) {
-            (Role::Robot(r), FaultResolution::RobotFinish) => {
-                handover_point(r, twin, side_y, now_at, target)
-            }
-            _ => None,
-        };
-        let errand = |kind, to| Errand {
-            kind,
-            node,
-            robot: robot.clone(),
-            object: fault.object.clone(),
-            to,
-        };
-        let Role::Person(p) = &mut members[pi].role else {
-            continue;
-        };
-        match res {
-            FaultResolution::RobotRetry => {
-                retries.push((t + RETRY_AFTER, ri, node));
-                let start = cx.starts.get(&fault.object).copied();
-                let said_yes = settled
-                    .turns
-                    .iter()
-                    .any(|(w, x, _)| *w == spec.name && x == "yes");
-                if let Some(s) = start.filter(|s| said_yes && dist(*s, now_at) > PLACED_WITHIN) {
-                    p.ask_errand(errand(ErrandKind::PutBack, s));
-                }
-            }
-            FaultResolution::HumanFinish => {
-                p.assigned.insert(node);
-            }
-            FaultResolution::RobotFinish => match handover {
-                Some(h) => p.ask_errand(errand(ErrandKind::HandOver, h)),
-                None => {
-                    log.say(
-                        t,
-                        &robot,
-                        format!(
-                            "finds no place within its reach for the {}: the person places it",
-                            fault.object
-                        ),
-                    );
-                    p.assigned.insert(node);
-                }
-            },
-            FaultResolution::CollabFinish => p.ask_errand(errand(ErrandKind::Nudge, target)),
-        }
-    }
-    Ok(())
+fn secs(t: Time) -> f64 {
+    t.as_secs_f64()
 }

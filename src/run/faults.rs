@@ -19,13 +19,16 @@ pub struct Settled {
 
 /// Run the dialogue about `fault` between `robot` and the person `spec` to its end, through
 /// the robot's speech device. The dialogue takes no simulated time; a person who says nothing
-/// understandable gets one re-ask, then the seed's default (robot_retry).
+/// understandable gets one re-ask, then the seed's default (robot_retry). `history` holds the
+/// run's faults settled so far (it gains this one): an object retried
+/// [`teamtree_intent::MAX_RETRIES`] times is given to the person without a question.
 pub fn settle_fault(
     fault: &Fault,
     robot: &str,
     spec: &HumanFile,
     voice: &Voice,
     at: Time,
+    history: &mut Vec<(Fault, FaultResolution)>,
 ) -> Result<Settled, RunError> {
     let replies = fault_answers_of(spec, &fault.object)
         .into_iter()
@@ -49,7 +52,12 @@ pub fn settle_fault(
         AnswerWords::default(),
     )
     .map_err(dialogue_error)?;
-    h.report(fault.clone(), at).map_err(dialogue_error)?;
+    h.settled = std::mem::take(history);
+    let reported = h.report(fault.clone(), at).map_err(dialogue_error);
+    if reported.is_err() {
+        *history = std::mem::take(&mut h.settled);
+    }
+    reported?;
     // Each poll hears at most one reply, and a silent person times out (answer_timeout) into
     // a re-ask, then the default; a dialogue has a handful of turns.
     let step = h.answer_timeout / 4;
@@ -60,6 +68,7 @@ pub fn settle_fault(
             break;
         }
     }
+    *history = std::mem::take(&mut h.settled);
     let resolution = resolution.ok_or_else(|| RunError::Device {
         agent: robot.to_string(),
         reason: format!("the fault dialogue about the {} did not end", fault.object),
@@ -138,6 +147,7 @@ mod tests {
             &person(Policy::Greedy, &[]),
             &voice(),
             Time::ZERO,
+            &mut Vec::new(),
         )
         .expect("settles");
         assert_eq!(s.resolution, FaultResolution::RobotRetry);
@@ -159,6 +169,7 @@ mod tests {
             &person(Policy::Greedy, &[]),
             &voice(),
             Time::ZERO,
+            &mut Vec::new(),
         )
         .expect("settles");
         assert_eq!(helpful.resolution, FaultResolution::RobotFinish);
@@ -172,6 +183,7 @@ mod tests {
             &person(Policy::Stubborn, &[]),
             &voice(),
             Time::ZERO,
+            &mut Vec::new(),
         )
         .expect("settles");
         assert_eq!(stubborn.resolution, FaultResolution::HumanFinish);
@@ -181,6 +193,7 @@ mod tests {
             &person(Policy::Greedy, &[("cup", vec![Answer::No, Answer::No])]),
             &voice(),
             Time::ZERO,
+            &mut Vec::new(),
         )
         .expect("settles");
         assert_eq!(scripted.resolution, FaultResolution::RobotRetry);

@@ -302,7 +302,9 @@ impl Person {
         Ok(Some(PersonEvent::GaveUp(node, why.to_string())))
     }
 
-    /// One tick: decide, declare Started after `notice`, follow the hand, declare Done.
+    /// One tick: decide, declare Started after `notice`, follow the hand, declare Done. A
+    /// hand that let go at the target without the object (it did not come along) is not a
+    /// placement: the person gives it up for now and may take it again.
     #[allow(clippy::too_many_arguments)]
     pub fn update(
         &mut self,
@@ -371,6 +373,12 @@ impl Person {
             Err(e) => return Err(e),
         }
         if task.placed() && !was_placed {
+            if let Some(why) = left_behind(twin, task)? {
+                // The hand let go at the target, but the object did not come along (it
+                // slipped, or something held it): the person sees that and tries again later.
+                events.extend(self.give_up(agent, twin, now, &why)?);
+                return Ok(events);
+            }
             // Done: the object is at its target.
             if self.model.is_some() && self.model != Some(node) {
                 agent.stop_observed(now, "it was the other object");
@@ -517,5 +525,119 @@ impl Person {
             self.model = inferred;
         }
         Ok(events)
+    }
+}
+
+/// A hand that let go farther than this from its target with the object is not carrying it:
+/// the object did not come along (a placement that lands a little off still counts).
+pub const CAME_ALONG: f64 = 0.05;
+
+/// Why the object of a hand that just let go at its target is not there, if it is not.
+fn left_behind(twin: &dyn Twin, task: &HandTask) -> Result<Option<String>, TwinError> {
+    let at = twin.object(&task.object)?;
+    let d = ((at[0] - task.target[0]).powi(2)
+        + (at[1] - task.target[1]).powi(2)
+        + (at[2] - task.target[2]).powi(2))
+    .sqrt();
+    Ok((d > CAME_ALONG).then(|| {
+        format!(
+            "the {} did not come along: it is {:.0} mm from its place",
+            task.object,
+            d * 1e3
+        )
+    }))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::run::scenario::Policy;
+    use std::collections::BTreeMap;
+    use std::sync::Arc;
+    use teamtree_hal::Clock;
+    use teamtree_runtime::AgentConfig;
+    use teamtree_sim::{KinematicTwin, ObjectSpec, TwinConfig};
+
+    fn spec() -> HumanFile {
+        HumanFile {
+            name: "human".into(),
+            policy: Policy::Greedy,
+            speed: 0.5,
+            script: vec![],
+            answers: BTreeMap::new(),
+            fault_answers: BTreeMap::new(),
+            start_after: 0.0,
+            think: 0.2,
+            rest: [0.45, 0.0, 0.1],
+        }
+    }
+
+    /// Steps the twin and the person until `stop` says so; every event, in order.
+    fn run_until(
+        person: &mut Person,
+        agent: &mut Agent,
+        tree: &FlatTree,
+        twin: &KinematicTwin,
+        mut stop: impl FnMut(&Person, &[PersonEvent], &KinematicTwin) -> bool,
+    ) -> Vec<PersonEvent> {
+        let target = [-0.1, 0.15, 0.04];
+        let targets = move |o: &str| (o == "cup").then_some(target);
+        let mut events = Vec::new();
+        for _ in 0..2000 {
+            let now = twin.clock().now();
+            agent.tick(now, &mut teamtree_runtime::RobotYields);
+            let e = person
+                .update(agent, tree, twin, &targets, &[], Duration::ZERO, now)
+                .expect("update");
+            events.extend(e);
+            if stop(person, &events, twin) {
+                return events;
+            }
+            twin.step(Duration::from_millis(10)).expect("step");
+        }
+        panic!("never stopped: {events:?}");
+    }
+
+    #[test]
+    fn an_object_that_did_not_come_along_is_not_a_placement() {
+        let twin = KinematicTwin::baxter(TwinConfig {
+            objects: vec![ObjectSpec {
+                name: "cup".into(),
+                position: [0.0, 0.3, 0.04],
+            }],
+            ..TwinConfig::default()
+        })
+        .expect("twin");
+        twin.add_hand("human", spec().rest).expect("hand");
+        let tree = Arc::new(FlatTree::new(
+            &teamtree_tree::load("(PLACE cup)", "<test>").expect("tree"),
+        ));
+        let mut agent = Agent::new(AgentConfig::human("human"), tree.clone());
+        let mut person = Person::new(&spec(), Rng::new(1), None);
+        // Carrying: the cup slips out of the hand on the way (as it did in MuJoCo once).
+        run_until(&mut person, &mut agent, &tree, &twin, |_, _, t| {
+            t.hand("human").expect("hand").carrying.is_some()
+        });
+        twin.detach("human").expect("slips");
+        let events = run_until(&mut person, &mut agent, &tree, &twin, |_, e, _| {
+            e.iter().any(|e| !matches!(e, PersonEvent::Reaches(_)))
+        });
+        let cup = tree.find_object("cup").expect("cup");
+        match events.last() {
+            Some(PersonEvent::GaveUp(n, why)) => {
+                assert_eq!(*n, cup);
+                assert!(why.contains("did not come along"), "{why}");
+            }
+            other => panic!("expected the person to see the cup left behind: {other:?}"),
+        }
+        agent.refresh(twin.clock().now());
+        assert!(!agent.is_done(cup), "a cup left behind is not placed");
+        // She tries again, and this time it comes along.
+        let events = run_until(&mut person, &mut agent, &tree, &twin, |_, e, _| {
+            e.iter().any(|e| matches!(e, PersonEvent::Placed(_)))
+        });
+        assert!(events.contains(&PersonEvent::Reaches(cup)), "{events:?}");
+        agent.refresh(twin.clock().now());
+        assert!(agent.is_done(cup));
     }
 }

@@ -161,6 +161,9 @@ pub struct FaultPhrases {
     pub reask: String,
     /// No understood reply after the re-ask.
     pub default_retry: String,
+    /// The robot has retried the object [`FaultHandler::max_retries`] times: the person is asked
+    /// to finish it (it must contain `you_place`'s request so a listener knows what is asked).
+    pub give_up: String,
 }
 
 impl Default for FaultPhrases {
@@ -179,6 +182,7 @@ impl Default for FaultPhrases {
             positioning_thanks: s("Thank you for helping me place the {object}."),
             reask: s("Sorry, I did not understand. {question} Please say yes or no."),
             default_retry: s("I did not understand. I will try the {object} again later."),
+            give_up: s("I cannot take the {object}, however often I try. Please place the {object} in its final position."),
         }
     }
 }
@@ -239,7 +243,7 @@ impl FaultPhrases {
         if let Some(o) = about(&[&self.put_back]) {
             return Some(FaultLine::PutBack(o));
         }
-        if let Some(o) = about(&[&self.you_place]) {
+        if let Some(o) = about(&[&self.you_place, &self.give_up]) {
             return Some(FaultLine::PlaceIt(o));
         }
         about(&[&self.positioning_thanks]).map(FaultLine::HelpPlace)
@@ -259,6 +263,7 @@ impl FaultPhrases {
             ("positioning_ask", &self.positioning_ask),
             ("positioning_thanks", &self.positioning_thanks),
             ("default_retry", &self.default_retry),
+            ("give_up", &self.give_up),
         ] {
             check_phrase(name, text, &o)?;
         }
@@ -322,13 +327,22 @@ pub fn fault_dialogue(fault: &Fault, phrases: &FaultPhrases) -> Dialogue<FaultRe
     )
 }
 
+/// A robot retries one object at most this often (robot_retry) before it asks the person to
+/// finish it: a real arm must not loop on an object it keeps missing.
+pub const MAX_RETRIES: usize = 3;
+
 /// Runs fault dialogues one at a time against an [`AnswerSource`], recording every event.
 pub struct FaultHandler<A: AnswerSource> {
     source: A,
     phrases: FaultPhrases,
     words: AnswerWords,
     pub answer_timeout: Duration,
+    /// robot_retry at most this often per object; the next fault on it ends in human_finish
+    /// without a question ([`FaultPhrases::give_up`]).
+    pub max_retries: usize,
     current: Option<(Fault, RunningDialogue<FaultResolution>)>,
+    /// A fault settled without a dialogue, for the next poll.
+    decided: Option<FaultResolution>,
     pub log: EventLog,
     /// Settled faults, in order.
     pub settled: Vec<(Fault, FaultResolution)>,
@@ -346,20 +360,32 @@ impl<A: AnswerSource> FaultHandler<A> {
             phrases,
             words,
             answer_timeout: Duration::from_secs(10),
+            max_retries: MAX_RETRIES,
             current: None,
+            decided: None,
             log: EventLog::default(),
             settled: Vec::new(),
         })
     }
 
     pub fn busy(&self) -> bool {
-        self.current.is_some()
+        self.current.is_some() || self.decided.is_some()
     }
 
-    /// Record the fault and open its dialogue. A fault arriving while another is being
-    /// discussed is an error naming the state (the robot handles one fault at a time).
+    /// How often faults on `object` were settled robot_retry so far.
+    pub fn retries_of(&self, object: &str) -> usize {
+        self.settled
+            .iter()
+            .filter(|(f, r)| f.object == object && *r == FaultResolution::RobotRetry)
+            .count()
+    }
+
+    /// Record the fault and open its dialogue; after [`FaultHandler::max_retries`] retries of
+    /// the object, ask the person to finish it instead (human_finish, no question). A fault
+    /// arriving while another is being discussed is an error naming the state (the robot
+    /// handles one fault at a time).
     pub fn report(&mut self, fault: Fault, at: Time) -> Result<(), IntentError> {
-        if self.current.is_some() {
+        if self.busy() {
             return Err(IntentError::DialogueState {
                 state: "discussing another fault",
                 action: "open a new fault dialogue",
@@ -371,6 +397,13 @@ impl<A: AnswerSource> FaultHandler<A> {
                 fault: fault.clone(),
             },
         );
+        if self.retries_of(&fault.object) >= self.max_retries {
+            let text = fill(&self.phrases.give_up, &[("object", &fault.object)]);
+            self.log.push(at, EventKind::Said { text });
+            self.settle(fault, FaultResolution::HumanFinish, at);
+            self.decided = Some(FaultResolution::HumanFinish);
+            return Ok(());
+        }
         let d = fault_dialogue(&fault, &self.phrases);
         let r = RunningDialogue::begin(d, at, &mut self.log)?;
         self.current = Some((fault, r));
@@ -380,6 +413,9 @@ impl<A: AnswerSource> FaultHandler<A> {
     /// Advance the open dialogue; the resolution once it ends, `Ok(None)` while waiting or when
     /// no fault is open.
     pub fn poll(&mut self, at: Time) -> Result<Option<FaultResolution>, IntentError> {
+        if let Some(res) = self.decided.take() {
+            return Ok(Some(res));
+        }
         let Some((_, r)) = self.current.as_mut() else {
             return Ok(None);
         };
@@ -394,16 +430,20 @@ impl<A: AnswerSource> FaultHandler<A> {
             return Ok(None);
         };
         if let Some((fault, _)) = self.current.take() {
-            self.log.push(
-                at,
-                EventKind::FaultSettled {
-                    object: fault.object.clone(),
-                    resolution: res,
-                },
-            );
-            self.settled.push((fault, res));
+            self.settle(fault, res, at);
         }
         Ok(Some(res))
+    }
+
+    fn settle(&mut self, fault: Fault, res: FaultResolution, at: Time) {
+        self.log.push(
+            at,
+            EventKind::FaultSettled {
+                object: fault.object.clone(),
+                resolution: res,
+            },
+        );
+        self.settled.push((fault, res));
     }
 }
 
@@ -612,5 +652,48 @@ mod tests {
             ["fault", "said", "heard", "said", "heard", "said", "settled"]
         );
         assert_eq!(h.settled.len(), 1);
+    }
+
+    #[test]
+    fn after_max_retries_the_person_is_asked_to_finish_without_a_question() {
+        // The person says yes to every "try again?": three retries, then no more questions.
+        let mut h = FaultHandler::new(
+            ScriptedAnswers::new(["yes"; 8]),
+            FaultPhrases::default(),
+            AnswerWords::default(),
+        )
+        .expect("valid");
+        let mut outcomes = Vec::new();
+        for k in 0..5u64 {
+            let at = Time::from_secs_f64(k as f64);
+            h.report(fault(FaultKind::Missed), at).expect("idle");
+            let r = (1..=10)
+                .find_map(|i| h.poll(at + Duration::from_millis(i)).expect("open"))
+                .expect("ends");
+            assert!(!h.busy());
+            outcomes.push(r);
+        }
+        use FaultResolution::*;
+        assert_eq!(
+            outcomes,
+            [RobotRetry, RobotRetry, RobotRetry, HumanFinish, HumanFinish]
+        );
+        assert_eq!(h.retries_of("cup"), 3);
+        assert_eq!(h.retries_of("apple"), 0);
+        let give_up = "I cannot take the cup, however often I try. Please place the cup in its final position.";
+        let said = h.log.said();
+        assert_eq!(said.iter().filter(|s| **s == give_up).count(), 2);
+        assert_eq!(
+            said.iter()
+                .filter(|s| s.contains("Can we try again?"))
+                .count(),
+            3,
+            "{said:?}"
+        );
+        let objects = vec!["cup".to_string()];
+        assert_eq!(
+            FaultPhrases::default().heard(give_up, &objects),
+            Some(FaultLine::PlaceIt("cup".into()))
+        );
     }
 }

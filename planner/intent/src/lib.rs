@@ -35,7 +35,7 @@ pub use error::IntentError;
 pub use events::{Event, EventKind, EventLog, Party};
 pub use fault::{
     detect_dropped, detect_missed, detect_positioning, detect_unreachable, fault_dialogue, Fault,
-    FaultHandler, FaultKind, FaultLine, FaultPhrases, FaultResolution,
+    FaultHandler, FaultKind, FaultLine, FaultPhrases, FaultResolution, MAX_RETRIES,
 };
 pub use tracker::{IntentConfig, IntentTracker, ObjectStatus};
 pub use watcher::{PersonWatcher, WatchPrinter, HAND_GONE};
