@@ -45,6 +45,24 @@ pub trait World: Send + Sync {
                 known,
             })
     }
+    /// The objects that rest within `within` metres of their target now (`targets`: where each
+    /// goes, in this world's frame): what the world shows done.
+    fn at_targets(
+        &self,
+        targets: &std::collections::BTreeMap<String, Point>,
+        within: f64,
+    ) -> Result<Vec<String>, HalError> {
+        Ok(self
+            .objects()?
+            .into_iter()
+            .filter(|o| {
+                targets
+                    .get(&o.name)
+                    .is_some_and(|t| crate::distance(o.position, *t) <= within)
+            })
+            .map(|o| o.name)
+            .collect())
+    }
     /// People's hands seen now (none where nothing watches people).
     fn hands(&self) -> Result<Vec<Observed>, HalError> {
         Ok(Vec::new())

@@ -1,6 +1,8 @@
 //! Pick and place: from an object pose and a target pose in the table frame, the approach,
 //! grasp, lift, transport, place, release and retreat waypoints; IK along straight Cartesian
 //! segments with continuity (warm start, no joint flips); one timed, limit-checked trajectory.
+//! A pour ([`plan_pick_pour_and_place`]) goes from the lift to the point above what it pours
+//! into, tilts the object about its own centre and back, then goes on to its target.
 
 use std::time::Duration;
 
@@ -17,6 +19,8 @@ pub enum Phase {
     Approach,
     Grasp,
     Lift,
+    /// A pour: the object tilted over what it pours into (the end of the tilt).
+    Pour,
     Transport,
     Place,
     Release,
@@ -29,6 +33,7 @@ impl Phase {
             Phase::Approach => "approach",
             Phase::Grasp => "grasp",
             Phase::Lift => "lift",
+            Phase::Pour => "pour",
             Phase::Transport => "transport",
             Phase::Place => "place",
             Phase::Release => "release",
@@ -113,7 +118,7 @@ pub struct Waypoint {
 /// A planned pick and place.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PickPlacePlan {
-    /// Approach, grasp, lift, transport, place, release, retreat, in that order.
+    /// Approach, grasp, lift, (pour,) transport, place, release, retreat, in that order.
     pub waypoints: Vec<Waypoint>,
     /// The whole motion from the current state, 100 Hz, checked against the limits. The arm
     /// stands still at the grasp (close the gripper at `grasp_time`) and at the place (open
@@ -292,6 +297,15 @@ fn thin(path: Vec<Vec<f64>>, stride: usize) -> Vec<Vec<f64>> {
         .collect()
 }
 
+/// Where and how far a pour tilts the object: above `over` (table frame; the carry height
+/// above it), about a horizontal axis through the object's centre.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Pour {
+    pub over: Isometry3<f64>,
+    /// Tilt, rad (about 1 rad pours from a box or a bottle held upright).
+    pub tilt: f64,
+}
+
 /// Plans a pick and place for `arm`. `table` is the table frame's pose in the arm's base frame;
 /// `object` and `target` are poses in the table frame (`target` is where the object goes);
 /// `current` is the arm's joint state. An object that cannot be reached gives
@@ -300,6 +314,106 @@ pub fn plan_pick_and_place(
     arm: &ArmKinematics,
     table: &Isometry3<f64>,
     object: &Isometry3<f64>,
+    target: &Isometry3<f64>,
+    current: &[f64],
+    cfg: &PickPlaceConfig,
+) -> Result<PickPlacePlan, KinematicsError> {
+    plan_moves(arm, table, object, None, target, current, cfg)
+}
+
+/// [`plan_pick_and_place`] with a pour on the way: from the top of the lift to the carry
+/// height above `pour.over`, the object tilted by `pour.tilt` about a horizontal axis through
+/// its centre (the first of four axes, across and along the table either way, that the arm can
+/// follow) and back upright, then on to `target` as a place. The gripper acts only at the grasp
+/// and at the place.
+pub fn plan_pick_pour_and_place(
+    arm: &ArmKinematics,
+    table: &Isometry3<f64>,
+    object: &Isometry3<f64>,
+    pour: &Pour,
+    target: &Isometry3<f64>,
+    current: &[f64],
+    cfg: &PickPlaceConfig,
+) -> Result<PickPlacePlan, KinematicsError> {
+    plan_moves(arm, table, object, Some(pour), target, current, cfg)
+}
+
+/// One Cartesian leg of a plan: the configuration it starts from, the IK points along it.
+type Leg = (Vec<f64>, Vec<Vec<f64>>);
+
+fn last_of(leg: &[Vec<f64>], or: &[f64]) -> Vec<f64> {
+    leg.last().cloned().unwrap_or_else(|| or.to_vec())
+}
+
+/// The legs of a pour from the top of the lift (`lift`, `q_lift`): to the carry height above
+/// `pour.over`, the tilt, and back upright.
+struct PourLegs {
+    legs: Vec<Leg>,
+    /// The gripper tilted, and its configuration.
+    tilted: (Isometry3<f64>, Vec<f64>),
+    /// Upright above what it pours into, where the transport to the target starts.
+    above: (Isometry3<f64>, Vec<f64>),
+}
+
+fn pour_legs(
+    arm: &ArmKinematics,
+    table: &Isometry3<f64>,
+    pour: &Pour,
+    lift: &Isometry3<f64>,
+    q_lift: &[f64],
+    cfg: &PickPlaceConfig,
+) -> Result<PourLegs, KinematicsError> {
+    let up = table.rotation * Vector3::z();
+    let over = table * pour.over * cfg.grasp_in_object;
+    let above = Isometry3::from_parts(
+        Translation3::from(over.translation.vector + up * cfg.lift_height),
+        lift.rotation,
+    );
+    let to_above = cartesian_segment(arm, "the place above the pour", lift, &above, q_lift, cfg)?;
+    let q_above = last_of(&to_above, q_lift);
+    let x = table.rotation * Vector3::x();
+    let y = table.rotation * Vector3::y();
+    let mut first_err = None;
+    for axis in [x, -x, y, -y] {
+        let turn = UnitQuaternion::from_scaled_axis(axis * pour.tilt);
+        let tilted = Isometry3::from_parts(above.translation, turn * above.rotation);
+        let tilt = cartesian_segment(arm, "the pour", &above, &tilted, &q_above, cfg);
+        let tilt = match tilt {
+            Ok(t) => t,
+            Err(e) => {
+                first_err.get_or_insert(e);
+                continue;
+            }
+        };
+        let q_tilted = last_of(&tilt, &q_above);
+        match cartesian_segment(arm, "the pour", &tilted, &above, &q_tilted, cfg) {
+            Ok(back) => {
+                let q_back = last_of(&back, &q_tilted);
+                return Ok(PourLegs {
+                    legs: vec![
+                        (q_lift.to_vec(), to_above),
+                        (q_above.clone(), tilt),
+                        (q_tilted.clone(), back),
+                    ],
+                    tilted: (tilted, q_tilted),
+                    above: (above, q_back),
+                });
+            }
+            Err(e) => {
+                first_err.get_or_insert(e);
+            }
+        }
+    }
+    Err(first_err.unwrap_or_else(|| KinematicsError::Timing {
+        reason: "no tilt axis to try".into(),
+    }))
+}
+
+fn plan_moves(
+    arm: &ArmKinematics,
+    table: &Isometry3<f64>,
+    object: &Isometry3<f64>,
+    pour: Option<&Pour>,
     target: &Isometry3<f64>,
     current: &[f64],
     cfg: &PickPlaceConfig,
@@ -335,98 +449,119 @@ pub fn plan_pick_and_place(
         posture.as_ref(),
     )?;
     let to_grasp = cartesian_segment(arm, "the object", &approach, &grasp, &q_approach, cfg)?;
-    let q_grasp = to_grasp
-        .last()
-        .cloned()
-        .unwrap_or_else(|| q_approach.clone());
+    let q_grasp = last_of(&to_grasp, &q_approach);
     let to_lift = cartesian_segment(arm, "the lift", &grasp, &lift, &q_grasp, cfg)?;
-    let q_lift = to_lift.last().cloned().unwrap_or_else(|| q_grasp.clone());
+    let q_lift = last_of(&to_lift, &q_grasp);
+    // A pour: the legs over what it pours into; the transport starts above it.
+    let poured = pour
+        .map(|p| pour_legs(arm, table, p, &lift, &q_lift, cfg))
+        .transpose()?;
+    let (from_pose, q_from) = match &poured {
+        Some(p) => p.above.clone(),
+        None => (lift, q_lift.clone()),
+    };
     let to_transport = cartesian_segment(
         arm,
         "the place above the target",
-        &lift,
+        &from_pose,
         &transport,
-        &q_lift,
+        &q_from,
         cfg,
     )?;
-    let q_transport = to_transport
-        .last()
-        .cloned()
-        .unwrap_or_else(|| q_lift.clone());
+    let q_transport = last_of(&to_transport, &q_from);
     let to_place = cartesian_segment(arm, "the target", &transport, &place, &q_transport, cfg)?;
-    let q_place = to_place
-        .last()
-        .cloned()
-        .unwrap_or_else(|| q_transport.clone());
+    let q_place = last_of(&to_place, &q_transport);
     let to_retreat = cartesian_segment(arm, "the retreat", &place, &retreat, &q_place, cfg)?;
-    let q_retreat = to_retreat
-        .last()
-        .cloned()
-        .unwrap_or_else(|| q_place.clone());
+    let q_retreat = last_of(&to_retreat, &q_place);
 
     let stride = cfg.waypoint_stride;
     let timed = |path: Vec<Vec<f64>>| time_path(arm, &path, &cfg.timing);
-    let (traj, [t_approach, t_grasp, t_lift, t_transport, t_place, t_retreat]) = if cfg.blend {
+    // The carry from the grasp to the place, leg by leg with each leg's stride.
+    let mut carry_legs: Vec<(Leg, usize)> = vec![((q_grasp.clone(), to_lift), stride)];
+    let tilted = poured.map(|p| {
+        carry_legs.extend(p.legs.into_iter().map(|l| (l, stride)));
+        p.tilted
+    });
+    carry_legs.push(((q_from.clone(), to_transport), cfg.transport_stride));
+    carry_legs.push(((q_transport.clone(), to_place), stride));
+    let n_carry = carry_legs.len();
+    // Leg end times: approach, grasp, every carry leg, retreat.
+    let mut ends: Vec<Duration> = Vec::new();
+    let traj = if cfg.blend {
         // Three motions: to the grasp, to the place, away; each stops where the gripper acts.
         let mut to_grasp_path = vec![current.to_vec(), q_approach.clone()];
         to_grasp_path.extend(thin(to_grasp, stride));
         let mut traj = timed(to_grasp_path)?;
         let t_grasp = traj.duration();
         let mut carry = vec![q_grasp.clone()];
-        carry.extend(thin(to_lift, stride));
-        carry.extend(thin(to_transport, cfg.transport_stride));
-        carry.extend(thin(to_place, stride));
+        let mut marks = Vec::new();
+        for ((_, leg), st) in carry_legs {
+            marks.push(last_of(&leg, &q_grasp));
+            carry.extend(thin(leg, st));
+        }
         concat(&mut traj, &timed(carry)?);
         let t_place = traj.duration();
         let mut away = vec![q_place.clone()];
         away.extend(thin(to_retreat, stride));
         concat(&mut traj, &timed(away)?);
-        let t_retreat = traj.duration();
-        let t_approach = passing_time(&traj, &q_approach, Duration::ZERO, t_grasp);
-        let t_lift = passing_time(&traj, &q_lift, t_grasp, t_place);
-        let t_transport = passing_time(&traj, &q_transport, t_lift, t_place);
-        (
-            traj,
-            [t_approach, t_grasp, t_lift, t_transport, t_place, t_retreat],
-        )
+        ends.push(passing_time(&traj, &q_approach, Duration::ZERO, t_grasp));
+        ends.push(t_grasp);
+        let mut from = t_grasp;
+        for (i, q) in marks.iter().enumerate() {
+            let t = if i + 1 == n_carry {
+                t_place
+            } else {
+                passing_time(&traj, q, from, t_place)
+            };
+            ends.push(t);
+            from = t;
+        }
+        ends.push(traj.duration());
+        traj
     } else {
-        // Six motions, stopping at every waypoint.
+        // A motion per leg, stopping at every waypoint.
         let mut traj = timed(vec![current.to_vec(), q_approach.clone()])?;
-        let mut times = [Duration::ZERO; 6];
-        times[0] = traj.duration();
-        let legs = [
-            (q_approach.clone(), to_grasp),
-            (q_grasp.clone(), to_lift),
-            (q_lift.clone(), to_transport),
-            (q_transport.clone(), to_place),
-            (q_place.clone(), to_retreat),
-        ];
-        for (i, (from, leg)) in legs.into_iter().enumerate() {
+        ends.push(traj.duration());
+        let mut legs: Vec<(Leg, usize)> = vec![((q_approach.clone(), to_grasp), stride)];
+        legs.extend(carry_legs);
+        legs.push(((q_place.clone(), to_retreat), stride));
+        for ((from, leg), _) in legs {
             let mut path = vec![from];
             path.extend(thin(leg, stride));
             concat(&mut traj, &timed(path)?);
-            times[i + 1] = traj.duration();
+            ends.push(traj.duration());
         }
-        (traj, times)
+        traj
     };
     check_trajectory(arm, &traj, &cfg.timing)?;
 
+    // ends: approach, grasp, lift, [above the pour, tilted, upright], transport, place, retreat.
+    let t = |i: usize| ends[i];
+    let (t_approach, t_grasp, t_lift) = (t(0), t(1), t(2));
+    let k = ends.len();
+    let (t_transport, t_place, t_retreat) = (t(k - 3), t(k - 2), t(k - 1));
     let wp = |phase, pose, q: &Vec<f64>, time| Waypoint {
         phase,
         pose,
         q: q.clone(),
         time,
     };
+    let mut waypoints = vec![
+        wp(Phase::Approach, approach, &q_approach, t_approach),
+        wp(Phase::Grasp, grasp, &q_grasp, t_grasp),
+        wp(Phase::Lift, lift, &q_lift, t_lift),
+    ];
+    if let Some((pose, q)) = &tilted {
+        waypoints.push(wp(Phase::Pour, *pose, q, t(4)));
+    }
+    waypoints.extend([
+        wp(Phase::Transport, transport, &q_transport, t_transport),
+        wp(Phase::Place, place, &q_place, t_place),
+        wp(Phase::Release, place, &q_place, t_place),
+        wp(Phase::Retreat, retreat, &q_retreat, t_retreat),
+    ]);
     Ok(PickPlacePlan {
-        waypoints: vec![
-            wp(Phase::Approach, approach, &q_approach, t_approach),
-            wp(Phase::Grasp, grasp, &q_grasp, t_grasp),
-            wp(Phase::Lift, lift, &q_lift, t_lift),
-            wp(Phase::Transport, transport, &q_transport, t_transport),
-            wp(Phase::Place, place, &q_place, t_place),
-            wp(Phase::Release, place, &q_place, t_place),
-            wp(Phase::Retreat, retreat, &q_retreat, t_retreat),
-        ],
+        waypoints,
         trajectory: traj,
         grasp_time: t_grasp,
         release_time: t_place,
@@ -589,6 +724,55 @@ mod tests {
                 .z
         };
         assert!(z(3) > z(0));
+    }
+
+    #[test]
+    fn a_pour_tilts_the_object_over_what_it_pours_into_and_places_it() {
+        let arm = left();
+        let cfg = PickPlaceConfig::default();
+        let over = on_table(0.0, 0.15);
+        let pour = super::Pour { over, tilt: 1.0 };
+        let plan = plan_pick_pour_and_place(
+            &arm,
+            &table(),
+            &on_table(0.0, 0.0),
+            &pour,
+            &on_table(0.05, 0.2),
+            &tuck(),
+            &cfg,
+        )
+        .unwrap();
+        check_trajectory(&arm, &plan.trajectory, &cfg.timing).unwrap();
+        use Phase::*;
+        let phases: Vec<Phase> = plan.waypoints.iter().map(|w| w.phase).collect();
+        assert_eq!(
+            phases,
+            vec![Approach, Grasp, Lift, Pour, Transport, Place, Release, Retreat]
+        );
+        let w = plan.waypoint(Pour).unwrap();
+        let fk = arm.fk(&w.q).unwrap();
+        // Tilted by the pour's angle, the fingers the carry height above the cup.
+        let down = fk.rotation * Vector3::z();
+        assert!((down.z + 1.0_f64.cos()).abs() < 1e-3, "{down:?}");
+        let above = (table() * over).translation.vector + Vector3::z() * cfg.lift_height;
+        assert!((fk.translation.vector - above).norm() < 1e-3);
+        // In order, and the pour lies between the grasp and the release.
+        let times: Vec<Duration> = plan.waypoints.iter().map(|w| w.time).collect();
+        assert!(times.windows(2).all(|t| t[0] <= t[1]), "{times:?}");
+        assert!(plan.grasp_time < w.time && w.time < plan.release_time);
+        // The same place as without the pour, reached later.
+        let place = plan_pick_and_place(
+            &arm,
+            &table(),
+            &on_table(0.0, 0.0),
+            &on_table(0.05, 0.2),
+            &tuck(),
+            &cfg,
+        )
+        .unwrap();
+        let p = |x: &PickPlacePlan| x.waypoint(Place).unwrap().pose.translation.vector;
+        assert!((p(&plan) - p(&place)).norm() < 1e-9);
+        assert!(plan.release_time > place.release_time);
     }
 
     #[test]

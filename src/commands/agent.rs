@@ -41,6 +41,9 @@ pub enum SpeechKind {
     /// The robot's speech topics: sound_play/SoundRequest on /robotsound, answers from a
     /// recogniser's std_msgs/String on /recognizer/output.
     Ros,
+    /// This computer's sound card: espeak-ng speaks each line through the default output and
+    /// pocketsphinx listens on the default microphone for yes/no answers.
+    Audio,
 }
 
 /// Run one team member on wall-clock time; peers are other `teamtree agent` processes (or
@@ -315,7 +318,7 @@ fn check_world(args: &AgentArgs, tree: &FlatTree, side: Side) -> Result<StaticWo
         if let Some(why) = tree
             .node(*b)
             .behavior()
-            .and_then(|beh| cannot_perform(side, &targets, beh))
+            .and_then(|beh| cannot_perform(side, &targets, &world.pours(), beh))
         {
             return Err(format!("{}: {why}", tree.label(*b)));
         }
@@ -363,12 +366,7 @@ fn with_lab(args: &AgentArgs) -> Result<AgentArgs, String> {
     a.speech = match lab.speech {
         teamtree::lab::config::SpeechEntry::Text => SpeechKind::Text,
         teamtree::lab::config::SpeechEntry::Ros => SpeechKind::Ros,
-        teamtree::lab::config::SpeechEntry::Audio => {
-            return Err(format!(
-                "{}: speech: audio is not available to teamtree agent (use text or ros)",
-                path.display()
-            ))
-        }
+        teamtree::lab::config::SpeechEntry::Audio => SpeechKind::Audio,
     };
     if let Some(side) = args.arm {
         if !lab.arms.contains(&side) {
@@ -589,8 +587,10 @@ fn run_baxter(
     let kin =
         teamtree_kinematics::ArmKinematics::from_model(&teamtree_urdf::baxter(), side.chain())
             .map_err(|e| format!("Baxter URDF, chain {}: {e}", side.chain()))?;
-    let world = Arc::new(world.stamped(clock));
+    let world = world.stamped(clock);
     let targets = world.targets();
+    let pours = world.pours();
+    let world: Arc<dyn World> = Arc::new(world);
     let exec = ArmExecutor::new(
         &plan.name,
         side,
@@ -600,6 +600,7 @@ fn run_baxter(
         world.clone(),
         targets.clone(),
     )
+    .with_pours(pours)
     .with_velocity_scale(robot.speed_ratio());
     set_potentials(&mut agent, &exec, world.as_ref());
     if args.allocation == "time" {
@@ -627,11 +628,15 @@ fn run_baxter(
         .filter_map(|b| Some((tree.node(*b).behavior()?.object.clone(), *b)))
         .collect();
     let w = world.clone();
-    let mut world_done = move || {
-        w.at_targets(PLACED_WITHIN)
+    let mut world_done = move || match w.at_targets(&targets, PLACED_WITHIN) {
+        Ok(done) => done
             .iter()
             .filter_map(|o| by_object.get(o).copied())
-            .collect()
+            .collect(),
+        Err(e) => {
+            tracing::warn!("the world: {e}");
+            Vec::new()
+        }
     };
     let report = run_member(
         &mut m,
@@ -771,5 +776,8 @@ fn open_speech(args: &AgentArgs, plan: &Plan, out: &Out) -> Result<Arc<dyn Speec
             )
             .map_err(|e| format!("ROS speech: {e}"))?,
         ),
+        SpeechKind::Audio => {
+            teamtree::lab::devices::local_audio(&teamtree_drivers::dds::node_name(&plan.name))?
+        }
     })
 }

@@ -8,7 +8,9 @@ use std::time::{Duration, Instant};
 use teamtree_drivers::baxter::{
     BaxterConfig, BaxterDds, BaxterRobot, RobotSettings, WatchdogConfig,
 };
-use teamtree_drivers::{CameraTopics, ConsoleSpeech, RosCamera, RosLink, RosSpeech, SpeechTopics};
+use teamtree_drivers::{
+    CameraTopics, ConsoleSpeech, LocalAudioSpeech, RosCamera, RosLink, RosSpeech, SpeechTopics,
+};
 use teamtree_hal::{Arm, Side, Speech};
 
 use super::config::{CameraEntry, LabConfig, SpeechEntry};
@@ -127,8 +129,17 @@ pub fn steady_joint_states(
     }
 }
 
-/// The lab's speech: the robot's speech topics (`speech: ros`), or this terminal (`text`:
-/// prompts printed, answers typed).
+/// This computer's sound card as a speech device (espeak-ng out, pocketsphinx in); its
+/// grammar goes to a temporary folder named for `node`.
+pub fn local_audio(node: &str) -> Result<Arc<dyn Speech>, String> {
+    let dir = std::env::temp_dir().join(format!("teamtree-{node}-audio"));
+    Ok(Arc::new(
+        LocalAudioSpeech::open(&dir).map_err(|e| format!("local audio: {e}"))?,
+    ))
+}
+
+/// The lab's speech: the robot's speech topics (`speech: ros`), this terminal (`text`: prompts
+/// printed, answers typed), or this computer's sound card (`audio`).
 pub fn speech(lab: &LabConfig, node: &str) -> Result<Arc<dyn Speech>, String> {
     match lab.speech {
         SpeechEntry::Ros => Ok(Arc::new(
@@ -138,9 +149,6 @@ pub fn speech(lab: &LabConfig, node: &str) -> Result<Arc<dyn Speech>, String> {
         SpeechEntry::Text => Ok(Arc::new(ConsoleSpeech::stdin(Box::new(|text| {
             eprintln!("robot: {text}")
         })))),
-        SpeechEntry::Audio => Err(format!(
-            "{}: speech: audio is for `teamtree run --speech-audio`; use ros or text here",
-            lab.path.display()
-        )),
+        SpeechEntry::Audio => local_audio(node),
     }
 }

@@ -1,25 +1,25 @@
 //! The twins a scenario runs on: the kinematic twin, and the MuJoCo twin built from the
 //! scenario's table and objects.
 
-use std::collections::BTreeMap;
 use std::sync::Arc;
 
 use teamtree_executor::{ArmExecutor, GRASP_LIFT};
 use teamtree_hal::World;
 use teamtree_kinematics::ArmKinematics;
-use teamtree_sim::{KinematicTwin, ObjectSpec, Point, Side, Twin, TwinConfig};
+use teamtree_sim::{KinematicTwin, ObjectSpec, Side, Twin, TwinConfig};
 
 use super::error::RunError;
 use super::scenario::{ObjectFile, Scenario};
 
 /// The executor of the scenario arm `name` on `side` of `twin`: Baxter's kinematics from its
-/// URDF, the twin's arm and gripper, objects read from `world`, `targets` where they go.
+/// URDF, the twin's arm and gripper, objects read from `world`, the scenario's targets (where
+/// they go) and pours (what they pour into).
 pub fn arm_executor(
     name: &str,
     side: Side,
     twin: &dyn Twin,
     world: Arc<dyn World>,
-    targets: &BTreeMap<String, Point>,
+    s: &Scenario,
 ) -> Result<ArmExecutor, RunError> {
     let kin = ArmKinematics::from_model(&teamtree_urdf::baxter(), &format!("{side}_gripper"))
         .map_err(|e| RunError::Device {
@@ -33,8 +33,9 @@ pub fn arm_executor(
         twin.arm(side),
         twin.gripper(side),
         world,
-        targets.clone(),
-    ))
+        s.targets(),
+    )
+    .with_pours(s.pours()))
 }
 
 /// The kinematic twin for the scenario.
@@ -252,6 +253,7 @@ mod tests {
             color: "red".into(),
             pose: [0.0, 0.0, 0.04],
             target: [0.0, 0.0, 0.04],
+            pour_into: None,
         };
         // A 15 cm teapot: real length, 5 cm across the fingers, 7 cm tall.
         let s = physical_size(&o([0.15, 0.12, 0.15]));
@@ -271,6 +273,7 @@ mod tests {
             color: "tan".into(),
             pose: [x, y, 0.04],
             target: [0.0, 0.0, 0.04],
+            pour_into: None,
         };
         // Two slices of bread 5 cm apart along x, and one well away along y.
         let s = physical_sizes(&[o(0.0, 0.3), o(-0.05, 0.3), o(0.0, 0.1)]);

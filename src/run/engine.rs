@@ -245,7 +245,7 @@ impl<'a> RunLoop<'a> {
         let mut seats = Vec::new();
         let mut base_potential = BTreeMap::new();
         for (name, side) in &s.sides {
-            let exec = arm_executor(name, *side, twin, world.clone(), &targets)?;
+            let exec = arm_executor(name, *side, twin, world.clone(), s)?;
             let agent = robot_agent(s, twin, &tree, &team, name, &exec, |b, p| {
                 base_potential.insert((seats.len(), b), p);
             });

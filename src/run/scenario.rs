@@ -237,6 +237,10 @@ pub struct ObjectFile {
     pub pose: Point,
     /// Where it must end, table frame.
     pub target: Point,
+    /// POUR: the object it pours into (the robot tilts it over that object on the way to its
+    /// target).
+    #[serde(default)]
+    pub pour_into: Option<String>,
 }
 
 fn default_size() -> [f64; 3] {
@@ -370,6 +374,15 @@ impl Scenario {
             .collect()
     }
 
+    /// What each poured object pours into (POUR).
+    pub fn pours(&self) -> BTreeMap<String, String> {
+        self.file
+            .objects
+            .iter()
+            .filter_map(|o| Some((o.name.clone(), o.pour_into.clone()?)))
+            .collect()
+    }
+
     /// Parse and check a scenario; `source` names it in errors.
     pub fn parse(text: &str, source: &str) -> Result<Scenario, RunError> {
         let file: ScenarioFile = serde_saphyr::from_str(text).map_err(|e| RunError::Scenario {
@@ -465,8 +478,33 @@ impl Scenario {
                 ));
             }
         }
+        for (i, o) in file.objects.iter().enumerate() {
+            match &o.pour_into {
+                Some(into) if *into == o.name || !names.contains(into) => {
+                    return Err(bad(
+                        format!("objects[{i}].pour_into"),
+                        format!("'{into}' is not another object of the scenario"),
+                    ));
+                }
+                _ => {}
+            }
+        }
         for b in &tree.behaviors {
             if let Some(beh) = tree.node(*b).behavior() {
+                let pours = file
+                    .objects
+                    .iter()
+                    .any(|o| o.name == beh.object && o.pour_into.is_some());
+                if beh.action == teamtree_tree::Action::Pour && !pours {
+                    return Err(bad(
+                        "objects".into(),
+                        format!(
+                            "'{}': the object '{}' needs `pour_into` (what it pours into)",
+                            tree.label(*b),
+                            beh.object
+                        ),
+                    ));
+                }
                 if !names.contains(&beh.object) {
                     return Err(bad(
                         "objects".into(),
@@ -477,11 +515,14 @@ impl Scenario {
                         ),
                     ));
                 }
-                if beh.action != teamtree_tree::Action::Place {
+                if !matches!(
+                    beh.action,
+                    teamtree_tree::Action::Place | teamtree_tree::Action::Pour
+                ) {
                     return Err(bad(
                         "tree".into(),
                         format!(
-                            "'{}': `teamtree run` executes PLACE behaviors only",
+                            "'{}': `teamtree run` executes PLACE and POUR behaviors only",
                             tree.label(*b)
                         ),
                     ));

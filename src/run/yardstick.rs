@@ -27,11 +27,10 @@ pub struct Yardstick {
 pub fn yardstick(s: &Scenario) -> Result<Yardstick, RunError> {
     let twin = Arc::new(kinematic_twin(s)?);
     let world = Arc::new(TwinWorld::new(twin.clone()));
-    let targets = s.targets();
     let mut robots: Vec<BTreeMap<NodeId, Option<f64>>> = Vec::new();
     let mut workers = Vec::new();
     for (name, side) in &s.sides {
-        let exec = arm_executor(name, *side, twin.as_ref(), world.clone(), &targets)?;
+        let exec = arm_executor(name, *side, twin.as_ref(), world.clone(), s)?;
         robots.push(robot_durations(&s.tree, &exec).into_iter().collect());
         workers.push(name.clone());
     }

@@ -82,6 +82,7 @@ fn the_other_examples_complete_on_physics_with_their_objects_placed() {
         "tea_making.scenario.yaml",
         "sandwich.scenario.yaml",
         "thirsty.scenario.yaml",
+        "tea_pour.scenario.yaml",
     ] {
         let s = example(name);
         let r = run(&s, None);

@@ -72,6 +72,7 @@ fn every_example_scenario_completes_with_its_objects_placed() {
         "sandwich.scenario.yaml",
         "tabletop.scenario.yaml",
         "thirsty.scenario.yaml",
+        "tea_pour.scenario.yaml",
     ] {
         let s = example(name);
         let r = run(&s, None);
@@ -555,4 +556,62 @@ objects:
             ("ben".to_string(), vec!["teapot".to_string()])
         ]
     );
+}
+
+/// Keeps every arm command of a run: (robot, trajectory).
+#[derive(Default)]
+struct Commands(Vec<(String, teamtree_hal::JointTrajectory)>);
+
+impl teamtree::run::Observer for Commands {
+    fn command(
+        &mut self,
+        robot: &str,
+        _at: teamtree_hal::Time,
+        t: &teamtree_hal::JointTrajectory,
+    ) -> Result<(), String> {
+        self.0.push((robot.to_string(), t.clone()));
+        Ok(())
+    }
+}
+
+#[test]
+fn a_pour_tilts_the_tea_over_the_cup_and_sets_it_down_at_its_target() {
+    let yaml = r#"
+tree: "((PLACE cup)THEN(POUR tea))"
+agents:
+  robots: [{ name: left, arm: left }]
+objects:
+  - { name: cup, pose: [0.0, 0.30, 0.04], target: [-0.05, 0.15, 0.04] }
+  - { name: tea, pose: [0.05, 0.35, 0.04], target: [0.05, 0.25, 0.04], pour_into: cup }
+"#;
+    let mut s = inline(yaml);
+    s.file.backend = Backend::Kinematic;
+    let mut seen = Commands::default();
+    let r = run_scenario(&s, None, &mut seen).unwrap_or_else(|e| panic!("{e}"));
+    assert_all_placed(&r);
+    assert_eq!(
+        done_by(&r),
+        vec![("left".to_string(), vec!["cup".into(), "tea".into()])]
+    );
+    // The tea's motion, as commanded: somewhere the gripper is tilted by the pour's angle
+    // with the fingers over where the cup now stands.
+    let (_, pour) = &seen.0[1];
+    let kin =
+        teamtree_kinematics::ArmKinematics::from_model(&teamtree_urdf::baxter(), "left_gripper")
+            .expect("chain");
+    let cup = [s.file.table[0] - 0.05, s.file.table[1] + 0.15];
+    let tilted_over_cup = pour.points.iter().any(|p| {
+        let tip = kin.fk(&p.positions).expect("fk");
+        let down = tip.rotation * teamtree_kinematics::nalgebra::Vector3::z();
+        let v = tip.translation.vector;
+        let over = ((v.x - cup[0]).powi(2) + (v.y - cup[1]).powi(2)).sqrt() < 0.02;
+        over && down.z > -0.6
+    });
+    assert!(tilted_over_cup, "the tea was never tilted over the cup");
+    // A POUR with nothing to pour into is refused by name.
+    let e = Scenario::parse(&yaml.replace(", pour_into: cup", ""), "inline")
+        .err()
+        .map(|e| e.to_string())
+        .unwrap_or_default();
+    assert!(e.contains("'POUR tea'") && e.contains("pour_into"), "{e}");
 }

@@ -8,7 +8,7 @@
 //! | PICK | grasp and lift; done holding the object |
 //! | HOLD | grasp, raise a little and hold until the WHILE's siblings are done; then set it down |
 //! | HANDOVER | grasp, carry to the nearest hand the world sees, let go there |
-//! | POUR | refused: this executor has no pouring motion |
+//! | POUR | grasp, carry over what it pours into ([`ArmExecutor::with_pours`]), tilt it there and back upright, place it at its target; checked against the target |
 
 use std::collections::BTreeMap;
 use std::sync::Arc;
@@ -78,6 +78,8 @@ pub struct ArmExecutor {
     gripper: Arc<dyn Gripper>,
     world: Arc<dyn World>,
     targets: BTreeMap<String, Point>,
+    /// What each poured object pours into (POUR).
+    pours: BTreeMap<String, String>,
     cfg: PickPlaceConfig,
     job: Option<Job>,
     /// An injected perception error for the next grasp (the twin's Miss fault).
@@ -116,6 +118,7 @@ impl ArmExecutor {
             gripper,
             world,
             targets,
+            pours: BTreeMap::new(),
             cfg: PickPlaceConfig {
                 lift_height: CARRY_HEIGHT,
                 ..PickPlaceConfig::default()
@@ -125,6 +128,13 @@ impl ArmExecutor {
             last_release: None,
             retreat: None,
         }
+    }
+
+    /// What each object of a POUR pours into (object -> the object it pours into); the
+    /// world says where that is when the pour starts.
+    pub fn with_pours(mut self, pours: BTreeMap<String, String>) -> ArmExecutor {
+        self.pours = pours;
+        self
     }
 
     pub fn side(&self) -> Side {
@@ -164,7 +174,7 @@ impl ArmExecutor {
             return false;
         };
         let table = motion::isometry(&self.world.base_from_world());
-        motion::plan(&self.kin, &table, from, to, &q, &self.cfg).is_ok()
+        motion::plan(&self.kin, &table, from, to, None, &q, &self.cfg).is_ok()
     }
 
     /// How long `behavior` would take from where the arm is now: its planned trajectory plus
@@ -194,7 +204,7 @@ impl ArmExecutor {
     fn goal(&self, behavior: &Behavior, from: Point) -> Result<Point, StartRefused<Fault>> {
         let object = &behavior.object;
         match behavior.action {
-            Action::Place | Action::PickAndPlace => {
+            Action::Place | Action::PickAndPlace | Action::Pour => {
                 self.targets.get(object).copied().ok_or_else(|| {
                     StartRefused::Other(format!("I do not know where the {object} goes"))
                 })
@@ -213,16 +223,19 @@ impl ArmExecutor {
                         StartRefused::Other(format!("I see no hand to give the {object} to"))
                     })
             }
-            Action::Pour => Err(StartRefused::Other(self.pour_refusal(object))),
         }
     }
 
-    fn pour_refusal(&self, object: &str) -> String {
-        let b = Behavior {
-            action: Action::Pour,
-            object: object.to_string(),
-        };
-        cannot_perform(self.side, &self.targets, &b).unwrap_or_default()
+    /// Where a POUR of `object` pours: what it pours into, where the world sees it now.
+    fn pour_over(&self, object: &str) -> Result<Point, StartRefused<Fault>> {
+        let into = self.pours.get(object).ok_or_else(|| {
+            StartRefused::Other(format!("I do not know what to pour the {object} into"))
+        })?;
+        self.world.object(into).map(|o| o.position).map_err(|e| {
+            StartRefused::Other(format!(
+                "I cannot see the {into} to pour the {object} into: {e}"
+            ))
+        })
     }
 
     /// Where the fingers are now (world frame), from the measured joints by forward
@@ -281,7 +294,11 @@ impl ArmExecutor {
             },
             _ => self.cfg.clone(),
         };
-        motion::plan(&self.kin, &table, from, to, &q, &cfg).map_err(|e| {
+        let pour = match action {
+            Action::Pour => Some(self.pour_over(object)?),
+            _ => None,
+        };
+        motion::plan(&self.kin, &table, from, to, pour, &q, &cfg).map_err(|e| {
             match detect_unreachable(object, &e) {
                 Some(fault) => StartRefused::Fault(fault),
                 None => StartRefused::Other(format!("cannot plan the {object}: {e}")),
@@ -564,12 +581,16 @@ impl ArmExecutor {
 pub fn cannot_perform(
     side: Side,
     targets: &BTreeMap<String, Point>,
+    pours: &BTreeMap<String, String>,
     behavior: &Behavior,
 ) -> Option<String> {
     let object = &behavior.object;
     match behavior.action {
-        Action::Pour => Some(format!(
-            "I cannot pour the {object} with the {side} arm: I have no pouring motion"
+        Action::Pour if !pours.contains_key(object) => Some(format!(
+            "I cannot pour the {object} with the {side} arm: nobody told me what it pours into"
+        )),
+        Action::Pour if !targets.contains_key(object) => Some(format!(
+            "I cannot pour the {object} with the {side} arm: nobody told me where it goes after"
         )),
         Action::Place | Action::PickAndPlace if !targets.contains_key(object) => Some(format!(
             "I cannot place the {object} with the {side} arm: nobody told me where it goes"
@@ -590,7 +611,7 @@ impl Executor for ArmExecutor {
     type Fault = Fault;
 
     fn cannot(&self, behavior: &Behavior) -> Option<String> {
-        cannot_perform(self.side, &self.targets, behavior)
+        cannot_perform(self.side, &self.targets, &self.pours, behavior)
     }
 
     fn start(

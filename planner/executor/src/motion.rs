@@ -7,8 +7,8 @@ use std::time::Duration;
 use teamtree_hal::{JointLimit, JointTrajectory, Point, Pose, TrajectoryPoint};
 use teamtree_kinematics::nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion, Vector3};
 use teamtree_kinematics::{
-    plan_pick_and_place, ArmKinematics, KinematicsError, Phase as PlanPhase, PickPlaceConfig,
-    PickPlacePlan,
+    plan_pick_and_place, plan_pick_pour_and_place, ArmKinematics, KinematicsError,
+    Phase as PlanPhase, PickPlaceConfig, PickPlacePlan, Pour,
 };
 
 /// The fingers close this far above the object's point (the point the world gives; on the
@@ -21,6 +21,10 @@ pub const GRASP_LIFT: f64 = 0.01;
 /// tracking lag and the transport's joint-space dip on the way. At 0.10 the MuJoCo twin's left
 /// arm dragged the sugar through the cup in tea_making.
 pub const CARRY_HEIGHT: f64 = 0.15;
+
+/// How far a POUR tilts the object over what it pours into, rad (57 degrees: a tea box or a
+/// bottle held upright empties well short of upside down).
+pub const POUR_TILT: f64 = 1.0;
 
 /// How high a held object (HOLD) is raised off the table while it is held, metres.
 pub const HOLD_HEIGHT: f64 = 0.02;
@@ -89,13 +93,15 @@ fn limit_margin(t: &JointTrajectory, limits: &[JointLimit]) -> f64 {
 }
 
 /// Plan moving an object from `from` to `to` (world frame, `table` = the world's pose in the
-/// base frame) from joint position `q`: both grasp orientations, the plan that stays furthest
-/// inside the joint limits; the first error if neither plans.
+/// base frame) from joint position `q`, pouring it on the way over `pour` if given: both grasp
+/// orientations, the plan that stays furthest inside the joint limits; the first error if
+/// neither plans.
 pub fn plan(
     kin: &ArmKinematics,
     table: &Isometry3<f64>,
     from: Point,
     to: Point,
+    pour: Option<Point>,
     q: &[f64],
     cfg: &PickPlaceConfig,
 ) -> Result<PickPlacePlan, KinematicsError> {
@@ -108,7 +114,17 @@ pub fn plan(
             grasp_in_object: Isometry3::rotation(Vector3::z() * yaw) * cfg.grasp_in_object,
             ..cfg.clone()
         };
-        match plan_pick_and_place(kin, table, &at(from), &at(to), &q, &cfg) {
+        let planned = match pour {
+            Some(over) => {
+                let pour = Pour {
+                    over: at(over),
+                    tilt: POUR_TILT,
+                };
+                plan_pick_pour_and_place(kin, table, &at(from), &pour, &at(to), &q, &cfg)
+            }
+            None => plan_pick_and_place(kin, table, &at(from), &at(to), &q, &cfg),
+        };
+        match planned {
             Ok(p) => {
                 let m = limit_margin(&p.trajectory, limits);
                 if best.as_ref().is_none_or(|(bm, _)| m > *bm) {

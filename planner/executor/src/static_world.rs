@@ -7,6 +7,7 @@
 //! table_in_base: [0.65, 0.0, -0.20]   # the frame's origin in the robot base frame
 //! objects:
 //!   - { name: cup, at: [0.0, 0.30, 0.04], target: [-0.10, 0.15, 0.04] }
+//!   - { name: tea, at: [0.1, 0.25, 0.04], target: [0.05, 0.1, 0.04], pour_into: cup }  # POUR
 //! hands:                                # optional: where people hold out a hand (HANDOVER)
 //!   - { name: human1, at: [0.45, 0.25, 0.10] }
 //! ```
@@ -44,6 +45,9 @@ struct ObjectFile {
     at: Point,
     #[serde(default)]
     target: Option<Point>,
+    /// POUR: the object this one pours into.
+    #[serde(default)]
+    pour_into: Option<String>,
 }
 
 #[derive(Debug, Clone, Deserialize)]
@@ -60,6 +64,7 @@ pub struct StaticWorld {
     objects: Mutex<BTreeMap<String, (Point, Time)>>,
     hands: Vec<(String, Point)>,
     targets: BTreeMap<String, Point>,
+    pours: BTreeMap<String, String>,
 }
 
 impl StaticWorld {
@@ -119,6 +124,20 @@ impl StaticWorld {
                 targets.insert(name, t);
             }
         }
+        let mut pours = BTreeMap::new();
+        for (i, o) in f.objects.iter().enumerate() {
+            let Some(into) = o.pour_into.as_deref() else {
+                continue;
+            };
+            let (name, into) = (o.name.trim().to_lowercase(), into.trim().to_lowercase());
+            if into == name || !objects.contains_key(&into) {
+                return Err(field(
+                    format!("objects[{i}].pour_into"),
+                    format!("'{into}' is not another object of this file"),
+                ));
+            }
+            pours.insert(name, into);
+        }
         for (i, h) in f.hands.iter().enumerate() {
             finite(format!("hands[{i}].at"), &h.at)?;
         }
@@ -131,6 +150,7 @@ impl StaticWorld {
             objects: Mutex::new(objects),
             hands: f.hands.iter().map(|h| (h.name.clone(), h.at)).collect(),
             targets,
+            pours,
         })
     }
 
@@ -139,22 +159,14 @@ impl StaticWorld {
         self.targets.clone()
     }
 
+    /// What each poured object pours into (POUR).
+    pub fn pours(&self) -> BTreeMap<String, String> {
+        self.pours.clone()
+    }
+
     /// The names of the objects.
     pub fn names(&self) -> Vec<String> {
         self.lock().keys().cloned().collect()
-    }
-
-    /// Objects believed to rest at their targets (within `within` metres).
-    pub fn at_targets(&self, within: f64) -> Vec<String> {
-        self.lock()
-            .iter()
-            .filter(|(n, (p, _))| {
-                self.targets
-                    .get(*n)
-                    .is_some_and(|t| teamtree_hal::distance(*p, *t) <= within)
-            })
-            .map(|(n, _)| n.clone())
-            .collect()
     }
 
     fn lock(&self) -> std::sync::MutexGuard<'_, BTreeMap<String, (Point, Time)>> {
@@ -229,10 +241,11 @@ mod tests {
             w.object("cup").map(|o| o.position).ok(),
             Some([0.0, 0.3, 0.04])
         );
-        assert!(w.at_targets(0.02).is_empty());
+        let at = |w: &StaticWorld| w.at_targets(&w.targets(), 0.02).expect("objects");
+        assert!(at(&w).is_empty());
         w.placed("cup", [-0.1, 0.15, 0.041], Time(5))
             .expect("known object");
-        assert_eq!(w.at_targets(0.02), vec!["cup".to_string()]);
+        assert_eq!(at(&w), vec!["cup".to_string()]);
         assert_eq!(w.object("cup").map(|o| o.stamp).ok(), Some(Time(5)));
     }
 
@@ -263,5 +276,28 @@ mod tests {
             e.as_deref(),
             Some("unknown object in the table world 'mug' (known: cup)")
         );
+    }
+
+    #[test]
+    fn a_poured_object_names_what_it_pours_into() {
+        let tea = format!("{FILE}  - {{ name: Tea, at: [0.1, 0.2, 0.04], target: [0.0, 0.1, 0.04], pour_into: Cup }}\n");
+        let w = StaticWorld::parse(&tea, "t.yaml").expect("parses");
+        assert_eq!(
+            w.pours().into_iter().collect::<Vec<_>>(),
+            vec![("tea".to_string(), "cup".to_string())]
+        );
+        for into in ["mug", "tea"] {
+            let bad =
+                format!("{FILE}  - {{ name: tea, at: [0.1, 0.2, 0.04], pour_into: {into} }}\n");
+            let e = StaticWorld::parse(&bad, "t.yaml")
+                .err()
+                .map(|e| e.to_string());
+            assert_eq!(
+                e,
+                Some(format!(
+                    "t.yaml: field 'objects[1].pour_into': '{into}' is not another object of this file"
+                ))
+            );
+        }
     }
 }
