@@ -19,18 +19,6 @@ use std::time::{Duration, Instant};
 
 use teamtree_hal::{HalError, Speech, Time as HalTime, Utterance};
 
-/// Words the recogniser's grammar accepts: what a person answers the robot's questions.
-pub const ANSWER_WORDS: &[&str] = &[
-    "yes",
-    "no",
-    "yes please",
-    "no thanks",
-    "okay",
-    "sure",
-    "nope",
-    "yeah",
-];
-
 /// After the robot stops speaking, what the recogniser reports for this long is dropped.
 pub const ECHO_GUARD: Duration = Duration::from_millis(300);
 
@@ -153,11 +141,7 @@ fn write_grammar(dir: &Path) -> Result<PathBuf, HalError> {
     std::fs::create_dir_all(dir)
         .map_err(|e| device(format!("cannot create {}: {e}", dir.display())))?;
     let path = dir.join("answers.gram");
-    let grammar = format!(
-        "#JSGF V1.0;\ngrammar answers;\npublic <answer> = {};\n",
-        ANSWER_WORDS.join(" | ")
-    );
-    std::fs::write(&path, grammar)
+    std::fs::write(&path, teamtree_hal::answer_grammar())
         .map_err(|e| device(format!("cannot write {}: {e}", path.display())))?;
     Ok(path)
 }

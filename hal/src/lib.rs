@@ -29,5 +29,5 @@ pub use error::HalError;
 pub use geometry::{distance, Point, Pose, Side};
 pub use gripper::{Gripper, GripperState, GripperStatus};
 pub use safety::SafeArm;
-pub use speech::{Speech, Utterance};
+pub use speech::{answer_grammar, Speech, Utterance, ANSWER_WORDS};
 pub use world::{Observed, World};

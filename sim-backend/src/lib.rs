@@ -28,7 +28,7 @@ mod world;
 pub use arm::KinematicArm;
 pub use gripper::{ObjectProbe, SimGripper};
 pub use human::{HandPhase, HandTask};
-pub use speech::{Said, SimSpeech, SpeechMode, SpeechRoom, GRAMMAR_WORDS};
+pub use speech::{Said, SimSpeech, SpeechMode, SpeechRoom};
 pub use twin::{HandState, Point, Side, Twin, TwinError};
 pub use twin_world::TwinWorld;
 pub use world::{KinematicTwin, ObjectSpec, TwinConfig};

@@ -17,18 +17,6 @@ use std::time::Duration;
 
 use teamtree_hal::{Clock, HalError, SimClock, Speech, Time, Utterance};
 
-/// Words the recogniser's grammar accepts (what a person answers the robot's questions).
-pub const GRAMMAR_WORDS: &[&str] = &[
-    "yes",
-    "no",
-    "yes please",
-    "no thanks",
-    "okay",
-    "sure",
-    "nope",
-    "yeah",
-];
-
 #[derive(Debug, Clone, PartialEq, Eq, Default)]
 pub enum SpeechMode {
     #[default]
@@ -98,12 +86,8 @@ impl SpeechRoom {
         if let SpeechMode::Audio(dir) = &mode {
             std::fs::create_dir_all(dir)
                 .map_err(|e| device(format!("cannot create {}: {e}", dir.display())))?;
-            let grammar = format!(
-                "#JSGF V1.0;\ngrammar answers;\npublic <answer> = {};\n",
-                GRAMMAR_WORDS.join(" | ")
-            );
             let path = dir.join("answers.gram");
-            std::fs::write(&path, grammar)
+            std::fs::write(&path, teamtree_hal::answer_grammar())
                 .map_err(|e| device(format!("cannot write {}: {e}", path.display())))?;
         }
         Ok(Arc::new(SpeechRoom {

@@ -384,6 +384,7 @@ impl<'a> RunLoop<'a> {
     /// The scenario's injected faults that are due: a robot killed, a grip let go, a view off.
     fn inject_faults(&mut self) -> Result<(), RunError> {
         let t = self.t;
+        let mut fired_now = Vec::new();
         for (f, fired) in self.injected.iter_mut() {
             if *fired || t < Time::from_secs_f64(f.at) {
                 continue;
@@ -420,15 +421,23 @@ impl<'a> RunLoop<'a> {
                     )
                 }
             };
-            self.log.say(t, &f.agent, format!("FAULT: {what}"));
-            self.faults.reports.push(FaultReport {
-                at: secs(t),
-                agent: f.agent.clone(),
-                what,
-                resolution: None,
-            });
+            fired_now.push((f.agent.clone(), what));
+        }
+        for (agent, what) in fired_now {
+            self.report_fault(&agent, what);
         }
         Ok(())
+    }
+
+    /// A fault with no dialogue: a "FAULT:" line and the report's entry.
+    fn report_fault(&mut self, agent: &str, what: String) {
+        self.log.say(self.t, agent, format!("FAULT: {what}"));
+        self.faults.reports.push(FaultReport {
+            at: secs(self.t),
+            agent: agent.to_string(),
+            what,
+            resolution: None,
+        });
     }
 
     /// The table as the cameras see it (oracle): behaviors whose object rests at its target
@@ -615,13 +624,7 @@ impl<'a> RunLoop<'a> {
                     ..
                 } => {
                     // The member gave it up and left it to the others.
-                    self.log.say(t, &id, format!("FAULT: {reason}"));
-                    self.faults.reports.push(FaultReport {
-                        at: secs(t),
-                        agent: id.clone(),
-                        what: reason,
-                        resolution: None,
-                    });
+                    self.report_fault(&id, reason);
                 }
                 Step::Aborted { node, .. } => {
                     self.log.say(
@@ -926,13 +929,7 @@ impl<'a> RunLoop<'a> {
                     end: ExecEnd::Failed(_, reason),
                     ..
                 }) => {
-                    self.log.say(t, &id, format!("FAULT: {reason}"));
-                    self.faults.reports.push(FaultReport {
-                        at: secs(t),
-                        agent: id.clone(),
-                        what: reason,
-                        resolution: None,
-                    });
+                    self.report_fault(&id, reason);
                     Some(ExecOutcome::Failed)
                 }
                 Some(Step::Ended {
