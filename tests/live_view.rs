@@ -223,8 +223,11 @@ async fn the_page_follows_a_run_and_its_answers_settle_the_collisions() {
         "--serve",
         "--answers",
         "page",
+        // Half the wall clock: the page's answers come a browser round trip after each
+        // question, and on a loaded machine that took long enough in simulated time at pace 1
+        // for the run to go another way (the person held still past the apple collision).
         "--pace",
-        "1",
+        "0.5",
         "--linger",
         "60",
     ]);
@@ -262,11 +265,7 @@ async fn the_page_follows_a_run_and_its_answers_settle_the_collisions() {
     let mut seen: BTreeMap<(String, u64), BTreeSet<String>> = BTreeMap::new();
     let deadline = Instant::now() + Duration::from_secs(120);
     loop {
-        for (agent, states) in drawn_states(&c).await {
-            for (node, st) in states {
-                seen.entry((agent.clone(), node)).or_default().insert(st);
-            }
-        }
+        // The open question first: a person answers before looking around.
         let open = page(&c, "return window.teamtreeView.question;").await;
         if let Some(id) = open.get("id").and_then(Value::as_u64) {
             if !answered.iter().any(|(q, _)| *q == id) {
@@ -274,6 +273,11 @@ async fn the_page_follows_a_run_and_its_answers_settle_the_collisions() {
                 let yes = text.contains("cup");
                 click(&c, if yes { "answer-yes" } else { "answer-no" }).await;
                 answered.push((id, text));
+            }
+        }
+        for (agent, states) in drawn_states(&c).await {
+            for (node, st) in states {
+                seen.entry((agent.clone(), node)).or_default().insert(st);
             }
         }
         let status = text_of(&c, "status").await;
