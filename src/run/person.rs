@@ -534,11 +534,7 @@ pub const CAME_ALONG: f64 = 0.05;
 
 /// Why the object of a hand that just let go at its target is not there, if it is not.
 fn left_behind(twin: &dyn Twin, task: &HandTask) -> Result<Option<String>, TwinError> {
-    let at = twin.object(&task.object)?;
-    let d = ((at[0] - task.target[0]).powi(2)
-        + (at[1] - task.target[1]).powi(2)
-        + (at[2] - task.target[2]).powi(2))
-    .sqrt();
+    let d = teamtree_hal::distance(twin.object(&task.object)?, task.target);
     Ok((d > CAME_ALONG).then(|| {
         format!(
             "the {} did not come along: it is {:.0} mm from its place",
