@@ -254,7 +254,7 @@ fn bench_member_pass(tree: &Arc<FlatTree>, ticks: usize) -> Result<(f64, f64), S
         for (i, m) in members.iter_mut().enumerate() {
             let start = Instant::now();
             m.receive(t).map_err(|e| e.to_string())?;
-            m.observe(&[]);
+            m.observe(&[], t);
             m.decide(t, &mut hook).map_err(|e| e.to_string())?;
             m.progress(t).map_err(|e| e.to_string())?;
             m.publish().map_err(|e| e.to_string())?;

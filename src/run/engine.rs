@@ -556,8 +556,18 @@ impl<'a> RunLoop<'a> {
             let t = self.t;
             let seat = &mut self.seats[mi];
             seat.member.receive(t).map_err(member_error)?;
-            seat.member.observe(world_done);
-            let decisions = seat.member.agent.tick(t, &mut self.hook);
+            let settled = seat.member.observe(world_done, t);
+            let id = seat.id().to_string();
+            for n in settled.withdrawn {
+                let object = object_of(&self.tree, n);
+                self.log.say(
+                    t,
+                    &id,
+                    format!("saw the {object} at its target, then not: not done"),
+                );
+            }
+            let seat = &mut self.seats[mi];
+            let decisions = seat.member.tick(t, &mut self.hook);
             self.speak_dialogue_lines(mi)?;
             if self.seats[mi].arm().is_some() {
                 self.execute(mi, decisions)?;
@@ -640,6 +650,19 @@ impl<'a> RunLoop<'a> {
                         ExecOutcome::Yielded,
                     );
                 }
+                Step::Paused { node, .. } => self.log.say(
+                    t,
+                    &id,
+                    format!(
+                        "holds still over the {} until the person answers",
+                        object_of(&self.tree, node)
+                    ),
+                ),
+                Step::Resumed { node, .. } => self.log.say(
+                    t,
+                    &id,
+                    format!("goes on with the {}", object_of(&self.tree, node)),
+                ),
                 Step::Released { .. } | Step::Ended { .. } => {}
             }
         }
@@ -826,7 +849,7 @@ impl<'a> RunLoop<'a> {
         let t = self.t;
         let w = &mut self.witness;
         w.receive(t).map_err(member_error)?;
-        w.observe(world_done);
+        w.observe(world_done, t);
         w.agent.tick(t, &mut self.hook);
         w.agent.take_events();
         w.agent.take_changes();

@@ -27,7 +27,7 @@ mod yardstick;
 
 // For a caller-built twin (the MuJoCo twin implements the same trait).
 pub use backend::{
-    kinematic_twin, mujoco_twin, mujoco_twin_dressed, mujoco_twin_with, parse_color,
+    arm_executor, kinematic_twin, mujoco_twin, mujoco_twin_dressed, mujoco_twin_with, parse_color,
 };
 pub use engine::{run_on_twin, run_on_twin_seeing};
 pub use engine::{run_scenario, Hold, Observer};

@@ -59,6 +59,18 @@ impl Executor for Body {
             Body::Person(_) => Ok(()),
         }
     }
+    fn pause(&mut self, now: Time) -> Result<(), HalError> {
+        match self {
+            Body::Arm(a) => a.pause(now),
+            Body::Person(_) => Ok(()),
+        }
+    }
+    fn resume(&mut self, now: Time) -> Result<(), HalError> {
+        match self {
+            Body::Arm(a) => a.resume(now),
+            Body::Person(_) => Ok(()),
+        }
+    }
     fn busy(&self) -> Option<NodeId> {
         match self {
             Body::Arm(a) => a.busy(),

@@ -255,7 +255,8 @@ pub fn executions(team: &Team, tree: &FlatTree, t0: f64) -> Vec<Execution> {
                     end: at(t),
                     outcome: Outcome::Done,
                 });
-            } else if let Some(n) = label("aborted ") {
+            } else if let Some(n) = label("aborted ").or_else(|| label("failed ")) {
+                // Stopped, or given up (a fault, a start the arm refused): over, not done.
                 if let Some((node, start)) = open.take().filter(|(o, _)| *o == n) {
                     out.push(Execution {
                         node,

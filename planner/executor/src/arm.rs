@@ -67,6 +67,11 @@ struct Job {
     /// The motion to the grasp, and when it began (to go back along it).
     approach: JointTrajectory,
     since: Time,
+    /// The arm motion in hand as it was sent, and when (to go on after a pause).
+    segment: Option<(JointTrajectory, Time)>,
+    /// Paused (a dialogue waits for the person) since then; with how far into `segment` the
+    /// arm was stopped, if it was moving.
+    paused: Option<(Time, Option<Duration>)>,
 }
 
 /// One arm with its gripper, its kinematics and the world it reads objects from.
@@ -89,6 +94,9 @@ pub struct ArmExecutor {
     /// running motion's handle holds the arm).
     retreat: Option<Box<dyn MotionHandle>>,
 }
+
+/// An arm motion sent: its handle, and the segment as sent with when (`None`: a finger motion).
+type Sent = (Box<dyn MotionHandle>, Option<(JointTrajectory, Time)>);
 
 /// Points of a retreat are at least this far apart in time.
 const RETREAT_STEP: Duration = Duration::from_millis(10);
@@ -348,14 +356,16 @@ impl ArmExecutor {
             away: (!away.points.is_empty()).then_some(away),
             released_at: None,
             release_asked: false,
+            segment: Some((approach.clone(), now)),
             approach,
             since: now,
+            paused: None,
         });
         Ok(())
     }
 
     /// The next phase once the current motion succeeded; `Some` when the job ended.
-    fn advance(&mut self) -> Result<Option<ExecEnd<Fault>>, HalError> {
+    fn advance(&mut self, now: Time) -> Result<Option<ExecEnd<Fault>>, HalError> {
         let Some(job) = self.job.as_mut() else {
             return Ok(None);
         };
@@ -373,15 +383,13 @@ impl ArmExecutor {
                 s if s.status == GripperStatus::Moving => {}
                 _ => {
                     let carry = job.carry.take();
-                    let motion = match carry {
-                        Some(t) => {
-                            let t = self.starting_here(t)?;
-                            self.arm.send_trajectory(t)?
-                        }
-                        None => self.gripper.grip(GRIP_FORCE)?,
+                    let (motion, segment) = match carry {
+                        Some(t) => self.send_from_here(t, now)?,
+                        None => (self.gripper.grip(GRIP_FORCE)?, None),
                     };
                     if let Some(job) = self.job.as_mut() {
                         job.motion = motion;
+                        job.segment = segment;
                         job.phase = Phase::Carrying;
                     }
                 }
@@ -399,15 +407,13 @@ impl ArmExecutor {
             Phase::Opening => {
                 if self.gripper.state()?.status != GripperStatus::Moving {
                     let away = job.away.take();
-                    let motion = match away {
-                        Some(t) => {
-                            let t = self.starting_here(t)?;
-                            self.arm.send_trajectory(t)?
-                        }
-                        None => self.gripper.open()?,
+                    let (motion, segment) = match away {
+                        Some(t) => self.send_from_here(t, now)?,
+                        None => (self.gripper.open()?, None),
                     };
                     if let Some(job) = self.job.as_mut() {
                         job.motion = motion;
+                        job.segment = segment;
                         job.phase = Phase::Away;
                     }
                 }
@@ -422,9 +428,18 @@ impl ArmExecutor {
         if let Some(job) = self.job.as_mut() {
             job.released_at = Some(fingers);
             job.motion = self.gripper.open()?;
+            job.segment = None;
             job.phase = Phase::Opening;
         }
         Ok(())
+    }
+
+    /// Send `t` from where the arm is ([`Self::starting_here`]); the handle and the segment
+    /// as sent, to go on from after a pause.
+    fn send_from_here(&self, t: JointTrajectory, now: Time) -> Result<Sent, HalError> {
+        let t = self.starting_here(t)?;
+        let motion = self.arm.send_trajectory(t.clone())?;
+        Ok((motion, Some((t, now))))
     }
 
     /// The arm is away: tell the world where the object was let go, and check it.
@@ -599,6 +614,34 @@ pub fn cannot_perform(
     }
 }
 
+/// What is left of `t` after `elapsed`: its later points, timed from now (at least its last
+/// point: a motion stopped at its very end still has to get there).
+fn rest_of(t: &JointTrajectory, elapsed: Duration) -> JointTrajectory {
+    let mut points: Vec<TrajectoryPoint> = t
+        .points
+        .iter()
+        .filter(|p| p.time_from_start > elapsed)
+        .map(|p| TrajectoryPoint {
+            time_from_start: p.time_from_start - elapsed,
+            ..p.clone()
+        })
+        .collect();
+    if points.is_empty() {
+        if let Some(last) = t.points.last() {
+            points.push(TrajectoryPoint {
+                time_from_start: Duration::ZERO,
+                velocities: Vec::new(),
+                accelerations: Vec::new(),
+                ..last.clone()
+            });
+        }
+    }
+    JointTrajectory {
+        joint_names: t.joint_names.clone(),
+        points,
+    }
+}
+
 /// Where an arm's shoulder is across the table (Baxter, base frame y, metres).
 pub fn shoulder_of(side: Side) -> f64 {
     match side {
@@ -633,7 +676,7 @@ impl Executor for ArmExecutor {
         })
     }
 
-    fn poll(&mut self, _now: Time) -> Result<Option<ExecEnd<Fault>>, HalError> {
+    fn poll(&mut self, now: Time) -> Result<Option<ExecEnd<Fault>>, HalError> {
         let Some(job) = self.job.as_ref() else {
             return Ok(None);
         };
@@ -644,9 +687,13 @@ impl Executor for ArmExecutor {
                 return self.fault(f);
             }
         }
+        if job.paused.is_some() {
+            // Held still for a dialogue: nothing goes on (a finger motion under way ends).
+            return Ok(None);
+        }
         match job.motion.status() {
             MotionStatus::Running => Ok(None),
-            MotionStatus::Succeeded => self.advance(),
+            MotionStatus::Succeeded => self.advance(now),
             MotionStatus::Failed(e) => self.failed(format!("the arm failed: {e}")),
             MotionStatus::Cancelled => self.failed("the motion was cancelled".into()),
         }
@@ -656,11 +703,15 @@ impl Executor for ArmExecutor {
     /// was still on its way to the grasp, go back the way it came, out of the person's way,
     /// rather than stay over the object.
     fn abort(&mut self, now: Time) -> Result<Option<NodeId>, HalError> {
+        // Paused on the way: back from where it stopped.
         let back = self
             .job
             .as_ref()
             .filter(|j| j.phase == Phase::ToGrasp)
-            .map(|j| (j.approach.clone(), now.saturating_sub(j.since)));
+            .map(|j| {
+                let until = j.paused.map_or(now, |(at, _)| at);
+                (j.approach.clone(), until.saturating_sub(j.since))
+            });
         let node = self.abort_now()?;
         if let Some((approach, elapsed)) = back {
             if let Err(e) = self.retreat_along(&approach, elapsed) {
@@ -679,6 +730,44 @@ impl Executor for ArmExecutor {
             }
             _ => Ok(()),
         }
+    }
+
+    /// Stop the arm where it is, keeping the job: the gripper keeps what it holds.
+    fn pause(&mut self, now: Time) -> Result<(), HalError> {
+        let Some(job) = self.job.as_mut().filter(|j| j.paused.is_none()) else {
+            return Ok(());
+        };
+        let moving = job.segment.is_some() && job.motion.status() == MotionStatus::Running;
+        let cut = match (&job.segment, moving) {
+            (Some((_, sent)), true) => {
+                job.motion.cancel()?;
+                Some(now.saturating_sub(*sent))
+            }
+            _ => None,
+        };
+        job.paused = Some((now, cut));
+        Ok(())
+    }
+
+    /// Go on from where the pause stopped the arm: the rest of the motion, from here.
+    fn resume(&mut self, now: Time) -> Result<(), HalError> {
+        let Some(job) = self.job.as_mut() else {
+            return Ok(());
+        };
+        let Some((at, cut)) = job.paused.take() else {
+            return Ok(());
+        };
+        job.since = job.since + now.saturating_sub(at);
+        let (Some(elapsed), Some((sent, _))) = (cut, job.segment.clone()) else {
+            return Ok(());
+        };
+        let rest = rest_of(&sent, elapsed);
+        let (motion, segment) = self.send_from_here(rest, now)?;
+        if let Some(job) = self.job.as_mut() {
+            job.motion = motion;
+            job.segment = segment;
+        }
+        Ok(())
     }
 
     fn busy(&self) -> Option<NodeId> {

@@ -288,6 +288,21 @@ impl IntentTracker {
         Ok(())
     }
 
+    /// A Done that did not hold (the object was seen off its target again before it counted):
+    /// the object is back in the competition.
+    pub fn reopen(&mut self, object: &str) -> Result<(), IntentError> {
+        let i = self.index(object)?;
+        self.objects[i].done = false;
+        Ok(())
+    }
+
+    /// Whether the object was last seen within the done tolerance of its target.
+    pub fn at_target(&self, object: &str) -> Result<bool, IntentError> {
+        let t = &self.objects[self.index(object)?];
+        Ok(t.target
+            .is_some_and(|g| norm(sub(t.position, g)) <= self.cfg.done_tolerance))
+    }
+
     /// Where the object has to end up; [`IntentTracker::move_object`] sets Done once it is there.
     pub fn set_target(&mut self, object: &str, target: [f64; 3]) -> Result<(), IntentError> {
         if !finite(target) {

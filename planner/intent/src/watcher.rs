@@ -2,7 +2,8 @@
 //! [`World`] shows of their hand and the objects (a camera's, through `CameraWorld`). The seed's
 //! intent system (4.2) runs on the hand: a reach begins when the hand leaves the place where it
 //! rested, the tracker's Started names the object it is going for, Done comes when that object
-//! is seen at its target, and the way back to rest is not a reach. A hand that stops anywhere
+//! has been seen at its target for `SETTLE` (teamtree-runtime's `Sightings`: a carry across the
+//! target is no placement), and the way back to rest is not a reach. A hand that stops anywhere
 //! but at the object it went for (or leaves the view) is at rest: the reach is over, unless that
 //! object has left its place, then once it is seen at its target (finished) or
 //! [`PLACE_GRACE`] later (over). The person's agent then says so to the team like any member: `start_observed`,
@@ -16,7 +17,7 @@ use std::sync::Arc;
 use std::time::Duration;
 
 use teamtree_hal::{Time, World};
-use teamtree_runtime::{Agent, GiveUp, RuntimeError, Supervisor};
+use teamtree_runtime::{Agent, GiveUp, RuntimeError, Sightings, Status, Supervisor};
 use teamtree_tree::{FlatTree, NodeId};
 
 use crate::{IntentConfig, IntentError, IntentTracker};
@@ -102,6 +103,9 @@ pub struct PersonWatcher {
     starts: Vec<(String, [f64; 3])>,
     /// The hand is back but the object moved: since when, and why the reach would be over.
     landing: Option<(Time, String)>,
+    /// Placements seen, not yet long enough to count (teamtree-runtime's `Sightings` rule:
+    /// seen at the target on every frame for `SETTLE`, else withdrawn).
+    placing: Sightings,
     /// Lines said so far, for the caller.
     pub lines: Vec<(Time, String)>,
 }
@@ -141,6 +145,7 @@ impl PersonWatcher {
             finished: BTreeSet::new(),
             starts: objects.to_vec(),
             landing: None,
+            placing: Sightings::default(),
             lines: Vec::new(),
         })
     }
@@ -165,9 +170,10 @@ impl PersonWatcher {
             .unwrap_or_default()
     }
 
-    /// Objects where the world sees them. One that reaches its target is Done: the person's
-    /// when the model has them on it, or when no robot is on it (they placed it unseen);
-    /// what the team finished leaves the tracker's competition.
+    /// Objects where the world sees them. One that reaches its target is the person's
+    /// placement when the model has them on it, or when no robot is on it (they placed it
+    /// unseen): it is Done once it has been seen there for `SETTLE` ([`Self::settle`]); what
+    /// the team finished leaves the tracker's competition.
     fn follow_objects(&mut self, agent: &mut Agent, now: Time) -> Result<(), RuntimeError> {
         for b in &self.tree.behaviors {
             let Some(object) = self.tree.node(*b).behavior().map(|x| x.object.clone()) else {
@@ -196,18 +202,58 @@ impl PersonWatcher {
             if !(done && theirs && self.finished.insert(node)) {
                 continue;
             }
-            if self.model != Some(node) {
-                agent.start_observed(node, now);
-            }
-            agent.finish(node, now);
-            self.model = None;
+            self.placing.sight(node, now);
             // The way back starts now: stillness before it does not count.
             self.phase = Phase::Returning;
             self.still = Stillness::default();
-            self.note(
-                now,
-                format!("is seen placing the {} (intent: Done)", o.name),
-            );
+            self.note(now, format!("sees the {} at its target", o.name));
+        }
+        self.settle(agent, now)
+    }
+
+    /// Placements seen: Done once seen at the target for `SETTLE`; one seen off it before
+    /// then never was (a carry across the target, a wrong blob): the person is still on it.
+    fn settle(&mut self, agent: &mut Agent, now: Time) -> Result<(), RuntimeError> {
+        let mut seen = Vec::new();
+        for n in self.placing.waiting() {
+            let object = self.object_of(n);
+            if self
+                .tracker
+                .at_target(&object)
+                .map_err(|e| device(agent, e))?
+            {
+                seen.push(n);
+            }
+        }
+        let settled = self.placing.update(&seen, now);
+        for n in settled.confirmed {
+            let object = self.object_of(n);
+            if self.model == Some(n) {
+                self.model = None;
+            }
+            if agent.is_done(n) {
+                continue;
+            }
+            // The placement is the person's work, seen whole (from the sighting to now the
+            // team did not hear of it: nobody was asked about an object already put down).
+            if !matches!(agent.status(), Status::Working { node, .. } if node == n) {
+                agent.start_observed(n, now);
+            }
+            agent.finish(n, now);
+            // A reach for something else that began meanwhile goes on.
+            if let Some(m) = self.model {
+                agent.start_observed(m, now);
+            }
+            self.note(now, format!("is seen placing the {object} (intent: Done)"));
+        }
+        for n in settled.withdrawn {
+            let object = self.object_of(n);
+            self.tracker.reopen(&object).map_err(|e| device(agent, e))?;
+            self.finished.remove(&n);
+            if self.model == Some(n) {
+                self.phase = Phase::Reaching;
+            }
+            self.note(now, format!("the {object} left its target again: not done"));
         }
         Ok(())
     }
@@ -307,6 +353,10 @@ impl PersonWatcher {
     fn come_to_rest(&mut self, agent: &mut Agent, now: Time, at: Option<[f64; 3]>, why: &str) {
         self.phase = Phase::Resting(at);
         let Some(m) = self.model else { return };
+        if self.placing.sighted(m) {
+            // Placed, being confirmed: the person is on it until it counts.
+            return;
+        }
         // An object a teammate is working on moves in their hands, not the person's.
         let robots = agent.node_state(m).peer_active;
         if self.landing.is_none() && !robots && self.moved(&self.object_of(m), now) {
@@ -454,6 +504,41 @@ mod tests {
         [0, 1, 2].map(|i| a[i] + (b[i] - a[i]) * f)
     }
 
+    /// One leg of the hand: from, to, seconds, whether it carries the apple.
+    type Leg = ([f64; 3], [f64; 3], f64, bool);
+
+    /// The hand along `legs` at 10 Hz with the apple in it while it carries it, the cup still
+    /// (`objects`: where the cup stands and the apple starts); `after` sees the person's agent
+    /// after each pass, and whether the apple was being carried.
+    fn walk(
+        w: &mut PersonWatcher,
+        agent: &mut Agent,
+        world: &Scripted,
+        (cup, apple): ([f64; 3], [f64; 3]),
+        legs: &[Leg],
+        after: &mut dyn FnMut(&Agent, bool),
+    ) {
+        let mut t = 0.0;
+        let mut apple_at = apple;
+        for &(from, to, secs, carrying) in legs {
+            let n = (secs / 0.1) as usize;
+            for k in 1..=n {
+                t += 0.1;
+                let now = Time::from_secs_f64(t);
+                let hand = lerp(from, to, k as f64 / n as f64);
+                if carrying {
+                    apple_at = hand;
+                }
+                *world.hand.lock().unwrap() = Some(seen("human1", hand, now));
+                *world.objects.lock().unwrap() =
+                    vec![seen("cup", cup, now), seen("apple", apple_at, now)];
+                Supervisor::<()>::pass(w, agent, now).expect("pass");
+                agent.refresh(now);
+                after(agent, carrying);
+            }
+        }
+    }
+
     /// A person rests, reaches for the apple, carries it to its target and goes back: the
     /// model says Started, then Done, and the way back starts nothing.
     #[test]
@@ -482,24 +567,14 @@ mod tests {
             (goal, rest, 1.2, false),
             (rest, rest, 1.0, false),
         ];
-        let mut t = 0.0;
-        let mut apple_at = apple;
-        for (from, to, secs, carrying) in legs {
-            let n = (secs / 0.1) as usize;
-            for k in 1..=n {
-                t += 0.1;
-                let now = Time::from_secs_f64(t);
-                let hand = lerp(from, to, k as f64 / n as f64);
-                if carrying {
-                    apple_at = hand;
-                }
-                *world.hand.lock().unwrap() = Some(seen("human1", hand, now));
-                *world.objects.lock().unwrap() =
-                    vec![seen("cup", cup, now), seen("apple", apple_at, now)];
-                Supervisor::<()>::pass(&mut w, &mut agent, now).expect("pass");
-                agent.refresh(now);
-            }
-        }
+        walk(
+            &mut w,
+            &mut agent,
+            &world,
+            (cup, apple),
+            &legs,
+            &mut |_, _| {},
+        );
         let lines: Vec<&str> = w.lines.iter().map(|(_, l)| l.as_str()).collect();
         let apple_node = tree.find_object("apple").expect("apple");
         assert!(agent.is_done(apple_node), "{lines:?}");
@@ -507,9 +582,74 @@ mod tests {
         let expected = [
             "the hand leaves its rest: a reach begins",
             "is seen going for the apple (intent: Started)",
+            "sees the apple at its target",
             "is seen placing the apple (intent: Done)",
         ];
         assert_eq!(lines, expected, "and nothing on the way back");
+        // Done once it had been seen at its target for the settle time, not at first sight.
+        let at = |line: &str| w.lines.iter().find(|(_, l)| l == line).map(|(t, _)| *t);
+        let (sighted, placed) = (
+            at("sees the apple at its target").expect("sighted"),
+            at("is seen placing the apple (intent: Done)").expect("placed"),
+        );
+        assert!(placed.saturating_sub(sighted) >= teamtree_runtime::SETTLE);
+    }
+
+    /// The apple carried across its target and on (a frame or two within the tolerance, then
+    /// off it), then brought back and put down: the first sighting is withdrawn and never
+    /// reaches the team; only the real placement is Done.
+    #[test]
+    fn an_object_carried_across_its_target_is_not_done_until_put_down_there() {
+        let tree = Arc::new(FlatTree::new(
+            &teamtree_tree::parse("((PLACE apple)THEN(PLACE cup))").expect("tree"),
+        ));
+        let rest = [0.45, 0.25, 0.10];
+        let (apple, goal) = ([0.0, 0.21, 0.04], [0.05, 0.35, 0.04]);
+        let beyond = [0.05, 0.55, 0.04];
+        let cup = [0.2, -0.2, 0.04];
+        let world = Arc::new(Scripted::default());
+        let mut w = PersonWatcher::new(
+            world.clone(),
+            tree.clone(),
+            &[("cup".into(), cup), ("apple".into(), apple)],
+            &[("cup".into(), [-0.1, 0.15, 0.04]), ("apple".into(), goal)],
+            IntentConfig::default(),
+        )
+        .expect("watcher");
+        let mut agent = Agent::new(AgentConfig::human("human1"), tree.clone());
+        let apple_node = tree.find_object("apple").expect("apple");
+        let legs = [
+            (rest, rest, 1.0, false),
+            (rest, apple, 1.2, false),
+            (apple, goal, 1.0, true),
+            (goal, beyond, 0.6, true),
+            (beyond, goal, 0.6, true),
+            (goal, rest, 1.2, false),
+            (rest, rest, 1.0, false),
+        ];
+        let mut done_while_carried = false;
+        walk(
+            &mut w,
+            &mut agent,
+            &world,
+            (cup, apple),
+            &legs,
+            &mut |a, carrying| {
+                done_while_carried |= carrying && a.is_done(apple_node);
+            },
+        );
+        let lines: Vec<&str> = w.lines.iter().map(|(_, l)| l.as_str()).collect();
+        assert!(!done_while_carried, "done while still carried: {lines:?}");
+        assert!(
+            lines.contains(&"the apple left its target again: not done"),
+            "{lines:?}"
+        );
+        assert!(agent.is_done(apple_node), "{lines:?}");
+        let placed = lines
+            .iter()
+            .filter(|l| **l == "is seen placing the apple (intent: Done)")
+            .count();
+        assert_eq!(placed, 1, "{lines:?}");
     }
 
     /// A hand that goes out and comes back without taking anything: the model says Started,

@@ -118,6 +118,11 @@ pub enum Decision {
     Abort(NodeId),
     /// A HOLD whose siblings are done: let go. The agent has already marked it done.
     Release(NodeId),
+    /// A dialogue about this behavior is waiting for the person's answer: hold still where
+    /// you are (the behavior stays in hand).
+    Pause(NodeId),
+    /// The dialogue ended with the robot going on: carry on from where it paused.
+    Resume(NodeId),
 }
 
 /// Things worth a log line, in the order they happened.
@@ -164,6 +169,15 @@ pub enum AgentEvent {
     },
     /// A majority grants again after a fence.
     Unfenced,
+    /// Holds still on `node` while `with` is asked who does it.
+    Paused {
+        node: NodeId,
+        with: AgentId,
+    },
+    /// The dialogue let the robot go on with `node`.
+    Resumed {
+        node: NodeId,
+    },
     Refused {
         from: AgentId,
         reason: String,
@@ -206,6 +220,9 @@ pub struct Agent {
     sent: std::collections::VecDeque<(u64, Time)>,
     /// Without a majority of votes in contact (a minority side, a lone voter).
     fenced: bool,
+    /// The executor is still finishing what this agent already counts done (the let-go after
+    /// a HOLD): nothing new is claimed until it is free.
+    hands_full: bool,
     /// Behaviors a silent robot was on: (who, until when) nobody takes them.
     doubt: BTreeMap<NodeId, (AgentId, Time)>,
     /// Episodes whose outcome was logged.
@@ -213,6 +230,10 @@ pub struct Agent {
     /// Overlaps with people going on now: (person, my node, their node) -> episode.
     episodes: BTreeMap<(AgentId, NodeId, NodeId), u64>,
     next_episode: u64,
+    /// The behavior in hand that waits, still, for a dialogue's answer.
+    paused: Option<NodeId>,
+    /// What the world shows done, not yet long enough to count ([`crate::Sightings`]).
+    sightings: crate::Sightings,
     /// Nodes this agent handed to a human in a dialogue: not taken back while the human is on them.
     yielded: BTreeSet<NodeId>,
     events: Vec<(Time, AgentEvent)>,
@@ -258,10 +279,13 @@ impl Agent {
             work_seq: 0,
             sent: std::collections::VecDeque::new(),
             fenced: false,
+            hands_full: false,
             doubt: BTreeMap::new(),
             collisions_seen: BTreeSet::new(),
             episodes: BTreeMap::new(),
             next_episode: 1,
+            paused: None,
+            sightings: crate::Sightings::default(),
             yielded: BTreeSet::new(),
             events: Vec::new(),
             changes: Vec::new(),
@@ -429,10 +453,7 @@ impl Agent {
         }
         for (s, c) in &msg.skills {
             if s.index() < self.tree.len() && self.tree.node(*s).goal() == Some(Goal::Skill) {
-                let e = self.skills.entry(*s).or_insert(*c);
-                if *c < *e {
-                    *e = *c;
-                }
+                self.merge_skill(*s, *c);
             }
         }
         let from = msg.from.clone();
@@ -533,7 +554,48 @@ impl Agent {
         self.dirty = true;
     }
 
-    /// The world shows `node` done (perception: the object is at its target), whoever did it.
+    /// Whether the executor is still busy with something this agent already counts done (a
+    /// HOLD's let-go): while it is, the agent claims nothing new ([`crate::Member::tick`] says
+    /// so before every tick).
+    pub fn set_hands_full(&mut self, full: bool) {
+        self.hands_full = full;
+    }
+
+    /// What the world shows done on this pass (perception: objects at their targets), whoever
+    /// did it. A behavior counts as done once the world has shown it so for
+    /// [`crate::SETTLE`] without a break (the rule is in [`crate::Sightings`]); until then
+    /// nobody here claims it, and a pass that no longer shows it withdraws it. The behavior
+    /// this agent is working on is left to its executor.
+    pub fn observe_world(&mut self, seen: &[NodeId], now: Time) -> crate::Settled {
+        // The behavior in hand is its executor's to end (an object set down at its target is
+        // not placed until the fingers have let go and the arm is away).
+        let mine = match self.status {
+            Status::Working { node, .. } => Some(node),
+            _ => None,
+        };
+        let seen: Vec<NodeId> = seen
+            .iter()
+            .copied()
+            .filter(|n| n.index() < self.tree.len() && !self.state[n.index()].done)
+            .filter(|n| Some(*n) != mine)
+            .collect();
+        let known: Vec<NodeId> = self
+            .sightings
+            .waiting()
+            .filter(|n| self.state[n.index()].done)
+            .collect();
+        for n in known {
+            self.sightings.forget(n);
+        }
+        let settled = self.sightings.update(&seen, now);
+        for n in &settled.confirmed {
+            self.observe_done(*n);
+        }
+        settled
+    }
+
+    /// `node` is done, whoever did it (the simulation's world, which is never wrong; a camera's
+    /// sighting once [`Agent::observe_world`] has confirmed it).
     pub fn observe_done(&mut self, node: NodeId) {
         if let Some(i) = self.behavior_index(node) {
             if self.done.set(i) {
@@ -664,7 +726,7 @@ impl Agent {
             self.release_holds(now, &mut decisions);
             self.vote(now);
             self.check_fence(now, &mut decisions);
-            if let Status::Claiming(c) = self.status {
+            if let (Status::Claiming(c), false) = (self.status, self.hands_full) {
                 self.try_start(c, now, &mut decisions);
             }
             let listening = self.cfg.team.is_none()
@@ -673,7 +735,7 @@ impl Agent {
                     .is_some_and(|s| now.saturating_sub(s) < self.cfg.discovery);
             // Without contact to a majority nothing could start: claim nothing (and send no
             // claim at the tick rate) until a majority is heard again.
-            if self.status == Status::Idle && !listening && !self.fenced {
+            if self.status == Status::Idle && !listening && !self.fenced && !self.hands_full {
                 self.pick(now);
             }
             if !decisions.is_empty() || matches!(self.status, Status::Claiming(_)) {
@@ -827,6 +889,9 @@ impl Agent {
         for n in self.doubt.keys() {
             self.mark_conflicts(*n, &mut blocked_at);
         }
+        for n in self.sightings.waiting() {
+            self.mark_conflicts(n, &mut blocked_at);
+        }
         for st in self.state.iter_mut() {
             st.activation_level = 0.0;
         }
@@ -943,8 +1008,9 @@ impl Agent {
                 _ => return false,
             }
         }
-        // x is the lowest common ancestor; px, py the children of it on each side.
-        self.tree.node(x).goal() == Some(Goal::Or) && px != py
+        // x is the lowest common ancestor; px, py the children of it on each side. Two
+        // children of an OR, or of a SKILL (one is chosen), cannot both be worked.
+        matches!(self.tree.node(x).goal(), Some(Goal::Or | Goal::Skill)) && px != py
     }
 
     /// Collisions with humans, and double work found after a partition heals.
@@ -956,8 +1022,13 @@ impl Agent {
     ) {
         let Status::Working { node, .. } = self.status else {
             self.episodes.clear();
+            self.paused = None;
             return;
         };
+        if self.paused.is_some_and(|p| p != node) {
+            self.paused = None;
+        }
+        let mut asking = None;
         // Done by anyone else (a peer's message, a person seen finishing, the world): stop.
         if self.state[node.index()].done {
             return self.abort(node, now, "someone else has done it", decisions);
@@ -993,6 +1064,9 @@ impl Agent {
                         episode,
                     };
                     let resolution = hook.on_collision(&collision);
+                    if resolution == CollisionResolution::Pending {
+                        asking = Some(peer.clone());
+                    }
                     if resolution != CollisionResolution::Pending
                         && self.collisions_seen.insert(episode)
                     {
@@ -1030,9 +1104,36 @@ impl Agent {
                 }
             }
         }
+        self.hold_for_dialogue(node, asking, now, decisions);
+    }
+
+    /// The seed's collision dialogue asks before anyone goes on: while the person's answer is
+    /// pending the robot holds still on `node` (it neither moves on into the person's reach
+    /// nor gives the behavior up), and carries on once the dialogue lets it.
+    fn hold_for_dialogue(
+        &mut self,
+        node: NodeId,
+        asking: Option<AgentId>,
+        now: Time,
+        decisions: &mut Vec<Decision>,
+    ) {
+        match (asking, self.paused) {
+            (Some(with), None) => {
+                self.paused = Some(node);
+                self.note((now, AgentEvent::Paused { node, with }));
+                decisions.push(Decision::Pause(node));
+            }
+            (None, Some(_)) => {
+                self.paused = None;
+                self.note((now, AgentEvent::Resumed { node }));
+                decisions.push(Decision::Resume(node));
+            }
+            _ => {}
+        }
     }
 
     fn abort(&mut self, node: NodeId, now: Time, reason: &str, decisions: &mut Vec<Decision>) {
+        self.paused = None;
         self.status = Status::Idle;
         self.note((
             now,
@@ -1066,6 +1167,10 @@ impl Agent {
         if siblings_done {
             self.finish(node, now);
             decisions.push(Decision::Release(node));
+            // Done now: what this tick claims next must see it (it claimed the HOLD again);
+            // and the arm lets go first.
+            self.propagate(now);
+            self.hands_full = true;
         }
     }
 
@@ -1418,7 +1523,7 @@ impl Agent {
         }
         let mut cur = node;
         while let Some(p) = self.tree.node(cur).parent {
-            if self.tree.node(p).goal() == Some(Goal::Or)
+            if matches!(self.tree.node(p).goal(), Some(Goal::Or | Goal::Skill))
                 && self
                     .tree
                     .node(p)
@@ -1431,6 +1536,32 @@ impl Agent {
             cur = p;
         }
         false
+    }
+
+    /// A peer's choice `c` for SKILL `s`. Every agent ends with the same choice: the one work
+    /// has started under (seen by anyone), else the smallest child index; a choice with work
+    /// under it is never given up for one without (that would undo work already done).
+    fn merge_skill(&mut self, s: NodeId, c: u32) {
+        let worked = |k: u32| {
+            self.tree
+                .node(s)
+                .children
+                .get(k as usize)
+                .is_some_and(|ch| self.touched[ch.index()])
+        };
+        let adopt = match self.skills.get(&s).copied() {
+            None => true,
+            Some(mine) if mine == c => false,
+            Some(mine) => match (worked(mine), worked(c)) {
+                (false, true) => true,
+                (true, false) => false,
+                _ => c < mine,
+            },
+        };
+        if adopt {
+            self.skills.insert(s, c);
+            self.dirty = true;
+        }
     }
 
     /// Some behavior under `n` is done.

@@ -142,6 +142,8 @@ pub(crate) struct Allocation {
     /// (person, step): the person stayed idle through the bounded wait while it was free.
     passed: BTreeSet<(AgentId, NodeId)>,
     cached: Option<(u64, Time, Choice)>,
+    /// Whether the schedule model covers the tree (no WHILE), once looked at.
+    modelled: Option<bool>,
 }
 
 impl Allocation {
@@ -153,6 +155,7 @@ impl Allocation {
             free_since: BTreeMap::new(),
             passed: BTreeSet::new(),
             cached: None,
+            modelled: None,
         }
     }
 
@@ -222,7 +225,16 @@ impl Allocation {
     /// The decision for `now`, or `None` when the rollouts cannot be made (the tree has a
     /// WHILE, or nobody could do some step): the seed's rule applies.
     pub fn choose(&mut self, t: &Now, now: Time) -> Option<Choice> {
-        if self.own.is_empty() || t.candidates.is_empty() {
+        // A HOLD lasts as long as its WHILE's siblings: no list schedule of fixed durations
+        // says when it ends, so such a tree keeps the seed's rule (and does not wait for a
+        // rollout that cannot be made).
+        let modelled = *self.modelled.get_or_insert_with(|| {
+            !t.tree
+                .nodes
+                .iter()
+                .any(|n| n.goal() == Some(teamtree_tree::Goal::While))
+        });
+        if !modelled || self.own.is_empty() || t.candidates.is_empty() {
             return None;
         }
         self.note_passes(t, now);
@@ -329,7 +341,8 @@ impl Allocation {
         inside.extend(t.candidates.iter().copied());
         inside.extend(under_way.iter().map(|(n, _, _)| *n));
         let done = |n: NodeId| (t.done)(n) || !inside.contains(&n);
-        let makespan = |me: WorkerStart, mine: Option<NodeId>| -> Option<f64> {
+        // The rollout's makespan, and the first step it gives this robot.
+        let makespan = |me: WorkerStart, mine: Option<NodeId>| -> Option<(f64, Option<NodeId>)> {
             let mut ws = workers.clone();
             ws[0] = me;
             let mut uw = under_way.clone();
@@ -352,7 +365,8 @@ impl Allocation {
                 durations: &durations,
             })
             .ok()?;
-            Some(s.makespan.max(end))
+            let first = s.slots.iter().find(|x| x.worker == 0).map(|x| x.node);
+            Some((s.makespan.max(end), first))
         };
         let leave = makespan(
             WorkerStart {
@@ -361,11 +375,24 @@ impl Allocation {
             },
             None,
         );
-        let options: Vec<(f64, NodeId)> = t
+        // The best few by potential, and the step the "leave" rollout itself gives this robot
+        // first (taking it now is leaving without the wait; without it a robot whose best
+        // step lies below the few would leave for ever).
+        let mut weighed: Vec<NodeId> = t
             .candidates
             .iter()
             .take(self.cfg.candidates.max(1))
-            .filter_map(|&c| Some((makespan(WorkerStart::NOW, Some(c))?, c)))
+            .copied()
+            .collect();
+        if let Some((_, Some(first))) = leave {
+            if t.candidates.contains(&first) && !weighed.contains(&first) {
+                weighed.push(first);
+            }
+        }
+        let leave = leave.map(|(m, _)| m);
+        let options: Vec<(f64, NodeId)> = weighed
+            .iter()
+            .filter_map(|&c| Some((makespan(WorkerStart::NOW, Some(c))?.0, c)))
             .collect();
         let Some(shortest) = options.iter().map(|o| o.0).reduce(f64::min) else {
             // Nothing this robot can plan: leave it to the team, and go the seed's way (try,
@@ -485,6 +512,25 @@ mod tests {
             s[0].0
         );
         assert!(s[0].0 <= wait + 1.0, "took the cup only at {} s", s[0].0);
+    }
+
+    #[test]
+    fn a_tree_with_a_while_keeps_the_seeds_rule_without_waiting() {
+        // No schedule says when a HOLD ends: the robot claims by potential at once (it used to
+        // wait the bounded wait for a rollout that could not be made).
+        let s = run(
+            "((PLACE x)THEN((HOLD a)WHILE(PLACE b)))",
+            &|_| 8.0,
+            cfg(2.0),
+            10.0,
+            &mut |_, _| {},
+        );
+        let wait = AllocationConfig::default().person_wait.as_secs_f64();
+        assert!(
+            s.first()
+                .is_some_and(|(t, n)| *t < wait - 1.0 && n == "PLACE x"),
+            "{s:?}"
+        );
     }
 
     #[test]

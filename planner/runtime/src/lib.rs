@@ -22,6 +22,7 @@ mod member;
 mod message;
 mod rng;
 pub mod schedule;
+mod sightings;
 mod sim;
 mod state;
 pub mod svg;
@@ -37,6 +38,7 @@ pub use member::{
 };
 pub use message::{claim_beats, AgentId, AgentKind, BitSet, Claim, Grant, PeerMessage, Seen};
 pub use rng::Rng;
+pub use sightings::{Settled, Sightings, SETTLE};
 pub use sim::{
     simulate, AgentSummary, AgentTimeline, Cut, DialoguePolicy, Execution, LogLine, Outcome,
     Restart, SimConfig, SimReport,

@@ -81,6 +81,15 @@ pub trait Executor {
     fn release(&mut self, _node: NodeId, _now: Time) -> Result<(), HalError> {
         Ok(())
     }
+    /// A dialogue about the behavior in hand waits for the person: hold still where you are,
+    /// keeping the behavior (an executor with nothing that moves has nothing to do).
+    fn pause(&mut self, _now: Time) -> Result<(), HalError> {
+        Ok(())
+    }
+    /// Carry on with the behavior in hand from where [`Executor::pause`] stopped it.
+    fn resume(&mut self, _now: Time) -> Result<(), HalError> {
+        Ok(())
+    }
     /// The behavior in hand (including the let-go after a HOLD).
     fn busy(&self) -> Option<NodeId>;
     /// A line about the behavior that just ended (where an object was let go), if any.
@@ -114,6 +123,16 @@ pub enum Step<F> {
     },
     /// A HOLD let go.
     Released {
+        node: NodeId,
+        at: Time,
+    },
+    /// Holding still while a dialogue about it waits for an answer.
+    Paused {
+        node: NodeId,
+        at: Time,
+    },
+    /// Going on after the dialogue.
+    Resumed {
         node: NodeId,
         at: Time,
     },
@@ -162,11 +181,10 @@ impl<T: Transport, E: Executor> Member<T, E> {
         Ok(())
     }
 
-    /// Phase 2: behaviors the world shows done (objects at their targets).
-    pub fn observe(&mut self, done: &[NodeId]) {
-        for n in done {
-            self.agent.observe_done(*n);
-        }
+    /// Phase 2: behaviors the world shows done (objects at their targets); they count once
+    /// the world has shown them so for [`crate::SETTLE`] ([`Agent::observe_world`]).
+    pub fn observe(&mut self, done: &[NodeId], now: Time) -> crate::Settled {
+        self.agent.observe_world(done, now)
     }
 
     /// Phase 3 and 4: tick the agent and carry out its decisions on the executor.
@@ -175,8 +193,18 @@ impl<T: Transport, E: Executor> Member<T, E> {
         now: Time,
         hook: &mut dyn CollisionHook,
     ) -> Result<Vec<Step<E::Fault>>, RuntimeError> {
-        let decisions = self.agent.tick(now, hook);
+        let decisions = self.tick(now, hook);
         self.carry_out(decisions, now)
+    }
+
+    /// Phase 3 alone: tick the agent, which claims nothing new while the executor still
+    /// finishes what the agent already counts done (the let-go after a HOLD; starting now would
+    /// cut it short).
+    pub fn tick(&mut self, now: Time, hook: &mut dyn CollisionHook) -> Vec<Decision> {
+        let working = matches!(self.agent.status(), crate::Status::Working { .. });
+        self.agent
+            .set_hands_full(!working && self.executor.busy().is_some());
+        self.agent.tick(now, hook)
     }
 
     /// Phase 4 alone: carry out decisions of a tick the caller made (to speak a dialogue's
@@ -201,6 +229,18 @@ impl<T: Transport, E: Executor> Member<T, E> {
                         .release(node, now)
                         .map_err(|e| self.device(e))?;
                     steps.push(Step::Released { node, at: now });
+                }
+                Decision::Pause(node) => {
+                    if self.executor.busy() == Some(node) {
+                        self.executor.pause(now).map_err(|e| self.device(e))?;
+                    }
+                    steps.push(Step::Paused { node, at: now });
+                }
+                Decision::Resume(node) => {
+                    if self.executor.busy() == Some(node) {
+                        self.executor.resume(now).map_err(|e| self.device(e))?;
+                    }
+                    steps.push(Step::Resumed { node, at: now });
                 }
             }
         }
@@ -275,6 +315,8 @@ pub struct TimedExecutor {
     durations: Vec<(NodeId, Duration)>,
     /// The behavior in hand and when it ends (`None`: a HOLD, until released).
     current: Option<(NodeId, Option<Time>)>,
+    /// Paused since then: the end moves on by the pause when it resumes.
+    paused: Option<Time>,
 }
 
 impl TimedExecutor {
@@ -310,6 +352,7 @@ impl TimedExecutor {
         TimedExecutor {
             durations,
             current: None,
+            paused: None,
         }
     }
 
@@ -334,11 +377,12 @@ impl Executor for TimedExecutor {
         let until =
             (behavior.action != teamtree_tree::Action::Hold).then(|| now + self.duration(node));
         self.current = Some((node, until));
+        self.paused = None;
         Ok(Started::default())
     }
     fn poll(&mut self, now: Time) -> Result<Option<ExecEnd<String>>, HalError> {
         match self.current {
-            Some((node, Some(until))) if now >= until => {
+            Some((node, Some(until))) if now >= until && self.paused.is_none() => {
                 self.current = None;
                 Ok(Some(ExecEnd::Done(node)))
             }
@@ -346,7 +390,20 @@ impl Executor for TimedExecutor {
         }
     }
     fn abort(&mut self, _now: Time) -> Result<Option<NodeId>, HalError> {
+        self.paused = None;
         Ok(self.current.take().map(|(n, _)| n))
+    }
+    fn pause(&mut self, now: Time) -> Result<(), HalError> {
+        if self.current.is_some() && self.paused.is_none() {
+            self.paused = Some(now);
+        }
+        Ok(())
+    }
+    fn resume(&mut self, now: Time) -> Result<(), HalError> {
+        if let (Some(since), Some((_, Some(until)))) = (self.paused.take(), self.current.as_mut()) {
+            *until = *until + now.saturating_sub(since);
+        }
+        Ok(())
     }
     fn release(&mut self, node: NodeId, _now: Time) -> Result<(), HalError> {
         if self.current.is_some_and(|(n, _)| n == node) {
@@ -358,7 +415,9 @@ impl Executor for TimedExecutor {
         self.current.map(|(n, _)| n)
     }
     fn wake_at(&self) -> Option<Time> {
-        self.current.and_then(|(_, until)| until)
+        self.current
+            .and_then(|(_, until)| until)
+            .filter(|_| self.paused.is_none())
     }
 }
 
@@ -501,7 +560,7 @@ pub fn run_member<T: Transport, E: Executor>(
     loop {
         let now = clock.now();
         m.receive(now)?;
-        m.observe(&world_done());
+        m.observe(&world_done(), now);
         if let Some(Step::Ended { end, at }) = m.progress(now)? {
             close(
                 &mut executed,
@@ -532,7 +591,8 @@ pub fn run_member<T: Transport, E: Executor>(
                     close(&mut executed, &mut current, at, true);
                     emit(out, &me, at, &format!("released {}", tree.label(node)));
                 }
-                Step::Ended { .. } => {}
+                // The agent's events say it (Paused, Resumed).
+                Step::Ended { .. } | Step::Paused { .. } | Step::Resumed { .. } => {}
             }
         }
         for (t, e) in m.agent.take_events() {
@@ -683,6 +743,10 @@ pub fn describe(tree: &FlatTree, e: &AgentEvent) -> String {
             }
         }
         AgentEvent::Unfenced => "a majority grants again".to_string(),
+        AgentEvent::Paused { node, with } => {
+            format!("holds still on {} while {with} is asked", l(node))
+        }
+        AgentEvent::Resumed { node } => format!("goes on with {}", l(node)),
     }
 }
 
@@ -743,6 +807,108 @@ mod tests {
             }
             Ok(())
         }
+    }
+
+    /// The person's answer comes at `answer_at`: until then the dialogue is pending.
+    struct AnswersAt {
+        answer_at: Time,
+        asked: usize,
+    }
+
+    impl CollisionHook for AnswersAt {
+        fn on_collision(&mut self, c: &crate::Collision) -> crate::CollisionResolution {
+            self.asked += 1;
+            if c.at < self.answer_at {
+                crate::CollisionResolution::Pending
+            } else {
+                crate::CollisionResolution::RobotContinues
+            }
+        }
+    }
+
+    /// A robot that meets a person on its behavior holds still while the dialogue waits for
+    /// the answer, and the behavior's end moves on by the time it held.
+    #[test]
+    fn a_pending_dialogue_pauses_the_behavior_until_the_answer() {
+        let node = teamtree_tree::load("((PLACE cup)THEN(PLACE tea))", "<test>").expect("tree");
+        let tree = Arc::new(FlatTree::new(&node));
+        let cup = tree.find_object("cup").expect("cup");
+        let clock = Arc::new(teamtree_hal::SimClock::new());
+        let net = InProcNetwork::new(LinkConfig::default(), 3, clock.clone());
+        let team: BTreeSet<AgentId> = [AgentId::new("robot"), AgentId::new("anna")].into();
+        let config = |mut cfg: AgentConfig| {
+            cfg.team = Some(team.clone());
+            cfg
+        };
+        let robot = Agent::new(config(AgentConfig::robot("robot")), tree.clone());
+        let durations = tree
+            .behaviors
+            .iter()
+            .map(|b| (*b, Duration::from_secs(3)))
+            .collect();
+        let mut robot = Member::new(
+            robot,
+            net.endpoint(&AgentId::new("robot")),
+            TimedExecutor::with_durations(durations),
+        );
+        let person = Agent::new(config(AgentConfig::human("anna")), tree.clone());
+        let mut person = Member::new(person, net.endpoint(&AgentId::new("anna")), Watched);
+        let mut hook = AnswersAt {
+            answer_at: Time::from_secs_f64(4.0),
+            asked: 0,
+        };
+        let (mut started, mut paused, mut resumed, mut done) = (None, None, None, None);
+        let mut t = Time::ZERO;
+        while t < Time::from_secs_f64(20.0) && done.is_none() {
+            clock.set(t);
+            robot.receive(t).expect("receive");
+            person.receive(t).expect("receive");
+            // The person reaches for the cup a moment after the robot started on it.
+            if started.is_some_and(|s: Time| t >= s + Duration::from_millis(500))
+                && person.agent.status() == Status::Idle
+                && paused.is_none()
+            {
+                person.agent.start_observed(cup, t);
+            }
+            for step in robot.decide(t, &mut hook).expect("decide") {
+                match step {
+                    Step::Started { node, at, .. } if node == cup => started = Some(at),
+                    Step::Paused { node, at } if node == cup => paused = Some(at),
+                    Step::Resumed { node, at } if node == cup => {
+                        resumed = Some(at);
+                        person.agent.stop_observed(t, "the robot takes it");
+                    }
+                    _ => {}
+                }
+            }
+            person.decide(t, &mut RobotYields).expect("person");
+            if let Some(Step::Ended { end, at }) = robot.progress(t).expect("progress") {
+                if end == ExecEnd::Done(cup) {
+                    done = Some(at);
+                }
+            }
+            robot.publish().expect("publish");
+            person.publish().expect("publish");
+            t = t + Duration::from_millis(100);
+        }
+        let (started, paused, resumed, done) = (
+            started.expect("the robot started on the cup"),
+            paused.expect("the robot held still while the person was asked"),
+            resumed.expect("the robot went on after the answer"),
+            done.expect("the cup was done"),
+        );
+        assert!(hook.asked > 1, "the dialogue was asked again while pending");
+        assert!(
+            paused < resumed && resumed >= hook.answer_at,
+            "paused {paused}, resumed {resumed}"
+        );
+        let held = resumed.saturating_sub(paused);
+        let took = done.saturating_sub(started);
+        assert!(
+            took >= Duration::from_secs(3) + held
+                && took <= Duration::from_secs(3) + held + Duration::from_millis(200),
+            "the cup took {took:?}: 3 s of work and {held:?} held"
+        );
     }
 
     #[test]

@@ -464,7 +464,7 @@ pub fn simulate(
                     m.current = None;
                 }
             }
-            let decisions = m.member.agent.tick(t, &mut dialogue);
+            let decisions = m.member.tick(t, &mut dialogue);
             let robot = m.member.agent.kind() == AgentKind::Robot;
             let mut to_execute = Vec::new();
             for d in decisions {
@@ -497,7 +497,10 @@ pub fn simulate(
                         }
                     }
                     // A person's agent never starts or holds anything: the person acts.
-                    Decision::Start(_) | Decision::Release(_) => {}
+                    Decision::Start(_)
+                    | Decision::Release(_)
+                    | Decision::Pause(_)
+                    | Decision::Resume(_) => {}
                 }
             }
             for step in m.member.carry_out(to_execute, t)? {
@@ -526,7 +529,10 @@ pub fn simulate(
                             world_done.push((t, node));
                         }
                     }
-                    Step::Refused { .. } | Step::Ended { .. } => {}
+                    Step::Refused { .. }
+                    | Step::Ended { .. }
+                    | Step::Paused { .. }
+                    | Step::Resumed { .. } => {}
                 }
             }
             // A simulated person decides what to do next.
@@ -635,6 +641,10 @@ pub fn simulate(
                         }
                     }
                     AgentEvent::Unfenced => "a majority grants again".to_string(),
+                    AgentEvent::Paused { node, with } => {
+                        format!("holds    {} while {with} is asked", tree.label(node))
+                    }
+                    AgentEvent::Resumed { node } => format!("resumes  {}", tree.label(node)),
                 };
                 say(&mut log, at, &id, text);
             }

@@ -356,6 +356,66 @@ fn cut_two_of_five(one_way: bool) {
         "{:#?}",
         r.log
     );
+    print_cut_figures(&r, &side, one_way, majority_done, &cfg);
+}
+
+/// The figures for a cut: how soon the minority fences, how soon the majority starts
+/// new work, and what the protocol costs in messages (against the same run without the cut).
+fn print_cut_figures(
+    r: &SimReport,
+    side: &std::collections::BTreeSet<AgentId>,
+    one_way: bool,
+    majority_done: usize,
+    cfg: &SimConfig,
+) {
+    let cut = 3.0;
+    let fenced: Vec<String> = side
+        .iter()
+        .filter_map(|a| {
+            r.log
+                .iter()
+                .find(|l| &l.agent == a && secs(l.at) >= cut && l.text.contains("fenced"))
+                .map(|l| format!("{a} {:.2} s", secs(l.at) - cut))
+        })
+        .collect();
+    // From a majority robot's claim to its start, for claims made during the cut.
+    let claim_to_start = |r: &SimReport, from: f64, until: f64| -> (f64, f64) {
+        let mut claimed: std::collections::BTreeMap<(AgentId, String), f64> = Default::default();
+        let mut waits = Vec::new();
+        for l in r.log.iter().filter(|l| !side.contains(&l.agent)) {
+            if let Some(what) = l.text.strip_prefix("claims   ") {
+                let label = what.split(" (").next().unwrap_or_default().to_string();
+                claimed.insert((l.agent.clone(), label), secs(l.at));
+            } else if let Some(label) = l.text.strip_prefix("starts   ") {
+                if let Some(c) = claimed.remove(&(l.agent.clone(), label.to_string())) {
+                    if c >= from && c < until {
+                        waits.push(secs(l.at) - c);
+                    }
+                }
+            }
+        }
+        let mean = waits.iter().sum::<f64>() / waits.len().max(1) as f64;
+        (mean, waits.iter().copied().fold(0.0, f64::max))
+    };
+    let (mean, max) = claim_to_start(r, cut, 20.0);
+    let rate = |r: &SimReport| r.network.0 as f64 / 5.0 / secs(r.end);
+    let calm = simulate(
+        &tree(WIDE),
+        &robots(5),
+        &SimConfig {
+            cuts: Vec::new(),
+            ..cfg.clone()
+        },
+    )
+    .expect("valid team");
+    let (calm_mean, calm_max) = claim_to_start(&calm, cut, 20.0);
+    println!(
+        "FIGURES: {} cut of 2 of 5 robots at {cut} s: the minority fenced after {}; the majority's claims during the cut started {mean:.2} s (at most {max:.2} s) after they were made ({calm_mean:.2} s, at most {calm_max:.2} s, without the cut), and it finished {majority_done} behaviors during the cut; {:.2} messages per agent per second ({:.2} without the cut; the heartbeat alone is 4)",
+        if one_way { "one-way" } else { "two-way" },
+        fenced.join(", "),
+        rate(r),
+        rate(&calm),
+    );
 }
 
 #[test]
@@ -502,5 +562,104 @@ fn a_robot_cut_off_as_it_starts_is_not_redone_behind_its_back() {
         "{} done by {done:?}: {:#?}",
         t.label(node),
         r.log
+    );
+}
+
+/// A robot alone on an OR whose one-behavior alternative has the lowest activation potential of
+/// the seven: the time-aware rollout's "leave it for now" planned that behavior for it, but only
+/// the best six were weighed as "take it now", so it left everything, for ever (found by the
+/// property test). It finishes now, by the short alternative.
+#[test]
+fn a_time_aware_robot_takes_the_step_its_own_rollout_would_give_it() {
+    let t = tree("((PLACE o0)OR((PLACE o1)AND(PLACE o2)AND(PLACE o3))OR((PLACE o4)AND(PLACE o5)AND(PLACE o6)))");
+    let cfg = SimConfig {
+        seed: 407965974629642609,
+        link: LinkConfig {
+            loss: 0.0,
+            duplicate: 0.0,
+            delay_min: Duration::ZERO,
+            delay_max: Duration::ZERO,
+        },
+        duration: (2.0, 7.08),
+        dialogue: DialoguePolicy::Random(0.0),
+        time_aware: Some(teamtree_runtime::AllocationConfig {
+            person_prior: 0.5,
+            ..teamtree_runtime::AllocationConfig::default()
+        }),
+        ..SimConfig::default()
+    };
+    let r = run(&t, &robots(1), &cfg);
+    assert!(r.completed, "{:#?}", r.log);
+    let done: Vec<String> = r
+        .executions
+        .iter()
+        .filter(|e| e.outcome == Outcome::Done)
+        .map(|e| t.label(e.node))
+        .collect();
+    assert_eq!(done, ["PLACE o0"], "{:#?}", r.log);
+}
+
+/// Two robots that chose different children of a SKILL end with one choice: the one work has
+/// started under. robot1 chose the second child and is placing b when robot2, which chose the
+/// first, joins: robot1 keeps its choice (the smaller index does not undo work under way) and
+/// robot2 takes it over; nobody works under the first child.
+#[test]
+fn skill_choices_converge_on_the_one_work_started_under() {
+    use teamtree_runtime::{Agent, AgentConfig, Decision, RobotYields};
+    use teamtree_tree::NodeId;
+    let t = tree("((PLACE a)SKILL(PLACE b))");
+    let (skill, a) = (NodeId(0), t.find_object("a").expect("a"));
+    // robot1 is the pair's primary: it goes on alone while robot2 is not up yet.
+    let cfg = |id: &str| AgentConfig {
+        team: Some([AgentId::new("robot1"), AgentId::new("robot2")].into()),
+        primary: Some(AgentId::new("robot1")),
+        ..AgentConfig::robot(id)
+    };
+    let mut robot1 = Agent::new(cfg("robot1"), t.clone());
+    let mut robot2 = Agent::new(cfg("robot2"), t.clone());
+    robot1.choose_skill(skill, 1);
+    robot2.choose_skill(skill, 0);
+    let at = |ms: u64| teamtree_hal::Time::from_millis(ms);
+    let mut started = Vec::new();
+    let joins = 60;
+    for k in 0..90u64 {
+        let now = at(k * 100);
+        started.extend(
+            robot1
+                .tick(now, &mut RobotYields)
+                .into_iter()
+                .map(|d| (1, d)),
+        );
+        // robot2 comes up after robot1 has started.
+        if k >= joins {
+            started.extend(
+                robot2
+                    .tick(now, &mut RobotYields)
+                    .into_iter()
+                    .map(|d| (2, d)),
+            );
+            if let Some(m) = robot2.take_outbox() {
+                robot1.receive(m, now);
+            }
+        }
+        if let Some(m) = robot1.take_outbox() {
+            if k >= joins {
+                robot2.receive(m, now);
+            }
+        }
+    }
+    assert!(
+        started.contains(&(1, Decision::Start(t.find_object("b").expect("b")))),
+        "{started:?}"
+    );
+    assert_eq!(robot1.skill_choice(skill), Some(1));
+    assert_eq!(
+        robot2.skill_choice(skill),
+        Some(1),
+        "robot2 took the choice with work"
+    );
+    assert!(
+        !started.iter().any(|(_, d)| *d == Decision::Start(a)),
+        "work under the other child: {started:?}"
     );
 }
