@@ -193,6 +193,7 @@ cameras:
 objects:
   - { name: cup, marker: 3 }
   - { name: teapot, color: [200, 40, 30] }
+markers: { dictionary: 4x4_50, length: 0.04 }
 people: [alice]
 speech: ros
 board: { markers: [4, 3], marker_length: 0.08, separation: 0.04, at: [0.2, 0.0], yaw_deg: 90 }

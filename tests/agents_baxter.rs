@@ -209,6 +209,132 @@ fn two_baxter_arms_complete_the_tea_table_over_ros2() {
     }
 }
 
+/// HOLD, HANDOVER and PICK on the robot: one arm holds the frame while the other places the leg
+/// and hands the brace to a person's hand (where the world file says it is held out); once
+/// both are done the holding arm sets the frame down, and then an arm picks the cup up and keeps
+/// it. Every behavior once, in the tree's order, each a joint trajectory the emulator executes.
+#[test]
+fn hold_handover_and_pick_run_on_baxter_over_ros2() {
+    if !isolate("hold_handover_and_pick_run_on_baxter_over_ros2") {
+        return;
+    }
+    let domain = 64;
+    let emu = emulator(domain, false);
+    let observer = BaxterRobot::connect(BaxterConfig {
+        dds: dds(domain),
+        node_name: "test_observer".into(),
+        ..BaxterConfig::default()
+    })
+    .expect("observer");
+    observer
+        .wait_for_robot(Duration::from_secs(20))
+        .expect("emulator publishes");
+    let dir = std::env::temp_dir().join(format!("teamtree-hold-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let world = dir.join("hold.world.yaml");
+    let hand = [0.15, -0.30, 0.12];
+    std::fs::write(
+        &world,
+        format!(
+            "table_in_base: [0.65, 0.0, -0.20]\nobjects:\n  \
+             - {{ name: frame, at: [0.0, 0.30, 0.04] }}\n  \
+             - {{ name: leg, at: [0.05, -0.30, 0.04], target: [-0.10, -0.15, 0.04] }}\n  \
+             - {{ name: brace, at: [0.0, -0.20, 0.04] }}\n  \
+             - {{ name: cup, at: [0.05, 0.12, 0.04] }}\n\
+             hands:\n  - {{ name: human1, at: {hand:?} }}\n"
+        ),
+    )
+    .expect("world file");
+    let world = world.to_string_lossy().to_string();
+    const TREE: &str = "(((HOLD frame)WHILE((PLACE leg)THEN(HANDOVER brace)))THEN(PICK cup))";
+    let mut team = Team::start(&[
+        arm_spec("left", "left", TREE, &world, domain, "left,right"),
+        arm_spec("right", "right", TREE, &world, domain, "left,right"),
+    ]);
+    let codes = team.finish(Duration::from_secs(200));
+    team.dump();
+    assert_eq!(codes, vec![Some(0), Some(0)], "both arms finish the task");
+    let tree = Arc::new(FlatTree::new(
+        &teamtree_tree::load(TREE, "<test>").expect("tree"),
+    ));
+    let violations = agents::violations(&team, &tree, true);
+    assert!(violations.is_empty(), "{violations:?}");
+    let counts = agents::finished_counts(&team);
+    assert_eq!(counts.len(), 4, "every behavior finished: {counts:?}");
+    assert!(counts.values().all(|who| who.len() == 1), "{counts:?}");
+    // One arm held the frame the whole time the other worked, and let go only after the brace
+    // was handed over.
+    let holder = &counts["HOLD frame"][0];
+    assert_ne!(holder, &counts["PLACE leg"][0], "{counts:?}");
+    assert_ne!(holder, &counts["HANDOVER brace"][0], "{counts:?}");
+    // When the test read each line (the agents' own clocks differ).
+    let at = |what: &str| {
+        team.lines
+            .iter()
+            .find(|l| l.text.contains(what))
+            .map(|l| l.at)
+            .unwrap_or_else(|| panic!("no line '{what}'"))
+    };
+    assert!(
+        !team.lines.iter().any(|l| l.text.contains(" while on ")),
+        "a behavior started before the HOLD's let-go was over"
+    );
+    let handed = at("finished HANDOVER brace");
+    assert!(
+        at("released HOLD frame") >= handed,
+        "the frame was let go before the brace was handed over"
+    );
+    // The brace was let go at the hand.
+    let brace = team
+        .lines
+        .iter()
+        .find(|l| l.text.contains("released the brace at"))
+        .expect("a release line for the brace");
+    let mm: f64 = brace
+        .text
+        .rsplit_once(" (")
+        .and_then(|(_, r)| r.strip_suffix(" mm from its target)"))
+        .and_then(|m| m.parse().ok())
+        .expect("a distance");
+    assert!(mm < 10.0, "the brace let go {mm} mm from the hand");
+    // The cup is in the picking arm's closed fingers, lifted above where it stood.
+    std::thread::sleep(Duration::from_millis(300));
+    let picker = &counts["PICK cup"][0];
+    let side = if picker == "left" {
+        Side::Left
+    } else {
+        Side::Right
+    };
+    let st = observer.state();
+    let g = st.grippers[usize::from(side == Side::Right)]
+        .as_ref()
+        .expect("gripper state");
+    assert!(
+        g.gripping == 1 && g.position < 50.0,
+        "{picker} gripper: {g:?}"
+    );
+    let w = teamtree_executor::StaticWorld::load(&world).expect("world");
+    let base = teamtree_hal::World::base_from_world(&w);
+    let cup = base.apply([0.05, 0.12, 0.04]);
+    let tip = tip(&observer, side);
+    assert!(
+        tip[2] > cup[2] + 0.05
+            && ((tip[0] - cup[0]).powi(2) + (tip[1] - cup[1]).powi(2)).sqrt() < 0.02,
+        "{picker} gripper at {tip:?}, the cup stood at {cup:?}"
+    );
+    let stats = emu.stop().expect("emulator stats");
+    for (i, side) in ["left", "right"].iter().enumerate() {
+        assert_eq!(
+            stats.limbs[i].out_of_limits, 0,
+            "{side}: no command outside the limits"
+        );
+        assert!(
+            stats.grippers[i].refused.is_empty(),
+            "{side}: no gripper command ignored"
+        );
+    }
+}
+
 #[test]
 fn an_object_out_of_one_arms_reach_goes_to_the_other_arm() {
     if !isolate("an_object_out_of_one_arms_reach_goes_to_the_other_arm") {

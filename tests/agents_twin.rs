@@ -286,7 +286,8 @@ fn the_twin_on_the_wire_serves_cyclone_dds_and_lab_check() {
 /// person acting by their script and answering on the speech topics; `teamtree agent --human`
 /// watching them through the twin's rendered Kinect frames received over ROS (no oracle: the
 /// hand detector and colour blobs on the images); the two arms holding the collision dialogue
-/// through ROS speech. Both Fig. 4.5 collisions are detected and settled (cup: "yes", the robot
+/// through ROS speech; the right arm sees the coloured objects through the same Kinect (the
+/// left reads its world file). Both Fig. 4.5 collisions are detected and settled (cup: "yes", the robot
 /// goes on; apple: "no", the robot yields and the person places it), every object ends within
 /// 2 cm of its target by the twin's physics, and the invariant checker passes.
 #[test]
@@ -372,7 +373,13 @@ fn two_arms_and_a_person_seen_through_the_camera_do_the_tea_table_over_ros2() {
         ]
     };
     team.spawn(&member("left", &arm("left")));
-    team.spawn(&member("right", &arm("right")));
+    // The right arm reads the objects the lab colours (the blue teapot, the brown burger, the
+    // red apple) off the Kinect, the left arm from the world file.
+    let right: Vec<&str> = arm("right")
+        .into_iter()
+        .chain(["--camera", "kinect"])
+        .collect();
+    team.spawn(&member("right", &right));
     let codes = team.finish(Duration::from_secs(200));
     let wall = started.elapsed();
     team.dump();

@@ -85,7 +85,7 @@ fn lab_check_says_what_is_missing_until_the_lab_is_ready() {
     std::fs::write(
         &lab,
         format!(
-            "robot: {{ kind: baxter, domain: {DOMAIN}, only_network: [127.0.0.1] }}\nframes: frames.yaml\ncameras:\n  - {{ name: kinect2, color: /kinect2/qhd/image_color_rect, depth: /kinect2/qhd/image_depth_rect, info: /kinect2/qhd/camera_info }}\nobjects:\n  - {{ name: cup, marker: 3 }}\n"
+            "robot: {{ kind: baxter, domain: {DOMAIN}, only_network: [127.0.0.1] }}\nframes: frames.yaml\ncameras:\n  - {{ name: kinect2, color: /kinect2/qhd/image_color_rect, depth: /kinect2/qhd/image_depth_rect, info: /kinect2/qhd/camera_info }}\nobjects:\n  - {{ name: cup, marker: 3 }}\nmarkers: {{ length: 0.04 }}\n"
         ),
     )
     .expect("lab file");

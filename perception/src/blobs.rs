@@ -14,7 +14,10 @@ use serde::Serialize;
 use teamtree_hal::Frame;
 
 use crate::error::Stage;
-use crate::image::{depth_at, frame_view, shrink_factor, to_hsv, MaskWindow};
+use crate::image::{depth_at, frame_view, shrink_factor, surface_points, to_hsv, MaskWindow};
+
+/// How many surface points a blob observation keeps at most (about).
+pub const SURFACE_POINTS: usize = 600;
 use crate::PerceptionError;
 
 /// One tracked object's color. Hue is OpenCV's 0–179; `hsv_low[0] > hsv_high[0]` means the
@@ -84,6 +87,9 @@ pub struct BlobObservation {
     pub area_px: f64,
     /// 3D centroid in the camera's optical frame, with depth.
     pub camera_point: Option<[f64; 3]>,
+    /// Points of the blob's visible surface in the camera's optical frame, with depth (a grid
+    /// sample of at most about [`SURFACE_POINTS`]): where its top and sides are, for a centre.
+    pub surface: Vec<[f64; 3]>,
     /// Distance from the reference position: metres when both have depth, else pixels.
     pub displacement: f64,
     /// Whether `displacement` is in metres (true) or pixels.
@@ -297,8 +303,8 @@ impl ColorBlobTracker {
                 Some((area, contour)) if s == 1 => {
                     let m = imgproc::moments(&contour, false).at("blob moments")?;
                     let pixel = (m.m10 / m.m00, m.m01 / m.m00);
-                    let mask = window(&self.mask, 0, 0)?;
-                    Some((area, pixel, mask.map(|_| Rect::new(0, 0, w, h))))
+                    let r = imgproc::bounding_rect(&contour).at("blob box")?;
+                    Some((area, pixel, Some(r)))
                 }
                 Some((_, contour)) => {
                     // The blob's box at full size, with a margin for the shrink's rounding.
@@ -335,23 +341,35 @@ impl ColorBlobTracker {
                     pixel: None,
                     area_px: 0.0,
                     camera_point: None,
+                    surface: Vec::new(),
                     displacement: 0.0,
                     metric: false,
                     moved: false,
                 });
                 continue;
             };
-            let camera_point = match &frame.depth {
+            let (camera_point, surface) = match &frame.depth {
                 Some(d) => {
                     let mask = match mask_rect {
-                        Some(r) if s == 1 => window(&self.mask, r.x, r.y)?,
+                        Some(_) if s == 1 => window(&self.mask, 0, 0)?,
                         Some(r) => window(&self.roi_mask, r.x, r.y)?,
                         None => None,
                     };
-                    depth_at(d, mask, pixel.0, pixel.1, 5)
-                        .map(|z| frame.intrinsics.deproject(pixel.0, pixel.1, z))
+                    let centre = depth_at(d, mask, pixel.0, pixel.1, 5)
+                        .map(|z| frame.intrinsics.deproject(pixel.0, pixel.1, z));
+                    let surface = match (&mask, mask_rect) {
+                        (Some(m), Some(r)) => surface_points(
+                            d,
+                            m,
+                            (r.x.into(), r.y.into(), r.width.into(), r.height.into()),
+                            &frame.intrinsics,
+                            SURFACE_POINTS,
+                        ),
+                        _ => Vec::new(),
+                    };
+                    (centre, surface)
                 }
-                None => None,
+                None => (None, Vec::new()),
             };
             let reference = self.references[i].get_or_insert(Reference {
                 pixel,
@@ -378,6 +396,7 @@ impl ColorBlobTracker {
                 pixel: Some(pixel),
                 area_px: area,
                 camera_point,
+                surface,
                 displacement,
                 metric,
                 moved: displacement > limit,

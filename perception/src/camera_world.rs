@@ -2,8 +2,10 @@
 //! the camera's newest frame (never waiting): the hand detector finds a person's hand and the
 //! colour-blob tracker the coloured objects, and their depth puts them in the table frame
 //! through the camera's calibration (`table_from_camera`, from `teamtree calibrate` or a lab
-//! file). A coloured object's height is the one it was given (objects stand on the table; the
-//! camera sees their surface, not their centre). Objects without a colour to track (white,
+//! file). A coloured object stands where the centre of its top is seen ([`top_centre`]), at
+//! the height it was given (objects stand on the table; the camera sees their surface, not
+//! their centre). An object can carry an ArUco marker on its top instead
+//! ([`CameraWorld::with_markers`]): it is where the marker's centre is seen. Objects with neither (white,
 //! grey) keep the position they were given,
 //! and believe the executor's placements; an object the camera does not see in a frame (behind
 //! the hand) keeps where it was last seen.
@@ -15,8 +17,10 @@ use std::time::Duration;
 use teamtree_hal::{Camera, HalError, Observed, Point, Pose, Time, World};
 use teamtree_kinematics::nalgebra::{Isometry3, Point3};
 
+use crate::image::depth_at;
 use crate::{
-    BlobObservation, BlobSpec, ColorBlobTracker, HandConfig, HandDetector, PerceptionError,
+    BlobObservation, BlobSpec, ColorBlobTracker, HandConfig, HandDetector, MarkerDetector,
+    PerceptionError,
 };
 
 /// What the camera showed, kept between looks.
@@ -27,8 +31,11 @@ struct Seen {
     background: bool,
     objects: BTreeMap<String, Observed>,
     hand: Option<Observed>,
-    /// Objects the blob tracker follows.
+    /// Objects the blob tracker or the marker detector follows.
     tracked: Vec<String>,
+    /// ArUco markers on objects: the detector (dictionary, printed size) and which object
+    /// carries which id.
+    markers: Option<(MarkerDetector, BTreeMap<i32, String>)>,
     frames: u64,
     hands_found: u64,
 }
@@ -92,10 +99,48 @@ impl CameraWorld {
                 objects,
                 hand: None,
                 tracked,
+                markers: None,
                 frames: 0,
                 hands_found: 0,
             }),
         })
+    }
+
+    /// Objects that carry an ArUco marker (centred on their top, printed `detector`'s size):
+    /// `ids` gives each object's marker id. Such an object is where its marker's centre is
+    /// seen, at the height it was given; a marker is found by its corners, so neither colour nor
+    /// the camera's slant moves it.
+    pub fn with_markers(
+        self,
+        detector: MarkerDetector,
+        ids: &[(String, i32)],
+    ) -> Result<CameraWorld, PerceptionError> {
+        {
+            let mut seen = self.seen.lock().map_err(|_| PerceptionError::BadConfig {
+                field: "markers".into(),
+                reason: "camera world lock poisoned".into(),
+            })?;
+            let mut by_id = BTreeMap::new();
+            for (object, id) in ids {
+                if !seen.objects.contains_key(object) {
+                    return Err(PerceptionError::BadConfig {
+                        field: format!("markers.{object}"),
+                        reason: "no such object".into(),
+                    });
+                }
+                if let Some(other) = by_id.insert(*id, object.clone()) {
+                    return Err(PerceptionError::BadConfig {
+                        field: format!("markers.{object}"),
+                        reason: format!("marker {id} is {other}'s too"),
+                    });
+                }
+                if !seen.tracked.contains(object) {
+                    seen.tracked.push(object.clone());
+                }
+            }
+            seen.markers = Some((detector, by_id));
+        }
+        Ok(self)
     }
 
     fn lock(&self) -> Result<std::sync::MutexGuard<'_, Seen>, HalError> {
@@ -139,15 +184,47 @@ impl CameraWorld {
         });
         seen.hands_found += u64::from(seen.hand.is_some());
         for o in blobs {
-            let (Some(p), Some(known)) = (o.camera_point, seen.objects.get_mut(&o.object)) else {
+            let Some(p) = o.camera_point else {
                 continue;
             };
-            // The camera sees the object's visible surface, not its centre: the centre's
-            // height is where the object stands (objects rest on the table), its x and y the
-            // surface centroid's.
-            let [x, y, _] = self.in_world(p);
+            let surface: Vec<Point> = o.surface.iter().map(|q| self.in_world(*q)).collect();
+            let [x, y] = top_centre(&surface).unwrap_or_else(|| {
+                let [x, y, _] = self.in_world(p);
+                [x, y]
+            });
+            let Some(known) = seen.objects.get_mut(&o.object) else {
+                continue;
+            };
+            // The centre's height is where the object stands (objects rest on the table).
             known.position = [x, y, known.position[2]];
             known.stamp = stamp;
+        }
+        self.look_for_markers(seen, &frame)
+    }
+
+    /// Objects with a marker: where its centre is seen.
+    fn look_for_markers(
+        &self,
+        seen: &mut Seen,
+        frame: &teamtree_hal::Frame,
+    ) -> Result<(), HalError> {
+        let Some((detector, ids)) = &seen.markers else {
+            return Ok(());
+        };
+        let name = self.camera.name().to_string();
+        let found = detector.detect(frame).map_err(|e| hal(&name, e))?;
+        let mut moved = Vec::new();
+        for m in found {
+            if let Some(object) = ids.get(&m.id) {
+                let [x, y, _] = self.in_world(marker_centre(&m, frame));
+                moved.push((object.clone(), x, y));
+            }
+        }
+        for (object, x, y) in moved {
+            if let Some(known) = seen.objects.get_mut(&object) {
+                known.position = [x, y, known.position[2]];
+                known.stamp = frame.stamp;
+            }
         }
         Ok(())
     }
@@ -158,6 +235,57 @@ impl CameraWorld {
             .map(|s| (s.frames, s.hands_found))
             .unwrap_or((0, 0))
     }
+}
+
+/// Where a marker's centre is in the camera frame: on its centre pixel (where its diagonals
+/// cross), at the depth the camera measures there; without a depth reading, the pose's (a
+/// solve from four corners a few pixels apart, which places an 8 cm marker 1.2 m away 16 mm
+/// off along the line of sight on the twin's 640x480 Kinect).
+fn marker_centre(m: &crate::MarkerPose, frame: &teamtree_hal::Frame) -> [f64; 3] {
+    let [a, b, c, d] = m.corners;
+    let centre = crossing(a, c, b, d);
+    centre
+        .and_then(|(u, v)| {
+            let z = depth_at(frame.depth.as_ref()?, None, u, v, 2)?;
+            Some(frame.intrinsics.deproject(u, v, z))
+        })
+        .unwrap_or_else(|| m.position())
+}
+
+/// Where the line a-c crosses the line b-d (pixels); `None` for parallel lines.
+fn crossing(a: (f64, f64), c: (f64, f64), b: (f64, f64), d: (f64, f64)) -> Option<(f64, f64)> {
+    let (r, s) = ((c.0 - a.0, c.1 - a.1), (d.0 - b.0, d.1 - b.1));
+    let den = r.0 * s.1 - r.1 * s.0;
+    if den.abs() < 1e-9 {
+        return None;
+    }
+    let t = ((b.0 - a.0) * s.1 - (b.1 - a.1) * s.0) / den;
+    Some((a.0 + t * r.0, a.1 + t * r.1))
+}
+
+/// Points within this of the highest of a blob's surface are its top, metres.
+pub const TOP_BAND: f64 = 0.005;
+
+/// Where an object stands (x, y in the world frame) from the points of its visible surface
+/// (world frame): the centre of its top. A camera that looks down at a slant sees the top and
+/// the sides facing it, so the centroid of all it sees lies towards the camera (3-4 cm on the
+/// tea table's Kinect view); the top is level and whole in view, and its centre is above the
+/// object's. The highest point is taken at the 95th percentile (a stray reading at an edge
+/// is not the top). `None` without points.
+pub fn top_centre(surface: &[Point]) -> Option<[f64; 2]> {
+    if surface.is_empty() {
+        return None;
+    }
+    let mut z: Vec<f64> = surface.iter().map(|p| p[2]).collect();
+    z.sort_by(f64::total_cmp);
+    let top = z[((z.len() - 1) as f64 * 0.95).round() as usize];
+    let (mut sx, mut sy, mut n) = (0.0, 0.0, 0.0);
+    for p in surface.iter().filter(|p| p[2] >= top - TOP_BAND) {
+        sx += p[0];
+        sy += p[1];
+        n += 1.0;
+    }
+    (n > 0.0).then(|| [sx / n, sy / n])
 }
 
 /// Whether a skin contour (centroid `px`, `area` pixels) is a tracked object's blob: its

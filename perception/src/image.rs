@@ -213,3 +213,29 @@ pub fn depth_at(
     vals.sort_unstable();
     Some(vals[vals.len() / 2] as f64 / 1000.0)
 }
+
+/// Points of a blob's surface in the camera's optical frame (metres): the pixels of `rect`
+/// (x, y, width, height in full-size pixels) set in `mask` that have a depth reading, sampled
+/// on a grid so that at most about `max_points` come back.
+pub fn surface_points(
+    depth: &teamtree_hal::DepthImage,
+    mask: &MaskWindow<'_>,
+    rect: (i64, i64, i64, i64),
+    k: &CameraIntrinsics,
+    max_points: usize,
+) -> Vec<[f64; 3]> {
+    let (x0, y0, w, h) = rect;
+    let area = (w.max(0) * h.max(0)) as f64;
+    let step = ((area / max_points.max(1) as f64).sqrt().ceil() as i64).max(1);
+    let (dw, dh) = (depth.width as i64, depth.height as i64);
+    let mut out = Vec::new();
+    for y in (y0.max(0)..(y0 + h).min(dh)).step_by(step as usize) {
+        for x in (x0.max(0)..(x0 + w).min(dw)).step_by(step as usize) {
+            let d = depth.data.get((y * dw + x) as usize).copied().unwrap_or(0);
+            if d > 0 && mask.set(x, y) {
+                out.push(k.deproject(x as f64, y as f64, f64::from(d) / 1000.0));
+            }
+        }
+    }
+    out
+}

@@ -84,8 +84,12 @@ pub struct AgentArgs {
     /// (where the objects start and go). --name is the person's name.
     #[arg(long, conflicts_with_all = ["arm"])]
     pub human: bool,
-    /// The lab camera that watches the person (default: the first with depth).
-    #[arg(long, value_name = "NAME", requires = "human")]
+    /// The lab camera (of --lab) that sees the table. With --human: the one that watches the
+    /// person (default: the first with depth). With --robot baxter: the arm reads the objects
+    /// the lab gives a colour from it (the centre of the top it sees, after the settle time
+    /// for a done) instead of the world file; the others, from --world and its own
+    /// placements. Without it, a robot reads only --world.
+    #[arg(long, value_name = "NAME")]
     pub camera: Option<String>,
     /// Which of Baxter's arms (with --robot baxter).
     #[arg(long, value_parser = parse_side)]
@@ -304,9 +308,37 @@ fn check(args: &AgentArgs) -> Result<Plan, String> {
 enum Role {
     /// No robot: timed behaviors.
     Timed,
-    Baxter(Side, StaticWorld),
+    /// Baxter's arm; it sees the coloured objects through a lab camera when one is given.
+    Baxter(
+        Side,
+        Box<(StaticWorld, Option<teamtree::lab::person::CameraView>)>,
+    ),
     /// A person watched through the lab's camera.
-    Human(Box<(StaticWorld, teamtree::lab::person::PersonView)>),
+    Human(Box<(StaticWorld, teamtree::lab::person::CameraView)>),
+}
+
+/// Baxter's arm of `--arm`, its world file checked against the tree, and the lab camera of
+/// `--camera` it sees the coloured objects through, if one is named.
+fn baxter_role(args: &AgentArgs, tree: &FlatTree) -> Result<Role, String> {
+    let side = args.arm.ok_or("--robot baxter needs --arm left|right")?;
+    let world = check_world(args, tree, side)?;
+    let view = match args.camera.as_deref() {
+        None => None,
+        Some(camera) => {
+            let lab_path = args
+                .lab
+                .as_ref()
+                .ok_or("--camera names a camera of the lab file: give --lab LAB.yaml")?;
+            let lab = teamtree::lab::LabConfig::load(lab_path).map_err(|e| e.to_string())?;
+            Some(teamtree::lab::person::camera_view(
+                &lab,
+                &lab_path.display().to_string(),
+                &world,
+                Some(camera),
+            )?)
+        }
+    };
+    Ok(Role::Baxter(side, Box::new((world, view))))
 }
 
 /// The world file, checked against the tree: every object of the tree is in it, it names no
@@ -416,11 +448,11 @@ pub fn run(args: &AgentArgs) -> Result<ExitCode, super::CliError> {
             )?;
             Role::Human(Box::new((world, view)))
         }
-        (false, RobotKind::None) => Role::Timed,
-        (false, RobotKind::Baxter) => {
-            let side = args.arm.ok_or("--robot baxter needs --arm left|right")?;
-            Role::Baxter(side, check_world(args, &plan.tree, side)?)
+        (false, RobotKind::None) if args.camera.is_some() => {
+            return Err("--camera is for --human or --robot baxter".into())
         }
+        (false, RobotKind::None) => Role::Timed,
+        (false, RobotKind::Baxter) => baxter_role(args, &plan.tree)?,
     };
     let mut cfg = if args.human {
         AgentConfig::human(&plan.name)
@@ -492,9 +524,18 @@ pub fn run(args: &AgentArgs) -> Result<ExitCode, super::CliError> {
                 m.transport.stats().rejected,
             )
         }
-        Role::Baxter(side, world) => {
-            let (report, rejected) =
-                run_baxter(args, &plan, agent, transport, side, world, &clock, &out)?;
+        Role::Baxter(side, b) => {
+            let (world, view) = *b;
+            let (report, rejected) = run_baxter(
+                args,
+                &plan,
+                agent,
+                transport,
+                side,
+                (world, view.as_ref()),
+                &clock,
+                &out,
+            )?;
             summary(&out, &plan, report, rejected)
         }
         Role::Human(b) => {
@@ -555,7 +596,7 @@ fn run_baxter(
     mut agent: Agent,
     transport: DdsTransport,
     side: Side,
-    world: StaticWorld,
+    (world, view): (StaticWorld, Option<&teamtree::lab::person::CameraView>),
     clock: &WallClock,
     out: &Out,
 ) -> Result<(MemberReport, u64), String> {
@@ -590,7 +631,10 @@ fn run_baxter(
     let world = world.stamped(clock);
     let targets = world.targets();
     let pours = world.pours();
-    let world: Arc<dyn World> = Arc::new(world);
+    let world: Arc<dyn World> = match view {
+        None => Arc::new(world),
+        Some(view) => robot_eyes(args, plan, &world, view, out)?,
+    };
     let exec = ArmExecutor::new(
         &plan.name,
         side,
@@ -651,6 +695,57 @@ fn run_baxter(
     Ok((report, m.transport.stats().rejected))
 }
 
+/// The world a robot reads through the lab camera of `view`: the coloured objects as the camera
+/// sees them, the others from the world file and the arm's own placements.
+fn robot_eyes(
+    args: &AgentArgs,
+    plan: &Plan,
+    world: &StaticWorld,
+    view: &teamtree::lab::person::CameraView,
+    out: &Out,
+) -> Result<Arc<dyn World>, String> {
+    let seen = view.open(&eyes_link(args, plan), world, &plan.name)?;
+    out.say(&format!(
+        "sees the objects through camera {} ({}): {}",
+        view.camera.name,
+        view.camera.color,
+        tracked_names(view)
+    ));
+    Ok(seen)
+}
+
+/// The ROS node a member's camera view subscribes through.
+fn eyes_link(args: &AgentArgs, plan: &Plan) -> RosLink {
+    RosLink {
+        domain_id: args.domain,
+        only_networks: args.only_network.clone(),
+        node_name: format!(
+            "teamtree_{}_eyes",
+            teamtree_drivers::dds::node_name(&plan.name)
+        ),
+        security: args.security.clone(),
+    }
+}
+
+/// The objects of `view` the camera tracks (by colour or marker), as a list for a person to
+/// read.
+fn tracked_names(view: &teamtree::lab::person::CameraView) -> String {
+    let mut tracked: Vec<String> = view
+        .objects
+        .iter()
+        .filter(|(_, _, s)| s.is_some())
+        .map(|(n, _, _)| n.clone())
+        .collect();
+    for (object, id) in view.markers.iter().flat_map(|(_, ids)| ids) {
+        tracked.push(format!("{object} (marker {id})"));
+    }
+    if tracked.is_empty() {
+        "none (all from the world file)".to_string()
+    } else {
+        tracked.join(", ")
+    }
+}
+
 /// Watch the person through the lab's camera and be their member of the team: the intent
 /// system's Started and Done on the camera's frames become this member's state.
 #[allow(clippy::too_many_arguments)]
@@ -660,40 +755,21 @@ fn run_human(
     agent: Agent,
     transport: DdsTransport,
     world: &StaticWorld,
-    view: &teamtree::lab::person::PersonView,
+    view: &teamtree::lab::person::CameraView,
     clock: &WallClock,
     out: &Out,
 ) -> Result<(MemberReport, u64), String> {
-    let link = RosLink {
-        domain_id: args.domain,
-        only_networks: args.only_network.clone(),
-        node_name: format!(
-            "teamtree_{}_eyes",
-            teamtree_drivers::dds::node_name(&plan.name)
-        ),
-        security: args.security.clone(),
-    };
-    let seen = view.open(&link, world, &plan.name)?;
+    let seen = view.open(&eyes_link(args, plan), world, &plan.name)?;
     let starts: Vec<(String, [f64; 3])> = view
         .objects
         .iter()
         .map(|(n, p, _)| (n.clone(), *p))
         .collect();
-    let tracked: Vec<&str> = view
-        .objects
-        .iter()
-        .filter(|(_, _, s)| s.is_some())
-        .map(|(n, _, _)| n.as_str())
-        .collect();
     out.say(&format!(
-        "watching through camera {} ({}); objects tracked by colour: {}",
+        "watching through camera {} ({}); objects tracked: {}",
         view.camera.name,
         view.camera.color,
-        if tracked.is_empty() {
-            "none".to_string()
-        } else {
-            tracked.join(", ")
-        }
+        tracked_names(view)
     ));
     let o = out.clone();
     let mut watcher = PersonWatcher::new(
@@ -747,6 +823,14 @@ fn set_durations(agent: &mut Agent, exec: &ArmExecutor, out: &Out) {
         out.say("plans none of the behaviors from where the arm is: claims by the seed's rule");
         return;
     }
+    let listed: Vec<String> = estimates
+        .iter()
+        .map(|(b, d)| match d {
+            Some(s) => format!("{} {s:.1} s", tree.label(*b)),
+            None => format!("{} (cannot plan)", tree.label(*b)),
+        })
+        .collect();
+    out.say(&format!("expects to take: {}", listed.join(", ")));
     agent.use_time(teamtree_runtime::AllocationConfig::default());
     for (b, d) in estimates {
         agent.set_duration(b, d);

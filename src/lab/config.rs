@@ -13,6 +13,7 @@
 //! objects:
 //!   - { name: cup, marker: 3 }
 //!   - { name: teapot, color: [200, 40, 30] }
+//! markers: { dictionary: 4x4_50, length: 0.04 }   # the ArUco markers on objects' tops
 //! people: [alice]
 //! speech: ros
 //! board: { markers: [4, 3], marker_length: 0.08, separation: 0.04, at: [0.2, 0.0], yaw_deg: 90 }
@@ -163,6 +164,18 @@ struct LabFile {
     speech: Option<SpeechEntry>,
     #[serde(default)]
     board: Option<BoardFile>,
+    #[serde(default)]
+    markers: Option<MarkersEntry>,
+}
+
+/// The ArUco markers printed on objects' tops (`objects[].marker` gives each object's id).
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MarkersEntry {
+    #[serde(default = "dict4x4")]
+    pub dictionary: MarkerDictionary,
+    /// Side of a marker's black square, metres.
+    pub length: f64,
 }
 
 fn table() -> String {
@@ -184,6 +197,8 @@ pub struct LabConfig {
     pub people: Vec<String>,
     pub speech: SpeechEntry,
     pub board: Option<BoardEntry>,
+    /// The markers on objects, when an object has one.
+    pub markers: Option<MarkersEntry>,
 }
 
 /// A lab file that cannot be used, with where and why.
@@ -274,6 +289,43 @@ impl LabConfig {
                     "give exactly one of marker (an ArUco id) or color (RGB)".into(),
                 ));
             }
+            if let (Some(id), None) = (o.marker, f.markers) {
+                return Err(invalid(
+                    &format!("objects.{}.marker", o.name),
+                    format!("marker {id} needs `markers: {{ length: METRES }}` (the printed side of the objects' markers)"),
+                ));
+            }
+            if let (Some(id), Some(m)) = (o.marker, f.markers) {
+                if id >= m.dictionary.size() {
+                    return Err(invalid(
+                        &format!("objects.{}.marker", o.name),
+                        format!(
+                            "{id} is not in {:?} (ids 0..{})",
+                            m.dictionary,
+                            m.dictionary.size()
+                        ),
+                    ));
+                }
+            }
+        }
+        unique(
+            &p,
+            "objects[].marker",
+            f.objects
+                .iter()
+                .filter_map(|o| o.marker)
+                .map(|m| m.to_string())
+                .collect::<Vec<_>>()
+                .iter()
+                .map(String::as_str),
+        )?;
+        if let Some(m) = f.markers {
+            if !(m.length.is_finite() && m.length > 0.0) {
+                return Err(invalid(
+                    "markers.length",
+                    format!("{} m is not a positive length", m.length),
+                ));
+            }
         }
         let board = match f.board {
             None => None,
@@ -311,6 +363,7 @@ impl LabConfig {
             people: f.people,
             speech: f.speech.unwrap_or(SpeechEntry::Text),
             board,
+            markers: f.markers,
         })
     }
 }
@@ -319,7 +372,7 @@ impl LabConfig {
 mod tests {
     use super::*;
 
-    const LAB: &str = "robot: { kind: baxter, domain: 7, only_network: [127.0.0.1] }\nframes: frames.yaml\ncameras:\n  - { name: kinect, color: /kinect2/qhd/image_color_rect, info: /kinect2/qhd/camera_info }\nobjects:\n  - { name: cup, marker: 3 }\n  - { name: teapot, color: [200, 40, 30] }\npeople: [alice]\nspeech: ros\n";
+    const LAB: &str = "robot: { kind: baxter, domain: 7, only_network: [127.0.0.1] }\nframes: frames.yaml\ncameras:\n  - { name: kinect, color: /kinect2/qhd/image_color_rect, info: /kinect2/qhd/camera_info }\nobjects:\n  - { name: cup, marker: 3 }\n  - { name: teapot, color: [200, 40, 30] }\nmarkers: { length: 0.04 }\npeople: [alice]\nspeech: ros\n";
 
     #[test]
     fn a_lab_file_reads_with_defaults_and_resolved_paths() {
@@ -330,6 +383,13 @@ mod tests {
         assert_eq!(l.cameras[0].frame(), "kinect_rgb_optical_frame");
         assert_eq!(l.table_frame, "table");
         assert_eq!(l.speech, SpeechEntry::Ros);
+        assert_eq!(
+            l.markers,
+            Some(MarkersEntry {
+                dictionary: MarkerDictionary::Dict4x4_50,
+                length: 0.04
+            })
+        );
     }
 
     #[test]
@@ -363,6 +423,16 @@ mod tests {
                 "objects.cup",
             ),
             (LAB.replace("teapot", "cup"), "objects"),
+            (
+                LAB.replace("markers: { length: 0.04 }\n", ""),
+                "objects.cup.marker",
+            ),
+            (LAB.replace("marker: 3", "marker: 50"), "objects.cup.marker"),
+            (LAB.replace("length: 0.04", "length: -1"), "markers.length"),
+            (
+                LAB.replace("color: [200, 40, 30]", "marker: 3"),
+                "objects[].marker",
+            ),
             (
                 LAB.replace("domain: 7,", "domain: 7, arms: [left, middle],"),
                 "robot.arms",

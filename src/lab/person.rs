@@ -1,7 +1,9 @@
-//! How the lab watches a person (`teamtree agent --human`): the camera of the lab file that
-//! sees the table (colour + registered depth), its calibration from the frames file, and the
-//! colours of the objects, put together as a `teamtree_perception::CameraWorld` over ROS 2.
-//! Everything is checked before anything connects.
+//! How the lab sees the table through a camera: for watching a person (`teamtree agent
+//! --human`) and for a robot that reads the coloured objects off the camera (`teamtree agent
+//! --robot baxter --camera NAME`). The camera of the lab file (colour + registered depth), its
+//! calibration from the frames file, and the colours of the objects, put together as a
+//! `teamtree_perception::CameraWorld` over ROS 2. Everything is checked before anything
+//! connects.
 
 use std::sync::Arc;
 
@@ -10,21 +12,23 @@ use teamtree_executor::StaticWorld;
 use teamtree_hal::{Point, World};
 use teamtree_kinematics::nalgebra::Isometry3;
 use teamtree_kinematics::FrameTree;
-use teamtree_perception::{BlobSpec, CameraWorld};
+use teamtree_perception::{BlobSpec, CameraWorld, MarkerDetector};
 
-use super::config::{CameraEntry, LabConfig};
+use super::config::{CameraEntry, LabConfig, MarkersEntry};
 
 /// Smallest colour blob that counts as an object (pixels at 320x240).
 pub const MIN_BLOB_PX: f64 = 40.0;
 
-/// A person's view, checked.
-pub struct PersonView {
+/// A camera's view of the table, checked.
+pub struct CameraView {
     pub camera: CameraEntry,
     pub table_from_camera: Isometry3<f64>,
     /// Every object: where it starts (world frame), and its colour spec when it has a colour.
     pub objects: Vec<(String, Point, Option<BlobSpec>)>,
     /// Where each goes.
     pub targets: Vec<(String, Point)>,
+    /// The markers on objects (dictionary and size), and which object carries which id.
+    pub markers: Option<(MarkersEntry, Vec<(String, i32)>)>,
 }
 
 /// Check the lab file and the world file for watching `person` through `camera` (default:
@@ -35,13 +39,25 @@ pub fn person_view(
     world: &StaticWorld,
     person: &str,
     camera: Option<&str>,
-) -> Result<PersonView, String> {
+) -> Result<CameraView, String> {
     if !lab.people.is_empty() && !lab.people.iter().any(|p| p == person) {
         return Err(format!(
             "{lab_path}: people does not list '{person}' (it lists {})",
             lab.people.join(", ")
         ));
     }
+    camera_view(lab, lab_path, world, camera)
+}
+
+/// Check the lab file and the world file for seeing the table through `camera` (default: the
+/// first camera with depth): the camera has depth, the frames file places it in the world's
+/// frame, every object the lab colours is in the world file.
+pub fn camera_view(
+    lab: &LabConfig,
+    lab_path: &str,
+    world: &StaticWorld,
+    camera: Option<&str>,
+) -> Result<CameraView, String> {
     let cam = match camera {
         Some(name) => lab
             .cameras
@@ -53,7 +69,7 @@ pub fn person_view(
             .iter()
             .find(|c| c.depth.is_some())
             .ok_or_else(|| {
-                format!("{lab_path}: no camera with depth to watch people (cameras: depth: TOPIC)")
+                format!("{lab_path}: no camera with depth to see the table with (cameras: depth: TOPIC)")
             })?,
     };
     if cam.depth.is_none() {
@@ -100,15 +116,21 @@ pub fn person_view(
             (o.name.clone(), o.position, spec)
         })
         .collect();
-    Ok(PersonView {
+    let ids: Vec<(String, i32)> = lab
+        .objects
+        .iter()
+        .filter_map(|o| Some((o.name.clone(), i32::try_from(o.marker?).ok()?)))
+        .collect();
+    Ok(CameraView {
         camera: cam.clone(),
         table_from_camera,
         objects,
         targets: world.targets().into_iter().collect(),
+        markers: lab.markers.filter(|_| !ids.is_empty()).map(|m| (m, ids)),
     })
 }
 
-impl PersonView {
+impl CameraView {
     /// Subscribe to the camera and build the world it shows.
     pub fn open(
         &self,
@@ -117,7 +139,9 @@ impl PersonView {
         person: &str,
     ) -> Result<Arc<CameraWorld>, String> {
         let camera = super::devices::camera(&self.camera, link)?;
-        CameraWorld::new(
+        let fail =
+            |e: teamtree_perception::PerceptionError| format!("camera {}: {e}", self.camera.name);
+        let mut seen = CameraWorld::new(
             Arc::new(camera),
             world.frame(),
             world.base_from_world(),
@@ -125,7 +149,11 @@ impl PersonView {
             &self.objects,
             person,
         )
-        .map(Arc::new)
-        .map_err(|e| format!("camera {}: {e}", self.camera.name))
+        .map_err(fail)?;
+        if let Some((m, ids)) = &self.markers {
+            let detector = MarkerDetector::new(m.dictionary, m.length).map_err(fail)?;
+            seen = seen.with_markers(detector, ids).map_err(fail)?;
+        }
+        Ok(Arc::new(seen))
     }
 }

@@ -209,3 +209,178 @@ fn the_blob_tracker_notices_the_moved_object_and_nothing_else() {
     let settled = tracker.observe(&frame(&twin, &cam)).expect("ok");
     assert!(settled.iter().all(|o| !o.moved), "{settled:?}");
 }
+
+/// The camera world (`CameraWorld`, what a robot or the person watcher reads) on the MuJoCo
+/// twin's rendered Kinect view of the tea table: each coloured object where it truly stands,
+/// within the grasp's tolerance; the untracked (white) cup where it was given.
+#[test]
+fn the_camera_world_puts_each_coloured_object_at_its_true_place() {
+    use teamtree_hal::World;
+    use teamtree_perception::CameraWorld;
+    use teamtree_sim::Twin;
+
+    let s = teamtree::run::Scenario::load(std::path::Path::new(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../examples/tea_table.scenario.yaml"
+    )))
+    .expect("scenario");
+    let twin = teamtree::run::mujoco_twin_with(&s, CameraMode::Rendered, &[]).expect("twin");
+    let cam = twin.camera("kinect").expect("camera");
+    let table_from_camera = cam.table_from_camera(&twin.scene().table);
+    let truth = Twin::objects(&twin);
+    let objects: Vec<_> = s
+        .file
+        .objects
+        .iter()
+        .map(|o| {
+            let rgba = teamtree::run::parse_color(&o.color).expect("colour");
+            let spec = BlobSpec::for_color(&o.name, [rgba[0], rgba[1], rgba[2]], 40.0);
+            (o.name.clone(), o.pose, spec)
+        })
+        .collect();
+    let world = CameraWorld::new(
+        cam.clone(),
+        "table",
+        teamtree_hal::Pose::translation(Twin::table_origin(&twin)),
+        table_from_camera,
+        &objects,
+        "human1",
+    )
+    .expect("camera world");
+    let mut seen = Vec::new();
+    for _ in 0..10 {
+        twin.advance(Duration::from_millis(100));
+        seen = world.objects().expect("objects");
+    }
+    let mut report = Vec::new();
+    for o in &seen {
+        let t = truth[&o.name];
+        let e = ((o.position[0] - t[0]).powi(2) + (o.position[1] - t[1]).powi(2)).sqrt();
+        report.push(format!(
+            "{} {:.1} mm ({:+.1}, {:+.1})",
+            o.name,
+            e * 1e3,
+            (o.position[0] - t[0]) * 1e3,
+            (o.position[1] - t[1]) * 1e3
+        ));
+        let tracked = objects
+            .iter()
+            .any(|(n, _, spec)| *n == o.name && spec.is_some());
+        assert!(
+            !tracked || o.stamp > teamtree_hal::Time::ZERO,
+            "{} never seen",
+            o.name
+        );
+    }
+    println!(
+        "FIGURES: camera world on the Kinect view, x-y error: {}",
+        report.join(", ")
+    );
+    for o in &seen {
+        let t = truth[&o.name];
+        let e = ((o.position[0] - t[0]).powi(2) + (o.position[1] - t[1]).powi(2)).sqrt();
+        assert!(
+            e < 0.01,
+            "{} seen {:.1} mm from where it stands: {report:?}",
+            o.name,
+            e * 1e3
+        );
+    }
+}
+
+/// An object that carries an ArUco marker on its top (a coaster: a printed 8 cm marker lying on
+/// the table) is where the camera world sees the marker's centre, whatever its given position.
+#[test]
+fn the_camera_world_finds_an_object_by_its_marker() {
+    use teamtree_hal::World;
+    use teamtree_mujoco::SheetSpec;
+    use teamtree_perception::{BoardSpec, CameraWorld, MarkerDetector, MarkerDictionary};
+    use teamtree_sim::Twin;
+
+    let marker = BoardSpec {
+        dictionary: MarkerDictionary::Dict4x4_50,
+        markers: [1, 1],
+        marker_length: 0.08,
+        separation: 0.01,
+        first_id: 7,
+    };
+    let (width, height, gray) = marker.image(2000.0).expect("marker image");
+    let at = [0.05, -0.12];
+    let scene = SceneSpec {
+        cameras: vec![CameraSpec {
+            width: 640,
+            height: 480,
+            ..CameraSpec::default()
+        }],
+        sheets: vec![SheetSpec {
+            name: "coaster".into(),
+            position: [at[0], at[1], 0.0],
+            yaw: 0.3,
+            size: marker.size(),
+            width,
+            height,
+            gray,
+        }],
+        ..SceneSpec::default()
+    };
+    let twin = MujocoTwin::new(
+        scene,
+        &teamtree_urdf::baxter(),
+        &teamtree_urdf::BAXTER_ARMS,
+        CameraMode::Rendered,
+    )
+    .expect("the scene loads");
+    let cam = twin.camera("kinect").expect("camera");
+    let table_from_camera = cam.table_from_camera(&twin.scene().table);
+    // Given 5 cm off: the camera corrects it.
+    let given = [at[0] + 0.05, at[1], 0.0];
+    let world = CameraWorld::new(
+        cam.clone(),
+        "table",
+        teamtree_hal::Pose::translation(Twin::table_origin(&twin)),
+        table_from_camera,
+        &[("coaster".to_string(), given, None)],
+        "human1",
+    )
+    .expect("camera world")
+    .with_markers(
+        MarkerDetector::new(MarkerDictionary::Dict4x4_50, 0.08).expect("detector"),
+        &[("coaster".to_string(), 7)],
+    )
+    .expect("markers");
+    let mut seen = Vec::new();
+    for _ in 0..5 {
+        twin.advance(Duration::from_millis(100));
+        seen = world.objects().expect("objects");
+    }
+    let coaster = seen.iter().find(|o| o.name == "coaster").expect("coaster");
+    let e = ((coaster.position[0] - at[0]).powi(2) + (coaster.position[1] - at[1]).powi(2)).sqrt();
+    println!(
+        "FIGURES: camera world, ArUco object 8 cm on the 640x480 Kinect view: {:.1} mm from its true place",
+        e * 1e3
+    );
+    assert!(
+        coaster.stamp > teamtree_hal::Time::ZERO,
+        "the marker was never seen"
+    );
+    assert!(e < 0.005, "seen at {:?}, truly at {at:?}", coaster.position);
+    // A marker id in use twice is refused by name.
+    let again = CameraWorld::new(
+        cam.clone(),
+        "table",
+        teamtree_hal::Pose::translation(Twin::table_origin(&twin)),
+        table_from_camera,
+        &[
+            ("coaster".to_string(), given, None),
+            ("tray".to_string(), given, None),
+        ],
+        "human1",
+    )
+    .expect("camera world")
+    .with_markers(
+        MarkerDetector::new(MarkerDictionary::Dict4x4_50, 0.08).expect("detector"),
+        &[("coaster".to_string(), 7), ("tray".to_string(), 7)],
+    );
+    let e = again.err().map(|e| e.to_string()).unwrap_or_default();
+    assert!(e.contains("markers.tray") && e.contains("marker 7"), "{e}");
+}
