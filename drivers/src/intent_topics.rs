@@ -8,7 +8,7 @@
 use std::sync::Mutex;
 
 use ros2_client::qos::{Durability, History};
-use ros2_client::{Context, MessageTypeName, Node, Publisher, QosProfile};
+use ros2_client::{Context, MessageTypeName, Node, Publisher, QosProfile, Subscription};
 use serde::{Deserialize, Serialize};
 
 use crate::cdr::Value;
@@ -199,6 +199,73 @@ impl IntentPublisher {
             reason: format!("{e:?}"),
         })
     }
+}
+
+/// Hears object status and dialogue turns (the live view of a team on a domain).
+pub struct IntentSubscriber {
+    status: Subscription<ObjectStatus>,
+    dialogue: Subscription<DialogueTurn>,
+    _node: Node,
+    _context: Context,
+}
+
+impl IntentSubscriber {
+    pub fn new(link: &RosLink) -> Result<IntentSubscriber, DriverError> {
+        let (context, mut node) = open_node(link)?;
+        let qos = intent_qos();
+        let status =
+            subscription::<ObjectStatus>(&mut node, OBJECT_STATUS_TOPIC, "ObjectStatus", &qos)?;
+        let dialogue =
+            subscription::<DialogueTurn>(&mut node, DIALOGUE_TOPIC, "DialogueTurn", &qos)?;
+        Ok(IntentSubscriber {
+            status,
+            dialogue,
+            _node: node,
+            _context: context,
+        })
+    }
+
+    /// What arrived since the last call; a sample that does not decode is skipped with a
+    /// warning (the topic's next sample is independent of it).
+    pub fn drain(&self) -> (Vec<ObjectStatus>, Vec<DialogueTurn>) {
+        (
+            take_all(&self.status, OBJECT_STATUS_TOPIC),
+            take_all(&self.dialogue, DIALOGUE_TOPIC),
+        )
+    }
+}
+
+fn take_all<M: 'static + for<'de> Deserialize<'de>>(sub: &Subscription<M>, topic: &str) -> Vec<M> {
+    let mut out = Vec::new();
+    // Bounded: a flood is taken over several calls.
+    for _ in 0..10_000 {
+        match sub.take() {
+            Ok(Some((m, _))) => out.push(m),
+            Ok(None) => break,
+            Err(e) => tracing::warn!("a sample on {topic} does not decode: {e:?}"),
+        }
+    }
+    out
+}
+
+fn subscription<M: 'static + for<'de> Deserialize<'de>>(
+    node: &mut Node,
+    topic: &str,
+    ty: &str,
+    qos: &QosProfile,
+) -> Result<Subscription<M>, DriverError> {
+    let name = crate::dds::topic_name(topic)?;
+    let t = node
+        .create_topic(&name, MessageTypeName::new("teamtree_msgs", ty), qos)
+        .map_err(|e| DriverError::Dds {
+            what: format!("creating topic {topic}"),
+            reason: e.to_string(),
+        })?;
+    node.create_subscription::<M>(&t, Some(qos.clone()))
+        .map_err(|e| DriverError::Dds {
+            what: format!("subscribing to {topic}"),
+            reason: e.to_string(),
+        })
 }
 
 fn poisoned(topic: &str) -> DriverError {

@@ -148,8 +148,10 @@ pub struct AgentArgs {
     #[arg(long, value_name = "DIR")]
     pub security: Option<std::path::PathBuf>,
     /// Serve the live view of the team as this agent's process hears it on the wire (every
-    /// member's tree and the timing diagram; watching only). Default address 127.0.0.1 on a
-    /// free port, printed on standard error.
+    /// member's tree and the timing diagram). On a robot, the page's pause, resume and stop
+    /// (with the token printed on start) hold this robot's arm where it is: it keeps its grip
+    /// and its claim, takes nothing new until resumed, and a stop ends the agent (exit 1).
+    /// Default address 127.0.0.1 on a free port, printed on standard error.
     #[arg(long, value_name = "ADDR", num_args = 0..=1, default_missing_value = "127.0.0.1:0")]
     pub serve: Option<std::net::SocketAddr>,
     /// With --serve: allow an address other than loopback.
@@ -480,7 +482,7 @@ pub fn run(args: &AgentArgs) -> Result<ExitCode, super::CliError> {
         ..DdsConfig::default()
     })
     .map_err(super::CliError::runtime)?;
-    let _watch = match args.serve {
+    let watch = match args.serve {
         Some(addr) => {
             let w = super::view::TeamWatch::start(
                 DdsConfig {
@@ -494,6 +496,8 @@ pub fn run(args: &AgentArgs) -> Result<ExitCode, super::CliError> {
                 plan.tree.clone(),
                 addr,
                 args.serve_remote,
+                // Pause, resume and stop hold this member's own arm; a person is not held.
+                !args.human && !args.witness,
             )
             .map_err(super::CliError::runtime)?;
             eprintln!("live view: {}  token: {}", w.url(), w.token());
@@ -502,6 +506,7 @@ pub fn run(args: &AgentArgs) -> Result<ExitCode, super::CliError> {
         None => None,
     };
     up_line(args, &plan, &out, epoch);
+    let mut commands = || watch.as_ref().map(|w| w.commands()).unwrap_or_default();
     let report = match role {
         Role::Timed => {
             let mut rng = Rng::new(args.seed).fork(&plan.name);
@@ -515,6 +520,7 @@ pub fn run(args: &AgentArgs) -> Result<ExitCode, super::CliError> {
                 &mut RobotYields,
                 &mut GiveUp,
                 &mut Vec::new,
+                &mut commands,
                 &mut |l| out.line(l),
             );
             summary(
@@ -535,6 +541,7 @@ pub fn run(args: &AgentArgs) -> Result<ExitCode, super::CliError> {
                 (world, view.as_ref()),
                 &clock,
                 &out,
+                &mut commands,
             )?;
             summary(&out, &plan, report, rejected)
         }
@@ -599,6 +606,7 @@ fn run_baxter(
     (world, view): (StaticWorld, Option<&teamtree::lab::person::CameraView>),
     clock: &WallClock,
     out: &Out,
+    commands: &mut dyn FnMut() -> Vec<teamtree_runtime::Command>,
 ) -> Result<(MemberReport, u64), String> {
     let dds = BaxterDds {
         domain_id: args.domain,
@@ -689,6 +697,7 @@ fn run_baxter(
         &mut collisions,
         &mut faults,
         &mut world_done,
+        commands,
         &mut |l| out.line(l),
     )
     .map_err(|e| e.to_string())?;
@@ -790,6 +799,7 @@ fn run_human(
         &plan.cfg,
         &mut RobotYields,
         &mut watcher,
+        &mut Vec::new,
         &mut Vec::new,
         &mut |l| out.line(l),
     )

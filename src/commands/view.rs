@@ -11,10 +11,11 @@ use std::time::{Duration, Instant};
 
 use teamtree_drivers::bag::{read_bag, PEER_STATE_TOPIC};
 use teamtree_drivers::intent_topics::{
-    DialogueTurn, ObjectStatus, RunEvent, DIALOGUE_TOPIC, EVENTS_TOPIC, OBJECT_STATUS_TOPIC,
+    DialogueTurn, IntentSubscriber, ObjectStatus, RunEvent, DIALOGUE_TOPIC, EVENTS_TOPIC,
+    OBJECT_STATUS_TOPIC,
 };
 use teamtree_drivers::types::{PeerState, RosMessage};
-use teamtree_drivers::{DdsConfig, DdsTransport};
+use teamtree_drivers::{DdsConfig, DdsTransport, RosLink};
 use teamtree_runtime::PeerMessage;
 use teamtree_tree::FlatTree;
 use teamtree_view::{Feed, ObjectRow, Recorded, ViewServer};
@@ -132,25 +133,60 @@ fn watch_domain(
     let feed = Feed::new(tree);
     feed.watch_only();
     let _server = start(a, feed.clone())?;
-    let mut pump = Pump::new(feed);
+    let link = intent_link(&a.only_network, domain, None);
+    let mut pump = Pump::new(feed, Some(&link));
     serve_until(until, || {
         pump.drain(&mut dds);
         Ok(())
     })
 }
 
-/// Moves what a DDS reader heard into a feed.
+/// An intent system's belief about one object, as the page's table row at `t`.
+fn object_row(o: ObjectStatus, t: f64) -> Recorded {
+    Recorded::Object(ObjectRow {
+        person: o.person,
+        object: o.object,
+        sim_score: o.sim_score,
+        chance: o.chance,
+        started: o.started,
+        done: o.done,
+        t,
+    })
+}
+
+/// A dialogue turn: a question opens, a resolution closes.
+fn turn(d: DialogueTurn) -> Recorded {
+    Recorded::Turn {
+        speaker: d.speaker,
+        text: d.text,
+        resolution: (!d.resolution.is_empty()).then_some(d.resolution),
+    }
+}
+
+/// Moves what the DDS readers heard into a feed: peer states, and the intent system's object
+/// status and dialogue turns when someone publishes them (`teamtree run --ros-domain`).
 struct Pump {
     feed: Arc<Feed>,
+    intent: Option<IntentSubscriber>,
     t0: Instant,
     /// Messages of another tree (said once).
     refused: u64,
 }
 
 impl Pump {
-    fn new(feed: Arc<Feed>) -> Pump {
+    /// `link`: where to hear object status and dialogue turns; without one (or when that
+    /// fails, said once) the page shows peer states only.
+    fn new(feed: Arc<Feed>, link: Option<&RosLink>) -> Pump {
+        let intent = link.and_then(|l| match IntentSubscriber::new(l) {
+            Ok(s) => Some(s),
+            Err(e) => {
+                eprintln!("the live view hears no object status or dialogue: {e}");
+                None
+            }
+        });
         Pump {
             feed,
+            intent,
             t0: Instant::now(),
             refused: 0,
         }
@@ -174,7 +210,27 @@ impl Pump {
                 Err(e) => tracing::warn!("a garbled PeerState: {e}"),
             }
         }
+        if let Some(intent) = &self.intent {
+            let (status, turns) = intent.drain();
+            for o in status {
+                self.feed.apply(t, &object_row(o, t));
+            }
+            // No run's lines on the wire: each turn goes into the transcript as it is said.
+            for d in turns {
+                self.feed.line(t, &d.speaker, &d.text);
+                self.feed.apply(t, &turn(d));
+            }
+        }
         self.feed.clock(t);
+    }
+}
+
+fn intent_link(only: &[IpAddr], domain: u16, security: Option<std::path::PathBuf>) -> RosLink {
+    RosLink {
+        domain_id: domain,
+        only_networks: only.to_vec(),
+        node_name: "teamtree_view_intent".into(),
+        security,
     }
 }
 
@@ -183,6 +239,9 @@ impl Pump {
 /// stops it.
 pub struct TeamWatch {
     server: ViewServer,
+    feed: Arc<Feed>,
+    /// When the view started (the page's clock).
+    t0: Instant,
     stop: Arc<AtomicBool>,
     thread: Option<std::thread::JoinHandle<()>>,
 }
@@ -193,14 +252,19 @@ impl TeamWatch {
         tree: Arc<FlatTree>,
         addr: SocketAddr,
         allow_remote: bool,
+        controls: bool,
     ) -> Result<TeamWatch, String> {
         let feed = Feed::new(tree);
-        feed.watch_only();
+        if !controls {
+            feed.watch_only();
+        }
+        let t0 = Instant::now();
         let server =
             ViewServer::start(feed.clone(), addr, allow_remote).map_err(|e| e.to_string())?;
         let stop = Arc::new(AtomicBool::new(false));
         let (ready_tx, ready) = std::sync::mpsc::channel();
         let stopping = stop.clone();
+        let watched = feed.clone();
         let thread = std::thread::Builder::new()
             .name("teamtree-view-dds".into())
             .spawn(move || {
@@ -214,7 +278,9 @@ impl TeamWatch {
                         return;
                     }
                 };
-                let mut pump = Pump::new(feed);
+                let link = intent_link(&dds.only_networks, dds.domain_id, dds.security.clone());
+                let mut pump = Pump::new(watched, Some(&link));
+                pump.t0 = t0;
                 while !stopping.load(Ordering::SeqCst) {
                     pump.drain(&mut reader);
                     std::thread::sleep(Duration::from_millis(50));
@@ -227,6 +293,8 @@ impl TeamWatch {
             .map_err(|e| format!("the live view's DDS reader: {e}"))?;
         Ok(TeamWatch {
             server,
+            feed,
+            t0,
             stop,
             thread: Some(thread),
         })
@@ -238,6 +306,30 @@ impl TeamWatch {
 
     pub fn token(&self) -> &str {
         &self.server.token
+    }
+
+    /// What the page asked of this member since the last call (with the token: the server
+    /// checked it), shown on the page as the member's status. An answer from the page has no
+    /// question to go to here (the agent asks through its speech device), and is dropped.
+    pub fn commands(&self) -> Vec<teamtree_runtime::Command> {
+        use teamtree_runtime::Command;
+        use teamtree_view::{Control, RunStatus};
+        let t = self.t0.elapsed().as_secs_f64();
+        let mut out = Vec::new();
+        for c in self.feed.take_controls() {
+            let (command, status) = match c {
+                Control::Pause => (Command::Pause, RunStatus::Paused),
+                Control::Resume => (Command::Resume, RunStatus::Running),
+                Control::Stop => (Command::Stop, RunStatus::Stopped),
+                Control::Answer { .. } => {
+                    tracing::warn!("an answer from the page, with no question open here");
+                    continue;
+                }
+            };
+            self.feed.set_status(status, t);
+            out.push(command);
+        }
+        out
     }
 }
 
@@ -308,24 +400,12 @@ fn replay_of(
                     text: e.text,
                 })
             }),
-            Some(OBJECT_STATUS_TOPIC) => ObjectStatus::from_payload(&reg, &m.data).map(|o| {
-                Some(Recorded::Object(ObjectRow {
-                    person: o.person,
-                    object: o.object,
-                    sim_score: o.sim_score,
-                    chance: o.chance,
-                    started: o.started,
-                    done: o.done,
-                    t,
-                }))
-            }),
-            Some(DIALOGUE_TOPIC) => DialogueTurn::from_payload(&reg, &m.data).map(|d| {
-                Some(Recorded::Turn {
-                    speaker: d.speaker,
-                    text: d.text,
-                    resolution: (!d.resolution.is_empty()).then_some(d.resolution),
-                })
-            }),
+            Some(OBJECT_STATUS_TOPIC) => {
+                ObjectStatus::from_payload(&reg, &m.data).map(|o| Some(object_row(o, t)))
+            }
+            Some(DIALOGUE_TOPIC) => {
+                DialogueTurn::from_payload(&reg, &m.data).map(|d| Some(turn(d)))
+            }
             _ => Ok(None),
         };
         match decoded {

@@ -561,6 +561,11 @@ impl Agent {
         self.hands_full = full;
     }
 
+    /// The behavior in hand that holds still for a dialogue's answer, if any.
+    pub fn dialogue_pause(&self) -> Option<NodeId> {
+        self.paused
+    }
+
     /// What the world shows done on this pass (perception: objects at their targets), whoever
     /// did it. A behavior counts as done once the world has shown it so for
     /// [`crate::SETTLE`] without a break (the rule is in [`crate::Sightings`]); until then

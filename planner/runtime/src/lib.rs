@@ -33,8 +33,8 @@ pub use allocation::{AllocationConfig, Choice};
 pub use error::RuntimeError;
 pub use hooks::{Collision, CollisionHook, CollisionResolution, RobotYields};
 pub use member::{
-    describe, run_member, ExecEnd, Executed, Executor, GiveUp, Member, MemberConfig, MemberReport,
-    StartRefused, Started, Step, Supervisor, TimedExecutor, Watched,
+    describe, run_member, Command, ExecEnd, Executed, Executor, GiveUp, Member, MemberConfig,
+    MemberReport, StartRefused, Started, Step, Supervisor, TimedExecutor, Watched,
 };
 pub use message::{claim_beats, AgentId, AgentKind, BitSet, Claim, Grant, PeerMessage, Seen};
 pub use rng::Rng;

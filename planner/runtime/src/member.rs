@@ -142,12 +142,26 @@ pub enum Step<F> {
     },
 }
 
+/// What an operator asks of a member from outside the team (the live view's controls).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Command {
+    /// Hold still where you are (keeping the grip and the behavior in hand) and take nothing
+    /// new; keep hearing, voting and publishing, so the team knows where you are.
+    Pause,
+    /// Go on from where the pause stopped.
+    Resume,
+    /// Hold still and leave the loop: the task is not completed here.
+    Stop,
+}
+
 /// An agent with its transport and its executor.
 pub struct Member<T: Transport, E: Executor> {
     pub agent: Agent,
     pub transport: T,
     pub executor: E,
     pub received: u64,
+    /// An operator paused this member ([`Member::hold`]).
+    held: bool,
 }
 
 impl<T: Transport, E: Executor> Member<T, E> {
@@ -157,7 +171,30 @@ impl<T: Transport, E: Executor> Member<T, E> {
             transport,
             executor,
             received: 0,
+            held: false,
         }
+    }
+
+    /// An operator's pause: the executor holds still where it is, keeping its grip and the
+    /// behavior in hand, and the agent claims nothing new until [`Member::go_on`]. It goes on
+    /// hearing, voting and publishing, so what it holds stays its own and nobody waits for it.
+    pub fn hold(&mut self, now: Time) -> Result<(), RuntimeError> {
+        self.held = true;
+        self.executor.pause(now).map_err(|e| self.device(e))
+    }
+
+    /// The end of an operator's pause. A dialogue that still waits for its answer keeps the
+    /// arm still until it is answered.
+    pub fn go_on(&mut self, now: Time) -> Result<(), RuntimeError> {
+        if !std::mem::replace(&mut self.held, false) || self.agent.dialogue_pause().is_some() {
+            return Ok(());
+        }
+        self.executor.resume(now).map_err(|e| self.device(e))
+    }
+
+    /// Whether an operator holds this member still.
+    pub fn held(&self) -> bool {
+        self.held
     }
 
     /// Behaviors of the tree this executor can never perform, with the sentence why.
@@ -199,11 +236,11 @@ impl<T: Transport, E: Executor> Member<T, E> {
 
     /// Phase 3 alone: tick the agent, which claims nothing new while the executor still
     /// finishes what the agent already counts done (the let-go after a HOLD; starting now would
-    /// cut it short).
+    /// cut it short) or while an operator holds it.
     pub fn tick(&mut self, now: Time, hook: &mut dyn CollisionHook) -> Vec<Decision> {
         let working = matches!(self.agent.status(), crate::Status::Working { .. });
         self.agent
-            .set_hands_full(!working && self.executor.busy().is_some());
+            .set_hands_full(self.held || (!working && self.executor.busy().is_some()));
         self.agent.tick(now, hook)
     }
 
@@ -237,7 +274,8 @@ impl<T: Transport, E: Executor> Member<T, E> {
                     steps.push(Step::Paused { node, at: now });
                 }
                 Decision::Resume(node) => {
-                    if self.executor.busy() == Some(node) {
+                    // Answered while an operator holds it: it goes on with the operator.
+                    if self.executor.busy() == Some(node) && !self.held {
                         self.executor.resume(now).map_err(|e| self.device(e))?;
                     }
                     steps.push(Step::Resumed { node, at: now });
@@ -529,12 +567,16 @@ pub struct MemberReport {
     pub messages_sent: u64,
     pub messages_received: u64,
     pub ticks: u64,
+    /// An operator stopped it ([`Command::Stop`]).
+    pub stopped: bool,
 }
 
 /// The whole loop of a member on its own (`teamtree agent`): pass after pass on `clock` until
 /// the task is done (plus `linger`) or `max_time`. Every event is given to `out` as one line:
 /// `<seconds> <agent> <event> <what>` (e.g. `1.200 robot1 started PLACE cup`). `world_done`
-/// says, each pass, which behaviors the world shows done.
+/// says, each pass, which behaviors the world shows done; `commands`, what an operator asked
+/// since the last pass ([`Command`]).
+#[allow(clippy::too_many_arguments)]
 pub fn run_member<T: Transport, E: Executor>(
     m: &mut Member<T, E>,
     clock: &dyn Clock,
@@ -542,6 +584,7 @@ pub fn run_member<T: Transport, E: Executor>(
     hook: &mut dyn CollisionHook,
     supervisor: &mut dyn Supervisor<E::Fault>,
     world_done: &mut dyn FnMut() -> Vec<NodeId>,
+    commands: &mut dyn FnMut() -> Vec<Command>,
     out: &mut dyn FnMut(&str),
 ) -> Result<MemberReport, RuntimeError> {
     if cfg.tick.is_zero() {
@@ -557,9 +600,14 @@ pub fn run_member<T: Transport, E: Executor>(
     let mut ticks = 0u64;
     let start = clock.now();
     let mut next = start;
+    let mut stopped = false;
     loop {
         let now = clock.now();
         m.receive(now)?;
+        if obey(m, commands(), now, &mut |what| emit(out, &me, now, what))? {
+            stopped = true;
+            break;
+        }
         m.observe(&world_done(), now);
         if let Some(Step::Ended { end, at }) = m.progress(now)? {
             close(
@@ -636,7 +684,36 @@ pub fn run_member<T: Transport, E: Executor>(
         messages_sent: m.agent.messages_sent(),
         messages_received: m.received,
         ticks,
+        stopped,
     })
+}
+
+/// Carries out an operator's commands; whether one said stop.
+fn obey<T: Transport, E: Executor>(
+    m: &mut Member<T, E>,
+    commands: Vec<Command>,
+    now: Time,
+    out: &mut dyn FnMut(&str),
+) -> Result<bool, RuntimeError> {
+    for c in commands {
+        match c {
+            Command::Pause if !m.held() => {
+                m.hold(now)?;
+                out("paused by the operator: holding still, taking nothing new");
+            }
+            Command::Resume if m.held() => {
+                m.go_on(now)?;
+                out("resumed by the operator");
+            }
+            Command::Stop => {
+                m.hold(now)?;
+                out("stopped by the operator: holding where it is");
+                return Ok(true);
+            }
+            Command::Pause | Command::Resume => {}
+        }
+    }
+    Ok(false)
 }
 
 fn close(executed: &mut Vec<Executed>, current: &mut Option<(NodeId, Time)>, at: Time, ok: bool) {
@@ -911,6 +988,104 @@ mod tests {
         );
     }
 
+    /// One robot alone on `tree` (3 s per behavior) with an operator's `script` of commands
+    /// (given at the first pass at or after their time): its report and its lines.
+    fn operated(tree: &str, script: Vec<(f64, Command)>) -> (MemberReport, Vec<String>) {
+        let node = teamtree_tree::load(tree, "<test>").expect("tree");
+        let tree = Arc::new(FlatTree::new(&node));
+        let clock = Arc::new(StepClock::new(1));
+        let net = InProcNetwork::new(LinkConfig::default(), 5, clock.clone());
+        let mut cfg = AgentConfig::robot("robot");
+        cfg.team = Some([AgentId::new("robot")].into());
+        let agent = Agent::new(cfg, tree.clone());
+        let durations = tree
+            .behaviors
+            .iter()
+            .map(|b| (*b, Duration::from_secs(3)))
+            .collect();
+        let mut member = Member::new(
+            agent,
+            net.endpoint(&AgentId::new("robot")),
+            TimedExecutor::with_durations(durations),
+        );
+        let rc = MemberConfig {
+            max_time: Some(Duration::from_secs(60)),
+            ..MemberConfig::default()
+        };
+        let mut script = std::collections::VecDeque::from(script);
+        let mut lines = Vec::new();
+        let c = clock.clone();
+        let mut commands = move || {
+            let now = c.now().as_secs_f64();
+            let mut due = Vec::new();
+            while script.front().is_some_and(|(t, _)| *t <= now) {
+                due.extend(script.pop_front().map(|(_, cmd)| cmd));
+            }
+            due
+        };
+        let r = run_member(
+            &mut member,
+            clock.as_ref(),
+            &rc,
+            &mut RobotYields,
+            &mut GiveUp,
+            &mut Vec::new,
+            &mut commands,
+            &mut |l| lines.push(l.to_string()),
+        )
+        .expect("run");
+        (r, lines)
+    }
+
+    fn time_of(lines: &[String], what: &str) -> f64 {
+        let line = lines
+            .iter()
+            .find(|l| l.contains(what))
+            .unwrap_or_else(|| panic!("no '{what}' in {lines:?}"));
+        line.split(' ')
+            .next()
+            .and_then(|t| t.parse().ok())
+            .expect("time")
+    }
+
+    /// An operator's pause holds the behavior in hand (its end moves on by the pause) and
+    /// nothing new starts until the resume.
+    #[test]
+    fn an_operators_pause_holds_the_work_in_hand_and_starts_nothing_new() {
+        let (r, lines) = operated(
+            "((PLACE cup)THEN(PLACE tea))",
+            vec![(1.0, Command::Pause), (6.0, Command::Resume)],
+        );
+        assert!(r.completed && !r.stopped, "{lines:?}");
+        let (paused, resumed) = (time_of(&lines, "paused by"), time_of(&lines, "resumed by"));
+        let (started, done) = (
+            time_of(&lines, "started PLACE cup"),
+            time_of(&lines, "done PLACE cup"),
+        );
+        let tea = time_of(&lines, "started PLACE tea");
+        assert!(started < paused && resumed >= 6.0, "{lines:?}");
+        let held = resumed - paused;
+        assert!(
+            (done - started - 3.0 - held).abs() < 0.2,
+            "the cup took {} s: 3 s of work and {held} s held ({lines:?})",
+            done - started
+        );
+        assert!(tea >= resumed, "the tea started while paused: {lines:?}");
+    }
+
+    /// A stop leaves the loop at once with the task not completed.
+    #[test]
+    fn an_operators_stop_ends_the_member_with_the_task_not_done() {
+        let (r, lines) = operated("((PLACE cup)THEN(PLACE tea))", vec![(1.0, Command::Stop)]);
+        assert!(r.stopped && !r.completed, "{lines:?}");
+        assert!(time_of(&lines, "stopped by the operator") >= 1.0);
+        assert!(
+            !lines.iter().any(|l| l.contains("done PLACE cup")),
+            "{lines:?}"
+        );
+        assert!(r.end < Time::from_secs_f64(2.0), "ran on to {:?}", r.end);
+    }
+
     #[test]
     fn three_agents_over_inproc_finish_each_behavior_once() {
         let node = teamtree_tree::load(
@@ -945,6 +1120,7 @@ mod tests {
                     &rc,
                     &mut RobotYields,
                     &mut GiveUp,
+                    &mut Vec::new,
                     &mut Vec::new,
                     &mut |l| lines.push(l.to_string()),
                 );
