@@ -138,8 +138,8 @@ async fn text_of(c: &Client, id: &str) -> String {
         .expect("text")
 }
 
-/// `teamtree ARGS` serving a page: the process, the page's address and token (from the first
-/// line on standard error: "live view: http://127.0.0.1:PORT/  token: HEX"), and its stdout.
+/// `teamtree ARGS` serving a page: the process, the page's address and token (from the line
+/// on standard error "live view: http://127.0.0.1:PORT/  token: HEX"), and its stdout.
 fn served(args: &[&str]) -> (Reaped, String, String, std::process::ChildStdout) {
     let mut child = Command::new(env!("CARGO_BIN_EXE_teamtree"))
         .args(args)
@@ -153,9 +153,10 @@ fn served(args: &[&str]) -> (Reaped, String, String, std::process::ChildStdout) 
     let child = Reaped(child);
     let mut lines = BufReader::new(stderr).lines();
     let first = lines
-        .next()
-        .expect("a line on stderr")
-        .expect("readable stderr");
+        .by_ref()
+        .map_while(Result::ok)
+        .find(|l| l.starts_with("live view: "))
+        .expect("the live view's address on stderr");
     let url = first
         .split_whitespace()
         .find(|w| w.starts_with("http://127.0.0.1:"))
@@ -396,6 +397,174 @@ async fn the_page_follows_a_run_and_its_answers_settle_the_collisions() {
             assert_eq!(states[&b], "done", "{agent}'s node {b}");
         }
     }
+}
+
+/// Each drawn panel's node states: agent -> node -> state.
+type Panels = BTreeMap<String, BTreeMap<u64, String>>;
+
+/// Answer the page's open questions in order with `answers` ("Yes"/"No"), each after checking
+/// it with `check` (question text, the page's drawn panels); returns the questions asked.
+async fn answer_in_turn(
+    c: &Client,
+    answers: &[&str],
+    check: &mut dyn FnMut(&str, &Panels, &Value),
+) -> Vec<String> {
+    let mut asked: Vec<(u64, String)> = Vec::new();
+    let deadline = Instant::now() + Duration::from_secs(60);
+    while asked.len() < answers.len() {
+        let open = page(c, "return window.teamtreeView.question;").await;
+        if let Some(id) = open.get("id").and_then(Value::as_u64) {
+            if !asked.iter().any(|(q, _)| *q == id) {
+                let text = text_of(c, "question-text").await;
+                let tree = page(c, "return window.teamtreeView.tree;").await;
+                check(&text, &drawn_states(c).await, &tree);
+                let a = answers[asked.len()];
+                click(
+                    c,
+                    if a == "Yes" {
+                        "answer-yes"
+                    } else {
+                        "answer-no"
+                    },
+                )
+                .await;
+                asked.push((id, text));
+            }
+        }
+        assert!(Instant::now() < deadline, "asked only {asked:?}");
+        tokio::time::sleep(Duration::from_millis(100)).await;
+    }
+    asked.into_iter().map(|(_, q)| q).collect()
+}
+
+/// The labels of the tree's behaviors as the page knows them.
+fn behavior_labels(tree: &Value) -> BTreeSet<String> {
+    let nodes = tree["nodes"].as_array().cloned().unwrap_or_default();
+    nodes
+        .iter()
+        .filter(|n| n["kind"] == "behavior")
+        .filter_map(|n| n["label"].as_str().map(str::to_string))
+        .collect()
+}
+
+/// Seed chapter 7 from the page: "I am thirsty" chooses tea making; the page draws the chosen
+/// skill's tree (with the sugar) while nobody is on it, the refinement questions come on the
+/// page, and Yes (tea) then No (sugar) make the tree that runs: no sugar in it, on the page
+/// and in the report.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_skills_refinement_is_answered_on_the_page() {
+    let (run, url, token, stdout) = served(&[
+        "run",
+        "examples/thirsty.scenario.yaml",
+        "--backend",
+        "kinematic",
+        "--json",
+        "--serve",
+        "--answers",
+        "page",
+        "--pace",
+        "0",
+        "--linger",
+        "2",
+    ]);
+    let (_driver, port) = chromedriver();
+    let profile = profile("refine");
+    let c = browser(port, profile.path()).await;
+    c.goto(&url).await.expect("the page");
+    set_token(&c, &token).await;
+    let mut panels_seen = Vec::new();
+    let asked = answer_in_turn(&c, &["Yes", "No"], &mut |_, panels, tree| {
+        panels_seen.push(panels.keys().cloned().collect::<Vec<_>>());
+        assert!(
+            behavior_labels(tree).contains("PLACE sugar"),
+            "the chosen skill's tree is drawn before the answers: {tree}"
+        );
+    })
+    .await;
+    assert!(
+        panels_seen
+            .iter()
+            .all(|p| p == &["proposed tree".to_string()]),
+        "the tree alone while nobody is on it: {panels_seen:?}"
+    );
+    assert!(asked[1].contains("sugar"), "{asked:?}");
+    let mut out = String::new();
+    let mut stdout = stdout;
+    stdout.read_to_string(&mut out).expect("report");
+    let tree = page(&c, "return window.teamtreeView.tree;").await;
+    let _ = c.close().await;
+    drop(run);
+    let report: Value = serde_json::from_str(out.trim()).expect("one JSON report");
+    assert_eq!(report["completed"], true, "{report}");
+    let ran: BTreeSet<&str> = report["executions"]
+        .as_array()
+        .expect("executions")
+        .iter()
+        .filter_map(|e| e["object"].as_str())
+        .collect();
+    assert!(ran.contains("tea") && !ran.contains("sugar"), "{ran:?}");
+    assert!(
+        !behavior_labels(&tree).contains("PLACE sugar")
+            && behavior_labels(&tree).contains("PLACE tea"),
+        "the page shows the tree that ran: {tree}"
+    );
+}
+
+/// Seed 6.3.2 from the page: the learned tree is drawn and the confirmation asked there; No
+/// learns again (the tree on the page is replaced), Yes runs it.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_learned_tree_is_confirmed_on_the_page() {
+    let (learn, url, token, stdout) = served(&[
+        "learn",
+        "examples/fig6_2_demos.yaml",
+        "--confirm",
+        "--serve",
+        "--agents",
+        "robot1,robot2",
+    ]);
+    let (_driver, port) = chromedriver();
+    let profile = profile("confirm");
+    let c = browser(port, profile.path()).await;
+    c.goto(&url).await.expect("the page");
+    set_token(&c, &token).await;
+    let mut drawn = Vec::new();
+    let asked = answer_in_turn(&c, &["No", "Yes"], &mut |_, panels, tree| {
+        assert_eq!(
+            panels.keys().collect::<Vec<_>>(),
+            ["proposed tree"],
+            "{panels:?}"
+        );
+        drawn.push(behavior_labels(tree));
+    })
+    .await;
+    let _ = c.close().await;
+    let mut out = String::new();
+    let mut stdout = stdout;
+    stdout.read_to_string(&mut out).expect("output");
+    drop(learn);
+    assert!(
+        asked
+            .iter()
+            .all(|q| q.starts_with("Is this the task you showed me?")),
+        "{asked:?}"
+    );
+    let legs: BTreeSet<String> = ["PLACE blue_leg", "PLACE green_leg", "PLACE orange_top"]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+    for d in &drawn {
+        assert!(d.is_superset(&legs), "the learned tree is drawn: {d:?}");
+    }
+    assert_eq!(
+        out.matches("robot: Is this the task you showed me?")
+            .count(),
+        2,
+        "No learned again, Yes ran it: {out}"
+    );
+    assert!(
+        out.contains("robot: Alright, let's do it.") && out.contains("invariants: all hold"),
+        "{out}"
+    );
 }
 
 /// A recorded run replayed: the end shows the report's states and who did what; the slider

@@ -7,7 +7,7 @@ use opencv::imgproc;
 use teamtree_hal::Frame;
 
 use crate::error::Stage;
-use crate::image::frame_to_bgr;
+use crate::image::{bgr_to_color, frame_to_bgr};
 use crate::PerceptionError;
 
 /// What to draw, in pixels; colours RGB.
@@ -96,4 +96,17 @@ pub fn overlay_png(frame: &Frame, overlay: &Overlay) -> Result<Vec<u8>, Percepti
     let mut buf: Vector<u8> = Vector::new();
     imgcodecs::imencode(".png", &img, &mut buf, &Vector::new()).at("encode png")?;
     Ok(buf.as_slice().to_vec())
+}
+
+/// A PNG (as [`overlay_png`] writes it) read back into an image (BGR), to check what was drawn.
+pub fn decode_png(png: &[u8]) -> Result<teamtree_hal::ColorImage, PerceptionError> {
+    let buf: Vector<u8> = Vector::from_slice(png);
+    let img = imgcodecs::imdecode(&buf, imgcodecs::IMREAD_COLOR).at("decode png")?;
+    if img.empty() {
+        return Err(PerceptionError::BadConfig {
+            field: "png".into(),
+            reason: format!("{} bytes that are not an image", png.len()),
+        });
+    }
+    bgr_to_color(&img)
 }

@@ -9,6 +9,7 @@ use std::path::PathBuf;
 
 use indicatif::{ProgressBar, ProgressStyle};
 use teamtree::demo::{execute, learn_and_confirm, unassembled, DemoError, LearnSettings};
+use teamtree::run::live::Live;
 use teamtree::run::{Line, Observer, Scenario};
 use teamtree_learn::{compare_runs, learn, load_tree_file, Demos, GaConfig, Method};
 
@@ -94,6 +95,14 @@ pub struct LearnArgs {
     /// runs, correct, time_ms_mean, time_ms_max, wrong (seed and tree of each miss).
     #[arg(long, conflicts_with = "confirm")]
     pub json: bool,
+    /// With --confirm: show the learned tree on the live view's page and take the answer
+    /// from there (Yes / No, with the token printed on start) instead of standard input; with
+    /// --execute the page then follows the run. Default address 127.0.0.1 on a free port.
+    #[arg(long, value_name = "ADDR", num_args = 0..=1, default_missing_value = "127.0.0.1:0", requires = "confirm")]
+    pub serve: Option<std::net::SocketAddr>,
+    /// With --serve: allow an address other than loopback.
+    #[arg(long, requires = "serve")]
+    pub serve_remote: bool,
 }
 
 /// Confirm, then execute (seed 6.3.2-6.3.3): show the tree, ask on standard input, and on
@@ -117,7 +126,11 @@ fn confirm_and_run(
         seed: args.seed,
         tries: 3,
     };
-    let mut ask = |_: &str| -> Result<Option<String>, DemoError> {
+    let mut live: Option<Live> = None;
+    let mut ask = |tree: &teamtree_tree::Node, q: &str| -> Result<Option<String>, DemoError> {
+        if let Some(addr) = args.serve {
+            return ask_on_page(&mut live, addr, args.serve_remote, tree, q).map(Some);
+        }
         let mut line = String::new();
         let n = input.read_line(&mut line).map_err(|e| DemoError::Io {
             path: "standard input".into(),
@@ -151,7 +164,14 @@ fn confirm_and_run(
     println!("robot: Thank you. Please help me {task}.");
     println!("robot    runs {tree}");
     let mut console = Console;
-    let report = execute(&scenario, tree, None, &mut console).map_err(|e| e.to_string())?;
+    let observer: &mut dyn Observer = match live.as_mut() {
+        Some(l) => l,
+        None => &mut console,
+    };
+    let report = execute(&scenario, tree, None, observer).map_err(|e| e.to_string())?;
+    if let Some(l) = live.as_mut() {
+        l.finish(report.completed, report.time_s, std::time::Duration::ZERO);
+    }
     print!("{}", report.summary());
     let problems = unassembled(&scenario, &report);
     if problems.is_empty() {
@@ -164,6 +184,32 @@ fn confirm_and_run(
             problems.join("; ")
         ))
     }
+}
+
+/// The confirmation question on the live view's page (started at the first question), with
+/// `tree` drawn: the page's answer.
+fn ask_on_page(
+    live: &mut Option<Live>,
+    addr: std::net::SocketAddr,
+    remote: bool,
+    tree: &teamtree_tree::Node,
+    question: &str,
+) -> Result<String, DemoError> {
+    let flat = std::sync::Arc::new(teamtree_tree::FlatTree::new(tree));
+    let page = |reason: String| DemoError::Io {
+        path: "the live view".into(),
+        reason,
+    };
+    if live.is_none() {
+        let l = Live::start(flat.clone(), addr, remote, 1.0, &[])
+            .map_err(|e| page(e.to_string()))?
+            .printing(true);
+        eprintln!("live view: {}  token: {}", l.url(), l.token());
+        *live = Some(l);
+    }
+    let l = live.as_mut().ok_or_else(|| page("did not start".into()))?;
+    l.show_tree(flat);
+    l.ask("robot", "the person", question).map_err(page)
 }
 
 /// Prints the run's progress lines.

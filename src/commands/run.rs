@@ -14,7 +14,7 @@ use teamtree_drivers::{BagOptions, BagWriter, RosLink};
 use teamtree_hal::{JointState, JointTrajectory, Time};
 use teamtree_intent::ObjectStatus;
 use teamtree_runtime::{svg, Agent, PeerMessage, Timeline};
-use teamtree_tree::NodeId;
+use teamtree_tree::{FlatTree, NodeId};
 
 use super::{view_error, CliError};
 use teamtree::run::live::Live;
@@ -104,7 +104,6 @@ struct Console {
     /// Progress lines that could not be written to the bag.
     record_errors: Vec<String>,
     live: Option<Live>,
-    answers_from_page: bool,
 }
 
 fn stamp(t: Time) -> RosTime {
@@ -116,8 +115,8 @@ impl Observer for Console {
         if self.print {
             println!("{line}");
         }
-        if let Some(live) = &self.live {
-            live.line(line.at, &line.agent, &line.text);
+        if let Some(live) = self.live.as_mut() {
+            live.line(line);
         }
         let Some(bag) = self.bag.as_mut() else {
             return;
@@ -238,27 +237,32 @@ impl Observer for Console {
         self.live.as_mut().map_or(Hold::Go, |l| l.hold(t))
     }
     fn answers(&mut self) -> Vec<String> {
-        self.live
-            .as_mut()
-            .map(Live::take_answers)
-            .unwrap_or_default()
+        self.live.as_mut().map(|l| l.answers()).unwrap_or_default()
     }
     fn question(&mut self, robot: &str, text: &str) {
-        if let Some(live) = &self.live {
+        if let Some(live) = self.live.as_mut() {
             live.question(robot, text);
         }
     }
     fn question_closed(&mut self) {
-        if let Some(live) = &self.live {
+        if let Some(live) = self.live.as_mut() {
             live.question_closed();
         }
     }
     fn answers_elsewhere(&self) -> bool {
-        self.answers_from_page
+        self.live.as_ref().is_some_and(|l| l.answers_elsewhere())
+    }
+    fn wants_pictures(&self) -> bool {
+        self.live.as_ref().is_some_and(|l| l.wants_pictures())
+    }
+    fn picture(&mut self, at: Time, camera: &str, png: &[u8]) {
+        if let Some(live) = self.live.as_mut() {
+            live.picture(at, camera, png);
+        }
     }
     fn peer_state(&mut self, at: Time, msg: &PeerMessage) -> Result<(), String> {
-        if let Some(live) = &self.live {
-            live.peer_state(at, msg);
+        if let Some(live) = self.live.as_mut() {
+            live.peer_state(at, msg)?;
         }
         let Some(bag) = self.bag.as_mut() else {
             return Ok(());
@@ -285,8 +289,8 @@ impl Observer for Console {
         Ok(())
     }
     fn object_status(&mut self, at: Time, person: &str, s: &ObjectStatus) -> Result<(), String> {
-        if let Some(live) = &self.live {
-            live.object_status(at, person, s);
+        if let Some(live) = self.live.as_mut() {
+            live.object_status(at, person, s)?;
         }
         let msg = RosObjectStatus {
             stamp: stamp(at),
@@ -313,8 +317,65 @@ fn write_file(path: &Path, text: &str) -> Result<(), String> {
     std::fs::write(path, text).map_err(|e| format!("cannot write {}: {e}", path.display()))
 }
 
+/// The live view's settings, checked before anything starts.
+fn check_serve(a: &RunArgs) -> Result<(), CliError> {
+    if !(a.pace >= 0.0 && a.pace.is_finite()) {
+        return Err(format!("--pace {} must be 0 or more", a.pace).into());
+    }
+    if !(a.linger >= 0.0 && a.linger <= 86_400.0) {
+        return Err(format!("--linger {} must be 0 to 86400 seconds", a.linger).into());
+    }
+    Ok(())
+}
+
+fn start_live(
+    a: &RunArgs,
+    addr: std::net::SocketAddr,
+    tree: FlatTree,
+    people: &[String],
+) -> Result<Live, CliError> {
+    let live = Live::start(
+        std::sync::Arc::new(tree),
+        addr,
+        a.serve_remote,
+        a.pace,
+        people,
+    )
+    .map_err(view_error)?;
+    eprintln!("live view: {}  token: {}", live.url(), live.token());
+    Ok(live)
+}
+
+/// The scenario, and the live view if it had to start first: with `--serve --answers page`,
+/// a request's refinement questions ("Do you want sugar?") are put on the page, which then
+/// shows the chosen skill's tree; its answers make the tree that runs.
+fn load_scenario(a: &RunArgs) -> Result<(Scenario, Option<Live>), CliError> {
+    let (Some(addr), true) = (a.serve, a.answers == "page") else {
+        return Ok((
+            Scenario::load(&a.scenario).map_err(|e| e.to_string())?,
+            None,
+        ));
+    };
+    check_serve(a)?;
+    let mut live: Option<Live> = None;
+    let mut answer =
+        |tree: &teamtree_tree::Node, person: &str, question: &str| -> Result<String, String> {
+            if live.is_none() {
+                let l = start_live(a, addr, FlatTree::new(tree), &[]).map_err(|e| e.to_string())?;
+                live = Some(l);
+            }
+            let l = live.as_mut().ok_or("the live view did not start")?;
+            l.ask("robot", person, question)
+        };
+    let scenario = Scenario::load_answering(&a.scenario, &mut answer).map_err(|e| e.to_string())?;
+    if let Some(l) = &live {
+        l.show_tree(std::sync::Arc::new(scenario.tree.clone()));
+    }
+    Ok((scenario, live))
+}
+
 pub fn run(a: &RunArgs) -> Result<ExitCode, CliError> {
-    let mut scenario = Scenario::load(&a.scenario).map_err(|e| e.to_string())?;
+    let (mut scenario, early) = load_scenario(a)?;
     if !a.only.is_empty() {
         scenario = scenario.with_only(&a.only).map_err(|e| e.to_string())?;
     }
@@ -358,37 +419,26 @@ pub fn run(a: &RunArgs) -> Result<ExitCode, CliError> {
         ),
         None => None,
     };
-    let live = match a.serve {
-        Some(addr) => {
-            if !(a.pace >= 0.0 && a.pace.is_finite()) {
-                return Err(format!("--pace {} must be 0 or more", a.pace).into());
-            }
-            if !(a.linger >= 0.0 && a.linger <= 86_400.0) {
-                return Err(format!("--linger {} must be 0 to 86400 seconds", a.linger).into());
-            }
-            let people: Vec<String> = scenario
-                .file
-                .agents
-                .humans
-                .iter()
-                .map(|h| h.name.clone())
-                .collect();
-            let live = Live::start(
-                std::sync::Arc::new(scenario.tree.clone()),
-                addr,
-                a.serve_remote,
-                a.pace,
-                &people,
-            )
-            .map_err(view_error)?;
-            eprintln!("live view: {}  token: {}", live.url(), live.token());
+    let people: Vec<String> = scenario
+        .file
+        .agents
+        .humans
+        .iter()
+        .map(|h| h.name.clone())
+        .collect();
+    let live = match (early, a.serve) {
+        (Some(mut live), _) => {
+            live.set_people(&people);
             Some(live)
         }
-        None => None,
+        (None, Some(addr)) => {
+            check_serve(a)?;
+            Some(start_live(a, addr, scenario.tree.clone(), &people)?)
+        }
+        (None, None) => None,
     };
     let mut console = Console {
-        live,
-        answers_from_page: a.answers == "page",
+        live: live.map(|l| l.answers_from_page(a.answers == "page")),
         print: !a.json,
         bag,
         ros,

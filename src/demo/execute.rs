@@ -48,13 +48,17 @@ pub struct Confirmed {
     pub attempt: usize,
 }
 
+/// Who confirms a learned tree: given the tree and the question, the answer (`None`: no
+/// more answers, e.g. standard input closed).
+pub type Confirmer<'a> = dyn FnMut(&Node, &str) -> Result<Option<String>, DemoError> + 'a;
+
 /// Learn, show (`say`), ask (`ask` returns the person's answer, `None` when there is none),
 /// and learn again on "no". An answer that is neither yes nor no is asked once more, then
 /// taken as "no".
 pub fn learn_and_confirm(
     demos: &Demos,
     settings: &LearnSettings,
-    ask: &mut dyn FnMut(&str) -> Result<Option<String>, DemoError>,
+    ask: &mut Confirmer<'_>,
     say: &mut dyn FnMut(&str, &str),
 ) -> Result<Confirmed, DemoError> {
     let mut method = settings.method;
@@ -77,9 +81,10 @@ pub fn learn_and_confirm(
         let mut yes = false;
         for round in 0..2 {
             say("robot", CONFIRM_QUESTION);
-            let answer = ask(CONFIRM_QUESTION)?.ok_or_else(|| DemoError::NoAnswer {
-                question: CONFIRM_QUESTION.to_string(),
-            })?;
+            let answer =
+                ask(&learned.tree, CONFIRM_QUESTION)?.ok_or_else(|| DemoError::NoAnswer {
+                    question: CONFIRM_QUESTION.to_string(),
+                })?;
             say("person", answer.trim());
             match classify_answer(&answer) {
                 Answer::Yes => {

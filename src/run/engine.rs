@@ -84,7 +84,17 @@ pub trait Observer {
     fn answers_elsewhere(&self) -> bool {
         false
     }
+    /// Whether [`Observer::picture`] is wanted (drawing a frame costs a PNG encoding).
+    fn wants_pictures(&self) -> bool {
+        false
+    }
+    /// A camera's frame with what perception found drawn on it (PNG), at most every
+    /// [`PICTURE_EVERY`] of run time.
+    fn picture(&mut self, _at: Time, _camera: &str, _png: &[u8]) {}
 }
+
+/// How often (run time) a camera's picture goes to an observer that wants it.
+pub const PICTURE_EVERY: Duration = Duration::from_millis(500);
 
 /// What [`Observer::hold`] says.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -195,6 +205,7 @@ struct RunLoop<'a> {
     notice: Duration,
     max_time: Time,
     next_poses: Time,
+    next_picture: Time,
     t: Time,
     ticks: u64,
     completed: bool,
@@ -328,6 +339,7 @@ impl<'a> RunLoop<'a> {
             notice: Duration::from_secs_f64(s.file.camera.notice),
             max_time: Time::from_secs_f64(s.file.max_time),
             next_poses: Time::ZERO,
+            next_picture: Time::ZERO,
             t: clock.now(),
             ticks: 0,
             completed: false,
@@ -355,6 +367,7 @@ impl<'a> RunLoop<'a> {
         let world_done = self.table_done();
         self.undo_or_losers();
         self.move_people_on()?;
+        self.show_pictures()?;
         let errands = self.tick_members(&world_done)?;
         self.tick_witness(&world_done)?;
         self.follow_errands(errands);
@@ -914,6 +927,24 @@ impl<'a> RunLoop<'a> {
             return true;
         }
         self.t >= self.max_time || self.seats.iter().all(|m| !m.alive)
+    }
+
+    /// What the cameras that watch people saw, with the detected hand drawn, for an observer
+    /// that wants it (the live view).
+    fn show_pictures(&mut self) -> Result<(), RunError> {
+        if self.t < self.next_picture || !self.log.observer.wants_pictures() {
+            return Ok(());
+        }
+        self.next_picture = self.t + PICTURE_EVERY;
+        for seat in &mut self.seats {
+            let Some(person) = seat.person_mut() else {
+                continue;
+            };
+            if let Some((camera, png)) = person.picture()? {
+                self.log.observer.picture(self.t, &camera, &png);
+            }
+        }
+        Ok(())
     }
 
     fn step_twin(&mut self) -> Result<(), RunError> {

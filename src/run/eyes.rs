@@ -6,9 +6,11 @@
 
 use std::sync::Arc;
 
+use teamtree_hal::Frame;
 use teamtree_kinematics::nalgebra::Isometry3;
 use teamtree_mujoco::{MjCamera, MujocoTwin};
-use teamtree_perception::{HandConfig, HandDetector};
+use teamtree_perception::overlay::{overlay_png, Overlay};
+use teamtree_perception::{HandConfig, HandDetection, HandDetector};
 use teamtree_sim::Point;
 
 use super::error::RunError;
@@ -16,6 +18,9 @@ use super::error::RunError;
 /// A camera and a hand detector, with where the camera is.
 pub struct HandEye {
     camera: Arc<MjCamera>,
+    name: String,
+    /// The last frame looked at and what the detector found on it, for a picture.
+    last: Option<(Frame, Option<HandDetection>)>,
     table_from_camera: Isometry3<f64>,
     detector: HandDetector,
     /// Frames looked at, and of those, frames with a hand found.
@@ -46,6 +51,8 @@ impl HandEye {
         Ok(HandEye {
             table_from_camera: cam.table_from_camera(&twin.scene().table),
             camera: cam,
+            name: camera.to_string(),
+            last: None,
             detector,
             frames: 0,
             found: 0,
@@ -56,12 +63,50 @@ impl HandEye {
     pub fn hand(&mut self) -> Result<Option<Point>, RunError> {
         let frame = self.camera.render_now().map_err(device)?;
         self.frames += 1;
-        let seen = self
-            .detector
-            .detect(&frame)
-            .map_err(device)?
+        let detection = self.detector.detect(&frame).map_err(device)?;
+        let seen = detection
+            .as_ref()
             .and_then(|h| h.point_in(&self.table_from_camera));
         self.found += u64::from(seen.is_some());
+        self.last = Some((frame, detection));
         Ok(seen)
+    }
+
+    /// The camera's name and the last frame looked at as a PNG, with the detected hand drawn
+    /// on it (its box and centre, and a line saying where it is); `None` before the first
+    /// frame or when no new frame came since the last picture.
+    pub fn picture(&mut self) -> Result<Option<(String, Vec<u8>)>, RunError> {
+        let Some((frame, hand)) = self.last.take() else {
+            return Ok(None);
+        };
+        let png = overlay_png(&frame, &hand_overlay(&self.name, &frame, hand.as_ref()))
+            .map_err(device)?;
+        Ok(Some((self.name.clone(), png)))
+    }
+}
+
+/// Colours of the hand on a picture (RGB).
+pub const HAND_BOX: [u8; 3] = [255, 0, 255];
+pub const HAND_CENTRE: [u8; 3] = [0, 255, 255];
+
+/// The hand's box (magenta) and centre (cyan), colours no object of a scene has, and a line
+/// of text.
+fn hand_overlay(camera: &str, frame: &Frame, hand: Option<&HandDetection>) -> Overlay {
+    let size = format!("{}x{}", frame.color.width, frame.color.height);
+    let Some(h) = hand else {
+        return Overlay {
+            text: vec![format!("{camera} ({size}): no hand")],
+            ..Overlay::default()
+        };
+    };
+    let (x, y, w, hgt) = h.bbox;
+    let (x0, y0, x1, y1) = (x as f64, y as f64, (x + w) as f64, (y + hgt) as f64);
+    Overlay {
+        lines: vec![(vec![[x0, y0], [x1, y0], [x1, y1], [x0, y1]], true, HAND_BOX)],
+        points: vec![([h.pixel.0, h.pixel.1], HAND_CENTRE)],
+        text: vec![format!(
+            "{camera} ({size}): hand at ({:.0}, {:.0}) px, {:.0} px^2",
+            h.pixel.0, h.pixel.1, h.area_px
+        )],
     }
 }

@@ -9,7 +9,8 @@ use teamtree_runtime::{Agent, PeerMessage, Timeline};
 use teamtree_tree::{FlatTree, NodeId};
 use teamtree_view::{Control, Feed, RunStatus, ViewError, ViewServer};
 
-use super::engine::Hold;
+use super::engine::{Hold, Observer};
+use super::report::Line;
 
 /// How often a paused run looks at the page again.
 const PAUSE_POLL: Duration = Duration::from_millis(20);
@@ -27,6 +28,65 @@ pub struct Live {
     person: String,
     /// When each agent's levels were last taken.
     levels_at: std::collections::BTreeMap<String, Time>,
+    /// Answers come from the page only (`--answers page`).
+    answers_from_page: bool,
+    /// Progress lines also go to standard output.
+    print: bool,
+}
+
+/// A run as the page shows it: the same hooks `teamtree run` forwards to it (a run's
+/// recording and publishing are the caller's).
+impl Observer for Live {
+    fn line(&mut self, line: &Line) {
+        if self.print {
+            println!("{line}");
+        }
+        self.show_line(line.at, &line.agent, &line.text);
+    }
+    fn peer_state(&mut self, at: Time, msg: &PeerMessage) -> Result<(), String> {
+        self.show_peer(at, msg);
+        Ok(())
+    }
+    fn object_status(
+        &mut self,
+        at: Time,
+        person: &str,
+        s: &teamtree_intent::ObjectStatus,
+    ) -> Result<(), String> {
+        self.show_object(at, person, s);
+        Ok(())
+    }
+    fn agent_ticked(&mut self, t: Time, agent: &Agent, changes: &[(Time, NodeId, Timeline)]) {
+        Live::agent_ticked(self, t, agent, changes);
+    }
+    fn hold(&mut self, t: Time) -> Hold {
+        Live::hold(self, t)
+    }
+    fn answers(&mut self) -> Vec<String> {
+        self.take_answers()
+    }
+    fn question(&mut self, robot: &str, text: &str) {
+        Live::question(self, robot, text);
+    }
+    fn question_closed(&mut self) {
+        Live::question_closed(self);
+    }
+    fn answers_elsewhere(&self) -> bool {
+        self.answers_from_page
+    }
+    fn wants_pictures(&self) -> bool {
+        true
+    }
+    fn picture(&mut self, at: Time, camera: &str, png: &[u8]) {
+        self.feed.picture(at.as_secs_f64(), camera, png.to_vec());
+    }
+}
+
+fn person_of(people: &[String]) -> String {
+    match people {
+        [one] => one.clone(),
+        _ => "the person".into(),
+    }
 }
 
 /// How often (run time) the agents' activation levels are taken for the page.
@@ -49,12 +109,28 @@ impl Live {
             anchor: None,
             paused: false,
             answers: Vec::new(),
-            person: match people {
-                [one] => one.clone(),
-                _ => "the person".into(),
-            },
+            person: person_of(people),
             levels_at: Default::default(),
+            answers_from_page: false,
+            print: false,
         })
+    }
+
+    /// Answers come from the page only: the simulated people keep quiet.
+    pub fn answers_from_page(mut self, yes: bool) -> Live {
+        self.answers_from_page = yes;
+        self
+    }
+
+    /// Progress lines also go to standard output (a run that has no console of its own).
+    pub fn printing(mut self, yes: bool) -> Live {
+        self.print = yes;
+        self
+    }
+
+    /// Whom the run's questions are put to (the people are known once the scenario is).
+    pub fn set_people(&mut self, people: &[String]) {
+        self.person = person_of(people);
     }
 
     pub fn url(&self) -> String {
@@ -65,15 +141,15 @@ impl Live {
         &self.server.token
     }
 
-    pub fn line(&self, at: f64, agent: &str, text: &str) {
+    fn show_line(&self, at: f64, agent: &str, text: &str) {
         self.feed.line(at, agent, text);
     }
 
-    pub fn peer_state(&self, at: Time, msg: &PeerMessage) {
+    fn show_peer(&self, at: Time, msg: &PeerMessage) {
         self.feed.peer_state(at.as_secs_f64(), msg);
     }
 
-    pub fn object_status(&self, at: Time, person: &str, s: &teamtree_intent::ObjectStatus) {
+    fn show_object(&self, at: Time, person: &str, s: &teamtree_intent::ObjectStatus) {
         self.feed.object_status(teamtree_view::ObjectRow {
             person: person.to_string(),
             object: s.object.clone(),
@@ -122,6 +198,40 @@ impl Live {
 
     pub fn question_closed(&self) {
         self.feed.close_question();
+    }
+
+    /// Show another tree (what a skill's refinement made, a learned tree offered).
+    pub fn show_tree(&self, tree: Arc<FlatTree>) {
+        self.feed.show_tree(tree);
+    }
+
+    /// Put `question` to `person` on the page before anything runs (a request's refinement,
+    /// the confirmation of a learned tree) and wait for the page's answer. A pause on the page
+    /// only shows; a stop is an error.
+    pub fn ask(&mut self, robot: &str, person: &str, question: &str) -> Result<String, String> {
+        self.feed.line(0.0, robot, question);
+        let id = self.feed.ask(robot, person, question);
+        loop {
+            for c in self.feed.take_controls() {
+                match c {
+                    Control::Answer { question, text, .. } if question == id => {
+                        self.feed.close_question();
+                        self.feed.line(0.0, person, &text);
+                        return Ok(text);
+                    }
+                    Control::Stop => {
+                        self.feed.set_status(RunStatus::Stopped, 0.0);
+                        return Err(format!(
+                            "stopped from the live view while asking \"{question}\""
+                        ));
+                    }
+                    Control::Pause => self.feed.set_status(RunStatus::Paused, 0.0),
+                    Control::Resume => self.feed.set_status(RunStatus::Running, 0.0),
+                    Control::Answer { .. } => {}
+                }
+            }
+            std::thread::sleep(PAUSE_POLL);
+        }
     }
 
     pub fn take_answers(&mut self) -> Vec<String> {

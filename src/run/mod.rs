@@ -30,10 +30,10 @@ pub use backend::{
     arm_executor, kinematic_twin, mujoco_twin, mujoco_twin_dressed, mujoco_twin_with, parse_color,
 };
 pub use engine::{run_on_twin, run_on_twin_seeing};
-pub use engine::{run_scenario, Hold, Observer};
+pub use engine::{run_scenario, Hold, Observer, PICTURE_EVERY};
 pub use error::RunError;
 pub use report::Line;
 pub use report::{ExecOutcome, RunReport, Sighting, Turn};
-pub use scenario::{AllocationMode, Backend, CameraMode, Scenario, SpeechFile};
+pub use scenario::{AllocationMode, Answerer, Backend, CameraMode, Scenario, SpeechFile};
 pub use teamtree_executor::PLACED_WITHIN;
 pub use yardstick::{yardstick, Yardstick};

@@ -12,6 +12,7 @@ use teamtree_runtime::{Agent, Rng};
 use teamtree_sim::{HandPhase, HandTask, Point, Twin, TwinError};
 use teamtree_tree::{FlatTree, NodeId};
 
+use super::error::RunError;
 use super::eyes::HandEye;
 use super::scenario::{Answer, HumanFile, Policy};
 
@@ -138,6 +139,15 @@ impl Person {
                 value: e.to_string(),
             }),
             None => Ok(Some(twin.hand(&self.name)?.position)),
+        }
+    }
+
+    /// The camera's last frame with the detected hand drawn on it, when there is a new one
+    /// (`None` without a camera).
+    pub fn picture(&mut self) -> Result<Option<(String, Vec<u8>)>, RunError> {
+        match self.eyes.as_mut() {
+            Some(e) => e.picture(),
+            None => Ok(None),
         }
     }
 

@@ -401,7 +401,35 @@ impl Scenario {
         Scenario::parse(&text, &path.display().to_string())
     }
 
+    /// [`Scenario::load`], with a request's refinement questions put to `answer` (given the
+    /// chosen skill's tree, the requester and the question; it returns the answer) instead of
+    /// taking the file's `answers` (`teamtree run --serve --answers page`).
+    pub fn load_answering(
+        path: &std::path::Path,
+        answer: &mut Answerer<'_>,
+    ) -> Result<Scenario, RunError> {
+        let source = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|e| RunError::Io {
+            path: source.clone(),
+            reason: e.to_string(),
+        })?;
+        let file: ScenarioFile = serde_saphyr::from_str(&text).map_err(|e| RunError::Scenario {
+            source_name: source.clone(),
+            field: String::new(),
+            reason: e.to_string(),
+        })?;
+        Scenario::check_with(file, &source, Some(answer))
+    }
+
     fn check(file: ScenarioFile, source: &str) -> Result<Scenario, RunError> {
+        Scenario::check_with(file, source, None)
+    }
+
+    fn check_with(
+        file: ScenarioFile,
+        source: &str,
+        answer: Option<&mut Answerer<'_>>,
+    ) -> Result<Scenario, RunError> {
         let bad = |field: String, reason: String| RunError::Scenario {
             source_name: source.to_string(),
             field,
@@ -414,7 +442,7 @@ impl Scenario {
                 .map_err(|e| bad("tree".into(), e.to_string()))?,
             (None, Some(r)) => {
                 let objects: Vec<String> = file.objects.iter().map(|o| o.name.clone()).collect();
-                choose_from_request(r, &objects, source, &mut conversation)
+                choose_from_request(r, &objects, source, &mut conversation, answer)
                     .map_err(|e| bad("request".into(), e))?
             }
             (Some(_), Some(_)) => {
@@ -651,13 +679,20 @@ impl Scenario {
     }
 }
 
+/// Who answers a request's refinement questions: given the chosen skill's tree, who made the
+/// request and the question, their answer (an error ends the request, e.g. a stop from the
+/// page).
+pub type Answerer<'a> = dyn FnMut(&teamtree_tree::Node, &str, &str) -> Result<String, String> + 'a;
+
 /// Choose a skill for the request with the semantic memory, then refine it with the person's
-/// answers (seed chapter 7 and its future work): the tree that comes out is what runs.
+/// answers (seed chapter 7 and its future work): the tree that comes out is what runs. The
+/// answers are the file's, in order, unless `answer` is given.
 fn choose_from_request(
     r: &RequestFile,
     objects: &[String],
     source: &str,
     conversation: &mut Vec<(String, String)>,
+    mut answer: Option<&mut Answerer<'_>>,
 ) -> Result<teamtree_tree::Node, String> {
     use teamtree_semantic::{
         choose, Aggregation, DialogueOutcome, MemoryConfig, Method, RefineDialogue, Selection,
@@ -696,8 +731,11 @@ fn choose_from_request(
     for _ in 0..32 {
         match turn {
             Turn::Ask(q) => {
+                let a = match answer.as_mut() {
+                    Some(ask) => ask(&choice.tree, &r.by, &q)?,
+                    None => answers.next().cloned().unwrap_or_default(),
+                };
                 conversation.push(("robot".into(), q));
-                let a = answers.next().cloned().unwrap_or_default();
                 conversation.push((
                     r.by.clone(),
                     if a.is_empty() {

@@ -352,7 +352,7 @@ fn pipeline(s: &Scenario) -> RunReport {
     let confirmed = learn_and_confirm(
         &demos,
         &settings,
-        &mut |q| {
+        &mut |_, q| {
             questions.push(q.to_string());
             Ok(answers.next())
         },
@@ -436,7 +436,7 @@ fn no_learns_again_with_the_seed_ga_and_an_unclear_answer_is_asked_again() {
     let confirmed = learn_and_confirm(
         &demos,
         &LearnSettings::default(),
-        &mut |_| Ok(answers.next()),
+        &mut |_, _| Ok(answers.next()),
         &mut |who, text| shown.push(format!("{who}: {text}")),
     )
     .unwrap_or_else(|e| panic!("{e}"));
@@ -457,7 +457,7 @@ fn no_learns_again_with_the_seed_ga_and_an_unclear_answer_is_asked_again() {
     let e = learn_and_confirm(
         &demos,
         &LearnSettings::default(),
-        &mut |_| Ok(none.next()),
+        &mut |_, _| Ok(none.next()),
         &mut |_, _| {},
     )
     .expect_err("no answer");

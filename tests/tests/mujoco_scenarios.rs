@@ -48,6 +48,79 @@ fn tea_table_on_physics_completes_with_both_collisions_of_fig_4_5() {
     assert!(r.faults.is_empty(), "{:?}\n{}", r.faults, transcript(&r));
 }
 
+/// Keeps every camera picture a live view would get.
+#[derive(Default)]
+struct Pictures {
+    got: Vec<(f64, String, Vec<u8>)>,
+}
+
+impl teamtree::run::Observer for Pictures {
+    fn wants_pictures(&self) -> bool {
+        true
+    }
+    fn picture(&mut self, at: teamtree_hal::Time, camera: &str, png: &[u8]) {
+        self.got
+            .push((at.as_secs_f64(), camera.to_string(), png.to_vec()));
+    }
+}
+
+/// The pictures come at most every `PICTURE_EVERY` of run time, from the one camera, as PNGs
+/// of the rendered frame; on those where the detector found the hand its box is drawn in
+/// `HAND_BOX` and its centre in `HAND_CENTRE`.
+fn check_pictures(got: &[(f64, String, Vec<u8>)]) {
+    let every = teamtree::run::PICTURE_EVERY.as_secs_f64();
+    // The camera looks only while the intent system follows the hand (the person's reaches).
+    assert!(got.len() >= 3, "{} pictures", got.len());
+    for w in got.windows(2) {
+        assert!(
+            w[1].0 - w[0].0 >= every - 1e-9,
+            "pictures at {} and {}",
+            w[0].0,
+            w[1].0
+        );
+    }
+    let cameras: std::collections::BTreeSet<&str> = got.iter().map(|g| g.1.as_str()).collect();
+    assert_eq!(cameras.len(), 1, "{cameras:?}");
+    let near = |px: &[u8], rgb: [u8; 3]| {
+        // BGR
+        (0..3).all(|i| (px[2 - i] as i32 - rgb[i] as i32).abs() <= 40)
+    };
+    let mut boxed = 0;
+    for (at, _, png) in got {
+        let img = teamtree_perception::overlay::decode_png(png)
+            .unwrap_or_else(|e| panic!("the picture at {at} s: {e}"));
+        assert!(
+            img.width >= 640 && img.height > 0,
+            "{}x{}",
+            img.width,
+            img.height
+        );
+        let px = img.data.chunks_exact(3);
+        let edge = px
+            .clone()
+            .filter(|p| near(p, teamtree::run::eyes::HAND_BOX))
+            .count();
+        let centre = px
+            .filter(|p| near(p, teamtree::run::eyes::HAND_CENTRE))
+            .count();
+        if edge > 20 && centre > 0 {
+            if boxed == 0 {
+                // For a person to look at.
+                let path =
+                    std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("camera_hand.png");
+                std::fs::write(&path, png).expect("picture written");
+                println!("picture: {}", path.display());
+            }
+            boxed += 1;
+        }
+    }
+    assert!(
+        boxed * 2 >= got.len(),
+        "the hand's box is drawn on {boxed} of {} pictures",
+        got.len()
+    );
+}
+
 /// `camera: { mode: render }`: the intent system gets the person's hand from the OpenCV hand
 /// detector on the twin's rendered colour + depth frames, never from the twin's truth, and
 /// still finds both collisions of Fig. 4.5 with the same resolutions as with true positions.
@@ -55,9 +128,11 @@ fn tea_table_on_physics_completes_with_both_collisions_of_fig_4_5() {
 fn tea_table_seen_through_the_rendered_camera_has_both_collisions() {
     let mut s = example("tea_table.scenario.yaml");
     s.file.camera.mode = teamtree::run::CameraMode::Render;
-    let r = run(&s, None);
+    let mut pictures = Pictures::default();
+    let r = run_scenario(&s, None, &mut pictures).unwrap_or_else(|e| panic!("{e}"));
     assert_placed_or_untouched(&r);
     common::assert_fig_4_5_collisions(&r);
+    check_pictures(&pictures.got);
     // The camera looked while the person reached and found the hand in most frames.
     assert_eq!(r.sightings.len(), 1, "{:?}", r.sightings);
     let sight = &r.sightings[0];

@@ -13,6 +13,8 @@ const view = {
   events: 0, frames: 0, lastFrameMs: 0, frameMs: [], latencyMs: [], pendingSent: [],
   timingDrawnAt: 0,
 };
+// The panel that shows the tree while no agent works on it.
+const PROPOSED = "proposed tree";
 // The timing diagram is redrawn at most this often (ms) while the run goes.
 const TIMING_EVERY = 250;
 window.teamtreeView = view;
@@ -258,6 +260,32 @@ function addLine(l) {
   list.scrollTop = list.scrollHeight;
 }
 
+// A camera's latest picture: one image per camera, fetched again when a newer one is there
+// (not while the last is still loading, so a slow page skips pictures instead of queueing).
+function showPicture(camera, seq) {
+  const box = document.getElementById("pictures");
+  let img = [...box.querySelectorAll("img")].find(i => i.dataset.camera === camera);
+  if (!img) {
+    const fig = document.createElement("figure");
+    img = document.createElement("img");
+    img.dataset.camera = camera;
+    img.alt = "camera " + camera;
+    img.onload = img.onerror = () => {
+      img.dataset.loading = "";
+      if (img.dataset.wanted !== img.dataset.seq) showPicture(camera, Number(img.dataset.wanted));
+    };
+    const cap = document.createElement("figcaption");
+    cap.textContent = camera;
+    fig.append(img, cap);
+    box.appendChild(fig);
+  }
+  img.dataset.wanted = seq;
+  if (img.dataset.loading) return;
+  img.dataset.loading = "yes";
+  img.dataset.seq = seq;
+  img.src = `/api/picture?camera=${encodeURIComponent(camera)}&seq=${seq}`;
+}
+
 function drawObjects() {
   const body = document.querySelector("#objects tbody");
   const rows = [...view.objects.values()].sort((a, b) =>
@@ -325,14 +353,22 @@ function apply(e) {
       timing.names = null;
       document.getElementById("transcript").replaceChildren();
       view.agents = new Map(e.agents.map(a => [a.name, a]));
+      // Nobody on it yet (a learned tree to confirm, a skill being refined): the tree alone.
+      if (view.agents.size === 0) view.agents.set(PROPOSED, { name: PROPOSED, kind: "nobody on it yet", done: [], eligible: [] });
       view.bars = e.bars; view.lines = e.lines; view.question = e.question;
       view.status = e.status; view.t = e.t;
       view.objects = new Map((e.objects || []).map(o => [o.person + "\u0000" + o.object, o]));
       view.objectsDirty = true;
       e.lines.forEach(addLine);
       for (const n of view.agents.keys()) view.dirty.add(n);
+      document.getElementById("pictures").replaceChildren();
+      for (const [camera, seq] of Object.entries(e.pictures || {})) showPicture(camera, seq);
       break;
     case "agent": {
+      if (view.agents.delete(PROPOSED)) {
+        const box = document.querySelector(`[data-agent="${PROPOSED}"]`);
+        if (box) box.remove();
+      }
       const old = view.agents.get(e.agent.name);
       if (old) e.agent.elements = old.elements;
       view.agents.set(e.agent.name, e.agent);
@@ -349,6 +385,7 @@ function apply(e) {
       break;
     case "status": view.status = e.status; view.t = Math.max(view.t, e.t); break;
     case "clock": view.t = Math.max(view.t, e.t); break;
+    case "picture": showPicture(e.camera, e.seq); break;
   }
   view.timingDirty = true;
   schedule();

@@ -10,7 +10,7 @@
 
 use std::collections::{BTreeMap, VecDeque};
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::{Arc, Mutex, MutexGuard};
+use std::sync::{Arc, Mutex, MutexGuard, RwLock};
 
 use serde::Serialize;
 use serde_json::{json, Value};
@@ -130,12 +130,14 @@ struct Model {
     objects: BTreeMap<(String, String), ObjectRow>,
     /// Per agent, each node's (activation level, activation potential), when known.
     levels: BTreeMap<String, Vec<[f64; 2]>>,
+    /// Per camera, the number of its latest picture.
+    pictures: BTreeMap<String, u64>,
 }
 
 /// The live view's model and its subscribers; shared by the run loop and the server.
 pub struct Feed {
-    tree: Arc<FlatTree>,
-    tree_json: Value,
+    /// The tree shown, and as the page draws it; replaced by [`Feed::show_tree`].
+    shown: RwLock<(Arc<FlatTree>, Value)>,
     model: Mutex<Model>,
     events: broadcast::Sender<Arc<str>>,
     controls: Mutex<VecDeque<Control>>,
@@ -145,6 +147,9 @@ pub struct Feed {
     muted: AtomicBool,
     /// Whether anyone acts on controls and answers (false: a view that only watches).
     controlled: AtomicBool,
+    /// Per camera, its latest picture (PNG), kept apart from the model: snapshots carry only
+    /// its number, the page fetches the image.
+    images: Mutex<BTreeMap<String, Arc<[u8]>>>,
 }
 
 /// Events a slow page may fall behind by before it is sent a fresh snapshot instead.
@@ -195,8 +200,7 @@ impl Feed {
     fn with_timeline(tree: Arc<FlatTree>, timeline: Option<Vec<(f64, Recorded)>>) -> Feed {
         let (events, _) = broadcast::channel(BACKLOG);
         Feed {
-            tree_json: tree_json(&tree),
-            tree,
+            shown: RwLock::new((tree.clone(), tree_json(&tree))),
             model: Mutex::new(Model {
                 next_question: 1,
                 ..Model::default()
@@ -206,6 +210,7 @@ impl Feed {
             timeline: timeline.clone(),
             muted: AtomicBool::new(false),
             controlled: AtomicBool::new(timeline.is_none()),
+            images: Mutex::new(BTreeMap::new()),
         }
     }
 
@@ -289,8 +294,34 @@ impl Feed {
         }
     }
 
-    pub fn tree(&self) -> &FlatTree {
-        &self.tree
+    /// The tree shown now.
+    pub fn tree(&self) -> Arc<FlatTree> {
+        self.shown
+            .read()
+            .unwrap_or_else(|p| p.into_inner())
+            .0
+            .clone()
+    }
+
+    /// Show another tree (a learned tree offered for confirmation, the next one after a
+    /// "no", the tree a skill's refinement made): the agents, bars, levels and objects of the
+    /// old one go; the transcript, the status and the question numbers stay. Pages get a
+    /// fresh snapshot.
+    pub fn show_tree(&self, tree: Arc<FlatTree>) {
+        let mut m = self.model();
+        *self.shown.write().unwrap_or_else(|p| p.into_inner()) = (tree.clone(), tree_json(&tree));
+        let kept = Model {
+            t: m.t,
+            status: m.status,
+            lines: std::mem::take(&mut m.lines),
+            next_question: m.next_question,
+            pictures: std::mem::take(&mut m.pictures),
+            ..Model::default()
+        };
+        *m = kept;
+        let snap = self.snapshot_of(&m);
+        self.send(snap);
+        drop(m);
     }
 
     fn model(&self) -> MutexGuard<'_, Model> {
@@ -328,7 +359,7 @@ impl Feed {
             "type": "snapshot",
             "t": m.t,
             "status": m.status,
-            "tree": self.tree_json,
+            "tree": self.shown.read().unwrap_or_else(|p| p.into_inner()).1,
             "agents": m.agents.values().collect::<Vec<_>>(),
             "bars": m.bars,
             "lines": m.lines,
@@ -336,6 +367,7 @@ impl Feed {
             "objects": m.objects.values().collect::<Vec<_>>(),
             "replay": self.replay_end().map(|end| json!({ "end": end })),
             "controls": self.controlled(),
+            "pictures": m.pictures,
         })
     }
 
@@ -351,8 +383,8 @@ impl Feed {
     /// One agent's message at `t` (seconds on the run's clock).
     pub fn peer_state(&self, t: f64, msg: &PeerMessage) {
         let name = msg.from.to_string();
-        let done: Vec<usize> = self
-            .tree
+        let tree = self.tree();
+        let done: Vec<usize> = tree
             .behaviors
             .iter()
             .enumerate()
@@ -363,7 +395,7 @@ impl Feed {
             })
             .map(|(_, b)| b.index())
             .collect();
-        let valid = |n: NodeId| n.index() < self.tree.len();
+        let valid = |n: NodeId| n.index() < tree.len();
         let view = AgentView {
             name: name.clone(),
             kind: kind_name(msg.kind),
@@ -398,7 +430,7 @@ impl Feed {
                 let bar = Bar {
                     agent: name.clone(),
                     node: n,
-                    label: self.tree.label(NodeId(n as u32)),
+                    label: tree.label(NodeId(n as u32)),
                     start: t,
                     end: None,
                     outcome: None,
@@ -533,6 +565,32 @@ impl Feed {
         m.t = t;
         self.send(json!({"type": "clock", "t": t}));
         drop(m);
+    }
+
+    /// A camera's latest frame with what perception found drawn on it (PNG).
+    pub fn picture(&self, t: f64, camera: &str, png: Vec<u8>) {
+        self.images
+            .lock()
+            .unwrap_or_else(|p| p.into_inner())
+            .insert(camera.to_string(), Arc::from(png));
+        let mut m = self.model();
+        m.t = m.t.max(t);
+        let seq = {
+            let n = m.pictures.entry(camera.to_string()).or_insert(0);
+            *n += 1;
+            *n
+        };
+        self.send(json!({"type": "picture", "camera": camera, "seq": seq, "t": t}));
+        drop(m);
+    }
+
+    /// The latest picture of `camera` (PNG).
+    pub fn image(&self, camera: &str) -> Option<Arc<[u8]>> {
+        self.images
+            .lock()
+            .unwrap_or_else(|p| p.into_inner())
+            .get(camera)
+            .cloned()
     }
 
     /// Queue what the page sent (the server checked the token).

@@ -6,7 +6,8 @@
 //! present as one JSON document), `GET /api/events` (server-sent events: a snapshot, then every
 //! change), `POST /api/control` (`{"action": "pause" | "resume" | "stop"}`), `POST /api/answer`
 //! (`{"question": ID, "text": "Yes"}`), `GET /api/seek?t=S` (a replay shown at S seconds), `GET /api/levels?agent=A` (A's activation
-//! level and potential per node, when the team says them). Controls and answers carry `Authorization: Bearer TOKEN`;
+//! level and potential per node, when the team says them), `GET /api/picture?camera=C` (C's
+//! latest frame with what perception found drawn on it, PNG). Controls and answers carry `Authorization: Bearer TOKEN`;
 //! a wrong or missing token gets 401 and changes nothing.
 
 use std::convert::Infallible;
@@ -155,6 +156,7 @@ fn router(app: App) -> Router {
         .route("/api/events", get(events))
         .route("/api/seek", get(seek))
         .route("/api/levels", get(levels))
+        .route("/api/picture", get(picture))
         .route("/api/control", post(control))
         .route("/api/answer", post(answer))
         .with_state(app)
@@ -229,6 +231,35 @@ async fn levels(
         None => refuse(
             StatusCode::NOT_FOUND,
             &format!("no activation known for '{}'", q.agent),
+        ),
+    }
+}
+
+#[derive(Deserialize)]
+struct PictureQuery {
+    camera: String,
+}
+
+/// A camera's latest picture (PNG) with what perception found drawn on it.
+async fn picture(
+    State(app): State<App>,
+    query: Result<Query<PictureQuery>, axum::extract::rejection::QueryRejection>,
+) -> Response {
+    let Ok(Query(q)) = query else {
+        return refuse(StatusCode::BAD_REQUEST, "expected ?camera=NAME");
+    };
+    match app.feed.image(&q.camera) {
+        Some(png) => (
+            [
+                (header::CONTENT_TYPE, "image/png"),
+                (header::CACHE_CONTROL, "no-store"),
+            ],
+            png.to_vec(),
+        )
+            .into_response(),
+        None => refuse(
+            StatusCode::NOT_FOUND,
+            &format!("no picture from camera '{}'", q.camera),
         ),
     }
 }

@@ -231,3 +231,47 @@ fn only_loopback_unless_asked() {
         other => panic!("the port is taken: {:?}", other.map(|s| s.addr)),
     }
 }
+
+/// A camera's picture: its latest bytes as image/png (never cached), its number in the
+/// snapshot, a 404 naming an unknown camera, a 400 without one.
+#[test]
+fn a_cameras_latest_picture_is_served_as_png() {
+    let f = feed();
+    let s = start(&f);
+    let get = |path: &str| -> (String, Vec<u8>) {
+        let mut c = TcpStream::connect(s.addr).expect("connect");
+        c.set_read_timeout(Some(Duration::from_secs(5)))
+            .expect("timeout");
+        write!(
+            c,
+            "GET {path} HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n"
+        )
+        .expect("send");
+        let mut out = Vec::new();
+        c.read_to_end(&mut out).expect("reply");
+        let at = out
+            .windows(4)
+            .position(|w| w == b"\r\n\r\n")
+            .expect("a head");
+        (
+            String::from_utf8_lossy(&out[..at]).to_string(),
+            out[at + 4..].to_vec(),
+        )
+    };
+    let (head, body) = get("/api/picture?camera=kinect");
+    assert!(head.contains(" 404 "), "{head}");
+    assert!(String::from_utf8_lossy(&body).contains("kinect"));
+    assert!(get("/api/picture").0.contains(" 400 "));
+    let first = b"\x89PNG\r\n\x1a\nfirst".to_vec();
+    let second = b"\x89PNG\r\n\x1a\nsecond".to_vec();
+    f.picture(1.0, "kinect", first);
+    f.picture(1.5, "kinect", second.clone());
+    let (head, body) = get("/api/picture?camera=kinect&seq=2");
+    let lower = head.to_ascii_lowercase();
+    assert!(
+        lower.contains("content-type: image/png") && lower.contains("no-store"),
+        "{head}"
+    );
+    assert_eq!(body, second, "the latest picture");
+    assert_eq!(f.snapshot()["pictures"]["kinect"], 2);
+}
