@@ -283,6 +283,42 @@ fn the_twin_on_the_wire_serves_cyclone_dds_and_lab_check() {
 }
 
 /// The spec'd end to end: `teamtree twin serve examples/tea_table.scenario.yaml` with its
+/// GET `path` from `addr`: the body's bytes (HTTP/1.1, loopback).
+fn http_bytes(addr: &str, path: &str) -> Option<Vec<u8>> {
+    use std::io::{Read, Write};
+    let mut c = std::net::TcpStream::connect(addr).ok()?;
+    write!(
+        c,
+        "GET {path} HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n"
+    )
+    .ok()?;
+    let mut out = Vec::new();
+    c.read_to_end(&mut out).ok()?;
+    let at = out.windows(4).position(|w| w == b"\r\n\r\n")?;
+    let head = String::from_utf8_lossy(&out[..at]).to_string();
+    head.contains(" 200 ").then(|| out[at + 4..].to_vec())
+}
+
+/// The Kinect's latest picture on the page at `addr`, once five are announced (the member
+/// has watched a while): how many were announced, and the PNG.
+fn kinect_picture(addr: &str) -> (u64, Option<Vec<u8>>) {
+    let deadline = Instant::now() + Duration::from_secs(120);
+    let mut announced = 0;
+    while Instant::now() < deadline {
+        let snap: Option<serde_json::Value> =
+            http_bytes(addr, "/api/snapshot").and_then(|b| serde_json::from_slice(&b).ok());
+        announced = snap
+            .as_ref()
+            .and_then(|s| s["pictures"]["kinect"].as_u64())
+            .unwrap_or(0);
+        if announced >= 5 {
+            return (announced, http_bytes(addr, "/api/picture?camera=kinect"));
+        }
+        std::thread::sleep(Duration::from_millis(250));
+    }
+    (announced, None)
+}
+
 /// person acting by their script and answering on the speech topics; `teamtree agent --human`
 /// watching them through the twin's rendered Kinect frames received over ROS (no oracle: the
 /// hand detector and colour blobs on the images); the two arms holding the collision dialogue
@@ -355,7 +391,20 @@ fn two_arms_and_a_person_seen_through_the_camera_do_the_tea_table_over_ros2() {
     };
     let started = Instant::now();
     let mut team = Team::empty();
-    team.spawn(&member("human1", &["--human"]));
+    team.spawn(&member("human1", &["--human", "--serve"]));
+    // The person's member serves its view: the Kinect's picture with what it found drawn.
+    let served = team
+        .wait_for(Duration::from_secs(60), |l| {
+            l.agent == 0 && l.text.contains("live view: http://")
+        })
+        .expect("the person's member prints its view's address");
+    let addr = served
+        .text
+        .split_whitespace()
+        .find_map(|w| w.strip_prefix("http://"))
+        .map(|w| w.trim_end_matches('/').to_string())
+        .expect("an address");
+    let picture = std::thread::spawn(move || kinect_picture(&addr));
     // The twin keeps to the wall clock only roughly on a loaded machine: give the arms time to
     // settle at the end of a motion.
     // The seed's allocation: the arms go for the cup and the apple as in Fig. 4.5, so both
@@ -384,6 +433,18 @@ fn two_arms_and_a_person_seen_through_the_camera_do_the_tea_table_over_ros2() {
     let wall = started.elapsed();
     team.dump();
     let report = stop_twin(twin);
+    let (pictures, png) = picture.join().expect("the picture thread");
+    let png = png.unwrap_or_else(|| panic!("no Kinect picture on the page ({pictures} announced)"));
+    let img = teamtree_perception::overlay::decode_png(&png).expect("a PNG");
+    let shot = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("agent_kinect.png");
+    std::fs::write(&shot, &png).expect("picture written");
+    println!("the person's camera picture: {}", shot.display());
+    assert!(
+        img.width >= 640 && img.height >= 480,
+        "{}x{}",
+        img.width,
+        img.height
+    );
     assert_eq!(
         codes,
         vec![Some(0); 3],

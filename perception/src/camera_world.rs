@@ -18,6 +18,7 @@ use teamtree_hal::{Camera, HalError, Observed, Point, Pose, Time, World};
 use teamtree_kinematics::nalgebra::{Isometry3, Point3};
 
 use crate::image::depth_at;
+use crate::overlay::{overlay_png, sightings_overlay};
 use crate::{
     BlobObservation, BlobSpec, ColorBlobTracker, HandConfig, HandDetector, MarkerDetector,
     PerceptionError,
@@ -38,6 +39,16 @@ struct Seen {
     markers: Option<(MarkerDetector, BTreeMap<i32, String>)>,
     frames: u64,
     hands_found: u64,
+    /// The last look, for a picture: the frame and what was found on it.
+    last: Option<Look>,
+}
+
+/// One look: the frame, the hand, the blobs and the markers (with their objects) found on it.
+struct Look {
+    frame: teamtree_hal::Frame,
+    hand: Option<crate::HandDetection>,
+    blobs: Vec<BlobObservation>,
+    markers: Vec<(crate::MarkerPose, Option<String>)>,
 }
 
 pub struct CameraWorld {
@@ -102,6 +113,7 @@ impl CameraWorld {
                 markers: None,
                 frames: 0,
                 hands_found: 0,
+                last: None,
             }),
         })
     }
@@ -176,14 +188,17 @@ impl CameraWorld {
         // A skin-toned object (brown, wood) the robot moved is in front of the background
         // too: a "hand" on a tracked object's blob is that object.
         let hand = hand.filter(|h| !blobs.iter().any(|b| on_blob(h.pixel, h.area_px, b)));
-        seen.hand = hand.and_then(|h| h.camera_point).map(|p| Observed {
-            name: self.hand_name.clone(),
-            frame: self.frame.clone(),
-            position: self.in_world(p),
-            stamp,
-        });
+        seen.hand = hand
+            .as_ref()
+            .and_then(|h| h.camera_point)
+            .map(|p| Observed {
+                name: self.hand_name.clone(),
+                frame: self.frame.clone(),
+                position: self.in_world(p),
+                stamp,
+            });
         seen.hands_found += u64::from(seen.hand.is_some());
-        for o in blobs {
+        for o in &blobs {
             let Some(p) = o.camera_point else {
                 continue;
             };
@@ -199,26 +214,58 @@ impl CameraWorld {
             known.position = [x, y, known.position[2]];
             known.stamp = stamp;
         }
-        self.look_for_markers(seen, &frame)
+        let markers = self.look_for_markers(seen, &frame)?;
+        seen.last = Some(Look {
+            frame,
+            hand,
+            blobs,
+            markers,
+        });
+        Ok(())
     }
 
-    /// Objects with a marker: where its centre is seen.
+    /// The last frame looked at as a PNG with what was found drawn on it (the hand's box,
+    /// the objects' blob centres, the markers' outlines, and a line for each), if a new one
+    /// came since the last picture.
+    pub fn picture(&self) -> Result<Option<Vec<u8>>, PerceptionError> {
+        let Some(look) = self.lock().ok().and_then(|mut s| s.last.take()) else {
+            return Ok(None);
+        };
+        let title = format!(
+            "{} ({}x{})",
+            self.camera.name(),
+            look.frame.color.width,
+            look.frame.color.height
+        );
+        let overlay = sightings_overlay(&title, look.hand.as_ref(), &look.blobs, &look.markers);
+        overlay_png(&look.frame, &overlay).map(Some)
+    }
+
+    /// The camera's name.
+    pub fn camera_name(&self) -> &str {
+        self.camera.name()
+    }
+
+    /// Objects with a marker: where its centre is seen. Every marker found, with its object.
     fn look_for_markers(
         &self,
         seen: &mut Seen,
         frame: &teamtree_hal::Frame,
-    ) -> Result<(), HalError> {
+    ) -> Result<Vec<(crate::MarkerPose, Option<String>)>, HalError> {
         let Some((detector, ids)) = &seen.markers else {
-            return Ok(());
+            return Ok(Vec::new());
         };
         let name = self.camera.name().to_string();
         let found = detector.detect(frame).map_err(|e| hal(&name, e))?;
         let mut moved = Vec::new();
+        let mut all = Vec::new();
         for m in found {
-            if let Some(object) = ids.get(&m.id) {
+            let object = ids.get(&m.id).cloned();
+            if let Some(object) = &object {
                 let [x, y, _] = self.in_world(marker_centre(&m, frame));
                 moved.push((object.clone(), x, y));
             }
+            all.push((m, object));
         }
         for (object, x, y) in moved {
             if let Some(known) = seen.objects.get_mut(&object) {
@@ -226,7 +273,7 @@ impl CameraWorld {
                 known.stamp = frame.stamp;
             }
         }
-        Ok(())
+        Ok(all)
     }
 
     /// Frames looked at, and of those, frames with a hand found.

@@ -8,7 +8,7 @@ use teamtree_hal::Frame;
 
 use crate::error::Stage;
 use crate::image::{bgr_to_color, frame_to_bgr};
-use crate::PerceptionError;
+use crate::{BlobObservation, HandDetection, MarkerPose, PerceptionError};
 
 /// What to draw, in pixels; colours RGB.
 #[derive(Debug, Clone, Default)]
@@ -109,4 +109,55 @@ pub fn decode_png(png: &[u8]) -> Result<teamtree_hal::ColorImage, PerceptionErro
         });
     }
     bgr_to_color(&img)
+}
+
+/// Colours of what perception found, on a picture (RGB): the hand's box and centre, a
+/// coloured object's centroid, an ArUco marker's outline. None of them is an object's colour.
+pub const HAND_BOX: [u8; 3] = [255, 0, 255];
+pub const HAND_CENTRE: [u8; 3] = [0, 255, 255];
+pub const BLOB_CENTRE: [u8; 3] = [0, 255, 0];
+pub const MARKER_OUTLINE: [u8; 3] = [255, 128, 0];
+
+/// What a camera's look found, drawn for a person (the live view's camera picture): the
+/// hand's box and centre, each seen object's blob centroid, each marker's outline, and a
+/// line of text per finding under `title`.
+pub fn sightings_overlay(
+    title: &str,
+    hand: Option<&HandDetection>,
+    blobs: &[BlobObservation],
+    markers: &[(MarkerPose, Option<String>)],
+) -> Overlay {
+    let mut o = Overlay {
+        text: vec![title.to_string()],
+        ..Overlay::default()
+    };
+    match hand {
+        Some(h) => {
+            let (x, y, w, hgt) = h.bbox;
+            let (x0, y0, x1, y1) = (x as f64, y as f64, (x + w) as f64, (y + hgt) as f64);
+            o.lines
+                .push((vec![[x0, y0], [x1, y0], [x1, y1], [x0, y1]], true, HAND_BOX));
+            o.points.push(([h.pixel.0, h.pixel.1], HAND_CENTRE));
+            o.text.push(format!(
+                "hand at ({:.0}, {:.0}) px, {:.0} px^2",
+                h.pixel.0, h.pixel.1, h.area_px
+            ));
+        }
+        None => o.text.push("no hand".into()),
+    }
+    for b in blobs {
+        if let Some((u, v)) = b.pixel {
+            o.points.push(([u, v], BLOB_CENTRE));
+            o.text.push(format!("{} at ({u:.0}, {v:.0}) px", b.object));
+        }
+    }
+    for (m, object) in markers {
+        let outline = m.corners.iter().map(|(u, v)| [*u, *v]).collect();
+        o.lines.push((outline, true, MARKER_OUTLINE));
+        o.text.push(match object {
+            Some(name) => format!("{name}: marker {}", m.id),
+            None => format!("marker {}", m.id),
+        });
+    }
+    o
 }

@@ -542,13 +542,23 @@ pub fn run(args: &AgentArgs) -> Result<ExitCode, super::CliError> {
                 &clock,
                 &out,
                 &mut commands,
+                watch.as_ref(),
             )?;
             summary(&out, &plan, report, rejected)
         }
         Role::Human(b) => {
             let (world, view) = *b;
-            let (report, rejected) =
-                run_human(args, &plan, agent, transport, &world, &view, &clock, &out)?;
+            let (report, rejected) = run_human(
+                args,
+                &plan,
+                agent,
+                transport,
+                &world,
+                &view,
+                &clock,
+                &out,
+                watch.as_ref(),
+            )?;
             summary(&out, &plan, report, rejected)
         }
     };
@@ -607,6 +617,7 @@ fn run_baxter(
     clock: &WallClock,
     out: &Out,
     commands: &mut dyn FnMut() -> Vec<teamtree_runtime::Command>,
+    watch: Option<&super::view::TeamWatch>,
 ) -> Result<(MemberReport, u64), String> {
     let dds = BaxterDds {
         domain_id: args.domain,
@@ -641,7 +652,13 @@ fn run_baxter(
     let pours = world.pours();
     let world: Arc<dyn World> = match view {
         None => Arc::new(world),
-        Some(view) => robot_eyes(args, plan, &world, view, out)?,
+        Some(view) => {
+            let seen = robot_eyes(args, plan, &world, view, out)?;
+            if let Some(w) = watch {
+                w.show_camera(seen.clone());
+            }
+            seen
+        }
     };
     let exec = ArmExecutor::new(
         &plan.name,
@@ -712,7 +729,7 @@ fn robot_eyes(
     world: &StaticWorld,
     view: &teamtree::lab::person::CameraView,
     out: &Out,
-) -> Result<Arc<dyn World>, String> {
+) -> Result<Arc<teamtree_perception::CameraWorld>, String> {
     let seen = view.open(&eyes_link(args, plan), world, &plan.name)?;
     out.say(&format!(
         "sees the objects through camera {} ({}): {}",
@@ -767,8 +784,12 @@ fn run_human(
     view: &teamtree::lab::person::CameraView,
     clock: &WallClock,
     out: &Out,
+    watch: Option<&super::view::TeamWatch>,
 ) -> Result<(MemberReport, u64), String> {
     let seen = view.open(&eyes_link(args, plan), world, &plan.name)?;
+    if let Some(w) = watch {
+        w.show_camera(seen.clone());
+    }
     let starts: Vec<(String, [f64; 3])> = view
         .objects
         .iter()

@@ -239,6 +239,8 @@ fn intent_link(only: &[IpAddr], domain: u16, security: Option<std::path::PathBuf
 /// stops it.
 pub struct TeamWatch {
     server: ViewServer,
+    /// Threads that put cameras' pictures on the page.
+    cameras: std::sync::Mutex<Vec<std::thread::JoinHandle<()>>>,
     feed: Arc<Feed>,
     /// When the view started (the page's clock).
     t0: Instant,
@@ -293,6 +295,7 @@ impl TeamWatch {
             .map_err(|e| format!("the live view's DDS reader: {e}"))?;
         Ok(TeamWatch {
             server,
+            cameras: std::sync::Mutex::new(Vec::new()),
             feed,
             t0,
             stop,
@@ -306,6 +309,34 @@ impl TeamWatch {
 
     pub fn token(&self) -> &str {
         &self.server.token
+    }
+
+    /// Show what `camera` sees, with what perception found drawn on it, on the page: a
+    /// picture of its last look every [`teamtree::run::PICTURE_EVERY`] (from a thread of its
+    /// own that ends with the view).
+    pub fn show_camera(&self, camera: Arc<teamtree_perception::CameraWorld>) {
+        let (feed, stop, t0) = (self.feed.clone(), self.stop.clone(), self.t0);
+        let name = camera.camera_name().to_string();
+        let shown = std::thread::Builder::new()
+            .name("teamtree-view-camera".into())
+            .spawn(move || {
+                while !stop.load(Ordering::SeqCst) {
+                    std::thread::sleep(teamtree::run::PICTURE_EVERY);
+                    match camera.picture() {
+                        Ok(Some(png)) => feed.picture(t0.elapsed().as_secs_f64(), &name, png),
+                        Ok(None) => {}
+                        Err(e) => tracing::warn!("camera {name}'s picture: {e}"),
+                    }
+                }
+            });
+        match shown {
+            Ok(t) => self
+                .cameras
+                .lock()
+                .unwrap_or_else(|p| p.into_inner())
+                .push(t),
+            Err(e) => eprintln!("the live view shows no camera: {e}"),
+        }
     }
 
     /// What the page asked of this member since the last call (with the token: the server
@@ -337,6 +368,10 @@ impl Drop for TeamWatch {
     fn drop(&mut self) {
         self.stop.store(true, Ordering::SeqCst);
         if let Some(t) = self.thread.take() {
+            let _ = t.join();
+        }
+        let cameras = std::mem::take(self.cameras.get_mut().unwrap_or_else(|p| p.into_inner()));
+        for t in cameras {
             let _ = t.join();
         }
     }

@@ -9,7 +9,7 @@ use std::sync::Arc;
 use teamtree_hal::Frame;
 use teamtree_kinematics::nalgebra::Isometry3;
 use teamtree_mujoco::{MjCamera, MujocoTwin};
-use teamtree_perception::overlay::{overlay_png, Overlay};
+use teamtree_perception::overlay::{overlay_png, sightings_overlay};
 use teamtree_perception::{HandConfig, HandDetection, HandDetector};
 use teamtree_sim::Point;
 
@@ -79,34 +79,12 @@ impl HandEye {
         let Some((frame, hand)) = self.last.take() else {
             return Ok(None);
         };
-        let png = overlay_png(&frame, &hand_overlay(&self.name, &frame, hand.as_ref()))
+        let title = format!(
+            "{} ({}x{})",
+            self.name, frame.color.width, frame.color.height
+        );
+        let png = overlay_png(&frame, &sightings_overlay(&title, hand.as_ref(), &[], &[]))
             .map_err(device)?;
         Ok(Some((self.name.clone(), png)))
-    }
-}
-
-/// Colours of the hand on a picture (RGB).
-pub const HAND_BOX: [u8; 3] = [255, 0, 255];
-pub const HAND_CENTRE: [u8; 3] = [0, 255, 255];
-
-/// The hand's box (magenta) and centre (cyan), colours no object of a scene has, and a line
-/// of text.
-fn hand_overlay(camera: &str, frame: &Frame, hand: Option<&HandDetection>) -> Overlay {
-    let size = format!("{}x{}", frame.color.width, frame.color.height);
-    let Some(h) = hand else {
-        return Overlay {
-            text: vec![format!("{camera} ({size}): no hand")],
-            ..Overlay::default()
-        };
-    };
-    let (x, y, w, hgt) = h.bbox;
-    let (x0, y0, x1, y1) = (x as f64, y as f64, (x + w) as f64, (y + hgt) as f64);
-    Overlay {
-        lines: vec![(vec![[x0, y0], [x1, y0], [x1, y1], [x0, y1]], true, HAND_BOX)],
-        points: vec![([h.pixel.0, h.pixel.1], HAND_CENTRE)],
-        text: vec![format!(
-            "{camera} ({size}): hand at ({:.0}, {:.0}) px, {:.0} px^2",
-            h.pixel.0, h.pixel.1, h.area_px
-        )],
     }
 }

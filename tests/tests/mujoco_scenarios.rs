@@ -98,10 +98,10 @@ fn check_pictures(got: &[(f64, String, Vec<u8>)]) {
         let px = img.data.chunks_exact(3);
         let edge = px
             .clone()
-            .filter(|p| near(p, teamtree::run::eyes::HAND_BOX))
+            .filter(|p| near(p, teamtree_perception::overlay::HAND_BOX))
             .count();
         let centre = px
-            .filter(|p| near(p, teamtree::run::eyes::HAND_CENTRE))
+            .filter(|p| near(p, teamtree_perception::overlay::HAND_CENTRE))
             .count();
         if edge > 20 && centre > 0 {
             if boxed == 0 {
