@@ -567,6 +567,92 @@ async fn a_learned_tree_is_confirmed_on_the_page() {
     );
 }
 
+/// A fault dialogue from the page: the arm drops the cup it carries (injected), "I dropped
+/// the cup. Can we try again?" comes on the page, and the page's Yes settles it as
+/// robot_retry in the report.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_fault_question_is_answered_on_the_page() {
+    let dir = std::env::temp_dir().join(format!("teamtree-fault-page-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let scenario = dir.join("drop.scenario.yaml");
+    std::fs::write(
+        &scenario,
+        "tree: \"(PLACE cup)\"\nallocation: seed\nagents:\n  robots: [{ name: left, arm: left }]\n  humans: [{ name: human1, start_after: 60.0 }]\nobjects:\n  - { name: cup, pose: [0.0, 0.10, 0.04], target: [-0.15, 0.0, 0.04] }\nfaults:\n  - { at: 6.0, agent: left, kind: drop }\nmax_time: 60\n",
+    )
+    .expect("scenario written");
+    let (run, url, token, stdout) = served(&[
+        "run",
+        &scenario.to_string_lossy(),
+        "--backend",
+        "kinematic",
+        "--json",
+        "--serve",
+        "--answers",
+        "page",
+        "--pace",
+        "1",
+        "--linger",
+        "2",
+    ]);
+    let (_driver, port) = chromedriver();
+    let profile = profile("fault");
+    let c = browser(port, profile.path()).await;
+    c.goto(&url).await.expect("the page");
+    set_token(&c, &token).await;
+    let mut asked: Vec<(u64, String)> = Vec::new();
+    let deadline = Instant::now() + Duration::from_secs(120);
+    loop {
+        let open = page(&c, "return window.teamtreeView.question;").await;
+        if let Some(id) = open.get("id").and_then(Value::as_u64) {
+            if !asked.iter().any(|(q, _)| *q == id) {
+                let text = text_of(&c, "question-text").await;
+                click(&c, "answer-yes").await;
+                asked.push((id, text));
+            }
+        }
+        let status = text_of(&c, "status").await;
+        if status == "finished" || status == "stopped" {
+            break;
+        }
+        assert!(
+            Instant::now() < deadline,
+            "the run did not finish: {asked:?}"
+        );
+        tokio::time::sleep(Duration::from_millis(100)).await;
+    }
+    let _ = c.close().await;
+    let mut out = String::new();
+    let mut stdout = stdout;
+    stdout.read_to_string(&mut out).expect("report");
+    drop(run);
+    let report: Value = serde_json::from_str(out.trim()).expect("one JSON report");
+    let _ = std::fs::remove_dir_all(&dir);
+    assert_eq!(
+        asked.first().map(|(_, q)| q.as_str()),
+        Some("I dropped the cup. Can we try again?"),
+        "the fault's question came on the page: {asked:?}"
+    );
+    let faults = report["faults"].as_array().expect("faults");
+    let dropped = faults
+        .iter()
+        .find(|f| {
+            f["what"]
+                .as_str()
+                .is_some_and(|w| w.starts_with("dropped the cup"))
+        })
+        .unwrap_or_else(|| panic!("the dropped cup: {faults:?}"));
+    assert_eq!(dropped["resolution"], "robot_retry", "{faults:?}");
+    let heard: Vec<&str> = report["dialogue"]
+        .as_array()
+        .expect("dialogue")
+        .iter()
+        .filter(|t| t["speaker"] == "human1")
+        .filter_map(|t| t["text"].as_str())
+        .collect();
+    assert_eq!(heard.first(), Some(&"Yes"), "the page's answer: {heard:?}");
+    assert_eq!(report["completed"], true, "{report}");
+}
+
 /// A recorded run replayed: the end shows the report's states and who did what; the slider
 /// takes the page back to the start (nothing done) and forth to the end.
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]

@@ -252,6 +252,16 @@ impl Observer for Console {
     fn answers_elsewhere(&self) -> bool {
         self.live.as_ref().is_some_and(|l| l.answers_elsewhere())
     }
+    fn wait_for_answer(
+        &mut self,
+        robot: &str,
+        question: &str,
+        patience: std::time::Duration,
+    ) -> Option<String> {
+        self.live
+            .as_mut()
+            .and_then(|l| l.wait_for_answer(robot, question, patience))
+    }
     fn wants_pictures(&self) -> bool {
         self.live.as_ref().is_some_and(|l| l.wants_pictures())
     }

@@ -84,6 +84,17 @@ pub trait Observer {
     fn answers_elsewhere(&self) -> bool {
         false
     }
+    /// A dialogue that cannot span passes (a fault's) asks `question` of whoever answers
+    /// elsewhere ([`Observer::answers_elsewhere`]) and waits at most `patience` of run time
+    /// for the answer; the run holds meanwhile. `None`: no answer came.
+    fn wait_for_answer(
+        &mut self,
+        _robot: &str,
+        _question: &str,
+        _patience: Duration,
+    ) -> Option<String> {
+        None
+    }
     /// Whether [`Observer::picture`] is wanted (drawing a frame costs a PNG encoding).
     fn wants_pictures(&self) -> bool {
         false

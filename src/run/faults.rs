@@ -1,13 +1,45 @@
 //! The seed's fault dialogues (3.3) on the twin: the robot asks, the simulated person's policy
 //! answers (`fault_answers`), and the resolution says who finishes the behavior.
 
+use std::time::Duration;
+
 use teamtree_hal::Time;
-use teamtree_intent::{AnswerWords, EventKind, Fault, FaultHandler, FaultPhrases, FaultResolution};
+use teamtree_intent::{
+    AnswerSource, AnswerWords, EventKind, Fault, FaultHandler, FaultPhrases, FaultResolution,
+};
 
 use super::error::RunError;
 use super::person::fault_answers_of;
 use super::scenario::{Answer, HumanFile};
-use super::voice::{Asked, Voice};
+use super::voice::{Asked, SpokenAnswers, Voice};
+
+/// How long a fault dialogue waits for an answer before it asks again (simulated time).
+const ANSWER_TIMEOUT: Duration = Duration::from_secs(10);
+
+/// Waits for an answer from elsewhere than the room (the live view's page): given the
+/// question and how long (simulated) one poll may wait, the answer, if one came.
+pub type Elsewhere<'a> = dyn FnMut(&str, Duration) -> Option<String> + 'a;
+
+/// What the robot hears: the room first; when answers come from elsewhere and nobody in the
+/// room spoke, what comes from there, said into the room as the person (so the robot hears it
+/// through its speech device like a spoken answer).
+struct Heard<'a, 'b> {
+    spoken: SpokenAnswers,
+    voice: Voice,
+    elsewhere: Option<&'a mut Elsewhere<'b>>,
+}
+
+impl AnswerSource for Heard<'_, '_> {
+    fn poll(&mut self, question: &str) -> Option<String> {
+        if let Some(a) = self.spoken.poll(question) {
+            return Some(a);
+        }
+        let wait = self.elsewhere.as_mut()?;
+        let answer = wait(question, ANSWER_TIMEOUT / 4)?;
+        self.voice.answer(&answer);
+        self.spoken.poll(question)
+    }
+}
 
 /// How a fault dialogue went.
 #[derive(Debug, Clone, PartialEq)]
@@ -29,6 +61,7 @@ pub fn settle_fault(
     voice: &Voice,
     at: Time,
     history: &mut Vec<(Fault, FaultResolution)>,
+    elsewhere: Option<&mut Elsewhere<'_>>,
 ) -> Result<Settled, RunError> {
     let replies = fault_answers_of(spec, &fault.object)
         .into_iter()
@@ -46,12 +79,14 @@ pub fn settle_fault(
         agent: robot.to_string(),
         reason: format!("fault dialogue: {e}"),
     };
-    let mut h = FaultHandler::new(
-        voice.answers(),
-        FaultPhrases::default(),
-        AnswerWords::default(),
-    )
-    .map_err(dialogue_error)?;
+    let heard = Heard {
+        spoken: voice.answers(),
+        voice: voice.clone(),
+        elsewhere,
+    };
+    let mut h = FaultHandler::new(heard, FaultPhrases::default(), AnswerWords::default())
+        .map_err(dialogue_error)?;
+    h.answer_timeout = ANSWER_TIMEOUT;
     h.settled = std::mem::take(history);
     let reported = h.report(fault.clone(), at).map_err(dialogue_error);
     if reported.is_err() {
@@ -148,6 +183,7 @@ mod tests {
             &voice(),
             Time::ZERO,
             &mut Vec::new(),
+            None,
         )
         .expect("settles");
         assert_eq!(s.resolution, FaultResolution::RobotRetry);
@@ -170,6 +206,7 @@ mod tests {
             &voice(),
             Time::ZERO,
             &mut Vec::new(),
+            None,
         )
         .expect("settles");
         assert_eq!(helpful.resolution, FaultResolution::RobotFinish);
@@ -184,6 +221,7 @@ mod tests {
             &voice(),
             Time::ZERO,
             &mut Vec::new(),
+            None,
         )
         .expect("settles");
         assert_eq!(stubborn.resolution, FaultResolution::HumanFinish);
@@ -194,6 +232,7 @@ mod tests {
             &voice(),
             Time::ZERO,
             &mut Vec::new(),
+            None,
         )
         .expect("settles");
         assert_eq!(scripted.resolution, FaultResolution::RobotRetry);

@@ -32,6 +32,11 @@ pub struct Live {
     answers_from_page: bool,
     /// Progress lines also go to standard output.
     print: bool,
+    /// Questions answered on the page while the run held (a fault dialogue) since the last
+    /// pass: their turns, logged after the dialogue, do not open them again.
+    answered_here: Vec<String>,
+    /// The page said stop while the run held for an answer.
+    stop_asked: bool,
 }
 
 /// A run as the page shows it: the same hooks `teamtree run` forwards to it (a run's
@@ -74,6 +79,14 @@ impl Observer for Live {
     fn answers_elsewhere(&self) -> bool {
         self.answers_from_page
     }
+    fn wait_for_answer(
+        &mut self,
+        robot: &str,
+        question: &str,
+        patience: Duration,
+    ) -> Option<String> {
+        Live::wait_for_answer(self, robot, question, patience)
+    }
     fn wants_pictures(&self) -> bool {
         true
     }
@@ -113,6 +126,8 @@ impl Live {
             levels_at: Default::default(),
             answers_from_page: false,
             print: false,
+            answered_here: Vec::new(),
+            stop_asked: false,
         })
     }
 
@@ -193,7 +208,61 @@ impl Live {
     }
 
     pub fn question(&self, robot: &str, text: &str) {
-        self.feed.ask(robot, &self.person, text);
+        if !self.answered_here.iter().any(|q| q == text) {
+            self.feed.ask(robot, &self.person, text);
+        }
+    }
+
+    /// Put `question` on the page and wait for its answer, at most `patience` of run time at
+    /// the run's pace (the wall clock while paused does not count). A stop ends the wait and,
+    /// at the next pass, the run.
+    pub fn wait_for_answer(
+        &mut self,
+        robot: &str,
+        question: &str,
+        patience: Duration,
+    ) -> Option<String> {
+        let id = self.feed.ask(robot, &self.person, question);
+        let wall = if self.pace > 0.0 {
+            patience.as_secs_f64() / self.pace
+        } else {
+            patience.as_secs_f64()
+        };
+        let mut until = Instant::now() + Duration::from_secs_f64(wall);
+        // The run's clock stood still meanwhile: pacing starts again from here.
+        self.anchor = None;
+        loop {
+            for c in self.feed.take_controls() {
+                match c {
+                    Control::Answer {
+                        question: q, text, ..
+                    } if q == id => {
+                        self.feed.close_question();
+                        self.answered_here.push(question.to_string());
+                        return Some(text);
+                    }
+                    Control::Answer { .. } => {}
+                    Control::Pause => {
+                        self.paused = true;
+                        self.feed.set_status(RunStatus::Paused, 0.0);
+                    }
+                    Control::Resume => {
+                        self.paused = false;
+                        until = Instant::now() + Duration::from_secs_f64(wall);
+                        self.feed.set_status(RunStatus::Running, 0.0);
+                    }
+                    Control::Stop => {
+                        self.stop_asked = true;
+                        self.feed.set_status(RunStatus::Stopped, 0.0);
+                        return None;
+                    }
+                }
+            }
+            if !self.paused && Instant::now() >= until {
+                return None;
+            }
+            std::thread::sleep(PAUSE_POLL);
+        }
     }
 
     pub fn question_closed(&self) {
@@ -266,7 +335,8 @@ impl Live {
 
     /// Before the run goes past `t`: the page's controls, a pause, and the pace.
     pub fn hold(&mut self, t: Time) -> Hold {
-        if self.controls(t) == Hold::Stop {
+        self.answered_here.clear();
+        if self.stop_asked || self.controls(t) == Hold::Stop {
             return Hold::Stop;
         }
         while self.paused {

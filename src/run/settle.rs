@@ -130,7 +130,23 @@ fn settle_one(
     let Some(spec) = seats[pi].person().map(|p| p.spec.clone()) else {
         return Ok(report);
     };
-    let settled = settle_fault(fault, &robot, &spec, cx.voice, t, &mut book.history)?;
+    // Answers from the page: the dialogue waits for them there (the run holds meanwhile).
+    let from_page = log.observer.answers_elsewhere();
+    let observer = &mut *log.observer;
+    let mut wait = |question: &str, patience: std::time::Duration| {
+        observer.wait_for_answer(&robot, question, patience)
+    };
+    let elsewhere: Option<&mut super::faults::Elsewhere<'_>> =
+        if from_page { Some(&mut wait) } else { None };
+    let settled = settle_fault(
+        fault,
+        &robot,
+        &spec,
+        cx.voice,
+        t,
+        &mut book.history,
+        elsewhere,
+    )?;
     let res = settled.resolution;
     let last = settled.turns.len().saturating_sub(1);
     for (i, (who, text, heard)) in settled.turns.iter().enumerate() {
