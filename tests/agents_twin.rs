@@ -277,12 +277,64 @@ fn the_twin_on_the_wire_serves_cyclone_dds_and_lab_check() {
     );
     assert_eq!(hand["frame_id"], "left_hand_camera_rgb_optical_frame");
 
+    // The live view of the domain hears the robot's joint states (sensor_msgs/JointState on
+    // /robot/joint_states, as Baxter publishes them).
+    let mut view = Command::new(env!("CARGO_BIN_EXE_teamtree"))
+        .args([
+            "view",
+            "--ros-domain",
+            &domain.to_string(),
+            "--tree",
+            "(PLACE cup)",
+        ])
+        .args(["--only-network", "127.0.0.1", "--for-secs", "60"])
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("the view");
+    let first = BufReader::new(view.stderr.take().expect("stderr"))
+        .lines()
+        .map_while(Result::ok)
+        .find(|l| l.starts_with("live view: "))
+        .expect("the view's address");
+    let addr = first
+        .split_whitespace()
+        .find_map(|w| w.strip_prefix("http://"))
+        .map(|w| w.trim_end_matches('/').to_string())
+        .expect("an address");
+    let deadline = Instant::now() + Duration::from_secs(30);
+    let joints = loop {
+        let snap: serde_json::Value = http_bytes(&addr, "/api/snapshot")
+            .and_then(|b| serde_json::from_slice(&b).ok())
+            .unwrap_or_default();
+        let joints = snap["joints"].as_object().cloned().unwrap_or_default();
+        if ["left_s0", "right_w2"]
+            .iter()
+            .all(|j| joints.contains_key(*j))
+            || Instant::now() > deadline
+        {
+            break joints;
+        }
+        std::thread::sleep(Duration::from_millis(200));
+    };
+    let _ = view.kill();
+    let _ = view.wait();
+    for side in ["left", "right"] {
+        for j in ["s0", "s1", "e0", "e1", "w0", "w1", "w2"] {
+            let p = joints
+                .get(&format!("{side}_{j}"))
+                .and_then(serde_json::Value::as_f64);
+            assert!(
+                p.is_some_and(|p| p.abs() < 3.1),
+                "{side}_{j} on the view: {p:?} ({joints:?})"
+            );
+        }
+    }
+
     let r = stop_twin(twin);
     assert!(r["camera_frames"].as_u64().unwrap_or(0) > 10, "{r}");
     assert!(r["joint_commands"][0].as_u64().unwrap_or(0) > 100, "{r}");
 }
 
-/// The spec'd end to end: `teamtree twin serve examples/tea_table.scenario.yaml` with its
 /// GET `path` from `addr`: the body's bytes (HTTP/1.1, loopback).
 fn http_bytes(addr: &str, path: &str) -> Option<Vec<u8>> {
     use std::io::{Read, Write};
@@ -319,6 +371,7 @@ fn kinect_picture(addr: &str) -> (u64, Option<Vec<u8>>) {
     (announced, None)
 }
 
+/// The spec'd end to end: `teamtree twin serve examples/tea_table.scenario.yaml` with its
 /// person acting by their script and answering on the speech topics; `teamtree agent --human`
 /// watching them through the twin's rendered Kinect frames received over ROS (no oracle: the
 /// hand detector and colour blobs on the images); the two arms holding the collision dialogue

@@ -333,6 +333,19 @@ async fn the_page_follows_a_run_and_its_answers_settle_the_collisions() {
         assert!(Instant::now() < deadline, "hover: {title:?}");
         tokio::time::sleep(Duration::from_millis(100)).await;
     }
+    // The arms' joints, as the twin reports them.
+    let joints = page(
+        &c,
+        "return [...document.querySelectorAll('#joints tbody tr')].map(r => r.dataset.joint);",
+    )
+    .await;
+    let joints: Vec<String> = serde_json::from_value(joints).expect("joint rows");
+    assert!(
+        ["left_s0", "left_w2", "right_s0", "right_w2"]
+            .iter()
+            .all(|j| joints.iter().any(|n| n == j)),
+        "{joints:?}"
+    );
     let end = drawn_states(&c).await;
     // The object status table: the intent system's belief about the person and each object.
     let rows = page(

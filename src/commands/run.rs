@@ -143,6 +143,9 @@ impl Observer for Console {
         }
     }
     fn joint_state(&mut self, robot: &str, s: &JointState) -> Result<(), String> {
+        if let Some(live) = self.live.as_mut() {
+            live.joint_state(robot, s)?;
+        }
         let Some(bag) = self.bag.as_mut() else {
             return Ok(());
         };

@@ -163,11 +163,64 @@ fn turn(d: DialogueTurn) -> Recorded {
     }
 }
 
+/// The robots' `/robot/joint_states` (sensor_msgs/JointState, as Baxter publishes them), the
+/// latest position of each joint, handed on at most every [`JOINTS_EVERY`].
+struct JointStates {
+    reader: teamtree_drivers::baxter::topics::JointStateReader,
+    latest: BTreeMap<String, f64>,
+    sent: Option<Instant>,
+    /// Messages whose names and positions differ in length.
+    skipped: u64,
+}
+
+const JOINTS_EVERY: Duration = Duration::from_millis(250);
+
+impl JointStates {
+    fn open(link: &RosLink) -> Result<JointStates, String> {
+        let reader = teamtree_drivers::baxter::topics::JointStateReader::open(
+            &teamtree_drivers::baxter::BaxterDds {
+                domain_id: link.domain_id,
+                only_networks: link.only_networks.clone(),
+            },
+            "teamtree_view_joints",
+        )
+        .map_err(|e| e.to_string())?;
+        Ok(JointStates {
+            reader,
+            latest: BTreeMap::new(),
+            sent: None,
+            skipped: 0,
+        })
+    }
+
+    /// Every joint heard since the last hand-on, when one is due. A message whose names and
+    /// positions differ in length is skipped (counted).
+    fn due(&mut self) -> Option<Vec<(String, f64)>> {
+        for m in self.reader.drain() {
+            if m.name.len() != m.position.len() {
+                self.skipped += 1;
+                continue;
+            }
+            for (n, p) in m.name.into_iter().zip(m.position) {
+                if p.is_finite() {
+                    self.latest.insert(n, p);
+                }
+            }
+        }
+        if self.latest.is_empty() || self.sent.is_some_and(|s| s.elapsed() < JOINTS_EVERY) {
+            return None;
+        }
+        self.sent = Some(Instant::now());
+        Some(std::mem::take(&mut self.latest).into_iter().collect())
+    }
+}
+
 /// Moves what the DDS readers heard into a feed: peer states, and the intent system's object
 /// status and dialogue turns when someone publishes them (`teamtree run --ros-domain`).
 struct Pump {
     feed: Arc<Feed>,
     intent: Option<IntentSubscriber>,
+    joints: Option<JointStates>,
     t0: Instant,
     /// Messages of another tree (said once).
     refused: u64,
@@ -184,9 +237,17 @@ impl Pump {
                 None
             }
         });
+        let joints = link.and_then(|l| match JointStates::open(l) {
+            Ok(j) => Some(j),
+            Err(e) => {
+                eprintln!("the live view hears no joint states: {e}");
+                None
+            }
+        });
         Pump {
             feed,
             intent,
+            joints,
             t0: Instant::now(),
             refused: 0,
         }
@@ -208,6 +269,11 @@ impl Pump {
                     }
                 }
                 Err(e) => tracing::warn!("a garbled PeerState: {e}"),
+            }
+        }
+        if let Some(j) = self.joints.as_mut() {
+            if let Some(positions) = j.due() {
+                self.feed.joints(t, &positions);
             }
         }
         if let Some(intent) = &self.intent {

@@ -37,6 +37,8 @@ pub struct Live {
     answered_here: Vec<String>,
     /// The page said stop while the run held for an answer.
     stop_asked: bool,
+    /// When each robot's joints were last shown.
+    joints_at: std::collections::BTreeMap<String, Time>,
 }
 
 /// A run as the page shows it: the same hooks `teamtree run` forwards to it (a run's
@@ -50,6 +52,23 @@ impl Observer for Live {
     }
     fn peer_state(&mut self, at: Time, msg: &PeerMessage) -> Result<(), String> {
         self.show_peer(at, msg);
+        Ok(())
+    }
+    fn joint_state(&mut self, robot: &str, s: &teamtree_hal::JointState) -> Result<(), String> {
+        let due = self
+            .joints_at
+            .get(robot)
+            .is_none_or(|at| s.stamp >= *at + JOINTS_EVERY);
+        if due {
+            self.joints_at.insert(robot.to_string(), s.stamp);
+            let positions: Vec<(String, f64)> = s
+                .names
+                .iter()
+                .cloned()
+                .zip(s.positions.iter().copied())
+                .collect();
+            self.feed.joints(s.stamp.as_secs_f64(), &positions);
+        }
         Ok(())
     }
     fn object_status(
@@ -102,6 +121,9 @@ fn person_of(people: &[String]) -> String {
     }
 }
 
+/// How often (run time) a robot's joints are shown.
+const JOINTS_EVERY: Duration = Duration::from_millis(250);
+
 /// How often (run time) the agents' activation levels are taken for the page.
 const LEVELS_EVERY: Duration = Duration::from_millis(500);
 
@@ -128,6 +150,7 @@ impl Live {
             print: false,
             answered_here: Vec::new(),
             stop_asked: false,
+            joints_at: Default::default(),
         })
     }
 

@@ -149,6 +149,31 @@ impl Endpoints {
     }
 }
 
+/// Hears `/robot/joint_states` on its own participant (a view of the robot, not its driver).
+pub struct JointStateReader {
+    sub: Subscription<crate::types::JointState>,
+    /// Samples that did not decode.
+    pub rejected: u64,
+    _endpoints: Endpoints,
+}
+
+impl JointStateReader {
+    pub fn open(cfg: &BaxterDds, node: &str) -> Result<JointStateReader, DriverError> {
+        let mut ep = Endpoints::open(cfg, node)?;
+        let sub = ep.subscription(JOINT_STATES, "sensor_msgs", "JointState")?;
+        Ok(JointStateReader {
+            sub,
+            rejected: 0,
+            _endpoints: ep,
+        })
+    }
+
+    /// What arrived since the last call.
+    pub fn drain(&mut self) -> Vec<crate::types::JointState> {
+        drain(&self.sub, &mut self.rejected)
+    }
+}
+
 /// Publish without blocking; `Ok(false)` when the send window was full (the sample is dropped).
 pub fn publish<M: Serialize>(p: &Publisher<M>, m: M) -> Result<bool, DriverError> {
     match p.publish(m) {

@@ -6,7 +6,7 @@
 const SVG = "http://www.w3.org/2000/svg";
 const view = {
   tree: null, agents: new Map(), bars: [], lines: [], question: null, objects: new Map(),
-  status: "connecting", t: 0, dirty: new Set(), timingDirty: true, scheduled: false,
+  status: "connecting", t: 0, dirty: new Set(), joints: new Map(), jointsDirty: false, timingDirty: true, scheduled: false,
   // For tests and benchmarks: events applied, frames drawn, the last frame's cost (ms), each
   // frame's cost, and per event the time from the server sending it to the frame that drew it
   // (ms, same machine's clock).
@@ -286,6 +286,25 @@ function showPicture(camera, seq) {
   img.src = `/api/picture?camera=${encodeURIComponent(camera)}&seq=${seq}`;
 }
 
+// The arms' joints as last heard, in degrees (a gripper's finger in millimetres).
+function drawJoints() {
+  const section = document.getElementById("joints-section");
+  section.hidden = view.joints.size === 0;
+  const body = document.querySelector("#joints tbody");
+  body.replaceChildren(...[...view.joints.entries()].sort().map(([name, p]) => {
+    const tr = document.createElement("tr");
+    tr.dataset.joint = name;
+    tr.dataset.position = p;
+    const finger = /gripper|finger/.test(name);
+    for (const v of [name, finger ? (p * 1000).toFixed(1) + " mm" : (p * 180 / Math.PI).toFixed(1) + "°"]) {
+      const td = document.createElement("td");
+      td.textContent = v;
+      tr.appendChild(td);
+    }
+    return tr;
+  }));
+}
+
 function drawObjects() {
   const body = document.querySelector("#objects tbody");
   const rows = [...view.objects.values()].sort((a, b) =>
@@ -325,6 +344,8 @@ function frame() {
   drawQuestion();
   if (view.objectsDirty) drawObjects();
   view.objectsDirty = false;
+  if (view.jointsDirty) drawJoints();
+  view.jointsDirty = false;
   view.frames++;
   view.lastFrameMs = performance.now() - t0;
   view.frameMs.push(view.lastFrameMs);
@@ -361,6 +382,8 @@ function apply(e) {
       view.objectsDirty = true;
       e.lines.forEach(addLine);
       for (const n of view.agents.keys()) view.dirty.add(n);
+      view.joints = new Map(Object.entries(e.joints || {}));
+      view.jointsDirty = true;
       document.getElementById("pictures").replaceChildren();
       for (const [camera, seq] of Object.entries(e.pictures || {})) showPicture(camera, seq);
       break;
@@ -386,6 +409,10 @@ function apply(e) {
     case "status": view.status = e.status; view.t = Math.max(view.t, e.t); break;
     case "clock": view.t = Math.max(view.t, e.t); break;
     case "picture": showPicture(e.camera, e.seq); break;
+    case "joints":
+      for (const [name, p] of Object.entries(e.joints)) view.joints.set(name, p);
+      view.jointsDirty = true;
+      break;
   }
   view.timingDirty = true;
   schedule();

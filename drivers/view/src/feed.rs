@@ -132,6 +132,8 @@ struct Model {
     levels: BTreeMap<String, Vec<[f64; 2]>>,
     /// Per camera, the number of its latest picture.
     pictures: BTreeMap<String, u64>,
+    /// The robots' joint positions as last heard (joint name -> rad or m).
+    joints: BTreeMap<String, f64>,
 }
 
 /// The live view's model and its subscribers; shared by the run loop and the server.
@@ -368,6 +370,7 @@ impl Feed {
             "replay": self.replay_end().map(|end| json!({ "end": end })),
             "controls": self.controlled(),
             "pictures": m.pictures,
+            "joints": m.joints,
         })
     }
 
@@ -564,6 +567,22 @@ impl Feed {
         }
         m.t = t;
         self.send(json!({"type": "clock", "t": t}));
+        drop(m);
+    }
+
+    /// Joint positions heard (joint name -> position); the page shows the latest of each.
+    pub fn joints(&self, t: f64, positions: &[(String, f64)]) {
+        if positions.is_empty() {
+            return;
+        }
+        let mut m = self.model();
+        m.t = m.t.max(t);
+        for (name, p) in positions {
+            m.joints.insert(name.clone(), *p);
+        }
+        let changed: BTreeMap<&str, f64> =
+            positions.iter().map(|(n, p)| (n.as_str(), *p)).collect();
+        self.send(json!({"type": "joints", "joints": changed, "t": t}));
         drop(m);
     }
 
