@@ -412,6 +412,17 @@ async fn the_page_follows_a_run_and_its_answers_settle_the_collisions() {
     }
 }
 
+/// Chromium on the page at `url` with `token` typed in: the driver and the profile (kept
+/// for as long as the browser is used) and the client.
+async fn page_with_token(url: &str, token: &str, name: &str) -> (Reaped, Profile, Client) {
+    let (driver, port) = chromedriver();
+    let profile = profile(name);
+    let c = browser(port, profile.path()).await;
+    c.goto(url).await.expect("the page");
+    set_token(&c, token).await;
+    (driver, profile, c)
+}
+
 /// Each drawn panel's node states: agent -> node -> state.
 type Panels = BTreeMap<String, BTreeMap<u64, String>>;
 
@@ -430,7 +441,14 @@ async fn answer_in_turn(
             if !asked.iter().any(|(q, _)| *q == id) {
                 let text = text_of(c, "question-text").await;
                 let tree = page(c, "return window.teamtreeView.tree;").await;
-                check(&text, &drawn_states(c).await, &tree);
+                // A new tree comes with the question: drawn at the page's next frame.
+                let drawn_by = Instant::now() + Duration::from_secs(5);
+                let mut panels = drawn_states(c).await;
+                while panels.is_empty() && Instant::now() < drawn_by {
+                    tokio::time::sleep(Duration::from_millis(50)).await;
+                    panels = drawn_states(c).await;
+                }
+                check(&text, &panels, &tree);
                 let a = answers[asked.len()];
                 click(
                     c,
@@ -480,11 +498,7 @@ async fn a_skills_refinement_is_answered_on_the_page() {
         "--linger",
         "2",
     ]);
-    let (_driver, port) = chromedriver();
-    let profile = profile("refine");
-    let c = browser(port, profile.path()).await;
-    c.goto(&url).await.expect("the page");
-    set_token(&c, &token).await;
+    let (_driver, _profile, c) = page_with_token(&url, &token, "refine").await;
     let mut panels_seen = Vec::new();
     let asked = answer_in_turn(&c, &["Yes", "No"], &mut |_, panels, tree| {
         panels_seen.push(panels.keys().cloned().collect::<Vec<_>>());
@@ -535,11 +549,7 @@ async fn a_learned_tree_is_confirmed_on_the_page() {
         "--agents",
         "robot1,robot2",
     ]);
-    let (_driver, port) = chromedriver();
-    let profile = profile("confirm");
-    let c = browser(port, profile.path()).await;
-    c.goto(&url).await.expect("the page");
-    set_token(&c, &token).await;
+    let (_driver, _profile, c) = page_with_token(&url, &token, "confirm").await;
     let mut drawn = Vec::new();
     let asked = answer_in_turn(&c, &["No", "Yes"], &mut |_, panels, tree| {
         assert_eq!(
@@ -607,11 +617,7 @@ async fn a_fault_question_is_answered_on_the_page() {
         "--linger",
         "2",
     ]);
-    let (_driver, port) = chromedriver();
-    let profile = profile("fault");
-    let c = browser(port, profile.path()).await;
-    c.goto(&url).await.expect("the page");
-    set_token(&c, &token).await;
+    let (_driver, _profile, c) = page_with_token(&url, &token, "fault").await;
     let mut asked: Vec<(u64, String)> = Vec::new();
     let deadline = Instant::now() + Duration::from_secs(120);
     loop {

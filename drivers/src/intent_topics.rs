@@ -205,6 +205,8 @@ impl IntentPublisher {
 pub struct IntentSubscriber {
     status: Subscription<ObjectStatus>,
     dialogue: Subscription<DialogueTurn>,
+    /// Samples that did not decode (each topic's next sample is independent of them).
+    pub rejected: u64,
     _node: Node,
     _context: Context,
 }
@@ -220,32 +222,36 @@ impl IntentSubscriber {
         Ok(IntentSubscriber {
             status,
             dialogue,
+            rejected: 0,
             _node: node,
             _context: context,
         })
     }
 
-    /// What arrived since the last call; a sample that does not decode is skipped with a
-    /// warning (the topic's next sample is independent of it).
-    pub fn drain(&self) -> (Vec<ObjectStatus>, Vec<DialogueTurn>) {
+    /// What arrived since the last call (a sample that does not decode is counted in
+    /// `rejected` and skipped).
+    pub fn drain(&mut self) -> (Vec<ObjectStatus>, Vec<DialogueTurn>) {
+        use crate::baxter::topics::drain;
         (
-            take_all(&self.status, OBJECT_STATUS_TOPIC),
-            take_all(&self.dialogue, DIALOGUE_TOPIC),
+            drain(&self.status, &mut self.rejected),
+            drain(&self.dialogue, &mut self.rejected),
         )
     }
 }
 
-fn take_all<M: 'static + for<'de> Deserialize<'de>>(sub: &Subscription<M>, topic: &str) -> Vec<M> {
-    let mut out = Vec::new();
-    // Bounded: a flood is taken over several calls.
-    for _ in 0..10_000 {
-        match sub.take() {
-            Ok(Some((m, _))) => out.push(m),
-            Ok(None) => break,
-            Err(e) => tracing::warn!("a sample on {topic} does not decode: {e:?}"),
-        }
-    }
-    out
+/// The topic `topic` of type teamtree_msgs/`ty`.
+fn topic(
+    node: &mut Node,
+    topic: &str,
+    ty: &str,
+    qos: &QosProfile,
+) -> Result<rustdds::Topic, DriverError> {
+    let name = crate::dds::topic_name(topic)?;
+    node.create_topic(&name, MessageTypeName::new("teamtree_msgs", ty), qos)
+        .map_err(|e| DriverError::Dds {
+            what: format!("creating topic {topic}"),
+            reason: e.to_string(),
+        })
 }
 
 fn subscription<M: 'static + for<'de> Deserialize<'de>>(
@@ -254,13 +260,7 @@ fn subscription<M: 'static + for<'de> Deserialize<'de>>(
     ty: &str,
     qos: &QosProfile,
 ) -> Result<Subscription<M>, DriverError> {
-    let name = crate::dds::topic_name(topic)?;
-    let t = node
-        .create_topic(&name, MessageTypeName::new("teamtree_msgs", ty), qos)
-        .map_err(|e| DriverError::Dds {
-            what: format!("creating topic {topic}"),
-            reason: e.to_string(),
-        })?;
+    let t = self::topic(node, topic, ty, qos)?;
     node.create_subscription::<M>(&t, Some(qos.clone()))
         .map_err(|e| DriverError::Dds {
             what: format!("subscribing to {topic}"),
@@ -281,13 +281,7 @@ fn publisher<M: Serialize>(
     ty: &str,
     qos: &QosProfile,
 ) -> Result<Publisher<M>, DriverError> {
-    let name = crate::dds::topic_name(topic)?;
-    let t = node
-        .create_topic(&name, MessageTypeName::new("teamtree_msgs", ty), qos)
-        .map_err(|e| DriverError::Dds {
-            what: format!("creating topic {topic}"),
-            reason: e.to_string(),
-        })?;
+    let t = self::topic(node, topic, ty, qos)?;
     node.create_publisher::<M>(&t, Some(qos.clone()))
         .map_err(|e| DriverError::Dds {
             what: format!("publishing on {topic}"),

@@ -276,7 +276,7 @@ impl Pump {
                 self.feed.joints(t, &positions);
             }
         }
-        if let Some(intent) = &self.intent {
+        if let Some(intent) = self.intent.as_mut() {
             let (status, turns) = intent.drain();
             for o in status {
                 self.feed.apply(t, &object_row(o, t));
