@@ -78,8 +78,8 @@ fn calibrate_against_twin_serve_over_ros2() {
     std::fs::remove_file(&frames).expect("start from no calibration");
     let lab_s = lab.to_string_lossy().into_owned();
 
-    // The table, guessed 3 cm high.
-    teamtree(
+    // The table, guessed 3 cm high; the result as JSON.
+    let touched: serde_json::Value = serde_json::from_str(&teamtree(
         &[
             "calibrate",
             "table",
@@ -88,9 +88,25 @@ fn calibrate_against_twin_serve_over_ros2() {
             &lab_s,
             "--table-guess",
             "0.65,0,-0.17",
+            "--json",
         ],
         &dir,
+    ))
+    .expect("one JSON document");
+    assert_eq!(touched["frame"], "table", "{touched}");
+    assert_eq!(touched["parent"], "base", "{touched}");
+    assert!(
+        touched["views"].as_u64().is_some_and(|v| v >= 3),
+        "{touched}"
     );
+    assert_eq!(
+        touched["error_mm"],
+        serde_json::Value::Null,
+        "a robot has no truth"
+    );
+    assert!(touched["translation_m"]
+        .as_array()
+        .is_some_and(|t| t.len() == 3));
     teamtree(
         &["calibrate", "camera", "--camera", "kinect", "--lab", &lab_s],
         &dir,

@@ -308,6 +308,124 @@ fn demo_captures_the_fig_6_2_demonstrations_on_the_twin() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+/// `bench tick|team|perception|intent|scenarios --json`: one JSON document each, with the
+/// fields their `--help` lists.
+#[test]
+fn benches_speak_json() {
+    let json = |args: &[&str]| -> serde_json::Value {
+        let o = teamtree(args);
+        assert!(
+            o.status.success(),
+            "{args:?}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        serde_json::from_str(&stdout(&o))
+            .unwrap_or_else(|e| panic!("{args:?}: {e}\n{}", stdout(&o)))
+    };
+    let tick = json(&[
+        "bench", "tick", "--sizes", "10,20", "--ticks", "5", "--json",
+    ]);
+    let sizes = tick["sizes"].as_array().expect("sizes");
+    assert_eq!(sizes.len(), 2, "{tick}");
+    for (row, n) in sizes.iter().zip([10, 20]) {
+        assert_eq!(row["behaviors"], n);
+        for k in [
+            "tick_mean_us",
+            "tick_median_us",
+            "pass_mean_us",
+            "pass_median_us",
+        ] {
+            assert!(row[k].as_f64().is_some_and(|v| v > 0.0), "{k}: {row}");
+        }
+    }
+    let ik = json(&["bench", "ik", "--samples", "20", "--no-timing", "--json"]);
+    let arms = ik["ik"].as_array().expect("ik");
+    assert_eq!(arms.len(), 2, "Baxter's two arms: {ik}");
+    for a in arms {
+        assert_eq!(a["samples"], 20);
+        assert!(
+            a["success_percent"].as_f64().is_some_and(|p| p > 50.0),
+            "{a}"
+        );
+    }
+    let team = json(&[
+        "bench",
+        "team",
+        "--behaviors",
+        "20",
+        "--agents",
+        "2,3",
+        "--json",
+    ]);
+    let runs = team["runs"].as_array().expect("runs");
+    assert_eq!(runs.len(), 2, "{team}");
+    for (run, n) in runs.iter().zip([2, 3]) {
+        assert_eq!(run["agents"], n);
+        assert_eq!(run["completed"], true, "{run}");
+        assert_eq!(run["violations"], 0, "{run}");
+        assert!(run["published"].as_u64().is_some_and(|p| p > 0), "{run}");
+    }
+    let perception = json(&[
+        "bench",
+        "perception",
+        "--sizes",
+        "64x64",
+        "--frames",
+        "2",
+        "--json",
+    ]);
+    let pipelines = perception["pipelines"].as_array().expect("pipelines");
+    assert!(!pipelines.is_empty(), "{perception}");
+    for p in pipelines {
+        assert_eq!(
+            (p["width"].as_u64(), p["height"].as_u64()),
+            (Some(64), Some(64))
+        );
+        assert!(p["median_ms"].as_f64().is_some_and(|v| v >= 0.0), "{p}");
+    }
+    let intent = json(&[
+        "bench",
+        "intent",
+        "--noise",
+        "0,0.01",
+        "--reaches",
+        "5",
+        "--json",
+    ]);
+    let runs = intent["runs"].as_array().expect("runs");
+    assert_eq!(runs.len(), 2, "{intent}");
+    for r in runs {
+        let parts = ["correct", "wrong", "none"].map(|k| r[k].as_u64().unwrap_or(99));
+        assert_eq!(parts.iter().sum::<u64>(), 5, "{r}");
+    }
+    let scenarios = json(&[
+        "bench",
+        "scenarios",
+        "examples/tea_table.scenario.yaml",
+        "--json",
+    ]);
+    let rows = scenarios["rows"].as_array().expect("rows");
+    assert_eq!(rows.len(), 1, "{scenarios}");
+    let row = &rows[0];
+    assert_eq!(row["scenario"], "tea_table");
+    assert_eq!(
+        (row["backend"].as_str(), row["camera"].as_str()),
+        (Some("kinematic"), Some("oracle"))
+    );
+    for k in ["team", "robots_alone", "people_alone"] {
+        assert_eq!(row[k]["completed"], true, "{k}: {row}");
+        assert!(
+            row[k]["time_s"].as_f64().is_some_and(|t| t > 0.0),
+            "{k}: {row}"
+        );
+    }
+    let best = row["best_s"].as_f64().expect("best");
+    let team_s = row["team"]["time_s"].as_f64().expect("team");
+    let efficiency = row["efficiency"].as_f64().expect("efficiency");
+    assert!((efficiency - best / team_s).abs() < 1e-9, "{row}");
+    assert!(row["idle_s"]["left"].as_f64().is_some(), "{row}");
+}
+
 #[test]
 fn bench_render_reports_each_phase_and_refuses_bad_sizes() {
     let o = teamtree(&[
@@ -454,6 +572,26 @@ fn calibrate_solves_files_prints_the_board_and_refuses_half_given_live_runs() {
         record.views, 12,
         "the points of examples/calibration/table.yaml"
     );
+
+    // The same as one JSON document.
+    let o = teamtree(&[
+        "calibrate",
+        "table",
+        table,
+        "--frames",
+        &frames.to_string_lossy(),
+        "--json",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value = serde_json::from_str(&stdout(&o)).expect("one JSON document");
+    assert_eq!(v["frame"], "table");
+    assert_eq!(v["method"], "table plane fit");
+    assert_eq!(v["views"], 12);
+    assert_eq!(v["reprojection_px"], serde_json::Value::Null);
+    assert_eq!(v["written"], frames.to_string_lossy().as_ref());
+    let rotation: Vec<f64> = serde_json::from_value(v["rotation_xyzw"].clone()).expect("xyzw");
+    let norm: f64 = rotation.iter().map(|x| x * x).sum();
+    assert!((norm - 1.0).abs() < 1e-9, "{rotation:?}");
 
     let png = dir.join("board.png");
     let o = teamtree(&["calibrate", "board", "--out", &png.to_string_lossy()]);

@@ -24,6 +24,11 @@ pub enum BenchWhat {
         /// Ticks measured per size.
         #[arg(long, default_value_t = 300)]
         ticks: usize,
+        /// One JSON document on standard output: `sizes`, one entry per size with
+        /// behaviors, nodes, ticks, tick_mean_us, tick_median_us, pass_mean_us,
+        /// pass_median_us.
+        #[arg(long)]
+        json: bool,
     },
     /// Teams finishing one tree: wall time, simulated time, messages.
     Team {
@@ -38,6 +43,11 @@ pub enum BenchWhat {
         /// Robots choose by expected finish times (the time-aware allocation).
         #[arg(long)]
         time_aware: bool,
+        /// One JSON document on standard output: `runs`, one per team size with agents,
+        /// behaviors, completed, simulated_s, wall_s, ticks, published, delivered,
+        /// published_per_agent_per_s, violations.
+        #[arg(long)]
+        json: bool,
     },
     /// IK success and time in the TRAC-IK protocol (one line per arm), and Ruckig timing figures.
     Ik(super::kinematics::BenchIkArgs),
@@ -128,14 +138,24 @@ pub fn bench_tree(n: usize) -> Node {
 
 pub fn run(a: &BenchArgs) -> Result<ExitCode, String> {
     match &a.what {
-        BenchWhat::Tick { sizes, ticks } => bench_tick(sizes, *ticks),
+        BenchWhat::Tick { sizes, ticks, json } => bench_tick(sizes, *ticks, *json),
         BenchWhat::Team {
             behaviors,
             agents,
             loss,
             seed,
             time_aware,
-        } => bench_team(*behaviors, agents, *loss, *seed, *time_aware),
+            json,
+        } => bench_team(
+            &TeamBench {
+                behaviors: *behaviors,
+                loss: *loss,
+                seed: *seed,
+                time_aware: *time_aware,
+            },
+            agents,
+            *json,
+        ),
         BenchWhat::Perception(a) => super::perceive::bench_perception(a),
         BenchWhat::Intent(a) => super::perceive::bench_intent(a),
         BenchWhat::Scenarios(a) => super::bench_scenarios::bench_scenarios(a),
@@ -154,8 +174,18 @@ pub fn run(a: &BenchArgs) -> Result<ExitCode, String> {
     }
 }
 
-fn bench_tick(sizes: &[usize], ticks: usize) -> Result<ExitCode, String> {
+/// Prints `doc` as the one JSON document on standard output.
+pub fn print_json(doc: &serde_json::Value) -> Result<(), String> {
+    println!(
+        "{}",
+        serde_json::to_string_pretty(doc).map_err(|e| e.to_string())?
+    );
+    Ok(())
+}
+
+fn bench_tick(sizes: &[usize], ticks: usize, json: bool) -> Result<ExitCode, String> {
     let mut base: Option<(usize, f64)> = None;
+    let mut rows = Vec::new();
     for &n in sizes {
         let tree = Arc::new(FlatTree::new(&bench_tree(n)));
         let mut me = Agent::new(
@@ -214,8 +244,23 @@ fn bench_tick(sizes: &[usize], ticks: usize) -> Result<ExitCode, String> {
             })
             .unwrap_or_default();
         let (pass_mean, pass_median) = bench_member_pass(&tree, ticks)?;
-        println!("tick {n} behaviors ({} nodes): mean {mean:.1} us, median {median:.1} us ({ticks} ticks){per}; member loop pass (receive, observe, tick, execute, publish): mean {pass_mean:.1} us, median {pass_median:.1} us", tree.len());
+        rows.push(serde_json::json!({
+            "behaviors": n,
+            "nodes": tree.len(),
+            "ticks": ticks,
+            "tick_mean_us": mean,
+            "tick_median_us": median,
+            "pass_mean_us": pass_mean,
+            "pass_median_us": pass_median,
+        }));
         base.get_or_insert((n, mean));
+        if json {
+            continue;
+        }
+        println!("tick {n} behaviors ({} nodes): mean {mean:.1} us, median {median:.1} us ({ticks} ticks){per}; member loop pass (receive, observe, tick, execute, publish): mean {pass_mean:.1} us, median {pass_median:.1} us", tree.len());
+    }
+    if json {
+        print_json(&serde_json::json!({ "sizes": rows }))?;
     }
     Ok(ExitCode::SUCCESS)
 }
@@ -272,13 +317,21 @@ fn bench_member_pass(tree: &Arc<FlatTree>, ticks: usize) -> Result<(f64, f64), S
     Ok((mean, median))
 }
 
-fn bench_team(
+/// What `bench team` runs, for every team size.
+struct TeamBench {
     behaviors: usize,
-    agents: &[usize],
     loss: f64,
     seed: u64,
     time_aware: bool,
-) -> Result<ExitCode, String> {
+}
+
+fn bench_team(b: &TeamBench, agents: &[usize], json: bool) -> Result<ExitCode, String> {
+    let TeamBench {
+        behaviors,
+        loss,
+        seed,
+        time_aware,
+    } = *b;
     let tree = Arc::new(FlatTree::new(&bench_tree(behaviors)));
     let pb = ProgressBar::new(agents.len() as u64);
     pb.set_style(
@@ -286,6 +339,7 @@ fn bench_team(
             .map_err(|e| e.to_string())?,
     );
     let mut lines = Vec::new();
+    let mut runs = Vec::new();
     for &n in agents {
         let team: Vec<(AgentId, AgentKind)> = (1..=n)
             .map(|i| (AgentId(format!("robot{i}")), AgentKind::Robot))
@@ -303,6 +357,18 @@ fn bench_team(
         let r = simulate(&tree, &team, &cfg).map_err(|e| e.to_string())?;
         let wall = start.elapsed().as_secs_f64();
         pb.inc(1);
+        runs.push(serde_json::json!({
+            "agents": n,
+            "behaviors": behaviors,
+            "completed": r.completed,
+            "simulated_s": r.end.as_secs_f64(),
+            "wall_s": wall,
+            "ticks": r.ticks,
+            "published": r.network.0,
+            "delivered": r.network.1,
+            "published_per_agent_per_s": r.network.0 as f64 / n as f64 / r.end.as_secs_f64().max(1e-9),
+            "violations": r.violations.len(),
+        }));
         lines.push(format!(
             "team {n} agents, {behaviors} behaviors: {} in {:.1} s simulated, {wall:.2} s wall, {} ticks, {} messages published ({:.1} per agent per simulated s), {} delivered, violations {}",
             if r.completed { "completed" } else { "NOT completed" },
@@ -315,6 +381,10 @@ fn bench_team(
         ));
     }
     pb.finish_and_clear();
+    if json {
+        print_json(&serde_json::json!({ "runs": runs }))?;
+        return Ok(ExitCode::SUCCESS);
+    }
     for l in lines {
         println!("{l}");
     }

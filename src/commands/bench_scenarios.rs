@@ -37,6 +37,12 @@ pub struct BenchScenariosArgs {
     /// times) or `seed` (the seed's rule) for every scenario.
     #[arg(long, default_value = "scenario", value_parser = ["scenario", "time", "seed"])]
     pub allocation: String,
+    /// One JSON document on standard output: `rows`, one per scenario, backend and camera,
+    /// with scenario, backend, camera, team (and robots_alone, people_alone: `null` when
+    /// there is no such run) as {completed, time_s}, best_s, best_exact, efficiency, idle_s
+    /// (per agent), collisions, collisions_per_subtask, faults, twin_speed.
+    #[arg(long)]
+    pub json: bool,
 }
 
 fn examples() -> Result<Vec<PathBuf>, String> {
@@ -55,6 +61,10 @@ fn timed(s: &Scenario, seed: Option<u64>) -> Result<(RunReport, f64), String> {
     let wall = Instant::now();
     let r = run_scenario(s, seed, &mut Quiet).map_err(|e| e.to_string())?;
     Ok((r, wall.elapsed().as_secs_f64()))
+}
+
+fn run_json(r: &RunReport) -> serde_json::Value {
+    serde_json::json!({ "completed": r.completed, "time_s": r.time_s })
 }
 
 fn time_of(r: &RunReport) -> String {
@@ -78,6 +88,7 @@ pub fn bench_scenarios(a: &BenchScenariosArgs) -> Result<ExitCode, String> {
             .map_err(|e| e.to_string())?,
     );
     let mut rows = Vec::new();
+    let mut json_rows = Vec::new();
     for f in &files {
         let base = Scenario::load(f).map_err(|e| e.to_string())?;
 
@@ -114,13 +125,15 @@ pub fn bench_scenarios(a: &BenchScenariosArgs) -> Result<ExitCode, String> {
                     .iter()
                     .map(|h| h.name.clone())
                     .collect();
-                let alone = |keep: &[String]| -> Result<String, String> {
+                let alone = |keep: &[String]| -> Result<Option<RunReport>, String> {
                     if keep.is_empty() || s.file.request.is_some() {
-                        return Ok("—".into());
+                        return Ok(None);
                     }
                     let only = s.with_only(keep).map_err(|e| e.to_string())?;
-                    Ok(time_of(&timed(&only, a.seed)?.0))
+                    Ok(Some(timed(&only, a.seed)?.0))
                 };
+                let (robots_alone, people_alone) = (alone(&robots)?, alone(&humans)?);
+                let cell = |r: &Option<RunReport>| r.as_ref().map_or("—".into(), time_of);
                 let idle = team
                     .agents
                     .iter()
@@ -139,14 +152,35 @@ pub fn bench_scenarios(a: &BenchScenariosArgs) -> Result<ExitCode, String> {
                     ),
                     None => ("—".into(), "—".into()),
                 };
+                let name = f
+                    .file_name()
+                    .map(|n| {
+                        n.to_string_lossy()
+                            .trim_end_matches(".scenario.yaml")
+                            .to_string()
+                    })
+                    .unwrap_or_else(|| team.name.clone());
+                json_rows.push(serde_json::json!({
+                    "scenario": name,
+                    "backend": backend,
+                    "camera": camera,
+                    "team": run_json(&team),
+                    "robots_alone": robots_alone.as_ref().map(run_json),
+                    "people_alone": people_alone.as_ref().map(run_json),
+                    "best_s": best.as_ref().map(|b| b.makespan),
+                    "best_exact": best.as_ref().map(|b| b.exact),
+                    "efficiency": best.as_ref().map(|b| if team.completed { b.makespan / team.time_s.max(1e-9) } else { 0.0 }),
+                    "idle_s": team.agents.iter().map(|g| (g.name.clone(), g.idle_s)).collect::<std::collections::BTreeMap<_, _>>(),
+                    "collisions": team.collisions.len(),
+                    "collisions_per_subtask": team.collisions.len() as f64 / subtasks as f64,
+                    "faults": team.faults.len(),
+                    "twin_speed": team.time_s / wall.max(1e-9),
+                }));
                 rows.push(format!(
-                    "| {} | {backend} | {camera} | {} | {} | {} | {best_cell} | {efficiency} | {idle} | {} ({:.2}) | {} | {:.1}× |",
-                    f.file_name()
-                        .map(|n| n.to_string_lossy().trim_end_matches(".scenario.yaml").to_string())
-                        .unwrap_or_else(|| team.name.clone()),
+                    "| {name} | {backend} | {camera} | {} | {} | {} | {best_cell} | {efficiency} | {idle} | {} ({:.2}) | {} | {:.1}× |",
                     time_of(&team),
-                    alone(&robots)?,
-                    alone(&humans)?,
+                    cell(&robots_alone),
+                    cell(&people_alone),
                     team.collisions.len(),
                     team.collisions.len() as f64 / subtasks as f64,
                     team.faults.len(),
@@ -157,6 +191,10 @@ pub fn bench_scenarios(a: &BenchScenariosArgs) -> Result<ExitCode, String> {
         }
     }
     bar.finish_and_clear();
+    if a.json {
+        super::bench::print_json(&serde_json::json!({ "rows": json_rows }))?;
+        return Ok(ExitCode::SUCCESS);
+    }
     println!("| Scenario | Backend | Camera | Team | Robots alone | People alone | Best | Efficiency | Idle per agent (s) | Collisions (per sub-task) | Faults | Twin speed (sim s / wall s) |");
     println!("|---|---|---|---|---|---|---|---|---|---|---|---|");
     for r in rows {

@@ -96,6 +96,33 @@ pub struct LiveArgs {
     /// Save the observations collected (the observation file format) here.
     #[arg(long)]
     pub keep_observations: Option<PathBuf>,
+    /// One JSON document on standard output: frame, parent, translation_m [x, y, z],
+    /// rotation_xyzw, rpy_deg, method, views, residual, reprojection_px (`null` for the
+    /// table), report (the lines), written (the frames file); live runs add measured (the
+    /// lines), error_mm and error_deg against the twin's truth (`null` on a robot), wall_s,
+    /// kept (the observations file, if kept).
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// A calibration as JSON (see [`LiveArgs::json`]).
+fn calibration_json(c: &Calibration, written: &Path) -> serde_json::Value {
+    let t = c.pose.translation.vector;
+    let q = c.pose.rotation;
+    let (r, p, y) = q.euler_angles();
+    serde_json::json!({
+        "frame": c.frame,
+        "parent": c.parent,
+        "translation_m": [t.x, t.y, t.z],
+        "rotation_xyzw": [q.i, q.j, q.k, q.w],
+        "rpy_deg": [r.to_degrees(), p.to_degrees(), y.to_degrees()],
+        "method": c.method,
+        "views": c.views,
+        "residual": c.residual,
+        "reprojection_px": c.reprojection_px,
+        "report": c.report,
+        "written": written.display().to_string(),
+    })
 }
 
 /// What to calibrate.
@@ -217,6 +244,22 @@ fn rig(live: &LiveArgs, frames: Option<&Path>) -> Result<Rig, String> {
 
 /// Print a live result, write it, keep its observations.
 fn finish(rig: &mut Rig, r: &LiveResult, live: &LiveArgs, source: &str) -> Result<(), String> {
+    if live.json {
+        if let Some(p) = &live.keep_observations {
+            live::keep_observations(p, &r.observations_yaml)?;
+        }
+        let path = live::write(rig, &r.calibration, source)?;
+        let mut doc = calibration_json(&r.calibration, &path);
+        doc["measured"] = serde_json::json!(r.lines);
+        doc["error_mm"] = serde_json::json!(r.error.map(|(m, _)| m * 1e3));
+        doc["error_deg"] = serde_json::json!(r.error.map(|(_, d)| d));
+        doc["wall_s"] = serde_json::json!(r.wall_s);
+        doc["kept"] = serde_json::json!(live
+            .keep_observations
+            .as_ref()
+            .map(|p| p.display().to_string()));
+        return super::bench::print_json(&doc);
+    }
     for line in r.lines.iter().chain(&r.calibration.report) {
         println!("{line}");
     }
@@ -249,8 +292,9 @@ pub fn calibrate(args: &CalibrateArgs) -> Result<(), String> {
             touch: false,
             guided: false,
             frames,
+            live,
             ..
-        } => from_file(obs, frames.as_deref(), true),
+        } => from_file(obs, frames.as_deref(), true, live.json),
         CalibrateTarget::Table {
             observations: None,
             guided: true,
@@ -299,8 +343,9 @@ pub fn calibrate(args: &CalibrateArgs) -> Result<(), String> {
             observations: Some(obs),
             camera: None,
             frames,
+            live,
             ..
-        } => from_file(obs, frames.as_deref(), false),
+        } => from_file(obs, frames.as_deref(), false, live.json),
         CalibrateTarget::Camera {
             observations: None,
             camera: Some(camera),
@@ -338,6 +383,7 @@ pub fn calibrate(args: &CalibrateArgs) -> Result<(), String> {
                 lab: lab.clone(),
                 twin: twin.clone(),
                 keep_observations: None,
+                json: *json,
             };
             let rig = rig(&live, frames.as_deref())?;
             let size = rig.twin.as_ref().map(|t| t.scene().table.size);
@@ -393,7 +439,12 @@ pub fn calibrate(args: &CalibrateArgs) -> Result<(), String> {
 }
 
 /// The calibration of an observation file, written into `frames` (frames.yaml by default).
-fn from_file(observations: &Path, frames: Option<&Path>, table: bool) -> Result<(), String> {
+fn from_file(
+    observations: &Path,
+    frames: Option<&Path>,
+    table: bool,
+    json: bool,
+) -> Result<(), String> {
     let frames = frames.unwrap_or(Path::new("frames.yaml"));
     let text = read_text(observations).map_err(|e| e.to_string())?;
     let calibration: Calibration = if table {
@@ -402,8 +453,10 @@ fn from_file(observations: &Path, frames: Option<&Path>, table: bool) -> Result<
         calibrate_camera_yaml(&text, observations)
     }
     .map_err(|e| e.to_string())?;
-    for line in &calibration.report {
-        println!("{line}");
+    if !json {
+        for line in &calibration.report {
+            println!("{line}");
+        }
     }
     live::save_calibration(
         frames,
@@ -411,6 +464,9 @@ fn from_file(observations: &Path, frames: Option<&Path>, table: bool) -> Result<
         &calibration,
         &observations.display().to_string(),
     )?;
+    if json {
+        return super::bench::print_json(&calibration_json(&calibration, frames));
+    }
     println!(
         "wrote frame '{}' to {}",
         calibration.frame,

@@ -24,6 +24,12 @@ pub struct BenchIkArgs {
     /// Skip the timing (Ruckig) benchmark.
     #[arg(long)]
     pub no_timing: bool,
+    /// One JSON document on standard output: `ik` (chain, samples, successes,
+    /// success_percent, mean_ms, median_ms), and unless --no-timing `timing` (chain, mode,
+    /// samples, mean_ms, median_ms, mean_motion_s) and `place` (chain, stopping_s, blended_s,
+    /// lower_bound_s).
+    #[arg(long)]
+    pub json: bool,
 }
 
 fn bar(total: u64) -> ProgressBar {
@@ -58,8 +64,20 @@ pub fn bench_ik(args: &BenchIkArgs) -> Result<(), Box<dyn std::error::Error>> {
         &mut progress,
     )?;
     pb.finish_and_clear();
-    for line in &lines {
-        println!("{line}");
+    let mut doc = serde_json::json!({
+        "ik": lines.iter().map(|l| serde_json::json!({
+            "chain": l.chain,
+            "samples": l.samples,
+            "successes": l.successes,
+            "success_percent": l.success_percent(),
+            "mean_ms": l.mean_ms,
+            "median_ms": l.median_ms,
+        })).collect::<Vec<_>>(),
+    });
+    if !args.json {
+        for line in &lines {
+            println!("{line}");
+        }
     }
     if !args.no_timing {
         let samples = args.samples.min(2_000);
@@ -77,12 +95,42 @@ pub fn bench_ik(args: &BenchIkArgs) -> Result<(), Box<dyn std::error::Error>> {
             &mut progress,
         )?;
         pb.finish_and_clear();
-        for line in &lines {
-            println!("{line}");
+        let place = teamtree_kinematics::bench_place()?;
+        if !args.json {
+            for line in &lines {
+                println!("{line}");
+            }
+            for line in &place {
+                println!("{line}");
+            }
         }
-        for line in teamtree_kinematics::bench_place()? {
-            println!("{line}");
-        }
+        doc["timing"] = lines
+            .iter()
+            .map(|l| {
+                serde_json::json!({
+                    "chain": l.chain,
+                    "mode": l.mode,
+                    "samples": l.samples,
+                    "mean_ms": l.mean_ms,
+                    "median_ms": l.median_ms,
+                    "mean_motion_s": l.mean_motion_s,
+                })
+            })
+            .collect();
+        doc["place"] = place
+            .iter()
+            .map(|l| {
+                serde_json::json!({
+                    "chain": l.chain,
+                    "stopping_s": l.stopping_s,
+                    "blended_s": l.blended_s,
+                    "lower_bound_s": l.lower_bound_s,
+                })
+            })
+            .collect();
+    }
+    if args.json {
+        super::bench::print_json(&doc)?;
     }
     Ok(())
 }

@@ -27,6 +27,10 @@ pub struct BenchPerceptionArgs {
     /// Hand detection on an image shrunk by this factor.
     #[arg(long, default_value_t = 1)]
     pub downscale: u32,
+    /// One JSON document on standard output: threads, frames and `pipelines`, one per
+    /// pipeline and size with pipeline, width, height, frames, median_ms, p90_ms, mean_ms.
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// How often and how early the intent system infers the right object.
@@ -66,6 +70,24 @@ pub struct BenchIntentArgs {
     /// With --twin --render: camera resolution, WIDTHxHEIGHT.
     #[arg(long, default_value = "320x240")]
     pub camera: String,
+    /// One JSON document on standard output: `runs`, one per noise level (or one with
+    /// --twin: source, hand_speed, fps, frames, hand_frames, wall_s besides), with reaches,
+    /// correct, wrong, none, median_fraction, p90_fraction, mean_fraction (`null` when none
+    /// was right).
+    #[arg(long)]
+    pub json: bool,
+}
+
+fn summary_json(s: &teamtree_intent::reach::ReachSummary) -> serde_json::Value {
+    serde_json::json!({
+        "reaches": s.reaches,
+        "correct": s.correct,
+        "wrong": s.wrong,
+        "none": s.none,
+        "median_fraction": s.median_fraction,
+        "p90_fraction": s.p90_fraction,
+        "mean_fraction": s.mean_fraction,
+    })
 }
 
 fn parse_size(s: &str) -> Result<(u32, u32), String> {
@@ -90,14 +112,36 @@ pub fn bench_perception(a: &BenchPerceptionArgs) -> Result<ExitCode, String> {
         downscale: a.downscale,
         ..HandConfig::default()
     };
-    println!("OpenCV threads {}, {} frames each", a.threads, a.frames);
+    if !a.json {
+        println!("OpenCV threads {}, {} frames each", a.threads, a.frames);
+    }
+    let mut pipelines = Vec::new();
     for (w, h) in sizes {
         for f in bench_all(w, h, a.frames.max(1), hand.clone()).map_err(|e| e.to_string())? {
+            pipelines.push(serde_json::json!({
+                "pipeline": f.pipeline,
+                "width": f.width,
+                "height": f.height,
+                "frames": f.frames,
+                "median_ms": f.median_ms,
+                "p90_ms": f.p90_ms,
+                "mean_ms": f.mean_ms,
+            }));
+            if a.json {
+                continue;
+            }
             println!(
                 "perception {:<9} {}x{}: median {:.3} ms, p90 {:.3} ms, mean {:.3} ms",
                 f.pipeline, f.width, f.height, f.median_ms, f.p90_ms, f.mean_ms
             );
         }
+    }
+    if a.json {
+        super::bench::print_json(&serde_json::json!({
+            "threads": a.threads,
+            "frames": a.frames,
+            "pipelines": pipelines,
+        }))?;
     }
     Ok(ExitCode::SUCCESS)
 }
@@ -111,6 +155,7 @@ pub fn bench_intent(a: &BenchIntentArgs) -> Result<ExitCode, String> {
     if a.twin {
         return bench_intent_twin(a, intent);
     }
+    let mut runs = Vec::new();
     for &noise in &a.noise {
         if !(noise.is_finite() && noise >= 0.0) {
             return Err(format!("--noise: {noise} is not a non-negative number"));
@@ -123,6 +168,12 @@ pub fn bench_intent(a: &BenchIntentArgs) -> Result<ExitCode, String> {
             ..ReachConfig::default()
         };
         let (s, _) = run_reaches(&cfg, intent).map_err(|e| e.to_string())?;
+        let mut run = summary_json(&s);
+        run["noise_m"] = serde_json::json!(noise);
+        runs.push(run);
+        if a.json {
+            continue;
+        }
         let f = |x: Option<f64>| x.map_or("-".to_string(), |v| format!("{v:.3}"));
         println!(
             "intent noise {noise} m: {}/{} right, {} wrong, {} none; reach covered when inferred: median {}, p90 {}, mean {}",
@@ -134,6 +185,9 @@ pub fn bench_intent(a: &BenchIntentArgs) -> Result<ExitCode, String> {
             f(s.p90_fraction),
             f(s.mean_fraction)
         );
+    }
+    if a.json {
+        super::bench::print_json(&serde_json::json!({ "runs": runs }))?;
     }
     Ok(ExitCode::SUCCESS)
 }
@@ -165,6 +219,21 @@ fn bench_intent_twin(a: &BenchIntentArgs, intent: IntentConfig) -> Result<ExitCo
     } else {
         "true hand position".to_string()
     };
+    if a.json {
+        let mut run = summary_json(&s);
+        for (k, v) in [
+            ("source", serde_json::json!(source)),
+            ("hand_speed", serde_json::json!(a.hand_speed)),
+            ("fps", serde_json::json!(a.fps)),
+            ("frames", serde_json::json!(frames)),
+            ("hand_frames", serde_json::json!(hand_frames)),
+            ("wall_s", serde_json::json!(wall.as_secs_f64())),
+        ] {
+            run[k] = v;
+        }
+        super::bench::print_json(&serde_json::json!({ "runs": [run] }))?;
+        return Ok(ExitCode::SUCCESS);
+    }
     let f = |x: Option<f64>| x.map_or("-".to_string(), |v| format!("{v:.3}"));
     println!(
         "intent twin ({source}, hand {} m/s, {} fps): {}/{} right, {} wrong, {} none; reach covered when inferred: median {}, p90 {}, mean {}; hand found in {hand_frames}/{frames} frames; wall {:.1} s",
