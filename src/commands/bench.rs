@@ -2,7 +2,6 @@ use std::process::ExitCode;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-use indicatif::{ProgressBar, ProgressStyle};
 use teamtree_hal::Time;
 use teamtree_runtime::{simulate, Agent, AgentConfig, AgentId, AgentKind, RobotYields, SimConfig};
 use teamtree_tree::{FlatTree, Goal, Node};
@@ -186,7 +185,9 @@ pub fn print_json(doc: &serde_json::Value) -> Result<(), String> {
 fn bench_tick(sizes: &[usize], ticks: usize, json: bool) -> Result<ExitCode, String> {
     let mut base: Option<(usize, f64)> = None;
     let mut rows = Vec::new();
+    let pb = super::progress::bar(sizes.len() as u64, "tree sizes");
     for &n in sizes {
+        pb.set_message(format!("{n} behaviors"));
         let tree = Arc::new(FlatTree::new(&bench_tree(n)));
         let mut me = Agent::new(
             AgentConfig {
@@ -254,11 +255,13 @@ fn bench_tick(sizes: &[usize], ticks: usize, json: bool) -> Result<ExitCode, Str
             "pass_median_us": pass_median,
         }));
         base.get_or_insert((n, mean));
+        pb.inc(1);
         if json {
             continue;
         }
-        println!("tick {n} behaviors ({} nodes): mean {mean:.1} us, median {median:.1} us ({ticks} ticks){per}; member loop pass (receive, observe, tick, execute, publish): mean {pass_mean:.1} us, median {pass_median:.1} us", tree.len());
+        pb.suspend(|| println!("tick {n} behaviors ({} nodes): mean {mean:.1} us, median {median:.1} us ({ticks} ticks){per}; member loop pass (receive, observe, tick, execute, publish): mean {pass_mean:.1} us, median {pass_median:.1} us", tree.len()));
     }
+    pb.finish_and_clear();
     if json {
         print_json(&serde_json::json!({ "sizes": rows }))?;
     }
@@ -333,11 +336,7 @@ fn bench_team(b: &TeamBench, agents: &[usize], json: bool) -> Result<ExitCode, S
         time_aware,
     } = *b;
     let tree = Arc::new(FlatTree::new(&bench_tree(behaviors)));
-    let pb = ProgressBar::new(agents.len() as u64);
-    pb.set_style(
-        ProgressStyle::with_template("{spinner} team runs {pos}/{len} {elapsed}")
-            .map_err(|e| e.to_string())?,
-    );
+    let pb = super::progress::bar(agents.len() as u64, "team runs");
     let mut lines = Vec::new();
     let mut runs = Vec::new();
     for &n in agents {
@@ -404,11 +403,7 @@ fn bench_fuzz(inputs: u64, seed: u64, only: Option<&str>, json: bool) -> Result<
     }
     let mut reports = Vec::new();
     for t in &targets {
-        let pb = ProgressBar::new(inputs + t.corpus.len() as u64);
-        pb.set_style(
-            ProgressStyle::with_template("{msg:28} {bar:30} {pos}/{len} inputs, eta {eta}")
-                .unwrap_or_else(|_| ProgressStyle::default_bar()),
-        );
+        let pb = super::progress::bar(inputs + t.corpus.len() as u64, "fuzz inputs");
         pb.set_message(t.name);
         let r = teamtree::fuzz::fuzz(t, inputs, seed, &mut |n| pb.set_position(n));
         pb.finish_and_clear();

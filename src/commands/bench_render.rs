@@ -6,7 +6,7 @@
 use std::process::{Command, ExitCode};
 use std::time::{Duration, Instant};
 
-use indicatif::{ProgressBar, ProgressStyle};
+use indicatif::ProgressBar;
 use teamtree_mujoco::{
     CameraMode, CameraSpec, MujocoTwin, ObjectSpec, RenderQuality, RenderTiming, SceneSpec, Shape,
 };
@@ -202,10 +202,9 @@ pub fn run(a: &BenchRenderArgs) -> Result<ExitCode, String> {
     if a.frames == 0 {
         return Err("--frames must be at least 1".into());
     }
-    let bar = ProgressBar::new((a.sizes.len() * a.quality.len() * a.frames) as u64);
-    bar.set_style(
-        ProgressStyle::with_template("{msg} [{bar:30}] {pos}/{len} frames")
-            .map_err(|e| e.to_string())?,
+    let bar = super::progress::bar(
+        (a.sizes.len() * a.quality.len() * a.frames) as u64,
+        "frames",
     );
     let mut lines = Vec::new();
     for &size in &a.sizes {

@@ -9,7 +9,6 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Instant;
 
-use indicatif::{ProgressBar, ProgressStyle};
 use teamtree::run::{
     run_scenario, yardstick, AllocationMode, Backend, Observer, RunReport, Scenario,
 };
@@ -82,11 +81,7 @@ pub fn bench_scenarios(a: &BenchScenariosArgs) -> Result<ExitCode, String> {
         a.scenarios.clone()
     };
     let runs = files.len() * a.backend.len() * a.camera.len();
-    let bar = ProgressBar::new(runs as u64);
-    bar.set_style(
-        ProgressStyle::with_template("{bar:30} {pos}/{len} {msg} [{elapsed}]")
-            .map_err(|e| e.to_string())?,
-    );
+    let bar = super::progress::bar(runs as u64, "scenarios");
     let mut rows = Vec::new();
     let mut json_rows = Vec::new();
     for f in &files {

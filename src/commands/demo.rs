@@ -97,12 +97,20 @@ pub fn run(a: &DemoArgs) -> Result<ExitCode, String> {
     };
     let wall = Instant::now();
     let quiet = a.quiet;
+    // One step per demonstration: it starts with the robot's "records ..." or "skips ...".
+    let pb = super::progress::bar(script.demos.len() as u64, "demonstrations");
     let got = capture(&scenario, &script, &cfg, &mut |l| {
+        let t = l.text.as_str();
+        if l.agent == "robot" && (t.starts_with("records ") || t.starts_with("skips ")) {
+            pb.inc(1);
+            pb.set_message(t.to_string());
+        }
         if !quiet {
-            println!("{l}");
+            pb.suspend(|| println!("{l}"));
         }
     })
     .map_err(|e| e.to_string())?;
+    pb.finish_and_clear();
     let wall_s = wall.elapsed().as_secs_f64();
     let header = format!(
         "Demonstrations captured by `teamtree demo` on the {} twin ({}), from {} and {}.",

@@ -3,8 +3,6 @@
 
 use std::path::PathBuf;
 
-use indicatif::{ProgressBar, ProgressStyle};
-
 /// Benchmark IK in the TRAC-IK protocol: random configurations within the joint limits, FK to a
 /// pose, solve from the mid-limit seed with tolerance 1e-5 and a 5 ms timeout. Prints one line
 /// per arm: success rate, and mean and median time over all attempts (failures count with the
@@ -32,12 +30,8 @@ pub struct BenchIkArgs {
     pub json: bool,
 }
 
-fn bar(total: u64) -> ProgressBar {
-    let pb = ProgressBar::new(total);
-    if let Ok(style) = ProgressStyle::with_template("{msg:>16} [{bar:40}] {pos}/{len} ({eta})") {
-        pb.set_style(style.progress_chars("=> "));
-    }
-    pb
+fn bar(total: u64) -> indicatif::ProgressBar {
+    super::progress::bar(total, "bench ik")
 }
 
 /// Runs the benchmark and prints `ik <chain>: success <S>% mean <M> ms median <D> ms (<N> samples)`

@@ -7,7 +7,6 @@
 use std::io::BufRead;
 use std::path::PathBuf;
 
-use indicatif::{ProgressBar, ProgressStyle};
 use teamtree::demo::{execute, learn_and_confirm, unassembled, DemoError, LearnSettings};
 use teamtree::run::live::Live;
 use teamtree::run::{Line, Observer, Scenario};
@@ -221,14 +220,6 @@ impl Observer for Console {
     }
 }
 
-fn bar(total: u64, what: &str) -> ProgressBar {
-    let pb = ProgressBar::new(total);
-    let style = ProgressStyle::with_template(&format!("{what} {{bar:40}} {{pos}}/{{len}} {{msg}}"))
-        .unwrap_or_else(|_| ProgressStyle::default_bar());
-    pb.set_style(style);
-    pb
-}
-
 /// `--as-skill`: the learned tree becomes a skill in `--skills-file`; returns (name, file).
 fn add_as_skill(
     args: &LearnArgs,
@@ -280,7 +271,7 @@ pub fn run(args: &LearnArgs) -> Result<(), String> {
             } else {
                 config.generations as u64
             };
-            let pb = bar(total, "learning");
+            let pb = super::progress::bar(total, "learning");
             let learned = learn(&demos, method, &config, args.seed, &mut |p| {
                 pb.set_position(p.step as u64);
                 pb.set_message(format!("best fitness {}", p.best_fitness));
@@ -327,7 +318,7 @@ pub fn run(args: &LearnArgs) -> Result<(), String> {
                 return Err("--runs must be at least 1".to_string());
             }
             let truth = load_tree_file(path).map_err(|e| e.to_string())?;
-            let pb = bar(args.runs as u64, "runs");
+            let pb = super::progress::bar(args.runs as u64, "runs");
             let report = compare_runs(
                 &demos,
                 &truth,

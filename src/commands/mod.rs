@@ -17,6 +17,7 @@ pub mod kinematics;
 pub mod lab;
 pub mod learn;
 pub mod perceive;
+pub mod progress;
 pub mod run;
 pub mod simulate;
 pub mod twin;

@@ -6,7 +6,6 @@ mod twin_reach;
 
 use std::process::ExitCode;
 
-use indicatif::{ProgressBar, ProgressStyle};
 use teamtree_intent::reach::{run_reaches, ReachConfig};
 use teamtree_intent::IntentConfig;
 use teamtree_perception::bench::{bench_all, set_opencv_threads};
@@ -204,11 +203,7 @@ fn bench_intent_twin(a: &BenchIntentArgs, intent: IntentConfig) -> Result<ExitCo
         height,
         ..twin_reach::TwinReachConfig::default()
     };
-    let bar = ProgressBar::new(a.reaches as u64);
-    bar.set_style(
-        ProgressStyle::with_template("{bar:30} twin reaches {pos}/{len} {elapsed} (eta {eta})")
-            .map_err(|e| e.to_string())?,
-    );
+    let bar = super::progress::bar(a.reaches as u64, "twin reaches");
     let (outcomes, wall) = twin_reach::run_twin_reaches(&cfg, intent, &bar)?;
     bar.finish_and_clear();
     let s = twin_reach::summarize(&outcomes);
