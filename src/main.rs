@@ -97,18 +97,16 @@ fn main() -> ExitCode {
         Command::Run(a) => commands::run::run(a),
         Command::Simulate(a) => commands::simulate::run(a).map_err(CliError::from),
         Command::Agent(a) => commands::agent::run(a),
-        Command::Bag(a) => commands::bag::run(a).map_err(CliError::from),
+        Command::Bag(a) => commands::bag::run(a),
         Command::BaxterEmulator(a) => commands::baxter::run(a).map_err(CliError::from),
-        Command::Demo(a) => commands::demo::run(a).map_err(CliError::from),
+        Command::Demo(a) => commands::demo::run(a),
         Command::Learn(a) => commands::learn::run(a)
             .map(|()| ExitCode::SUCCESS)
             .map_err(CliError::from),
         Command::Ask(a) => commands::ask::run(a),
         Command::Lab(a) => commands::lab::run(a).map_err(CliError::from),
         Command::Twin(a) => commands::twin::run(a).map_err(CliError::from),
-        Command::Calibrate(a) => commands::calibrate::calibrate(a)
-            .map(|()| ExitCode::SUCCESS)
-            .map_err(CliError::from),
+        Command::Calibrate(a) => commands::calibrate::calibrate(a).map(|()| ExitCode::SUCCESS),
         Command::Bench(a) => commands::bench::run(a).map_err(CliError::from),
         Command::View(a) => commands::view::run(a),
     };

@@ -663,6 +663,51 @@ fn bad_input_exits_2_and_a_runtime_failure_3() {
         "{}",
         String::from_utf8_lossy(&o.stderr)
     );
+    // A file that cannot be written is the machine's failure in the other commands too.
+    let nowhere = "/nonexistent-teamtree-dir/out";
+    let table = "examples/calibration/table.yaml";
+    for (args, what) in [
+        (
+            vec!["calibrate", "table", table, "--frames", nowhere],
+            "calibrate into a missing folder",
+        ),
+        (
+            vec![
+                "bag",
+                "bench",
+                "--joint-states",
+                "10",
+                "--images",
+                "1",
+                "--output",
+                nowhere,
+            ],
+            "bag bench into a missing folder",
+        ),
+    ] {
+        let o = teamtree(&args);
+        assert_eq!(
+            o.status.code(),
+            Some(3),
+            "{what}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+    }
+    // And what was given stays 2: a missing observation file, a missing bag.
+    let o = teamtree(&["calibrate", "table", "/nonexistent-teamtree-dir/obs.yaml"]);
+    assert_eq!(
+        o.status.code(),
+        Some(2),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let o = teamtree(&["bag", "info", "/nonexistent-teamtree-dir/x.mcap"]);
+    assert_eq!(
+        o.status.code(),
+        Some(2),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
     let taken = std::net::TcpListener::bind("127.0.0.1:0").expect("a port");
     let addr = taken.local_addr().expect("addr").to_string();
     let o = teamtree(&[

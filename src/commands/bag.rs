@@ -11,6 +11,8 @@ use std::time::{Duration, Instant};
 use teamtree_drivers::bag::dds::{play, DdsLink, PlayOptions, Recorder, TopicSpec};
 use teamtree_drivers::bag::{bag_info, BagOptions, BagWriter};
 
+use super::CliError;
+
 /// Record, inspect and replay MCAP bags with ROS 2 schemas (readable by standard MCAP tools).
 #[derive(clap::Args, Debug, Clone)]
 #[command(
@@ -107,7 +109,22 @@ fn seconds(name: &str, v: f64) -> Result<Duration, String> {
     }
 }
 
-pub fn run(args: &BagArgs) -> Result<ExitCode, String> {
+/// A failure of the machine (the disk, DDS): exit 3.
+fn runtime(e: impl std::fmt::Display) -> CliError {
+    CliError::runtime(e)
+}
+
+/// A driver error of `bag play`: DDS refused (the machine, 3), or the file (what was given, 2).
+fn play_error(e: teamtree_drivers::DriverError) -> CliError {
+    match e {
+        teamtree_drivers::DriverError::Dds { .. } | teamtree_drivers::DriverError::Runtime(_) => {
+            CliError::runtime(e)
+        }
+        other => CliError::Input(other.to_string()),
+    }
+}
+
+pub fn run(args: &BagArgs) -> Result<ExitCode, CliError> {
     match &args.command {
         BagCommand::Bench(a) => {
             for (what, n, image) in [
@@ -115,7 +132,7 @@ pub fn run(args: &BagArgs) -> Result<ExitCode, String> {
                 ("Image 960x540 bgr8", a.images, Some((960, 540))),
             ] {
                 let t = teamtree_drivers::bag::bench::writer_throughput(&a.output, n, image)
-                    .map_err(|e| e.to_string())?;
+                    .map_err(runtime)?;
                 println!(
                     "{what:<24} {:>8} msgs {:>8.3} s {:>12.0} msgs/s {:>9.1} MB/s  file {} B",
                     t.messages, t.seconds, t.messages_per_s, t.mb_per_s, t.file_bytes
@@ -154,19 +171,18 @@ pub fn run(args: &BagArgs) -> Result<ExitCode, String> {
                 best_effort: a.best_effort,
                 ..DdsLink::default()
             };
-            let mut bag =
-                BagWriter::create(&a.output, BagOptions::default()).map_err(|e| e.to_string())?;
-            let mut rec = Recorder::new(&link, specs).map_err(|e| e.to_string())?;
+            let mut bag = BagWriter::create(&a.output, BagOptions::default()).map_err(runtime)?;
+            let mut rec = Recorder::new(&link, specs).map_err(runtime)?;
             let stop = AtomicBool::new(false);
             let start = Instant::now();
             let stats = rec
                 .run(&mut bag, Duration::from_millis(2), duration, &stop)
-                .map_err(|e| e.to_string())?;
+                .map_err(runtime)?;
             let elapsed = start.elapsed().as_secs_f64();
             for p in rec.pending() {
                 eprintln!("{}: no publisher seen, not recorded", p.name);
             }
-            bag.finish().map_err(|e| e.to_string())?;
+            bag.finish().map_err(runtime)?;
             println!(
                 "recorded {} messages ({} bytes, {} rejected) from {} topics in {elapsed:.1} s to {}",
                 stats.messages,
@@ -189,7 +205,7 @@ pub fn run(args: &BagArgs) -> Result<ExitCode, String> {
                 lead_in: seconds("lead-in", a.lead_in)?,
             };
             let stop = AtomicBool::new(false);
-            let stats = play(&a.file, &link, &options, &stop).map_err(|e| e.to_string())?;
+            let stats = play(&a.file, &link, &options, &stop).map_err(play_error)?;
             for p in &stats.problems {
                 eprintln!("{p}");
             }

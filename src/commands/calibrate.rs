@@ -15,6 +15,8 @@ use teamtree::calibrate::live::{self, IntrinsicsSource, LiveResult};
 use teamtree::calibrate::Rig;
 use teamtree::lab::LabConfig;
 
+use super::CliError;
+
 const CALIBRATE_AFTER_HELP: &str = "\
 LIVE (the tools collect their own observations, through the same devices on the twin and the robot):
   teamtree calibrate table --touch --twin SCENARIO --table-guess 0.65,0,-0.17   # the in-process twin
@@ -243,12 +245,12 @@ fn rig(live: &LiveArgs, frames: Option<&Path>) -> Result<Rig, String> {
 }
 
 /// Print a live result, write it, keep its observations.
-fn finish(rig: &mut Rig, r: &LiveResult, live: &LiveArgs, source: &str) -> Result<(), String> {
+fn finish(rig: &mut Rig, r: &LiveResult, live: &LiveArgs, source: &str) -> Result<(), CliError> {
     if live.json {
         if let Some(p) = &live.keep_observations {
-            live::keep_observations(p, &r.observations_yaml)?;
+            live::keep_observations(p, &r.observations_yaml).map_err(CliError::runtime)?;
         }
-        let path = live::write(rig, &r.calibration, source)?;
+        let path = live::write(rig, &r.calibration, source).map_err(CliError::runtime)?;
         let mut doc = calibration_json(&r.calibration, &path);
         doc["measured"] = serde_json::json!(r.lines);
         doc["error_mm"] = serde_json::json!(r.error.map(|(m, _)| m * 1e3));
@@ -258,7 +260,7 @@ fn finish(rig: &mut Rig, r: &LiveResult, live: &LiveArgs, source: &str) -> Resul
             .keep_observations
             .as_ref()
             .map(|p| p.display().to_string()));
-        return super::bench::print_json(&doc);
+        return Ok(super::bench::print_json(&doc)?);
     }
     for line in r.lines.iter().chain(&r.calibration.report) {
         println!("{line}");
@@ -272,10 +274,10 @@ fn finish(rig: &mut Rig, r: &LiveResult, live: &LiveArgs, source: &str) -> Resul
     }
     println!("{} views, {:.1} s wall time", r.calibration.views, r.wall_s);
     if let Some(p) = &live.keep_observations {
-        live::keep_observations(p, &r.observations_yaml)?;
+        live::keep_observations(p, &r.observations_yaml).map_err(CliError::runtime)?;
         println!("kept the observations in {}", p.display());
     }
-    let path = live::write(rig, &r.calibration, source)?;
+    let path = live::write(rig, &r.calibration, source).map_err(CliError::runtime)?;
     println!(
         "wrote frame '{}' to {}",
         r.calibration.frame,
@@ -284,8 +286,9 @@ fn finish(rig: &mut Rig, r: &LiveResult, live: &LiveArgs, source: &str) -> Resul
     Ok(())
 }
 
-/// Runs one calibration.
-pub fn calibrate(args: &CalibrateArgs) -> Result<(), String> {
+/// Runs one calibration. A frames or observations file that cannot be written is the
+/// machine's failure (exit 3); everything else refused is what was given (2).
+pub fn calibrate(args: &CalibrateArgs) -> Result<(), CliError> {
     match &args.target {
         CalibrateTarget::Table {
             observations: Some(obs),
@@ -362,7 +365,8 @@ pub fn calibrate(args: &CalibrateArgs) -> Result<(), String> {
                 (true, None) => {
                     return Err(format!(
                         "camera '{camera}' rides on the arm: give --arm left|right (hand-eye)"
-                    ))
+                    )
+                    .into())
                 }
                 (false, _) => live::fixed_camera(&rig, camera, *views, *intrinsics)?,
             };
@@ -407,7 +411,7 @@ pub fn calibrate(args: &CalibrateArgs) -> Result<(), String> {
                 println!("wrote {}", out.display());
             }
             if r.stale {
-                return Err(format!("the calibration of {camera} is stale"));
+                return Err(format!("the calibration of {camera} is stale").into());
             }
             Ok(())
         }
@@ -444,7 +448,7 @@ fn from_file(
     frames: Option<&Path>,
     table: bool,
     json: bool,
-) -> Result<(), String> {
+) -> Result<(), CliError> {
     let frames = frames.unwrap_or(Path::new("frames.yaml"));
     let text = read_text(observations).map_err(|e| e.to_string())?;
     let calibration: Calibration = if table {
@@ -463,9 +467,13 @@ fn from_file(
         None,
         &calibration,
         &observations.display().to_string(),
-    )?;
+    )
+    .map_err(CliError::runtime)?;
     if json {
-        return super::bench::print_json(&calibration_json(&calibration, frames));
+        return Ok(super::bench::print_json(&calibration_json(
+            &calibration,
+            frames,
+        ))?);
     }
     println!(
         "wrote frame '{}' to {}",

@@ -68,7 +68,7 @@ fn parse_image(s: &str) -> Result<(u32, u32), String> {
     Ok((w, h))
 }
 
-pub fn run(a: &DemoArgs) -> Result<ExitCode, String> {
+pub fn run(a: &DemoArgs) -> Result<ExitCode, super::CliError> {
     let scenario = Scenario::load(&a.scenario).map_err(|e| e.to_string())?;
     let objects: Vec<String> = scenario
         .file
@@ -123,7 +123,8 @@ pub fn run(a: &DemoArgs) -> Result<ExitCode, String> {
         a.script.display()
     );
     let yaml = got.to_yaml(&header);
-    std::fs::write(&a.out, &yaml).map_err(|e| format!("cannot write {}: {e}", a.out.display()))?;
+    std::fs::write(&a.out, &yaml)
+        .map_err(|e| super::CliError::runtime(format!("cannot write {}: {e}", a.out.display())))?;
     for d in &got.demos {
         match &d.observed {
             None => println!(
