@@ -644,6 +644,11 @@ fn run_baxter(
         robot.speed_ratio()
     ));
     let speech = open_speech(args, plan, out)?;
+    // With --serve the page hears too: its questions and answers are the dialogue's.
+    let speech = match watch {
+        Some(w) => w.ears(speech, &plan.name, Arc::new(clock.clone())),
+        None => speech,
+    };
     let kin =
         teamtree_kinematics::ArmKinematics::from_model(&teamtree_urdf::baxter(), side.chain())
             .map_err(|e| format!("Baxter URDF, chain {}: {e}", side.chain()))?;

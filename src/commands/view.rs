@@ -291,6 +291,48 @@ impl Pump {
     }
 }
 
+/// A speech device that also asks on the page and hears the page's answers.
+struct PageEars {
+    inner: Arc<dyn teamtree_hal::Speech>,
+    feed: Arc<Feed>,
+    answers: Arc<std::sync::Mutex<std::collections::VecDeque<String>>>,
+    robot: String,
+    clock: Arc<dyn teamtree_hal::Clock>,
+}
+
+impl teamtree_hal::Speech for PageEars {
+    fn say(&self, text: &str) -> Result<(), teamtree_hal::HalError> {
+        if text.trim_end().ends_with('?') {
+            self.feed.ask(&self.robot, "the person", text);
+        }
+        self.inner.say(text)
+    }
+
+    fn listen(
+        &self,
+        timeout: Duration,
+    ) -> Result<Option<teamtree_hal::Utterance>, teamtree_hal::HalError> {
+        let typed = self
+            .answers
+            .lock()
+            .unwrap_or_else(|p| p.into_inner())
+            .pop_front();
+        if let Some(text) = typed {
+            return Ok(Some(teamtree_hal::Utterance {
+                stamp: self.clock.now(),
+                text,
+                confidence: 1.0,
+            }));
+        }
+        let heard = self.inner.listen(timeout)?;
+        if heard.is_some() {
+            // Answered aloud: the page's question is no longer open.
+            self.feed.close_question();
+        }
+        Ok(heard)
+    }
+}
+
 fn intent_link(only: &[IpAddr], domain: u16, security: Option<std::path::PathBuf>) -> RosLink {
     RosLink {
         domain_id: domain,
@@ -305,6 +347,8 @@ fn intent_link(only: &[IpAddr], domain: u16, security: Option<std::path::PathBuf
 /// stops it.
 pub struct TeamWatch {
     server: ViewServer,
+    /// Answers typed on the page, for [`PageEars`].
+    answers: Arc<std::sync::Mutex<std::collections::VecDeque<String>>>,
     /// Threads that put cameras' pictures on the page.
     cameras: std::sync::Mutex<Vec<std::thread::JoinHandle<()>>>,
     feed: Arc<Feed>,
@@ -361,6 +405,7 @@ impl TeamWatch {
             .map_err(|e| format!("the live view's DDS reader: {e}"))?;
         Ok(TeamWatch {
             server,
+            answers: Default::default(),
             cameras: std::sync::Mutex::new(Vec::new()),
             feed,
             t0,
@@ -405,9 +450,27 @@ impl TeamWatch {
         }
     }
 
+    /// The agent's speech device with the page as a second pair of ears: the robot's questions
+    /// are put on the page too, and an answer given there is heard as if spoken (the next
+    /// `listen`), the same event for the dialogue as a spoken "yes".
+    pub fn ears(
+        &self,
+        speech: Arc<dyn teamtree_hal::Speech>,
+        robot: &str,
+        clock: Arc<dyn teamtree_hal::Clock>,
+    ) -> Arc<dyn teamtree_hal::Speech> {
+        Arc::new(PageEars {
+            inner: speech,
+            feed: self.feed.clone(),
+            answers: self.answers.clone(),
+            robot: robot.to_string(),
+            clock,
+        })
+    }
+
     /// What the page asked of this member since the last call (with the token: the server
-    /// checked it), shown on the page as the member's status. An answer from the page has no
-    /// question to go to here (the agent asks through its speech device), and is dropped.
+    /// checked it), shown on the page as the member's status. An answer goes to the member's
+    /// ears ([`TeamWatch::ears`]).
     pub fn commands(&self) -> Vec<teamtree_runtime::Command> {
         use teamtree_runtime::Command;
         use teamtree_view::{Control, RunStatus};
@@ -418,8 +481,12 @@ impl TeamWatch {
                 Control::Pause => (Command::Pause, RunStatus::Paused),
                 Control::Resume => (Command::Resume, RunStatus::Running),
                 Control::Stop => (Command::Stop, RunStatus::Stopped),
-                Control::Answer { .. } => {
-                    tracing::warn!("an answer from the page, with no question open here");
+                Control::Answer { text, .. } => {
+                    self.feed.close_question();
+                    self.answers
+                        .lock()
+                        .unwrap_or_else(|p| p.into_inner())
+                        .push_back(text);
                     continue;
                 }
             };
@@ -537,4 +604,72 @@ fn replay_of(
         eprintln!("{other_tree} peer state(s) of another tree are not shown");
     }
     Ok((tree, events))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::collections::VecDeque;
+    use std::sync::Mutex;
+    use teamtree_hal::{HalError, Speech, Time, Utterance};
+    use teamtree_runtime::{AgentId, Collision, CollisionHook, CollisionResolution};
+
+    /// A room where nobody speaks.
+    struct Silent;
+
+    impl Speech for Silent {
+        fn say(&self, _: &str) -> Result<(), HalError> {
+            Ok(())
+        }
+        fn listen(&self, _: Duration) -> Result<Option<Utterance>, HalError> {
+            Ok(None)
+        }
+    }
+
+    /// `agent --serve`: the robot's collision question goes on the page, and the page's
+    /// answer settles the spoken dialogue as a spoken one would.
+    #[test]
+    fn the_pages_answer_settles_a_spoken_collision_dialogue() {
+        let tree = Arc::new(FlatTree::new(
+            &teamtree_tree::parse("((PLACE cup)THEN(PLACE apple))").expect("tree"),
+        ));
+        let feed = Feed::new(tree.clone());
+        let answers: Arc<Mutex<VecDeque<String>>> = Arc::default();
+        let ears: Arc<dyn Speech> = Arc::new(PageEars {
+            inner: Arc::new(Silent),
+            feed: feed.clone(),
+            answers: answers.clone(),
+            robot: "left".into(),
+            clock: Arc::new(teamtree_hal::SimClock::new()),
+        });
+        let mut hook = teamtree_executor::SpokenCollisions::new(&tree, ears)
+            .expect("hook")
+            .answer_timeout(Duration::from_secs(30));
+        let cup = tree.find_object("cup").expect("cup");
+        let at = |s: f64| Collision {
+            at: Time::from_secs_f64(s),
+            robot: AgentId::new("left"),
+            robot_node: cup,
+            human: AgentId::new("human1"),
+            human_node: cup,
+            episode: 1,
+        };
+        assert_eq!(hook.on_collision(&at(0.0)), CollisionResolution::Pending);
+        let q = feed.question().expect("the question is on the page");
+        assert_eq!(q.robot, "left");
+        assert!(q.text.ends_with("Should I grab the cup?"), "{}", q.text);
+        assert_eq!(
+            hook.on_collision(&at(1.0)),
+            CollisionResolution::Pending,
+            "nobody answered yet"
+        );
+        answers
+            .lock()
+            .unwrap_or_else(|p| p.into_inner())
+            .push_back("No".into());
+        assert_eq!(
+            hook.on_collision(&at(2.0)),
+            CollisionResolution::HumanContinues
+        );
+    }
 }
