@@ -106,20 +106,8 @@ pub fn bench_scenarios(a: &BenchScenariosArgs) -> Result<ExitCode, String> {
                 };
                 let best = yardstick(&s).ok().map(|y| y.schedule);
                 let (team, wall) = timed(&s, a.seed)?;
-                let robots: Vec<String> = s
-                    .file
-                    .agents
-                    .robots
-                    .iter()
-                    .map(|r| r.name.clone())
-                    .collect();
-                let humans: Vec<String> = s
-                    .file
-                    .agents
-                    .humans
-                    .iter()
-                    .map(|h| h.name.clone())
-                    .collect();
+                let robots = s.file.agents.robot_names();
+                let humans = s.file.agents.human_names();
                 let alone = |keep: &[String]| -> Result<Option<RunReport>, String> {
                     if keep.is_empty() || s.file.request.is_some() {
                         return Ok(None);

@@ -432,13 +432,7 @@ pub fn run(a: &RunArgs) -> Result<ExitCode, CliError> {
         ),
         None => None,
     };
-    let people: Vec<String> = scenario
-        .file
-        .agents
-        .humans
-        .iter()
-        .map(|h| h.name.clone())
-        .collect();
+    let people = scenario.file.agents.human_names();
     let live = match (early, a.serve) {
         (Some(mut live), _) => {
             live.set_people(&people);

@@ -122,14 +122,8 @@ pub fn with_tree(s: &Scenario, tree: &Node) -> Result<Scenario, DemoError> {
     changed.file.tree = Some(YamlNode::Text(tree.to_string()));
     changed.file.request = None;
     changed.conversation.clear();
-    let everyone: Vec<String> = s
-        .file
-        .agents
-        .robots
-        .iter()
-        .map(|r| r.name.clone())
-        .chain(s.file.agents.humans.iter().map(|h| h.name.clone()))
-        .collect();
+    let mut everyone = s.file.agents.robot_names();
+    everyone.extend(s.file.agents.human_names());
     changed
         .with_only(&everyone)
         .map_err(|e| DemoError::TreeDoesNotFit {

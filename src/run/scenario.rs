@@ -115,6 +115,18 @@ pub struct AgentsFile {
     pub humans: Vec<HumanFile>,
 }
 
+impl AgentsFile {
+    /// The robots' names, in file order.
+    pub fn robot_names(&self) -> Vec<String> {
+        self.robots.iter().map(|r| r.name.clone()).collect()
+    }
+
+    /// The people's names, in file order.
+    pub fn human_names(&self) -> Vec<String> {
+        self.humans.iter().map(|h| h.name.clone()).collect()
+    }
+}
+
 impl Default for AgentsFile {
     fn default() -> Self {
         AgentsFile {

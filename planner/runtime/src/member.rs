@@ -886,6 +886,16 @@ mod tests {
         }
     }
 
+    /// A timed executor that takes 3 s for every behavior of `tree`.
+    fn three_s_each(tree: &FlatTree) -> TimedExecutor {
+        TimedExecutor::with_durations(
+            tree.behaviors
+                .iter()
+                .map(|b| (*b, Duration::from_secs(3)))
+                .collect(),
+        )
+    }
+
     /// The person's answer comes at `answer_at`: until then the dialogue is pending.
     struct AnswersAt {
         answer_at: Time,
@@ -918,15 +928,10 @@ mod tests {
             cfg
         };
         let robot = Agent::new(config(AgentConfig::robot("robot")), tree.clone());
-        let durations = tree
-            .behaviors
-            .iter()
-            .map(|b| (*b, Duration::from_secs(3)))
-            .collect();
         let mut robot = Member::new(
             robot,
             net.endpoint(&AgentId::new("robot")),
-            TimedExecutor::with_durations(durations),
+            three_s_each(&tree),
         );
         let person = Agent::new(config(AgentConfig::human("anna")), tree.clone());
         let mut person = Member::new(person, net.endpoint(&AgentId::new("anna")), Watched);
@@ -998,15 +1003,10 @@ mod tests {
         let mut cfg = AgentConfig::robot("robot");
         cfg.team = Some([AgentId::new("robot")].into());
         let agent = Agent::new(cfg, tree.clone());
-        let durations = tree
-            .behaviors
-            .iter()
-            .map(|b| (*b, Duration::from_secs(3)))
-            .collect();
         let mut member = Member::new(
             agent,
             net.endpoint(&AgentId::new("robot")),
-            TimedExecutor::with_durations(durations),
+            three_s_each(&tree),
         );
         let rc = MemberConfig {
             max_time: Some(Duration::from_secs(60)),
