@@ -215,33 +215,61 @@ pub fn bench_timing(
 #[derive(Debug, Clone, PartialEq)]
 pub struct PlaceBenchLine {
     pub chain: String,
-    /// Stopping at every waypoint (approach, grasp, lift, transport, place, retreat).
-    pub stopping_s: f64,
+    /// The default plan: stopping at every waypoint (approach, grasp, lift, transport, place,
+    /// retreat), each straight leg timed along its path (`PickPlaceConfig::along_path`).
+    pub along_path_s: f64,
+    /// The same stops, Ruckig through a waypoint every 4 cm of each leg (before `along_path`).
+    pub waypoints_s: f64,
     /// Stopping only where the gripper acts (`PickPlaceConfig::blend`, off by default).
     pub blended_s: f64,
-    /// No motion along the blended plan's path, stopping where the gripper acts, can be
-    /// shorter: per motion, its slowest joint's rest-to-rest minimum time for its path length.
+    /// No motion along the default plan's path with the same stops can be shorter: per
+    /// motion, its slowest joint's rest-to-rest minimum time for its path length.
     pub lower_bound_s: f64,
+    /// The same bound for the blended plan's path and its three motions.
+    pub blended_lower_bound_s: f64,
 }
 
 impl std::fmt::Display for PlaceBenchLine {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         write!(
             f,
-            "place {}: {:.2} s stopping at every waypoint, {:.2} s blended, lower bound {:.2} s for the same path (blended at {:.0} % of the bound's speed; gripper waits not included)",
+            "place {}: {:.2} s along the path (lower bound {:.2} s for the same path and stops, {:.0} % of its speed), {:.2} s through waypoints, {:.2} s blended (bound {:.2} s); gripper waits not included",
             self.chain,
-            self.stopping_s,
-            self.blended_s,
+            self.along_path_s,
             self.lower_bound_s,
-            100.0 * self.lower_bound_s / self.blended_s.max(1e-9)
+            100.0 * self.lower_bound_s / self.along_path_s.max(1e-9),
+            self.waypoints_s,
+            self.blended_s,
+            self.blended_lower_bound_s,
         )
     }
 }
 
+/// The lower bound of [`crate::timing::path_lower_bound`] for `plan`'s path, one motion between
+/// each pair of neighbouring `stops`.
+fn bound_between(
+    arm: &ArmKinematics,
+    plan: &crate::PickPlacePlan,
+    stops: &[Duration],
+) -> Result<f64, KinematicsError> {
+    let t = &plan.trajectory;
+    let mut bound = 0.0;
+    for w in stops.windows(2) {
+        let path: Vec<Vec<f64>> = t
+            .points
+            .iter()
+            .filter(|p| p.time_from_start >= w[0] && p.time_from_start <= w[1])
+            .map(|p| p.positions.clone())
+            .collect();
+        bound += crate::timing::path_lower_bound(arm, &path, &TimingConfig::default())?;
+    }
+    Ok(bound)
+}
+
 /// One pick and place per Baxter arm from the tuck pose (the twins' start), an object 0.2 m
 /// across the table from its target, with the default [`crate::PickPlaceConfig`] timing:
-/// its duration stopping at every waypoint, blended, and the lower bound of
-/// [`crate::timing::path_lower_bound`] for the blended path's three motions.
+/// its duration along the path (the default), through waypoints, blended, and the lower
+/// bounds of [`crate::timing::path_lower_bound`] for the default and the blended plan.
 pub fn bench_place() -> Result<Vec<PlaceBenchLine>, KinematicsError> {
     use nalgebra::Isometry3;
     let model = teamtree_urdf::baxter();
@@ -252,7 +280,7 @@ pub fn bench_place() -> Result<Vec<PlaceBenchLine>, KinematicsError> {
         ("right", -0.2, [0.08, -1.0, 1.19, 1.94, -0.67, 1.03, 0.5]),
     ] {
         let arm = ArmKinematics::from_model(&model, &format!("{side}_gripper"))?;
-        let plan = |blend: bool| {
+        let plan = |blend: bool, along_path: bool| {
             crate::plan_pick_and_place(
                 &arm,
                 &table,
@@ -261,34 +289,31 @@ pub fn bench_place() -> Result<Vec<PlaceBenchLine>, KinematicsError> {
                 &tuck,
                 &crate::PickPlaceConfig {
                     blend,
+                    along_path,
                     ..crate::PickPlaceConfig::default()
                 },
             )
         };
-        let stopping = plan(false)?;
-        let blended = plan(true)?;
-        let t = &blended.trajectory;
-        let cuts = [
+        let along = plan(false, true)?;
+        let waypoints = plan(false, false)?;
+        let blended = plan(true, false)?;
+        let mut stops: Vec<Duration> = std::iter::once(Duration::ZERO)
+            .chain(along.waypoints.iter().map(|w| w.time))
+            .collect();
+        stops.dedup();
+        let blended_stops = [
             Duration::ZERO,
             blended.grasp_time,
             blended.release_time,
-            t.duration(),
+            blended.trajectory.duration(),
         ];
-        let mut bound = 0.0;
-        for w in cuts.windows(2) {
-            let path: Vec<Vec<f64>> = t
-                .points
-                .iter()
-                .filter(|p| p.time_from_start >= w[0] && p.time_from_start <= w[1])
-                .map(|p| p.positions.clone())
-                .collect();
-            bound += crate::timing::path_lower_bound(&arm, &path, &TimingConfig::default())?;
-        }
         lines.push(PlaceBenchLine {
             chain: arm.name().to_string(),
-            stopping_s: stopping.trajectory.duration().as_secs_f64(),
-            blended_s: t.duration().as_secs_f64(),
-            lower_bound_s: bound,
+            along_path_s: along.trajectory.duration().as_secs_f64(),
+            waypoints_s: waypoints.trajectory.duration().as_secs_f64(),
+            blended_s: blended.trajectory.duration().as_secs_f64(),
+            lower_bound_s: bound_between(&arm, &along, &stops)?,
+            blended_lower_bound_s: bound_between(&arm, &blended, &blended_stops)?,
         });
     }
     Ok(lines)

@@ -12,6 +12,7 @@ pub mod calibrate;
 mod error;
 pub mod frames;
 pub mod ik;
+pub mod path_timing;
 pub mod pick;
 pub mod timing;
 
@@ -25,6 +26,7 @@ pub use calibrate::{
 pub use error::{KinematicsError, UnreachableReason};
 pub use frames::{utc_date, CalibrationRecord, FrameTree, PoseEntry};
 pub use ik::{IkFailure, IkOptions, IkSolution, PosturePreference, SplitMix64};
+pub use path_timing::time_along_path;
 pub use pick::{
     diagnose, plan_pick_and_place, plan_pick_pour_and_place, Phase, PickPlaceConfig, PickPlacePlan,
     Pour, Waypoint,

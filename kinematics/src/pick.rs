@@ -10,6 +10,7 @@ use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use teamtree_hal::JointTrajectory;
 
 use crate::ik::{IkOptions, PosturePreference};
+use crate::path_timing::time_along_path;
 use crate::timing::{check_trajectory, concat, time_path, TimingConfig};
 use crate::{ArmKinematics, KinematicsError, UnreachableReason};
 
@@ -58,6 +59,11 @@ pub struct PickPlaceConfig {
     pub cartesian_step: f64,
     /// Largest joint change between neighbouring IK points before it counts as a flip (rad).
     pub max_joint_step: f64,
+    /// Time each straight leg along the spline through all its IK points, one jerk-limited
+    /// profile per leg ([`crate::path_timing`]): the tip keeps to the line. Off: Ruckig through
+    /// every `waypoint_stride`-th point, the joints free between them. Blended plans always
+    /// use the waypoints.
+    pub along_path: bool,
     /// Every n-th IK point is handed to Ruckig as a pass-through waypoint.
     pub waypoint_stride: usize,
     /// The same for the transport at carry height. Its end only (`usize::MAX`) was measured
@@ -92,6 +98,7 @@ impl Default for PickPlaceConfig {
             ),
             cartesian_step: 0.01,
             max_joint_step: 0.25,
+            along_path: true,
             waypoint_stride: 4,
             transport_stride: 4,
             ik: IkOptions {
@@ -525,10 +532,16 @@ fn plan_moves(
         let mut legs: Vec<(Leg, usize)> = vec![((q_approach.clone(), to_grasp), stride)];
         legs.extend(carry_legs);
         legs.push(((q_place.clone(), to_retreat), stride));
-        for ((from, leg), _) in legs {
+        for ((from, leg), st) in legs {
             let mut path = vec![from];
-            path.extend(thin(leg, stride));
-            concat(&mut traj, &timed(path)?);
+            let leg_traj = if cfg.along_path {
+                path.extend(leg);
+                time_along_path(arm, &path, &cfg.timing)?
+            } else {
+                path.extend(thin(leg, st));
+                timed(path)?
+            };
+            concat(&mut traj, &leg_traj);
             ends.push(traj.duration());
         }
         traj
@@ -640,6 +653,70 @@ mod tests {
             .find(|p| p.time_from_start == lift)
             .unwrap();
         assert!(p.velocities.iter().all(|v| v.abs() < 1e-9));
+    }
+
+    /// The largest distance of the tip from the straight line `a`-`b` while `traj` goes
+    /// from `from` to `to`.
+    fn off_line(
+        arm: &ArmKinematics,
+        traj: &JointTrajectory,
+        (from, to): (Duration, Duration),
+        (a, b): (Vector3<f64>, Vector3<f64>),
+    ) -> f64 {
+        let dir = (b - a).normalize();
+        traj.points
+            .iter()
+            .filter(|p| p.time_from_start >= from && p.time_from_start <= to)
+            .map(|p| {
+                let x = arm.fk(&p.positions).unwrap().translation.vector - a;
+                (x - dir * x.dot(&dir)).norm()
+            })
+            .fold(0.0, f64::max)
+    }
+
+    #[test]
+    fn timing_along_the_path_keeps_the_tip_on_the_line_and_is_sooner() {
+        let arm = left();
+        let plan = |along_path: bool| {
+            plan_pick_and_place(
+                &arm,
+                &table(),
+                &on_table(0.0, 0.0),
+                &on_table(0.05, 0.2),
+                &tuck(),
+                &PickPlaceConfig {
+                    along_path,
+                    ..PickPlaceConfig::default()
+                },
+            )
+            .unwrap()
+        };
+        let (along, waypoints) = (plan(true), plan(false));
+        check_trajectory(&arm, &along.trajectory, &PickPlaceConfig::default().timing).unwrap();
+        use Phase::*;
+        let mut worst = [0.0f64; 2];
+        for (i, p) in [&along, &waypoints].into_iter().enumerate() {
+            for (x, y) in [
+                (Approach, Grasp),
+                (Grasp, Lift),
+                (Lift, Transport),
+                (Transport, Place),
+            ] {
+                let (x, y) = (p.waypoint(x).unwrap(), p.waypoint(y).unwrap());
+                let line = (x.pose.translation.vector, y.pose.translation.vector);
+                worst[i] = worst[i].max(off_line(&arm, &p.trajectory, (x.time, y.time), line));
+            }
+        }
+        let (a, w) = (along.trajectory.duration(), waypoints.trajectory.duration());
+        println!(
+            "FIGURES along the path {:.2} s, tip at most {:.2} mm off the lines; through waypoints {:.2} s, {:.2} mm",
+            a.as_secs_f64(),
+            worst[0] * 1e3,
+            w.as_secs_f64(),
+            worst[1] * 1e3
+        );
+        assert!(worst[0] < 0.5e-3, "{} mm off the line", worst[0] * 1e3);
+        assert!(a < w, "along the path {a:?} vs through waypoints {w:?}");
     }
 
     #[test]

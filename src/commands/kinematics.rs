@@ -24,8 +24,8 @@ pub struct BenchIkArgs {
     pub no_timing: bool,
     /// One JSON document on standard output: `ik` (chain, samples, successes,
     /// success_percent, mean_ms, median_ms), and unless --no-timing `timing` (chain, mode,
-    /// samples, mean_ms, median_ms, mean_motion_s) and `place` (chain, stopping_s, blended_s,
-    /// lower_bound_s).
+    /// samples, mean_ms, median_ms, mean_motion_s) and `place` (chain, along_path_s,
+    /// waypoints_s, blended_s, lower_bound_s, blended_lower_bound_s).
     #[arg(long)]
     pub json: bool,
 }
@@ -116,9 +116,11 @@ pub fn bench_ik(args: &BenchIkArgs) -> Result<(), Box<dyn std::error::Error>> {
             .map(|l| {
                 serde_json::json!({
                     "chain": l.chain,
-                    "stopping_s": l.stopping_s,
+                    "along_path_s": l.along_path_s,
+                    "waypoints_s": l.waypoints_s,
                     "blended_s": l.blended_s,
                     "lower_bound_s": l.lower_bound_s,
+                    "blended_lower_bound_s": l.blended_lower_bound_s,
                 })
             })
             .collect();
