@@ -31,7 +31,7 @@ use super::report::{
 use super::scenario::{AllocationMode, Backend, CameraMode, FaultKind, Scenario, SpeechFile};
 use super::seat::{member_error, Body, Seat};
 use super::settle::{settle_raised, FaultBook, FaultCx};
-use super::timing::{person_prior, robot_durations};
+use super::timing::{person_prior, person_priors, robot_durations};
 use super::voice::Voice;
 
 /// Watches a run as it goes: progress lines, and what `--record` writes.
@@ -433,7 +433,11 @@ impl<'a> RunLoop<'a> {
                     "killed (injected): its arm stops and it goes silent".to_string()
                 }
                 FaultKind::Drop => {
-                    r.drop_object().map_err(device)?;
+                    if !r.drop_object().map_err(device)? {
+                        // Nothing in the hand yet: it lets go of the next thing it holds.
+                        *fired = false;
+                        continue;
+                    }
                     "the gripper lets go (injected)".to_string()
                 }
                 FaultKind::Miss => {
@@ -1124,6 +1128,11 @@ fn robot_agent(
     if s.file.allocation == AllocationMode::Time {
         agent.use_time(AllocationConfig {
             person_prior: person_prior(s).unwrap_or(AllocationConfig::default().person_prior),
+            priors: person_priors(s)
+                .into_iter()
+                .map(|(name, d)| (AgentId::new(&name), d))
+                .collect(),
+            requesters: s.file.request.iter().map(|r| AgentId::new(&r.by)).collect(),
             ..AllocationConfig::default()
         });
         for (b, d) in robot_durations(tree, exec) {

@@ -75,21 +75,42 @@ pub fn person_prior(s: &Scenario) -> Option<f64> {
         .agents
         .humans
         .iter()
-        .flat_map(|h| {
-            s.tree.behaviors.iter().filter_map(move |b| {
-                let name = &s.tree.node(*b).behavior()?.object;
-                let o = s.file.objects.iter().find(|o| &o.name == name)?;
-                Some(person_duration(
-                    h,
-                    h.rest,
-                    (o.pose, o.target),
-                    true,
-                    carry_lift(s),
-                ))
-            })
-        })
+        .flat_map(|h| prior_durations(s, h))
         .collect();
+    mean(&v)
+}
+
+/// The same for each person of the scenario (what the robots are told of each teammate).
+pub fn person_priors(s: &Scenario) -> Vec<(String, f64)> {
+    s.file
+        .agents
+        .humans
+        .iter()
+        .filter_map(|h| Some((h.name.clone(), mean(&prior_durations(s, h))?)))
+        .collect()
+}
+
+fn mean(v: &[f64]) -> Option<f64> {
     (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64)
+}
+
+/// `h`'s duration of each behavior of the scenario from rest, with the pause.
+fn prior_durations(s: &Scenario, h: &HumanFile) -> Vec<f64> {
+    s.tree
+        .behaviors
+        .iter()
+        .filter_map(|b| {
+            let name = &s.tree.node(*b).behavior()?.object;
+            let o = s.file.objects.iter().find(|o| &o.name == name)?;
+            Some(person_duration(
+                h,
+                h.rest,
+                (o.pose, o.target),
+                true,
+                carry_lift(s),
+            ))
+        })
+        .collect()
 }
 
 /// The arm's expected duration of every behavior of `tree` from where it is now.

@@ -339,7 +339,6 @@ impl Agent {
         }
     }
 
-    /// Choose the child a SKILL node runs (from the semantic module). Shared with peers.
     /// Choose what to claim by expected finish times (see `allocation.rs`) with `cfg`; the
     /// durations come from [`Agent::set_duration`].
     pub fn use_time(&mut self, cfg: AllocationConfig) {
@@ -365,6 +364,7 @@ impl Agent {
         self.alloc.as_ref().map(|a| a.person_estimate(person))
     }
 
+    /// Choose the child a SKILL node runs (from the semantic module). Shared with peers.
     pub fn choose_skill(&mut self, skill: NodeId, child: usize) {
         if self.tree.node(skill).goal() == Some(Goal::Skill)
             && child < self.tree.node(skill).children.len()

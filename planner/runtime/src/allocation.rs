@@ -31,6 +31,9 @@
 //!    A step this robot cannot plan goes the seed's way after the same wait when nobody in the
 //!    team could do it (four waits when another robot is assumed able): it tries, and the
 //!    executor's Unreachable fault asks for help as before.
+//!    A person who asked for the task ([`AllocationConfig::requesters`]: "I am thirsty", and
+//!    the robot makes tea) is served, not counted on: no step is left to them until they are
+//!    seen working on one, and from then on they count like anyone else.
 //! 4. **Nothing else changes.** The choice becomes an ordinary claim: the claim protocol, the
 //!    acknowledgements and the tie-break between robots are the same, and a person is never
 //!    blocked or overridden (people are only observed; what they do is theirs). Trees the
@@ -58,6 +61,9 @@ const STUCK_WAITS: u32 = 4;
 pub struct AllocationConfig {
     /// A person's expected duration of one behavior before any is seen, seconds.
     pub person_prior: f64,
+    /// The same for named people (what the robots were told of them), in place of
+    /// `person_prior`.
+    pub priors: BTreeMap<AgentId, f64>,
     /// How many seen behaviors the prior counts as.
     pub prior_weight: f64,
     /// How long a free person who is counted on may stay idle before robots stop counting on
@@ -70,6 +76,9 @@ pub struct AllocationConfig {
     pub replan: Duration,
     /// Most eligible behaviors weighed per decision (the best by potential).
     pub candidates: usize,
+    /// People who asked for the task (a spoken request the robots serve): nothing is left to
+    /// them until they are seen working.
+    pub requesters: BTreeSet<AgentId>,
     /// Rollouts schedule at most this many of the behaviors still to do (the first in tree
     /// order, with the candidates and the work under way): a list schedule costs about the
     /// square of its length, and what lies further on weighs alike on every option.
@@ -80,12 +89,14 @@ impl Default for AllocationConfig {
     fn default() -> Self {
         AllocationConfig {
             person_prior: 3.0,
+            priors: BTreeMap::new(),
             prior_weight: 1.0,
             person_wait: Duration::from_millis(3500),
             person_wait_again: Duration::from_millis(500),
             replan: Duration::from_millis(500),
             candidates: 6,
             horizon: 48,
+            requesters: BTreeSet::new(),
         }
     }
 }
@@ -110,6 +121,8 @@ struct Seen {
     idle_since: Time,
     /// Passed on a step since it was last seen working.
     passed_since_work: bool,
+    /// Seen working at all.
+    worked: bool,
 }
 
 /// A live teammate for one decision.
@@ -180,9 +193,11 @@ impl Allocation {
             count: 0,
             idle_since: now,
             passed_since_work: false,
+            worked: false,
         });
         if on.is_some() {
             s.passed_since_work = false;
+            s.worked = true;
         }
         if s.on.map(|(n, _)| n) == on {
             return;
@@ -202,11 +217,22 @@ impl Allocation {
     /// A person's expected duration of one behavior.
     pub fn person_estimate(&self, id: &AgentId) -> f64 {
         let (sum, count) = self.seen.get(id).map_or((0.0, 0), |s| (s.sum, s.count));
+        let prior = self
+            .cfg
+            .priors
+            .get(id)
+            .copied()
+            .unwrap_or(self.cfg.person_prior);
         let w = self.cfg.prior_weight.max(0.0);
         if count == 0 && w == 0.0 {
-            return self.cfg.person_prior;
+            return prior;
         }
-        (self.cfg.person_prior * w + sum) / (w + count as f64)
+        (prior * w + sum) / (w + count as f64)
+    }
+
+    /// A person who asked for the task and has not been seen working.
+    fn served(&self, id: &AgentId) -> bool {
+        self.cfg.requesters.contains(id) && !self.seen.get(id).is_some_and(|s| s.worked)
     }
 
     fn own_duration(&self, n: NodeId) -> Option<f64> {
@@ -324,8 +350,10 @@ impl Allocation {
             if w == 0 {
                 self.own_duration(n)
             } else if let Some(id) = humans[w] {
-                // Not a step this person passed on.
-                (!self.passed.contains(&(id.clone(), n))).then_some(estimates[w])
+                // Not a step this person passed on, nor one for a requester who has not
+                // joined in.
+                (!self.passed.contains(&(id.clone(), n)) && !self.served(id))
+                    .then_some(estimates[w])
             } else {
                 self.peer_duration(n)
             }
@@ -582,6 +610,50 @@ mod tests {
         assert_eq!(s.len(), 1, "{s:?}");
         assert_eq!(s[0].1, "PLACE c");
         assert!(s[0].0 < 1.0, "{s:?}");
+    }
+
+    #[test]
+    fn a_person_who_asked_for_the_task_is_served_until_they_join_in() {
+        let asked = || AllocationConfig {
+            requesters: [AgentId::new("human")].into(),
+            ..cfg(2.0)
+        };
+        // "I am thirsty": the robot does not wait for the person who asked.
+        let s = run(
+            "((PLACE cup)THEN(PLACE tea))",
+            &|_| 8.0,
+            asked(),
+            20.0,
+            &mut |_, _| {},
+        );
+        assert_eq!(s.len(), 2, "{s:?}");
+        assert!(s[0].0 < 0.5, "waited for the person who asked: {s:?}");
+        // The requester joins in (takes a at once): from then on b, free from 2 s while they
+        // think, is left to them like to anyone else, and they take it at 2.5 s.
+        let mut person = |h: &mut Agent, t: Time| {
+            let (a, b) = (NodeId(1), NodeId(2));
+            let at = |s: f64| t == Time::from_secs_f64(s);
+            if at(0.0) {
+                h.start_observed(a, t);
+            }
+            if at(2.0) {
+                h.finish(a, t);
+            }
+            if at(2.5) {
+                h.start_observed(b, t);
+            }
+            if at(4.5) {
+                h.finish(b, t);
+            }
+        };
+        let s = run(
+            "((PLACE a)THEN(PLACE b))",
+            &|_| 8.0,
+            asked(),
+            10.0,
+            &mut person,
+        );
+        assert!(s.is_empty(), "the robot took the requester's work: {s:?}");
     }
 
     #[test]
