@@ -1,6 +1,9 @@
 # Tabletop assembly (seed Fig. 6.3): two legs, then two bars, then one of two tops. Two arms and
 # a stubborn person who never yields in a dialogue; the left gripper lets go once (an injected
-# fault) and the team recovers.
+# fault, the first time it holds something after 6 s) and the team recovers. With the
+# time-aware allocation (the default) the person, faster at every step of this chain, builds it
+# alone and the arms never hold anything; `teamtree run examples/tabletop.scenario.yaml
+# --allocation seed` shows the seed's team, the drop and its dialogue.
 name: tabletop assembly
 tree:
   then:

@@ -57,6 +57,10 @@ pub struct RunArgs {
     /// depth frames; one person) or target (no inference: told after the scenario's notice).
     #[arg(long, value_parser = ["oracle", "render", "target"])]
     pub camera: Option<String>,
+    /// Override how the robots choose what to claim: time (by expected finish times, the
+    /// default of a scenario without `allocation:`) or seed (the seed's activation potential).
+    #[arg(long, value_parser = ["time", "seed"])]
+    pub allocation: Option<String>,
     /// Also publish the intent system's object status (teamtree_msgs/ObjectStatus on
     /// /teamtree/object_status) and every dialogue turn (teamtree_msgs/DialogueTurn on
     /// /teamtree/dialogue) live on this ROS 2 domain, for rviz/Foxglove/ros2 topic echo.
@@ -395,6 +399,11 @@ pub fn run(a: &RunArgs) -> Result<ExitCode, CliError> {
     match a.backend.as_deref() {
         Some("mujoco") => scenario.file.backend = teamtree::run::Backend::Mujoco,
         Some("kinematic") => scenario.file.backend = teamtree::run::Backend::Kinematic,
+        _ => {}
+    }
+    match a.allocation.as_deref() {
+        Some("time") => scenario.file.allocation = teamtree::run::AllocationMode::Time,
+        Some("seed") => scenario.file.allocation = teamtree::run::AllocationMode::Seed,
         _ => {}
     }
     match a.camera.as_deref() {

@@ -339,7 +339,8 @@ pub enum SpeechFile {
 pub enum FaultKind {
     /// The robot's process dies: its arm stops and it goes silent; the others take over.
     Kill,
-    /// The robot's gripper lets go of whatever it holds.
+    /// The robot's gripper lets go of whatever it holds (at `at`, or the first moment after
+    /// it that it holds something).
     Drop,
     /// The robot's next grasp misses: its view of the object is off by `offset` (a perception
     /// error), so the fingers close on nothing and the gripper reports it.

@@ -300,20 +300,51 @@ max_time: 90
 fn a_dropped_object_is_put_back_and_retried() {
     // The gripper lets go while carrying (injected); the gripper signal shows it, the person
     // puts the cup back where it was, and the arm tries again.
-    let s = inline(
+    let r = dropped_and_retried("6.0");
+    let helped: Vec<_> = r
+        .executions
+        .iter()
+        .filter(|e| e.agent == "human1")
+        .map(|e| e.outcome)
+        .collect();
+    assert_eq!(helped, vec![ExecOutcome::Helped], "{}", transcript(&r));
+}
+
+#[test]
+fn a_drop_due_before_the_arm_holds_anything_waits_for_the_grasp() {
+    // Due at 0.5 s, while the arm is still on its way: it lets go once the cup is in the
+    // gripper (at the grasp, so the cup stays where it was and nobody needs to put it back).
+    let r = dropped_and_retried("0.5");
+    let injected = r
+        .lines
+        .iter()
+        .find(|l| l.text.contains("lets go (injected)"))
+        .unwrap_or_else(|| panic!("no injected drop\n{}", transcript(&r)));
+    // The arm needs more than 3 s from its start to the cup.
+    let started = r
+        .executions
+        .iter()
+        .find(|e| e.agent == "left")
+        .map(|e| e.start)
+        .unwrap_or_default();
+    assert!(injected.at > started + 3.0, "{}", transcript(&r));
+}
+
+fn dropped_and_retried(at: &str) -> RunReport {
+    let s = inline(&format!(
         r#"
 tree: "(PLACE cup)"
 allocation: seed
 agents:
-  robots: [{ name: left, arm: left }]
-  humans: [{ name: human1, start_after: 60.0 }]
+  robots: [{{ name: left, arm: left }}]
+  humans: [{{ name: human1, start_after: 60.0 }}]
 objects:
-  - { name: cup, pose: [0.0, 0.10, 0.04], target: [-0.15, 0.0, 0.04] }
+  - {{ name: cup, pose: [0.0, 0.10, 0.04], target: [-0.15, 0.0, 0.04] }}
 faults:
-  - { at: 6.0, agent: left, kind: drop }
+  - {{ at: {at}, agent: left, kind: drop }}
 max_time: 60
-"#,
-    );
+"#
+    ));
     let r = run(&s, None);
     assert_all_placed(&r);
     let dropped = r
@@ -326,13 +357,7 @@ max_time: 60
         said(&r, "left").first().map(String::as_str),
         Some("I dropped the cup. Can we try again?")
     );
-    let helped: Vec<_> = r
-        .executions
-        .iter()
-        .filter(|e| e.agent == "human1")
-        .map(|e| e.outcome)
-        .collect();
-    assert_eq!(helped, vec![ExecOutcome::Helped], "{}", transcript(&r));
+    r
 }
 
 #[test]

@@ -202,9 +202,13 @@ impl ArmExecutor {
         Some(plan.trajectory.duration().as_secs_f64() + waits * GRIPPER_WAIT.as_secs_f64())
     }
 
-    /// The gripper lets go (an injected fault); the job notices.
-    pub fn drop_object(&mut self) -> Result<(), HalError> {
-        self.gripper.open().map(|_| ())
+    /// The gripper lets go (an injected fault); the job notices. `false`, and nothing done,
+    /// when it holds nothing.
+    pub fn drop_object(&mut self) -> Result<bool, HalError> {
+        if self.gripper.state()?.status != GripperStatus::Gripping {
+            return Ok(false);
+        }
+        self.gripper.open().map(|_| true)
     }
 
     /// Where the object of `behavior` goes: its target, where it is (PICK, HOLD), or the
