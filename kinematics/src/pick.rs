@@ -79,10 +79,12 @@ pub struct PickPlaceConfig {
     /// Stop only where the gripper acts (at the grasp and at the place): the approach point,
     /// the top of the lift and the point above the target are passed through without
     /// stopping, since nothing is touched there (a PICK, whose motion ends at the top of the
-    /// lift, must not blend). Off by default: one PLACE gains only 1.7 % (8.29 -> 8.15 s,
-    /// `teamtree bench ik`), and with it the ROS 2 tea table on the MuJoCo twin failed 2 of 4
-    /// loaded full-suite runs (the arm, sooner over the apple, backs off while the person
-    /// carries it and the apple ends 12 cm off); turn it on once that is understood.
+    /// lift, must not blend). Off by default: it gains only 1.7 % over the same waypoints
+    /// stopping (8.29 -> 8.15 s, `teamtree bench ik`), stopping along the path
+    /// (`along_path`) is sooner still (7.84 s), and with it the ROS 2 tea table on the MuJoCo
+    /// twin failed 2 of 4 loaded full-suite runs (the arm, sooner over the apple, backs off
+    /// while the person carries it and the apple ends 12 cm off). What would pay is blending
+    /// along the path through rounded corners (the bound for the blended path is 4.88 s).
     pub blend: bool,
 }
 
@@ -606,6 +608,7 @@ mod tests {
     #[test]
     fn a_blended_plan_stops_only_where_the_gripper_acts_and_is_sooner() {
         let arm = left();
+        // Against the same Ruckig waypoints stopping at every leg (what blending joins up).
         let plan = |blend: bool| {
             plan_pick_and_place(
                 &arm,
@@ -615,6 +618,7 @@ mod tests {
                 &tuck(),
                 &PickPlaceConfig {
                     blend,
+                    along_path: false,
                     ..PickPlaceConfig::default()
                 },
             )
