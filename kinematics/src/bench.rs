@@ -6,8 +6,9 @@ use std::time::{Duration, Instant};
 
 use teamtree_urdf::RobotModel;
 
-use crate::ik::{IkOptions, SplitMix64};
+use crate::ik::IkOptions;
 use crate::timing::{time_path, TimingConfig};
+use crate::Rng;
 use crate::{ArmKinematics, KinematicsError};
 
 /// One arm's result of [`bench_ik`].
@@ -105,7 +106,7 @@ pub fn bench_ik(
     let arms = bench_arms(urdf)?;
     let mut lines = Vec::new();
     for arm in &arms {
-        let mut rng = SplitMix64::new(seed);
+        let mut rng = Rng::new(seed);
         let mid = arm.mid_limits();
         let mut times = Vec::with_capacity(samples);
         let mut successes = 0;
@@ -178,7 +179,7 @@ pub fn bench_timing(
         .iter()
         .flat_map(|a| [(a, ("rest-to-rest", 2)), (a, ("via 1 waypoint", 3))])
     {
-        let mut rng = SplitMix64::new(seed);
+        let mut rng = Rng::new(seed);
         let mut times = Vec::with_capacity(samples);
         let mut motion = Duration::ZERO;
         for i in 0..samples {

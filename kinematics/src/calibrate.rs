@@ -1293,7 +1293,7 @@ pub fn calibrate_camera(
 #[cfg(test)]
 pub(crate) mod tests {
     use super::*;
-    use crate::SplitMix64;
+    use crate::Rng;
 
     pub const K: Intrinsics = Intrinsics {
         fx: 600.0,
@@ -1302,7 +1302,7 @@ pub(crate) mod tests {
         cy: 240.0,
     };
 
-    fn noise3(rng: &mut SplitMix64, sigma: f64) -> Vector3<f64> {
+    fn noise3(rng: &mut Rng, sigma: f64) -> Vector3<f64> {
         Vector3::new(rng.normal(), rng.normal(), rng.normal()) * sigma
     }
 
@@ -1338,13 +1338,13 @@ pub(crate) mod tests {
 
     /// 12 noisy points on the table (first at its origin, second 0.6 m along its x axis).
     pub fn table_points(seed: u64, sigma: f64) -> Vec<Point3<f64>> {
-        let mut rng = SplitMix64::new(seed);
+        let mut rng = Rng::new(seed);
         let truth = table_truth();
         let mut local = vec![Point3::origin(), Point3::new(0.6, 0.0, 0.0)];
         for _ in 0..10 {
             local.push(Point3::new(
-                rng.uniform(-0.3, 0.5),
-                rng.uniform(-0.4, 0.4),
+                rng.range_f64(-0.3, 0.5),
+                rng.range_f64(-0.4, 0.4),
                 0.0,
             ));
         }
@@ -1426,7 +1426,7 @@ pub(crate) mod tests {
         mm: f64,
         px: f64,
     ) -> (Vec<Point3<f64>>, Vec<Point2<f64>>) {
-        let mut rng = SplitMix64::new(seed);
+        let mut rng = Rng::new(seed);
         let camera_t_world = camera_truth().inverse();
         let mut pts = Vec::new();
         let mut pix = Vec::new();
@@ -1442,9 +1442,9 @@ pub(crate) mod tests {
                 )
             } else {
                 Point3::new(
-                    rng.uniform(0.55, 1.1),
-                    rng.uniform(-0.35, 0.35),
-                    rng.uniform(-0.25, 0.05),
+                    rng.range_f64(0.55, 1.1),
+                    rng.range_f64(-0.35, 0.35),
+                    rng.range_f64(-0.25, 0.05),
                 )
             };
             let q = K.project(&(camera_t_world * p)).expect("in front");
@@ -1514,7 +1514,7 @@ pub(crate) mod tests {
     /// where [`markers`] puts its 25 planar markers, printed to 0.1 mm, seen with `px` pixels
     /// of noise.
     fn board_corners(seed: u64, px: f64) -> (Vec<Point3<f64>>, Vec<Point2<f64>>) {
-        let mut rng = SplitMix64::new(seed);
+        let mut rng = Rng::new(seed);
         let camera_t_world = camera_truth().inverse();
         let (mut pts, mut pix) = (Vec::new(), Vec::new());
         for i in 0..25 {
@@ -1597,17 +1597,17 @@ pub(crate) mod tests {
         arm_deg: f64,
         px: f64,
     ) -> Vec<(Isometry3<f64>, Vec<Point2<f64>>)> {
-        let mut rng = SplitMix64::new(seed);
+        let mut rng = Rng::new(seed);
         let center = board_truth() * Point3::new(0.16, 0.12, 0.0);
         let board = board_points();
         (0..20)
             .map(|_| {
-                let tilt = rng.uniform(10f64.to_radians(), 45f64.to_radians());
-                let az = rng.uniform(0.0, std::f64::consts::TAU);
+                let tilt = rng.range_f64(10f64.to_radians(), 45f64.to_radians());
+                let az = rng.range_f64(0.0, std::f64::consts::TAU);
                 let dir = Vector3::new(tilt.sin() * az.cos(), tilt.sin() * az.sin(), tilt.cos());
-                let eye = center + dir * rng.uniform(0.4, 0.55);
+                let eye = center + dir * rng.range_f64(0.4, 0.55);
                 let at = center + noise3(&mut rng, 0.02);
-                let camera = look_at(eye, at, rng.uniform(-1.5, 1.5));
+                let camera = look_at(eye, at, rng.range_f64(-1.5, 1.5));
                 let mount = camera * x_truth().inverse();
                 // Arm error: a position error in the base and an orientation error at the link.
                 let noisy_mount = Translation3::from(noise3(&mut rng, mm * 1e-3))

@@ -25,12 +25,14 @@ pub use calibrate::{
 };
 pub use error::{KinematicsError, UnreachableReason};
 pub use frames::{utc_date, CalibrationRecord, FrameTree, PoseEntry};
-pub use ik::{IkFailure, IkOptions, IkSolution, PosturePreference, SplitMix64};
+pub use ik::{IkFailure, IkOptions, IkSolution, PosturePreference};
 pub use path_timing::time_along_path;
 pub use pick::{
     diagnose, plan_pick_and_place, plan_pick_pour_and_place, Phase, PickPlaceConfig, PickPlacePlan,
     Pour, Waypoint,
 };
+/// The workspace's one PRNG (`teamtree_hal::Rng`).
+pub use teamtree_hal::Rng;
 pub use teamtree_urdf::nalgebra;
 pub use timing::{
     check_trajectory, concat, path_lower_bound, rest_to_rest_min_time, time_path, TimingConfig,

@@ -441,7 +441,7 @@ mod tests {
     #[test]
     fn trajectory_is_sampled_at_100_hz_and_respects_every_limit() {
         let arm = left();
-        let mut rng = crate::SplitMix64::new(2);
+        let mut rng = crate::Rng::new(2);
         let cfg = TimingConfig::default();
         for _ in 0..20 {
             let path: Vec<Vec<f64>> = (0..3).map(|_| arm.random_configuration(&mut rng)).collect();

@@ -12,7 +12,7 @@ use teamtree_kinematics::calibrate::{solve_pnp, Intrinsics};
 use teamtree_kinematics::nalgebra::{
     Isometry3, Matrix3, Point2, Point3, Rotation3, Translation3, UnitQuaternion, Vector2, Vector3,
 };
-use teamtree_kinematics::SplitMix64;
+use teamtree_kinematics::Rng;
 
 const K: Intrinsics = Intrinsics {
     fx: 600.0,
@@ -37,7 +37,7 @@ fn camera_truth() -> Isometry3<f64> {
 /// Points (the board's 100 corners on the table plane, or 40 loose markers in 3D) and their
 /// pixels with `px` pixels of noise.
 fn scene(seed: u64, planar: bool, px: f64) -> (Vec<Point3<f64>>, Vec<Point2<f64>>) {
-    let mut rng = SplitMix64::new(seed);
+    let mut rng = Rng::new(seed);
     let world_to_camera = camera_truth().inverse();
     let mut pts = Vec::new();
     if planar {
@@ -54,9 +54,9 @@ fn scene(seed: u64, planar: bool, px: f64) -> (Vec<Point3<f64>>, Vec<Point2<f64>
     } else {
         while pts.len() < 40 {
             let p = Point3::new(
-                rng.uniform(0.55, 1.1),
-                rng.uniform(-0.35, 0.35),
-                rng.uniform(-0.25, 0.05),
+                rng.range_f64(0.55, 1.1),
+                rng.range_f64(-0.35, 0.35),
+                rng.range_f64(-0.25, 0.05),
             );
             let seen = K
                 .project(&(world_to_camera * p))

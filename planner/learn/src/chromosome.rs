@@ -28,7 +28,7 @@ use teamtree_tree::Goal;
 
 use crate::demos::Demos;
 use crate::language::{positions, seq_mask, Eval, Expr, MAX_OBJECTS};
-use crate::rng::Rng;
+use crate::Rng;
 
 /// Every parameter of the seed's GA; defaults from the seed where it gives them.
 #[derive(Debug, Clone, PartialEq)]
@@ -183,7 +183,7 @@ impl Chromosome {
 /// with probability `p`.
 pub fn cross_pairs(pop: &mut [Chromosome], p: f64, rng: &mut Rng) {
     for i in (1..pop.len()).step_by(2) {
-        if rng.unit() < p {
+        if rng.f64() < p {
             let (a, b) = pop.split_at_mut(i);
             Chromosome::crossover(&mut a[i - 1], &mut b[0], rng);
         }

@@ -17,8 +17,8 @@ use std::collections::HashMap;
 
 use teamtree_tree::{Goal, Node, NodeKind};
 
-use crate::rng::Rng;
 use crate::LearnError;
+use crate::Rng;
 
 /// The most objects a learner or a language check handles (object sets are `u64` masks).
 pub const MAX_OBJECTS: usize = 64;

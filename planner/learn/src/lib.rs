@@ -28,7 +28,6 @@ mod demos;
 mod error;
 pub mod infer;
 pub mod language;
-mod rng;
 pub mod seed_ga;
 pub mod thesis_ga;
 
@@ -41,7 +40,8 @@ pub use language::{
     accepts, accepts_prefix, count_language, enumerate_language, same_language, sample_language,
     Expr,
 };
-pub use rng::Rng;
+/// The workspace's one PRNG (`teamtree_hal::Rng`).
+pub use teamtree_hal::Rng;
 use teamtree_tree::Node;
 
 /// Which learner to run.

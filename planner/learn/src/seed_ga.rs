@@ -50,7 +50,7 @@ use teamtree_tree::Goal;
 use crate::chromosome::{cross_pairs, Chromosome, GaConfig};
 use crate::demos::Demos;
 use crate::language::Expr;
-use crate::rng::Rng;
+use crate::Rng;
 use crate::{LearnError, Progress};
 
 /// What a rule makes of one demonstration: the Python's `(ok, lo, hi)`.
@@ -348,7 +348,7 @@ fn roulette(pop: &[Chromosome], fit: &[f64], k: usize, rng: &mut Rng) -> Vec<Chr
     }
     let mut chosen = Vec::with_capacity(k);
     for _ in 0..k {
-        let u = rng.unit() * total;
+        let u = rng.f64() * total;
         let at = running.partition_point(|&s| s <= u);
         if let Some(&i) = order.get(at) {
             chosen.push(pop[i]);
@@ -377,7 +377,7 @@ fn next_generation(
     offspring.extend((0..fresh).map(|_| gene(rng, book.objects)));
     cross_pairs(&mut offspring, config.crossover_prob, rng);
     for c in offspring.iter_mut() {
-        if rng.unit() < config.mutation_prob {
+        if rng.f64() < config.mutation_prob {
             mutate(c, rng, bound);
         }
     }

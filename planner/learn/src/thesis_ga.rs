@@ -19,7 +19,7 @@ use teamtree_tree::Goal;
 use crate::chromosome::{cross_pairs, Chromosome, Dictionary, GaConfig, CONSTRAINTS};
 use crate::demos::Demos;
 use crate::language::Expr;
-use crate::rng::Rng;
+use crate::Rng;
 use crate::{LearnError, Progress};
 
 /// What the GA ends with.
@@ -145,7 +145,7 @@ pub fn run(
         cross_pairs(&mut offspring, config.crossover_prob, &mut rng);
         // Line 16.
         for c in offspring.iter_mut() {
-            if rng.unit() < config.mutation_prob {
+            if rng.f64() < config.mutation_prob {
                 *c = mutate(*c, &mut rng, dict.len(), config);
             }
         }

@@ -20,7 +20,6 @@ mod hooks;
 pub mod invariants;
 mod member;
 mod message;
-mod rng;
 pub mod schedule;
 mod sightings;
 mod sim;
@@ -37,11 +36,12 @@ pub use member::{
     MemberReport, StartRefused, Started, Step, Supervisor, TimedExecutor, Watched,
 };
 pub use message::{claim_beats, AgentId, AgentKind, BitSet, Claim, Grant, PeerMessage, Seen};
-pub use rng::Rng;
 pub use sightings::{Settled, Sightings, SETTLE};
 pub use sim::{
     simulate, AgentSummary, AgentTimeline, Cut, DialoguePolicy, Execution, LogLine, Outcome,
     Restart, SimConfig, SimReport,
 };
 pub use state::{NodeState, Timeline};
+/// The workspace's one PRNG (`teamtree_hal::Rng`).
+pub use teamtree_hal::Rng;
 pub use transport::{InProcNetwork, InProcTransport, LinkConfig, Transport};
