@@ -95,19 +95,17 @@ fn main() -> ExitCode {
     let result: Result<ExitCode, CliError> = match &cli.command {
         Command::Check(a) => commands::check::run(a).map_err(CliError::from),
         Command::Run(a) => commands::run::run(a),
-        Command::Simulate(a) => commands::simulate::run(a).map_err(CliError::from),
+        Command::Simulate(a) => commands::simulate::run(a),
         Command::Agent(a) => commands::agent::run(a),
         Command::Bag(a) => commands::bag::run(a),
-        Command::BaxterEmulator(a) => commands::baxter::run(a).map_err(CliError::from),
+        Command::BaxterEmulator(a) => commands::baxter::run(a),
         Command::Demo(a) => commands::demo::run(a),
-        Command::Learn(a) => commands::learn::run(a)
-            .map(|()| ExitCode::SUCCESS)
-            .map_err(CliError::from),
+        Command::Learn(a) => commands::learn::run(a),
         Command::Ask(a) => commands::ask::run(a),
-        Command::Lab(a) => commands::lab::run(a).map_err(CliError::from),
-        Command::Twin(a) => commands::twin::run(a).map_err(CliError::from),
+        Command::Lab(a) => commands::lab::run(a),
+        Command::Twin(a) => commands::twin::run(a),
         Command::Calibrate(a) => commands::calibrate::calibrate(a).map(|()| ExitCode::SUCCESS),
-        Command::Bench(a) => commands::bench::run(a).map_err(CliError::from),
+        Command::Bench(a) => commands::bench::run(a),
         Command::View(a) => commands::view::run(a),
     };
     match result {

@@ -175,9 +175,24 @@ pub fn run(args: &BagArgs) -> Result<ExitCode, CliError> {
             let mut rec = Recorder::new(&link, specs).map_err(runtime)?;
             let stop = AtomicBool::new(false);
             let start = Instant::now();
+            let pb = match duration {
+                Some(d) => super::progress::bar(d.as_secs().max(1), "recording"),
+                None => super::progress::spinner("recording"),
+            };
             let stats = rec
-                .run(&mut bag, Duration::from_millis(2), duration, &stop)
+                .run(
+                    &mut bag,
+                    Duration::from_millis(2),
+                    duration,
+                    &stop,
+                    &mut |s| {
+                        pb.set_position(start.elapsed().as_secs());
+                        pb.set_message(format!("{} messages, {} bytes", s.messages, s.bytes));
+                        pb.tick();
+                    },
+                )
                 .map_err(runtime)?;
+            pb.finish_and_clear();
             let elapsed = start.elapsed().as_secs_f64();
             for p in rec.pending() {
                 eprintln!("{}: no publisher seen, not recorded", p.name);
@@ -205,7 +220,13 @@ pub fn run(args: &BagArgs) -> Result<ExitCode, CliError> {
                 lead_in: seconds("lead-in", a.lead_in)?,
             };
             let stop = AtomicBool::new(false);
-            let stats = play(&a.file, &link, &options, &stop).map_err(play_error)?;
+            let pb = super::progress::bar(0, "playing");
+            let stats = play(&a.file, &link, &options, &stop, &mut |done, total| {
+                pb.set_length(total);
+                pb.set_position(done);
+            })
+            .map_err(play_error)?;
+            pb.finish_and_clear();
             for p in &stats.problems {
                 eprintln!("{p}");
             }

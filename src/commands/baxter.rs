@@ -64,12 +64,9 @@ fn secs(flag: &str, v: Option<f64>) -> Result<Option<Duration>, String> {
     }
 }
 
-pub fn run(a: &BaxterEmulatorArgs) -> Result<ExitCode, String> {
+pub fn run(a: &BaxterEmulatorArgs) -> Result<ExitCode, super::CliError> {
     if !(a.rate.is_finite() && a.rate > 0.0 && a.rate <= 1000.0) {
-        return Err(format!(
-            "--rate {}: expected a rate in (0, 1000] Hz",
-            a.rate
-        ));
+        return Err(format!("--rate {}: expected a rate in (0, 1000] Hz", a.rate).into());
     }
     let duration = secs("duration", a.duration)?;
     let cfg = EmulatorConfig {
@@ -86,7 +83,8 @@ pub fn run(a: &BaxterEmulatorArgs) -> Result<ExitCode, String> {
         stall_joint_states_after: secs("stall-joint-states-after", a.stall_joint_states_after)?,
         ..EmulatorConfig::default()
     };
-    let emu = Emulator::spawn(cfg).map_err(|e| e.to_string())?;
+    // The settings are checked: what fails now is DDS.
+    let emu = Emulator::spawn(cfg).map_err(super::CliError::runtime)?;
     eprintln!(
         "baxter-emulator: domain {}, {} Hz{}",
         a.domain,
@@ -96,7 +94,7 @@ pub fn run(a: &BaxterEmulatorArgs) -> Result<ExitCode, String> {
     let stop = std::sync::Arc::new(AtomicBool::new(false));
     for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
         signal_hook::flag::register(sig, stop.clone())
-            .map_err(|e| format!("cannot handle signal {sig}: {e}"))?;
+            .map_err(|e| super::CliError::runtime(format!("cannot handle signal {sig}: {e}")))?;
     }
     let start = Instant::now();
     let stats = std::thread::scope(|s| {
@@ -113,7 +111,7 @@ pub fn run(a: &BaxterEmulatorArgs) -> Result<ExitCode, String> {
         stop.store(true, Ordering::SeqCst);
         r
     })
-    .map_err(|e| e.to_string())?;
+    .map_err(super::CliError::runtime)?;
     let limb = |i: usize| {
         let l = &stats.limbs[i];
         let p = PeriodStats::of(&l.periods_ns);

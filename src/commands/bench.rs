@@ -1,3 +1,4 @@
+use super::CliError;
 use std::process::ExitCode;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
@@ -135,9 +136,9 @@ pub fn bench_tree(n: usize) -> Node {
     level.remove(0)
 }
 
-pub fn run(a: &BenchArgs) -> Result<ExitCode, String> {
-    match &a.what {
-        BenchWhat::Tick { sizes, ticks, json } => bench_tick(sizes, *ticks, *json),
+pub fn run(a: &BenchArgs) -> Result<ExitCode, CliError> {
+    Ok(match &a.what {
+        BenchWhat::Tick { sizes, ticks, json } => bench_tick(sizes, *ticks, *json)?,
         BenchWhat::Team {
             behaviors,
             agents,
@@ -154,23 +155,26 @@ pub fn run(a: &BenchArgs) -> Result<ExitCode, String> {
             },
             agents,
             *json,
-        ),
-        BenchWhat::Perception(a) => super::perceive::bench_perception(a),
-        BenchWhat::Intent(a) => super::perceive::bench_intent(a),
-        BenchWhat::Scenarios(a) => super::bench_scenarios::bench_scenarios(a),
-        BenchWhat::PeerLatency(a) => super::bench_peer::run(a, &["bench", "peer-latency"]),
-        BenchWhat::Render(a) => super::bench_render::run(a),
-        BenchWhat::View(a) => super::bench_view::run(a),
+        )?,
+        BenchWhat::Perception(a) => super::perceive::bench_perception(a)?,
+        BenchWhat::Intent(a) => super::perceive::bench_intent(a)?,
+        BenchWhat::Scenarios(a) => super::bench_scenarios::bench_scenarios(a)?,
+        BenchWhat::PeerLatency(a) => {
+            super::bench_peer::check(a)?;
+            super::bench_peer::run(a, &["bench", "peer-latency"]).map_err(CliError::runtime)?
+        }
+        BenchWhat::Render(a) => super::bench_render::run(a)?,
+        BenchWhat::View(a) => super::bench_view::run(a)?,
         BenchWhat::Fuzz {
             inputs,
             seed,
             only,
             json,
-        } => bench_fuzz(*inputs, *seed, only.as_deref(), *json),
+        } => bench_fuzz(*inputs, *seed, only.as_deref(), *json)?,
         BenchWhat::Ik(a) => super::kinematics::bench_ik(a)
             .map(|()| ExitCode::SUCCESS)
-            .map_err(|e| e.to_string()),
-    }
+            .map_err(|e| e.to_string())?,
+    })
 }
 
 /// Prints `doc` as the one JSON document on standard output.

@@ -62,6 +62,16 @@ fn config(args: &PeerLatencyArgs) -> Result<LatencyConfig, String> {
     })
 }
 
+/// What is wrong with the arguments, before anything starts (a failure after this is the
+/// machine's: DDS, processes).
+pub fn check(args: &PeerLatencyArgs) -> Result<(), String> {
+    config(args)?;
+    match args.role.as_deref() {
+        None | Some("publish") | Some("receive") => Ok(()),
+        Some(other) => Err(format!("--role {other}: expected publish or receive")),
+    }
+}
+
 /// Run the benchmark. `subcommand` is how this executable is told to run it again (e.g.
 /// `["bench", "peer-latency"]` for `teamtree`, nothing for the drivers' binary).
 pub fn run(args: &PeerLatencyArgs, subcommand: &[&str]) -> Result<ExitCode, String> {

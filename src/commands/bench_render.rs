@@ -198,10 +198,15 @@ fn python(mjcf: &str, size: (u32, u32), frames: usize) -> Result<serde_json::Val
     serde_json::from_str(line).map_err(|e| format!("{script} printed {line:?}: {e}"))
 }
 
-pub fn run(a: &BenchRenderArgs) -> Result<ExitCode, String> {
+/// Checks the arguments (2 when wrong), then measures; what fails then is the machine (3).
+pub fn run(a: &BenchRenderArgs) -> Result<ExitCode, super::CliError> {
     if a.frames == 0 {
         return Err("--frames must be at least 1".into());
     }
+    measure_all(a).map_err(super::CliError::runtime)
+}
+
+fn measure_all(a: &BenchRenderArgs) -> Result<ExitCode, String> {
     let bar = super::progress::bar(
         (a.sizes.len() * a.quality.len() * a.frames) as u64,
         "frames",

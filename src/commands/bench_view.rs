@@ -115,11 +115,16 @@ fn client(
     Ok(())
 }
 
-pub fn run(a: &BenchViewArgs) -> Result<ExitCode, String> {
+/// Checks the arguments (2 when wrong), then measures; what fails then is the machine (3).
+pub fn run(a: &BenchViewArgs) -> Result<ExitCode, super::CliError> {
     let positive = |x: f64| x > 0.0 && x.is_finite();
     if a.agents == 0 || a.behaviors == 0 || !positive(a.rate) || !positive(a.secs) {
         return Err("--agents, --behaviors, --rate and --secs must be positive".into());
     }
+    measure_all(a).map_err(super::CliError::runtime)
+}
+
+fn measure_all(a: &BenchViewArgs) -> Result<ExitCode, String> {
     let tree = Arc::new(FlatTree::new(&super::bench::bench_tree(a.behaviors)));
     let feed = Feed::new(tree.clone());
     let server = ViewServer::start(

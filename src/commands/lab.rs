@@ -34,11 +34,11 @@ pub enum LabWhat {
     },
 }
 
-pub fn run(a: &LabArgs) -> Result<ExitCode, String> {
+pub fn run(a: &LabArgs) -> Result<ExitCode, super::CliError> {
     match &a.what {
         LabWhat::Check { lab, listen, json } => {
             if !(listen.is_finite() && *listen > 0.0 && *listen <= 600.0) {
-                return Err(format!("--listen {listen}: expected 0 < seconds <= 600"));
+                return Err(format!("--listen {listen}: expected 0 < seconds <= 600").into());
             }
             let cfg = LabConfig::load(lab).map_err(|e| e.to_string())?;
             let only = if cfg.robot.only_network.is_empty() {
@@ -59,7 +59,9 @@ pub fn run(a: &LabArgs) -> Result<ExitCode, String> {
                     cfg.robot.domain
                 );
             }
-            let r = check(&cfg, Duration::from_secs_f64(*listen))?;
+            // The lab file is read; what fails now is the robot's network or DDS.
+            let r =
+                check(&cfg, Duration::from_secs_f64(*listen)).map_err(super::CliError::runtime)?;
             if *json {
                 println!("{}", serde_json::json!({ "ready": r.ready(), "report": r }));
             } else {

@@ -6,6 +6,9 @@
 
 use std::io::BufRead;
 use std::path::PathBuf;
+use std::process::ExitCode;
+
+use super::CliError;
 
 use teamtree::demo::{execute, learn_and_confirm, unassembled, DemoError, LearnSettings};
 use teamtree::run::live::Live;
@@ -111,7 +114,7 @@ fn confirm_and_run(
     demos: &Demos,
     config: &GaConfig,
     first: Method,
-) -> Result<(), String> {
+) -> Result<ExitCode, CliError> {
     // Check the scenario before asking anything.
     let scenario = match &args.execute {
         Some(p) => Some(Scenario::load(p).map_err(|e| e.to_string())?),
@@ -151,7 +154,7 @@ fn confirm_and_run(
         let sim =
             super::simulate::SimulateArgs::for_tree(&tree.to_string(), &args.agents, args.seed);
         println!("robot: Alright, let's do it.");
-        return super::simulate::run(&sim).map(|_| ());
+        return super::simulate::run(&sim);
     };
     let task = match &args.task {
         Some(t) => format!("to {t}"),
@@ -167,7 +170,7 @@ fn confirm_and_run(
         Some(l) => l,
         None => &mut console,
     };
-    let report = execute(&scenario, tree, None, observer).map_err(|e| e.to_string())?;
+    let report = execute(&scenario, tree, None, observer).map_err(CliError::runtime)?;
     if let Some(l) = live.as_mut() {
         l.finish(report.completed, report.time_s, std::time::Duration::ZERO);
     }
@@ -175,13 +178,15 @@ fn confirm_and_run(
     let problems = unassembled(&scenario, &report);
     if problems.is_empty() {
         println!("assembled: every object at its target or, if unused, where it started");
-        Ok(())
+        Ok(ExitCode::SUCCESS)
     } else {
-        Err(format!(
+        // The task was not done: exit 1, as a run that did not complete.
+        eprintln!(
             "the learned tree ran in {} but the task is not assembled: {}",
             scenario.source,
             problems.join("; ")
-        ))
+        );
+        Ok(ExitCode::from(1))
     }
 }
 
@@ -225,10 +230,10 @@ fn add_as_skill(
     args: &LearnArgs,
     name: &str,
     tree: &teamtree_tree::Node,
-) -> Result<(String, String), String> {
+) -> Result<(String, String), CliError> {
     let name = name.trim();
     if name.is_empty() {
-        return Err("--as-skill needs a name".to_string());
+        return Err("--as-skill needs a name".into());
     }
     let skill = teamtree_semantic::Skill {
         name: name.to_string(),
@@ -242,11 +247,15 @@ fn add_as_skill(
         description: args.description.clone(),
         examples: args.examples.clone(),
     };
-    teamtree_semantic::add_skill_to_file(&args.skills_file, &skill).map_err(|e| e.to_string())?;
+    teamtree_semantic::add_skill_to_file(&args.skills_file, &skill).map_err(|e| match e {
+        // The disk refused: the machine's failure, not the user's.
+        teamtree_semantic::SemanticError::Write { .. } => CliError::runtime(e),
+        e => CliError::Input(e.to_string()),
+    })?;
     Ok((name.to_string(), args.skills_file.display().to_string()))
 }
 
-pub fn run(args: &LearnArgs) -> Result<(), String> {
+pub fn run(args: &LearnArgs) -> Result<ExitCode, CliError> {
     let demos = Demos::load(&args.demos).map_err(|e| e.to_string())?;
     let defaults = GaConfig::default();
     let config = GaConfig {
@@ -296,7 +305,7 @@ pub fn run(args: &LearnArgs) -> Result<(), String> {
                     "tree": learned.tree.to_string(),
                 });
                 println!("{v}");
-                return Ok(());
+                return Ok(ExitCode::SUCCESS);
             }
             println!("method: {}, seed {}", method.name(), args.seed);
             println!(
@@ -315,7 +324,7 @@ pub fn run(args: &LearnArgs) -> Result<(), String> {
         }
         Some(path) => {
             if args.runs == 0 {
-                return Err("--runs must be at least 1".to_string());
+                return Err("--runs must be at least 1".into());
             }
             let truth = load_tree_file(path).map_err(|e| e.to_string())?;
             let pb = super::progress::bar(args.runs as u64, "runs");
@@ -342,7 +351,7 @@ pub fn run(args: &LearnArgs) -> Result<(), String> {
                     "wrong": report.wrong.iter().map(|(seed, tree)| serde_json::json!({"seed": seed, "tree": tree.to_string()})).collect::<Vec<_>>(),
                 });
                 println!("{v}");
-                return Ok(());
+                return Ok(ExitCode::SUCCESS);
             }
             println!(
                 "method: {}, seeds {}..{}",
@@ -369,5 +378,5 @@ pub fn run(args: &LearnArgs) -> Result<(), String> {
             );
         }
     }
-    Ok(())
+    Ok(ExitCode::SUCCESS)
 }

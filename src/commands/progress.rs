@@ -15,10 +15,23 @@ pub fn bar(total: u64, what: &str) -> ProgressBar {
     pb
 }
 
+const SPINNER: &str = "{prefix} {spinner} {msg} ({elapsed})";
+
+/// For work of unknown length (a recording until Ctrl-C): what is done so far in the message.
+pub fn spinner(what: &str) -> ProgressBar {
+    let pb = ProgressBar::new_spinner();
+    if let Ok(style) = ProgressStyle::with_template(SPINNER) {
+        pb.set_style(style);
+    }
+    pb.set_prefix(what.to_string());
+    pb
+}
+
 #[cfg(test)]
 mod tests {
     #[test]
-    fn the_template_is_valid() {
+    fn the_templates_are_valid() {
         assert!(indicatif::ProgressStyle::with_template(super::TEMPLATE).is_ok());
+        assert!(indicatif::ProgressStyle::with_template(super::SPINNER).is_ok());
     }
 }

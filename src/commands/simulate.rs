@@ -193,17 +193,17 @@ fn parse_dialogue(s: &str) -> Result<DialoguePolicy, String> {
     }
 }
 
-pub fn run(a: &SimulateArgs) -> Result<ExitCode, String> {
+pub fn run(a: &SimulateArgs) -> Result<ExitCode, super::CliError> {
     let node = super::load_tree(&a.tree)?;
     let tree = Arc::new(FlatTree::new(&node));
     if !(0.0..=1.0).contains(&a.loss) {
-        return Err(format!("--loss {} must be within 0..1", a.loss));
+        return Err(format!("--loss {} must be within 0..1", a.loss).into());
     }
     if !(0.0..=1.0).contains(&a.duplicate) {
-        return Err(format!("--duplicate {} must be within 0..1", a.duplicate));
+        return Err(format!("--duplicate {} must be within 0..1", a.duplicate).into());
     }
     if !(0.0..=1.0).contains(&a.notice) {
-        return Err(format!("--notice {} must be within 0..1", a.notice));
+        return Err(format!("--notice {} must be within 0..1", a.notice).into());
     }
     let agents: Vec<(AgentId, AgentKind)> = a
         .agents
@@ -260,7 +260,9 @@ pub fn run(a: &SimulateArgs) -> Result<ExitCode, String> {
     let report = simulate(&tree, &agents, &cfg).map_err(|e| e.to_string())?;
     if let Some(path) = &a.svg {
         let s = svg::timing_diagram(&tree, &report.timelines, report.end);
-        std::fs::write(path, s).map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+        std::fs::write(path, s).map_err(|e| {
+            super::CliError::runtime(format!("cannot write {}: {e}", path.display()))
+        })?;
     }
     if a.json {
         println!("{}", to_json(&tree, &report));

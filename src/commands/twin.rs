@@ -75,7 +75,7 @@ Not served yet: the scenario's simulated people and speech; the agents read obje
     },
 }
 
-pub fn run(a: &TwinArgs) -> Result<ExitCode, String> {
+pub fn run(a: &TwinArgs) -> Result<ExitCode, super::CliError> {
     let TwinWhat::Serve {
         scenario,
         domain,
@@ -91,20 +91,19 @@ pub fn run(a: &TwinArgs) -> Result<ExitCode, String> {
     if !(baxter_camera_rate.is_finite() && (0.0..=60.0).contains(baxter_camera_rate)) {
         return Err(format!(
             "--baxter-camera-rate {baxter_camera_rate}: expected 0..=60 frames per second"
-        ));
+        )
+        .into());
     }
     if !(camera_rate.is_finite() && (0.0..=120.0).contains(camera_rate)) {
-        return Err(format!(
-            "--camera-rate {camera_rate}: expected 0..=120 frames per second"
-        ));
+        return Err(
+            format!("--camera-rate {camera_rate}: expected 0..=120 frames per second").into(),
+        );
     }
     let duration = match duration {
         None => None,
         Some(s) if s.is_finite() && *s > 0.0 => Some(Duration::from_secs_f64(*s)),
         Some(s) => {
-            return Err(format!(
-                "--duration {s}: expected a positive number of seconds"
-            ))
+            return Err(format!("--duration {s}: expected a positive number of seconds").into())
         }
     };
     let s = Scenario::load(scenario).map_err(|e| e.to_string())?;
@@ -118,7 +117,7 @@ pub fn run(a: &TwinArgs) -> Result<ExitCode, String> {
     let stop = Arc::new(AtomicBool::new(false));
     for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
         signal_hook::flag::register(sig, stop.clone())
-            .map_err(|e| format!("cannot handle signal {sig}: {e}"))?;
+            .map_err(|e| super::CliError::runtime(format!("cannot handle signal {sig}: {e}")))?;
     }
     let networks = if only_network.is_empty() {
         String::new()
@@ -157,7 +156,9 @@ pub fn run(a: &TwinArgs) -> Result<ExitCode, String> {
             calibration_board: *calibration_board,
         },
         &up,
-    )?;
+    )
+    // The scenario is checked: what fails now is the physics, the network or the disk.
+    .map_err(super::CliError::runtime)?;
     println!("{}", serde_json::to_string(&r).map_err(|e| e.to_string())?);
     Ok(ExitCode::SUCCESS)
 }

@@ -365,18 +365,22 @@ impl Recorder {
         Ok(n)
     }
 
-    /// Poll every `period` until `stop` is set or `duration` (if any) has passed.
+    /// Poll every `period` until `stop` is set or `duration` (if any) has passed; `progress`
+    /// hears what is recorded so far after every poll that recorded something.
     pub fn run(
         &mut self,
         bag: &mut BagWriter,
         period: Duration,
         duration: Option<Duration>,
         stop: &AtomicBool,
+        progress: &mut dyn FnMut(&RecordStats),
     ) -> Result<RecordStats, DriverError> {
         let start = Instant::now();
         while !stop.load(Ordering::Relaxed) && duration.is_none_or(|d| start.elapsed() < d) {
             if self.poll(bag)? == 0 {
                 std::thread::sleep(period);
+            } else {
+                progress(&self.stats);
             }
         }
         self.poll(bag)?;
@@ -412,12 +416,14 @@ pub struct PlayStats {
     pub problems: Vec<String>,
 }
 
-/// Publish every message of `path` on its topic, paced by log time / `rate`.
+/// Publish every message of `path` on its topic, paced by log time / `rate`; `progress`
+/// hears (messages handled, messages in the bag) after each.
 pub fn play(
     path: &Path,
     link: &DdsLink,
     options: &PlayOptions,
     stop: &AtomicBool,
+    progress: &mut dyn FnMut(u64, u64),
 ) -> Result<PlayStats, DriverError> {
     if !(options.rate > 0.0 && options.rate.is_finite()) {
         return Err(DriverError::Config {
@@ -469,10 +475,12 @@ pub fn play(
     messages.sort_by_key(|m| m.log_time);
     let t0 = messages.first().map_or(0, |m| m.log_time);
     let start = Instant::now();
-    for m in messages {
+    let total = messages.len() as u64;
+    for (i, m) in messages.into_iter().enumerate() {
         if stop.load(Ordering::Relaxed) {
             break;
         }
+        progress(i as u64 + 1, total);
         let Some(w) = writers.get(&m.channel_id) else {
             stats.skipped += 1;
             continue;

@@ -19,11 +19,15 @@ struct Cli {
 
 fn main() -> std::process::ExitCode {
     let cli = Cli::parse();
+    if let Err(e) = bench_peer::check(&cli.args) {
+        eprintln!("error: {e}");
+        return std::process::ExitCode::from(2);
+    }
     match bench_peer::run(&cli.args, &[]) {
         Ok(code) => code,
         Err(e) => {
             eprintln!("error: {e}");
-            std::process::ExitCode::from(2)
+            std::process::ExitCode::from(3)
         }
     }
 }
