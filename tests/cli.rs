@@ -276,7 +276,114 @@ fn run_records_dialogue_turns_and_object_status_in_the_bag() {
     assert!(count("/teamtree/events", "teamtree_msgs/RunEvent") > 20);
     assert!(count("/teamtree/left/joint_states", "sensor_msgs/JointState") > 100);
     assert!(info.contains("(0 malformed)"), "{info}");
+    // What Foxglove needs to show the robot: the URDF, the frames, Baxter's joint topic.
+    assert_eq!(count("/robot_description", "std_msgs/String"), 1);
+    assert_eq!(count("/tf_static", "tf2_msgs/TFMessage"), 1);
+    assert!(count("/tf", "tf2_msgs/TFMessage") > 200);
+    assert!(count("/robot/joint_states", "sensor_msgs/JointState") > 200);
+    the_frames_put_the_gripper_where_its_joint_states_do(&bag);
+    the_frames_decode_with_the_ros2_python_reader(&bag);
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// The left gripper's pose from the bag's /tf_static and latest /tf is forward kinematics of
+/// the last left joint state.
+fn the_frames_put_the_gripper_where_its_joint_states_do(bag: &std::path::Path) {
+    use teamtree_drivers::bag::read_bag;
+    use teamtree_drivers::msg::MsgRegistry;
+    use teamtree_drivers::types::{JointState, RosMessage, TfMessage};
+    use teamtree_kinematics::nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion};
+    let reg = MsgRegistry::builtin().expect("definitions");
+    let (scan, messages) = read_bag(bag).expect("read");
+    let topic = |id: u16| scan.channels.get(&id).map(|c| c.topic.as_str());
+    let mut latest: std::collections::BTreeMap<String, (String, Isometry3<f64>)> =
+        Default::default();
+    let mut last_left: Option<JointState> = None;
+    for m in &messages {
+        match topic(m.channel_id) {
+            Some("/tf") | Some("/tf_static") => {
+                for t in TfMessage::from_payload(&reg, &m.data)
+                    .expect("tf")
+                    .transforms
+                {
+                    let (v, r) = (t.transform.translation, t.transform.rotation);
+                    let pose = Isometry3::from_parts(
+                        Translation3::new(v.x, v.y, v.z),
+                        UnitQuaternion::from_quaternion(Quaternion::new(r.w, r.x, r.y, r.z)),
+                    );
+                    latest.insert(t.child_frame_id, (t.header.frame_id, pose));
+                }
+            }
+            Some("/teamtree/left/joint_states") => {
+                last_left = Some(JointState::from_payload(&reg, &m.data).expect("joints"));
+            }
+            _ => {}
+        }
+    }
+    let mut at = "left_gripper".to_string();
+    let mut pose = Isometry3::identity();
+    while at != "base" {
+        let (parent, p) = latest
+            .get(&at)
+            .unwrap_or_else(|| panic!("no transform to {at}"));
+        pose = p * pose;
+        at = parent.clone();
+    }
+    let js = last_left.expect("a left joint state");
+    let arm =
+        teamtree_kinematics::ArmKinematics::from_model(&teamtree_urdf::baxter(), "left_gripper")
+            .expect("arm");
+    let q: Vec<f64> = arm
+        .joint_names()
+        .iter()
+        .map(|n| js.position[js.name.iter().position(|x| x == n).expect("joint")])
+        .collect();
+    let fk = arm.fk(&q).expect("fk");
+    assert!(
+        (fk.translation.vector - pose.translation.vector).norm() < 1e-6,
+        "{fk} vs {pose}"
+    );
+    assert!(latest.contains_key("cup") && latest.contains_key("table"));
+}
+
+/// The Python ROS 2 MCAP reader (mcap-ros2-support, what Foxglove's and rosbag2's tooling use)
+/// decodes the frames and the URDF.
+fn the_frames_decode_with_the_ros2_python_reader(bag: &std::path::Path) {
+    let script = r#"
+import sys
+from mcap.reader import make_reader
+from mcap_ros2.decoder import DecoderFactory
+frames, tf, description = set(), 0, ""
+with open(sys.argv[1], "rb") as f:
+    for schema, channel, message, ros in make_reader(f, decoder_factories=[DecoderFactory()]).iter_decoded_messages(topics=["/tf", "/tf_static", "/robot_description"]):
+        if channel.topic == "/robot_description":
+            description = ros.data
+        else:
+            tf += 1
+            frames.update(t.child_frame_id for t in ros.transforms)
+print(tf, "left_gripper" in frames, "right_gripper" in frames, "cup" in frames, "<robot" in description)
+"#;
+    let out = Command::new("python3")
+        .arg("-c")
+        .arg(script)
+        .arg(bag)
+        .output()
+        .expect("python3 must be installed for this test");
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{text}{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let words: Vec<&str> = text.split_whitespace().collect();
+    assert!(
+        words
+            .first()
+            .and_then(|n| n.parse::<usize>().ok())
+            .is_some_and(|n| n > 200),
+        "{text}"
+    );
+    assert_eq!(&words[1..], ["True", "True", "True", "True"], "{text}");
 }
 
 #[test]
@@ -684,6 +791,28 @@ fn bad_input_exits_2_and_a_runtime_failure_3() {
             ],
             "bag bench into a missing folder",
         ),
+        (
+            vec![
+                "simulate",
+                "examples/tea_table.tree",
+                "--agents",
+                "robot1,human1",
+                "--svg",
+                nowhere,
+            ],
+            "simulate's timeline into a missing folder",
+        ),
+        (
+            vec![
+                "learn",
+                "examples/fig6_2_demos.yaml",
+                "--as-skill",
+                "tabletop",
+                "--skills-file",
+                nowhere,
+            ],
+            "learn --as-skill into a missing folder",
+        ),
     ] {
         let o = teamtree(&args);
         assert_eq!(
@@ -693,14 +822,28 @@ fn bad_input_exits_2_and_a_runtime_failure_3() {
             String::from_utf8_lossy(&o.stderr)
         );
     }
-    // And what was given stays 2: a missing observation file, a missing bag.
-    let o = teamtree(&["calibrate", "table", "/nonexistent-teamtree-dir/obs.yaml"]);
-    assert_eq!(
-        o.status.code(),
-        Some(2),
-        "{}",
-        String::from_utf8_lossy(&o.stderr)
-    );
+    // And what was given stays 2: a missing observation file, a missing bag, a bad option.
+    for args in [
+        vec!["calibrate", "table", "/nonexistent-teamtree-dir/obs.yaml"],
+        vec![
+            "simulate",
+            "examples/tea_table.tree",
+            "--agents",
+            "robot1",
+            "--loss",
+            "2",
+        ],
+        vec!["bench", "view", "--agents", "0"],
+        vec!["bench", "peer-latency", "--role", "nobody"],
+    ] {
+        let o = teamtree(&args);
+        assert_eq!(
+            o.status.code(),
+            Some(2),
+            "{args:?}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+    }
     let o = teamtree(&["bag", "info", "/nonexistent-teamtree-dir/x.mcap"]);
     assert_eq!(
         o.status.code(),

@@ -11,9 +11,8 @@ use ros2_client::qos::{Durability, History};
 use ros2_client::{Context, MessageTypeName, Node, Publisher, QosProfile, Subscription};
 use serde::{Deserialize, Serialize};
 
-use crate::cdr::Value;
 use crate::node::{open_node, RosLink};
-use crate::types::{get_bool, get_f64, get_string, get_u32, nested, RosMessage, Time};
+use crate::types::{RosMessage, Time};
 use crate::DriverError;
 
 /// ROS names of the topics.
@@ -40,23 +39,6 @@ impl RunEvent {
 
 impl RosMessage for RunEvent {
     const TYPE: &'static str = "teamtree_msgs/RunEvent";
-    fn to_value(&self) -> Value {
-        let mut f = vec![("stamp".to_string(), self.stamp.to_value())];
-        f.extend(strings(&[
-            ("agent", &self.agent),
-            ("kind", &self.kind),
-            ("text", &self.text),
-        ]));
-        Value::Struct(f)
-    }
-    fn from_value(v: &Value) -> Result<Self, DriverError> {
-        Ok(RunEvent {
-            stamp: nested(v, "stamp")?,
-            agent: get_string(v, "agent")?,
-            kind: get_string(v, "kind")?,
-            text: get_string(v, "text")?,
-        })
-    }
 }
 
 /// teamtree_msgs/ObjectStatus.
@@ -89,65 +71,12 @@ impl DialogueTurn {
     pub const TOPIC_REQUEST: &'static str = "request";
 }
 
-fn strings(fields: &[(&str, &String)]) -> Vec<(String, Value)> {
-    fields
-        .iter()
-        .map(|(n, s)| (n.to_string(), Value::String((*s).clone())))
-        .collect()
-}
-
 impl RosMessage for ObjectStatus {
     const TYPE: &'static str = "teamtree_msgs/ObjectStatus";
-    fn to_value(&self) -> Value {
-        let mut f = vec![("stamp".to_string(), self.stamp.to_value())];
-        f.extend(strings(&[
-            ("observer", &self.observer),
-            ("person", &self.person),
-            ("object", &self.object),
-        ]));
-        f.push(("sim_score".into(), Value::F64(self.sim_score)));
-        f.push(("chance".into(), Value::U32(self.chance)));
-        f.push(("started".into(), Value::Bool(self.started)));
-        f.push(("done".into(), Value::Bool(self.done)));
-        Value::Struct(f)
-    }
-    fn from_value(v: &Value) -> Result<Self, DriverError> {
-        Ok(ObjectStatus {
-            stamp: nested(v, "stamp")?,
-            observer: get_string(v, "observer")?,
-            person: get_string(v, "person")?,
-            object: get_string(v, "object")?,
-            sim_score: get_f64(v, "sim_score")?,
-            chance: get_u32(v, "chance")?,
-            started: get_bool(v, "started")?,
-            done: get_bool(v, "done")?,
-        })
-    }
 }
 
 impl RosMessage for DialogueTurn {
     const TYPE: &'static str = "teamtree_msgs/DialogueTurn";
-    fn to_value(&self) -> Value {
-        let mut f = vec![("stamp".to_string(), self.stamp.to_value())];
-        f.extend(strings(&[
-            ("topic", &self.topic),
-            ("speaker", &self.speaker),
-            ("text", &self.text),
-            ("object", &self.object),
-            ("resolution", &self.resolution),
-        ]));
-        Value::Struct(f)
-    }
-    fn from_value(v: &Value) -> Result<Self, DriverError> {
-        Ok(DialogueTurn {
-            stamp: nested(v, "stamp")?,
-            topic: get_string(v, "topic")?,
-            speaker: get_string(v, "speaker")?,
-            text: get_string(v, "text")?,
-            object: get_string(v, "object")?,
-            resolution: get_string(v, "resolution")?,
-        })
-    }
 }
 
 /// Reliable, volatile, keep-last 100.

@@ -421,6 +421,10 @@ const BUILTIN: &[(&str, &str)] = &[
         "sound_play/SoundRequest",
         include_str!("../msg/sound_play/msg/SoundRequest.msg"),
     ),
+    (
+        "tf2_msgs/TFMessage",
+        include_str!("../msg/tf2_msgs/msg/TFMessage.msg"),
+    ),
 ];
 
 impl MsgRegistry {

@@ -1,129 +1,74 @@
-//! Hand-written message structs for the types the code uses. Fields are in `.msg` order, so
-//! serde's CDR (what ros2-client puts on the wire) gives the same bytes as [`crate::cdr`]; the
-//! [`RosMessage`] conversions go through the definition-driven codec, whose errors name fields.
+//! One struct per ROS message type the code uses. Fields are in `.msg` order, and both the DDS
+//! path (ros2-client) and the bag write them with serde's CDR (`cdr-encoding`), so what is on
+//! the wire and what is in an MCAP file cannot drift apart. The definition-driven codec
+//! ([`crate::cdr`]) stays for bags of types without a struct, and names the field when a
+//! payload does not decode.
 
+use byteorder::{BigEndian, LittleEndian};
+use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
 use teamtree_runtime::{AgentId, AgentKind, Claim, Grant, PeerMessage, Seen};
 use teamtree_tree::NodeId;
 
-use crate::cdr::{self, Value};
+use crate::cdr;
 use crate::msg::MsgRegistry;
 use crate::DriverError;
 
-/// A message type with a `.msg` definition in the registry.
-pub trait RosMessage: Sized {
+/// A message type with a `.msg` definition in the registry, (de)serialised by serde's CDR.
+pub trait RosMessage: Serialize + DeserializeOwned {
     /// `pkg/Type`.
     const TYPE: &'static str;
-    fn to_value(&self) -> Value;
-    fn from_value(v: &Value) -> Result<Self, DriverError>;
 
-    /// CDR payload with the encapsulation header (for MCAP and DDS).
+    /// CDR payload with the encapsulation header (CDR_LE), as in MCAP and on DDS. The type
+    /// must be in `reg` (a bag carries its definition as the channel's schema).
     fn to_payload(&self, reg: &MsgRegistry) -> Result<Vec<u8>, DriverError> {
-        cdr::encode_payload(reg, Self::TYPE, &self.to_value())
-    }
-    fn from_payload(reg: &MsgRegistry, bytes: &[u8]) -> Result<Self, DriverError> {
-        Self::from_value(&cdr::decode_payload(reg, Self::TYPE, bytes)?)
-    }
-}
-
-// ---- helpers to read a decoded struct -------------------------------------------------------
-
-pub(crate) fn get<'a>(v: &'a Value, name: &str) -> Result<&'a Value, DriverError> {
-    v.field(name).ok_or_else(|| DriverError::Convert {
-        field: name.into(),
-        what: "missing".into(),
-    })
-}
-
-pub(crate) fn wrong(name: &str, want: &str, got: &Value) -> DriverError {
-    DriverError::Convert {
-        field: name.into(),
-        what: format!("expected {want}, got {got:?}"),
-    }
-}
-
-macro_rules! getter {
-    ($fn:ident, $variant:ident, $t:ty) => {
-        pub(crate) fn $fn(v: &Value, name: &str) -> Result<$t, DriverError> {
-            match get(v, name)? {
-                Value::$variant(x) => Ok(*x),
-                other => Err(wrong(name, stringify!($t), other)),
-            }
+        if reg.get(Self::TYPE).is_none() {
+            return Err(DriverError::UnknownType {
+                name: Self::TYPE.into(),
+                used_by: "a message to write".into(),
+            });
         }
-    };
-}
-getter!(get_i32, I32, i32);
-getter!(get_u32, U32, u32);
-getter!(get_u64, U64, u64);
-getter!(get_u8, U8, u8);
-getter!(get_f64, F64, f64);
-getter!(get_bool, Bool, bool);
+        let body = rustdds::cdr_encoding::to_vec::<_, LittleEndian>(self).map_err(|e| {
+            DriverError::Encode {
+                field: Self::TYPE.into(),
+                what: e.to_string(),
+            }
+        })?;
+        let mut out = Vec::with_capacity(body.len() + 4);
+        out.extend_from_slice(&[0x00, 0x01, 0x00, 0x00]);
+        out.extend(body);
+        Ok(out)
+    }
 
-pub(crate) fn get_string(v: &Value, name: &str) -> Result<String, DriverError> {
-    match get(v, name)? {
-        Value::String(x) => Ok(x.clone()),
-        other => Err(wrong(name, "string", other)),
+    /// From a payload with its encapsulation header (CDR_LE or CDR_BE). A payload that does
+    /// not decode gets the definition-driven decoder's error, which names the field.
+    fn from_payload(reg: &MsgRegistry, bytes: &[u8]) -> Result<Self, DriverError> {
+        let decoded = match bytes.get(..4) {
+            Some([0x00, 0x01, _, _]) => {
+                rustdds::cdr_encoding::from_bytes::<Self, LittleEndian>(&bytes[4..])
+            }
+            Some([0x00, 0x00, _, _]) => {
+                rustdds::cdr_encoding::from_bytes::<Self, BigEndian>(&bytes[4..])
+            }
+            _ => return Err(named_error::<Self>(reg, bytes, "not a CDR payload")),
+        };
+        match decoded {
+            Ok((v, _)) => Ok(v),
+            Err(e) => Err(named_error::<Self>(reg, bytes, &e.to_string())),
+        }
     }
 }
 
-/// Convert each element of the array `name`; errors are prefixed with `name[i]`.
-fn each<T>(
-    v: &Value,
-    name: &str,
-    f: impl Fn(&Value) -> Result<T, DriverError>,
-) -> Result<Vec<T>, DriverError> {
-    get_array(v, name)?
-        .iter()
-        .enumerate()
-        .map(|(i, x)| f(x).map_err(|e| prefix(&format!("{name}[{i}]"), e)))
-        .collect()
-}
-
-fn get_array<'a>(v: &'a Value, name: &str) -> Result<&'a [Value], DriverError> {
-    match get(v, name)? {
-        Value::Array(a) => Ok(a),
-        other => Err(wrong(name, "an array", other)),
-    }
-}
-
-fn map_array<T>(
-    v: &Value,
-    name: &str,
-    f: impl Fn(&Value) -> Option<T>,
-    want: &str,
-) -> Result<Vec<T>, DriverError> {
-    get_array(v, name)?
-        .iter()
-        .enumerate()
-        .map(|(i, x)| f(x).ok_or_else(|| wrong(&format!("{name}[{i}]"), want, x)))
-        .collect()
-}
-
-pub(crate) fn nested<T: RosMessage>(v: &Value, name: &str) -> Result<T, DriverError> {
-    T::from_value(get(v, name)?).map_err(|e| prefix(name, e))
-}
-
-fn prefix(name: &str, e: DriverError) -> DriverError {
-    match e {
-        DriverError::Convert { field, what } => DriverError::Convert {
-            field: format!("{name}.{field}"),
-            what,
+/// Why `bytes` is not a `T`, from the definition-driven decoder (it names the field), or
+/// serde's `what` where that decoder finds nothing wrong.
+fn named_error<T: RosMessage>(reg: &MsgRegistry, bytes: &[u8], what: &str) -> DriverError {
+    match cdr::decode_payload(reg, T::TYPE, bytes) {
+        Err(e) => e,
+        Ok(_) => DriverError::Convert {
+            field: T::TYPE.into(),
+            what: what.to_string(),
         },
-        other => other,
     }
-}
-
-fn s(fields: Vec<(&str, Value)>) -> Value {
-    Value::Struct(
-        fields
-            .into_iter()
-            .map(|(n, v)| (n.to_string(), v))
-            .collect(),
-    )
-}
-
-fn arr<T>(xs: &[T], f: impl Fn(&T) -> Value) -> Value {
-    Value::Array(xs.iter().map(f).collect())
 }
 
 // ---- builtin_interfaces / std_msgs ------------------------------------------------------------
@@ -147,18 +92,6 @@ impl Time {
 
 impl RosMessage for Time {
     const TYPE: &'static str = "builtin_interfaces/Time";
-    fn to_value(&self) -> Value {
-        s(vec![
-            ("sec", Value::I32(self.sec)),
-            ("nanosec", Value::U32(self.nanosec)),
-        ])
-    }
-    fn from_value(v: &Value) -> Result<Self, DriverError> {
-        Ok(Time {
-            sec: get_i32(v, "sec")?,
-            nanosec: get_u32(v, "nanosec")?,
-        })
-    }
 }
 
 /// std_msgs/Header.
@@ -170,18 +103,6 @@ pub struct Header {
 
 impl RosMessage for Header {
     const TYPE: &'static str = "std_msgs/Header";
-    fn to_value(&self) -> Value {
-        s(vec![
-            ("stamp", self.stamp.to_value()),
-            ("frame_id", Value::String(self.frame_id.clone())),
-        ])
-    }
-    fn from_value(v: &Value) -> Result<Self, DriverError> {
-        Ok(Header {
-            stamp: nested(v, "stamp")?,
-            frame_id: get_string(v, "frame_id")?,
-        })
-    }
 }
 
 // ---- sensor_msgs / baxter_core_msgs -----------------------------------------------------------
@@ -196,55 +117,8 @@ pub struct JointState {
     pub effort: Vec<f64>,
 }
 
-fn f64s(v: &Value, name: &str) -> Result<Vec<f64>, DriverError> {
-    map_array(
-        v,
-        name,
-        |x| {
-            if let Value::F64(f) = x {
-                Some(*f)
-            } else {
-                None
-            }
-        },
-        "f64",
-    )
-}
-fn strings(v: &Value, name: &str) -> Result<Vec<String>, DriverError> {
-    map_array(
-        v,
-        name,
-        |x| {
-            if let Value::String(s) = x {
-                Some(s.clone())
-            } else {
-                None
-            }
-        },
-        "string",
-    )
-}
-
 impl RosMessage for JointState {
     const TYPE: &'static str = "sensor_msgs/JointState";
-    fn to_value(&self) -> Value {
-        s(vec![
-            ("header", self.header.to_value()),
-            ("name", arr(&self.name, |x| Value::String(x.clone()))),
-            ("position", arr(&self.position, |x| Value::F64(*x))),
-            ("velocity", arr(&self.velocity, |x| Value::F64(*x))),
-            ("effort", arr(&self.effort, |x| Value::F64(*x))),
-        ])
-    }
-    fn from_value(v: &Value) -> Result<Self, DriverError> {
-        Ok(JointState {
-            header: nested(v, "header")?,
-            name: strings(v, "name")?,
-            position: f64s(v, "position")?,
-            velocity: f64s(v, "velocity")?,
-            effort: f64s(v, "effort")?,
-        })
-    }
 }
 
 /// baxter_core_msgs/JointCommand (the Baxter SDK's arm command).
@@ -264,20 +138,6 @@ impl JointCommand {
 
 impl RosMessage for JointCommand {
     const TYPE: &'static str = "baxter_core_msgs/JointCommand";
-    fn to_value(&self) -> Value {
-        s(vec![
-            ("mode", Value::I32(self.mode)),
-            ("command", arr(&self.command, |x| Value::F64(*x))),
-            ("names", arr(&self.names, |x| Value::String(x.clone()))),
-        ])
-    }
-    fn from_value(v: &Value) -> Result<Self, DriverError> {
-        Ok(JointCommand {
-            mode: get_i32(v, "mode")?,
-            command: f64s(v, "command")?,
-            names: strings(v, "names")?,
-        })
-    }
 }
 
 // ---- geometry_msgs / trajectory_msgs -----------------------------------------------------------
@@ -301,18 +161,6 @@ impl RosDuration {
 
 impl RosMessage for RosDuration {
     const TYPE: &'static str = "builtin_interfaces/Duration";
-    fn to_value(&self) -> Value {
-        s(vec![
-            ("sec", Value::I32(self.sec)),
-            ("nanosec", Value::U32(self.nanosec)),
-        ])
-    }
-    fn from_value(v: &Value) -> Result<Self, DriverError> {
-        Ok(RosDuration {
-            sec: get_i32(v, "sec")?,
-            nanosec: get_u32(v, "nanosec")?,
-        })
-    }
 }
 
 /// geometry_msgs/Point.
@@ -343,6 +191,49 @@ impl Default for Quaternion {
     }
 }
 
+/// geometry_msgs/Vector3.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct Vector3 {
+    pub x: f64,
+    pub y: f64,
+    pub z: f64,
+}
+
+/// geometry_msgs/Transform.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct Transform {
+    pub translation: Vector3,
+    pub rotation: Quaternion,
+}
+
+/// geometry_msgs/TransformStamped: `child_frame_id` in `header.frame_id`.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct TransformStamped {
+    pub header: Header,
+    pub child_frame_id: String,
+    pub transform: Transform,
+}
+
+/// tf2_msgs/TFMessage: what `/tf` and `/tf_static` carry.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct TfMessage {
+    pub transforms: Vec<TransformStamped>,
+}
+
+impl RosMessage for TfMessage {
+    const TYPE: &'static str = "tf2_msgs/TFMessage";
+}
+
+/// std_msgs/String (e.g. `/robot_description`, the URDF).
+#[derive(Debug, Clone, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct StringMsg {
+    pub data: String,
+}
+
+impl RosMessage for StringMsg {
+    const TYPE: &'static str = "std_msgs/String";
+}
+
 /// geometry_msgs/Pose.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
 pub struct Pose {
@@ -357,60 +248,8 @@ pub struct PoseStamped {
     pub pose: Pose,
 }
 
-fn xyz(v: &Value, name: &str) -> Result<[f64; 3], DriverError> {
-    let p = get(v, name)?;
-    let f = |k: &str| get_f64(p, k).map_err(|e| prefix(name, e));
-    Ok([f("x")?, f("y")?, f("z")?])
-}
-
 impl RosMessage for PoseStamped {
     const TYPE: &'static str = "geometry_msgs/PoseStamped";
-    fn to_value(&self) -> Value {
-        let p = &self.pose;
-        s(vec![
-            ("header", self.header.to_value()),
-            (
-                "pose",
-                s(vec![
-                    (
-                        "position",
-                        s(vec![
-                            ("x", Value::F64(p.position.x)),
-                            ("y", Value::F64(p.position.y)),
-                            ("z", Value::F64(p.position.z)),
-                        ]),
-                    ),
-                    (
-                        "orientation",
-                        s(vec![
-                            ("x", Value::F64(p.orientation.x)),
-                            ("y", Value::F64(p.orientation.y)),
-                            ("z", Value::F64(p.orientation.z)),
-                            ("w", Value::F64(p.orientation.w)),
-                        ]),
-                    ),
-                ]),
-            ),
-        ])
-    }
-    fn from_value(v: &Value) -> Result<Self, DriverError> {
-        let pose = get(v, "pose")?;
-        let [x, y, z] = xyz(pose, "position").map_err(|e| prefix("pose", e))?;
-        let o = get(pose, "orientation").map_err(|e| prefix("pose", e))?;
-        let q = |k: &str| get_f64(o, k).map_err(|e| prefix("pose.orientation", e));
-        Ok(PoseStamped {
-            header: nested(v, "header")?,
-            pose: Pose {
-                position: Point { x, y, z },
-                orientation: Quaternion {
-                    x: q("x")?,
-                    y: q("y")?,
-                    z: q("z")?,
-                    w: q("w")?,
-                },
-            },
-        })
-    }
 }
 
 /// trajectory_msgs/JointTrajectoryPoint.
@@ -433,43 +272,6 @@ pub struct JointTrajectory {
 
 impl RosMessage for JointTrajectory {
     const TYPE: &'static str = "trajectory_msgs/JointTrajectory";
-    fn to_value(&self) -> Value {
-        let f = |x: &f64| Value::F64(*x);
-        s(vec![
-            ("header", self.header.to_value()),
-            (
-                "joint_names",
-                arr(&self.joint_names, |n| Value::String(n.clone())),
-            ),
-            (
-                "points",
-                arr(&self.points, |p| {
-                    s(vec![
-                        ("positions", arr(&p.positions, f)),
-                        ("velocities", arr(&p.velocities, f)),
-                        ("accelerations", arr(&p.accelerations, f)),
-                        ("effort", arr(&p.effort, f)),
-                        ("time_from_start", p.time_from_start.to_value()),
-                    ])
-                }),
-            ),
-        ])
-    }
-    fn from_value(v: &Value) -> Result<Self, DriverError> {
-        Ok(JointTrajectory {
-            header: nested(v, "header")?,
-            joint_names: strings(v, "joint_names")?,
-            points: each(v, "points", |p| {
-                Ok(JointTrajectoryPoint {
-                    positions: f64s(p, "positions")?,
-                    velocities: f64s(p, "velocities")?,
-                    accelerations: f64s(p, "accelerations")?,
-                    effort: f64s(p, "effort")?,
-                    time_from_start: nested(p, "time_from_start")?,
-                })
-            })?,
-        })
-    }
 }
 
 // ---- teamtree_msgs -----------------------------------------------------------------------------
@@ -662,124 +464,6 @@ impl TryFrom<&PeerState> for PeerMessage {
 
 impl RosMessage for PeerState {
     const TYPE: &'static str = "teamtree_msgs/PeerState";
-    fn to_value(&self) -> Value {
-        s(vec![
-            ("from", Value::String(self.from.clone())),
-            ("kind", Value::U8(self.kind)),
-            ("tree_hash", Value::U64(self.tree_hash)),
-            ("seq", Value::U64(self.seq)),
-            ("stamp", Value::U64(self.stamp)),
-            (
-                "seen",
-                arr(&self.seen, |a| {
-                    s(vec![
-                        ("agent", Value::String(a.agent.clone())),
-                        ("seq", Value::U64(a.seq)),
-                        ("incarnation", Value::U64(a.incarnation)),
-                    ])
-                }),
-            ),
-            (
-                "claim",
-                arr(&self.claim, |c| {
-                    s(vec![
-                        ("node", Value::U32(c.node)),
-                        ("potential", Value::F64(c.potential)),
-                        ("seq", Value::U64(c.seq)),
-                    ])
-                }),
-            ),
-            ("working", arr(&self.working, |n| Value::U32(*n))),
-            ("done", arr(&self.done, |w| Value::U64(*w))),
-            (
-                "skills",
-                arr(&self.skills, |k| {
-                    s(vec![
-                        ("node", Value::U32(k.node)),
-                        ("child", Value::U32(k.child)),
-                    ])
-                }),
-            ),
-            ("incarnation", Value::U64(self.incarnation)),
-            (
-                "grants",
-                arr(&self.grants, |g| {
-                    s(vec![
-                        ("holder", Value::String(g.holder.clone())),
-                        ("incarnation", Value::U64(g.incarnation)),
-                        ("node", Value::U32(g.node)),
-                        ("seq", Value::U64(g.seq)),
-                    ])
-                }),
-            ),
-        ])
-    }
-    fn from_value(v: &Value) -> Result<Self, DriverError> {
-        let seen = each(v, "seen", |a| {
-            Ok(Ack {
-                agent: get_string(a, "agent")?,
-                seq: get_u64(a, "seq")?,
-                incarnation: get_u64(a, "incarnation")?,
-            })
-        })?;
-        let claim = each(v, "claim", |c| {
-            Ok(ClaimMsg {
-                node: get_u32(c, "node")?,
-                potential: get_f64(c, "potential")?,
-                seq: get_u64(c, "seq")?,
-            })
-        })?;
-        let skills = each(v, "skills", |k| {
-            Ok(SkillChoice {
-                node: get_u32(k, "node")?,
-                child: get_u32(k, "child")?,
-            })
-        })?;
-        let grants = each(v, "grants", |g| {
-            Ok(GrantMsg {
-                holder: get_string(g, "holder")?,
-                incarnation: get_u64(g, "incarnation")?,
-                node: get_u32(g, "node")?,
-                seq: get_u64(g, "seq")?,
-            })
-        })?;
-        Ok(PeerState {
-            from: get_string(v, "from")?,
-            kind: get_u8(v, "kind")?,
-            tree_hash: get_u64(v, "tree_hash")?,
-            seq: get_u64(v, "seq")?,
-            stamp: get_u64(v, "stamp")?,
-            seen,
-            claim,
-            working: map_array(
-                v,
-                "working",
-                |x| {
-                    if let Value::U32(n) = x {
-                        Some(*n)
-                    } else {
-                        None
-                    }
-                },
-                "u32",
-            )?,
-            done: map_array(
-                v,
-                "done",
-                |x| {
-                    if let Value::U64(n) = x {
-                        Some(*n)
-                    } else {
-                        None
-                    }
-                },
-                "u64",
-            )?,
-            skills,
-            incarnation: get_u64(v, "incarnation")?,
-            grants,
-        })
-    }
 }
 
 #[cfg(test)]

@@ -120,8 +120,11 @@ fn round_trip_keeps_payloads_schemas_and_order() {
     assert!(text.contains("MSG: builtin_interfaces/Time"));
     // The schema in the bag is enough to decode the payload again.
     let reg = registry_from_schema(&schema.name, &text).expect("schema parses");
-    let v = cdr::decode_payload(&reg, "sensor_msgs/JointState", &msgs[0].data).expect("decode");
-    assert_eq!(JointState::from_value(&v).expect("convert"), joint_state(0));
+    cdr::decode_payload(&reg, "sensor_msgs/JointState", &msgs[0].data).expect("decode");
+    assert_eq!(
+        JointState::from_payload(&reg, &msgs[0].data).expect("convert"),
+        joint_state(0)
+    );
     let seqs: Vec<u32> = msgs
         .iter()
         .filter(|m| m.channel_id == js_ch.id)
@@ -499,7 +502,8 @@ fn play_then_record_over_dds_gives_the_same_payloads() {
         let src = src.clone();
         let stop = stop.clone();
         std::thread::spawn(move || {
-            play(
+            let mut heard = (0, 0);
+            let r = play(
                 &src,
                 &link,
                 &PlayOptions {
@@ -507,7 +511,9 @@ fn play_then_record_over_dds_gives_the_same_payloads() {
                     lead_in: Duration::from_secs(2),
                 },
                 &stop,
-            )
+                &mut |done, total| heard = (done, total),
+            );
+            r.map(|s| (s, heard))
         })
     };
     let deadline = std::time::Instant::now() + Duration::from_secs(30);
@@ -526,8 +532,10 @@ fn play_then_record_over_dds_gives_the_same_payloads() {
             std::thread::sleep(Duration::from_millis(5));
         }
     }
-    let stats = player.join().expect("player thread").expect("play");
+    let (stats, heard) = player.join().expect("player thread").expect("play");
     assert_eq!(stats.published, sent.len() as u64, "{:?}", stats.problems);
+    // The progress callback heard every message of the bag.
+    assert_eq!(heard, (sent.len() as u64, sent.len() as u64));
     bag.finish().expect("finish");
     let (scan, msgs) = read_bag(&dst).expect("read dst");
     let got: Vec<(String, Vec<u8>)> = msgs

@@ -18,6 +18,7 @@ use teamtree_tree::{FlatTree, NodeId};
 
 use super::{view_error, CliError};
 use teamtree::run::live::Live;
+use teamtree::run::tf::{self, RunFrames};
 use teamtree::run::{run_scenario, Hold, Line, Observer, Scenario, SpeechFile, Turn};
 
 /// Run a whole scenario on the twin, headless: Baxter's arms and simulated people as agents,
@@ -102,6 +103,8 @@ pub struct RunArgs {
 struct Console {
     print: bool,
     bag: Option<BagWriter>,
+    /// With the bag: the frames that make it show the robot in Foxglove.
+    frames: Option<RunFrames>,
     ros: Option<IntentPublisher>,
     /// The robots that watch the people (the `observer` of object status).
     observer: String,
@@ -164,7 +167,16 @@ impl Observer for Console {
             effort: s.efforts.clone(),
         };
         bag.write(&format!("/teamtree/{robot}/joint_states"), s.stamp.0, &msg)
-            .map_err(|e| e.to_string())
+            .map_err(|e| e.to_string())?;
+        // Under Baxter's own topic too, and its links on /tf.
+        bag.write(tf::JOINT_STATES_TOPIC, s.stamp.0, &msg)
+            .map_err(|e| e.to_string())?;
+        if let Some(f) = &self.frames {
+            let links = f.joints(stamp(s.stamp), &s.names, &s.positions);
+            bag.write(tf::TF_TOPIC, s.stamp.0, &links)
+                .map_err(|e| e.to_string())?;
+        }
+        Ok(())
     }
     fn command(&mut self, robot: &str, at: Time, t: &JointTrajectory) -> Result<(), String> {
         let Some(bag) = self.bag.as_mut() else {
@@ -231,6 +243,10 @@ impl Observer for Console {
                 },
             };
             bag.write(&format!("/teamtree/objects/{name}/pose"), at.0, &msg)
+                .map_err(|e| e.to_string())?;
+        }
+        if let Some(f) = &self.frames {
+            bag.write(tf::TF_TOPIC, at.0, &f.objects(stamp(at), poses))
                 .map_err(|e| e.to_string())?;
         }
         Ok(())
@@ -429,6 +445,21 @@ pub fn run(a: &RunArgs) -> Result<ExitCode, CliError> {
         }
         None => None,
     };
+    // The robot for Foxglove and rviz: its URDF and what never moves, at the start.
+    let frames = match bag.as_ref() {
+        Some(_) => {
+            let sides: Vec<_> = scenario.sides.iter().map(|(_, s)| *s).collect();
+            Some(RunFrames::baxter(&sides, scenario.file.table)?)
+        }
+        None => None,
+    };
+    let mut bag = bag;
+    if let (Some(b), Some(f)) = (bag.as_mut(), frames.as_ref()) {
+        b.write(tf::ROBOT_DESCRIPTION_TOPIC, 0, &f.description())
+            .map_err(CliError::runtime)?;
+        b.write(tf::TF_STATIC_TOPIC, 0, &f.static_frames(stamp(Time::ZERO)))
+            .map_err(CliError::runtime)?;
+    }
     let ros = match a.ros_domain {
         Some(domain_id) => Some(
             IntentPublisher::new(&RosLink {
@@ -457,6 +488,7 @@ pub fn run(a: &RunArgs) -> Result<ExitCode, CliError> {
         live: live.map(|l| l.answers_from_page(a.answers == "page")),
         print: !a.json,
         bag,
+        frames,
         ros,
         observer: scenario
             .sides

@@ -21,6 +21,7 @@ mod report;
 pub mod scenario;
 mod seat;
 mod settle;
+pub mod tf;
 pub mod timing;
 mod voice;
 mod yardstick;

@@ -68,6 +68,25 @@ pub struct Joint {
     pub line: u32,
 }
 
+impl Joint {
+    /// The child link's pose in the parent link at joint position `q` (rad or m): the origin,
+    /// then the motion about or along the axis (none for fixed and multi-DoF joints).
+    pub fn transform(&self, q: f64) -> Isometry3<f64> {
+        let motion = match self.kind {
+            JointKind::Revolute | JointKind::Continuous => Isometry3::from_parts(
+                Translation3::identity(),
+                UnitQuaternion::from_axis_angle(&self.axis, q),
+            ),
+            JointKind::Prismatic => Isometry3::from_parts(
+                Translation3::from(self.axis.into_inner() * q),
+                UnitQuaternion::identity(),
+            ),
+            JointKind::Fixed | JointKind::Floating | JointKind::Planar => Isometry3::identity(),
+        };
+        self.origin * motion
+    }
+}
+
 /// How a chain segment moves.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Motion {

@@ -25,17 +25,26 @@ pub struct Throughput {
 }
 
 fn image_value(width: u32, height: u32, i: u64) -> Value {
+    let stamp = Time::from_nanos(i * 33_000_000);
     let data = (0..width as usize * height as usize * 3)
         .map(|k| Value::U8((k as u64 + i) as u8))
         .collect();
     Value::Struct(vec![
         (
             "header".into(),
-            Header {
-                stamp: Time::from_nanos(i * 33_000_000),
-                frame_id: "kinect2_rgb_optical_frame".into(),
-            }
-            .to_value(),
+            Value::Struct(vec![
+                (
+                    "stamp".into(),
+                    Value::Struct(vec![
+                        ("sec".into(), Value::I32(stamp.sec)),
+                        ("nanosec".into(), Value::U32(stamp.nanosec)),
+                    ]),
+                ),
+                (
+                    "frame_id".into(),
+                    Value::String("kinect2_rgb_optical_frame".into()),
+                ),
+            ]),
         ),
         ("height".into(), Value::U32(height)),
         ("width".into(), Value::U32(width)),

@@ -5,9 +5,10 @@
 //! collecting schemas, channels and messages, in and outside of chunks. Problems are
 //! [`DriverError`]s in [`BagScan::problems`], each naming the file offset:
 //! - a record cut short (the file ends inside it): the scan stops there;
-//! - a chunk whose CRC does not match, whose compression this reader lacks (only uncompressed
-//!   chunks, which [`crate::bag::BagWriter`] writes), or whose records do not parse: the chunk
-//!   is skipped and counted, the scan goes on after it;
+//! - a chunk whose CRC does not match, whose compression this reader lacks (it reads none,
+//!   zstd and lz4, as `ros2 bag record` and Foxglove write them, with the pure-Rust ruzstd and
+//!   lz4_flex), or whose records do not parse: the chunk is skipped and counted, the scan goes
+//!   on after it;
 //! - a message on a channel nobody declared: skipped and counted.
 
 use std::collections::BTreeMap;
