@@ -174,13 +174,13 @@ const OPENCV: [(&str, calib3d::HandEyeCalibrationMethod); 5] = [
     ),
 ];
 
+/// One method's mean position error (m) and mean rotation error (rad).
+type Row = (String, f64, f64);
+
 /// Per method (ours closed form, ours refined, then OpenCV's five): mean position error (m)
 /// and mean rotation error (rad) over `seeds`; and how far our closed form lies from OpenCV's
 /// Park at most (m, rad).
-fn compare(
-    seeds: std::ops::RangeInclusive<u64>,
-    noise: (f64, f64, f64),
-) -> (Vec<(String, f64, f64)>, (f64, f64)) {
+fn compare(seeds: std::ops::RangeInclusive<u64>, noise: (f64, f64, f64)) -> (Vec<Row>, (f64, f64)) {
     let names: Vec<String> = ["ours (Park-Martin)", "ours refined"]
         .iter()
         .map(|s| s.to_string())
