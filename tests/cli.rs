@@ -167,7 +167,7 @@ fn simulate_rejects_bad_options_clearly() {
 #[test]
 fn learn_confirm_then_execute_runs_the_confirmed_tree_or_learns_again() {
     use std::io::Write;
-    let run_with = |answers: &str| -> Output {
+    let run_asking = |questions: &str, answers: &str| -> Output {
         let mut child = match Command::new(env!("CARGO_BIN_EXE_teamtree"))
             .args([
                 "learn",
@@ -175,6 +175,8 @@ fn learn_confirm_then_execute_runs_the_confirmed_tree_or_learns_again() {
                 "--confirm",
                 "--agents",
                 "robot1,robot2",
+                "--questions",
+                questions,
             ])
             .current_dir(env!("CARGO_MANIFEST_DIR"))
             .stdin(std::process::Stdio::piped())
@@ -193,6 +195,8 @@ fn learn_confirm_then_execute_runs_the_confirmed_tree_or_learns_again() {
             Err(e) => panic!("teamtree did not finish: {e}"),
         }
     };
+    // The seed's plain confirmation first.
+    let run_with = |answers: &str| run_asking("0", answers);
     let truth = "((((PLACE blue_leg)AND(PLACE green_leg))THEN((PLACE yellow_bar)AND(PLACE pink_bar)))THEN((PLACE orange_top)OR(PLACE purple_top)))";
     let o = run_with("yes\n");
     assert_eq!(
@@ -225,6 +229,50 @@ fn learn_confirm_then_execute_runs_the_confirmed_tree_or_learns_again() {
     let o = run_with("");
     assert_eq!(o.status.code(), Some(2));
     assert!(!stdout(&o).contains("Alright"));
+    // What the demonstrations leave open is asked first: two orders the truth forbids and a
+    // tree one change away allows (a top before the bars; a bar before the legs). "No" to both
+    // keeps the truth, confirmed and run.
+    let o = run_asking("2", "no\nno\nyes\n");
+    let out = stdout(&o);
+    assert_eq!(o.status.code(), Some(0), "{out}");
+    assert_eq!(
+        out.matches("robot: May I also do it in this order: ")
+            .count(),
+        2,
+        "{out}"
+    );
+    assert!(
+        out.contains(&format!("{truth}\nrobot: Is this the task you showed me?")),
+        "{out}"
+    );
+    // "Yes" to the first: that order is a good demonstration now, and the tree allows it.
+    let o = run_asking("1", "yes\nyes\n");
+    let out = stdout(&o);
+    assert_eq!(o.status.code(), Some(0), "{out}");
+    let learned_again = out
+        .lines()
+        .rev()
+        .find(|l| l.starts_with("(("))
+        .unwrap_or_default();
+    assert_ne!(learned_again, truth, "{out}");
+}
+
+/// `learn` says what the demonstrations leave open: Fig. 6.2's three good demonstrations fit
+/// two trees one change away as well (the top with the legs and bars in any order around it;
+/// the legs and the bars interleaved), and which order would tell them apart.
+#[test]
+fn learn_says_which_trees_the_demonstrations_cannot_tell_apart() {
+    let o = teamtree(&["learn", "examples/fig6_2_demos.yaml", "--json"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value = serde_json::from_str(&stdout(&o)).expect("json");
+    assert_eq!(v["alternatives"], 2, "{v}");
+    let q = v["question"].as_array().expect("a question");
+    assert_eq!(q.len(), 5, "{v}");
+    let text = stdout(&teamtree(&["learn", "examples/fig6_2_demos.yaml"]));
+    assert!(
+        text.contains("2 other tree(s) one change away fit"),
+        "{text}"
+    );
 }
 
 #[test]

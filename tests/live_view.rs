@@ -537,8 +537,9 @@ async fn a_skills_refinement_is_answered_on_the_page() {
     );
 }
 
-/// Seed 6.3.2 from the page: the learned tree is drawn and the confirmation asked there; No
-/// learns again (the tree on the page is replaced), Yes runs it.
+/// Seed 6.3.2 from the page: the learned tree is drawn and the questions asked there: first
+/// the two orders the demonstrations leave open (No to both), then the confirmation; No learns
+/// again (the tree on the page is replaced), Yes runs it.
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_learned_tree_is_confirmed_on_the_page() {
     let (learn, url, token, stdout) = served(&[
@@ -551,7 +552,7 @@ async fn a_learned_tree_is_confirmed_on_the_page() {
     ]);
     let (_driver, _profile, c) = page_with_token(&url, &token, "confirm").await;
     let mut drawn = Vec::new();
-    let asked = answer_in_turn(&c, &["No", "Yes"], &mut |_, panels, tree| {
+    let asked = answer_in_turn(&c, &["No", "No", "No", "Yes"], &mut |_, panels, tree| {
         assert_eq!(
             panels.keys().collect::<Vec<_>>(),
             ["proposed tree"],
@@ -566,9 +567,12 @@ async fn a_learned_tree_is_confirmed_on_the_page() {
     stdout.read_to_string(&mut out).expect("output");
     drop(learn);
     assert!(
-        asked
+        asked[..2]
             .iter()
-            .all(|q| q.starts_with("Is this the task you showed me?")),
+            .all(|q| q.starts_with("May I also do it in this order: "))
+            && asked[2..]
+                .iter()
+                .all(|q| q.starts_with("Is this the task you showed me?")),
         "{asked:?}"
     );
     let legs: BTreeSet<String> = ["PLACE blue_leg", "PLACE green_leg", "PLACE orange_top"]

@@ -58,6 +58,12 @@ pub struct LearnArgs {
     /// runtime), "no" learns again (the seed's GA, next seed), up to 3 times.
     #[arg(long, conflicts_with = "truth")]
     pub confirm: bool,
+    /// With --confirm: before asking whether the tree is the task, ask up to this many
+    /// questions that tell it from another tree the demonstrations fit as well ("May I also do
+    /// it in this order: ...?"); each answer becomes a demonstration and the tree is learned
+    /// again. 0: the seed's plain confirmation.
+    #[arg(long, default_value_t = 2)]
+    pub questions: usize,
     /// With --confirm: the team that executes the confirmed tree (names starting with "human"
     /// are simulated people).
     #[arg(
@@ -127,6 +133,7 @@ fn confirm_and_run(
         config: config.clone(),
         seed: args.seed,
         tries: 3,
+        questions: args.questions,
     };
     let mut live: Option<Live> = None;
     let mut ask = |tree: &teamtree_tree::Node, q: &str| -> Result<Option<String>, DemoError> {
@@ -255,6 +262,23 @@ fn add_as_skill(
     Ok((name.to_string(), args.skills_file.display().to_string()))
 }
 
+/// How many trees one change away fit `demos` as well as `tree`, and the order of objects that
+/// tells `tree` from the nearest of them (`teamtree_learn::ambiguity`).
+fn left_open(demos: &Demos, tree: &teamtree_tree::Node) -> (usize, Option<Vec<String>>) {
+    let mut alphabet = demos.alphabet.clone();
+    let Ok(expr) = teamtree_learn::Expr::from_node(tree, &mut alphabet) else {
+        return (0, None);
+    };
+    let n = teamtree_learn::ambiguity::alternatives(&expr, demos).len();
+    let q = teamtree_learn::ambiguity::question(&expr, demos).map(|q| {
+        q.sequence
+            .iter()
+            .map(|o| demos.alphabet.name(*o).to_string())
+            .collect()
+    });
+    (n, q)
+}
+
 pub fn run(args: &LearnArgs) -> Result<ExitCode, CliError> {
     let demos = Demos::load(&args.demos).map_err(|e| e.to_string())?;
     let defaults = GaConfig::default();
@@ -287,6 +311,7 @@ pub fn run(args: &LearnArgs) -> Result<ExitCode, CliError> {
             })
             .map_err(|e| e.to_string())?;
             pb.finish_and_clear();
+            let open = left_open(&demos, &learned.tree);
             let added = match &args.as_skill {
                 Some(name) => Some(add_as_skill(args, name, &learned.tree)?),
                 None => None,
@@ -303,6 +328,8 @@ pub fn run(args: &LearnArgs) -> Result<ExitCode, CliError> {
                     "language_size": learned.language_size,
                     "fitness": learned.fitness,
                     "tree": learned.tree.to_string(),
+                    "alternatives": open.0,
+                    "question": open.1,
                 });
                 println!("{v}");
                 return Ok(ExitCode::SUCCESS);
@@ -319,6 +346,13 @@ pub fn run(args: &LearnArgs) -> Result<ExitCode, CliError> {
             );
             if let Some((name, file)) = &added {
                 println!("added skill '{name}' to {file}");
+            }
+            if open.0 > 0 {
+                println!(
+                    "{} other tree(s) one change away fit the demonstrations as well; to tell them apart, show or ask whether this order is right: {}",
+                    open.0,
+                    open.1.as_ref().map(|q| q.join(", ")).unwrap_or_default()
+                );
             }
             println!("{}", learned.tree);
         }

@@ -3,7 +3,7 @@
 //! runs it with the team runtime on the twin — the scenario with its tree replaced by the
 //! learned one, through `teamtree::run::run_scenario`.
 
-use teamtree_learn::{learn, Demos, GaConfig, Learned, Method};
+use teamtree_learn::{ambiguity, learn, Demos, Expr, GaConfig, Learned, Method};
 use teamtree_semantic::{classify_answer, Answer};
 use teamtree_tree::{yaml::YamlNode, Node};
 
@@ -25,6 +25,11 @@ pub struct LearnSettings {
     pub seed: u64,
     /// Give up after this many "no"s.
     pub tries: usize,
+    /// Before asking for the confirmation, ask up to this many questions that separate the
+    /// learned tree from another that fits the demonstrations as well ("May I also do it in
+    /// this order: ...?", `teamtree_learn::ambiguity`); each answer becomes a demonstration and
+    /// the tree is learned again. 0: the seed's plain confirmation.
+    pub questions: usize,
 }
 
 impl Default for LearnSettings {
@@ -34,6 +39,7 @@ impl Default for LearnSettings {
             config: GaConfig::default(),
             seed: 0,
             tries: 3,
+            questions: 0,
         }
     }
 }
@@ -61,23 +67,14 @@ pub fn learn_and_confirm(
     ask: &mut Confirmer<'_>,
     say: &mut dyn FnMut(&str, &str),
 ) -> Result<Confirmed, DemoError> {
+    let mut demos = demos.clone();
     let mut method = settings.method;
     for attempt in 0..settings.tries {
         let seed = settings.seed.wrapping_add(attempt as u64);
-        let learned = learn(demos, method, &settings.config, seed, &mut |_| {}).map_err(|e| {
-            DemoError::Learn {
-                reason: e.to_string(),
-            }
-        })?;
-        say(
-            "robot",
-            &format!(
-                "learned ({}, seed {seed}):\n{}{}",
-                method.name(),
-                teamtree_tree::render_ascii(&learned.tree),
-                learned.tree
-            ),
-        );
+        let mut learned = learn_and_show(&demos, method, settings, seed, say)?;
+        if attempt == 0 {
+            learned = separate(&mut demos, learned, settings, ask, say)?;
+        }
         let mut yes = false;
         for round in 0..2 {
             say("robot", CONFIRM_QUESTION);
@@ -113,6 +110,68 @@ pub fn learn_and_confirm(
     Err(DemoError::NotConfirmed {
         tries: settings.tries,
     })
+}
+
+fn learn_and_show(
+    demos: &Demos,
+    method: Method,
+    settings: &LearnSettings,
+    seed: u64,
+    say: &mut dyn FnMut(&str, &str),
+) -> Result<Learned, DemoError> {
+    let learned = learn(demos, method, &settings.config, seed, &mut |_| {}).map_err(|e| {
+        DemoError::Learn {
+            reason: e.to_string(),
+        }
+    })?;
+    say(
+        "robot",
+        &format!(
+            "learned ({}, seed {seed}):\n{}{}",
+            method.name(),
+            teamtree_tree::render_ascii(&learned.tree),
+            learned.tree
+        ),
+    );
+    Ok(learned)
+}
+
+/// Up to `settings.questions` questions that tell `learned` from another tree the
+/// demonstrations fit as well; each answer joins `demos` (yes: good, no: bad) and the tree is
+/// learned again. Stops when nothing is left open or an answer is neither yes nor no.
+fn separate(
+    demos: &mut Demos,
+    mut learned: Learned,
+    settings: &LearnSettings,
+    ask: &mut Confirmer<'_>,
+    say: &mut dyn FnMut(&str, &str),
+) -> Result<Learned, DemoError> {
+    for _ in 0..settings.questions {
+        let mut alphabet = demos.alphabet.clone();
+        let Ok(tree) = Expr::from_node(&learned.tree, &mut alphabet) else {
+            break;
+        };
+        let Some(q) = ambiguity::question(&tree, demos) else {
+            break;
+        };
+        let order: Vec<&str> = q.sequence.iter().map(|o| demos.alphabet.name(*o)).collect();
+        let text = format!(
+            "May I also do it in this order: {}? Please answer \"Yes\" or \"No\".",
+            order.join(", ")
+        );
+        say("robot", &text);
+        let answer = ask(&learned.tree, &text)?.ok_or_else(|| DemoError::NoAnswer {
+            question: text.clone(),
+        })?;
+        say("person", answer.trim());
+        match classify_answer(&answer) {
+            Answer::Yes => demos.good.push(q.sequence),
+            Answer::No => demos.bad.push(q.sequence),
+            Answer::Unknown => break,
+        }
+        learned = learn_and_show(demos, Method::Infer, settings, settings.seed, say)?;
+    }
+    Ok(learned)
 }
 
 /// The scenario with its tree replaced by `tree`, checked as a scenario file would be (every

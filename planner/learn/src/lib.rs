@@ -22,6 +22,7 @@
 //!
 //! Every run is reproducible from its seed (a built-in xoshiro256** generator).
 
+pub mod ambiguity;
 pub mod bench;
 pub mod chromosome;
 mod demos;

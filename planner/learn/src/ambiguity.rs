@@ -1,0 +1,179 @@
+//! When the demonstrations cannot tell trees apart. The learner returns the most specific tree
+//! that fits them (the fewest complete sequences); this module finds the others, one change
+//! away, that fit as well: a node's operator changed among THEN, AND and OR, or two
+//! neighbouring children of a THEN swapped, such that the tree still accepts every good and no
+//! bad demonstration. For the nearest of them (the fewest sequences more or less) it picks the
+//! question that separates the two: one sequence that one tree accepts and the other does not.
+//! Asked as "May I also do it in this order: ...?", a "yes" makes the sequence a good
+//! demonstration and a "no" a bad one, and learning again rules out one of the two trees (the
+//! seed's confirm step, made informative).
+//!
+//! Only trees one change away are counted: trees further off that also fit are not.
+
+use std::collections::BTreeSet;
+
+use teamtree_tree::Goal;
+
+use crate::demos::Demos;
+use crate::language::{same_language_expr, Expr};
+use crate::Rng;
+
+/// Sequences drawn from each tree when a language is too large to list.
+const SAMPLES: usize = 4000;
+/// Largest language listed in full.
+const LIST_LIMIT: u128 = 100_000;
+
+/// A tree that fits the demonstrations as well as the learned one.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Alternative {
+    pub tree: Expr,
+    /// Its complete sequences.
+    pub sequences: u128,
+}
+
+/// A sequence that tells the learned tree from an alternative.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Question {
+    pub sequence: Vec<u8>,
+    /// The learned tree accepts it (else the alternative does).
+    pub learned_accepts: bool,
+    pub alternative: Expr,
+}
+
+fn fits(t: &Expr, demos: &Demos) -> bool {
+    demos.good.iter().all(|s| t.accepts(s)) && !demos.bad.iter().any(|s| t.accepts(s))
+}
+
+/// Every tree one change away from `t`.
+fn neighbours(t: &Expr) -> Vec<Expr> {
+    let Expr::Op(g, cs) = t else {
+        return Vec::new();
+    };
+    let mut out = Vec::new();
+    for other in [Goal::Then, Goal::And, Goal::Or] {
+        if other != *g {
+            out.push(Expr::Op(other, cs.clone()));
+        }
+    }
+    if *g == Goal::Then {
+        for i in 0..cs.len().saturating_sub(1) {
+            let mut swapped = cs.clone();
+            swapped.swap(i, i + 1);
+            out.push(Expr::Op(*g, swapped));
+        }
+    }
+    for (i, c) in cs.iter().enumerate() {
+        for n in neighbours(c) {
+            let mut changed = cs.clone();
+            changed[i] = n;
+            out.push(Expr::Op(*g, changed));
+        }
+    }
+    out
+}
+
+/// The trees one change away from `learned` that fit `demos` with another language, nearest
+/// (fewest sequences apart) first; one per language.
+pub fn alternatives(learned: &Expr, demos: &Demos) -> Vec<Alternative> {
+    let base = learned.count();
+    let mut seen = BTreeSet::new();
+    let mut out: Vec<Alternative> = Vec::new();
+    for n in neighbours(learned) {
+        if !fits(&n, demos) || !seen.insert(n.canonical()) || same_language_expr(&n, learned) {
+            continue;
+        }
+        if out.iter().any(|a| same_language_expr(&a.tree, &n)) {
+            continue;
+        }
+        let sequences = n.count();
+        out.push(Alternative { tree: n, sequences });
+    }
+    out.sort_by_key(|a| (a.sequences.abs_diff(base), a.tree.clone()));
+    out
+}
+
+/// A sequence of `a` that `b` does not accept, or `None` if none is found (listed in full up
+/// to [`LIST_LIMIT`] sequences, else among [`SAMPLES`] drawn ones).
+fn one_not_in(a: &Expr, b: &Expr) -> Option<Vec<u8>> {
+    let candidates = match a.enumerate(LIST_LIMIT) {
+        Some(all) => all,
+        None => a.sample(SAMPLES, &mut Rng::new(1)),
+    };
+    candidates.into_iter().find(|s| !b.accepts(s))
+}
+
+/// The question that separates `learned` from its nearest alternative, if any fits.
+pub fn question(learned: &Expr, demos: &Demos) -> Option<Question> {
+    alternatives(learned, demos).into_iter().find_map(|alt| {
+        if let Some(sequence) = one_not_in(&alt.tree, learned) {
+            return Some(Question {
+                sequence,
+                learned_accepts: false,
+                alternative: alt.tree,
+            });
+        }
+        one_not_in(learned, &alt.tree).map(|sequence| Question {
+            sequence,
+            learned_accepts: true,
+            alternative: alt.tree,
+        })
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::infer::infer;
+
+    fn demos(good: &[&[&str]], bad: &[&[&str]]) -> Demos {
+        let list = |x: &[&[&str]]| -> Vec<Vec<String>> {
+            x.iter()
+                .map(|d| d.iter().map(|s| s.to_string()).collect())
+                .collect()
+        };
+        Demos::from_names(&list(good), &list(bad), "test").expect("demos")
+    }
+
+    #[test]
+    fn one_order_seen_leaves_the_order_open_and_the_question_settles_it() {
+        // a before b, seen once: THEN is the most specific tree, AND fits as well.
+        let d = demos(&[&["a", "b"]], &[]);
+        let learned = infer(&d);
+        assert_eq!(learned.count(), 1);
+        let alts = alternatives(&learned, &d);
+        assert!(!alts.is_empty());
+        let q = question(&learned, &d).expect("a question");
+        // The alternative (AND) also allows b before a: that is what to ask.
+        assert!(!q.learned_accepts);
+        let b_then_a: Vec<u8> = ["b", "a"]
+            .iter()
+            .map(|n| d.alphabet.id(n).expect("id"))
+            .collect();
+        assert_eq!(q.sequence, b_then_a);
+        // "Yes": a good demonstration, and the learner now takes the AND.
+        let mut yes = d.clone();
+        yes.good.push(q.sequence.clone());
+        let again = infer(&yes);
+        assert_eq!(again.count(), 2);
+        // "No": a bad one, and THEN is no longer one guess among several.
+        let mut no = d.clone();
+        no.bad.push(q.sequence);
+        let again = infer(&no);
+        assert_eq!(again.count(), 1);
+        assert!(alternatives(&again, &no)
+            .iter()
+            .all(|a| !a.tree.accepts(&b_then_a)));
+    }
+
+    #[test]
+    fn demonstrations_that_settle_everything_leave_no_question() {
+        // Both orders seen and an OR ruled out by a bad demonstration of a alone.
+        let d = demos(&[&["a", "b"], &["b", "a"]], &[&["a"]]);
+        let learned = infer(&d);
+        assert!(
+            question(&learned, &d).is_none(),
+            "{:?}",
+            alternatives(&learned, &d)
+        );
+    }
+}
