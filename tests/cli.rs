@@ -229,23 +229,28 @@ fn learn_confirm_then_execute_runs_the_confirmed_tree_or_learns_again() {
     let o = run_with("");
     assert_eq!(o.status.code(), Some(2));
     assert!(!stdout(&o).contains("Alright"));
-    // What the demonstrations leave open is asked first: two orders the truth forbids and a
-    // tree one change away allows (a top before the bars; a bar before the legs). "No" to both
-    // keeps the truth, confirmed and run.
+    // What the demonstrations leave open is asked first: whether the only demonstration with
+    // the yellow bar before the pink one was a mistake, then an order the truth forbids and a
+    // tree one change away allows (a top before the last bar). "No" to both keeps the truth,
+    // confirmed and run.
     let o = run_asking("2", "no\nno\nyes\n");
     let out = stdout(&o);
     assert_eq!(o.status.code(), Some(0), "{out}");
+    assert!(
+        out.contains("robot: Was this demonstration a mistake: blue_leg, green_leg, yellow_bar, pink_bar, orange_top?"),
+        "{out}"
+    );
     assert_eq!(
         out.matches("robot: May I also do it in this order: ")
             .count(),
-        2,
+        1,
         "{out}"
     );
     assert!(
         out.contains(&format!("{truth}\nrobot: Is this the task you showed me?")),
         "{out}"
     );
-    // "Yes" to the first: that order is a good demonstration now, and the tree allows it.
+    // "Yes, a mistake": without it the bars are learned in one order, another tree.
     let o = run_asking("1", "yes\nyes\n");
     let out = stdout(&o);
     assert_eq!(o.status.code(), Some(0), "{out}");
@@ -268,9 +273,17 @@ fn learn_says_which_trees_the_demonstrations_cannot_tell_apart() {
     assert_eq!(v["alternatives"], 2, "{v}");
     let q = v["question"].as_array().expect("a question");
     assert_eq!(q.len(), 5, "{v}");
+    // The first demonstration is the only one with the yellow bar first: without it the
+    // others fit a tree half as wide.
+    assert_eq!(v["suspect"]["index"], 0, "{v}");
+    assert_eq!(v["suspect"]["narrower"], 2.0, "{v}");
     let text = stdout(&teamtree(&["learn", "examples/fig6_2_demos.yaml"]));
     assert!(
         text.contains("2 other tree(s) one change away fit"),
+        "{text}"
+    );
+    assert!(
+        text.contains("good demonstration 1 looks like a mistake"),
         "{text}"
     );
 }

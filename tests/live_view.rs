@@ -538,8 +538,9 @@ async fn a_skills_refinement_is_answered_on_the_page() {
 }
 
 /// Seed 6.3.2 from the page: the learned tree is drawn and the questions asked there: first
-/// the two orders the demonstrations leave open (No to both), then the confirmation; No learns
-/// again (the tree on the page is replaced), Yes runs it.
+/// what the demonstrations leave open (was the first a mistake? may the top come before the
+/// last bar? No to both), then the confirmation; No learns again (the tree on the page is
+/// replaced), Yes runs it.
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_learned_tree_is_confirmed_on_the_page() {
     let (learn, url, token, stdout) = served(&[
@@ -567,9 +568,8 @@ async fn a_learned_tree_is_confirmed_on_the_page() {
     stdout.read_to_string(&mut out).expect("output");
     drop(learn);
     assert!(
-        asked[..2]
-            .iter()
-            .all(|q| q.starts_with("May I also do it in this order: "))
+        asked[0].starts_with("Was this demonstration a mistake: ")
+            && asked[1].starts_with("May I also do it in this order: ")
             && asked[2..]
                 .iter()
                 .all(|q| q.starts_with("Is this the task you showed me?")),

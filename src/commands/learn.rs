@@ -59,9 +59,10 @@ pub struct LearnArgs {
     #[arg(long, conflicts_with = "truth")]
     pub confirm: bool,
     /// With --confirm: before asking whether the tree is the task, ask up to this many
-    /// questions that tell it from another tree the demonstrations fit as well ("May I also do
-    /// it in this order: ...?"); each answer becomes a demonstration and the tree is learned
-    /// again. 0: the seed's plain confirmation.
+    /// questions: whether a good demonstration that looks like a mistake was one ("yes" leaves
+    /// it out), then what tells the tree from another the demonstrations fit as well ("May I
+    /// also do it in this order: ...?", each answer a new demonstration); the tree is learned
+    /// again after each. 0: the seed's plain confirmation.
     #[arg(long, default_value_t = 2)]
     pub questions: usize,
     /// With --confirm: the team that executes the confirmed tree (names starting with "human"
@@ -279,6 +280,19 @@ fn left_open(demos: &Demos, tree: &teamtree_tree::Node) -> (usize, Option<Vec<St
     (n, q)
 }
 
+/// The good demonstration that looks like a mistake, for --json: index (from 0), narrower,
+/// the tree without it.
+fn suspect_json(demos: &Demos) -> serde_json::Value {
+    match teamtree_learn::ambiguity::suspect(demos) {
+        Some(s) => serde_json::json!({
+            "index": s.index,
+            "narrower": s.narrower,
+            "tree": s.without.to_node(&demos.alphabet).to_string(),
+        }),
+        None => serde_json::Value::Null,
+    }
+}
+
 pub fn run(args: &LearnArgs) -> Result<ExitCode, CliError> {
     let demos = Demos::load(&args.demos).map_err(|e| e.to_string())?;
     let defaults = GaConfig::default();
@@ -330,6 +344,7 @@ pub fn run(args: &LearnArgs) -> Result<ExitCode, CliError> {
                     "tree": learned.tree.to_string(),
                     "alternatives": open.0,
                     "question": open.1,
+                    "suspect": suspect_json(&demos),
                 });
                 println!("{v}");
                 return Ok(ExitCode::SUCCESS);
@@ -346,6 +361,13 @@ pub fn run(args: &LearnArgs) -> Result<ExitCode, CliError> {
             );
             if let Some((name, file)) = &added {
                 println!("added skill '{name}' to {file}");
+            }
+            if let Some(s) = teamtree_learn::ambiguity::suspect(&demos) {
+                println!(
+                    "good demonstration {} looks like a mistake: without it the others fit a tree {:.0} times narrower that rejects it",
+                    s.index + 1,
+                    s.narrower
+                );
             }
             if open.0 > 0 {
                 println!(

@@ -136,9 +136,11 @@ fn learn_and_show(
     Ok(learned)
 }
 
-/// Up to `settings.questions` questions that tell `learned` from another tree the
-/// demonstrations fit as well; each answer joins `demos` (yes: good, no: bad) and the tree is
-/// learned again. Stops when nothing is left open or an answer is neither yes nor no.
+/// Up to `settings.questions` questions: first whether a good demonstration that looks like a
+/// mistake was one (yes: it is left out), then questions that tell `learned` from another tree
+/// the demonstrations fit as well (each answer joins `demos`, yes: good, no: bad); the tree is
+/// learned again after each. Stops when nothing is left open or an answer is neither yes nor
+/// no.
 fn separate(
     demos: &mut Demos,
     mut learned: Learned,
@@ -146,7 +148,30 @@ fn separate(
     ask: &mut Confirmer<'_>,
     say: &mut dyn FnMut(&str, &str),
 ) -> Result<Learned, DemoError> {
-    for _ in 0..settings.questions {
+    let mut budget = settings.questions;
+    if budget > 0 {
+        if let Some(s) = ambiguity::suspect(demos) {
+            budget -= 1;
+            let shown: Vec<&str> = demos.good[s.index]
+                .iter()
+                .map(|o| demos.alphabet.name(*o))
+                .collect();
+            let text = format!(
+                "Was this demonstration a mistake: {}? Please answer \"Yes\" or \"No\".",
+                shown.join(", ")
+            );
+            say("robot", &text);
+            let answer = ask(&learned.tree, &text)?.ok_or_else(|| DemoError::NoAnswer {
+                question: text.clone(),
+            })?;
+            say("person", answer.trim());
+            if classify_answer(&answer) == Answer::Yes {
+                demos.good.remove(s.index);
+                learned = learn_and_show(demos, Method::Infer, settings, settings.seed, say)?;
+            }
+        }
+    }
+    for _ in 0..budget {
         let mut alphabet = demos.alphabet.clone();
         let Ok(tree) = Expr::from_node(&learned.tree, &mut alphabet) else {
             break;

@@ -6,7 +6,7 @@
 
 use std::path::PathBuf;
 
-use teamtree_learn::bench::{bench, Case};
+use teamtree_learn::bench::{bench, bench_asking, Case};
 use teamtree_learn::{compare_runs, load_tree_file, Demos, GaConfig, Method};
 
 fn fig6_2() -> Result<(), Box<dyn std::error::Error>> {
@@ -86,11 +86,22 @@ fn random_truths(quick: bool) -> Result<(), Box<dyn std::error::Error>> {
         "max ms"
     );
     for (name, c) in cases {
-        for method in [Method::Infer, Method::SeedGa] {
-            let r = bench(method, &lab, c, trials, 1000 + c.objects as u64)?;
+        // infer, infer with the confirm step's question about a suspect demonstration
+        // answered truthfully ("asked"), the lab's GA.
+        for (label, method, asked) in [
+            ("infer", Method::Infer, false),
+            ("asked", Method::Infer, true),
+            ("seed-ga", Method::SeedGa, false),
+        ] {
+            let seed = 1000 + c.objects as u64;
+            let r = if asked {
+                bench_asking(&lab, c, trials, seed)?
+            } else {
+                bench(method, &lab, c, trials, seed)?
+            };
             println!(
                 "{name:<24} {:<8} {:>4} {:>4} {:>5} {:>5} {:>4}/{:<3} {:>7}/{:<3} {:>8} {:>9.2} {:>9.2}",
-                method.name(),
+                label,
                 c.objects,
                 c.good,
                 c.bad,

@@ -9,6 +9,10 @@
 //! seed's confirm step, made informative).
 //!
 //! Only trees one change away are counted: trees further off that also fit are not.
+//!
+//! A good demonstration can also be a mistake (a person swaps two steps): [`suspect`] finds
+//! the one without which the others fit a much narrower tree that rejects it, so the robot can
+//! ask whether it was meant.
 
 use std::collections::BTreeSet;
 
@@ -120,6 +124,49 @@ pub fn question(learned: &Expr, demos: &Demos) -> Option<Question> {
     })
 }
 
+/// A good demonstration that looks like a mistake: without it the demonstrations fit a much
+/// narrower tree, one that rejects it (and every bad one).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Suspect {
+    /// Its index among the good demonstrations.
+    pub index: usize,
+    /// What the learner makes of the others.
+    pub without: Expr,
+    /// How many times fewer complete sequences that tree has.
+    pub narrower: f64,
+}
+
+/// How much narrower a tree without one demonstration must be before that demonstration is a
+/// suspect (a person asked about it can still say it was right).
+pub const SUSPECT_RATIO: f64 = 2.0;
+
+/// The good demonstration whose removal narrows the learned tree most, at least
+/// [`SUSPECT_RATIO`] times, with the rest still telling something (three good ones or more).
+pub fn suspect(demos: &Demos) -> Option<Suspect> {
+    if demos.good.len() < 3 {
+        return None;
+    }
+    let all = crate::infer::infer(demos).count() as f64;
+    let mut best: Option<Suspect> = None;
+    for index in 0..demos.good.len() {
+        let mut rest = demos.clone();
+        let odd = rest.good.remove(index);
+        let without = crate::infer::infer(&rest);
+        if without.accepts(&odd) || !fits(&without, &rest) {
+            continue;
+        }
+        let narrower = all / (without.count().max(1) as f64);
+        if narrower >= SUSPECT_RATIO && best.as_ref().is_none_or(|b| narrower > b.narrower) {
+            best = Some(Suspect {
+                index,
+                without,
+                narrower,
+            });
+        }
+    }
+    best
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -163,6 +210,30 @@ mod tests {
         assert!(alternatives(&again, &no)
             .iter()
             .all(|a| !a.tree.accepts(&b_then_a)));
+    }
+
+    #[test]
+    fn a_demonstration_that_breaks_a_long_chain_is_the_suspect() {
+        // a THEN b THEN c THEN d, shown four times, once with c and a swapped by mistake.
+        let d = demos(
+            &[
+                &["a", "b", "c", "d"],
+                &["a", "b", "c", "d"],
+                &["c", "b", "a", "d"],
+                &["a", "b", "c", "d"],
+            ],
+            &[],
+        );
+        let s = suspect(&d).expect("a suspect");
+        assert_eq!(s.index, 2);
+        assert_eq!(s.without.count(), 1);
+        assert!(s.narrower >= SUSPECT_RATIO);
+        // Each order shown twice: none (shown once, the one with b first would be asked
+        // about, as the only evidence that the order is free).
+        let agree = demos(&[&["a", "b"], &["b", "a"], &["a", "b"], &["b", "a"]], &[]);
+        assert!(suspect(&agree).is_none());
+        let once = demos(&[&["a", "b"], &["b", "a"], &["a", "b"]], &[]);
+        assert_eq!(suspect(&once).map(|s| s.index), Some(1));
     }
 
     #[test]

@@ -155,6 +155,29 @@ pub fn bench(
     trials: usize,
     seed: u64,
 ) -> Result<BenchRow, LearnError> {
+    bench_learning(method, config, case, trials, seed, false)
+}
+
+/// [`bench`] for `infer` with the confirm step's question about a suspect demonstration
+/// ([`crate::ambiguity::suspect`]) answered as the truth says: a suspect the truth rejects
+/// ("yes, that was a mistake") is left out before learning.
+pub fn bench_asking(
+    config: &GaConfig,
+    case: Case,
+    trials: usize,
+    seed: u64,
+) -> Result<BenchRow, LearnError> {
+    bench_learning(Method::Infer, config, case, trials, seed, true)
+}
+
+fn bench_learning(
+    method: Method,
+    config: &GaConfig,
+    case: Case,
+    trials: usize,
+    seed: u64,
+    ask_suspects: bool,
+) -> Result<BenchRow, LearnError> {
     let mut rng = Rng::new(seed);
     let mut row = BenchRow {
         method,
@@ -182,10 +205,17 @@ pub fn bench(
                 .map(|&o| alphabet.name(o).to_string())
                 .collect();
         }
-        let demos = Demos::from_names(&g, &b, "bench")?;
+        let mut demos = Demos::from_names(&g, &b, "bench")?;
         let mut a = demos.alphabet.clone();
         let truth_here = Expr::from_node(&truth.to_node(&alphabet), &mut a)?;
         let start = Instant::now();
+        if ask_suspects {
+            if let Some(s) = crate::ambiguity::suspect(&demos) {
+                if !truth_here.accepts(&demos.good[s.index]) {
+                    demos.good.remove(s.index);
+                }
+            }
+        }
         let learned = learn(
             &demos,
             method,
