@@ -371,6 +371,92 @@ fn kinect_picture(addr: &str) -> (u64, Option<Vec<u8>>) {
     (announced, None)
 }
 
+/// The tea table's twin with its person on `domain` (the Kinect at 10 Hz and no Baxter
+/// cameras: two cores serve physics, rendering, the watcher's OpenCV and both arms' planning),
+/// and the lab and world files it wrote for the team's members.
+struct PersonLab {
+    twin: agents::ServedTwin,
+    said: std::sync::mpsc::Receiver<String>,
+    lab: String,
+    world: String,
+}
+
+const TEA_TABLE: &str = concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/examples/tea_table.scenario.yaml"
+);
+
+impl PersonLab {
+    /// The twin of `scenario` (its text), or of the tea table when `None`.
+    fn start(domain: u16, tag: &str, scenario: Option<&str>) -> PersonLab {
+        let dir = std::env::temp_dir().join(format!("teamtree-twin-{tag}-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).expect("temp dir");
+        let lab = dir.join("lab.yaml");
+        let scenario = match scenario {
+            Some(text) => {
+                let file = dir.join("scenario.yaml");
+                std::fs::write(&file, text).expect("scenario written");
+                file.to_string_lossy().to_string()
+            }
+            None => TEA_TABLE.to_string(),
+        };
+        let (twin, said) = serve_twin(
+            &scenario,
+            &strings(&[
+                "--domain",
+                &domain.to_string(),
+                "--camera-rate",
+                "10",
+                "--baxter-camera-rate",
+                "0",
+                "--only-network",
+                "127.0.0.1",
+                "--duration",
+                "240",
+                "--lab-out",
+                &lab.to_string_lossy(),
+            ]),
+        );
+        PersonLab {
+            twin,
+            said,
+            lab: lab.to_string_lossy().to_string(),
+            world: dir.join("lab.world.yaml").to_string_lossy().to_string(),
+        }
+    }
+
+    /// A member of the team left, right, human1 started `how`.
+    fn member(&self, name: &str, how: &[&str]) -> Spec {
+        Spec {
+            name: name.into(),
+            prefix: vec![],
+            args: how
+                .iter()
+                .copied()
+                .chain([
+                    "--tree",
+                    TREE,
+                    "--world",
+                    &self.world,
+                    "--lab",
+                    &self.lab,
+                    "--team",
+                    "left,right,human1",
+                    "--max-time",
+                    "150",
+                    "--linger",
+                    "2",
+                    // Fresh processes, none of which ran in the last lease: no restart grace,
+                    // so the arms start at once.
+                    "--grace",
+                    "0",
+                ])
+                .map(str::to_string)
+                .collect(),
+        }
+    }
+}
+
 /// The spec'd end to end: `teamtree twin serve examples/tea_table.scenario.yaml` with its
 /// person acting by their script and answering on the speech topics; `teamtree agent --human`
 /// watching them through the twin's rendered Kinect frames received over ROS (no oracle: the
@@ -385,63 +471,9 @@ fn two_arms_and_a_person_seen_through_the_camera_do_the_tea_table_over_ros2() {
     if !isolate("two_arms_and_a_person_seen_through_the_camera_do_the_tea_table_over_ros2") {
         return;
     }
-    let domain: u16 = 71;
-    let dir = std::env::temp_dir().join(format!("teamtree-twin-people-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).expect("temp dir");
-    let lab = dir.join("lab.yaml");
-    let scenario = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/examples/tea_table.scenario.yaml"
-    );
-    // The Kinect at 10 Hz and no Baxter cameras: two cores serve physics, rendering, the
-    // watcher's OpenCV and both arms' planning.
-    let (twin, said) = serve_twin(
-        scenario,
-        &strings(&[
-            "--domain",
-            &domain.to_string(),
-            "--camera-rate",
-            "10",
-            "--baxter-camera-rate",
-            "0",
-            "--only-network",
-            "127.0.0.1",
-            "--duration",
-            "240",
-            "--lab-out",
-            &lab.to_string_lossy(),
-        ]),
-    );
-    let lab = lab.to_string_lossy().to_string();
-    let world = dir.join("lab.world.yaml").to_string_lossy().to_string();
-    let member = |name: &str, how: &[&str]| Spec {
-        name: name.into(),
-        prefix: vec![],
-        args: how
-            .iter()
-            .copied()
-            .chain([
-                "--tree",
-                TREE,
-                "--world",
-                &world,
-                "--lab",
-                &lab,
-                "--team",
-                "left,right,human1",
-                "--max-time",
-                "150",
-                "--linger",
-                "2",
-                // Fresh processes, none of which ran in the last lease: no restart grace, so
-                // the arms start at once and meet the person on the cup and the apple as in
-                // Fig. 4.5.
-                "--grace",
-                "0",
-            ])
-            .map(str::to_string)
-            .collect(),
-    };
+    let people = PersonLab::start(71, "people", None);
+    let member = |name: &str, how: &[&str]| people.member(name, how);
+    let scenario = TEA_TABLE;
     let started = Instant::now();
     let mut team = Team::empty();
     team.spawn(&member("human1", &["--human", "--serve"]));
@@ -485,6 +517,7 @@ fn two_arms_and_a_person_seen_through_the_camera_do_the_tea_table_over_ros2() {
     let codes = team.finish(Duration::from_secs(200));
     let wall = started.elapsed();
     team.dump();
+    let PersonLab { twin, said, .. } = people;
     let report = stop_twin(twin);
     let (pictures, png) = picture.join().expect("the picture thread");
     let png = png.unwrap_or_else(|| panic!("no Kinect picture on the page ({pictures} announced)"));
@@ -585,4 +618,79 @@ fn two_arms_and_a_person_seen_through_the_camera_do_the_tea_table_over_ros2() {
         r["time_s"],
         r["wall_s"]
     );
+}
+
+/// The time-aware rule across processes: the same tea table, person and camera as above, but
+/// the arms choose by expected finish times (the agents' default). The person (about 2 s a
+/// step) is faster than an arm (about 9 s) at every step and starts within the arms' wait, so
+/// the arms leave the whole table to them: nobody reaches for what another has, no collision
+/// dialogue is needed, the person places all four things and the invariants hold.
+#[test]
+fn time_aware_arms_leave_the_persons_steps_to_them_over_ros2() {
+    let _one = one_twin();
+    if !isolate("time_aware_arms_leave_the_persons_steps_to_them_over_ros2") {
+        return;
+    }
+    // The tea table with its own rule, and the cup yellow: a white cup has no hue the camera
+    // can follow, so a person's placing it would go unseen and an arm would go for it.
+    let text = std::fs::read_to_string(TEA_TABLE)
+        .expect("the tea table")
+        .replace("allocation: seed", "allocation: time")
+        .replace("name: cup, color: white", "name: cup, color: yellow");
+    assert!(text.contains("color: yellow") && text.contains("allocation: time"));
+    let people = PersonLab::start(73, "time", Some(&text));
+    let member = |name: &str, how: &[&str]| people.member(name, how);
+    let mut team = Team::empty();
+    team.spawn(&member("human1", &["--human"]));
+    for side in ["left", "right"] {
+        team.spawn(&member(
+            side,
+            &["--robot", "baxter", "--arm", side, "--settle-time", "4"],
+        ));
+    }
+    let codes = team.finish(Duration::from_secs(200));
+    team.dump();
+    let report = stop_twin(people.twin);
+    assert_eq!(
+        codes,
+        vec![Some(0); 3],
+        "the person's member and both arms finish"
+    );
+    let tree = Arc::new(FlatTree::new(
+        &teamtree_tree::load(TREE, "<test>").expect("tree"),
+    ));
+    let t0 = (0..3)
+        .filter_map(|i| agents::epoch_of(&team, i))
+        .fold(f64::INFINITY, f64::min);
+    let collisions = agents::collisions(&team, &tree, t0);
+    assert!(
+        collisions.is_empty(),
+        "no collision dialogue: {collisions:?}"
+    );
+    let counts = agents::finished_counts(&team);
+    assert_eq!(counts.len(), 4, "{counts:?}");
+    assert!(counts.values().all(|who| who.len() == 1), "{counts:?}");
+    for (step, who) in &counts {
+        assert_eq!(who, &["human1"], "{step} left to the person: {counts:?}");
+    }
+    // The arms started nothing: they waited, saw the person on each step, and left it.
+    for arm in 1..3 {
+        assert!(
+            !team.lines_of(arm).any(|l| l.contains(" started PLACE")),
+            "{}: {:?}",
+            team.names[arm],
+            team.lines_of(arm).collect::<Vec<_>>()
+        );
+    }
+    let violations = agents::violations_with_people(&team, &tree, &["human1"], true);
+    assert!(violations.is_empty(), "{violations:?}");
+    for o in report["objects"].as_array().expect("objects") {
+        let e = o["error_m"].as_f64().expect("error");
+        assert!(
+            e < 0.02,
+            "{} ended {:.1} mm from its target",
+            o["name"],
+            e * 1e3
+        );
+    }
 }

@@ -111,6 +111,12 @@ pub struct AgentArgs {
     /// highest activation potential, at once).
     #[arg(long, default_value = "time", value_parser = ["time", "seed"])]
     pub allocation: String,
+    /// With --allocation time: how long a step a free, faster person could take is left to
+    /// them before this robot takes it (seconds, from when the step and the person are both
+    /// free). The default is the rule's 3.5 s plus 1.5 s for the camera's intent system to
+    /// notice a reach that has begun (measured: about 0.8 s on the twin's Kinect at 10 Hz).
+    #[arg(long, default_value_t = 5.0, value_name = "SECS")]
+    pub person_wait: f64,
     /// The lab file (see `teamtree lab check`): the robot's DDS domain and interfaces, its
     /// arms and the speech device come from it instead of --domain, --only-network, --speech.
     #[arg(long, value_name = "LAB.yaml", conflicts_with_all = ["only_network"])]
@@ -678,7 +684,7 @@ fn run_baxter(
     .with_velocity_scale(robot.speed_ratio());
     set_potentials(&mut agent, &exec, world.as_ref());
     if args.allocation == "time" {
-        set_durations(&mut agent, &exec, out);
+        set_durations(&mut agent, &exec, args.person_wait, out)?;
     }
     let o = out.clone();
     let mut faults = SpokenFaults::new(speech.clone())
@@ -852,12 +858,22 @@ fn set_potentials(agent: &mut Agent, exec: &ArmExecutor, world: &dyn World) {
 
 /// The time-aware allocation from the arm's planned durations (from where it is now); the
 /// seed's rule stays when it can plan none of them (it says so).
-fn set_durations(agent: &mut Agent, exec: &ArmExecutor, out: &Out) {
+fn set_durations(
+    agent: &mut Agent,
+    exec: &ArmExecutor,
+    person_wait: f64,
+    out: &Out,
+) -> Result<(), String> {
+    if !(person_wait.is_finite() && (0.0..=600.0).contains(&person_wait)) {
+        return Err(format!(
+            "--person-wait {person_wait}: expected 0 to 600 seconds"
+        ));
+    }
     let tree = agent.tree().clone();
     let estimates = teamtree::run::timing::robot_durations(&tree, exec);
     if estimates.iter().all(|(_, d)| d.is_none()) {
         out.say("plans none of the behaviors from where the arm is: claims by the seed's rule");
-        return;
+        return Ok(());
     }
     let listed: Vec<String> = estimates
         .iter()
@@ -867,10 +883,14 @@ fn set_durations(agent: &mut Agent, exec: &ArmExecutor, out: &Out) {
         })
         .collect();
     out.say(&format!("expects to take: {}", listed.join(", ")));
-    agent.use_time(teamtree_runtime::AllocationConfig::default());
+    agent.use_time(teamtree_runtime::AllocationConfig {
+        person_wait: std::time::Duration::from_secs_f64(person_wait),
+        ..teamtree_runtime::AllocationConfig::default()
+    });
     for (b, d) in estimates {
         agent.set_duration(b, d);
     }
+    Ok(())
 }
 
 fn open_speech(args: &AgentArgs, plan: &Plan, out: &Out) -> Result<Arc<dyn Speech>, String> {
