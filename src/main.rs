@@ -111,7 +111,11 @@ fn main() -> ExitCode {
     match result {
         Ok(code) => code,
         Err(e) => {
-            eprintln!("error: {e}");
+            let chain = e.chain();
+            eprintln!("error: {}", chain[0]);
+            for cause in &chain[1..] {
+                eprintln!("  caused by: {cause}");
+            }
             ExitCode::from(e.exit_code())
         }
     }

@@ -244,7 +244,7 @@ pub fn run(args: &AskArgs) -> Result<ExitCode, CliError> {
         Err(e @ SemanticError::NoSkillFits { .. }) => return no_fit(args, &e),
         Err(e @ SemanticError::Embedding { .. }) => return Err(CliError::runtime(e)),
         // Nothing to choose (no known word, no skill, no relation) is the input's: exit 2.
-        Err(e) => return Err(CliError::Input(e.to_string())),
+        Err(e) => return Err(CliError::input(e)),
     };
     let refined = args.answers.as_ref().map(|answers| {
         refine(

@@ -110,7 +110,7 @@ fn seconds(name: &str, v: f64) -> Result<Duration, String> {
 }
 
 /// A failure of the machine (the disk, DDS): exit 3.
-fn runtime(e: impl std::fmt::Display) -> CliError {
+fn runtime(e: impl Into<super::Source>) -> CliError {
     CliError::runtime(e)
 }
 
@@ -120,7 +120,7 @@ fn play_error(e: teamtree_drivers::DriverError) -> CliError {
         teamtree_drivers::DriverError::Dds { .. } | teamtree_drivers::DriverError::Runtime(_) => {
             CliError::runtime(e)
         }
-        other => CliError::Input(other.to_string()),
+        other => CliError::input(other),
     }
 }
 
@@ -142,12 +142,9 @@ pub fn run(args: &BagArgs) -> Result<ExitCode, CliError> {
             Ok(ExitCode::SUCCESS)
         }
         BagCommand::Info(a) => {
-            let info = bag_info(&a.file).map_err(|e| e.to_string())?;
+            let info = bag_info(&a.file).map_err(CliError::input)?;
             if a.json {
-                println!(
-                    "{}",
-                    serde_json::to_string(&info).map_err(|e| e.to_string())?
-                );
+                println!("{}", serde_json::to_string(&info).map_err(CliError::input)?);
             } else {
                 print!("{info}");
             }

@@ -393,7 +393,7 @@ pub fn calibrate(args: &CalibrateArgs) -> Result<(), CliError> {
             let size = rig.twin.as_ref().map(|t| t.scene().table.size);
             let r = teamtree::calibrate::check::check(&rig, camera, out, size)?;
             if *json {
-                println!("{}", serde_json::to_string(&r).map_err(|e| e.to_string())?);
+                println!("{}", serde_json::to_string(&r).map_err(CliError::input)?);
             } else {
                 println!(
                     "{}: {} board corners, reprojection rms {:.2} px, max {:.2} px; calibrated {}; {}",
@@ -418,13 +418,13 @@ pub fn calibrate(args: &CalibrateArgs) -> Result<(), CliError> {
         CalibrateTarget::Board { out, lab, dpi } => {
             let board = match lab {
                 Some(l) => LabConfig::load(l)
-                    .map_err(|e| e.to_string())?
+                    .map_err(CliError::input)?
                     .board
                     .ok_or_else(|| format!("{} has no `board:`", l.display()))?,
                 None => teamtree::calibrate::rig::twin_board(),
             };
             let px_per_m = dpi / 0.0254;
-            let bytes = board.spec.png(px_per_m).map_err(|e| e.to_string())?;
+            let bytes = board.spec.png(px_per_m).map_err(CliError::input)?;
             std::fs::write(out, bytes).map_err(|e| format!("{}: {e}", out.display()))?;
             // Whole-pixel marker bits: printed at exactly `dpi` the sheet is this much off size.
             let stretch = board.spec.pixels_per_metre(px_per_m) / px_per_m;
@@ -450,13 +450,13 @@ fn from_file(
     json: bool,
 ) -> Result<(), CliError> {
     let frames = frames.unwrap_or(Path::new("frames.yaml"));
-    let text = read_text(observations).map_err(|e| e.to_string())?;
+    let text = read_text(observations).map_err(CliError::input)?;
     let calibration: Calibration = if table {
         calibrate_table_yaml(&text, observations)
     } else {
         calibrate_camera_yaml(&text, observations)
     }
-    .map_err(|e| e.to_string())?;
+    .map_err(CliError::input)?;
     if !json {
         for line in &calibration.report {
             println!("{line}");

@@ -40,7 +40,7 @@ pub fn run(a: &LabArgs) -> Result<ExitCode, super::CliError> {
             if !(listen.is_finite() && *listen > 0.0 && *listen <= 600.0) {
                 return Err(format!("--listen {listen}: expected 0 < seconds <= 600").into());
             }
-            let cfg = LabConfig::load(lab).map_err(|e| e.to_string())?;
+            let cfg = LabConfig::load(lab).map_err(super::CliError::input)?;
             let only = if cfg.robot.only_network.is_empty() {
                 "all interfaces".to_string()
             } else {

@@ -124,7 +124,7 @@ fn confirm_and_run(
 ) -> Result<ExitCode, CliError> {
     // Check the scenario before asking anything.
     let scenario = match &args.execute {
-        Some(p) => Some(Scenario::load(p).map_err(|e| e.to_string())?),
+        Some(p) => Some(Scenario::load(p).map_err(CliError::input)?),
         None => None,
     };
     let stdin = std::io::stdin();
@@ -156,7 +156,7 @@ fn confirm_and_run(
         }
     };
     let confirmed =
-        learn_and_confirm(demos, &settings, &mut ask, &mut say).map_err(|e| e.to_string())?;
+        learn_and_confirm(demos, &settings, &mut ask, &mut say).map_err(CliError::input)?;
     let tree = &confirmed.learned.tree;
     let Some(scenario) = scenario else {
         let sim =
@@ -258,7 +258,7 @@ fn add_as_skill(
     teamtree_semantic::add_skill_to_file(&args.skills_file, &skill).map_err(|e| match e {
         // The disk refused: the machine's failure, not the user's.
         teamtree_semantic::SemanticError::Write { .. } => CliError::runtime(e),
-        e => CliError::Input(e.to_string()),
+        e => CliError::input(e),
     })?;
     Ok((name.to_string(), args.skills_file.display().to_string()))
 }
@@ -294,7 +294,7 @@ fn suspect_json(demos: &Demos) -> serde_json::Value {
 }
 
 pub fn run(args: &LearnArgs) -> Result<ExitCode, CliError> {
-    let demos = Demos::load(&args.demos).map_err(|e| e.to_string())?;
+    let demos = Demos::load(&args.demos).map_err(CliError::input)?;
     let defaults = GaConfig::default();
     let config = GaConfig {
         generations: args.generations.unwrap_or(defaults.generations),
@@ -302,7 +302,7 @@ pub fn run(args: &LearnArgs) -> Result<ExitCode, CliError> {
         all_good_required: args.all_good,
         ..defaults
     };
-    config.check().map_err(|e| e.to_string())?;
+    config.check().map_err(CliError::input)?;
     let method = match args.method {
         LearnMethod::Infer => Method::Infer,
         LearnMethod::SeedGa => Method::SeedGa,
@@ -323,7 +323,7 @@ pub fn run(args: &LearnArgs) -> Result<ExitCode, CliError> {
                 pb.set_position(p.step as u64);
                 pb.set_message(format!("best fitness {}", p.best_fitness));
             })
-            .map_err(|e| e.to_string())?;
+            .map_err(CliError::input)?;
             pb.finish_and_clear();
             let open = left_open(&demos, &learned.tree);
             let added = match &args.as_skill {
@@ -382,7 +382,7 @@ pub fn run(args: &LearnArgs) -> Result<ExitCode, CliError> {
             if args.runs == 0 {
                 return Err("--runs must be at least 1".into());
             }
-            let truth = load_tree_file(path).map_err(|e| e.to_string())?;
+            let truth = load_tree_file(path).map_err(CliError::input)?;
             let pb = super::progress::bar(args.runs as u64, "runs");
             let report = compare_runs(
                 &demos,
@@ -393,7 +393,7 @@ pub fn run(args: &LearnArgs) -> Result<ExitCode, CliError> {
                 args.runs,
                 &mut |done, _| pb.set_position(done as u64),
             )
-            .map_err(|e| e.to_string())?;
+            .map_err(CliError::input)?;
             pb.finish_and_clear();
             let secs = report.total_time.as_secs_f64();
             if args.json {

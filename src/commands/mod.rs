@@ -38,18 +38,28 @@ pub fn load_tree(arg: &str) -> Result<teamtree_tree::Node, String> {
     }
 }
 
+/// An error as it came, with what caused it (`source()`), kept up to main.
+pub type Source = Box<dyn std::error::Error + Send + Sync>;
+
 /// Why a command failed, for its exit code: the input (usage, a malformed file, an unknown
 /// name: 2) or the machine (a device, the network, the disk: 3). A message alone is bad input.
-#[derive(Debug, Clone, PartialEq, Eq)]
+/// The error keeps its sources; [`CliError::chain`] is what main prints.
+#[derive(Debug)]
+#[non_exhaustive]
 pub enum CliError {
-    Input(String),
-    Runtime(String),
+    Input(Source),
+    Runtime(Source),
 }
 
 impl CliError {
+    /// What the user gave is wrong.
+    pub fn input(e: impl Into<Source>) -> CliError {
+        CliError::Input(e.into())
+    }
+
     /// A failure of the machine (device, network, disk), not of what the user gave.
-    pub fn runtime(e: impl std::fmt::Display) -> CliError {
-        CliError::Runtime(e.to_string())
+    pub fn runtime(e: impl Into<Source>) -> CliError {
+        CliError::Runtime(e.into())
     }
 
     pub fn exit_code(&self) -> u8 {
@@ -58,25 +68,44 @@ impl CliError {
             CliError::Runtime(_) => 3,
         }
     }
+
+    fn inner(&self) -> &(dyn std::error::Error + Send + Sync + 'static) {
+        match self {
+            CliError::Input(e) | CliError::Runtime(e) => e.as_ref(),
+        }
+    }
+
+    /// The error, then each error that caused it, outermost first; a cause whose text the
+    /// message before it already says is left out.
+    pub fn chain(&self) -> Vec<String> {
+        let mut out = vec![self.inner().to_string()];
+        let mut next = self.inner().source();
+        while let Some(e) = next {
+            let text = e.to_string();
+            if !out.last().is_some_and(|prev| prev.contains(&text)) {
+                out.push(text);
+            }
+            next = e.source();
+        }
+        out
+    }
 }
 
 impl From<String> for CliError {
     fn from(s: String) -> CliError {
-        CliError::Input(s)
+        CliError::Input(s.into())
     }
 }
 
 impl From<&str> for CliError {
     fn from(s: &str) -> CliError {
-        CliError::Input(s.to_string())
+        CliError::Input(s.into())
     }
 }
 
 impl std::fmt::Display for CliError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            CliError::Input(s) | CliError::Runtime(s) => f.write_str(s),
-        }
+        write!(f, "{}", self.inner())
     }
 }
 
@@ -86,19 +115,61 @@ pub fn run_error(e: teamtree::run::RunError) -> CliError {
     use teamtree::run::RunError;
     match e {
         RunError::Scenario { .. } | RunError::Io { .. } | RunError::NotAvailable { .. } => {
-            CliError::Input(e.to_string())
+            CliError::input(e)
         }
         RunError::Twin(_)
         | RunError::Device { .. }
         | RunError::Network(_)
-        | RunError::Record(_) => CliError::Runtime(e.to_string()),
+        | RunError::Record(_) => CliError::runtime(e),
     }
 }
 
 /// The live view's error: an address refused by the rules is input, a failed bind the machine.
 pub fn view_error(e: teamtree_view::ViewError) -> CliError {
     match e {
-        teamtree_view::ViewError::NotLoopback { .. } => CliError::Input(e.to_string()),
-        _ => CliError::Runtime(e.to_string()),
+        teamtree_view::ViewError::NotLoopback { .. } => CliError::input(e),
+        _ => CliError::runtime(e),
+    }
+}
+
+#[cfg(test)]
+mod cli_error_tests {
+    use super::CliError;
+
+    /// An error whose message does not repeat its cause, as the chain wants them.
+    #[derive(Debug)]
+    struct Writing(std::io::Error);
+
+    impl std::fmt::Display for Writing {
+        fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+            f.write_str("cannot write the frames file")
+        }
+    }
+
+    impl std::error::Error for Writing {
+        fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+            Some(&self.0)
+        }
+    }
+
+    #[test]
+    fn the_chain_keeps_each_cause_once_and_the_code_says_whose() {
+        let io = || std::io::Error::new(std::io::ErrorKind::NotFound, "no such folder");
+        let e = CliError::runtime(Writing(io()));
+        assert_eq!(
+            e.chain(),
+            ["cannot write the frames file", "no such folder"]
+        );
+        assert_eq!(e.exit_code(), 3);
+        // A message that already says its cause shows it once.
+        let said = teamtree_semantic::SemanticError::Write {
+            path: "skills.yaml".into(),
+            source: io(),
+        };
+        let e = CliError::runtime(said);
+        assert_eq!(e.chain(), ["cannot write skills.yaml: no such folder"]);
+        let e = CliError::from("--loss 2 must be within 0..1");
+        assert_eq!(e.chain(), ["--loss 2 must be within 0..1"]);
+        assert_eq!(e.exit_code(), 2);
     }
 }

@@ -384,10 +384,7 @@ fn start_live(
 /// shows the chosen skill's tree; its answers make the tree that runs.
 fn load_scenario(a: &RunArgs) -> Result<(Scenario, Option<Live>), CliError> {
     let (Some(addr), true) = (a.serve, a.answers == "page") else {
-        return Ok((
-            Scenario::load(&a.scenario).map_err(|e| e.to_string())?,
-            None,
-        ));
+        return Ok((Scenario::load(&a.scenario).map_err(CliError::input)?, None));
     };
     check_serve(a)?;
     let mut live: Option<Live> = None;
@@ -400,7 +397,7 @@ fn load_scenario(a: &RunArgs) -> Result<(Scenario, Option<Live>), CliError> {
             let l = live.as_mut().ok_or("the live view did not start")?;
             l.ask("robot", person, question)
         };
-    let scenario = Scenario::load_answering(&a.scenario, &mut answer).map_err(|e| e.to_string())?;
+    let scenario = Scenario::load_answering(&a.scenario, &mut answer).map_err(CliError::input)?;
     if let Some(l) = &live {
         l.show_tree(std::sync::Arc::new(scenario.tree.clone()));
     }
@@ -410,7 +407,7 @@ fn load_scenario(a: &RunArgs) -> Result<(Scenario, Option<Live>), CliError> {
 pub fn run(a: &RunArgs) -> Result<ExitCode, CliError> {
     let (mut scenario, early) = load_scenario(a)?;
     if !a.only.is_empty() {
-        scenario = scenario.with_only(&a.only).map_err(|e| e.to_string())?;
+        scenario = scenario.with_only(&a.only).map_err(CliError::input)?;
     }
     match a.backend.as_deref() {
         Some("mujoco") => scenario.file.backend = teamtree::run::Backend::Mujoco,
@@ -527,7 +524,7 @@ pub fn run(a: &RunArgs) -> Result<ExitCode, CliError> {
         }
     }
     if let Some(e) = console.record_errors.first() {
-        return Err(CliError::Runtime(format!(
+        return Err(CliError::runtime(format!(
             "{} progress line(s) could not be recorded, the first: {e}",
             console.record_errors.len()
         )));
@@ -540,7 +537,7 @@ pub fn run(a: &RunArgs) -> Result<ExitCode, CliError> {
         )?;
     }
     if a.json {
-        let mut v = serde_json::to_value(&report).map_err(|e| e.to_string())?;
+        let mut v = serde_json::to_value(&report).map_err(CliError::input)?;
         if let Some(o) = v.as_object_mut() {
             o.insert("wall_s".into(), serde_json::json!(wall_s));
         }

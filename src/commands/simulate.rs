@@ -257,7 +257,7 @@ pub fn run(a: &SimulateArgs) -> Result<ExitCode, super::CliError> {
         human_notices: a.notice,
         ..SimConfig::default()
     };
-    let report = simulate(&tree, &agents, &cfg).map_err(|e| e.to_string())?;
+    let report = simulate(&tree, &agents, &cfg).map_err(super::CliError::input)?;
     if let Some(path) = &a.svg {
         let s = svg::timing_diagram(&tree, &report.timelines, report.end);
         std::fs::write(path, s).map_err(|e| {

@@ -106,7 +106,7 @@ pub fn run(a: &TwinArgs) -> Result<ExitCode, super::CliError> {
             return Err(format!("--duration {s}: expected a positive number of seconds").into())
         }
     };
-    let s = Scenario::load(scenario).map_err(|e| e.to_string())?;
+    let s = Scenario::load(scenario).map_err(super::CliError::input)?;
     let beside = |ext: &str| {
         lab_out
             .as_ref()
@@ -159,6 +159,9 @@ pub fn run(a: &TwinArgs) -> Result<ExitCode, super::CliError> {
     )
     // The scenario is checked: what fails now is the physics, the network or the disk.
     .map_err(super::CliError::runtime)?;
-    println!("{}", serde_json::to_string(&r).map_err(|e| e.to_string())?);
+    println!(
+        "{}",
+        serde_json::to_string(&r).map_err(super::CliError::input)?
+    );
     Ok(ExitCode::SUCCESS)
 }

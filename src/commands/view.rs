@@ -65,7 +65,7 @@ pub struct ViewArgs {
 pub fn run(a: &ViewArgs) -> Result<ExitCode, CliError> {
     let until = match a.for_secs {
         Some(s) if s.is_finite() && s >= 0.0 => Some(Instant::now() + Duration::from_secs_f64(s)),
-        Some(s) => return Err(CliError::Input(format!("--for-secs {s} must be 0 or more"))),
+        Some(s) => return Err(CliError::input(format!("--for-secs {s} must be 0 or more"))),
         None => None,
     };
     let given = a
@@ -73,10 +73,10 @@ pub fn run(a: &ViewArgs) -> Result<ExitCode, CliError> {
         .as_deref()
         .map(|t| load_tree(t).map(|n| Arc::new(FlatTree::new(&n))))
         .transpose()
-        .map_err(CliError::Input)?;
+        .map_err(CliError::input)?;
     match (&a.bag, a.ros_domain) {
         (Some(bag), _) => {
-            let (tree, events) = replay_of(bag, given).map_err(CliError::Input)?;
+            let (tree, events) = replay_of(bag, given).map_err(CliError::input)?;
             let feed = Feed::replay(tree, events);
             let server = start(a, feed.clone())?;
             eprintln!(
