@@ -9,6 +9,7 @@
 
 mod agents;
 
+use std::collections::BTreeMap;
 use std::io::{BufRead, BufReader};
 use std::process::{Command, Stdio};
 use std::sync::Arc;
@@ -457,6 +458,45 @@ impl PersonLab {
     }
 }
 
+/// Who finished each step.
+type Finished = BTreeMap<String, Vec<String>>;
+
+/// What both person tests require of the finished team: each of the four steps done once,
+/// the invariants (with the person), every object within 2 cm of its target by the twin's
+/// physics and no command out of the limits. Returns the collisions settled (step, how) and
+/// who finished what.
+fn person_team_outcome(
+    team: &Team,
+    report: &serde_json::Value,
+) -> (Vec<(String, String)>, Finished) {
+    let tree = Arc::new(FlatTree::new(
+        &teamtree_tree::load(TREE, "<test>").expect("tree"),
+    ));
+    let t0 = (0..3)
+        .filter_map(|i| agents::epoch_of(team, i))
+        .fold(f64::INFINITY, f64::min);
+    let settled = agents::collisions(team, &tree, t0)
+        .into_iter()
+        .map(|(c, r)| (tree.label(c.robot_node), format!("{r:?}")))
+        .collect();
+    let violations = agents::violations_with_people(team, &tree, &["human1"], true);
+    assert!(violations.is_empty(), "{violations:?}");
+    let counts = agents::finished_counts(team);
+    assert_eq!(counts.len(), 4, "{counts:?}");
+    assert!(counts.values().all(|who| who.len() == 1), "{counts:?}");
+    for o in report["objects"].as_array().expect("objects") {
+        let e = o["error_m"].as_f64().expect("error");
+        assert!(
+            e < 0.02,
+            "{} ended {:.1} mm from its target",
+            o["name"],
+            e * 1e3
+        );
+    }
+    assert_eq!(report["out_of_limits"], serde_json::json!([0, 0]));
+    (settled, counts)
+}
+
 /// The spec'd end to end: `teamtree twin serve examples/tea_table.scenario.yaml` with its
 /// person acting by their script and answering on the speech topics; `teamtree agent --human`
 /// watching them through the twin's rendered Kinect frames received over ROS (no oracle: the
@@ -538,16 +578,7 @@ fn two_arms_and_a_person_seen_through_the_camera_do_the_tea_table_over_ros2() {
     );
 
     // Both collisions of Fig. 4.5, seen on the camera and settled by dialogue, and no other.
-    let tree = Arc::new(FlatTree::new(
-        &teamtree_tree::load(TREE, "<test>").expect("tree"),
-    ));
-    let t0 = (0..3)
-        .filter_map(|i| agents::epoch_of(&team, i))
-        .fold(f64::INFINITY, f64::min);
-    let settled: Vec<(String, String)> = agents::collisions(&team, &tree, t0)
-        .into_iter()
-        .map(|(c, r)| (tree.label(c.robot_node), format!("{r:?}")))
-        .collect();
+    let (settled, counts) = person_team_outcome(&team, &report);
     assert_eq!(
         settled,
         [
@@ -582,27 +613,11 @@ fn two_arms_and_a_person_seen_through_the_camera_do_the_tea_table_over_ros2() {
         })
     };
     assert!(heard("Yes") && heard("No"), "the robots heard both answers");
-
-    let violations = agents::violations_with_people(&team, &tree, &["human1"], true);
-    assert!(violations.is_empty(), "{violations:?}");
-    let counts = agents::finished_counts(&team);
-    assert_eq!(counts.len(), 4, "{counts:?}");
-    assert!(counts.values().all(|who| who.len() == 1), "{counts:?}");
     assert_eq!(
         counts["PLACE apple"],
         ["human1"],
         "the person placed the apple"
     );
-    for o in report["objects"].as_array().expect("objects") {
-        let e = o["error_m"].as_f64().expect("error");
-        assert!(
-            e < 0.02,
-            "{} ended {:.1} mm from its target",
-            o["name"],
-            e * 1e3
-        );
-    }
-    assert_eq!(report["out_of_limits"], serde_json::json!([0, 0]));
 
     // Beside `teamtree run` of the same scenario (in process, simulated time).
     let run = Command::new(env!("CARGO_BIN_EXE_teamtree"))
@@ -656,20 +671,11 @@ fn time_aware_arms_leave_the_persons_steps_to_them_over_ros2() {
         vec![Some(0); 3],
         "the person's member and both arms finish"
     );
-    let tree = Arc::new(FlatTree::new(
-        &teamtree_tree::load(TREE, "<test>").expect("tree"),
-    ));
-    let t0 = (0..3)
-        .filter_map(|i| agents::epoch_of(&team, i))
-        .fold(f64::INFINITY, f64::min);
-    let collisions = agents::collisions(&team, &tree, t0);
+    let (collisions, counts) = person_team_outcome(&team, &report);
     assert!(
         collisions.is_empty(),
         "no collision dialogue: {collisions:?}"
     );
-    let counts = agents::finished_counts(&team);
-    assert_eq!(counts.len(), 4, "{counts:?}");
-    assert!(counts.values().all(|who| who.len() == 1), "{counts:?}");
     for (step, who) in &counts {
         assert_eq!(who, &["human1"], "{step} left to the person: {counts:?}");
     }
@@ -680,17 +686,6 @@ fn time_aware_arms_leave_the_persons_steps_to_them_over_ros2() {
             "{}: {:?}",
             team.names[arm],
             team.lines_of(arm).collect::<Vec<_>>()
-        );
-    }
-    let violations = agents::violations_with_people(&team, &tree, &["human1"], true);
-    assert!(violations.is_empty(), "{violations:?}");
-    for o in report["objects"].as_array().expect("objects") {
-        let e = o["error_m"].as_f64().expect("error");
-        assert!(
-            e < 0.02,
-            "{} ended {:.1} mm from its target",
-            o["name"],
-            e * 1e3
         );
     }
 }

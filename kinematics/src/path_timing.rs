@@ -109,16 +109,12 @@ impl Spline {
         (q, d1, d2)
     }
 
-    /// The largest |q'|, |q''| and |q'''| of each joint over the path.
-    fn bounds(&self) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
+    /// The largest |q'| of each joint over the path (the curvature terms are checked on the
+    /// profile's samples, [`needed_stretch`]).
+    fn slopes(&self) -> Vec<f64> {
         let dof = self.points[0].len();
-        let (mut c1, mut c2, mut c3) = (vec![0.0f64; dof], vec![0.0f64; dof], vec![0.0f64; dof]);
+        let mut c1 = vec![0.0f64; dof];
         for i in 0..self.points.len() - 1 {
-            for k in 0..dof {
-                let (ma, mb) = (self.second[i][k], self.second[i + 1][k]);
-                c2[k] = c2[k].max(ma.abs()).max(mb.abs());
-                c3[k] = c3[k].max((mb - ma).abs());
-            }
             // q' is quadratic on a piece: its ends and where q'' = 0.
             let mut ts = vec![0.0, 1.0];
             for k in 0..dof {
@@ -137,7 +133,7 @@ impl Spline {
                 }
             }
         }
-        (c1, c2, c3)
+        c1
     }
 }
 
@@ -263,7 +259,7 @@ fn best_profile(
     limits: [&[f64]; 3],
     dt: f64,
 ) -> Result<Option<Profile>, KinematicsError> {
-    let (c1, _, _) = spline.bounds();
+    let c1 = spline.slopes();
     let over = |lim: &[f64]| {
         (0..c1.len())
             .filter(|k| c1[*k] > 1e-12)
@@ -392,8 +388,12 @@ mod tests {
         assert!((d1a[0] - d1b[0]).abs() < 1e-6 && (d2a[0] - d2b[0]).abs() < 1e-6);
         // A straight line in joint space stays one: no curvature.
         let line: Vec<Vec<f64>> = (0..5).map(|i| vec![i as f64 * 0.2]).collect();
-        let (c1, c2, c3) = Spline::through(&line).bounds();
-        assert!((c1[0] - 0.2).abs() < 1e-12 && c2[0] < 1e-12 && c3[0] < 1e-12);
+        let spline = Spline::through(&line);
+        assert!((spline.slopes()[0] - 0.2).abs() < 1e-12);
+        for s in [0.3, 1.5, 3.9] {
+            let (_, _, d2, d3) = spline.eval3(s);
+            assert!(d2[0].abs() < 1e-12 && d3[0].abs() < 1e-12);
+        }
     }
 
     #[test]

@@ -265,19 +265,15 @@ fn add_as_skill(
 
 /// How many trees one change away fit `demos` as well as `tree`, and the order of objects that
 /// tells `tree` from the nearest of them (`teamtree_learn::ambiguity`).
-fn left_open(demos: &Demos, tree: &teamtree_tree::Node) -> (usize, Option<Vec<String>>) {
-    let mut alphabet = demos.alphabet.clone();
-    let Ok(expr) = teamtree_learn::Expr::from_node(tree, &mut alphabet) else {
-        return (0, None);
-    };
-    let n = teamtree_learn::ambiguity::alternatives(&expr, demos).len();
-    let q = teamtree_learn::ambiguity::question(&expr, demos).map(|q| {
+fn left_open(demos: &Demos, tree: &teamtree_learn::Expr) -> (usize, Option<Vec<String>>) {
+    let alternatives = teamtree_learn::ambiguity::alternatives(tree, demos);
+    let q = teamtree_learn::ambiguity::question_among(tree, &alternatives).map(|q| {
         q.sequence
             .iter()
             .map(|o| demos.alphabet.name(*o).to_string())
             .collect()
     });
-    (n, q)
+    (alternatives.len(), q)
 }
 
 /// The good demonstration that looks like a mistake, for --json: index (from 0), narrower,
@@ -325,7 +321,7 @@ pub fn run(args: &LearnArgs) -> Result<ExitCode, CliError> {
             })
             .map_err(CliError::input)?;
             pb.finish_and_clear();
-            let open = left_open(&demos, &learned.tree);
+            let open = left_open(&demos, &learned.expr);
             let added = match &args.as_skill {
                 Some(name) => Some(add_as_skill(args, name, &learned.tree)?),
                 None => None,

@@ -3,7 +3,7 @@
 //! runs it with the team runtime on the twin — the scenario with its tree replaced by the
 //! learned one, through `teamtree::run::run_scenario`.
 
-use teamtree_learn::{ambiguity, learn, Demos, Expr, GaConfig, Learned, Method};
+use teamtree_learn::{ambiguity, learn, Demos, GaConfig, Learned, Method};
 use teamtree_semantic::{classify_answer, Answer};
 use teamtree_tree::{yaml::YamlNode, Node};
 
@@ -152,44 +152,25 @@ fn separate(
     if budget > 0 {
         if let Some(s) = ambiguity::suspect(demos) {
             budget -= 1;
-            let shown: Vec<&str> = demos.good[s.index]
-                .iter()
-                .map(|o| demos.alphabet.name(*o))
-                .collect();
             let text = format!(
                 "Was this demonstration a mistake: {}? Please answer \"Yes\" or \"No\".",
-                shown.join(", ")
+                names(demos, &demos.good[s.index])
             );
-            say("robot", &text);
-            let answer = ask(&learned.tree, &text)?.ok_or_else(|| DemoError::NoAnswer {
-                question: text.clone(),
-            })?;
-            say("person", answer.trim());
-            if classify_answer(&answer) == Answer::Yes {
+            if yes_or_no(&learned, &text, ask, say)? == Answer::Yes {
                 demos.good.remove(s.index);
                 learned = learn_and_show(demos, Method::Infer, settings, settings.seed, say)?;
             }
         }
     }
     for _ in 0..budget {
-        let mut alphabet = demos.alphabet.clone();
-        let Ok(tree) = Expr::from_node(&learned.tree, &mut alphabet) else {
+        let Some(q) = ambiguity::question(&learned.expr, demos) else {
             break;
         };
-        let Some(q) = ambiguity::question(&tree, demos) else {
-            break;
-        };
-        let order: Vec<&str> = q.sequence.iter().map(|o| demos.alphabet.name(*o)).collect();
         let text = format!(
             "May I also do it in this order: {}? Please answer \"Yes\" or \"No\".",
-            order.join(", ")
+            names(demos, &q.sequence)
         );
-        say("robot", &text);
-        let answer = ask(&learned.tree, &text)?.ok_or_else(|| DemoError::NoAnswer {
-            question: text.clone(),
-        })?;
-        say("person", answer.trim());
-        match classify_answer(&answer) {
+        match yes_or_no(&learned, &text, ask, say)? {
             Answer::Yes => demos.good.push(q.sequence),
             Answer::No => demos.bad.push(q.sequence),
             Answer::Unknown => break,
@@ -197,6 +178,27 @@ fn separate(
         learned = learn_and_show(demos, Method::Infer, settings, settings.seed, say)?;
     }
     Ok(learned)
+}
+
+/// The objects of `sequence`, by name, in order.
+fn names(demos: &Demos, sequence: &[u8]) -> String {
+    let names: Vec<&str> = sequence.iter().map(|o| demos.alphabet.name(*o)).collect();
+    names.join(", ")
+}
+
+/// Ask `text` with `learned` shown; the person's answer, read as yes, no or neither.
+fn yes_or_no(
+    learned: &Learned,
+    text: &str,
+    ask: &mut Confirmer<'_>,
+    say: &mut dyn FnMut(&str, &str),
+) -> Result<Answer, DemoError> {
+    say("robot", text);
+    let answer = ask(&learned.tree, text)?.ok_or_else(|| DemoError::NoAnswer {
+        question: text.to_string(),
+    })?;
+    say("person", answer.trim());
+    Ok(classify_answer(&answer))
 }
 
 /// The scenario with its tree replaced by `tree`, checked as a scenario file would be (every

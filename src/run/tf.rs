@@ -37,11 +37,7 @@ impl RunFrames {
         let model = teamtree_urdf::baxter();
         let mut driven = BTreeSet::new();
         for side in sides {
-            let tip = match side {
-                Side::Left => "left_gripper",
-                Side::Right => "right_gripper",
-            };
-            let chain = model.arm(tip).map_err(|e| e.to_string())?;
+            let chain = model.arm(side.chain()).map_err(|e| e.to_string())?;
             driven.extend(chain.segments.iter().map(|s| s.joint.clone()));
         }
         Ok(RunFrames {

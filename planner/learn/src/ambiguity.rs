@@ -44,8 +44,10 @@ pub struct Question {
     pub alternative: Expr,
 }
 
+/// Accepts every good demonstration and no bad one, as the learner scores them (a bad one
+/// broken off part way counts as accepted when it is a prefix).
 fn fits(t: &Expr, demos: &Demos) -> bool {
-    demos.good.iter().all(|s| t.accepts(s)) && !demos.bad.iter().any(|s| t.accepts(s))
+    demos.score(t) == (demos.good.len(), 0)
 }
 
 /// Every tree one change away from `t`.
@@ -108,18 +110,23 @@ fn one_not_in(a: &Expr, b: &Expr) -> Option<Vec<u8>> {
 
 /// The question that separates `learned` from its nearest alternative, if any fits.
 pub fn question(learned: &Expr, demos: &Demos) -> Option<Question> {
-    alternatives(learned, demos).into_iter().find_map(|alt| {
+    question_among(learned, &alternatives(learned, demos))
+}
+
+/// [`question`] for alternatives already found.
+pub fn question_among(learned: &Expr, alternatives: &[Alternative]) -> Option<Question> {
+    alternatives.iter().find_map(|alt| {
         if let Some(sequence) = one_not_in(&alt.tree, learned) {
             return Some(Question {
                 sequence,
                 learned_accepts: false,
-                alternative: alt.tree,
+                alternative: alt.tree.clone(),
             });
         }
         one_not_in(learned, &alt.tree).map(|sequence| Question {
             sequence,
             learned_accepts: true,
-            alternative: alt.tree,
+            alternative: alt.tree.clone(),
         })
     })
 }
