@@ -10,6 +10,8 @@ mod assets;
 pub mod feed;
 pub mod server;
 
+/// The router type [`ViewServer::start_with`] takes.
+pub use axum::Router;
 pub use feed::{Control, Feed, ObjectRow, Question, Recorded, RunStatus};
 pub use server::ViewServer;
 

@@ -59,6 +59,17 @@ impl ViewServer {
         addr: SocketAddr,
         allow_remote: bool,
     ) -> Result<ViewServer, ViewError> {
+        ViewServer::start_with(feed, addr, allow_remote, Router::new())
+    }
+
+    /// [`ViewServer::start`], serving `extra` routes beside the view's (e.g. a study's
+    /// questionnaire pages under `/study/`).
+    pub fn start_with(
+        feed: Arc<Feed>,
+        addr: SocketAddr,
+        allow_remote: bool,
+        extra: Router,
+    ) -> Result<ViewServer, ViewError> {
         if !addr.ip().is_loopback() && !allow_remote {
             return Err(ViewError::NotLoopback { addr });
         }
@@ -97,7 +108,7 @@ impl ViewServer {
                     // Stop at once when told: a page's event stream never ends by itself,
                     // so waiting for open connections would keep the caller from exiting.
                     tokio::select! {
-                        served = axum::serve(listener, router(app)) => {
+                        served = axum::serve(listener, router(app).merge(extra)) => {
                             if let Err(e) = served {
                                 tracing::error!("the live view stopped: {e}");
                             }
