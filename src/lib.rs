@@ -8,6 +8,7 @@
 //!   observations collected on the twin or the lab's robot, and checked on live frames.
 //! - [`fuzz`]: mutation fuzzing of every parser a stranger can feed (`teamtree bench fuzz`).
 //! - [`lab`]: `lab.yaml` and `teamtree lab check`, a real lab's readiness.
+//! - [`study`]: `teamtree study`, a user study's robot steps (speech, task runs) on the twin.
 //! - [`twin`]: `teamtree twin serve`, the MuJoCo twin behind the real robot's ROS 2 interface.
 
 pub mod calibrate;
@@ -15,4 +16,5 @@ pub mod demo;
 pub mod fuzz;
 pub mod lab;
 pub mod run;
+pub mod study;
 pub mod twin;

@@ -55,6 +55,9 @@ enum Command {
     Twin(commands::twin::TwinArgs),
     /// Benchmarks: runtime tick cost, team runs, IK and trajectory timing.
     Bench(commands::bench::BenchArgs),
+    /// User studies of the team task (seed chapter 5): protocol, sessions on a web page,
+    /// SQLite, CSV, t-tests and correlations.
+    Study(commands::study::StudyArgs),
     /// The live view in a browser, of a recorded run (`view RUN.mcap`, with a time slider)
     /// or of a team on a DDS domain now (`view --ros-domain N --tree TREE`).
     View(commands::view::ViewArgs),
@@ -107,6 +110,7 @@ fn main() -> ExitCode {
         Command::Calibrate(a) => commands::calibrate::calibrate(a).map(|()| ExitCode::SUCCESS),
         Command::Bench(a) => commands::bench::run(a),
         Command::View(a) => commands::view::run(a),
+        Command::Study(a) => commands::study::run(a),
     };
     match result {
         Ok(code) => code,

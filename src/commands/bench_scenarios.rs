@@ -9,12 +9,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Instant;
 
-use teamtree::run::{
-    run_scenario, yardstick, AllocationMode, Backend, Observer, RunReport, Scenario,
-};
-
-struct Quiet;
-impl Observer for Quiet {}
+use teamtree::run::{run_scenario, yardstick, AllocationMode, Backend, Quiet, RunReport, Scenario};
 
 #[derive(clap::Args)]
 #[command(

@@ -20,6 +20,7 @@ pub mod perceive;
 pub mod progress;
 pub mod run;
 pub mod simulate;
+pub mod study;
 pub mod twin;
 pub mod view;
 

@@ -104,6 +104,11 @@ pub trait Observer {
     fn picture(&mut self, _at: Time, _camera: &str, _png: &[u8]) {}
 }
 
+/// An observer that wants nothing (a headless run whose report is all that counts).
+pub struct Quiet;
+
+impl Observer for Quiet {}
+
 /// How often (run time) a camera's picture goes to an observer that wants it.
 pub const PICTURE_EVERY: Duration = Duration::from_millis(500);
 

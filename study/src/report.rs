@@ -166,8 +166,8 @@ fn descriptives(s: &mut String, a: &Analysis) {
             v.n,
             f(v.mean, 3),
             f(v.sd, 3),
-            v.min,
-            v.max,
+            f(v.min, 2),
+            f(v.max, 2),
             r.map(|r| r.items).unwrap_or(0),
             r.map(|r| f(r.alpha, 3)).unwrap_or_else(|| "–".into())
         );

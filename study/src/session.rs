@@ -89,9 +89,13 @@ fn push(out: &mut Vec<Planned>, s: &Step, condition: Option<String>) {
 pub trait Conductor {
     /// `robot` says `text` (through the HAL `Speech`); returns when it is said.
     fn say(&mut self, robot: &str, text: &str) -> Result<(), StudyError>;
-    /// Run the condition's task with participant `code` (the scenario with the condition's
+    /// Run the condition's task with this participant (the scenario with the condition's
     /// settings).
-    fn run_task(&mut self, condition: &Condition, code: &str) -> Result<RunRecord, StudyError>;
+    fn run_task(
+        &mut self,
+        condition: &Condition,
+        participant: &Participant,
+    ) -> Result<RunRecord, StudyError>;
 }
 
 /// A question on a page, ready to show.
@@ -406,7 +410,7 @@ impl<'a> Session<'a> {
                 }))
             }
             PlannedStep::Task(_) => {
-                let run = conductor.run_task(c, &self.participant.code)?;
+                let run = conductor.run_task(c, &self.participant)?;
                 let record = StepRecord {
                     step: step.index,
                     kind: "task".into(),

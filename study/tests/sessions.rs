@@ -7,7 +7,7 @@ use std::collections::BTreeMap;
 use teamtree_study::protocol::Condition;
 use teamtree_study::session::{Conductor, PlannedStep};
 use teamtree_study::simulate::SimulatedParticipant;
-use teamtree_study::store::RunRecord;
+use teamtree_study::store::{Participant, RunRecord};
 use teamtree_study::{Session, Store, Study, StudyError};
 
 const STUDY: &str = r#"
@@ -52,7 +52,8 @@ impl Conductor for Robots {
         self.said.push((robot.into(), text.into()));
         Ok(())
     }
-    fn run_task(&mut self, c: &Condition, code: &str) -> Result<RunRecord, StudyError> {
+    fn run_task(&mut self, c: &Condition, p: &Participant) -> Result<RunRecord, StudyError> {
+        let code = &p.code;
         self.runs += 1;
         Ok(RunRecord {
             code: code.into(),

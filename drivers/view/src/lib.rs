@@ -10,7 +10,7 @@ mod assets;
 pub mod feed;
 pub mod server;
 
-/// The router type [`ViewServer::start_with`] takes.
+/// The routes [`ViewServer::serve`] takes.
 pub use axum::Router;
 pub use feed::{Control, Feed, ObjectRow, Question, Recorded, RunStatus};
 pub use server::ViewServer;

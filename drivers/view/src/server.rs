@@ -59,16 +59,22 @@ impl ViewServer {
         addr: SocketAddr,
         allow_remote: bool,
     ) -> Result<ViewServer, ViewError> {
-        ViewServer::start_with(feed, addr, allow_remote, Router::new())
+        let token = new_token()?;
+        let app = App {
+            feed,
+            token: Arc::from(token.as_str()),
+        };
+        ViewServer::serve(router(app), addr, allow_remote, token)
     }
 
-    /// [`ViewServer::start`], serving `extra` routes beside the view's (e.g. a study's
-    /// questionnaire pages under `/study/`).
-    pub fn start_with(
-        feed: Arc<Feed>,
+    /// Serve any `routes` on `addr` as the view is served (its own thread and runtime,
+    /// loopback unless `allow_remote`, stopped when dropped); `token` is what the routes ask
+    /// for (e.g. a study's questionnaire pages under `/study/TOKEN/`).
+    pub fn serve(
+        routes: Router,
         addr: SocketAddr,
         allow_remote: bool,
-        extra: Router,
+        token: String,
     ) -> Result<ViewServer, ViewError> {
         if !addr.ip().is_loopback() && !allow_remote {
             return Err(ViewError::NotLoopback { addr });
@@ -81,11 +87,6 @@ impl ViewServer {
         listener
             .set_nonblocking(true)
             .map_err(|source| ViewError::Bind { addr, source })?;
-        let token = new_token()?;
-        let app = App {
-            feed,
-            token: Arc::from(token.as_str()),
-        };
         let runtime = tokio::runtime::Builder::new_multi_thread()
             .worker_threads(1)
             .enable_io()
@@ -108,7 +109,7 @@ impl ViewServer {
                     // Stop at once when told: a page's event stream never ends by itself,
                     // so waiting for open connections would keep the caller from exiting.
                     tokio::select! {
-                        served = axum::serve(listener, router(app).merge(extra)) => {
+                        served = axum::serve(listener, routes) => {
                             if let Err(e) = served {
                                 tracing::error!("the live view stopped: {e}");
                             }
