@@ -510,7 +510,7 @@ fn analyze_cmd(a: &AnalyzeArgs) -> Result<ExitCode, CliError> {
         }
     }
     if a.json {
-        print_json(&serde_json::to_value(&analysis).map_err(|e| CliError::runtime(e))?)?;
+        print_json(&serde_json::to_value(&analysis).map_err(CliError::runtime)?)?;
     } else if a.out.is_none() {
         print!("{md}");
     }

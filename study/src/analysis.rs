@@ -9,7 +9,7 @@ use std::collections::BTreeMap;
 
 use serde::Serialize;
 
-use crate::protocol::{ItemKind, Study, CHOICE};
+use crate::protocol::{ItemKind, Study};
 use crate::stats::{self, Correlation, Descriptive, TTest};
 use crate::store::{Answer, Participant, RunRecord, Store};
 use crate::StudyError;
@@ -455,11 +455,4 @@ fn agree(study: &Study, data: &Data, a: &str, b: &str) -> Agree {
         same: both.iter().filter(|s| **s).count(),
         different: both.iter().filter(|s| !**s).count(),
     }
-}
-
-/// Is `name` a forced choice (stored under [`CHOICE`])?
-pub fn is_choice(study: &Study, name: &str) -> bool {
-    study
-        .answer_options(name)
-        .is_some_and(|(q, _, _)| q == CHOICE)
 }

@@ -6,6 +6,7 @@
 use std::fmt::Write;
 
 use crate::analysis::{Analysis, Counts, Scatter};
+use crate::stats::TTest;
 
 fn f(v: f64, digits: usize) -> String {
     if v.is_finite() {
@@ -55,49 +56,21 @@ pub fn markdown(a: &Analysis) -> String {
     );
     descriptives(&mut s, a);
     if !a.one_sample.is_empty() {
-        let _ = writeln!(s, "## One-sample test (test value = {})\n", a.test_value);
-        let _ = writeln!(
-            s,
-            "| | t | df | Sig. (2-tailed) | Mean difference | 95 % CI lower | 95 % CI upper |"
-        );
-        let _ = writeln!(s, "|---|---|---|---|---|---|---|");
-        for t in &a.one_sample {
-            let v = &t.value;
-            let _ = writeln!(
-                s,
-                "| {} | {} | {} | {} | {} | {} | {} |",
-                t.variable,
-                f(v.t, 3),
-                v.df,
-                p(v.p),
-                f(v.mean_difference, 3),
-                f(v.ci_low, 2),
-                f(v.ci_high, 2)
-            );
-        }
-        s.push('\n');
+        let rows: Vec<(String, &TTest)> = a
+            .one_sample
+            .iter()
+            .map(|t| (t.variable.clone(), &t.value))
+            .collect();
+        let title = format!("One-sample test (test value = {})", a.test_value);
+        t_tests(&mut s, &title, "", &rows);
     }
     if !a.paired.is_empty() {
-        let _ = writeln!(s, "## Paired t-tests\n");
-        let _ = writeln!(s, "| Pair | N | t | df | Sig. (2-tailed) | Mean difference | 95 % CI lower | 95 % CI upper |");
-        let _ = writeln!(s, "|---|---|---|---|---|---|---|---|");
-        for t in &a.paired {
-            let v = &t.test;
-            let _ = writeln!(
-                s,
-                "| {} − {} | {} | {} | {} | {} | {} | {} | {} |",
-                t.a,
-                t.b,
-                v.n,
-                f(v.t, 3),
-                v.df,
-                p(v.p),
-                f(v.mean_difference, 3),
-                f(v.ci_low, 2),
-                f(v.ci_high, 2)
-            );
-        }
-        s.push('\n');
+        let rows: Vec<(String, &TTest)> = a
+            .paired
+            .iter()
+            .map(|t| (format!("{} − {}", t.a, t.b), &t.test))
+            .collect();
+        t_tests(&mut s, "Paired t-tests", "Pair", &rows);
     }
     correlations(&mut s, a);
     for c in &a.counts {
@@ -141,6 +114,30 @@ pub fn markdown(a: &Analysis) -> String {
         );
     }
     s
+}
+
+/// Table 5.4's layout: N, t, df, two-tailed p, mean difference, 95 % CI.
+fn t_tests(s: &mut String, title: &str, first: &str, rows: &[(String, &TTest)]) {
+    let _ = writeln!(s, "## {title}\n");
+    let _ = writeln!(
+        s,
+        "| {first} | N | t | df | Sig. (2-tailed) | Mean difference | 95 % CI lower | 95 % CI upper |"
+    );
+    let _ = writeln!(s, "|---|---|---|---|---|---|---|---|");
+    for (name, v) in rows {
+        let _ = writeln!(
+            s,
+            "| {name} | {} | {} | {} | {} | {} | {} | {} |",
+            v.n,
+            f(v.t, 3),
+            v.df,
+            p(v.p),
+            f(v.mean_difference, 3),
+            f(v.ci_low, 2),
+            f(v.ci_high, 2)
+        );
+    }
+    s.push('\n');
 }
 
 fn descriptives(s: &mut String, a: &Analysis) {

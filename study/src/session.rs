@@ -277,7 +277,7 @@ impl<'a> Session<'a> {
         let condition = step.condition.clone().unwrap_or_default();
         let (questionnaire, answers) = match &step.step {
             PlannedStep::Consent(_) => {
-                if !form.get("consent").is_some_and(|v| v == "yes") {
+                if form.get("consent").is_none_or(|v| v != "yes") {
                     return Err(self.refused(
                         step,
                         vec!["consent: the participant must agree to go on".into()],

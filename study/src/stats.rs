@@ -151,14 +151,12 @@ mod tests {
 
     #[test]
     fn a_one_sample_test_of_a_known_set_matches_its_hand_computed_figures() {
-        // mean 4, sd 1 (n - 1), n 4: t = (4 - 3) / (1 / 2) = 2, df 3.
-        let x = [3.0, 4.0, 5.0, 4.0 + 0.0];
-        let x: Vec<f64> = x.iter().map(|v| v + 0.0).collect();
-        let sd = variance(&x).sqrt();
-        let t = one_sample(&x, 3.0);
-        assert!((t.t - 1.0 / (sd / 2.0)).abs() < 1e-12);
+        // mean 4, variance 2/3 (n - 1), n 4: t = (4 - 3) / (sqrt(2/3) / 2) = sqrt(6), df 3.
+        let t = one_sample(&[3.0, 4.0, 5.0, 4.0], 3.0);
+        assert!((t.t - 6f64.sqrt()).abs() < 1e-12);
         assert_eq!(t.df, 3.0);
-        assert!(t.p > 0.0 && t.p < 1.0);
+        // Two-tailed p of t = sqrt(6) with 3 df (SciPy: 0.0917211).
+        assert!((t.p - 0.091_721_113).abs() < 1e-8, "{}", t.p);
         assert!(t.ci_low < t.mean_difference && t.mean_difference < t.ci_high);
     }
 

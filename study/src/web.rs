@@ -150,6 +150,15 @@ fn esc(t: &str) -> String {
         .replace('"', "&quot;")
 }
 
+/// An option as part of an element id: letters and digits, the rest '_' ("Red NAO" ->
+/// "Red_NAO").
+fn ident(value: &str) -> String {
+    value
+        .chars()
+        .map(|c| if c.is_ascii_alphanumeric() { c } else { '_' })
+        .collect()
+}
+
 const STYLE: &str =
     "body{font-family:sans-serif;max-width:46em;margin:2em auto;padding:0 1em;line-height:1.4}\
 fieldset{border:1px solid #ccc;margin:1em 0;padding:.6em 1em}legend{font-weight:bold}\
@@ -244,9 +253,10 @@ fn question(s: &mut String, text: &str, field: &str, kind: &QuestionKind, given:
             ""
         };
         let v = esc(value);
+        let id = ident(value);
         let _ = write!(
             s,
-            "<label><input type=\"radio\" name=\"{f}\" value=\"{v}\" id=\"{f}-{v}\"{checked}> {}</label>",
+            "<label><input type=\"radio\" name=\"{f}\" value=\"{v}\" id=\"{f}-{id}\"{checked}> {}</label>",
             esc(label)
         );
     };
