@@ -491,6 +491,8 @@ fn a_session_killed_midway_resumes_with_every_stored_answer() {
     form.extend(POST.iter().map(|i| (*i, "4")));
     let (code, _) = http(&addr, "POST", &format!("{path}answer"), &form);
     assert_eq!(code, 303);
+    let (code, page) = http(&addr, "GET", &path, &[]);
+    assert!(code == 200 && page.contains("Thank you"), "{code} {page}");
     let status = child.0.wait().expect("the session ends");
     assert!(status.success());
     let (store, _) = Store::open(&db).expect("the study file");

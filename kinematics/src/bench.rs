@@ -216,8 +216,13 @@ pub fn bench_timing(
 #[derive(Debug, Clone, PartialEq)]
 pub struct PlaceBenchLine {
     pub chain: String,
-    /// The default plan: stopping at every waypoint (approach, grasp, lift, transport, place,
-    /// retreat), each straight leg timed along its path (`PickPlaceConfig::along_path`).
+    /// The default plan: along the path, the carry's corners rounded
+    /// (`PickPlaceConfig::corner_radius`): stopping at the approach, grasp, place and retreat.
+    pub rounded_s: f64,
+    /// The bound for the rounded plan's path and its stops.
+    pub rounded_lower_bound_s: f64,
+    /// Stopping at every waypoint (approach, grasp, lift, transport, place, retreat), each
+    /// straight leg timed along its path (`corner_radius: 0`).
     pub along_path_s: f64,
     /// The same stops, Ruckig through a waypoint every 4 cm of each leg (before `along_path`).
     pub waypoints_s: f64,
@@ -234,8 +239,11 @@ impl std::fmt::Display for PlaceBenchLine {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         write!(
             f,
-            "place {}: {:.2} s along the path (lower bound {:.2} s for the same path and stops, {:.0} % of its speed), {:.2} s through waypoints, {:.2} s blended (bound {:.2} s); gripper waits not included",
+            "place {}: {:.2} s with rounded corners (lower bound {:.2} s, {:.0} %); {:.2} s stopping at every corner (lower bound {:.2} s for the same path and stops, {:.0} % of its speed), {:.2} s through waypoints, {:.2} s blended (bound {:.2} s); gripper waits not included",
             self.chain,
+            self.rounded_s,
+            self.rounded_lower_bound_s,
+            100.0 * self.rounded_lower_bound_s / self.rounded_s.max(1e-9),
             self.along_path_s,
             self.lower_bound_s,
             100.0 * self.lower_bound_s / self.along_path_s.max(1e-9),
@@ -281,7 +289,7 @@ pub fn bench_place() -> Result<Vec<PlaceBenchLine>, KinematicsError> {
         ("right", -0.2, [0.08, -1.0, 1.19, 1.94, -0.67, 1.03, 0.5]),
     ] {
         let arm = ArmKinematics::from_model(&model, &format!("{side}_gripper"))?;
-        let plan = |blend: bool, along_path: bool| {
+        let plan = |blend: bool, along_path: bool, corner_radius: f64| {
             crate::plan_pick_and_place(
                 &arm,
                 &table,
@@ -291,17 +299,34 @@ pub fn bench_place() -> Result<Vec<PlaceBenchLine>, KinematicsError> {
                 &crate::PickPlaceConfig {
                     blend,
                     along_path,
+                    corner_radius,
                     ..crate::PickPlaceConfig::default()
                 },
             )
         };
-        let along = plan(false, true)?;
-        let waypoints = plan(false, false)?;
-        let blended = plan(true, false)?;
-        let mut stops: Vec<Duration> = std::iter::once(Duration::ZERO)
-            .chain(along.waypoints.iter().map(|w| w.time))
-            .collect();
-        stops.dedup();
+        let radius = crate::PickPlaceConfig::default().corner_radius;
+        let rounded = plan(false, true, radius)?;
+        let along = plan(false, true, 0.0)?;
+        let waypoints = plan(false, false, 0.0)?;
+        let blended = plan(true, false, 0.0)?;
+        let stops_of = |p: &crate::PickPlacePlan, phases: &[crate::Phase]| {
+            let mut stops: Vec<Duration> = std::iter::once(Duration::ZERO)
+                .chain(
+                    p.waypoints
+                        .iter()
+                        .filter(|w| phases.contains(&w.phase))
+                        .map(|w| w.time),
+                )
+                .collect();
+            stops.dedup();
+            stops
+        };
+        use crate::Phase::*;
+        let stops = stops_of(
+            &along,
+            &[Approach, Grasp, Lift, Transport, Place, Release, Retreat],
+        );
+        let rounded_stops = stops_of(&rounded, &[Approach, Grasp, Place, Release, Retreat]);
         let blended_stops = [
             Duration::ZERO,
             blended.grasp_time,
@@ -310,6 +335,8 @@ pub fn bench_place() -> Result<Vec<PlaceBenchLine>, KinematicsError> {
         ];
         lines.push(PlaceBenchLine {
             chain: arm.name().to_string(),
+            rounded_s: rounded.trajectory.duration().as_secs_f64(),
+            rounded_lower_bound_s: bound_between(&arm, &rounded, &rounded_stops)?,
             along_path_s: along.trajectory.duration().as_secs_f64(),
             waypoints_s: waypoints.trajectory.duration().as_secs_f64(),
             blended_s: blended.trajectory.duration().as_secs_f64(),

@@ -23,6 +23,17 @@
 //! terms, and stretched in time by the factor that brings the worst sample within its limit
 //! (velocity scales with 1/k, acceleration 1/k^2, jerk 1/k^3: time scaling, as in Hollerbach
 //! 1984). The shortest stretched profile of the grid is taken.
+//!
+//! One speed limit for the whole path is as slow as its hardest point: a carry whose corners
+//! are rounded (`PickPlaceConfig::corner_radius`) turns fast only at the corners. Where the
+//! best constant-limit profile needs stretching, profiles whose speed varies along the path
+//! are tried too: the fastest speed within a share of the velocity and acceleration limits
+//! with the curvature terms (numerical integration of time-optimal path parameterisation,
+//! forward at the most acceleration, backward at the most deceleration, under each point's
+//! speed limit, which also keeps q''' s'^3 within the jerk limit), smoothed by a moving
+//! average of its speed (which bounds the jerk), checked on the same samples, and made again
+//! with a lower speed limit around each sample that still needs a stretch. The shortest of
+//! all, stretched, is taken: never slower than the constant-limit profiles.
 
 use std::time::Duration;
 
@@ -173,32 +184,66 @@ struct PathLimits {
 /// A rest-to-rest profile from 0 to the path's length and the stretch that keeps it within
 /// the joints' limits.
 struct Profile {
-    traj: Trajectory<1>,
+    shape: Shape,
     /// Time stretch, 1 or more.
     stretch: f64,
 }
 
+/// How s(t) is given.
+enum Shape {
+    /// One jerk-limited profile (Ruckig) with constant limits on s.
+    Ruckig(Trajectory<1>),
+    /// A speed that varies along the path (slower where the joints must turn fast), sampled
+    /// every `h` seconds: s and its first three derivatives.
+    Table { h: f64, samples: Vec<[f64; 4]> },
+}
+
+impl Shape {
+    fn duration(&self) -> f64 {
+        match self {
+            Shape::Ruckig(t) => t.get_duration(),
+            Shape::Table { h, samples } => h * (samples.len().saturating_sub(1)) as f64,
+        }
+    }
+
+    fn at(&self, t: f64) -> [f64; 4] {
+        match self {
+            Shape::Ruckig(traj) => {
+                let mut p = DataArrayOrVec::<f64, 1>::new(None, 0.0);
+                let mut v = DataArrayOrVec::<f64, 1>::new(None, 0.0);
+                let mut a = DataArrayOrVec::<f64, 1>::new(None, 0.0);
+                let mut j = DataArrayOrVec::<f64, 1>::new(None, 0.0);
+                traj.at_time(
+                    t,
+                    &mut Some(&mut p),
+                    &mut Some(&mut v),
+                    &mut Some(&mut a),
+                    &mut Some(&mut j),
+                    &mut None,
+                );
+                [p[0], v[0], a[0], j[0]]
+            }
+            Shape::Table { h, samples } => {
+                let x = (t / h).clamp(0.0, (samples.len() - 1) as f64);
+                let i = (x.floor() as usize).min(samples.len().saturating_sub(2));
+                let f = x - i as f64;
+                let (a, b) = (samples[i], samples[(i + 1).min(samples.len() - 1)]);
+                [0, 1, 2, 3].map(|k| a[k] + (b[k] - a[k]) * f)
+            }
+        }
+    }
+}
+
 impl Profile {
     fn duration(&self) -> f64 {
-        self.traj.get_duration() * self.stretch
+        self.shape.duration() * self.stretch
     }
 
     /// s and its first three derivatives at stretched time `t`.
     fn at(&self, t: f64) -> [f64; 4] {
-        let mut p = DataArrayOrVec::<f64, 1>::new(None, 0.0);
-        let mut v = DataArrayOrVec::<f64, 1>::new(None, 0.0);
-        let mut a = DataArrayOrVec::<f64, 1>::new(None, 0.0);
-        let mut j = DataArrayOrVec::<f64, 1>::new(None, 0.0);
         let k = self.stretch;
-        self.traj.at_time(
-            t / k,
-            &mut Some(&mut p),
-            &mut Some(&mut v),
-            &mut Some(&mut a),
-            &mut Some(&mut j),
-            &mut None,
-        );
-        [p[0], v[0] / k, a[0] / (k * k), j[0] / (k * k * k)]
+        let [p, v, a, j] = self.shape.at(t / k);
+        [p, v / k, a / (k * k), j / (k * k * k)]
     }
 }
 
@@ -227,34 +272,46 @@ fn ruckig_profile(length: f64, l: PathLimits, dt: f64) -> Result<Trajectory<1>, 
     Ok(traj)
 }
 
-/// The stretch that brings the joints' velocity, acceleration and jerk along `traj`
+/// The stretch that brings the joints' velocity, acceleration and jerk along `probe`
 /// (unstretched) within `limits` at every sample `dt` apart: max(1, rv, ra^(1/2), rj^(1/3))
 /// of the worst ratios to the limits.
-fn needed_stretch(spline: &Spline, traj: &Trajectory<1>, limits: [&[f64]; 3], dt: f64) -> f64 {
-    let [v, a, j] = limits;
-    let probe = Profile {
-        traj: traj.clone(),
-        stretch: 1.0,
-    };
-    let end = traj.get_duration();
-    let steps = (end / dt).ceil() as usize;
-    let (mut rv, mut ra, mut rj) = (0.0f64, 0.0f64, 0.0f64);
-    for i in 0..=steps {
-        let [s, sd, sdd, sddd] = probe.at((i as f64 * dt).min(end));
-        let (_, d1, d2, d3) = spline.eval3(s);
-        for k in 0..d1.len() {
-            rv = rv.max((d1[k] * sd).abs() / v[k]);
-            ra = ra.max((d1[k] * sdd + d2[k] * sd * sd).abs() / a[k]);
-            let jerk = d1[k] * sddd + 3.0 * d2[k] * sd * sdd + d3[k] * sd.powi(3);
-            rj = rj.max(jerk.abs() / j[k]);
-        }
-    }
-    1f64.max(rv).max(ra.sqrt()).max(rj.cbrt())
+fn needed_stretch(spline: &Spline, probe: &Shape, limits: [&[f64]; 3], dt: f64) -> f64 {
+    sample_stretches(spline, probe, limits, dt)
+        .into_iter()
+        .fold(1.0, |m, (_, r)| m.max(r))
 }
 
-/// The shortest stretched profile over a grid of fractions of the straight-path limits, or
-/// `None` when no joint moves along the path.
-fn best_profile(
+/// At each sample `dt` apart along `probe`: where it is (s) and the stretch that sample alone
+/// would need (max of rv, ra^(1/2), rj^(1/3) over the joints).
+fn sample_stretches(
+    spline: &Spline,
+    probe: &Shape,
+    limits: [&[f64]; 3],
+    dt: f64,
+) -> Vec<(f64, f64)> {
+    let [v, a, j] = limits;
+    let end = probe.duration();
+    let steps = (end / dt).ceil() as usize;
+    (0..=steps)
+        .map(|i| {
+            let [s, sd, sdd, sddd] = probe.at((i as f64 * dt).min(end));
+            let (_, d1, d2, d3) = spline.eval3(s);
+            let mut r = 0.0f64;
+            for k in 0..d1.len() {
+                let rv = (d1[k] * sd).abs() / v[k];
+                let ra = (d1[k] * sdd + d2[k] * sd * sd).abs() / a[k];
+                let jerk = d1[k] * sddd + 3.0 * d2[k] * sd * sdd + d3[k] * sd.powi(3);
+                let rj = jerk.abs() / j[k];
+                r = r.max(rv).max(ra.sqrt()).max(rj.cbrt());
+            }
+            (s, r)
+        })
+        .collect()
+}
+
+/// The shortest stretched profile with constant limits on s (Ruckig) over a grid of
+/// fractions of the straight-path limits, or `None` when no joint moves along the path.
+fn best_constant(
     spline: &Spline,
     limits: [&[f64]; 3],
     dt: f64,
@@ -284,9 +341,9 @@ fn best_profile(
                     a: base.a * fa,
                     j: base.j * fj,
                 };
-                let traj = ruckig_profile(spline.length(), l, dt)?;
-                let stretch = needed_stretch(spline, &traj, limits, CHECK_DT);
-                let p = Profile { traj, stretch };
+                let shape = Shape::Ruckig(ruckig_profile(spline.length(), l, dt)?);
+                let stretch = needed_stretch(spline, &shape, limits, CHECK_DT);
+                let p = Profile { shape, stretch };
                 if best.as_ref().is_none_or(|b| p.duration() < b.duration()) {
                     best = Some(p);
                 }
@@ -294,6 +351,225 @@ fn best_profile(
         }
     }
     Ok(best)
+}
+
+/// The shortest stretched profile: [`best_constant`], or one whose speed varies along the
+/// path ([`varying_profile`]) where that is sooner; `None` when no joint moves along the path.
+fn best_profile(
+    spline: &Spline,
+    limits: [&[f64]; 3],
+    dt: f64,
+) -> Result<Option<Profile>, KinematicsError> {
+    let mut best = best_constant(spline, limits, dt)?;
+    // A speed that varies along the path: better where the path is hard only in places (the
+    // rounded corners of a carry). Where one speed fits the whole path (a straight leg: the
+    // best profile needs no stretch), it would not be.
+    let curved = best.as_ref().is_some_and(|b| b.stretch > VARYING_WHEN);
+    for share in VARYING_SHARE.into_iter().filter(|_| curved) {
+        for tau in VARYING_SMOOTHING {
+            // Where a sample needs stretching, the speed limit there is lowered by it (and
+            // about a smoothing width around) and the profile made again.
+            let mut cap = vec![1.0; VARYING_GRID + 1];
+            for _ in 0..VARYING_ROUNDS {
+                let Some(shape) = varying_profile(spline, limits, share, tau, &cap) else {
+                    break;
+                };
+                let samples = sample_stretches(spline, &shape, limits, CHECK_DT);
+                let stretch = samples.iter().fold(1.0f64, |m, (_, r)| m.max(*r));
+                let p = Profile { shape, stretch };
+                if best.as_ref().is_none_or(|b| p.duration() < b.duration()) {
+                    best = Some(p);
+                }
+                if stretch <= 1.0 + 1e-9 {
+                    break;
+                }
+                lower_caps(&mut cap, &samples, spline.length());
+            }
+        }
+    }
+    Ok(best)
+}
+
+/// Shares of the joints' velocity and acceleration limits a varying profile is planned to.
+const VARYING_SHARE: [f64; 2] = [0.9, 0.7];
+/// Widths of the moving average that smooths a varying profile's speed (s): it turns its
+/// jumps in acceleration into ramps, bounding the jerk.
+const VARYING_SMOOTHING: [f64; 3] = [0.2, 0.3, 0.45];
+/// The stretch of the best constant-limit profile above which a varying one is tried.
+const VARYING_WHEN: f64 = 1.05;
+/// How many times a varying profile is made again with lower speed limits where it broke one.
+const VARYING_ROUNDS: usize = 6;
+/// How far around a sample that broke a limit its speed limit is lowered (path parameter).
+const VARYING_SPREAD: f64 = 2.0;
+
+/// Lower the speed-limit factors (on x = s'^2) around each sample that needs a stretch r > 1
+/// by 1 / r^2, a little more than it needs.
+fn lower_caps(cap: &mut [f64], samples: &[(f64, f64)], length: f64) {
+    let n = cap.len() - 1;
+    let ds = length / n as f64;
+    let spread = (VARYING_SPREAD / ds).ceil() as usize;
+    for (s, r) in samples {
+        if *r <= 1.0 {
+            continue;
+        }
+        let f = 1.0 / (r * r * 1.05);
+        let i = ((s / ds).round() as usize).min(n);
+        for c in &mut cap[i.saturating_sub(spread)..=(i + spread).min(n)] {
+            *c = c.min(f);
+        }
+    }
+}
+
+/// Grid points along the path for a varying profile.
+const VARYING_GRID: usize = 2000;
+/// Sampling of a varying profile (s).
+const VARYING_DT: f64 = 0.001;
+
+/// The fastest speed along the path that keeps every joint within `share` of its velocity and
+/// acceleration limits, curvature included (numerical integration of time-optimal path
+/// parameterisation: forward at the largest acceleration the joints allow, backward at the
+/// largest deceleration, under the speed limit of each point; Bobrow 1985, Pham 2014), then
+/// its speed smoothed by a moving average `tau` wide (the jerk is checked after, by the
+/// stretch). None for a path along which no joint moves.
+fn varying_profile(
+    spline: &Spline,
+    limits: [&[f64]; 3],
+    share: f64,
+    tau: f64,
+    cap: &[f64],
+) -> Option<Shape> {
+    let [v, a, jl] = limits;
+    let length = spline.length();
+    let n = VARYING_GRID;
+    let ds = length / n as f64;
+    let derivs: Vec<(Vec<f64>, Vec<f64>, Vec<f64>)> = (0..=n)
+        .map(|i| {
+            let (_, d1, d2, d3) = spline.eval3(i as f64 * ds);
+            (d1, d2, d3)
+        })
+        .collect();
+    // The speed limit x = s'^2 of each point: velocity, and the curvature terms of
+    // acceleration (q'' s'^2) and jerk (q''' s'^3) alone within `share` of their limits.
+    let x_max: Vec<f64> = derivs
+        .iter()
+        .map(|(d1, d2, d3)| {
+            (0..d1.len())
+                .map(|k| {
+                    let by_v = if d1[k].abs() > 1e-12 {
+                        (share * v[k] / d1[k].abs()).powi(2)
+                    } else {
+                        f64::INFINITY
+                    };
+                    let by_a = if d2[k].abs() > 1e-12 {
+                        share * a[k] / d2[k].abs()
+                    } else {
+                        f64::INFINITY
+                    };
+                    let by_j = if d3[k].abs() > 1e-12 {
+                        (share * jl[k] / d3[k].abs()).powf(2.0 / 3.0)
+                    } else {
+                        f64::INFINITY
+                    };
+                    by_v.min(by_a).min(by_j)
+                })
+                .fold(f64::INFINITY, f64::min)
+        })
+        .zip(cap)
+        .map(|(x, c)| x * c)
+        .collect();
+    if !x_max.iter().any(|x| x.is_finite()) {
+        return None;
+    }
+    // The range of s'' at (s, x): every joint's q' s'' + q'' x within share of its limit.
+    let range = |i: usize, x: f64| {
+        let (d1, d2, _) = &derivs[i];
+        let (mut lo, mut hi) = (f64::NEG_INFINITY, f64::INFINITY);
+        for k in 0..d1.len() {
+            if d1[k].abs() < 1e-9 {
+                continue;
+            }
+            let lim = share * a[k];
+            let (p, q) = ((-lim - d2[k] * x) / d1[k], (lim - d2[k] * x) / d1[k]);
+            lo = lo.max(p.min(q));
+            hi = hi.min(p.max(q));
+            // The jerk's 3 q'' s' s'' term within its share too.
+            let turning = 3.0 * d2[k].abs() * x.sqrt();
+            if turning > 1e-12 {
+                let most = share * jl[k] / turning;
+                lo = lo.max(-most);
+                hi = hi.min(most);
+            }
+        }
+        (lo, hi)
+    };
+    let mut x = vec![0.0; n + 1];
+    for i in 0..n {
+        let (_, hi) = range(i, x[i]);
+        x[i + 1] = (x[i] + 2.0 * hi.max(0.0) * ds).min(x_max[i + 1]).max(0.0);
+    }
+    x[n] = 0.0;
+    for i in (1..=n).rev() {
+        let (lo, _) = range(i, x[i]);
+        let back = x[i] + 2.0 * (-lo).max(0.0) * ds;
+        x[i - 1] = x[i - 1].min(back);
+    }
+    x[0] = 0.0;
+    // Time at each grid point, then the speed on a uniform clock.
+    let speed: Vec<f64> = x.iter().map(|x| x.max(0.0).sqrt()).collect();
+    let mut t = vec![0.0; n + 1];
+    for i in 0..n {
+        let mean = 0.5 * (speed[i] + speed[i + 1]);
+        if mean < 1e-12 {
+            return None;
+        }
+        t[i + 1] = t[i] + ds / mean;
+    }
+    let total = t[n];
+    let h = VARYING_DT;
+    let steps = (total / h).ceil() as usize;
+    let mut sd = Vec::with_capacity(steps + 1);
+    let mut j = 0;
+    for k in 0..=steps {
+        let tk = (k as f64 * h).min(total);
+        while j + 1 < n && t[j + 1] < tk {
+            j += 1;
+        }
+        let f = ((tk - t[j]) / (t[j + 1] - t[j]).max(1e-12)).clamp(0.0, 1.0);
+        sd.push(speed[j] + (speed[j + 1] - speed[j]) * f);
+    }
+    // Moving average: m samples wide; the motion ends tau later, at rest.
+    let m = ((tau / h).round() as usize).max(1);
+    sd.extend(std::iter::repeat_n(0.0, m));
+    let mut smooth = Vec::with_capacity(sd.len());
+    let mut acc = 0.0;
+    for k in 0..sd.len() {
+        acc += sd[k];
+        if k >= m {
+            acc -= sd[k - m];
+        }
+        smooth.push(acc / m as f64);
+    }
+    // Integrate, scaled so that the motion ends exactly at the path's end.
+    let mut s = vec![0.0; smooth.len()];
+    for k in 1..smooth.len() {
+        s[k] = s[k - 1] + 0.5 * (smooth[k] + smooth[k - 1]) * h;
+    }
+    let scale = length / s[s.len() - 1].max(1e-12);
+    let diff = |y: &[f64]| -> Vec<f64> {
+        (0..y.len())
+            .map(|k| {
+                let (a, b) = (k.saturating_sub(1), (k + 1).min(y.len() - 1));
+                (y[b] - y[a]) / ((b - a).max(1) as f64 * h)
+            })
+            .collect()
+    };
+    let sd: Vec<f64> = smooth.iter().map(|v| v * scale).collect();
+    let sdd = diff(&sd);
+    let sddd = diff(&sdd);
+    let samples = (0..s.len())
+        .map(|k| [s[k] * scale, sd[k], sdd[k], sddd[k]])
+        .collect();
+    Some(Shape::Table { h, samples })
 }
 
 /// Times the motion along `path` (joint configurations, equally spaced along a Cartesian line;
@@ -432,6 +708,51 @@ mod tests {
             assert!((p.positions[3] - (start[3] - 0.3 * f)).abs() < 1e-9);
             for k in [0, 2, 4, 5, 6] {
                 assert!((p.positions[k] - start[k]).abs() < 1e-12);
+            }
+        }
+    }
+
+    #[test]
+    fn a_path_hard_only_in_one_place_is_sooner_with_a_speed_that_varies_along_it() {
+        let arm = left();
+        let cfg = TimingConfig::default();
+        let start = [-0.08, -1.0, -1.19, 1.94, 0.67, 1.03, -0.5];
+        // Joint 0 sweeps evenly; joint 1 turns sharply once, in the middle.
+        let path: Vec<Vec<f64>> = (0..=60)
+            .map(|i| {
+                let u = i as f64 / 60.0;
+                let mut q = start.to_vec();
+                q[0] += 0.8 * u;
+                q[1] += 0.15 * (-((u - 0.5) / 0.04).powi(2)).exp();
+                q
+            })
+            .collect();
+        let spline = Spline::through(&path);
+        let v = cfg.velocities(&arm);
+        let (a, j) = (cfg.accelerations(7), cfg.jerks(7));
+        let limits = [v.as_slice(), a.as_slice(), j.as_slice()];
+        let dt = 1.0 / cfg.sample_rate_hz;
+        let constant = best_constant(&spline, limits, dt).unwrap().unwrap();
+        let best = best_profile(&spline, limits, dt).unwrap().unwrap();
+        assert!(
+            matches!(best.shape, Shape::Table { .. }),
+            "the varying profile wins"
+        );
+        println!(
+            "FIGURES varying {:.3} s vs constant {:.3} s",
+            best.duration(),
+            constant.duration()
+        );
+        assert!(best.duration() < 0.95 * constant.duration());
+        let traj = time_along_path(&arm, &path, &cfg).unwrap();
+        crate::timing::check_trajectory(&arm, &traj, &cfg).unwrap();
+        for w in traj.points.windows(2) {
+            for k in 0..7 {
+                assert!(w[0].accelerations[k].abs() <= cfg.acceleration * (1.0 + 1e-6) + 1e-9);
+                let jerk = (w[1].accelerations[k] - w[0].accelerations[k]) / dt;
+                if (w[1].time_from_start - w[0].time_from_start).as_secs_f64() > dt * 0.99 {
+                    assert!(jerk.abs() <= cfg.jerk * 1.05, "joint {k} jerk {jerk}");
+                }
             }
         }
     }

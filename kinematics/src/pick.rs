@@ -64,6 +64,13 @@ pub struct PickPlaceConfig {
     /// every `waypoint_stride`-th point, the joints free between them. Blended plans always
     /// use the waypoints.
     pub along_path: bool,
+    /// Radius of the two corners of the carry (m): from the grasp to the place is then one
+    /// motion, timed along its path (`along_path`), that leaves the grasp straight up and
+    /// reaches the place straight down (at least `lift_height - corner_radius` each; nothing
+    /// is touched at the corners) and turns through a quadratic Bézier at the top of the lift
+    /// and above the target instead of stopping there. 0: stop at both corners. Used only
+    /// with `along_path`, without a pour and without `blend`.
+    pub corner_radius: f64,
     /// Every n-th IK point is handed to Ruckig as a pass-through waypoint.
     pub waypoint_stride: usize,
     /// The same for the transport at carry height. Its end only (`usize::MAX`) was measured
@@ -83,8 +90,8 @@ pub struct PickPlaceConfig {
     /// stopping (8.29 -> 8.15 s, `teamtree bench ik`), stopping along the path
     /// (`along_path`) is sooner still (7.84 s), and with it the ROS 2 tea table on the MuJoCo
     /// twin failed 2 of 4 loaded full-suite runs (the arm, sooner over the apple, backs off
-    /// while the person carries it and the apple ends 12 cm off). What would pay is blending
-    /// along the path through rounded corners (the bound for the blended path is 4.88 s).
+    /// while the person carries it and the apple ends 12 cm off). Rounding the carry's corners
+    /// along the path (`corner_radius`, on by default) is what pays: 7.46 s.
     pub blend: bool,
 }
 
@@ -101,6 +108,7 @@ impl Default for PickPlaceConfig {
             cartesian_step: 0.01,
             max_joint_step: 0.25,
             along_path: true,
+            corner_radius: 0.05,
             waypoint_stride: 4,
             transport_stride: 4,
             ik: IkOptions {
@@ -248,20 +256,34 @@ fn cartesian_segment(
     let dist = (to.translation.vector - from.translation.vector).norm();
     let angle = from.rotation.angle_to(&to.rotation);
     let steps = ((dist / cfg.cartesian_step).max(angle / 0.05).ceil() as usize).max(1);
+    let poses: Vec<Isometry3<f64>> = (1..=steps)
+        .map(|k| interpolate(from, to, k as f64 / steps as f64))
+        .collect();
+    ik_along(arm, what, &poses, q0, cfg)
+}
+
+/// IK at each of `poses` in turn, warm-starting from the last (the first from `q0`); a joint
+/// that jumps more than `max_joint_step` between neighbours is a flip, refused.
+fn ik_along(
+    arm: &ArmKinematics,
+    what: &str,
+    poses: &[Isometry3<f64>],
+    q0: &[f64],
+    cfg: &PickPlaceConfig,
+) -> Result<Vec<Vec<f64>>, KinematicsError> {
     let local = IkOptions {
         max_restarts: 0,
         ..cfg.ik.clone()
     };
-    let mut out = Vec::with_capacity(steps);
+    let mut out = Vec::with_capacity(poses.len());
     let mut q = q0.to_vec();
-    for k in 1..=steps {
-        let pose = interpolate(from, to, k as f64 / steps as f64);
+    for pose in poses {
         let sol = arm
-            .ik(&pose, &q, &local)
-            .or_else(|_| arm.ik(&pose, &q, &cfg.ik))
+            .ik(pose, &q, &local)
+            .or_else(|_| arm.ik(pose, &q, &cfg.ik))
             .map_err(|_| KinematicsError::Unreachable {
                 what: what.to_string(),
-                reason: diagnose(arm, &pose, &q, &cfg.ik),
+                reason: diagnose(arm, pose, &q, &cfg.ik),
             })?;
         if let Some((j, jump)) = sol
             .q
@@ -284,6 +306,78 @@ fn cartesian_segment(
         out.push(q.clone());
     }
     Ok(out)
+}
+
+/// The carry `grasp -> lift -> transport -> place` with its two corners rounded: straight up
+/// from the grasp, a quadratic Bézier through the top of the lift (control point: the corner,
+/// ends `radius` before and after it), across, another Bézier above the target, straight down
+/// to the place; every `step` metres (the first pose after the grasp to the place itself).
+/// The radius is cut to what the legs allow (half the way across; the straight parts keep at
+/// least `lift - radius`). The gripper keeps the grasp's rotation on the way up and the
+/// place's on the way down, and turns from one to the other in proportion to the way across,
+/// as the straight legs do. None when the way across is too short to round.
+pub fn rounded_carry(
+    corners: [&Isometry3<f64>; 4],
+    radius: f64,
+    step: f64,
+) -> Option<Vec<Isometry3<f64>>> {
+    let [p0, p1, p2, p3] = corners.map(|c| c.translation.vector);
+    let across = p2 - p1;
+    let (l1, l2, l3) = ((p1 - p0).norm(), across.norm(), (p3 - p2).norm());
+    let r = radius.min(l1 / 2.0).min(l2 / 2.0).min(l3 / 2.0);
+    if r < 1e-3 || step <= 0.0 {
+        return None;
+    }
+    let (d1, d2, d3) = ((p1 - p0) / l1, across / l2, (p3 - p2) / l3);
+    let (a, b) = (p1 - d1 * r, p1 + d2 * r);
+    let (c, d) = (p2 - d2 * r, p2 + d3 * r);
+    // Dense points (0.5 mm), then equal spacing by arc length.
+    let mut dense = vec![p0];
+    let line = |from: Vector3<f64>, to: Vector3<f64>, dense: &mut Vec<Vector3<f64>>| {
+        let n = ((to - from).norm() / 5e-4).ceil().max(1.0) as usize;
+        dense.extend((1..=n).map(|k| from.lerp(&to, k as f64 / n as f64)));
+    };
+    let bezier = |from: Vector3<f64>,
+                  ctrl: Vector3<f64>,
+                  to: Vector3<f64>,
+                  dense: &mut Vec<Vector3<f64>>| {
+        let n = (2.0 * r / 5e-4).ceil().max(1.0) as usize;
+        dense.extend((1..=n).map(|k| {
+            let t = k as f64 / n as f64;
+            from * (1.0 - t).powi(2) + ctrl * (2.0 * t * (1.0 - t)) + to * t.powi(2)
+        }));
+    };
+    line(p0, a, &mut dense);
+    bezier(a, p1, b, &mut dense);
+    line(b, c, &mut dense);
+    bezier(c, p2, d, &mut dense);
+    line(d, p3, &mut dense);
+    let mut length = vec![0.0];
+    for w in dense.windows(2) {
+        length.push(length[length.len() - 1] + (w[1] - w[0]).norm());
+    }
+    let total = length[length.len() - 1];
+    let n = (total / step).ceil().max(1.0) as usize;
+    let mut out = Vec::with_capacity(n);
+    let mut k = 0;
+    for i in 1..=n {
+        let s = total * i as f64 / n as f64;
+        while k + 1 < dense.len() - 1 && length[k + 1] < s {
+            k += 1;
+        }
+        let span = (length[k + 1] - length[k]).max(1e-12);
+        let p = dense[k].lerp(&dense[k + 1], ((s - length[k]) / span).clamp(0.0, 1.0));
+        let u = ((p - p1).dot(&d2) / l2).clamp(0.0, 1.0);
+        let rotation = corners[1]
+            .rotation
+            .try_slerp(&corners[2].rotation, u, 1e-9)
+            .unwrap_or(corners[2].rotation);
+        out.push(Isometry3::from_parts(Translation3::from(p), rotation));
+    }
+    if let Some(last) = out.last_mut() {
+        *last = *corners[3];
+    }
+    Some(out)
 }
 
 /// Every `stride`-th configuration plus the last one.
@@ -528,13 +622,27 @@ fn plan_moves(
         ends.push(traj.duration());
         traj
     } else {
-        // A motion per leg, stopping at every waypoint.
+        // A motion per leg, stopping at every waypoint (the carry's corners rounded: one leg).
+        let rounded = match (&tilted, cfg.along_path && cfg.corner_radius > 0.0) {
+            (None, true) => rounded_carry(
+                [&grasp, &lift, &transport, &place],
+                cfg.corner_radius,
+                cfg.cartesian_step,
+            ),
+            _ => None,
+        };
+        let corners = rounded.is_some();
+        if let Some(poses) = rounded {
+            let carry = ik_along(arm, "the carry to the target", &poses, &q_grasp, cfg)?;
+            carry_legs = vec![((q_grasp.clone(), carry), stride)];
+        }
         let mut traj = timed(vec![current.to_vec(), q_approach.clone()])?;
         ends.push(traj.duration());
         let mut legs: Vec<(Leg, usize)> = vec![((q_approach.clone(), to_grasp), stride)];
         legs.extend(carry_legs);
         legs.push(((q_place.clone(), to_retreat), stride));
-        for ((from, leg), st) in legs {
+        for (k, ((from, leg), st)) in legs.into_iter().enumerate() {
+            let start = traj.duration();
             let mut path = vec![from];
             let leg_traj = if cfg.along_path {
                 path.extend(leg);
@@ -544,6 +652,12 @@ fn plan_moves(
                 timed(path)?
             };
             concat(&mut traj, &leg_traj);
+            if corners && k == 1 {
+                // The corners are passed, not reached: when the arm is nearest each.
+                let end = traj.duration();
+                let t_lift = passing_time(&traj, &q_lift, start, end);
+                ends.extend([t_lift, passing_time(&traj, &q_transport, t_lift, end)]);
+            }
             ends.push(traj.duration());
         }
         traj
@@ -690,6 +804,7 @@ mod tests {
                 &tuck(),
                 &PickPlaceConfig {
                     along_path,
+                    corner_radius: 0.0,
                     ..PickPlaceConfig::default()
                 },
             )
@@ -721,6 +836,101 @@ mod tests {
         );
         assert!(worst[0] < 0.5e-3, "{} mm off the line", worst[0] * 1e3);
         assert!(a < w, "along the path {a:?} vs through waypoints {w:?}");
+    }
+
+    /// The carry with rounded corners: one motion from the grasp to the place, straight up
+    /// and down where it leaves and reaches the table, within the corner radius of each
+    /// corner, within every joint limit, and sooner than stopping at the corners.
+    #[test]
+    fn rounded_corners_carry_in_one_motion_straight_up_and_down_and_sooner() {
+        let arm = left();
+        let plan = |corner_radius: f64| {
+            plan_pick_and_place(
+                &arm,
+                &table(),
+                &on_table(0.0, 0.0),
+                &on_table(0.05, 0.2),
+                &tuck(),
+                &PickPlaceConfig {
+                    corner_radius,
+                    ..PickPlaceConfig::default()
+                },
+            )
+            .unwrap()
+        };
+        let (rounded, stopping) = (plan(0.05), plan(0.0));
+        let cfg = PickPlaceConfig::default();
+        check_trajectory(&arm, &rounded.trajectory, &cfg.timing).unwrap();
+        use Phase::*;
+        let w = |p: Phase| rounded.waypoint(p).unwrap();
+        let (grasp, lift, transport, place) = (w(Grasp), w(Lift), w(Transport), w(Place));
+        // Between the grasp and the place the arm does not stop.
+        let still = rounded
+            .trajectory
+            .points
+            .iter()
+            .filter(|p| p.time_from_start > grasp.time + Duration::from_millis(100))
+            .filter(|p| p.time_from_start + Duration::from_millis(100) < place.time)
+            .filter(|p| p.velocities.iter().all(|v| v.abs() < 1e-4))
+            .count();
+        assert_eq!(still, 0, "no stop between the grasp and the place");
+        let tip = |t: Duration| {
+            let p = rounded
+                .trajectory
+                .points
+                .iter()
+                .min_by_key(|p| p.time_from_start.abs_diff(t))
+                .unwrap();
+            arm.fk(&p.positions).unwrap().translation.vector
+        };
+        // Straight up for the first half of the lift, straight down for the last half.
+        let up = lift.pose.translation.vector - grasp.pose.translation.vector;
+        let down = place.pose.translation.vector - transport.pose.translation.vector;
+        let mut worst: f64 = 0.0;
+        let mut corner_miss: f64 = 0.0;
+        for p in &rounded.trajectory.points {
+            if p.time_from_start < grasp.time || p.time_from_start > place.time {
+                continue;
+            }
+            let x = arm.fk(&p.positions).unwrap().translation.vector;
+            let rise = (x - grasp.pose.translation.vector).dot(&up.normalize());
+            let above = (x - place.pose.translation.vector).dot(&(-down.normalize()));
+            let line_off = |from: Vector3<f64>, d: Vector3<f64>| {
+                let r = x - from;
+                (r - d.normalize() * r.dot(&d.normalize())).norm()
+            };
+            if rise < 0.5 * up.norm()
+                && (x - grasp.pose.translation.vector).norm() < 0.5 * up.norm() + 1e-3
+            {
+                worst = worst.max(line_off(grasp.pose.translation.vector, up));
+            }
+            if above < 0.5 * down.norm()
+                && (x - place.pose.translation.vector).norm() < 0.5 * down.norm() + 1e-3
+            {
+                worst = worst.max(line_off(place.pose.translation.vector, down));
+            }
+        }
+        for (corner, t) in [(lift, lift.time), (transport, transport.time)] {
+            corner_miss = corner_miss.max((tip(t) - corner.pose.translation.vector).norm());
+        }
+        let (r, s) = (
+            rounded.trajectory.duration(),
+            stopping.trajectory.duration(),
+        );
+        println!(
+            "FIGURES rounded corners {:.2} s (stopping at them {:.2} s); straight parts at most {:.2} mm off, corners passed within {:.1} mm",
+            r.as_secs_f64(),
+            s.as_secs_f64(),
+            worst * 1e3,
+            corner_miss * 1e3
+        );
+        assert!(worst < 0.5e-3, "{} mm off the vertical", worst * 1e3);
+        assert!(
+            corner_miss < 0.05,
+            "a corner passed {} mm away",
+            corner_miss * 1e3
+        );
+        assert!(r < s, "rounded {r:?} vs stopping {s:?}");
     }
 
     #[test]

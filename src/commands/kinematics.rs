@@ -24,7 +24,7 @@ pub struct BenchIkArgs {
     pub no_timing: bool,
     /// One JSON document on standard output: `ik` (chain, samples, successes,
     /// success_percent, mean_ms, median_ms), and unless --no-timing `timing` (chain, mode,
-    /// samples, mean_ms, median_ms, mean_motion_s) and `place` (chain, along_path_s,
+    /// samples, mean_ms, median_ms, mean_motion_s) and `place` (chain, rounded_s, rounded_lower_bound_s, along_path_s,
     /// waypoints_s, blended_s, lower_bound_s, blended_lower_bound_s).
     #[arg(long)]
     pub json: bool,
@@ -116,6 +116,8 @@ pub fn bench_ik(args: &BenchIkArgs) -> Result<(), Box<dyn std::error::Error>> {
             .map(|l| {
                 serde_json::json!({
                     "chain": l.chain,
+                    "rounded_s": l.rounded_s,
+                    "rounded_lower_bound_s": l.rounded_lower_bound_s,
                     "along_path_s": l.along_path_s,
                     "waypoints_s": l.waypoints_s,
                     "blended_s": l.blended_s,

@@ -288,7 +288,7 @@ fn session(a: &RunArgs) -> Result<ExitCode, CliError> {
         None => None,
     };
     // The pages are served whenever answers do not come from a file.
-    let _server = match answers {
+    let served = match answers {
         Some(_) => None,
         None => {
             let desk = Arc::new(Desk {
@@ -296,6 +296,7 @@ fn session(a: &RunArgs) -> Result<ExitCode, CliError> {
                 store: store.clone(),
                 participant: participant.clone(),
                 token: new_token().map_err(study_error)?,
+                farewell: Default::default(),
             });
             let server = teamtree_view::ViewServer::serve(
                 router(desk.clone()),
@@ -310,7 +311,7 @@ fn session(a: &RunArgs) -> Result<ExitCode, CliError> {
                 server.addr,
                 desk.path()
             );
-            Some(server)
+            Some((server, desk))
         }
     };
     let s = Session::of(&study, participant.clone());
@@ -350,6 +351,15 @@ fn session(a: &RunArgs) -> Result<ExitCode, CliError> {
         record(&mut st, &participant.code, done).map_err(study_error)?;
     }
     pb.finish_and_clear();
+    if let Some((_, desk)) = &served {
+        // The last answer's page goes on to "Thank you": serve it before stopping.
+        let until = std::time::Instant::now() + FAREWELL;
+        while !desk.farewell.load(std::sync::atomic::Ordering::SeqCst)
+            && std::time::Instant::now() < until
+        {
+            std::thread::sleep(Duration::from_millis(50));
+        }
+    }
     let st = store.lock().unwrap_or_else(|p| p.into_inner());
     st.finish(&participant.code).map_err(study_error)?;
     let done = st.done_steps(&participant.code).map_err(study_error)?.len();
@@ -380,6 +390,9 @@ fn session(a: &RunArgs) -> Result<ExitCode, CliError> {
     }
     Ok(ExitCode::SUCCESS)
 }
+
+/// How long the pages stay up after the last answer, for the page that says thank you.
+const FAREWELL: Duration = Duration::from_secs(10);
 
 type AnswersFile = BTreeMap<String, serde_json::Value>;
 

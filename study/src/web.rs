@@ -26,6 +26,8 @@ pub struct Desk {
     pub store: Arc<Mutex<Store>>,
     pub participant: Participant,
     pub token: String,
+    /// The last page ("Thank you") has been shown: the pages may stop being served.
+    pub farewell: std::sync::atomic::AtomicBool,
 }
 
 impl Desk {
@@ -71,14 +73,20 @@ async fn page(State(desk): State<Arc<Desk>>, Path(token): Path<String>) -> Respo
     let session = Session::of(&desk.study, desk.participant.clone());
     let store = locked(&desk);
     match session.next(&store) {
-        Ok(next) => Html(render(
-            &session,
-            &store,
-            next.as_ref(),
-            &[],
-            &BTreeMap::new(),
-        ))
-        .into_response(),
+        Ok(next) => {
+            if next.is_none() {
+                desk.farewell
+                    .store(true, std::sync::atomic::Ordering::SeqCst);
+            }
+            Html(render(
+                &session,
+                &store,
+                next.as_ref(),
+                &[],
+                &BTreeMap::new(),
+            ))
+            .into_response()
+        }
         Err(e) => (
             StatusCode::INTERNAL_SERVER_ERROR,
             Html(format!("<p>{}</p>", esc(&e.to_string()))),

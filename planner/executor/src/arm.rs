@@ -298,10 +298,12 @@ impl ArmExecutor {
             Action::Hold => PickPlaceConfig {
                 lift_height: HOLD_HEIGHT,
                 blend: false,
+                corner_radius: 0.0,
                 ..self.cfg.clone()
             },
             Action::Pick => PickPlaceConfig {
                 blend: false,
+                corner_radius: 0.0,
                 ..self.cfg.clone()
             },
             _ => self.cfg.clone(),
