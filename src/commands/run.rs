@@ -19,7 +19,9 @@ use teamtree_tree::{FlatTree, NodeId};
 use super::{view_error, CliError};
 use teamtree::run::live::Live;
 use teamtree::run::tf::{self, RunFrames};
-use teamtree::run::{run_scenario, Hold, Line, Observer, Scenario, SpeechFile, Turn};
+use teamtree::run::{
+    run_scenario, Hold, Line, Observer, ObserverError, Scenario, SpeechFile, Turn,
+};
 
 /// Run a whole scenario on the twin, headless: Baxter's arms and simulated people as agents,
 /// real IK-planned motions, collisions settled by dialogue.
@@ -149,7 +151,7 @@ impl Observer for Console {
             self.record_errors.push(e.to_string());
         }
     }
-    fn joint_state(&mut self, robot: &str, s: &JointState) -> Result<(), String> {
+    fn joint_state(&mut self, robot: &str, s: &JointState) -> Result<(), ObserverError> {
         if let Some(live) = self.live.as_mut() {
             live.joint_state(robot, s)?;
         }
@@ -166,19 +168,16 @@ impl Observer for Console {
             velocity: s.velocities.clone(),
             effort: s.efforts.clone(),
         };
-        bag.write(&format!("/teamtree/{robot}/joint_states"), s.stamp.0, &msg)
-            .map_err(|e| e.to_string())?;
+        bag.write(&format!("/teamtree/{robot}/joint_states"), s.stamp.0, &msg)?;
         // Under Baxter's own topic too, and its links on /tf.
-        bag.write(tf::JOINT_STATES_TOPIC, s.stamp.0, &msg)
-            .map_err(|e| e.to_string())?;
+        bag.write(tf::JOINT_STATES_TOPIC, s.stamp.0, &msg)?;
         if let Some(f) = &self.frames {
             let links = f.joints(stamp(s.stamp), &s.names, &s.positions);
-            bag.write(tf::TF_TOPIC, s.stamp.0, &links)
-                .map_err(|e| e.to_string())?;
+            bag.write(tf::TF_TOPIC, s.stamp.0, &links)?;
         }
         Ok(())
     }
-    fn command(&mut self, robot: &str, at: Time, t: &JointTrajectory) -> Result<(), String> {
+    fn command(&mut self, robot: &str, at: Time, t: &JointTrajectory) -> Result<(), ObserverError> {
         let Some(bag) = self.bag.as_mut() else {
             return Ok(());
         };
@@ -193,8 +192,7 @@ impl Observer for Console {
             command: goal,
             names: t.joint_names.clone(),
         };
-        bag.write(&format!("/teamtree/{robot}/joint_command"), at.0, &msg)
-            .map_err(|e| e.to_string())?;
+        bag.write(&format!("/teamtree/{robot}/joint_command"), at.0, &msg)?;
         // The whole planned trajectory, for plotting.
         let traj = RosTrajectory {
             header: Header {
@@ -217,13 +215,13 @@ impl Observer for Console {
                 .collect(),
         };
         bag.write(&format!("/teamtree/{robot}/joint_trajectory"), at.0, &traj)
-            .map_err(|e| e.to_string())
+            .map_err(ObserverError::from)
     }
     fn object_poses(
         &mut self,
         at: Time,
         poses: &std::collections::BTreeMap<String, [f64; 3]>,
-    ) -> Result<(), String> {
+    ) -> Result<(), ObserverError> {
         let Some(bag) = self.bag.as_mut() else {
             return Ok(());
         };
@@ -242,12 +240,10 @@ impl Observer for Console {
                     orientation: Quaternion::default(),
                 },
             };
-            bag.write(&format!("/teamtree/objects/{name}/pose"), at.0, &msg)
-                .map_err(|e| e.to_string())?;
+            bag.write(&format!("/teamtree/objects/{name}/pose"), at.0, &msg)?;
         }
         if let Some(f) = &self.frames {
-            bag.write(tf::TF_TOPIC, at.0, &f.objects(stamp(at), poses))
-                .map_err(|e| e.to_string())?;
+            bag.write(tf::TF_TOPIC, at.0, &f.objects(stamp(at), poses))?;
         }
         Ok(())
     }
@@ -293,16 +289,16 @@ impl Observer for Console {
             live.picture(at, camera, png);
         }
     }
-    fn peer_state(&mut self, at: Time, msg: &PeerMessage) -> Result<(), String> {
+    fn peer_state(&mut self, at: Time, msg: &PeerMessage) -> Result<(), ObserverError> {
         if let Some(live) = self.live.as_mut() {
             live.peer_state(at, msg)?;
         }
         let Some(bag) = self.bag.as_mut() else {
             return Ok(());
         };
-        bag.write_peer(at.0, msg).map_err(|e| e.to_string())
+        bag.write_peer(at.0, msg).map_err(ObserverError::from)
     }
-    fn dialogue(&mut self, turn: &Turn) -> Result<(), String> {
+    fn dialogue(&mut self, turn: &Turn) -> Result<(), ObserverError> {
         let at = Time::from_secs_f64(turn.at);
         let msg = DialogueTurn {
             stamp: stamp(at),
@@ -313,15 +309,19 @@ impl Observer for Console {
             resolution: turn.resolution.clone().unwrap_or_default(),
         };
         if let Some(bag) = self.bag.as_mut() {
-            bag.write(DIALOGUE_TOPIC, at.0, &msg)
-                .map_err(|e| e.to_string())?;
+            bag.write(DIALOGUE_TOPIC, at.0, &msg)?;
         }
         if let Some(ros) = &self.ros {
-            ros.dialogue(msg).map_err(|e| e.to_string())?;
+            ros.dialogue(msg)?;
         }
         Ok(())
     }
-    fn object_status(&mut self, at: Time, person: &str, s: &ObjectStatus) -> Result<(), String> {
+    fn object_status(
+        &mut self,
+        at: Time,
+        person: &str,
+        s: &ObjectStatus,
+    ) -> Result<(), ObserverError> {
         if let Some(live) = self.live.as_mut() {
             live.object_status(at, person, s)?;
         }
@@ -336,11 +336,10 @@ impl Observer for Console {
             done: s.done,
         };
         if let Some(bag) = self.bag.as_mut() {
-            bag.write(OBJECT_STATUS_TOPIC, at.0, &msg)
-                .map_err(|e| e.to_string())?;
+            bag.write(OBJECT_STATUS_TOPIC, at.0, &msg)?;
         }
         if let Some(ros) = &self.ros {
-            ros.object_status(msg).map_err(|e| e.to_string())?;
+            ros.object_status(msg)?;
         }
         Ok(())
     }

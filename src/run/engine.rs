@@ -34,24 +34,37 @@ use super::settle::{settle_raised, FaultBook, FaultCx};
 use super::timing::{person_prior, person_priors, robot_durations};
 use super::voice::Voice;
 
+/// Why an observer could not take what it was given (a recording that cannot be written, a
+/// topic that cannot be published): the error as it came, with its sources.
+pub type ObserverError = Box<dyn std::error::Error + Send + Sync>;
+
 /// Watches a run as it goes: progress lines, and what `--record` writes.
 pub trait Observer {
     fn line(&mut self, _line: &Line) {}
-    fn joint_state(&mut self, _robot: &str, _state: &JointState) -> Result<(), String> {
+    fn joint_state(&mut self, _robot: &str, _state: &JointState) -> Result<(), ObserverError> {
         Ok(())
     }
-    fn command(&mut self, _robot: &str, _at: Time, _t: &JointTrajectory) -> Result<(), String> {
+    fn command(
+        &mut self,
+        _robot: &str,
+        _at: Time,
+        _t: &JointTrajectory,
+    ) -> Result<(), ObserverError> {
         Ok(())
     }
-    fn peer_state(&mut self, _at: Time, _msg: &PeerMessage) -> Result<(), String> {
+    fn peer_state(&mut self, _at: Time, _msg: &PeerMessage) -> Result<(), ObserverError> {
         Ok(())
     }
     /// A dialogue turn (collision or fault).
-    fn dialogue(&mut self, _turn: &Turn) -> Result<(), String> {
+    fn dialogue(&mut self, _turn: &Turn) -> Result<(), ObserverError> {
         Ok(())
     }
     /// Where every object is (table frame), ten times a simulated second.
-    fn object_poses(&mut self, _at: Time, _poses: &BTreeMap<String, Point>) -> Result<(), String> {
+    fn object_poses(
+        &mut self,
+        _at: Time,
+        _poses: &BTreeMap<String, Point>,
+    ) -> Result<(), ObserverError> {
         Ok(())
     }
     /// The intent system's belief about one object for the person `person`, when it changes.
@@ -60,7 +73,7 @@ pub trait Observer {
         _at: Time,
         _person: &str,
         _status: &ObjectStatus,
-    ) -> Result<(), String> {
+    ) -> Result<(), ObserverError> {
         Ok(())
     }
     /// An agent ticked at `t`: its node states as it sees them, and the timeline changes of

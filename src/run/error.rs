@@ -1,7 +1,7 @@
 use thiserror::Error;
 
 /// What can go wrong loading or running a scenario.
-#[derive(Debug, Clone, PartialEq, Error)]
+#[derive(Debug, Error)]
 pub enum RunError {
     #[error("{source_name}: {}{reason}", if field.is_empty() { String::new() } else { format!("{field}: ") })]
     Scenario {
@@ -10,8 +10,12 @@ pub enum RunError {
         field: String,
         reason: String,
     },
-    #[error("cannot read {path}: {reason}")]
-    Io { path: String, reason: String },
+    #[error("cannot read {path}")]
+    Io {
+        path: String,
+        #[source]
+        source: std::io::Error,
+    },
     #[error("{what} is not available yet: {reason}")]
     NotAvailable { what: String, reason: String },
     #[error("the twin: {0}")]
@@ -20,6 +24,7 @@ pub enum RunError {
     Device { agent: String, reason: String },
     #[error("network: {0}")]
     Network(String),
-    #[error("recording: {0}")]
-    Record(String),
+    /// What an observer of the run (the recording, the live topics) could not take.
+    #[error("recording the run")]
+    Record(#[source] super::engine::ObserverError),
 }

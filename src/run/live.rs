@@ -9,7 +9,7 @@ use teamtree_runtime::{Agent, PeerMessage, Timeline};
 use teamtree_tree::{FlatTree, NodeId};
 use teamtree_view::{Control, Feed, RunStatus, ViewError, ViewServer};
 
-use super::engine::{Hold, Observer};
+use super::engine::{Hold, Observer, ObserverError};
 use super::report::Line;
 
 /// How often a paused run looks at the page again.
@@ -50,11 +50,15 @@ impl Observer for Live {
         }
         self.show_line(line.at, &line.agent, &line.text);
     }
-    fn peer_state(&mut self, at: Time, msg: &PeerMessage) -> Result<(), String> {
+    fn peer_state(&mut self, at: Time, msg: &PeerMessage) -> Result<(), ObserverError> {
         self.show_peer(at, msg);
         Ok(())
     }
-    fn joint_state(&mut self, robot: &str, s: &teamtree_hal::JointState) -> Result<(), String> {
+    fn joint_state(
+        &mut self,
+        robot: &str,
+        s: &teamtree_hal::JointState,
+    ) -> Result<(), ObserverError> {
         let due = self
             .joints_at
             .get(robot)
@@ -76,7 +80,7 @@ impl Observer for Live {
         at: Time,
         person: &str,
         s: &teamtree_intent::ObjectStatus,
-    ) -> Result<(), String> {
+    ) -> Result<(), ObserverError> {
         self.show_object(at, person, s);
         Ok(())
     }

@@ -31,7 +31,7 @@ pub use backend::{
     arm_executor, kinematic_twin, mujoco_twin, mujoco_twin_dressed, mujoco_twin_with, parse_color,
 };
 pub use engine::{run_on_twin, run_on_twin_seeing};
-pub use engine::{run_scenario, Hold, Observer, Quiet, PICTURE_EVERY};
+pub use engine::{run_scenario, Hold, Observer, ObserverError, Quiet, PICTURE_EVERY};
 pub use error::RunError;
 pub use report::Line;
 pub use report::{ExecOutcome, RunReport, Sighting, Turn};

@@ -407,9 +407,9 @@ impl Scenario {
     }
 
     pub fn load(path: &std::path::Path) -> Result<Scenario, RunError> {
-        let text = std::fs::read_to_string(path).map_err(|e| RunError::Io {
+        let text = std::fs::read_to_string(path).map_err(|source| RunError::Io {
             path: path.display().to_string(),
-            reason: e.to_string(),
+            source,
         })?;
         Scenario::parse(&text, &path.display().to_string())
     }
@@ -424,7 +424,7 @@ impl Scenario {
         let source = path.display().to_string();
         let text = std::fs::read_to_string(path).map_err(|e| RunError::Io {
             path: source.clone(),
-            reason: e.to_string(),
+            source: e,
         })?;
         let file: ScenarioFile = serde_saphyr::from_str(&text).map_err(|e| RunError::Scenario {
             source_name: source.clone(),

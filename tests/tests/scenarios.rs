@@ -593,7 +593,7 @@ impl teamtree::run::Observer for Commands {
         robot: &str,
         _at: teamtree_hal::Time,
         t: &teamtree_hal::JointTrajectory,
-    ) -> Result<(), String> {
+    ) -> Result<(), teamtree::run::ObserverError> {
         self.0.push((robot.to_string(), t.clone()));
         Ok(())
     }
