@@ -712,6 +712,24 @@ mod tests {
         }
     }
 
+    /// `path` timed along its spline keeps every limit: the trajectory check, each sample's
+    /// acceleration, and the jerk between full-length samples (the last step is shorter than
+    /// dt and ends at rest exactly).
+    fn assert_timed_within_limits(arm: &ArmKinematics, path: &[Vec<f64>], cfg: &TimingConfig) {
+        let traj = time_along_path(arm, path, cfg).unwrap();
+        crate::timing::check_trajectory(arm, &traj, cfg).unwrap();
+        let dt = 1.0 / cfg.sample_rate_hz;
+        for w in traj.points.windows(2) {
+            for k in 0..7 {
+                assert!(w[0].accelerations[k].abs() <= cfg.acceleration * (1.0 + 1e-6) + 1e-9);
+                let jerk = (w[1].accelerations[k] - w[0].accelerations[k]) / dt;
+                if (w[1].time_from_start - w[0].time_from_start).as_secs_f64() > dt * 0.99 {
+                    assert!(jerk.abs() <= cfg.jerk * 1.05, "joint {k} jerk {jerk}");
+                }
+            }
+        }
+    }
+
     #[test]
     fn a_path_hard_only_in_one_place_is_sooner_with_a_speed_that_varies_along_it() {
         let arm = left();
@@ -744,17 +762,7 @@ mod tests {
             constant.duration()
         );
         assert!(best.duration() < 0.95 * constant.duration());
-        let traj = time_along_path(&arm, &path, &cfg).unwrap();
-        crate::timing::check_trajectory(&arm, &traj, &cfg).unwrap();
-        for w in traj.points.windows(2) {
-            for k in 0..7 {
-                assert!(w[0].accelerations[k].abs() <= cfg.acceleration * (1.0 + 1e-6) + 1e-9);
-                let jerk = (w[1].accelerations[k] - w[0].accelerations[k]) / dt;
-                if (w[1].time_from_start - w[0].time_from_start).as_secs_f64() > dt * 0.99 {
-                    assert!(jerk.abs() <= cfg.jerk * 1.05, "joint {k} jerk {jerk}");
-                }
-            }
-        }
+        assert_timed_within_limits(&arm, &path, &cfg);
     }
 
     #[test]
@@ -772,18 +780,6 @@ mod tests {
                 q
             })
             .collect();
-        let traj = time_along_path(&arm, &path, &cfg).unwrap();
-        crate::timing::check_trajectory(&arm, &traj, &cfg).unwrap();
-        let dt = 1.0 / cfg.sample_rate_hz;
-        for w in traj.points.windows(2) {
-            for k in 0..7 {
-                assert!(w[0].accelerations[k].abs() <= cfg.acceleration * (1.0 + 1e-6) + 1e-9);
-                let jerk = (w[1].accelerations[k] - w[0].accelerations[k]) / dt;
-                // Sampled jerk (the last step is shorter than dt and ends at rest exactly).
-                if (w[1].time_from_start - w[0].time_from_start).as_secs_f64() > dt * 0.99 {
-                    assert!(jerk.abs() <= cfg.jerk * 1.05, "joint {k} jerk {jerk}");
-                }
-            }
-        }
+        assert_timed_within_limits(&arm, &path, &cfg);
     }
 }
