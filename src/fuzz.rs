@@ -23,7 +23,10 @@ use teamtree_tree::FlatTree;
 /// An input slower than this counts as a hang.
 pub const HANG: Duration = Duration::from_secs(1);
 
-type Parse = Box<dyn Fn(&[u8]) -> Result<(), String>>;
+/// Why a parser refused an input, or a target could not be set up: the error as it came.
+pub type Failure = Box<dyn std::error::Error + Send + Sync>;
+
+type Parse = Box<dyn Fn(&[u8]) -> Result<(), Failure>>;
 
 /// One parser with the inputs mutations start from.
 pub struct Target {
@@ -117,8 +120,8 @@ const XML_TOKENS: &[&str] = &[
 ];
 
 /// Every target, with its corpus.
-pub fn targets() -> Result<Vec<Target>, String> {
-    let reg = Arc::new(MsgRegistry::builtin().map_err(|e| e.to_string())?);
+pub fn targets() -> Result<Vec<Target>, Failure> {
+    let reg = Arc::new(MsgRegistry::builtin().map_err(Failure::from)?);
     let mut out = vec![
         tree_target(),
         scenario_target(),
@@ -156,7 +159,7 @@ fn tree_target() -> Target {
                     // What the runtime builds from an accepted tree must not fail either.
                     let _ = FlatTree::new(&n);
                 })
-                .map_err(|e| e.to_string())
+                .map_err(Failure::from)
         }),
     }
 }
@@ -177,7 +180,7 @@ fn scenario_target() -> Target {
         parse: Box::new(|b| {
             crate::run::scenario::Scenario::parse(&text(b), "<fuzz>.scenario.yaml")
                 .map(|_| ())
-                .map_err(|e| e.to_string())
+                .map_err(Failure::from)
         }),
     }
 }
@@ -215,7 +218,7 @@ fn lab_target() -> Target {
         parse: Box::new(|b| {
             crate::lab::LabConfig::parse(&text(b), std::path::Path::new("/labs/fuzz/lab.yaml"))
                 .map(|_| ())
-                .map_err(|e| e.to_string())
+                .map_err(Failure::from)
         }),
     }
 }
@@ -231,7 +234,7 @@ fn urdf_target() -> Target {
         parse: Box::new(|b| {
             teamtree_urdf::RobotModel::from_urdf_str(&text(b))
                 .map(|_| ())
-                .map_err(|e| e.to_string())
+                .map_err(Failure::from)
         }),
     }
 }
@@ -281,20 +284,20 @@ fn agent_states() -> Vec<PeerMessage> {
 
 /// A peer state from the wire, then into an agent: decoding, conversion and the runtime's own
 /// checks must all hold.
-fn peer_state_target(reg: Arc<MsgRegistry>) -> Result<Target, String> {
+fn peer_state_target(reg: Arc<MsgRegistry>) -> Result<Target, Failure> {
     let corpus = agent_states()
         .iter()
         .map(|m| PeerState::from(m).to_payload(&reg))
         .collect::<Result<Vec<_>, _>>()
-        .map_err(|e| e.to_string())?;
+        .map_err(Failure::from)?;
     let tree = team_tree();
     Ok(Target {
         name: "PeerState (CDR -> agent)",
         corpus,
         tokens: &[],
         parse: Box::new(move |b| {
-            let state = PeerState::from_payload(&reg, b).map_err(|e| e.to_string())?;
-            let msg = PeerMessage::try_from(&state).map_err(|e| e.to_string())?;
+            let state = PeerState::from_payload(&reg, b).map_err(Failure::from)?;
+            let msg = PeerMessage::try_from(&state).map_err(Failure::from)?;
             let mut a = Agent::new(AgentConfig::robot("robot1"), tree.clone());
             // A state from "robot1" itself is ignored; hear it as a peer's.
             let msg = PeerMessage {
@@ -315,7 +318,7 @@ fn peer_state_target(reg: Arc<MsgRegistry>) -> Result<Target, String> {
 
 /// Every message type teamtree decodes from DDS, on mutations of real payloads: the first
 /// byte of an input picks the type (mutated like the rest), the others are the payload.
-fn cdr_target(reg: Arc<MsgRegistry>) -> Result<Target, String> {
+fn cdr_target(reg: Arc<MsgRegistry>) -> Result<Target, Failure> {
     let names: Vec<String> = reg.names().map(String::from).collect();
     let index = |t: &str| names.iter().position(|n| n == t).unwrap_or(0) as u8;
     let js = JointState {
@@ -338,14 +341,12 @@ fn cdr_target(reg: Arc<MsgRegistry>) -> Result<Target, String> {
     };
     let mut corpus = vec![typed(
         JointState::TYPE,
-        js.to_payload(&reg).map_err(|e| e.to_string())?,
+        js.to_payload(&reg).map_err(Failure::from)?,
     )];
     for m in agent_states().iter().take(4) {
         corpus.push(typed(
             PeerState::TYPE,
-            PeerState::from(m)
-                .to_payload(&reg)
-                .map_err(|e| e.to_string())?,
+            PeerState::from(m).to_payload(&reg).map_err(Failure::from)?,
         ));
     }
     Ok(Target {
@@ -359,16 +360,16 @@ fn cdr_target(reg: Arc<MsgRegistry>) -> Result<Target, String> {
             let name = &names[*t as usize % names.len().max(1)];
             decode_payload(&reg, name, payload)
                 .map(|_| ())
-                .map_err(|e| e.to_string())
+                .map_err(Failure::from)
         }),
     })
 }
 
 /// A bag as `teamtree run --record` writes one: joint states and peer states, several chunks.
-fn mcap_target() -> Result<Target, String> {
+fn mcap_target() -> Result<Target, Failure> {
     use teamtree_drivers::bag::{scan_bytes, BagOptions, BagWriter};
     let dir = std::env::temp_dir().join(format!("teamtree-fuzz-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).map_err(|e| e.to_string())?;
+    std::fs::create_dir_all(&dir).map_err(Failure::from)?;
     let path = dir.join("corpus.mcap");
     let mut w = BagWriter::create(
         &path,
@@ -377,7 +378,7 @@ fn mcap_target() -> Result<Target, String> {
             ..BagOptions::default()
         },
     )
-    .map_err(|e| e.to_string())?;
+    .map_err(Failure::from)?;
     for (i, m) in agent_states().iter().enumerate() {
         let js = JointState {
             header: Header::default(),
@@ -388,21 +389,17 @@ fn mcap_target() -> Result<Target, String> {
         };
         let t = i as u64 * 10_000_000;
         w.write("/robot/joint_states", t, &js)
-            .map_err(|e| e.to_string())?;
-        w.write_peer(t, m).map_err(|e| e.to_string())?;
+            .map_err(Failure::from)?;
+        w.write_peer(t, m).map_err(Failure::from)?;
     }
-    w.finish().map_err(|e| e.to_string())?;
-    let bytes = std::fs::read(&path).map_err(|e| e.to_string())?;
+    w.finish().map_err(Failure::from)?;
+    let bytes = std::fs::read(&path).map_err(Failure::from)?;
     let _ = std::fs::remove_dir_all(&dir);
     Ok(Target {
         name: "MCAP",
         corpus: vec![bytes],
         tokens: &[],
-        parse: Box::new(|b| {
-            scan_bytes(b, |_, _| {})
-                .map(|_| ())
-                .map_err(|e| e.to_string())
-        }),
+        parse: Box::new(|b| scan_bytes(b, |_, _| {}).map(|_| ()).map_err(Failure::from)),
     })
 }
 
@@ -500,7 +497,7 @@ pub fn fuzz(target: &Target, inputs: u64, seed: u64, progress: &mut dyn FnMut(u6
             Ok(Ok(())) => r.accepted += 1,
             Ok(Err(e)) => {
                 r.rejected += 1;
-                if e.trim().is_empty() {
+                if e.to_string().trim().is_empty() {
                     r.silent_rejections += 1;
                 }
             }

@@ -96,7 +96,7 @@ fn main() -> ExitCode {
         .with_writer(std::io::stderr)
         .init();
     let result: Result<ExitCode, CliError> = match &cli.command {
-        Command::Check(a) => commands::check::run(a).map_err(CliError::from),
+        Command::Check(a) => commands::check::run(a),
         Command::Run(a) => commands::run::run(a),
         Command::Simulate(a) => commands::simulate::run(a),
         Command::Agent(a) => commands::agent::run(a),

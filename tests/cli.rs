@@ -706,7 +706,7 @@ fn a_watched_person_is_refused_until_the_lab_can_watch_them() {
     refused(&[], "--lab");
     refused(&["--robot", "baxter"], "drives no robot");
     let only_alice = lab("people: [alice]\n");
-    refused(&["--lab", &only_alice], "people does not list 'bob'");
+    refused(&["--lab", &only_alice], "people: does not list 'bob'");
     let no_such = lab("people: [bob]\nobjects:\n  - { name: spoon, color: [0, 0, 255] }\n");
     refused(
         &["--lab", &no_such],

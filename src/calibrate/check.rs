@@ -14,6 +14,7 @@ use teamtree_perception::overlay::{overlay_png, Overlay};
 use teamtree_perception::BoardDetector;
 
 use super::rig::Rig;
+use super::CalibrateError;
 
 /// Reprojection error above which a calibration is called stale (pixels, RMS).
 pub const STALE_PX: f64 = 2.0;
@@ -37,20 +38,23 @@ const BLUE: [u8; 3] = [40, 120, 255];
 /// Where the calibration puts `camera` in the table frame now (for a hand camera: the table's
 /// calibration, the arm's forward kinematics and the camera's in its mount link), and when it was
 /// calibrated.
-fn camera_in_table(rig: &Rig, camera: &str) -> Result<(Isometry3<f64>, Option<String>), String> {
+fn camera_in_table(
+    rig: &Rig,
+    camera: &str,
+) -> Result<(Isometry3<f64>, Option<String>), CalibrateError> {
     let cam = rig.camera(camera)?;
-    let missing = |path: &Path, parent: &str, e: String| {
-        format!(
-            "{}: no calibration of '{}' in '{parent}' to check ({e})",
+    let missing = |path: &Path, parent: &str| {
+        CalibrateError::frames(format!(
+            "{}: no calibration of '{}' in '{parent}' to check",
             path.display(),
             cam.frame
-        )
+        ))
     };
     let Some(mount) = &cam.mount else {
         let pose = rig
             .frames
             .transform(&cam.frame, &rig.table_frame)
-            .map_err(|e| missing(&rig.frames_path, &rig.table_frame, e.to_string()))?;
+            .map_err(missing(&rig.frames_path, &rig.table_frame))?;
         return Ok((
             pose,
             rig.frames.calibration(&cam.frame).map(|c| c.date.clone()),
@@ -59,17 +63,19 @@ fn camera_in_table(rig: &Rig, camera: &str) -> Result<(Isometry3<f64>, Option<St
     let side = Side::BOTH
         .into_iter()
         .find(|s| s.chain() == mount)
-        .ok_or_else(|| format!("camera '{camera}' rides on '{mount}', which is no arm's tip"))?;
+        .ok_or_else(|| {
+            CalibrateError::Rig(format!(
+                "camera '{camera}' rides on '{mount}', which is no arm's tip"
+            ))
+        })?;
     let path = super::live::mounted_frames_file(rig, mount);
-    let tree = FrameTree::load(&path).map_err(|e| missing(&path, mount, e.to_string()))?;
+    let tree = FrameTree::load(&path).map_err(missing(&path, mount))?;
     let in_mount = tree
         .transform(&cam.frame, mount)
-        .map_err(|e| missing(&path, mount, e.to_string()))?;
+        .map_err(missing(&path, mount))?;
     let kin = super::live::kinematics(side)?;
     let arm = rig.arm(side)?;
-    let tip = ArmMover::new(arm.as_ref(), &kin, rig.clock.as_ref())
-        .tip()
-        .map_err(|e| e.to_string())?;
+    let tip = ArmMover::new(arm.as_ref(), &kin, rig.clock.as_ref()).tip()?;
     let table = rig.table_in_base(None)?;
     Ok((
         table.inverse() * tip * in_mount,
@@ -85,13 +91,10 @@ pub fn check(
     camera: &str,
     png: &Path,
     table_size: Option<[f64; 2]>,
-) -> Result<CheckReport, String> {
+) -> Result<CheckReport, CalibrateError> {
     let cam = rig.camera(camera)?;
     let (table_from_camera, calibrated) = camera_in_table(rig, camera)?;
-    let frame = cam
-        .device
-        .next_frame(Duration::from_secs(5))
-        .map_err(|e| e.to_string())?;
+    let frame = cam.device.next_frame(Duration::from_secs(5))?;
     let k = frame.intrinsics;
     let camera_from_table = table_from_camera.inverse();
     let project = |p_table: Point3<f64>| -> Option<[f64; 2]> {
@@ -99,8 +102,8 @@ pub fn check(
         k.project([c.x, c.y, c.z]).map(|(u, v)| [u, v])
     };
     let board = rig.board_in_table();
-    let detector = BoardDetector::new(rig.board.spec).map_err(|e| e.to_string())?;
-    let view = detector.detect(&frame, 1).map_err(|e| e.to_string())?;
+    let detector = BoardDetector::new(rig.board.spec)?;
+    let view = detector.detect(&frame, 1)?;
     let mut overlay = Overlay::default();
     let mut residuals = Vec::new();
     for (p, seen) in view.points.iter().zip(&view.pixels) {
@@ -145,8 +148,11 @@ pub fn check(
     overlay
         .text
         .push("green: calibration says, red: seen".into());
-    let bytes = overlay_png(&frame, &overlay).map_err(|e| e.to_string())?;
-    std::fs::write(png, bytes).map_err(|e| format!("{}: {e}", png.display()))?;
+    let bytes = overlay_png(&frame, &overlay)?;
+    std::fs::write(png, bytes).map_err(|source| CalibrateError::Write {
+        path: png.to_path_buf(),
+        source,
+    })?;
     Ok(CheckReport {
         camera: camera.to_string(),
         corners: n,

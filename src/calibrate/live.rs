@@ -16,6 +16,7 @@ use teamtree_kinematics::{ArmKinematics, FrameTree};
 use teamtree_perception::{intrinsics_from_board, BoardDetector, IntrinsicsFit};
 
 use super::rig::Rig;
+use super::CalibrateError;
 
 /// Where the intrinsics come from.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -38,9 +39,10 @@ pub struct LiveResult {
     pub observations_yaml: String,
 }
 
-pub(crate) fn kinematics(side: Side) -> Result<ArmKinematics, String> {
-    ArmKinematics::from_model(&teamtree_urdf::baxter(), side.chain())
-        .map_err(|e| format!("Baxter URDF, chain {}: {e}", side.chain()))
+pub(crate) fn kinematics(side: Side) -> Result<ArmKinematics, CalibrateError> {
+    ArmKinematics::from_model(&teamtree_urdf::baxter(), side.chain()).map_err(
+        CalibrateError::frames(format!("Baxter URDF, chain {}", side.chain())),
+    )
 }
 
 fn error_of(got: &Isometry3<f64>, truth: &Isometry3<f64>) -> (f64, f64) {
@@ -50,12 +52,12 @@ fn error_of(got: &Isometry3<f64>, truth: &Isometry3<f64>) -> (f64, f64) {
     )
 }
 
-fn yaml<T: serde::Serialize>(v: &T) -> Result<String, String> {
-    serde_saphyr::to_string(v).map_err(|e| e.to_string())
+fn yaml<T: serde::Serialize>(v: &T) -> Result<String, CalibrateError> {
+    Ok(serde_saphyr::to_string(v)?)
 }
 
 /// The table by touching it with `side`'s fingertips at the marks around `guess`.
-pub fn touch(rig: &Rig, side: Side, guess: Isometry3<f64>) -> Result<LiveResult, String> {
+pub fn touch(rig: &Rig, side: Side, guess: Isometry3<f64>) -> Result<LiveResult, CalibrateError> {
     let started = Instant::now();
     let arm = rig.arm(side)?;
     let kin = kinematics(side)?;
@@ -72,10 +74,9 @@ pub fn touch(rig: &Rig, side: Side, guess: Isometry3<f64>) -> Result<LiveResult,
             t.point[2],
             t.below_guess * 1e3
         )
-    })
-    .map_err(|e| e.to_string())?;
+    })?;
     let observations_yaml = yaml(&result.observations)?;
-    let calibration = calibrate_table(result.observations).map_err(|e| e.to_string())?;
+    let calibration = calibrate_table(result.observations)?;
     let error = rig
         .truth
         .as_ref()
@@ -95,11 +96,14 @@ pub fn touch(rig: &Rig, side: Side, guess: Isometry3<f64>) -> Result<LiveResult,
 
 /// The table from points a person guides `side`'s fingertips to and says "here" (the lab's
 /// speech), `points` of them.
-pub fn guided(rig: &Rig, side: Side, points: usize) -> Result<LiveResult, String> {
+pub fn guided(rig: &Rig, side: Side, points: usize) -> Result<LiveResult, CalibrateError> {
     let started = Instant::now();
-    let lab = rig.lab.as_ref().ok_or(
-        "the twin has no hands to guide its arm: use --touch (the arm finds the table itself)",
-    )?;
+    let lab = rig.lab.as_ref().ok_or_else(|| {
+        CalibrateError::Rig(
+            "the twin has no hands to guide its arm: use --touch (the arm finds the table itself)"
+                .into(),
+        )
+    })?;
     let speech = crate::lab::devices::speech(lab, "teamtree_calibrate_speech")?;
     let arm = rig.arm(side)?;
     let kin = kinematics(side)?;
@@ -111,10 +115,9 @@ pub fn guided(rig: &Rig, side: Side, points: usize) -> Result<LiveResult, String
         &rig.table_frame,
         "base",
         |i, p| eprintln!("point {}: [{:.4}, {:.4}, {:.4}]", i + 1, p[0], p[1], p[2]),
-    )
-    .map_err(|e| e.to_string())?;
+    )?;
     let observations_yaml = yaml(&observations)?;
-    let calibration = calibrate_table(observations).map_err(|e| e.to_string())?;
+    let calibration = calibrate_table(observations)?;
     Ok(LiveResult {
         lines: vec![format!("{points} points shown on the {side} arm")],
         calibration,
@@ -130,15 +133,15 @@ pub fn fixed_camera(
     camera: &str,
     frames: usize,
     intrinsics: IntrinsicsSource,
-) -> Result<LiveResult, String> {
+) -> Result<LiveResult, CalibrateError> {
     let started = Instant::now();
     let cam = rig.camera(camera)?;
     if let Some(m) = &cam.mount {
-        return Err(format!(
+        return Err(CalibrateError::Rig(format!(
             "camera '{camera}' rides on {m}: calibrate it hand-eye with --arm"
-        ));
+        )));
     }
-    let detector = BoardDetector::new(rig.board.spec).map_err(|e| e.to_string())?;
+    let detector = BoardDetector::new(rig.board.spec)?;
     let placed = PlacedBoard {
         pose: rig.board_in_table(),
         parent: rig.table_frame.clone(),
@@ -154,8 +157,7 @@ pub fn fixed_camera(
         &cam.frame,
         &sampling,
         |_| {},
-    )
-    .map_err(|e| e.to_string())?;
+    )?;
     let mut lines = vec![format!(
         "board found in {} of {} frames; markers seen (id: frames) {}; {} corners",
         views.frames_used,
@@ -179,8 +181,7 @@ pub fn fixed_camera(
         views.observations.intrinsics = b;
     }
     let observations_yaml = yaml(&views.observations)?;
-    let calibration = calibrate_camera(views.observations, &format!("live frames of {camera}"))
-        .map_err(|e| e.to_string())?;
+    let calibration = calibrate_camera(views.observations, &format!("live frames of {camera}"))?;
     if let Some(rms) = calibration.reprojection_px {
         if rms > SUSPECT_RMS_PX && intrinsics == IntrinsicsSource::CameraInfo {
             lines.push(format!(
@@ -207,9 +208,8 @@ fn board_intrinsics(
     views: &[teamtree_perception::BoardView],
     k: &teamtree_hal::CameraIntrinsics,
     fit: IntrinsicsFit,
-) -> Result<(teamtree_kinematics::calibrate::Intrinsics, String), String> {
-    let (b, rms) =
-        intrinsics_from_board(views, k.width, k.height, fit).map_err(|e| e.to_string())?;
+) -> Result<(teamtree_kinematics::calibrate::Intrinsics, String), CalibrateError> {
+    let (b, rms) = intrinsics_from_board(views, k.width, k.height, fit)?;
     let line = format!(
         "intrinsics from the board ({fit:?}): fx {:.2} fy {:.2} cx {:.2} cy {:.2} (CameraInfo fx {:.2}), rms {rms:.3} px",
         b.fx, b.fy, b.cx, b.cy, k.fx
@@ -222,16 +222,15 @@ const SUSPECT_RMS_PX: f64 = 1.0;
 
 /// The camera's optical pose in the tip link as the URDF has it (`<side>_hand_camera` and
 /// `<side>_gripper` both fixed to `<side>_hand`).
-fn urdf_camera_in_tip(camera: &str, side: Side) -> Result<Isometry3<f64>, String> {
+fn urdf_camera_in_tip(camera: &str, side: Side) -> Result<Isometry3<f64>, CalibrateError> {
     let model = teamtree_urdf::baxter();
     let tip = kinematics(side)?;
-    let cam = ArmKinematics::from_model(&model, camera)
-        .map_err(|e| format!("Baxter URDF has no chain to '{camera}': {e}"))?;
+    let cam = ArmKinematics::from_model(&model, camera).map_err(CalibrateError::frames(
+        format!("Baxter URDF has no chain to '{camera}'"),
+    ))?;
     let q = tip.mid_limits();
-    let a = tip.fk(&q).map_err(|e| e.to_string())?;
-    let b = cam
-        .fk(&q[..cam.dof().min(q.len())])
-        .map_err(|e| e.to_string())?;
+    let a = tip.fk(&q)?;
+    let b = cam.fk(&q[..cam.dof().min(q.len())])?;
     Ok(a.inverse() * b)
 }
 
@@ -241,7 +240,7 @@ pub fn hand_camera(
     camera: &str,
     side: Side,
     intrinsics: IntrinsicsSource,
-) -> Result<LiveResult, String> {
+) -> Result<LiveResult, CalibrateError> {
     let started = Instant::now();
     let cam = rig.camera(camera)?;
     let arm = rig.arm(side)?;
@@ -251,20 +250,15 @@ pub fn hand_camera(
     let nominal = urdf_camera_in_tip(camera, side)?;
     let plan = HandEyePlan::new(board_in_base, nominal);
     // The intrinsics of a frame (a camera on ROS has them once its CameraInfo arrived).
-    let k = cam
-        .device
-        .next_frame(Duration::from_secs(10))
-        .map_err(|e| e.to_string())?
-        .intrinsics;
-    let (planned, conditioning) =
-        plan_views(&mover, &plan, &rig.board.spec, &k).map_err(|e| e.to_string())?;
+    let k = cam.device.next_frame(Duration::from_secs(10))?.intrinsics;
+    let (planned, conditioning) = plan_views(&mover, &plan, &rig.board.spec, &k)?;
     eprintln!(
         "planned {} views (rotation spread {:.2}, largest turn {:.0} deg)",
         planned.len(),
         conditioning.ratio,
         conditioning.max_angle_deg
     );
-    let detector = BoardDetector::new(rig.board.spec).map_err(|e| e.to_string())?;
+    let detector = BoardDetector::new(rig.board.spec)?;
     let mut views = collect_views(
         &mover,
         cam.device.as_ref(),
@@ -273,8 +267,7 @@ pub fn hand_camera(
         &cam.frame,
         Duration::from_millis(700),
         |i, n| eprintln!("view {i}/{n}"),
-    )
-    .map_err(|e| e.to_string())?;
+    )?;
     let mut lines = vec![format!(
         "{} of {} views show the board; {} corners common to all; rotation spread {:.2} (1 = even, 0 = one axis), largest turn {:.0} deg",
         views.kept, views.taken, views.corners, views.conditioning.ratio, views.conditioning.max_angle_deg
@@ -285,17 +278,16 @@ pub fn hand_camera(
         views.observations.intrinsics = b;
     }
     let observations_yaml = yaml(&views.observations)?;
-    let calibration = calibrate_camera(views.observations, &format!("live views of {camera}"))
-        .map_err(|e| e.to_string())?;
+    let calibration = calibrate_camera(views.observations, &format!("live views of {camera}"))?;
     let error = match &rig.twin {
         Some(twin) => {
-            let c = twin.camera(camera).map_err(|e| e.to_string())?;
+            let c = twin.camera(camera)?;
             let (o, r) = c.optical_pose();
             let world_camera = Isometry3::from_parts(
                 Translation3::new(o[0], o[1], o[2]),
                 UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(r)),
             );
-            let tip = mover.tip().map_err(|e| e.to_string())?;
+            let tip = mover.tip()?;
             Some(error_of(&calibration.pose, &(tip.inverse() * world_camera)))
         }
         None => None,
@@ -331,7 +323,7 @@ pub fn mounted_frames_file(rig: &Rig, mount: &str) -> PathBuf {
 
 /// Write `c` into its frames file (see [`frames_file_for`]), with the report as comments; the
 /// rig's frames then hold it too.
-pub fn write(rig: &mut Rig, c: &Calibration, source: &str) -> Result<PathBuf, String> {
+pub fn write(rig: &mut Rig, c: &Calibration, source: &str) -> Result<PathBuf, CalibrateError> {
     let path = frames_file_for(rig, c);
     let base = (path == rig.frames_path).then(|| rig.frames.clone());
     let tree = save_calibration(&path, base, c, source)?;
@@ -348,34 +340,36 @@ pub fn save_calibration(
     base: Option<FrameTree>,
     c: &Calibration,
     source: &str,
-) -> Result<FrameTree, String> {
+) -> Result<FrameTree, CalibrateError> {
     let mut tree = match base {
         Some(t) => t,
-        None if path.exists() => FrameTree::load(path).map_err(|e| e.to_string())?,
+        None if path.exists() => FrameTree::load(path)?,
         None => FrameTree::new(&c.parent),
     };
     if !tree.contains(&c.parent) {
-        return Err(format!(
+        return Err(CalibrateError::Rig(format!(
             "{} has no frame '{}' to hang '{}' from (its root is '{}'); calibrate '{}' first or write to another file with --frames",
             path.display(),
             c.parent,
             c.frame,
             tree.root(),
             c.parent
-        ));
+        )));
     }
-    c.apply(&mut tree, super::unix_now())
-        .map_err(|e| e.to_string())?;
+    c.apply(&mut tree, super::unix_now())?;
     let mut header = vec![format!(
         "'{}' calibrated from {source} by teamtree calibrate",
         c.frame
     )];
     header.extend(c.report.iter().cloned());
-    tree.save(path, &header).map_err(|e| e.to_string())?;
+    tree.save(path, &header)?;
     Ok(tree)
 }
 
 /// Keep the observations a live run produced next to its frames file.
-pub fn keep_observations(path: &Path, yaml: &str) -> Result<(), String> {
-    std::fs::write(path, yaml).map_err(|e| format!("{}: {e}", path.display()))
+pub fn keep_observations(path: &Path, yaml: &str) -> Result<(), CalibrateError> {
+    std::fs::write(path, yaml).map_err(|source| CalibrateError::Write {
+        path: path.to_path_buf(),
+        source,
+    })
 }

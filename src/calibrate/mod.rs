@@ -3,9 +3,11 @@
 //! and the check of a calibration against a live frame ([`check`]).
 
 pub mod check;
+pub mod error;
 pub mod live;
 pub mod rig;
 
+pub use error::CalibrateError;
 pub use rig::Rig;
 
 /// Seconds since the Unix epoch now (0 if the clock is before it).

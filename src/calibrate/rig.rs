@@ -16,6 +16,7 @@ use teamtree_kinematics::FrameTree;
 use teamtree_mujoco::{CameraSpec, MujocoTwin, RenderQuality, SheetSpec};
 use teamtree_perception::BoardSpec;
 
+use super::CalibrateError;
 use crate::lab::{BoardEntry, LabConfig};
 use crate::run::Scenario;
 
@@ -46,11 +47,8 @@ pub const TWIN_SPEEDUP: f64 = 2.0;
 const BOARD_PX_PER_M: f64 = 2000.0;
 
 /// The sheet that puts `board` on the twin's table.
-pub fn board_sheet(board: &BoardEntry) -> Result<SheetSpec, String> {
-    let (width, height, gray) = board
-        .spec
-        .image(BOARD_PX_PER_M)
-        .map_err(|e| e.to_string())?;
+pub fn board_sheet(board: &BoardEntry) -> Result<SheetSpec, teamtree_perception::PerceptionError> {
+    let (width, height, gray) = board.spec.image(BOARD_PX_PER_M)?;
     Ok(SheetSpec {
         name: "calibration_board".into(),
         position: [board.at[0], board.at[1], 0.0],
@@ -110,8 +108,8 @@ impl Rig {
     /// The in-process twin of `scenario` with the board on its table, the Kinect and Baxter's
     /// hand cameras rendered (anti-aliased, as a lens blurs), physics stepped on its own thread
     /// at up to [`TWIN_SPEEDUP`] times the wall clock.
-    pub fn twin(scenario: &Path, frames_path: &Path) -> Result<Rig, String> {
-        let s = Scenario::load(scenario).map_err(|e| e.to_string())?;
+    pub fn twin(scenario: &Path, frames_path: &Path) -> Result<Rig, CalibrateError> {
+        let s = Scenario::load(scenario)?;
         let board = twin_board();
         let extra: Vec<CameraSpec> = crate::twin::BAXTER_CAMERAS
             .iter()
@@ -128,7 +126,7 @@ impl Rig {
         let truth = crate::twin::frames_of(&twin)?;
         let mut cameras = BTreeMap::new();
         for c in &twin.scene().cameras {
-            let device = twin.camera(&c.name).map_err(|e| e.to_string())?;
+            let device = twin.camera(&c.name)?;
             cameras.insert(
                 c.name.clone(),
                 RigCamera {
@@ -143,7 +141,7 @@ impl Rig {
         }
         let mut arms: BTreeMap<Side, Arc<dyn Arm>> = BTreeMap::new();
         for side in [Side::Left, Side::Right] {
-            arms.insert(side, twin.arm(side.as_str()).map_err(|e| e.to_string())?);
+            arms.insert(side, twin.arm(side.as_str())?);
         }
         let stop = Arc::new(AtomicBool::new(false));
         let (t, st) = (twin.clone(), stop.clone());
@@ -161,9 +159,9 @@ impl Rig {
                     }
                 }
             })
-            .map_err(|e| e.to_string())?;
+            .map_err(CalibrateError::Thread)?;
         let frames = if frames_path.exists() {
-            FrameTree::load(frames_path).map_err(|e| e.to_string())?
+            FrameTree::load(frames_path)?
         } else {
             FrameTree::new("base")
         };
@@ -187,25 +185,25 @@ impl Rig {
     }
 
     /// The lab's robot and cameras.
-    pub fn lab(lab: &LabConfig, frames_override: Option<&Path>) -> Result<Rig, String> {
+    pub fn lab(lab: &LabConfig, frames_override: Option<&Path>) -> Result<Rig, CalibrateError> {
         let board = lab.board.clone().ok_or_else(|| {
-            format!(
+            CalibrateError::Rig(format!(
                 "{} has no `board:` (the calibration board and where it lies on the table)",
                 lab.path.display()
-            )
+            ))
         })?;
         let frames_path = match (frames_override, &lab.frames) {
             (Some(p), _) => p.to_path_buf(),
             (None, Some(p)) => p.clone(),
             (None, None) => {
-                return Err(format!(
+                return Err(CalibrateError::Rig(format!(
                 "{} names no `frames:` file to write the calibration to; add one or give --frames",
                 lab.path.display()
-            ))
+            )))
             }
         };
         let frames = if frames_path.exists() {
-            FrameTree::load(&frames_path).map_err(|e| e.to_string())?
+            FrameTree::load(&frames_path)?
         } else {
             FrameTree::new("base")
         };
@@ -239,36 +237,39 @@ impl Rig {
         })
     }
 
-    pub fn camera(&self, name: &str) -> Result<&RigCamera, String> {
+    pub fn camera(&self, name: &str) -> Result<&RigCamera, CalibrateError> {
         self.cameras.get(name).ok_or_else(|| {
-            format!(
+            CalibrateError::Rig(format!(
                 "no camera '{name}' (the rig has: {})",
                 self.cameras.keys().cloned().collect::<Vec<_>>().join(", ")
-            )
+            ))
         })
     }
 
-    pub fn arm(&self, side: Side) -> Result<Arc<dyn Arm>, String> {
+    pub fn arm(&self, side: Side) -> Result<Arc<dyn Arm>, CalibrateError> {
         self.arms
             .get(&side)
             .cloned()
-            .ok_or_else(|| format!("the rig has no {side} arm"))
+            .ok_or_else(|| CalibrateError::Rig(format!("the rig has no {side} arm")))
     }
 
     /// The table frame in the base as the frames file has it, or `guess`.
-    pub fn table_in_base(&self, guess: Option<Isometry3<f64>>) -> Result<Isometry3<f64>, String> {
+    pub fn table_in_base(
+        &self,
+        guess: Option<Isometry3<f64>>,
+    ) -> Result<Isometry3<f64>, CalibrateError> {
         if self.frames.contains(&self.table_frame) && self.frames.root() == "base" {
             return self
                 .frames
                 .transform(&self.table_frame, "base")
-                .map_err(|e| e.to_string());
+                .map_err(CalibrateError::from);
         }
         guess.ok_or_else(|| {
-            format!(
+            CalibrateError::Rig(format!(
                 "{} has no '{}' frame; calibrate the table first (teamtree calibrate table --touch) or give --table-guess",
                 self.frames_path.display(),
                 self.table_frame
-            )
+            ))
         })
     }
 

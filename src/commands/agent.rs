@@ -3,6 +3,7 @@
 //! is either a timed stand-in (`--robot none`) or one of Baxter's arms over ROS 2
 //! (`--robot baxter --arm left|right`), reading the workcell from a `--world` file.
 
+use super::CliError;
 use std::collections::{BTreeMap, BTreeSet};
 use std::io::Write;
 use std::net::IpAddr;
@@ -201,15 +202,6 @@ fn parse_range(s: &str) -> Result<(f64, f64), String> {
     Ok((a, b))
 }
 
-fn load_tree(arg: &str) -> Result<teamtree_tree::Node, String> {
-    if arg.trim_start().starts_with('(') {
-        return teamtree_tree::load(arg, "<argument>").map_err(|e| e.to_string());
-    }
-    let text =
-        std::fs::read_to_string(arg).map_err(|e| format!("cannot read tree file {arg}: {e}"))?;
-    teamtree_tree::load(&text, arg).map_err(|e| e.to_string())
-}
-
 /// Prints this agent's lines: `<seconds> <name> <what>`, flushed, never stopping the robot
 /// when stdout is gone.
 #[derive(Clone)]
@@ -240,7 +232,7 @@ struct Plan {
     cfg: MemberConfig,
 }
 
-fn check(args: &AgentArgs) -> Result<Plan, String> {
+fn check(args: &AgentArgs) -> Result<Plan, CliError> {
     let name = args.name.trim();
     if name.is_empty() {
         return Err("--name is empty".into());
@@ -249,19 +241,18 @@ fn check(args: &AgentArgs) -> Result<Plan, String> {
         return Err(format!(
             "--linger {} must be a non-negative number of seconds",
             args.linger
-        ));
+        )
+        .into());
     }
     if !(args.answer_timeout > 0.0 && args.answer_timeout.is_finite()) {
         return Err(format!(
             "--answer-timeout {} must be a positive number of seconds",
             args.answer_timeout
-        ));
+        )
+        .into());
     }
     if !(args.speed_ratio > 0.0 && args.speed_ratio <= 1.0) {
-        return Err(format!(
-            "--speed-ratio {} must be in (0, 1]",
-            args.speed_ratio
-        ));
+        return Err(format!("--speed-ratio {} must be in (0, 1]", args.speed_ratio).into());
     }
     for (flag, v) in [
         ("goal-tolerance", args.goal_tolerance),
@@ -269,23 +260,22 @@ fn check(args: &AgentArgs) -> Result<Plan, String> {
         ("path-tolerance", args.path_tolerance),
     ] {
         if !(v > 0.0 && v.is_finite()) {
-            return Err(format!("--{flag} {v} must be a positive number"));
+            return Err(format!("--{flag} {v} must be a positive number").into());
         }
     }
     if !(args.grace >= 0.0 && args.grace.is_finite()) {
         return Err(format!(
             "--grace {} must be a non-negative number of seconds",
             args.grace
-        ));
+        )
+        .into());
     }
     if let Some(m) = args.max_time {
         if !(m > 0.0 && m.is_finite()) {
-            return Err(format!(
-                "--max-time {m} must be a positive number of seconds"
-            ));
+            return Err(format!("--max-time {m} must be a positive number of seconds").into());
         }
     }
-    let node = load_tree(&args.tree)?;
+    let node = super::load_tree(&args.tree)?;
     let tree = Arc::new(FlatTree::new(&node));
     let team: BTreeSet<AgentId> = args
         .team
@@ -297,7 +287,7 @@ fn check(args: &AgentArgs) -> Result<Plan, String> {
         .collect();
     if let Some(p) = args.primary.as_deref() {
         if !team.contains(&AgentId::new(p.trim())) {
-            return Err(format!("--primary {p} is not in --team"));
+            return Err(format!("--primary {p} is not in --team").into());
         }
     }
     Ok(Plan {
@@ -327,7 +317,7 @@ enum Role {
 
 /// Baxter's arm of `--arm`, its world file checked against the tree, and the lab camera of
 /// `--camera` it sees the coloured objects through, if one is named.
-fn baxter_role(args: &AgentArgs, tree: &FlatTree) -> Result<Role, String> {
+fn baxter_role(args: &AgentArgs, tree: &FlatTree) -> Result<Role, CliError> {
     let side = args.arm.ok_or("--robot baxter needs --arm left|right")?;
     let world = check_world(args, tree, side)?;
     let view = match args.camera.as_deref() {
@@ -337,7 +327,7 @@ fn baxter_role(args: &AgentArgs, tree: &FlatTree) -> Result<Role, String> {
                 .lab
                 .as_ref()
                 .ok_or("--camera names a camera of the lab file: give --lab LAB.yaml")?;
-            let lab = teamtree::lab::LabConfig::load(lab_path).map_err(|e| e.to_string())?;
+            let lab = teamtree::lab::LabConfig::load(lab_path)?;
             Some(teamtree::lab::person::camera_view(
                 &lab,
                 &lab_path.display().to_string(),
@@ -351,7 +341,7 @@ fn baxter_role(args: &AgentArgs, tree: &FlatTree) -> Result<Role, String> {
 
 /// The world file, checked against the tree: every object of the tree is in it, it names no
 /// object the tree lacks, and this arm can perform every behavior.
-fn check_world(args: &AgentArgs, tree: &FlatTree, side: Side) -> Result<StaticWorld, String> {
+fn check_world(args: &AgentArgs, tree: &FlatTree, side: Side) -> Result<StaticWorld, CliError> {
     let world = load_world(args, tree)?;
     let targets = world.targets();
     for b in &tree.behaviors {
@@ -360,7 +350,7 @@ fn check_world(args: &AgentArgs, tree: &FlatTree, side: Side) -> Result<StaticWo
             .behavior()
             .and_then(|beh| cannot_perform(side, &targets, &world.pours(), beh))
         {
-            return Err(format!("{}: {why}", tree.label(*b)));
+            return Err(format!("{}: {why}", tree.label(*b)).into());
         }
     }
     Ok(world)
@@ -368,11 +358,11 @@ fn check_world(args: &AgentArgs, tree: &FlatTree, side: Side) -> Result<StaticWo
 
 /// The world file, checked against the tree: every object of the tree is in it, and it names
 /// no object the tree lacks.
-fn load_world(args: &AgentArgs, tree: &FlatTree) -> Result<StaticWorld, String> {
+fn load_world(args: &AgentArgs, tree: &FlatTree) -> Result<StaticWorld, CliError> {
     let path = args.world.as_deref().ok_or(
         "--robot baxter and --human need --world FILE (where the objects are and where they go)",
     )?;
-    let world = StaticWorld::load(path).map_err(|e| e.to_string())?;
+    let world = StaticWorld::load(path).map_err(CliError::input)?;
     let in_tree: BTreeSet<String> = tree
         .behaviors
         .iter()
@@ -383,23 +373,24 @@ fn load_world(args: &AgentArgs, tree: &FlatTree) -> Result<StaticWorld, String> 
         return Err(format!(
             "{path}: object '{extra}' is not in the tree (its objects: {})",
             in_tree.iter().cloned().collect::<Vec<_>>().join(", ")
-        ));
+        )
+        .into());
     }
     if let Some(missing) = in_tree.difference(&names).next() {
-        return Err(format!(
-            "{path}: the tree's object '{missing}' is not in the world file"
-        ));
+        return Err(
+            format!("{path}: the tree's object '{missing}' is not in the world file").into(),
+        );
     }
     Ok(world)
 }
 
 /// The arguments with what the lab file says in place of --domain, --only-network, --speech;
 /// an arm the lab does not list, or a speech device the agent cannot use, is refused.
-fn with_lab(args: &AgentArgs) -> Result<AgentArgs, String> {
+fn with_lab(args: &AgentArgs) -> Result<AgentArgs, CliError> {
     let Some(path) = &args.lab else {
         return Ok(args.clone());
     };
-    let lab = teamtree::lab::LabConfig::load(path).map_err(|e| e.to_string())?;
+    let lab = teamtree::lab::LabConfig::load(path)?;
     let mut a = args.clone();
     a.domain = lab.robot.domain;
     a.only_network = lab.robot.only_network.clone();
@@ -413,7 +404,8 @@ fn with_lab(args: &AgentArgs) -> Result<AgentArgs, String> {
             return Err(format!(
                 "{}: robot.arms does not list the {side} arm that --arm asks for",
                 path.display()
-            ));
+            )
+            .into());
         }
     }
     Ok(a)
@@ -446,7 +438,7 @@ pub fn run(args: &AgentArgs) -> Result<ExitCode, super::CliError> {
                 .lab
                 .as_ref()
                 .ok_or("--human watches through a camera of the lab file: give --lab LAB.yaml")?;
-            let lab = teamtree::lab::LabConfig::load(lab_path).map_err(|e| e.to_string())?;
+            let lab = teamtree::lab::LabConfig::load(lab_path)?;
             let view = teamtree::lab::person::person_view(
                 &lab,
                 &lab_path.display().to_string(),
@@ -487,7 +479,7 @@ pub fn run(args: &AgentArgs) -> Result<ExitCode, super::CliError> {
         security: args.security.clone(),
         ..DdsConfig::default()
     })
-    .map_err(super::CliError::runtime)?;
+    .map_err(CliError::runtime)?;
     let watch = match args.serve {
         Some(addr) => {
             let w = super::view::TeamWatch::start(
@@ -505,7 +497,7 @@ pub fn run(args: &AgentArgs) -> Result<ExitCode, super::CliError> {
                 // Pause, resume and stop hold this member's own arm; a person is not held.
                 !args.human && !args.witness,
             )
-            .map_err(super::CliError::runtime)?;
+            .map_err(CliError::runtime)?;
             eprintln!("live view: {}  token: {}", w.url(), w.token());
             Some(w)
         }
@@ -517,7 +509,7 @@ pub fn run(args: &AgentArgs) -> Result<ExitCode, super::CliError> {
         Role::Timed => {
             let mut rng = Rng::new(args.seed).fork(&plan.name);
             let exec = TimedExecutor::new(&mut agent, args.durations, &mut rng)
-                .map_err(|e| e.to_string())?;
+                .map_err(CliError::input)?;
             let mut m = Member::new(agent, transport, exec);
             let r = run_member(
                 &mut m,
@@ -532,7 +524,7 @@ pub fn run(args: &AgentArgs) -> Result<ExitCode, super::CliError> {
             summary(
                 &out,
                 &plan,
-                r.map_err(|e| e.to_string())?,
+                r.map_err(CliError::runtime)?,
                 m.transport.stats().rejected,
             )
         }
@@ -624,7 +616,7 @@ fn run_baxter(
     out: &Out,
     commands: &mut dyn FnMut() -> Vec<teamtree_runtime::Command>,
     watch: Option<&super::view::TeamWatch>,
-) -> Result<(MemberReport, u64), String> {
+) -> Result<(MemberReport, u64), CliError> {
     let dds = BaxterDds {
         domain_id: args.domain,
         only_networks: args.only_network.clone(),
@@ -644,7 +636,9 @@ fn run_baxter(
     let gripper = robot.gripper(side);
     gripper
         .prepare(Duration::from_secs(15))
-        .map_err(|e| format!("Baxter {side} gripper (calibrate, configure): {e}"))?;
+        .map_err(CliError::runtime_in(format!(
+            "Baxter {side} gripper (calibrate, configure)"
+        )))?;
     out.say(&format!(
         "connected to Baxter: {side} arm enabled, gripper calibrated, speed ratio {}",
         robot.speed_ratio()
@@ -657,7 +651,10 @@ fn run_baxter(
     };
     let kin =
         teamtree_kinematics::ArmKinematics::from_model(&teamtree_urdf::baxter(), side.chain())
-            .map_err(|e| format!("Baxter URDF, chain {}: {e}", side.chain()))?;
+            .map_err(CliError::runtime_in(format!(
+                "Baxter URDF, chain {}",
+                side.chain()
+            )))?;
     let world = world.stamped(clock);
     let targets = world.targets();
     let pours = world.pours();
@@ -688,14 +685,14 @@ fn run_baxter(
     }
     let o = out.clone();
     let mut faults = SpokenFaults::new(speech.clone())
-        .map_err(|e| e.to_string())?
+        .map_err(CliError::runtime)?
         .answer_timeout(Duration::from_secs_f64(args.answer_timeout))
         .printer(Box::new(move |at, what| {
             o.line(&format!("{:.3} {} {what}", at.as_secs_f64(), o.name))
         }));
     let o = out.clone();
     let mut collisions = SpokenCollisions::new(&plan.tree, speech)
-        .map_err(|e| e.to_string())?
+        .map_err(CliError::runtime)?
         .answer_timeout(Duration::from_secs_f64(args.answer_timeout))
         .printer(Box::new(move |at, what| {
             o.line(&format!("{:.3} {} {what}", at.as_secs_f64(), o.name))
@@ -728,7 +725,7 @@ fn run_baxter(
         commands,
         &mut |l| out.line(l),
     )
-    .map_err(|e| e.to_string())?;
+    .map_err(CliError::runtime)?;
     Ok((report, m.transport.stats().rejected))
 }
 
@@ -740,7 +737,7 @@ fn robot_eyes(
     world: &StaticWorld,
     view: &teamtree::lab::person::CameraView,
     out: &Out,
-) -> Result<Arc<teamtree_perception::CameraWorld>, String> {
+) -> Result<Arc<teamtree_perception::CameraWorld>, CliError> {
     let seen = view.open(&eyes_link(args, plan), world, &plan.name)?;
     out.say(&format!(
         "sees the objects through camera {} ({}): {}",
@@ -796,7 +793,7 @@ fn run_human(
     clock: &WallClock,
     out: &Out,
     watch: Option<&super::view::TeamWatch>,
-) -> Result<(MemberReport, u64), String> {
+) -> Result<(MemberReport, u64), CliError> {
     let seen = view.open(&eyes_link(args, plan), world, &plan.name)?;
     if let Some(w) = watch {
         w.show_camera(seen.clone());
@@ -820,7 +817,7 @@ fn run_human(
         &view.targets,
         IntentConfig::default(),
     )
-    .map_err(|e| e.to_string())?
+    .map_err(CliError::runtime)?
     .printer(Box::new(move |at, what| {
         o.line(&format!("{:.3} {} {what}", at.as_secs_f64(), o.name))
     }));
@@ -835,7 +832,7 @@ fn run_human(
         &mut Vec::new,
         &mut |l| out.line(l),
     )
-    .map_err(|e| e.to_string())?;
+    .map_err(CliError::runtime)?;
     let (frames, hands) = seen.sightings();
     out.say(&format!(
         "camera frames looked at {frames}, hand seen in {hands}"
@@ -863,11 +860,9 @@ fn set_durations(
     exec: &ArmExecutor,
     person_wait: f64,
     out: &Out,
-) -> Result<(), String> {
+) -> Result<(), CliError> {
     if !(person_wait.is_finite() && (0.0..=600.0).contains(&person_wait)) {
-        return Err(format!(
-            "--person-wait {person_wait}: expected 0 to 600 seconds"
-        ));
+        return Err(format!("--person-wait {person_wait}: expected 0 to 600 seconds").into());
     }
     let tree = agent.tree().clone();
     let estimates = teamtree::run::timing::robot_durations(&tree, exec);
@@ -893,7 +888,7 @@ fn set_durations(
     Ok(())
 }
 
-fn open_speech(args: &AgentArgs, plan: &Plan, out: &Out) -> Result<Arc<dyn Speech>, String> {
+fn open_speech(args: &AgentArgs, plan: &Plan, out: &Out) -> Result<Arc<dyn Speech>, CliError> {
     Ok(match args.speech {
         SpeechKind::Text => {
             let o = out.clone();
@@ -914,7 +909,7 @@ fn open_speech(args: &AgentArgs, plan: &Plan, out: &Out) -> Result<Arc<dyn Speec
                     security: args.security.clone(),
                 },
             )
-            .map_err(|e| format!("ROS speech: {e}"))?,
+            .map_err(CliError::runtime_in("ROS speech"))?,
         ),
         SpeechKind::Audio => {
             teamtree::lab::devices::local_audio(&teamtree_drivers::dds::node_name(&plan.name))?

@@ -216,14 +216,14 @@ pub fn run(args: &AskArgs) -> Result<ExitCode, CliError> {
         Some(path) => SkillSet::load(path),
         None => SkillSet::from_yaml(DEFAULT_SKILLS, "built-in examples/skills.yaml"),
     }
-    .map_err(|e| e.to_string())?;
+    .map_err(CliError::input)?;
     let config = MemoryConfig {
         wordnet_dir: args.wordnet.clone(),
         commonsense: args.commonsense.clone(),
         radius: args.radius,
     };
     let t0 = Instant::now();
-    let memory = SemanticMemory::load(&config).map_err(|e| e.to_string())?;
+    let memory = SemanticMemory::load(&config).map_err(CliError::input)?;
     let embedded = load_embedding(args, &skills)?;
     let load_ms = t0.elapsed().as_secs_f64() * 1e3;
     let objects: Vec<String> = if args.objects.is_empty() {

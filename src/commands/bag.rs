@@ -160,7 +160,7 @@ pub fn run(args: &BagArgs) -> Result<ExitCode, CliError> {
                 .iter()
                 .map(|t| TopicSpec::parse(t))
                 .collect::<Result<Vec<_>, _>>()
-                .map_err(|e| format!("--topics: {e}"))?;
+                .map_err(CliError::input_in("--topics"))?;
             let duration = a.duration.map(|d| seconds("duration", d)).transpose()?;
             let link = DdsLink {
                 domain_id: a.domain,

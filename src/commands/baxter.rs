@@ -2,6 +2,7 @@
 //! process, speaking the robot's ROS 2 topics, until SIGINT/SIGTERM or `--duration`; then print
 //! what it received as one JSON line.
 
+use super::CliError;
 use std::net::IpAddr;
 use std::process::ExitCode;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -54,13 +55,11 @@ pub struct BaxterEmulatorArgs {
     pub duration: Option<f64>,
 }
 
-fn secs(flag: &str, v: Option<f64>) -> Result<Option<Duration>, String> {
+fn secs(flag: &str, v: Option<f64>) -> Result<Option<Duration>, CliError> {
     match v {
         None => Ok(None),
         Some(s) if s.is_finite() && s >= 0.0 => Ok(Some(Duration::from_secs_f64(s))),
-        Some(s) => Err(format!(
-            "--{flag} {s}: expected a non-negative number of seconds"
-        )),
+        Some(s) => Err(format!("--{flag} {s}: expected a non-negative number of seconds").into()),
     }
 }
 
@@ -84,7 +83,7 @@ pub fn run(a: &BaxterEmulatorArgs) -> Result<ExitCode, super::CliError> {
         ..EmulatorConfig::default()
     };
     // The settings are checked: what fails now is DDS.
-    let emu = Emulator::spawn(cfg).map_err(super::CliError::runtime)?;
+    let emu = Emulator::spawn(cfg).map_err(CliError::runtime)?;
     eprintln!(
         "baxter-emulator: domain {}, {} Hz{}",
         a.domain,
@@ -94,7 +93,7 @@ pub fn run(a: &BaxterEmulatorArgs) -> Result<ExitCode, super::CliError> {
     let stop = std::sync::Arc::new(AtomicBool::new(false));
     for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
         signal_hook::flag::register(sig, stop.clone())
-            .map_err(|e| super::CliError::runtime(format!("cannot handle signal {sig}: {e}")))?;
+            .map_err(CliError::runtime_in(format!("cannot handle signal {sig}")))?;
     }
     let start = Instant::now();
     let stats = std::thread::scope(|s| {
@@ -111,7 +110,7 @@ pub fn run(a: &BaxterEmulatorArgs) -> Result<ExitCode, super::CliError> {
         stop.store(true, Ordering::SeqCst);
         r
     })
-    .map_err(super::CliError::runtime)?;
+    .map_err(CliError::runtime)?;
     let limb = |i: usize| {
         let l = &stats.limbs[i];
         let p = PeriodStats::of(&l.periods_ns);

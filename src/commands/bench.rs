@@ -171,22 +171,20 @@ pub fn run(a: &BenchArgs) -> Result<ExitCode, CliError> {
             only,
             json,
         } => bench_fuzz(*inputs, *seed, only.as_deref(), *json)?,
-        BenchWhat::Ik(a) => super::kinematics::bench_ik(a)
-            .map(|()| ExitCode::SUCCESS)
-            .map_err(|e| e.to_string())?,
+        BenchWhat::Ik(a) => super::kinematics::bench_ik(a).map(|()| ExitCode::SUCCESS)?,
     })
 }
 
 /// Prints `doc` as the one JSON document on standard output.
-pub fn print_json(doc: &serde_json::Value) -> Result<(), String> {
+pub fn print_json(doc: &serde_json::Value) -> Result<(), CliError> {
     println!(
         "{}",
-        serde_json::to_string_pretty(doc).map_err(|e| e.to_string())?
+        serde_json::to_string_pretty(doc).map_err(CliError::runtime)?
     );
     Ok(())
 }
 
-fn bench_tick(sizes: &[usize], ticks: usize, json: bool) -> Result<ExitCode, String> {
+fn bench_tick(sizes: &[usize], ticks: usize, json: bool) -> Result<ExitCode, CliError> {
     let mut base: Option<(usize, f64)> = None;
     let mut rows = Vec::new();
     let pb = super::progress::bar(sizes.len() as u64, "tree sizes");
@@ -275,7 +273,7 @@ fn bench_tick(sizes: &[usize], ticks: usize, json: bool) -> Result<ExitCode, Str
 /// One pass of the shared member loop (`teamtree_runtime::Member`: receive, observe, tick,
 /// execute, publish) with a timed executor over the in-process network, against a peer that
 /// works too; (mean, median) microseconds.
-fn bench_member_pass(tree: &Arc<FlatTree>, ticks: usize) -> Result<(f64, f64), String> {
+fn bench_member_pass(tree: &Arc<FlatTree>, ticks: usize) -> Result<(f64, f64), CliError> {
     use teamtree_hal::Clock;
     use teamtree_runtime::{InProcNetwork, LinkConfig, Member, Rng, TimedExecutor};
     let clock = Arc::new(teamtree_hal::SimClock::new());
@@ -292,7 +290,7 @@ fn bench_member_pass(tree: &Arc<FlatTree>, ticks: usize) -> Result<(f64, f64), S
             tree.clone(),
         );
         let exec = TimedExecutor::new(&mut agent, (50.0, 100.0), &mut rng.fork(name))
-            .map_err(|e| e.to_string())?;
+            .map_err(CliError::runtime)?;
         members.push(Member::new(
             agent,
             net.endpoint(&teamtree_runtime::AgentId::new(name)),
@@ -305,11 +303,11 @@ fn bench_member_pass(tree: &Arc<FlatTree>, ticks: usize) -> Result<(f64, f64), S
         let t = clock.now();
         for (i, m) in members.iter_mut().enumerate() {
             let start = Instant::now();
-            m.receive(t).map_err(|e| e.to_string())?;
+            m.receive(t).map_err(CliError::runtime)?;
             m.observe(&[], t);
-            m.decide(t, &mut hook).map_err(|e| e.to_string())?;
-            m.progress(t).map_err(|e| e.to_string())?;
-            m.publish().map_err(|e| e.to_string())?;
+            m.decide(t, &mut hook).map_err(CliError::runtime)?;
+            m.progress(t).map_err(CliError::runtime)?;
+            m.publish().map_err(CliError::runtime)?;
             if i == 0 && k >= 5 {
                 samples.push(start.elapsed().as_secs_f64() * 1e6);
             }
@@ -332,7 +330,7 @@ struct TeamBench {
     time_aware: bool,
 }
 
-fn bench_team(b: &TeamBench, agents: &[usize], json: bool) -> Result<ExitCode, String> {
+fn bench_team(b: &TeamBench, agents: &[usize], json: bool) -> Result<ExitCode, CliError> {
     let TeamBench {
         behaviors,
         loss,
@@ -357,7 +355,7 @@ fn bench_team(b: &TeamBench, agents: &[usize], json: bool) -> Result<ExitCode, S
             ..SimConfig::default()
         };
         let start = Instant::now();
-        let r = simulate(&tree, &team, &cfg).map_err(|e| e.to_string())?;
+        let r = simulate(&tree, &team, &cfg).map_err(CliError::runtime)?;
         let wall = start.elapsed().as_secs_f64();
         pb.inc(1);
         runs.push(serde_json::json!({
@@ -394,8 +392,14 @@ fn bench_team(b: &TeamBench, agents: &[usize], json: bool) -> Result<ExitCode, S
     Ok(ExitCode::SUCCESS)
 }
 
-fn bench_fuzz(inputs: u64, seed: u64, only: Option<&str>, json: bool) -> Result<ExitCode, String> {
-    let targets: Vec<_> = teamtree::fuzz::targets()?
+fn bench_fuzz(
+    inputs: u64,
+    seed: u64,
+    only: Option<&str>,
+    json: bool,
+) -> Result<ExitCode, CliError> {
+    let targets: Vec<_> = teamtree::fuzz::targets()
+        .map_err(CliError::runtime)?
         .into_iter()
         .filter(|t| only.is_none_or(|o| t.name.to_lowercase().contains(&o.to_lowercase())))
         .collect();
@@ -403,7 +407,8 @@ fn bench_fuzz(inputs: u64, seed: u64, only: Option<&str>, json: bool) -> Result<
         return Err(format!(
             "--only {}: no parser by that name",
             only.unwrap_or_default()
-        ));
+        )
+        .into());
     }
     let mut reports = Vec::new();
     for t in &targets {
@@ -433,7 +438,7 @@ fn bench_fuzz(inputs: u64, seed: u64, only: Option<&str>, json: bool) -> Result<
     if json {
         println!(
             "{}",
-            serde_json::to_string_pretty(&reports).map_err(|e| e.to_string())?
+            serde_json::to_string_pretty(&reports).map_err(CliError::runtime)?
         );
     }
     Ok(if reports.iter().all(|r| r.clean()) {

@@ -44,6 +44,22 @@ pub struct PeerLatencyArgs {
     pub role: Option<String>,
 }
 
+/// Why a run failed: the error as it came (DDS, a process, a report that does not parse).
+pub type Failure = Box<dyn std::error::Error + Send + Sync>;
+
+/// What the benchmark was doing when a process or pipe failed; the error is its source.
+#[derive(Debug, thiserror::Error)]
+#[error("{what}")]
+pub struct Step {
+    what: &'static str,
+    #[source]
+    source: std::io::Error,
+}
+
+fn step(what: &'static str) -> impl FnOnce(std::io::Error) -> Step {
+    move |source| Step { what, source }
+}
+
 fn config(args: &PeerLatencyArgs) -> Result<LatencyConfig, String> {
     if !(args.warmup >= 0.0 && args.warmup.is_finite()) {
         return Err(format!("--warmup {} must be non-negative", args.warmup));
@@ -74,11 +90,11 @@ pub fn check(args: &PeerLatencyArgs) -> Result<(), String> {
 
 /// Run the benchmark. `subcommand` is how this executable is told to run it again (e.g.
 /// `["bench", "peer-latency"]` for `teamtree`, nothing for the drivers' binary).
-pub fn run(args: &PeerLatencyArgs, subcommand: &[&str]) -> Result<ExitCode, String> {
+pub fn run(args: &PeerLatencyArgs, subcommand: &[&str]) -> Result<ExitCode, Failure> {
     let cfg = config(args)?;
     match args.role.as_deref() {
         Some("publish") => {
-            let sent = latency::publish(&cfg).map_err(|e| e.to_string())?;
+            let sent = latency::publish(&cfg)?;
             println!("sent {sent}");
             return Ok(ExitCode::SUCCESS);
         }
@@ -86,16 +102,15 @@ pub fn run(args: &PeerLatencyArgs, subcommand: &[&str]) -> Result<ExitCode, Stri
             let report = latency::receive(&cfg, &mut || {
                 println!("ready");
                 let _ = std::io::stdout().flush();
-            })
-            .map_err(|e| e.to_string())?;
-            let json = serde_json::to_string(&report).map_err(|e| e.to_string())?;
+            })?;
+            let json = serde_json::to_string(&report)?;
             println!("report {json}");
             return Ok(ExitCode::SUCCESS);
         }
-        Some(other) => return Err(format!("--role {other}: expected publish or receive")),
+        Some(other) => return Err(format!("--role {other}: expected publish or receive").into()),
         None => {}
     }
-    let exe = std::env::current_exe().map_err(|e| format!("own executable: {e}"))?;
+    let exe = std::env::current_exe().map_err(step("own executable"))?;
     let side = |role: &str| {
         let mut c = Command::new(&exe);
         c.args(subcommand)
@@ -112,42 +127,38 @@ pub fn run(args: &PeerLatencyArgs, subcommand: &[&str]) -> Result<ExitCode, Stri
     };
     let mut receiver = side("receive")
         .spawn()
-        .map_err(|e| format!("starting the receiver: {e}"))?;
+        .map_err(step("starting the receiver"))?;
     let out = receiver.stdout.take().ok_or("the receiver has no stdout")?;
     let mut lines = BufReader::new(out).lines();
     match lines.next() {
         Some(Ok(l)) if l == "ready" => {}
         other => {
             let _ = receiver.kill();
-            return Err(format!("the receiver did not get ready: {other:?}"));
+            return Err(format!("the receiver did not get ready: {other:?}").into());
         }
     }
     let publisher = side("publish")
         .spawn()
-        .map_err(|e| format!("starting the publisher: {e}"))?;
+        .map_err(step("starting the publisher"))?;
     let pub_out = publisher
         .wait_with_output()
-        .map_err(|e| format!("waiting for the publisher: {e}"))?;
+        .map_err(step("waiting for the publisher"))?;
     let report: Option<LatencyReport> = lines
         .map_while(Result::ok)
         .filter_map(|l| l.strip_prefix("report ").map(str::to_string))
         .find_map(|j| serde_json::from_str(&j).ok());
-    let rstatus = receiver
-        .wait()
-        .map_err(|e| format!("waiting for the receiver: {e}"))?;
+    let rstatus = receiver.wait().map_err(step("waiting for the receiver"))?;
     if !pub_out.status.success() || !rstatus.success() {
         return Err(format!(
             "publisher exited {:?}, receiver {:?}",
             pub_out.status.code(),
             rstatus.code()
-        ));
+        )
+        .into());
     }
     let report = report.ok_or("the receiver printed no report")?;
     if args.json {
-        println!(
-            "{}",
-            serde_json::to_string(&report).map_err(|e| e.to_string())?
-        );
+        println!("{}", serde_json::to_string(&report)?);
     } else {
         println!(
             "peer-state latency, 2 processes, {} samples at {} Hz: received {} (dup {}, reordered {}), median {:.0} µs, p99 {:.0} µs, max {:.0} µs, mean {:.0} µs",

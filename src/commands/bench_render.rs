@@ -3,6 +3,7 @@
 //! read-back, buffer copy and depth conversion), and optionally MuJoCo's own Python renderer on
 //! the very same MJCF for comparison.
 
+use super::CliError;
 use std::process::{Command, ExitCode};
 use std::time::{Duration, Instant};
 
@@ -119,22 +120,22 @@ fn measure(
     q: RenderQuality,
     frames: usize,
     bar: &ProgressBar,
-) -> Result<Measured, String> {
+) -> Result<Measured, CliError> {
     let twin = MujocoTwin::new(
         scene(size.0, size.1, q),
         &teamtree_urdf::baxter(),
         &teamtree_urdf::BAXTER_ARMS,
         CameraMode::Rendered,
     )
-    .map_err(|e| format!("building the twin: {e}"))?;
+    .map_err(CliError::runtime_in("building the twin"))?;
     let cam = twin
         .camera("kinect")
-        .map_err(|e| format!("the twin's camera: {e}"))?;
+        .map_err(CliError::runtime_in("the twin's camera"))?;
     let steps = (1.0 / 30.0 / twin.timestep().as_secs_f64())
         .round()
         .max(1.0) as usize;
     for _ in 0..3 {
-        cam.render_now().map_err(|e| e.to_string())?;
+        cam.render_now().map_err(CliError::runtime)?;
     }
     let mut sum = RenderTiming::default();
     let mut wall = Duration::ZERO;
@@ -143,7 +144,7 @@ fn measure(
             twin.step();
         }
         let t = Instant::now();
-        cam.render_now().map_err(|e| e.to_string())?;
+        cam.render_now().map_err(CliError::runtime)?;
         wall += t.elapsed();
         let f = cam.last_timing().unwrap_or_default();
         sum.sync += f.sync;
@@ -168,11 +169,11 @@ fn ms(d: Duration) -> f64 {
 }
 
 /// MuJoCo's Python renderer on `mjcf`: its JSON line, or why not.
-fn python(mjcf: &str, size: (u32, u32), frames: usize) -> Result<serde_json::Value, String> {
+fn python(mjcf: &str, size: (u32, u32), frames: usize) -> Result<serde_json::Value, CliError> {
     let dir = std::env::temp_dir().join(format!("teamtree-render-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+    std::fs::create_dir_all(&dir).map_err(CliError::runtime_in(dir.display().to_string()))?;
     let file = dir.join("scene.xml");
-    std::fs::write(&file, mjcf).map_err(|e| format!("{}: {e}", file.display()))?;
+    std::fs::write(&file, mjcf).map_err(CliError::runtime_in(file.display().to_string()))?;
     let script = concat!(env!("CARGO_MANIFEST_DIR"), "/scripts/render_bench.py");
     let out = Command::new("python3")
         .arg(script)
@@ -186,16 +187,13 @@ fn python(mjcf: &str, size: (u32, u32), frames: usize) -> Result<serde_json::Val
             &frames.to_string(),
         ])
         .output()
-        .map_err(|e| format!("python3: {e}"))?;
+        .map_err(CliError::runtime_in("python3"))?;
     if !out.status.success() {
-        return Err(format!(
-            "{script}: {}",
-            String::from_utf8_lossy(&out.stderr).trim()
-        ));
+        return Err(format!("{script}: {}", String::from_utf8_lossy(&out.stderr).trim()).into());
     }
     let text = String::from_utf8_lossy(&out.stdout);
     let line = text.lines().last().unwrap_or_default();
-    serde_json::from_str(line).map_err(|e| format!("{script} printed {line:?}: {e}"))
+    serde_json::from_str(line).map_err(CliError::runtime_in(format!("{script} printed {line:?}")))
 }
 
 /// Checks the arguments (2 when wrong), then measures; what fails then is the machine (3).
@@ -203,10 +201,10 @@ pub fn run(a: &BenchRenderArgs) -> Result<ExitCode, super::CliError> {
     if a.frames == 0 {
         return Err("--frames must be at least 1".into());
     }
-    measure_all(a).map_err(super::CliError::runtime)
+    measure_all(a).map_err(CliError::runtime)
 }
 
-fn measure_all(a: &BenchRenderArgs) -> Result<ExitCode, String> {
+fn measure_all(a: &BenchRenderArgs) -> Result<ExitCode, CliError> {
     let bar = super::progress::bar(
         (a.sizes.len() * a.quality.len() * a.frames) as u64,
         "frames",
@@ -229,7 +227,7 @@ fn measure_all(a: &BenchRenderArgs) -> Result<ExitCode, String> {
         let fps = 1.0 / m.wall_per_frame.as_secs_f64();
         let py_json = match &py {
             Some(Ok(v)) => v.clone(),
-            Some(Err(e)) => serde_json::json!({ "error": e }),
+            Some(Err(e)) => serde_json::json!({ "error": e.to_string() }),
             None => serde_json::Value::Null,
         };
         if a.json {

@@ -5,6 +5,7 @@
 //! same agents could reach (exact search over assignments and orders, `~` where only a bound
 //! was proven) and the team's efficiency (best / team).
 
+use super::CliError;
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Instant;
@@ -39,10 +40,10 @@ pub struct BenchScenariosArgs {
     pub json: bool,
 }
 
-fn examples() -> Result<Vec<PathBuf>, String> {
+fn examples() -> Result<Vec<PathBuf>, CliError> {
     let dir = PathBuf::from("examples");
     let mut v: Vec<PathBuf> = std::fs::read_dir(&dir)
-        .map_err(|e| format!("cannot list {}: {e}", dir.display()))?
+        .map_err(CliError::input_in(format!("cannot list {}", dir.display())))?
         .filter_map(Result::ok)
         .map(|e| e.path())
         .filter(|p| p.to_string_lossy().ends_with(".scenario.yaml"))
@@ -51,9 +52,9 @@ fn examples() -> Result<Vec<PathBuf>, String> {
     Ok(v)
 }
 
-fn timed(s: &Scenario, seed: Option<u64>) -> Result<(RunReport, f64), String> {
+fn timed(s: &Scenario, seed: Option<u64>) -> Result<(RunReport, f64), CliError> {
     let wall = Instant::now();
-    let r = run_scenario(s, seed, &mut Quiet).map_err(|e| e.to_string())?;
+    let r = run_scenario(s, seed, &mut Quiet)?;
     Ok((r, wall.elapsed().as_secs_f64()))
 }
 
@@ -69,7 +70,7 @@ fn time_of(r: &RunReport) -> String {
     }
 }
 
-pub fn bench_scenarios(a: &BenchScenariosArgs) -> Result<ExitCode, String> {
+pub fn bench_scenarios(a: &BenchScenariosArgs) -> Result<ExitCode, CliError> {
     let files = if a.scenarios.is_empty() {
         examples()?
     } else {
@@ -80,7 +81,7 @@ pub fn bench_scenarios(a: &BenchScenariosArgs) -> Result<ExitCode, String> {
     let mut rows = Vec::new();
     let mut json_rows = Vec::new();
     for f in &files {
-        let base = Scenario::load(f).map_err(|e| e.to_string())?;
+        let base = Scenario::load(f)?;
 
         for backend in &a.backend {
             for camera in &a.camera {
@@ -103,11 +104,11 @@ pub fn bench_scenarios(a: &BenchScenariosArgs) -> Result<ExitCode, String> {
                 let (team, wall) = timed(&s, a.seed)?;
                 let robots = s.file.agents.robot_names();
                 let humans = s.file.agents.human_names();
-                let alone = |keep: &[String]| -> Result<Option<RunReport>, String> {
+                let alone = |keep: &[String]| -> Result<Option<RunReport>, CliError> {
                     if keep.is_empty() || s.file.request.is_some() {
                         return Ok(None);
                     }
-                    let only = s.with_only(keep).map_err(|e| e.to_string())?;
+                    let only = s.with_only(keep)?;
                     Ok(Some(timed(&only, a.seed)?.0))
                 };
                 let (robots_alone, people_alone) = (alone(&robots)?, alone(&humans)?);

@@ -5,6 +5,7 @@
 //! up for a browser to measure its own side (tests/live_view.rs' benchmark reads the page's
 //! frame and drawing times).
 
+use super::CliError;
 use std::io::{BufRead, BufReader, Write};
 use std::net::TcpStream;
 use std::process::ExitCode;
@@ -71,15 +72,15 @@ fn client(
     addr: std::net::SocketAddr,
     arrivals: Arc<Mutex<Vec<(u64, Instant)>>>,
     stop: Arc<AtomicBool>,
-) -> Result<(), String> {
-    let mut c = TcpStream::connect(addr).map_err(|e| format!("connect: {e}"))?;
+) -> Result<(), CliError> {
+    let mut c = TcpStream::connect(addr).map_err(CliError::runtime_in("connect"))?;
     c.set_read_timeout(Some(Duration::from_millis(200)))
-        .map_err(|e| e.to_string())?;
+        .map_err(CliError::runtime)?;
     write!(
         c,
         "GET /api/events HTTP/1.1\r\nHost: bench\r\nAccept: text/event-stream\r\n\r\n"
     )
-    .map_err(|e| e.to_string())?;
+    .map_err(CliError::runtime)?;
     let mut r = BufReader::new(c);
     let mut line = String::new();
     while !stop.load(Ordering::SeqCst) {
@@ -95,13 +96,13 @@ fn client(
             {
                 continue
             }
-            Err(e) => return Err(e.to_string()),
+            Err(e) => return Err(e.to_string().into()),
         }
         let Some(data) = line.trim_end().strip_prefix("data: ") else {
             continue;
         };
         let at = Instant::now();
-        let v: serde_json::Value = serde_json::from_str(data).map_err(|e| e.to_string())?;
+        let v: serde_json::Value = serde_json::from_str(data).map_err(CliError::runtime)?;
         if v["type"] == "agent" {
             // The synthetic agents put the update's number in `t` (ms).
             if let Some(n) = v["agent"]["t"].as_f64() {
@@ -121,18 +122,18 @@ pub fn run(a: &BenchViewArgs) -> Result<ExitCode, super::CliError> {
     if a.agents == 0 || a.behaviors == 0 || !positive(a.rate) || !positive(a.secs) {
         return Err("--agents, --behaviors, --rate and --secs must be positive".into());
     }
-    measure_all(a).map_err(super::CliError::runtime)
+    measure_all(a).map_err(CliError::runtime)
 }
 
-fn measure_all(a: &BenchViewArgs) -> Result<ExitCode, String> {
+fn measure_all(a: &BenchViewArgs) -> Result<ExitCode, CliError> {
     let tree = Arc::new(FlatTree::new(&super::bench::bench_tree(a.behaviors)));
     let feed = Feed::new(tree.clone());
     let server = ViewServer::start(
         feed.clone(),
-        "127.0.0.1:0".parse().map_err(|e| format!("{e}"))?,
+        "127.0.0.1:0".parse().map_err(CliError::runtime)?,
         false,
     )
-    .map_err(|e| e.to_string())?;
+    .map_err(CliError::runtime)?;
     if let Some(w) = a.serve_wait {
         eprintln!("live view: {}  token: {}", server.url(), server.token);
         std::thread::sleep(Duration::from_secs_f64(w.clamp(0.0, 600.0)));

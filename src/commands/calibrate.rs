@@ -233,13 +233,13 @@ fn parse_guess(s: &str) -> Result<Isometry3<f64>, String> {
 }
 
 /// The rig of `live`: the lab's or the twin's.
-fn rig(live: &LiveArgs, frames: Option<&Path>) -> Result<Rig, String> {
+fn rig(live: &LiveArgs, frames: Option<&Path>) -> Result<Rig, CliError> {
     match (&live.lab, &live.twin) {
         (Some(lab), None) => {
-            let lab = LabConfig::load(lab).map_err(|e| e.to_string())?;
-            Rig::lab(&lab, frames)
+            let lab = LabConfig::load(lab)?;
+            Ok(Rig::lab(&lab, frames)?)
         }
-        (None, Some(s)) => Rig::twin(s, frames.unwrap_or(Path::new("frames.yaml"))),
+        (None, Some(s)) => Ok(Rig::twin(s, frames.unwrap_or(Path::new("frames.yaml")))?),
         _ => Err("give --lab LAB.yaml (the robot) or --twin SCENARIO (the in-process twin)".into()),
     }
 }
@@ -260,7 +260,7 @@ fn finish(rig: &mut Rig, r: &LiveResult, live: &LiveArgs, source: &str) -> Resul
             .keep_observations
             .as_ref()
             .map(|p| p.display().to_string()));
-        return Ok(super::bench::print_json(&doc)?);
+        return super::bench::print_json(&doc);
     }
     for line in r.lines.iter().chain(&r.calibration.report) {
         println!("{line}");
@@ -425,7 +425,7 @@ pub fn calibrate(args: &CalibrateArgs) -> Result<(), CliError> {
             };
             let px_per_m = dpi / 0.0254;
             let bytes = board.spec.png(px_per_m).map_err(CliError::input)?;
-            std::fs::write(out, bytes).map_err(|e| format!("{}: {e}", out.display()))?;
+            std::fs::write(out, bytes).map_err(CliError::runtime_in(out.display().to_string()))?;
             // Whole-pixel marker bits: printed at exactly `dpi` the sheet is this much off size.
             let stretch = board.spec.pixels_per_metre(px_per_m) / px_per_m;
             let [w, h] = board.spec.size();
@@ -470,10 +470,7 @@ fn from_file(
     )
     .map_err(CliError::runtime)?;
     if json {
-        return Ok(super::bench::print_json(&calibration_json(
-            &calibration,
-            frames,
-        ))?);
+        return super::bench::print_json(&calibration_json(&calibration, frames));
     }
     println!(
         "wrote frame '{}' to {}",

@@ -1,3 +1,4 @@
+use super::CliError;
 use std::process::ExitCode;
 
 /// Print the canonical form and a one-line summary; exit 2 with the error on bad input.
@@ -18,7 +19,7 @@ pub struct CheckArgs {
     pub json: bool,
 }
 
-pub fn run(a: &CheckArgs) -> Result<ExitCode, String> {
+pub fn run(a: &CheckArgs) -> Result<ExitCode, CliError> {
     let tree = super::load_tree(&a.tree)?;
     if a.json {
         let flat = teamtree_tree::FlatTree::new(&tree);

@@ -2,6 +2,7 @@
 //! (seed 6.3.1). The robot asks, the simulated person demonstrates, the robot records the order
 //! it saw the objects move, and DEMOS.yaml comes out in the format `teamtree learn` reads.
 
+use super::CliError;
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Instant;
@@ -69,7 +70,7 @@ fn parse_image(s: &str) -> Result<(u32, u32), String> {
 }
 
 pub fn run(a: &DemoArgs) -> Result<ExitCode, super::CliError> {
-    let scenario = Scenario::load(&a.scenario).map_err(|e| e.to_string())?;
+    let scenario = Scenario::load(&a.scenario)?;
     let objects: Vec<String> = scenario
         .file
         .objects
@@ -81,7 +82,7 @@ pub fn run(a: &DemoArgs) -> Result<ExitCode, super::CliError> {
         .name
         .clone()
         .unwrap_or_else(|| "do this task".into());
-    let script = Script::load(&a.script, &objects, &name).map_err(|e| e.to_string())?;
+    let script = Script::load(&a.script, &objects, &name).map_err(CliError::input)?;
     let cfg = CaptureConfig {
         backend: match a.backend {
             DemoBackend::Kinematic => CaptureBackend::Kinematic,
@@ -109,7 +110,7 @@ pub fn run(a: &DemoArgs) -> Result<ExitCode, super::CliError> {
             pb.suspend(|| println!("{l}"));
         }
     })
-    .map_err(|e| e.to_string())?;
+    .map_err(CliError::runtime)?;
     pb.finish_and_clear();
     let wall_s = wall.elapsed().as_secs_f64();
     let header = format!(
@@ -123,8 +124,10 @@ pub fn run(a: &DemoArgs) -> Result<ExitCode, super::CliError> {
         a.script.display()
     );
     let yaml = got.to_yaml(&header);
-    std::fs::write(&a.out, &yaml)
-        .map_err(|e| super::CliError::runtime(format!("cannot write {}: {e}", a.out.display())))?;
+    std::fs::write(&a.out, &yaml).map_err(CliError::runtime_in(format!(
+        "cannot write {}",
+        a.out.display()
+    )))?;
     for d in &got.demos {
         match &d.observed {
             None => println!(

@@ -36,8 +36,11 @@ fn bar(total: u64) -> indicatif::ProgressBar {
 
 /// Runs the benchmark and prints `ik <chain>: success <S>% mean <M> ms median <D> ms (<N> samples)`
 /// per arm on stdout, with a progress bar on stderr.
-pub fn bench_ik(args: &BenchIkArgs) -> Result<(), Box<dyn std::error::Error>> {
-    let arms = teamtree_kinematics::bench::bench_arms(args.urdf.as_deref())?.len() as u64;
+pub fn bench_ik(args: &BenchIkArgs) -> Result<(), super::CliError> {
+    // The model is the user's (--urdf) or the built-in one: what fails to load is input.
+    let arms = teamtree_kinematics::bench::bench_arms(args.urdf.as_deref())
+        .map_err(super::CliError::input)?
+        .len() as u64;
     let pb = bar(arms * args.samples as u64);
     let mut done_before = 0u64;
     let mut last_chain = String::new();
@@ -51,12 +54,9 @@ pub fn bench_ik(args: &BenchIkArgs) -> Result<(), Box<dyn std::error::Error>> {
         }
         pb.set_position(done_before + done as u64);
     };
-    let lines = teamtree_kinematics::bench_ik(
-        args.urdf.as_deref(),
-        args.samples,
-        args.seed,
-        &mut progress,
-    )?;
+    let lines =
+        teamtree_kinematics::bench_ik(args.urdf.as_deref(), args.samples, args.seed, &mut progress)
+            .map_err(super::CliError::runtime)?;
     pb.finish_and_clear();
     let mut doc = serde_json::json!({
         "ik": lines.iter().map(|l| serde_json::json!({
@@ -87,9 +87,10 @@ pub fn bench_ik(args: &BenchIkArgs) -> Result<(), Box<dyn std::error::Error>> {
             samples,
             args.seed,
             &mut progress,
-        )?;
+        )
+        .map_err(super::CliError::runtime)?;
         pb.finish_and_clear();
-        let place = teamtree_kinematics::bench_place()?;
+        let place = teamtree_kinematics::bench_place().map_err(super::CliError::runtime)?;
         if !args.json {
             for line in &lines {
                 println!("{line}");

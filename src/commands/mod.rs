@@ -25,22 +25,33 @@ pub mod twin;
 pub mod view;
 
 /// Read a tree given as notation on the command line or as a file (notation or YAML).
-pub fn load_tree(arg: &str) -> Result<teamtree_tree::Node, String> {
+pub fn load_tree(arg: &str) -> Result<teamtree_tree::Node, CliError> {
     let path = std::path::Path::new(arg);
-    if !arg.trim_start().starts_with('(') && path.exists() {
-        let text = std::fs::read_to_string(path).map_err(|e| format!("cannot read {arg}: {e}"))?;
-        teamtree_tree::load(&text, arg).map_err(|e| e.to_string())
-    } else if arg.trim_start().starts_with('(') {
-        teamtree_tree::load(arg, "<argument>").map_err(|e| e.to_string())
+    if arg.trim_start().starts_with('(') {
+        teamtree_tree::load(arg, "<argument>").map_err(CliError::input)
+    } else if path.exists() {
+        let text = std::fs::read_to_string(path)
+            .map_err(CliError::input_in(format!("cannot read {arg}")))?;
+        teamtree_tree::load(&text, arg).map_err(CliError::input)
     } else {
-        Err(format!(
-            "'{arg}' is neither a file nor a tree in notation (a tree starts with '(')"
-        ))
+        Err(
+            format!("'{arg}' is neither a file nor a tree in notation (a tree starts with '(')")
+                .into(),
+        )
     }
 }
 
 /// An error as it came, with what caused it (`source()`), kept up to main.
 pub type Source = Box<dyn std::error::Error + Send + Sync>;
+
+/// What a command was doing when an error came; the error is its source.
+#[derive(Debug, thiserror::Error)]
+#[error("{what}")]
+pub struct Doing {
+    what: String,
+    #[source]
+    source: Source,
+}
 
 /// Why a command failed, for its exit code: the input (usage, a malformed file, an unknown
 /// name: 2) or the machine (a device, the network, the disk: 3). A message alone is bad input.
@@ -61,6 +72,28 @@ impl CliError {
     /// A failure of the machine (device, network, disk), not of what the user gave.
     pub fn runtime(e: impl Into<Source>) -> CliError {
         CliError::Runtime(e.into())
+    }
+
+    /// Bad input found while doing `what`, for `map_err`: the error stays its source.
+    pub fn input_in<E: Into<Source>>(what: impl Into<String>) -> impl FnOnce(E) -> CliError {
+        let what = what.into();
+        move |e| {
+            CliError::input(Doing {
+                what,
+                source: e.into(),
+            })
+        }
+    }
+
+    /// A failure of the machine while doing `what`, for `map_err`: the error stays its source.
+    pub fn runtime_in<E: Into<Source>>(what: impl Into<String>) -> impl FnOnce(E) -> CliError {
+        let what = what.into();
+        move |e| {
+            CliError::runtime(Doing {
+                what,
+                source: e.into(),
+            })
+        }
     }
 
     pub fn exit_code(&self) -> u8 {
@@ -110,27 +143,37 @@ impl std::fmt::Display for CliError {
     }
 }
 
-/// A run's error, by whose it is: the scenario and the files it names are input; the twin,
-/// a device, the network and the recording are the machine.
-pub fn run_error(e: teamtree::run::RunError) -> CliError {
-    use teamtree::run::RunError;
-    match e {
-        RunError::Scenario { .. } | RunError::Io { .. } | RunError::NotAvailable { .. } => {
-            CliError::input(e)
-        }
-        RunError::Twin(_)
-        | RunError::Device { .. }
-        | RunError::Network(_)
-        | RunError::Record(_) => CliError::runtime(e),
+/// A command's error says what its inner error says, so its causes are the inner one's.
+impl std::error::Error for CliError {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        self.inner().source()
     }
 }
 
-/// The live view's error: an address refused by the rules is input, a failed bind the machine.
-pub fn view_error(e: teamtree_view::ViewError) -> CliError {
-    match e {
-        teamtree_view::ViewError::NotLoopback { .. } => CliError::input(e),
-        _ => CliError::runtime(e),
-    }
+/// Whose each error of the library's modules is: the machine's unless it says it is the input's.
+macro_rules! by_kind {
+    ($($t:ty => $input:expr),* $(,)?) => {$(
+        impl From<$t> for CliError {
+            fn from(e: $t) -> CliError {
+                let is_input: fn(&$t) -> bool = $input;
+                if is_input(&e) {
+                    CliError::input(e)
+                } else {
+                    CliError::runtime(e)
+                }
+            }
+        }
+    )*};
+}
+
+by_kind! {
+    teamtree::calibrate::CalibrateError => |e| e.is_input(),
+    teamtree::twin::ServeError => |e| e.is_input(),
+    teamtree::lab::DeviceError => |_| false,
+    teamtree::lab::LabError => |e| !matches!(e, teamtree::lab::LabError::World(_)),
+    teamtree::run::RunError => |e| e.is_input(),
+    // An address the rules refuse is input; a failed bind is the machine's.
+    teamtree_view::ViewError => |e| matches!(e, teamtree_view::ViewError::NotLoopback { .. }),
 }
 
 #[cfg(test)]
@@ -172,5 +215,54 @@ mod cli_error_tests {
         let e = CliError::from("--loss 2 must be within 0..1");
         assert_eq!(e.chain(), ["--loss 2 must be within 0..1"]);
         assert_eq!(e.exit_code(), 2);
+    }
+
+    /// The library's errors reach main whole: what they were doing, then the driver's,
+    /// the solver's or the file's error as its cause; the exit code from the kind.
+    #[test]
+    fn library_errors_keep_their_cause_and_say_whose_they_are() {
+        use teamtree::calibrate::CalibrateError;
+        use teamtree::lab::DeviceError;
+        let timeout = teamtree_hal::HalError::Timeout {
+            what: "the robot's state".into(),
+            after: std::time::Duration::from_secs(20),
+        };
+        let e = CliError::from(DeviceError::NotReady {
+            device: "Baxter".into(),
+            source: timeout.clone(),
+        });
+        assert_eq!(e.exit_code(), 3);
+        assert_eq!(e.chain(), ["Baxter", &timeout.to_string()]);
+        // Through the calibration the device's error keeps both causes.
+        let e = CliError::from(CalibrateError::from(DeviceError::NotReady {
+            device: "Baxter".into(),
+            source: timeout.clone(),
+        }));
+        assert_eq!((e.exit_code(), e.chain().len()), (3, 2));
+        let e = CliError::from(CalibrateError::Rig("no camera 'kinect2'".into()));
+        assert_eq!(
+            (e.exit_code(), e.chain()),
+            (2, vec!["no camera 'kinect2'".to_string()])
+        );
+        let missing = teamtree_kinematics::FrameTree::new("base")
+            .transform("kinect", "table")
+            .expect_err("an empty tree has no kinect");
+        let e = CliError::from(CalibrateError::frames(
+            "frames.yaml: no calibration of 'kinect'",
+        )(missing.clone()));
+        assert_eq!(e.exit_code(), 2);
+        assert_eq!(
+            e.chain(),
+            [
+                "frames.yaml: no calibration of 'kinect'",
+                &missing.to_string()
+            ]
+        );
+        let write = teamtree::twin::ServeError::write(std::path::Path::new("/nope/world.yaml"))(
+            std::io::Error::new(std::io::ErrorKind::NotFound, "no such folder"),
+        );
+        let e = CliError::from(write);
+        assert_eq!(e.exit_code(), 3);
+        assert_eq!(e.chain(), ["/nope/world.yaml", "no such folder"]);
     }
 }

@@ -4,6 +4,7 @@
 
 mod twin_reach;
 
+use super::CliError;
 use std::process::ExitCode;
 
 use teamtree_intent::reach::{run_reaches, ReachConfig};
@@ -100,13 +101,13 @@ fn parse_size(s: &str) -> Result<(u32, u32), String> {
     Ok((w, h))
 }
 
-pub fn bench_perception(a: &BenchPerceptionArgs) -> Result<ExitCode, String> {
+pub fn bench_perception(a: &BenchPerceptionArgs) -> Result<ExitCode, CliError> {
     let sizes = a
         .sizes
         .iter()
         .map(|s| parse_size(s))
         .collect::<Result<Vec<_>, _>>()?;
-    set_opencv_threads(a.threads).map_err(|e| e.to_string())?;
+    set_opencv_threads(a.threads).map_err(CliError::runtime)?;
     let hand = HandConfig {
         downscale: a.downscale,
         ..HandConfig::default()
@@ -116,7 +117,7 @@ pub fn bench_perception(a: &BenchPerceptionArgs) -> Result<ExitCode, String> {
     }
     let mut pipelines = Vec::new();
     for (w, h) in sizes {
-        for f in bench_all(w, h, a.frames.max(1), hand.clone()).map_err(|e| e.to_string())? {
+        for f in bench_all(w, h, a.frames.max(1), hand.clone()).map_err(CliError::runtime)? {
             pipelines.push(serde_json::json!({
                 "pipeline": f.pipeline,
                 "width": f.width,
@@ -145,7 +146,7 @@ pub fn bench_perception(a: &BenchPerceptionArgs) -> Result<ExitCode, String> {
     Ok(ExitCode::SUCCESS)
 }
 
-pub fn bench_intent(a: &BenchIntentArgs) -> Result<ExitCode, String> {
+pub fn bench_intent(a: &BenchIntentArgs) -> Result<ExitCode, CliError> {
     let intent = IntentConfig {
         started_lead: a.started_lead,
         started_sim: a.started_sim,
@@ -157,7 +158,7 @@ pub fn bench_intent(a: &BenchIntentArgs) -> Result<ExitCode, String> {
     let mut runs = Vec::new();
     for &noise in &a.noise {
         if !(noise.is_finite() && noise >= 0.0) {
-            return Err(format!("--noise: {noise} is not a non-negative number"));
+            return Err(format!("--noise: {noise} is not a non-negative number").into());
         }
         let cfg = ReachConfig {
             reaches: a.reaches,
@@ -166,7 +167,7 @@ pub fn bench_intent(a: &BenchIntentArgs) -> Result<ExitCode, String> {
             noise,
             ..ReachConfig::default()
         };
-        let (s, _) = run_reaches(&cfg, intent).map_err(|e| e.to_string())?;
+        let (s, _) = run_reaches(&cfg, intent).map_err(CliError::runtime)?;
         let mut run = summary_json(&s);
         run["noise_m"] = serde_json::json!(noise);
         runs.push(run);
@@ -191,7 +192,7 @@ pub fn bench_intent(a: &BenchIntentArgs) -> Result<ExitCode, String> {
     Ok(ExitCode::SUCCESS)
 }
 
-fn bench_intent_twin(a: &BenchIntentArgs, intent: IntentConfig) -> Result<ExitCode, String> {
+fn bench_intent_twin(a: &BenchIntentArgs, intent: IntentConfig) -> Result<ExitCode, CliError> {
     let (width, height) = parse_size(&a.camera).map_err(|e| e.replace("--sizes", "--camera"))?;
     let cfg = twin_reach::TwinReachConfig {
         reaches: a.reaches,

@@ -16,11 +16,11 @@ use teamtree_intent::ObjectStatus;
 use teamtree_runtime::{svg, Agent, PeerMessage, Timeline};
 use teamtree_tree::{FlatTree, NodeId};
 
-use super::{view_error, CliError};
+use super::CliError;
 use teamtree::run::live::Live;
 use teamtree::run::tf::{self, RunFrames};
 use teamtree::run::{
-    run_scenario, Hold, Line, Observer, ObserverError, Scenario, SpeechFile, Turn,
+    run_scenario, AnswerFailure, Hold, Line, Observer, ObserverError, Scenario, SpeechFile, Turn,
 };
 
 /// Run a whole scenario on the twin, headless: Baxter's arms and simulated people as agents,
@@ -345,8 +345,11 @@ impl Observer for Console {
     }
 }
 
-fn write_file(path: &Path, text: &str) -> Result<(), String> {
-    std::fs::write(path, text).map_err(|e| format!("cannot write {}: {e}", path.display()))
+fn write_file(path: &Path, text: &str) -> Result<(), CliError> {
+    std::fs::write(path, text).map_err(CliError::runtime_in(format!(
+        "cannot write {}",
+        path.display()
+    )))
 }
 
 /// The live view's settings, checked before anything starts.
@@ -373,7 +376,7 @@ fn start_live(
         a.pace,
         people,
     )
-    .map_err(view_error)?;
+    .map_err(CliError::from)?;
     eprintln!("live view: {}  token: {}", live.url(), live.token());
     Ok(live)
 }
@@ -387,15 +390,16 @@ fn load_scenario(a: &RunArgs) -> Result<(Scenario, Option<Live>), CliError> {
     };
     check_serve(a)?;
     let mut live: Option<Live> = None;
-    let mut answer =
-        |tree: &teamtree_tree::Node, person: &str, question: &str| -> Result<String, String> {
-            if live.is_none() {
-                let l = start_live(a, addr, FlatTree::new(tree), &[]).map_err(|e| e.to_string())?;
-                live = Some(l);
-            }
-            let l = live.as_mut().ok_or("the live view did not start")?;
-            l.ask("robot", person, question)
-        };
+    let mut answer = |tree: &teamtree_tree::Node,
+                      person: &str,
+                      question: &str|
+     -> Result<String, AnswerFailure> {
+        if live.is_none() {
+            live = Some(start_live(a, addr, FlatTree::new(tree), &[])?);
+        }
+        let l = live.as_mut().ok_or("the live view did not start")?;
+        Ok(l.ask("robot", person, question)?)
+    };
     let scenario = Scenario::load_answering(&a.scenario, &mut answer).map_err(CliError::input)?;
     if let Some(l) = &live {
         l.show_tree(std::sync::Arc::new(scenario.tree.clone()));
@@ -445,7 +449,7 @@ pub fn run(a: &RunArgs) -> Result<ExitCode, CliError> {
     let frames = match bag.as_ref() {
         Some(_) => {
             let sides: Vec<_> = scenario.sides.iter().map(|(_, s)| *s).collect();
-            Some(RunFrames::baxter(&sides, scenario.file.table)?)
+            Some(RunFrames::baxter(&sides, scenario.file.table).map_err(CliError::runtime)?)
         }
         None => None,
     };
@@ -464,7 +468,7 @@ pub fn run(a: &RunArgs) -> Result<ExitCode, CliError> {
                 node_name: "run".into(),
                 ..RosLink::default()
             })
-            .map_err(|e| CliError::runtime(format!("--ros-domain {domain_id}: {e}")))?,
+            .map_err(CliError::runtime_in(format!("--ros-domain {domain_id}")))?,
         ),
         None => None,
     };
@@ -501,7 +505,7 @@ pub fn run(a: &RunArgs) -> Result<ExitCode, CliError> {
     if !scenario.conversation.is_empty() && !a.json {
         println!("{:>8.2}s  robot    runs {}", 0.0, scenario.tree.canonical);
     }
-    let report = run_scenario(&scenario, a.seed, &mut console).map_err(super::run_error)?;
+    let report = run_scenario(&scenario, a.seed, &mut console).map_err(CliError::from)?;
     let wall_s = wall.elapsed().as_secs_f64();
     if let Some(live) = console.live.as_mut() {
         eprintln!(

@@ -304,7 +304,7 @@ fn session(a: &RunArgs) -> Result<ExitCode, CliError> {
                 a.serve_remote,
                 desk.token.clone(),
             )
-            .map_err(super::view_error)?;
+            .map_err(CliError::from)?;
             eprintln!(
                 "participant {}: the pages are at http://{}{}",
                 participant.code,
@@ -397,9 +397,11 @@ const FAREWELL: Duration = Duration::from_secs(10);
 type AnswersFile = BTreeMap<String, serde_json::Value>;
 
 fn answers_file(path: &Path) -> Result<AnswersFile, CliError> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| CliError::input(format!("cannot read {}: {e}", path.display())))?;
-    serde_saphyr::from_str(&text).map_err(|e| CliError::input(format!("{}: {e}", path.display())))
+    let text = std::fs::read_to_string(path).map_err(CliError::input_in(format!(
+        "cannot read {}",
+        path.display()
+    )))?;
+    serde_saphyr::from_str(&text).map_err(CliError::input_in(path.display().to_string()))
 }
 
 /// A page's form from the answers file.

@@ -116,8 +116,9 @@ pub fn run(a: &TwinArgs) -> Result<ExitCode, super::CliError> {
     let frames_out = frames_out.clone().or_else(|| beside("frames.yaml"));
     let stop = Arc::new(AtomicBool::new(false));
     for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
-        signal_hook::flag::register(sig, stop.clone())
-            .map_err(|e| super::CliError::runtime(format!("cannot handle signal {sig}: {e}")))?;
+        signal_hook::flag::register(sig, stop.clone()).map_err(super::CliError::runtime_in(
+            format!("cannot handle signal {sig}"),
+        ))?;
     }
     let networks = if only_network.is_empty() {
         String::new()

@@ -20,7 +20,7 @@ use teamtree_runtime::PeerMessage;
 use teamtree_tree::FlatTree;
 use teamtree_view::{Feed, ObjectRow, Recorded, ViewServer};
 
-use crate::commands::{load_tree, view_error, CliError};
+use crate::commands::{load_tree, CliError};
 
 /// A run's events at their run times.
 type Timeline = Vec<(f64, Recorded)>;
@@ -98,7 +98,7 @@ pub fn run(a: &ViewArgs) -> Result<ExitCode, CliError> {
 }
 
 fn start(a: &ViewArgs, feed: Arc<Feed>) -> Result<ViewServer, CliError> {
-    let server = ViewServer::start(feed, a.serve, a.serve_remote).map_err(view_error)?;
+    let server = ViewServer::start(feed, a.serve, a.serve_remote).map_err(CliError::from)?;
     eprintln!("live view: {}  token: {}", server.url(), server.token);
     Ok(server)
 }
@@ -129,7 +129,7 @@ fn watch_domain(
         only_networks: a.only_network.clone(),
         ..DdsConfig::default()
     })
-    .map_err(|e| CliError::runtime(format!("--ros-domain {domain}: {e}")))?;
+    .map_err(CliError::runtime_in(format!("--ros-domain {domain}")))?;
     let feed = Feed::new(tree);
     feed.watch_only();
     let _server = start(a, feed.clone())?;
@@ -176,7 +176,7 @@ struct JointStates {
 const JOINTS_EVERY: Duration = Duration::from_millis(250);
 
 impl JointStates {
-    fn open(link: &RosLink) -> Result<JointStates, String> {
+    fn open(link: &RosLink) -> Result<JointStates, CliError> {
         let reader = teamtree_drivers::baxter::topics::JointStateReader::open(
             &teamtree_drivers::baxter::BaxterDds {
                 domain_id: link.domain_id,
@@ -184,7 +184,7 @@ impl JointStates {
             },
             "teamtree_view_joints",
         )
-        .map_err(|e| e.to_string())?;
+        .map_err(CliError::runtime)?;
         Ok(JointStates {
             reader,
             latest: BTreeMap::new(),
@@ -365,14 +365,14 @@ impl TeamWatch {
         addr: SocketAddr,
         allow_remote: bool,
         controls: bool,
-    ) -> Result<TeamWatch, String> {
+    ) -> Result<TeamWatch, CliError> {
         let feed = Feed::new(tree);
         if !controls {
             feed.watch_only();
         }
         let t0 = Instant::now();
         let server =
-            ViewServer::start(feed.clone(), addr, allow_remote).map_err(|e| e.to_string())?;
+            ViewServer::start(feed.clone(), addr, allow_remote).map_err(CliError::runtime)?;
         let stop = Arc::new(AtomicBool::new(false));
         let (ready_tx, ready) = std::sync::mpsc::channel();
         let stopping = stop.clone();
@@ -398,11 +398,11 @@ impl TeamWatch {
                     std::thread::sleep(Duration::from_millis(50));
                 }
             })
-            .map_err(|e| format!("the live view's DDS reader: {e}"))?;
+            .map_err(CliError::runtime_in("the live view's DDS reader"))?;
         ready
             .recv()
             .map_err(|_| "the live view's DDS reader ended at start".to_string())?
-            .map_err(|e| format!("the live view's DDS reader: {e}"))?;
+            .map_err(CliError::runtime_in("the live view's DDS reader"))?;
         Ok(TeamWatch {
             server,
             answers: Default::default(),
@@ -514,8 +514,8 @@ impl Drop for TeamWatch {
 fn replay_of(
     bag: &Path,
     given: Option<Arc<FlatTree>>,
-) -> Result<(Arc<FlatTree>, Timeline), String> {
-    let (scan, messages) = read_bag(bag).map_err(|e| e.to_string())?;
+) -> Result<(Arc<FlatTree>, Timeline), CliError> {
+    let (scan, messages) = read_bag(bag).map_err(CliError::input)?;
     let recorded = scan
         .metadata
         .get(BAG_METADATA)
@@ -523,7 +523,7 @@ fn replay_of(
         .map(|t| {
             teamtree_tree::load(t, &format!("{} (metadata)", bag.display()))
                 .map(|n| Arc::new(FlatTree::new(&n)))
-                .map_err(|e| e.to_string())
+                .map_err(CliError::input)
         })
         .transpose()?;
     let tree = given.or(recorded).ok_or_else(|| {
@@ -532,7 +532,7 @@ fn replay_of(
             bag.display()
         )
     })?;
-    let reg = teamtree_drivers::bag::full_registry().map_err(|e| e.to_string())?;
+    let reg = teamtree_drivers::bag::full_registry().map_err(CliError::runtime)?;
     let topics: BTreeMap<u16, &str> = scan
         .channels
         .values()
@@ -599,7 +599,8 @@ fn replay_of(
                 "none of the {other_tree} peer states in {} runs the tree given (hash {:016x})",
                 bag.display(),
                 tree.hash
-            ));
+            )
+            .into());
         }
         eprintln!("{other_tree} peer state(s) of another tree are not shown");
     }

@@ -228,7 +228,7 @@ impl Readiness {
 }
 
 /// Connect, listen for `window`, and judge.
-pub fn check(lab: &LabConfig, window: Duration) -> Result<Readiness, String> {
+pub fn check(lab: &LabConfig, window: Duration) -> Result<Readiness, super::DeviceError> {
     let mut rows = calibration_rows(lab);
     let robot = BaxterRobot::connect(BaxterConfig {
         dds: BaxterDds {
@@ -239,7 +239,7 @@ pub fn check(lab: &LabConfig, window: Duration) -> Result<Readiness, String> {
         settings: None,
         ..BaxterConfig::default()
     })
-    .map_err(|e| format!("Baxter driver: {e}"))?;
+    .map_err(super::devices::open("Baxter driver"))?;
     let cameras = lab
         .cameras
         .iter()

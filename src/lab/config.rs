@@ -203,6 +203,7 @@ pub struct LabConfig {
 
 /// A lab file that cannot be used, with where and why.
 #[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
 pub enum LabError {
     #[error("{path}: {source}")]
     Read {
@@ -217,6 +218,17 @@ pub enum LabError {
         field: String,
         reason: String,
     },
+    /// The frames file the lab names: unreadable, or without a frame the lab needs.
+    #[error("{path}: {what}")]
+    Frames {
+        path: String,
+        what: String,
+        #[source]
+        source: Box<teamtree_kinematics::KinematicsError>,
+    },
+    /// The world file's objects.
+    #[error("the world file's objects")]
+    World(#[source] teamtree_hal::HalError),
 }
 
 fn unique<'a>(

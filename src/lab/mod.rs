@@ -9,3 +9,4 @@ pub mod person;
 
 pub use check::{check, Readiness, Row};
 pub use config::{BoardEntry, CameraEntry, LabConfig, LabError};
+pub use devices::DeviceError;

@@ -14,7 +14,16 @@ use teamtree_kinematics::nalgebra::Isometry3;
 use teamtree_kinematics::FrameTree;
 use teamtree_perception::{BlobSpec, CameraWorld, MarkerDetector};
 
-use super::config::{CameraEntry, LabConfig, MarkersEntry};
+use super::config::{CameraEntry, LabConfig, LabError, MarkersEntry};
+use super::devices::DeviceError;
+
+fn invalid(path: &str, field: &str, reason: impl Into<String>) -> LabError {
+    LabError::Invalid {
+        path: path.into(),
+        field: field.into(),
+        reason: reason.into(),
+    }
+}
 
 /// Smallest colour blob that counts as an object (pixels at 320x240).
 pub const MIN_BLOB_PX: f64 = 40.0;
@@ -39,11 +48,15 @@ pub fn person_view(
     world: &StaticWorld,
     person: &str,
     camera: Option<&str>,
-) -> Result<CameraView, String> {
+) -> Result<CameraView, LabError> {
     if !lab.people.is_empty() && !lab.people.iter().any(|p| p == person) {
-        return Err(format!(
-            "{lab_path}: people does not list '{person}' (it lists {})",
-            lab.people.join(", ")
+        return Err(invalid(
+            lab_path,
+            "people",
+            format!(
+                "does not list '{person}' (it lists {})",
+                lab.people.join(", ")
+            ),
         ));
     }
     camera_view(lab, lab_path, world, camera)
@@ -57,50 +70,73 @@ pub fn camera_view(
     lab_path: &str,
     world: &StaticWorld,
     camera: Option<&str>,
-) -> Result<CameraView, String> {
+) -> Result<CameraView, LabError> {
     let cam = match camera {
         Some(name) => lab
             .cameras
             .iter()
             .find(|c| c.name == name)
-            .ok_or_else(|| format!("{lab_path}: no camera '{name}' in cameras"))?,
+            .ok_or_else(|| invalid(lab_path, "cameras", format!("no camera '{name}'")))?,
         None => lab
             .cameras
             .iter()
             .find(|c| c.depth.is_some())
             .ok_or_else(|| {
-                format!("{lab_path}: no camera with depth to see the table with (cameras: depth: TOPIC)")
+                invalid(
+                    lab_path,
+                    "cameras",
+                    "no camera with depth to see the table with (cameras: depth: TOPIC)",
+                )
             })?,
     };
     if cam.depth.is_none() {
-        return Err(format!(
-            "{lab_path}: camera '{}' has no depth; the hand and the objects need it",
-            cam.name
+        return Err(invalid(
+            lab_path,
+            "cameras",
+            format!(
+                "camera '{}' has no depth; the hand and the objects need it",
+                cam.name
+            ),
         ));
     }
     let frames_path = lab.frames.as_ref().ok_or_else(|| {
-        format!("{lab_path}: no frames file (the camera's calibration from teamtree calibrate)")
-    })?;
-    let frames = FrameTree::load(frames_path).map_err(|e| e.to_string())?;
-    let table_from_camera = frames.transform(&cam.frame(), world.frame()).map_err(|e| {
-        format!(
-            "{}: the camera frame '{}' in the world's frame '{}': {e}",
-            frames_path.display(),
-            cam.frame(),
-            world.frame()
+        invalid(
+            lab_path,
+            "frames",
+            "no frames file (the camera's calibration from teamtree calibrate)",
         )
     })?;
+    let frames_error = |what: String| {
+        let path = frames_path.display().to_string();
+        move |source| LabError::Frames {
+            path,
+            what,
+            source: Box::new(source),
+        }
+    };
+    let frames = FrameTree::load(frames_path).map_err(frames_error("cannot be used".into()))?;
+    let table_from_camera = frames
+        .transform(&cam.frame(), world.frame())
+        .map_err(frames_error(format!(
+            "the camera frame '{}' in the world's frame '{}'",
+            cam.frame(),
+            world.frame()
+        )))?;
     let names = world.names();
     for o in &lab.objects {
         if !names.contains(&o.name) {
-            return Err(format!(
-                "{lab_path}: object '{}' is not in the world file (it has {})",
-                o.name,
-                names.join(", ")
+            return Err(invalid(
+                lab_path,
+                "objects",
+                format!(
+                    "object '{}' is not in the world file (it has {})",
+                    o.name,
+                    names.join(", ")
+                ),
             ));
         }
     }
-    let observed = world.objects().map_err(|e| e.to_string())?;
+    let observed = world.objects().map_err(LabError::World)?;
     let objects = observed
         .iter()
         .map(|o| {
@@ -137,10 +173,12 @@ impl CameraView {
         link: &RosLink,
         world: &StaticWorld,
         person: &str,
-    ) -> Result<Arc<CameraWorld>, String> {
+    ) -> Result<Arc<CameraWorld>, DeviceError> {
         let camera = super::devices::camera(&self.camera, link)?;
-        let fail =
-            |e: teamtree_perception::PerceptionError| format!("camera {}: {e}", self.camera.name);
+        let fail = |source| DeviceError::Perception {
+            device: format!("camera {}", self.camera.name),
+            source,
+        };
         let mut seen = CameraWorld::new(
             Arc::new(camera),
             world.frame(),

@@ -32,9 +32,11 @@ pub use backend::{
 };
 pub use engine::{run_on_twin, run_on_twin_seeing};
 pub use engine::{run_scenario, Hold, Observer, ObserverError, Quiet, PICTURE_EVERY};
-pub use error::RunError;
+pub use error::{RequestError, RunError};
 pub use report::Line;
 pub use report::{ExecOutcome, RunReport, Sighting, Turn};
-pub use scenario::{AllocationMode, Answerer, Backend, CameraMode, Scenario, SpeechFile};
+pub use scenario::{
+    AllocationMode, AnswerFailure, Answerer, Backend, CameraMode, Scenario, SpeechFile,
+};
 pub use teamtree_executor::PLACED_WITHIN;
 pub use yardstick::{yardstick, Yardstick};

@@ -7,7 +7,7 @@ use serde::Deserialize;
 use teamtree_sim::{Point, Side};
 use teamtree_tree::{yaml::YamlNode, FlatTree};
 
-use super::error::RunError;
+use super::error::{RequestError, RunError};
 
 /// A scenario as the YAML file holds it.
 #[derive(Debug, Clone, Deserialize)]
@@ -455,8 +455,12 @@ impl Scenario {
                 .map_err(|e| bad("tree".into(), e.to_string()))?,
             (None, Some(r)) => {
                 let objects: Vec<String> = file.objects.iter().map(|o| o.name.clone()).collect();
-                choose_from_request(r, &objects, source, &mut conversation, answer)
-                    .map_err(|e| bad("request".into(), e))?
+                choose_from_request(r, &objects, source, &mut conversation, answer).map_err(
+                    |e| RunError::Request {
+                        source_name: source.to_string(),
+                        source: Box::new(e),
+                    },
+                )?
             }
             (Some(_), Some(_)) => {
                 return Err(bad(
@@ -695,7 +699,11 @@ impl Scenario {
 /// Who answers a request's refinement questions: given the chosen skill's tree, who made the
 /// request and the question, their answer (an error ends the request, e.g. a stop from the
 /// page).
-pub type Answerer<'a> = dyn FnMut(&teamtree_tree::Node, &str, &str) -> Result<String, String> + 'a;
+pub type Answerer<'a> =
+    dyn FnMut(&teamtree_tree::Node, &str, &str) -> Result<String, AnswerFailure> + 'a;
+
+/// Why no answer came (the page stopped the run, the live view would not start).
+pub type AnswerFailure = Box<dyn std::error::Error + Send + Sync>;
 
 /// Choose a skill for the request with the semantic memory, then refine it with the person's
 /// answers (seed chapter 7 and its future work): the tree that comes out is what runs. The
@@ -706,7 +714,7 @@ fn choose_from_request(
     source: &str,
     conversation: &mut Vec<(String, String)>,
     mut answer: Option<&mut Answerer<'_>>,
-) -> Result<teamtree_tree::Node, String> {
+) -> Result<teamtree_tree::Node, RequestError> {
     use teamtree_semantic::{
         choose, Aggregation, DialogueOutcome, MemoryConfig, Method, RefineDialogue, Selection,
         SemanticMemory, SkillSet, Turn,
@@ -715,8 +723,8 @@ fn choose_from_request(
         .parent()
         .unwrap_or(std::path::Path::new("."));
     let path = base.join(&r.skills);
-    let skills = SkillSet::load(&path).map_err(|e| e.to_string())?;
-    let memory = SemanticMemory::load(&MemoryConfig::default()).map_err(|e| e.to_string())?;
+    let skills = SkillSet::load(&path)?;
+    let memory = SemanticMemory::load(&MemoryConfig::default())?;
     conversation.push((r.by.clone(), r.utterance.clone()));
     let method = match r.method {
         RequestMethod::Seed => Method::Seed,
@@ -725,18 +733,20 @@ fn choose_from_request(
     };
     let embedding = match method {
         Method::Seed => None,
-        _ => Some(teamtree_embed::SkillEmbedding::load(None, &skills).map_err(|e| e.to_string())?),
+        _ => Some(teamtree_embed::SkillEmbedding::load(None, &skills)?),
     };
     let selection = match &embedding {
         Some(e) => e.selection(method, Aggregation::Mean),
         None => Selection::seed(Aggregation::Mean),
     };
-    let choice =
-        choose(&memory, &skills, &r.utterance, objects, &selection).map_err(|e| e.to_string())?;
-    let skill = skills
-        .skills
-        .get(choice.skill)
-        .ok_or_else(|| format!("skill {} is not in {}", choice.skill, path.display()))?;
+    let choice = choose(&memory, &skills, &r.utterance, objects, &selection)?;
+    let skill = skills.skills.get(choice.skill).ok_or_else(|| {
+        RequestError::Dialogue(format!(
+            "skill {} is not in {}",
+            choice.skill,
+            path.display()
+        ))
+    })?;
     let mut dialogue =
         RefineDialogue::new(skill, &choice.tree, std::slice::from_ref(&choice.object));
     let mut answers = r.answers.iter();
@@ -745,7 +755,7 @@ fn choose_from_request(
         match turn {
             Turn::Ask(q) => {
                 let a = match answer.as_mut() {
-                    Some(ask) => ask(&choice.tree, &r.by, &q)?,
+                    Some(ask) => ask(&choice.tree, &r.by, &q).map_err(RequestError::Answer)?,
                     None => answers.next().cloned().unwrap_or_default(),
                 };
                 conversation.push(("robot".into(), q));
@@ -760,8 +770,14 @@ fn choose_from_request(
                 turn = dialogue.answer(&a);
             }
             Turn::Done(DialogueOutcome::Run { tree, .. }) => return Ok(tree),
-            Turn::Done(other) => return Err(format!("the person declined: {other:?}")),
+            Turn::Done(other) => {
+                return Err(RequestError::Dialogue(format!(
+                    "the person declined: {other:?}"
+                )))
+            }
         }
     }
-    Err("the refinement dialogue did not end".into())
+    Err(RequestError::Dialogue(
+        "the refinement dialogue did not end".into(),
+    ))
 }

@@ -33,11 +33,11 @@ pub struct RunFrames {
 
 impl RunFrames {
     /// Baxter with the arms of `sides` moving, the table at `table` in its base.
-    pub fn baxter(sides: &[Side], table: Point) -> Result<RunFrames, String> {
+    pub fn baxter(sides: &[Side], table: Point) -> Result<RunFrames, teamtree_urdf::UrdfError> {
         let model = teamtree_urdf::baxter();
         let mut driven = BTreeSet::new();
         for side in sides {
-            let chain = model.arm(side.chain()).map_err(|e| e.to_string())?;
+            let chain = model.arm(side.chain())?;
             driven.extend(chain.segments.iter().map(|s| s.joint.clone()));
         }
         Ok(RunFrames {

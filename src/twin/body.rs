@@ -11,6 +11,8 @@ use teamtree_drivers::emulator::{Body, Fingers};
 use teamtree_hal::{Arm, Gripper, GripperStatus, JointTrajectory, MotionHandle, TrajectoryPoint};
 use teamtree_mujoco::{MjArm, MjGripper, MujocoTwin};
 
+use super::ServeError;
+
 /// The force 100 % stands for (N), as the driver's default gripper configuration.
 pub const MAX_FORCE_N: f64 = 35.0;
 
@@ -25,25 +27,26 @@ pub struct MujocoBody {
     finger_motion: [Option<Box<dyn MotionHandle>>; 2],
 }
 
-fn arm_err(e: impl std::fmt::Display) -> String {
-    e.to_string()
-}
-
 impl MujocoBody {
-    pub fn new(twin: Arc<MujocoTwin>) -> Result<MujocoBody, String> {
-        let arm = |s: Side| twin.arm(s.as_str()).map_err(arm_err);
-        let gripper = |s: Side| twin.gripper(s.as_str()).map_err(arm_err);
+    pub fn new(twin: Arc<MujocoTwin>) -> Result<MujocoBody, ServeError> {
+        let arm = |s: Side| twin.arm(s.as_str());
+        let gripper = |s: Side| twin.gripper(s.as_str());
         let arms = [arm(Side::Left)?, arm(Side::Right)?];
         let grippers = [gripper(Side::Left)?, gripper(Side::Right)?];
-        let order = |i: usize, s: Side| -> Result<Vec<usize>, String> {
+        let order = |i: usize, s: Side| -> Result<Vec<usize>, ServeError> {
             let names = arms[i].joint_names();
             limb_limits(s)
-                .map_err(arm_err)?
+                .map_err(ServeError::dds("the Baxter joint limits"))?
                 .iter()
                 .map(|l| {
-                    names.iter().position(|n| *n == l.name).ok_or_else(|| {
-                        format!("the twin's {s} arm has no joint {} ({names:?})", l.name)
-                    })
+                    names
+                        .iter()
+                        .position(|n| *n == l.name)
+                        .ok_or_else(|| ServeError::Joint {
+                            side: s,
+                            joint: l.name.clone(),
+                            names: names.iter().map(|n| n.to_string()).collect(),
+                        })
                 })
                 .collect()
         };

@@ -17,6 +17,7 @@ use teamtree_runtime::{Agent, AgentConfig, PeerMessage, Rng, Transport};
 use teamtree_sim::{Point, Twin};
 use teamtree_tree::{FlatTree, NodeId};
 
+use super::ServeError;
 use crate::run::person::{answer_of, fault_answers_of, Errand, ErrandKind, Person, PersonEvent};
 use crate::run::scenario::{Answer, HumanFile};
 use crate::run::Scenario;
@@ -54,9 +55,9 @@ struct TwinPerson {
 
 impl TwinPerson {
     /// The hand comes to the table; the scenario's `start_after` counts from now.
-    fn begin(&mut self, twin: &dyn Twin, now: Time) -> Result<(), String> {
+    fn begin(&mut self, twin: &dyn Twin, now: Time) -> Result<(), ServeError> {
         twin.add_hand(&self.spec.name, self.spec.rest)
-            .map_err(|e| e.to_string())?;
+            .map_err(ServeError::hand(&self.spec.name))?;
         let mut spec = self.spec.clone();
         spec.start_after += now.as_secs_f64();
         self.person = Some(Person::new(&spec, self.rng.clone(), None));
@@ -88,7 +89,7 @@ pub struct TwinPeople {
 
 impl TwinPeople {
     /// The people of `s` with their hands at rest on `twin`; `None` when it has none.
-    pub fn new(s: &Scenario, dds: &BaxterDds, seed: u64) -> Result<Option<TwinPeople>, String> {
+    pub fn new(s: &Scenario, dds: &BaxterDds, seed: u64) -> Result<Option<TwinPeople>, ServeError> {
         let humans = &s.file.agents.humans;
         if humans.is_empty() {
             return Ok(None);
@@ -114,7 +115,7 @@ impl TwinPeople {
             only_networks: dds.only_networks.clone(),
             ..DdsConfig::default()
         })
-        .map_err(|e| format!("the people's view of the team: {e}"))?;
+        .map_err(ServeError::dds("the people's view of the team"))?;
         let ears = RosListener::new(
             &SpeechTopics::default(),
             &RosLink {
@@ -124,7 +125,7 @@ impl TwinPeople {
                 security: None,
             },
         )
-        .map_err(|e| format!("the people's ears: {e}"))?;
+        .map_err(ServeError::dds("the people's ears"))?;
         let objects: Vec<String> = s.file.objects.iter().map(|o| o.name.clone()).collect();
         Ok(Some(TwinPeople {
             tree,
@@ -147,7 +148,7 @@ impl TwinPeople {
     }
 
     /// One step at the twin's time: hear the team and the robots, answer, act.
-    pub fn step(&mut self, twin: &dyn Twin) -> Result<(), String> {
+    pub fn step(&mut self, twin: &dyn Twin) -> Result<(), ServeError> {
         let now = twin.clock().now();
         self.watch_team(twin, now)?;
         self.listen(twin, now)?;
@@ -158,8 +159,8 @@ impl TwinPeople {
     /// What the robots claim, work on and finish, as everyone at the table sees it.
     /// A person takes in what the robots do a reaction time after it happens
     /// ([`REACTION`]); the messages wait that long.
-    fn watch_team(&mut self, twin: &dyn Twin, now: Time) -> Result<(), String> {
-        for m in self.team.drain().map_err(|e| e.to_string())? {
+    fn watch_team(&mut self, twin: &dyn Twin, now: Time) -> Result<(), ServeError> {
+        for m in self.team.drain().map_err(ServeError::Team)? {
             self.seen.push_back((now + REACTION, m));
         }
         let mut msgs = Vec::new();
@@ -184,8 +185,8 @@ impl TwinPeople {
 
     /// A collision question about what a person is on: they stop their hand, decide by their
     /// scenario's answers and, after answering, move on (yes) or go on (no).
-    fn listen(&mut self, twin: &dyn Twin, now: Time) -> Result<(), String> {
-        for line in self.ears.heard().map_err(|e| e.to_string())? {
+    fn listen(&mut self, twin: &dyn Twin, now: Time) -> Result<(), ServeError> {
+        for line in self.ears.heard().map_err(ServeError::Ears)? {
             let Some(object) = self.phrases.asked_about(&line, &self.objects) else {
                 self.hear_fault(&line, now);
                 continue;
@@ -204,7 +205,7 @@ impl TwinPeople {
             if let Some(person) = p.person.as_mut() {
                 person
                     .pause_hand(twin)
-                    .map_err(|e| format!("{}: {e}", p.spec.name))?;
+                    .map_err(ServeError::hand(&p.spec.name))?;
             }
             let answer = answer_of(&p.spec, &object);
             let think = Duration::from_secs_f64(p.spec.think.clamp(0.2, 2.0));
@@ -301,7 +302,7 @@ impl TwinPeople {
     }
 
     /// Say the answers that are due; a "yes" gives the object up to the robot.
-    fn answer(&mut self, twin: &dyn Twin, now: Time) -> Result<(), String> {
+    fn answer(&mut self, twin: &dyn Twin, now: Time) -> Result<(), ServeError> {
         for p in &mut self.people {
             while p.replies.front().is_some_and(|r| r.at <= now) {
                 let Some(Reply {
@@ -310,7 +311,7 @@ impl TwinPeople {
                 else {
                     break;
                 };
-                self.ears.answer(&text).map_err(|e| e.to_string())?;
+                self.ears.answer(&text).map_err(ServeError::Ears)?;
                 eprintln!("{:.3} {} says \"{text}\"", now.as_secs_f64(), p.spec.name);
                 let Some(person) = p.person.as_mut() else {
                     continue;
@@ -339,7 +340,7 @@ impl TwinPeople {
                         });
                         let gave_up = person
                             .give_up(&mut p.view, twin, now, "the robot takes it")
-                            .map_err(|e| format!("{}: {e}", p.spec.name))?;
+                            .map_err(ServeError::hand(&p.spec.name))?;
                         if let Some(e) = gave_up {
                             log_event(&self.tree, &p.spec.name, now, &e);
                         }
@@ -355,7 +356,7 @@ impl TwinPeople {
                     }
                     None if !p.replies.iter().any(|r| r.collision) => person
                         .resume_hand(twin)
-                        .map_err(|e| format!("{}: {e}", p.spec.name))?,
+                        .map_err(ServeError::hand(&p.spec.name))?,
                     None => {}
                 }
             }
@@ -363,7 +364,7 @@ impl TwinPeople {
         Ok(())
     }
 
-    fn act(&mut self, twin: &dyn Twin, now: Time) -> Result<(), String> {
+    fn act(&mut self, twin: &dyn Twin, now: Time) -> Result<(), ServeError> {
         let targets = &self.targets;
         let target_of = |o: &str| targets.get(o).copied();
         let busy: Vec<(usize, NodeId)> = self
@@ -393,7 +394,7 @@ impl TwinPeople {
                     self.notice,
                     now,
                 )
-                .map_err(|e| format!("{}: {e}", p.spec.name))?;
+                .map_err(ServeError::hand(&p.spec.name))?;
             for e in events {
                 log_event(&self.tree, &p.spec.name, now, &e);
             }

@@ -20,6 +20,7 @@ use teamtree_kinematics::FrameTree;
 
 use super::body::MujocoBody;
 use super::people::TwinPeople;
+use super::ServeError;
 use crate::run::{mujoco_twin_dressed, Scenario};
 
 /// The topics of the twin's Kinect-like camera (kinect2_bridge's layout).
@@ -88,7 +89,7 @@ pub fn world_file(s: &Scenario) -> String {
 
 /// The twin of `s` with its objects where the scenario puts them; rendered cameras (the
 /// Kinect and Baxter's) when `camera`, with the calibration board on the table when `board`.
-pub fn build(s: &Scenario, camera: bool, board: bool) -> Result<Arc<MujocoTwin>, String> {
+pub fn build(s: &Scenario, camera: bool, board: bool) -> Result<Arc<MujocoTwin>, ServeError> {
     let baxter: Vec<CameraSpec> = BAXTER_CAMERAS
         .iter()
         .map(|n| CameraSpec::baxter(n))
@@ -116,15 +117,15 @@ pub fn build_with(
     extra: &[CameraSpec],
     sheets: &[SheetSpec],
     render: RenderQuality,
-) -> Result<Arc<MujocoTwin>, String> {
+) -> Result<Arc<MujocoTwin>, ServeError> {
     let (mode, extra) = if camera {
         (CameraMode::Rendered, extra)
     } else {
         (CameraMode::Oracle, &[][..])
     };
-    mujoco_twin_dressed(s, mode, extra, sheets, render)
-        .map(Arc::new)
-        .map_err(|e| e.to_string())
+    Ok(Arc::new(mujoco_twin_dressed(
+        s, mode, extra, sheets, render,
+    )?))
 }
 
 /// One served camera: what renders it, where it goes, how often.
@@ -167,7 +168,7 @@ fn served_cameras(
     twin: &MujocoTwin,
     dds: &BaxterDds,
     camera: CameraServe,
-) -> Result<Vec<Served>, String> {
+) -> Result<Vec<Served>, ServeError> {
     if camera.rate_hz <= 0.0 {
         return Ok(Vec::new());
     }
@@ -188,8 +189,9 @@ fn served_cameras(
                 security: None,
             };
             Ok(Served {
-                camera: twin.camera(name).map_err(|e| e.to_string())?,
-                publisher: CameraPublisher::new(&topics, &link).map_err(|e| e.to_string())?,
+                camera: twin.camera(name)?,
+                publisher: CameraPublisher::new(&topics, &link)
+                    .map_err(ServeError::dds(format!("the {name} camera's topics")))?,
                 period: Duration::from_secs_f64(1.0 / hz),
                 next: Instant::now(),
                 frames: 0,
@@ -287,18 +289,17 @@ pub fn lab_file(s: &Scenario, dds: &BaxterDds, frames: &Path, camera: CameraServ
 }
 
 /// The twin's calibration: the table in the base frame, the Kinect (when rendered) in the table.
-pub fn frames_of(twin: &MujocoTwin) -> Result<FrameTree, String> {
+pub fn frames_of(twin: &MujocoTwin) -> Result<FrameTree, ServeError> {
     let t = twin.scene().table;
     let mut f = FrameTree::new("base");
     let table = Isometry3::from_parts(
         Translation3::new(t.top_center[0], t.top_center[1], t.top_center[2]),
         UnitQuaternion::from_axis_angle(&Vector3::z_axis(), t.yaw),
     );
-    f.set("table", "base", table).map_err(|e| e.to_string())?;
+    f.set("table", "base", table)?;
     if let Ok(cam) = twin.camera("kinect") {
         use teamtree_hal::Camera;
-        f.set(&cam.frame_id(), "table", cam.table_from_camera(&t))
-            .map_err(|e| e.to_string())?;
+        f.set(&cam.frame_id(), "table", cam.table_from_camera(&t))?;
     }
     Ok(f)
 }
@@ -313,27 +314,25 @@ pub fn serve(
     files: ServeFiles<'_>,
     camera: CameraServe,
     up: &dyn Fn(),
-) -> Result<ServeReport, String> {
+) -> Result<ServeReport, ServeError> {
     let twin = build(s, camera.rate_hz > 0.0, camera.calibration_board)?;
     if let Some(p) = files.world {
-        std::fs::write(p, world_file(s)).map_err(|e| format!("{}: {e}", p.display()))?;
+        std::fs::write(p, world_file(s)).map_err(ServeError::write(p))?;
     }
     if let Some(p) = files.frames {
-        frames_of(&twin)?
-            .save(
-                p,
-                &[format!(
-                    "The calibration of the MuJoCo twin of {}, written by teamtree twin serve.",
-                    s.source
-                )],
-            )
-            .map_err(|e| e.to_string())?;
+        frames_of(&twin)?.save(
+            p,
+            &[format!(
+                "The calibration of the MuJoCo twin of {}, written by teamtree twin serve.",
+                s.source
+            )],
+        )?;
     }
     let mut people = TwinPeople::new(s, &dds, s.file.seed)?;
     if let Some(p) = files.lab {
-        let frames = files
-            .frames
-            .ok_or("a lab file needs the frames file it names (--frames-out)")?;
+        let frames = files.frames.ok_or(ServeError::Options(
+            "a lab file needs the frames file it names (--frames-out)",
+        ))?;
         // The lab file names the frames file relative to itself.
         let rel = match (p.parent(), frames.parent()) {
             (Some(a), Some(b)) if a == b => frames
@@ -341,10 +340,9 @@ pub fn serve(
                 .map(Path::new)
                 .unwrap_or(frames)
                 .to_path_buf(),
-            _ => std::path::absolute(frames).map_err(|e| e.to_string())?,
+            _ => std::path::absolute(frames).map_err(ServeError::write(frames))?,
         };
-        std::fs::write(p, lab_file(s, &dds, &rel, camera))
-            .map_err(|e| format!("{}: {e}", p.display()))?;
+        std::fs::write(p, lab_file(s, &dds, &rel, camera)).map_err(ServeError::write(p))?;
     }
     let body = MujocoBody::new(twin.clone())?;
     let mut cams = served_cameras(&twin, &dds, camera)?;
@@ -356,7 +354,7 @@ pub fn serve(
         },
         Box::new(body),
     )
-    .map_err(|e| e.to_string())?;
+    .map_err(ServeError::dds("the robot's topics"))?;
     up();
     let t0 = Instant::now();
     let sim0 = twin.now();
@@ -377,7 +375,7 @@ pub fn serve(
         (cam.and_then(|h| h.join().ok()).unwrap_or(0), acted)
     });
     let (camera_frames, acted) = camera_frames;
-    let stats: EmulatorStats = emu.stop().map_err(|e| e.to_string())?;
+    let stats: EmulatorStats = emu.stop().map_err(ServeError::dds("the robot's topics"))?;
     acted?;
     Ok(ServeReport {
         objects: placements(s, &twin),

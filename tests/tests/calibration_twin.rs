@@ -64,7 +64,11 @@ fn table_fixed_camera_and_hand_camera_calibrate_on_the_twin_and_a_moved_camera_i
     )
     .err()
     .expect("no table yet");
-    assert!(e.contains("calibrate the table first"), "{e}");
+    assert!(
+        matches!(e, teamtree::calibrate::CalibrateError::Rig(_)),
+        "{e:?}"
+    );
+    assert!(e.to_string().contains("calibrate the table first"), "{e}");
 
     // The table, guessed 3 cm too high and 1 degree tilted.
     let truth = rig.truth.clone().expect("truth");

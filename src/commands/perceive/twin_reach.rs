@@ -7,6 +7,7 @@
 //! the first object marked Started and the fraction of the reach distance the hand had
 //! covered by then.
 
+use crate::commands::CliError;
 use std::time::{Duration, Instant};
 
 use indicatif::ProgressBar;
@@ -137,7 +138,7 @@ pub fn twin_reach(
     rng: &mut Rng,
     cfg: &TwinReachConfig,
     intent: IntentConfig,
-) -> Result<TwinReachOutcome, String> {
+) -> Result<TwinReachOutcome, CliError> {
     let spec = scene(rng, cfg);
     let target_index = rng.below(spec.objects.len().max(1));
     let mode = if cfg.render {
@@ -151,24 +152,24 @@ pub fn twin_reach(
         &teamtree_urdf::BAXTER_ARMS,
         mode,
     )
-    .map_err(|e| format!("twin: {e}"))?;
+    .map_err(CliError::runtime_in("twin"))?;
     let cam = twin
         .camera(&CameraSpec::default().name)
-        .map_err(|e| e.to_string())?;
+        .map_err(CliError::runtime)?;
     let frame_dt = Duration::from_secs_f64(1.0 / cfg.fps);
     let timeout = Duration::from_secs(1);
     // Let the objects settle on the table; the empty scene's depth is the detector's
     // background.
     twin.advance(Duration::from_millis(200));
-    let mut detector = HandDetector::new(HandConfig::default()).map_err(|e| e.to_string())?;
+    let mut detector = HandDetector::new(HandConfig::default()).map_err(CliError::runtime)?;
     let table_cam = cam.table_from_camera(&spec.table);
     if cfg.render {
-        let empty = cam.next_frame(timeout).map_err(|e| e.to_string())?;
+        let empty = cam.next_frame(timeout).map_err(CliError::runtime)?;
         let depth = empty
             .depth
             .as_ref()
             .ok_or("the rendered camera gave no depth")?;
-        detector.set_background(depth).map_err(|e| e.to_string())?;
+        detector.set_background(depth).map_err(CliError::runtime)?;
     }
     let objects: Vec<(String, [f64; 3])> = spec
         .objects
@@ -176,11 +177,11 @@ pub fn twin_reach(
         .map(|o| {
             let p = twin
                 .object_pose(&o.name)
-                .map_err(|e| e.to_string())?
+                .map_err(CliError::runtime)?
                 .position;
             Ok((o.name.clone(), spec.world_to_table(p)))
         })
-        .collect::<Result<_, String>>()?;
+        .collect::<Result<_, CliError>>()?;
     let (target_name, target_centre) = objects
         .get(target_index)
         .cloned()
@@ -192,10 +193,10 @@ pub fn twin_reach(
     let start = [0.5, rng.range_f64(-0.3, 0.3), 0.25];
     let total = dist(start, goal);
     twin.add_hand("person", spec.table_to_world(start))
-        .map_err(|e| e.to_string())?;
+        .map_err(CliError::runtime)?;
     twin.set_hand_target("person", spec.table_to_world(goal), cfg.hand_speed)
-        .map_err(|e| e.to_string())?;
-    let mut tracker = IntentTracker::new(&objects, intent).map_err(|e| e.to_string())?;
+        .map_err(CliError::runtime)?;
+    let mut tracker = IntentTracker::new(&objects, intent).map_err(CliError::runtime)?;
     let mut out = TwinReachOutcome {
         target: target_name,
         objects: objects.len(),
@@ -208,13 +209,13 @@ pub fn twin_reach(
     let max_frames = ((total / cfg.hand_speed) * cfg.fps).ceil() as usize + 5;
     for _ in 0..max_frames {
         twin.advance(frame_dt);
-        let truth = spec.world_to_table(twin.hand_position("person").map_err(|e| e.to_string())?);
+        let truth = spec.world_to_table(twin.hand_position("person").map_err(CliError::runtime)?);
         out.frames += 1;
         let seen = if cfg.render {
-            let frame = cam.next_frame(timeout).map_err(|e| e.to_string())?;
+            let frame = cam.next_frame(timeout).map_err(CliError::runtime)?;
             detector
                 .detect(&frame)
-                .map_err(|e| e.to_string())?
+                .map_err(CliError::runtime)?
                 .and_then(|h| h.point_in(&table_cam))
         } else {
             Some(truth)
@@ -223,7 +224,7 @@ pub fn twin_reach(
             continue;
         };
         out.hand_frames += 1;
-        let statuses = tracker.try_update(hand).map_err(|e| e.to_string())?;
+        let statuses = tracker.try_update(hand).map_err(CliError::runtime)?;
         if let Some(s) = statuses.iter().find(|s| s.started) {
             out.inferred = Some(s.object.clone());
             out.fraction = Some(if total > 0.0 {
@@ -272,21 +273,19 @@ pub fn run_twin_reaches(
     cfg: &TwinReachConfig,
     intent: IntentConfig,
     progress: &ProgressBar,
-) -> Result<(Vec<TwinReachOutcome>, Duration), String> {
+) -> Result<(Vec<TwinReachOutcome>, Duration), CliError> {
     if !(cfg.fps.is_finite() && cfg.fps > 0.0) {
-        return Err(format!("--fps: {} is not a positive rate", cfg.fps));
+        return Err(format!("--fps: {} is not a positive rate", cfg.fps).into());
     }
     if !(cfg.hand_speed.is_finite() && cfg.hand_speed > 0.0) {
-        return Err(format!(
-            "--hand-speed: {} is not a positive speed",
-            cfg.hand_speed
-        ));
+        return Err(format!("--hand-speed: {} is not a positive speed", cfg.hand_speed).into());
     }
     if cfg.min_objects == 0 || cfg.min_objects > cfg.max_objects {
         return Err(format!(
             "objects: {}..={} is not a non-empty range",
             cfg.min_objects, cfg.max_objects
-        ));
+        )
+        .into());
     }
     let t0 = Instant::now();
     let mut rng = Rng::new(cfg.seed);
@@ -340,7 +339,9 @@ mod tests {
     fn bad_rates_and_ranges_are_refused() {
         let bar = ProgressBar::hidden();
         let bad = |cfg: TwinReachConfig| {
-            run_twin_reaches(&cfg, IntentConfig::default(), &bar).expect_err("refused")
+            run_twin_reaches(&cfg, IntentConfig::default(), &bar)
+                .expect_err("refused")
+                .to_string()
         };
         let d = TwinReachConfig::default();
         assert!(bad(TwinReachConfig { fps: 0.0, ..d }).contains("--fps"));
