@@ -2,7 +2,10 @@
 //! recorder that was killed) or with a damaged chunk still gives every message that is intact.
 //!
 //! The reader never trusts the summary section: it walks the data section from the magic,
-//! collecting schemas, channels and messages, in and outside of chunks. Problems are
+//! collecting schemas, channels and messages, in and outside of chunks. Each record is parsed
+//! by the `mcap` crate (`mcap::read::parse_record`, the same crate that writes our bags); the
+//! walk itself is here because the crate's readers stop at the first bad chunk, and this one
+//! skips it and goes on. Problems are
 //! [`DriverError`]s in [`BagScan::problems`], each naming the file offset:
 //! - a record cut short (the file ends inside it): the scan stops there;
 //! - a chunk whose CRC does not match, whose compression this reader lacks (it reads none,
@@ -14,21 +17,14 @@
 use std::collections::BTreeMap;
 use std::path::Path;
 
+use mcap::records::{op, Record};
+
 use crate::DriverError;
 
 use super::bag_error;
 
 /// The 8-byte MCAP magic (`\x89MCAP0\r\n`).
 pub const MAGIC: [u8; 8] = [0x89, b'M', b'C', b'A', b'P', b'0', b'\r', b'\n'];
-
-const OP_HEADER: u8 = 0x01;
-const OP_FOOTER: u8 = 0x02;
-const OP_SCHEMA: u8 = 0x03;
-const OP_CHANNEL: u8 = 0x04;
-const OP_MESSAGE: u8 = 0x05;
-const OP_CHUNK: u8 = 0x06;
-const OP_METADATA: u8 = 0x0C;
-const OP_DATA_END: u8 = 0x0F;
 
 /// A schema record.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -93,74 +89,16 @@ impl BagScan {
     }
 }
 
-/// A little-endian cursor over one record's content; errors name the record and field.
-struct Fields<'a> {
-    buf: &'a [u8],
-    pos: usize,
-    /// File offset of `buf[0]`.
-    base: usize,
-    record: &'static str,
-}
-
-impl<'a> Fields<'a> {
-    fn take(&mut self, n: usize, field: &str) -> Result<&'a [u8], DriverError> {
-        let have = self.buf.len() - self.pos;
-        if n > have {
-            return Err(DriverError::Truncated {
-                field: format!("mcap {} {field}", self.record),
-                offset: self.base + self.pos,
-                need: n,
-                have,
-            });
-        }
-        let s = &self.buf[self.pos..self.pos + n];
-        self.pos += n;
-        Ok(s)
-    }
-    fn u16(&mut self, f: &str) -> Result<u16, DriverError> {
-        let b = self.take(2, f)?;
-        Ok(u16::from_le_bytes([b[0], b[1]]))
-    }
-    fn u32(&mut self, f: &str) -> Result<u32, DriverError> {
-        let b = self.take(4, f)?;
-        Ok(u32::from_le_bytes([b[0], b[1], b[2], b[3]]))
-    }
-    fn u64(&mut self, f: &str) -> Result<u64, DriverError> {
-        let b = self.take(8, f)?;
-        let mut a = [0u8; 8];
-        a.copy_from_slice(b);
-        Ok(u64::from_le_bytes(a))
-    }
-    fn len_u32(&mut self, f: &str) -> Result<&'a [u8], DriverError> {
-        let n = self.u32(f)? as usize;
-        self.take(n, f)
-    }
-    fn string(&mut self, f: &str) -> Result<String, DriverError> {
-        let offset = self.base + self.pos;
-        let b = self.len_u32(f)?;
-        String::from_utf8(b.to_vec()).map_err(|_| DriverError::Invalid {
-            field: format!("mcap {} {f}", self.record),
-            offset,
-            what: "not UTF-8".into(),
-        })
-    }
-    fn rest(&mut self) -> &'a [u8] {
-        let s = &self.buf[self.pos..];
-        self.pos = self.buf.len();
-        s
-    }
-}
-
 fn record_name(op: u8) -> &'static str {
     match op {
-        OP_HEADER => "Header",
-        OP_FOOTER => "Footer",
-        OP_SCHEMA => "Schema",
-        OP_CHANNEL => "Channel",
-        OP_MESSAGE => "Message",
-        OP_CHUNK => "Chunk",
-        OP_DATA_END => "DataEnd",
-        OP_METADATA => "Metadata",
+        op::HEADER => "Header",
+        op::FOOTER => "Footer",
+        op::SCHEMA => "Schema",
+        op::CHANNEL => "Channel",
+        op::MESSAGE => "Message",
+        op::CHUNK => "Chunk",
+        op::DATA_END => "DataEnd",
+        op::METADATA => "Metadata",
         _ => "record",
     }
 }
@@ -232,7 +170,7 @@ pub fn scan_bytes(
             }
         };
         pos = at + content.len();
-        if op == OP_CHUNK {
+        if op == op::CHUNK {
             match read_chunk(content, at) {
                 Ok(records) => {
                     scan.chunks += 1;
@@ -250,7 +188,7 @@ pub fn scan_bytes(
                                 if let Err(e) =
                                     apply(&mut scan, iop, icontent, iat, &mut on_message)
                                 {
-                                    scan.messages_skipped += u64::from(iop == OP_MESSAGE);
+                                    scan.messages_skipped += u64::from(iop == op::MESSAGE);
                                     scan.problems.push(e);
                                 }
                             }
@@ -275,7 +213,7 @@ pub fn scan_bytes(
                 break;
             }
             Err(e) => {
-                scan.messages_skipped += u64::from(op == OP_MESSAGE);
+                scan.messages_skipped += u64::from(op == op::MESSAGE);
                 scan.problems.push(e);
             }
         }
@@ -336,28 +274,29 @@ fn decompress<'a>(
 
 /// The records of a chunk (decompressed) whose size and CRC (if set) match.
 fn read_chunk(content: &[u8], at: usize) -> Result<std::borrow::Cow<'_, [u8]>, DriverError> {
-    let mut f = Fields {
-        buf: content,
-        pos: 0,
-        base: at,
-        record: "Chunk",
+    let (header, stored) = match parse(op::CHUNK, content, at)? {
+        Record::Chunk {
+            header,
+            data: std::borrow::Cow::Borrowed(stored),
+        } => (header, stored),
+        other => {
+            return Err(DriverError::Invalid {
+                field: "mcap Chunk".into(),
+                offset: at,
+                what: format!("the mcap crate read it as {:?}", other.opcode()),
+            })
+        }
     };
-    let _start = f.u64("message_start_time")?;
-    let _end = f.u64("message_end_time")?;
-    let size = f.u64("uncompressed_size")?;
-    let crc = f.u32("uncompressed_crc")?;
-    let compression = f.string("compression")?;
-    let len_at = at + f.pos;
-    let n = f.u64("records length")?;
-    let stored = f.take(usize::try_from(n).unwrap_or(usize::MAX), "records")?;
-    let records = decompress(&compression, stored, size, at)?;
+    let size = header.uncompressed_size;
+    let records = decompress(&header.compression, stored, size, at)?;
     if size != records.len() as u64 {
         return Err(DriverError::Invalid {
             field: "mcap Chunk uncompressed_size".into(),
-            offset: len_at,
+            offset: at,
             what: format!("says {size} bytes, records hold {}", records.len()),
         });
     }
+    let crc = header.uncompressed_crc;
     if crc != 0 {
         let got = crc32fast::hash(&records);
         if got != crc {
@@ -371,6 +310,15 @@ fn read_chunk(content: &[u8], at: usize) -> Result<std::borrow::Cow<'_, [u8]>, D
     Ok(records)
 }
 
+/// The record `op` with `content` (at file offset `at`), parsed by the `mcap` crate.
+fn parse(op: u8, content: &[u8], at: usize) -> Result<Record<'_>, DriverError> {
+    mcap::read::parse_record(op, content).map_err(|e| DriverError::Invalid {
+        field: format!("mcap {}", record_name(op)),
+        offset: at,
+        what: e.to_string(),
+    })
+}
+
 fn apply(
     scan: &mut BagScan,
     op: u8,
@@ -378,99 +326,60 @@ fn apply(
     at: usize,
     on_message: &mut impl FnMut(&ChannelInfo, &BagMessage),
 ) -> Result<Step, DriverError> {
-    let mut f = Fields {
-        buf: content,
-        pos: 0,
-        base: at,
-        record: record_name(op),
-    };
-    match op {
-        OP_HEADER => {
-            scan.profile = Some(f.string("profile")?);
-            scan.library = Some(f.string("library")?);
+    match parse(op, content, at)? {
+        Record::Header(h) => {
+            scan.profile = Some(h.profile);
+            scan.library = Some(h.library);
         }
-        OP_SCHEMA => {
-            let id = f.u16("id")?;
-            let name = f.string("name")?;
-            let encoding = f.string("encoding")?;
-            let data = f.len_u32("data")?.to_vec();
+        Record::Schema { header, data } => {
             scan.schemas.insert(
-                id,
+                header.id,
                 SchemaInfo {
-                    id,
-                    name,
-                    encoding,
-                    data,
+                    id: header.id,
+                    name: header.name,
+                    encoding: header.encoding,
+                    data: data.into_owned(),
                 },
             );
         }
-        OP_CHANNEL => {
-            let id = f.u16("id")?;
-            let schema_id = f.u16("schema_id")?;
-            let topic = f.string("topic")?;
-            let message_encoding = f.string("message_encoding")?;
-            let metadata = string_map(&mut f, at, "Channel metadata")?;
+        Record::Channel(c) => {
             scan.channels.insert(
-                id,
+                c.id,
                 ChannelInfo {
-                    id,
-                    schema_id,
-                    topic,
-                    message_encoding,
-                    metadata,
+                    id: c.id,
+                    schema_id: c.schema_id,
+                    topic: c.topic,
+                    message_encoding: c.message_encoding,
+                    metadata: c.metadata,
                 },
             );
         }
-        OP_MESSAGE => {
-            let msg = BagMessage {
-                channel_id: f.u16("channel_id")?,
-                sequence: f.u32("sequence")?,
-                log_time: f.u64("log_time")?,
-                publish_time: f.u64("publish_time")?,
-                data: f.rest().to_vec(),
-            };
-            let Some(ch) = scan.channels.get(&msg.channel_id) else {
+        Record::Message { header, data } => {
+            let Some(ch) = scan.channels.get(&header.channel_id) else {
                 return Err(DriverError::Invalid {
                     field: "mcap Message channel_id".into(),
                     offset: at,
-                    what: format!("channel {} was never declared", msg.channel_id),
+                    what: format!("channel {} was never declared", header.channel_id),
                 });
+            };
+            let msg = BagMessage {
+                channel_id: header.channel_id,
+                sequence: header.sequence,
+                log_time: header.log_time,
+                publish_time: header.publish_time,
+                data: data.into_owned(),
             };
             on_message(ch, &msg);
             scan.messages += 1;
         }
-        OP_METADATA => {
-            let name = f.string("name")?;
-            let map = string_map(&mut f, at, "Metadata metadata")?;
-            scan.metadata.insert(name, map);
+        Record::Metadata(m) => {
+            scan.metadata.insert(m.name, m.metadata);
         }
-        OP_DATA_END | OP_FOOTER => return Ok(Step::End),
-        // Indexes, attachments, metadata, statistics: not needed to read the messages.
+        Record::DataEnd(_) | Record::Footer(_) => return Ok(Step::End),
+        // Indexes, attachments, statistics: not needed to read the messages.
         _ => {}
     }
     Ok(Step::Go)
-}
-
-/// A `map<string, string>` field: its byte length, then key and value strings.
-fn string_map(
-    f: &mut Fields,
-    at: usize,
-    record: &'static str,
-) -> Result<BTreeMap<String, String>, DriverError> {
-    let map = f.len_u32("metadata")?;
-    let mut m = Fields {
-        buf: map,
-        pos: 0,
-        base: at + f.pos - map.len(),
-        record,
-    };
-    let mut out = BTreeMap::new();
-    while m.pos < map.len() {
-        let k = m.string("key")?;
-        let v = m.string("value")?;
-        out.insert(k, v);
-    }
-    Ok(out)
 }
 
 /// Read a file from disk and scan it (see [`scan_bytes`]).
