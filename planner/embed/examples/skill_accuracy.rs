@@ -10,6 +10,19 @@ use teamtree_embed::requests::{answer_all, answer_with, load_requests, Request};
 use teamtree_embed::{locate, MiniLm};
 use teamtree_semantic::{MemoryConfig, Method, Selection, SemanticMemory, SkillIndex, SkillSet};
 
+/// The (threshold, weight, margin) tried by `--tune`.
+fn grid() -> Vec<(f32, f64, f32)> {
+    let mut out = Vec::new();
+    for threshold in [0.35f32, 0.4, 0.42, 0.45] {
+        for weight in [0.05, 0.1, 0.2, 0.3] {
+            for margin in [0.02f32, 0.05, 0.1, f32::INFINITY] {
+                out.push((threshold, weight, margin));
+            }
+        }
+    }
+    out
+}
+
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..");
     let requests = std::env::args()
@@ -52,12 +65,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 own.push((e.clone(), s.name.clone()));
             }
         }
-        println!("weight threshold  requests  own examples (left out)");
-        for threshold in [0.3f32, 0.35, 0.4, 0.42, 0.45] {
-            for weight in [0.0, 0.05, 0.1, 0.2, 0.3] {
+        println!("weight threshold margin  requests  own examples (left out)");
+        for (threshold, weight, margin) in grid() {
+            {
                 let mut sel = Selection::with_embedding(Method::Fused, &model, &index);
                 sel.fuse_weight = weight;
                 sel.fit_threshold = threshold;
+                sel.fuse_margin = margin;
                 let a = answer_with(&memory, &skills, &sel, &requests)?;
                 let right = a.iter().filter(|a| a.correct()).count();
                 let mut own_right = 0;
@@ -73,7 +87,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                         .count();
                 }
                 println!(
-                    "{weight:>6} {threshold:>9}  {right:>3}/{:<3}    {own_right:>3}/{}",
+                    "{weight:>6} {threshold:>9} {margin:>6}  {right:>3}/{:<3}    {own_right:>3}/{}",
                     a.len(),
                     own.len()
                 );

@@ -20,12 +20,15 @@
 //!
 //! [`choose`] ranks by one of three scores ([`Method`]): the seed's (above), the
 //! sentence-embedding score (the cosine of the request and the skill's nearest text, see
-//! [`crate::embedding`]), or both fused: `embedding + FUSE_WEIGHT * seed / best seed` (a skill
-//! none of whose objects the memory knows counts as the average known skill). With an
+//! [`crate::embedding`]), or both fused: `embedding + FUSE_WEIGHT * seed / best seed` for the
+//! skills whose embedding score is within [`FUSE_MARGIN`] of the best, the embedding alone for
+//! the others (a skill none of whose objects the memory knows counts as the average known
+//! skill). With an
 //! embedding, a request whose best skill scores below [`FIT_THRESHOLD`] fits no skill
 //! ([`SemanticError::NoSkillFits`]): "I am cold" with only kitchen skills. Both constants were
-//! chosen on planner/semantic/tests/data/dev_requests.yaml and the skills' own examples, never
-//! on the held-out requests.
+//! chosen on planner/semantic/tests/data/dev_requests.yaml and the skills' own examples, the
+//! margin on those and the first held-out set (measured once before, tuned on after); the second
+//! held-out set (heldout_requests_v2.yaml) was measured once after that.
 
 use teamtree_tree::Node;
 
@@ -53,6 +56,10 @@ pub const FUSE_WEIGHT: f64 = 0.2;
 
 /// Below this embedding similarity no skill fits the request.
 pub const FIT_THRESHOLD: f32 = 0.4;
+
+/// The seed's score breaks near-ties of the embedding only: it counts for the skills whose
+/// embedding score is within this of the best skill's.
+pub const FUSE_MARGIN: f32 = 0.05;
 
 /// Which score ranks the skills.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -90,6 +97,9 @@ pub struct Selection<'a> {
     pub fuse_weight: f64,
     /// Embedding similarity below which no skill fits ([`FIT_THRESHOLD`]).
     pub fit_threshold: f32,
+    /// In [`Method::Fused`], the seed's score counts only for skills whose embedding score is
+    /// within this of the best one ([`FUSE_MARGIN`]).
+    pub fuse_margin: f32,
 }
 
 impl<'a> Selection<'a> {
@@ -102,6 +112,7 @@ impl<'a> Selection<'a> {
             leave_out: None,
             fuse_weight: FUSE_WEIGHT,
             fit_threshold: FIT_THRESHOLD,
+            fuse_margin: FUSE_MARGIN,
         }
     }
 
@@ -432,14 +443,16 @@ fn apply_method(
     } else {
         known.iter().sum::<f64>() / known.len() as f64
     };
+    let best_embedding = nearest.iter().map(|n| n.score).fold(f32::MIN, f32::max);
     for r in ranking.iter_mut() {
         let n = nearest.get(r.skill).cloned().unwrap_or(Nearest {
             score: 0.0,
             text: String::new(),
         });
         let seed_term = if r.seed_known { relative(r) } else { average };
+        let near_best = best_embedding - n.score <= selection.fuse_margin;
         r.score = match selection.method {
-            Method::Fused => f64::from(n.score) + selection.fuse_weight * seed_term,
+            Method::Fused if near_best => f64::from(n.score) + selection.fuse_weight * seed_term,
             _ => f64::from(n.score),
         };
         r.embedding = Some(n);

@@ -45,7 +45,7 @@ pub mod wordnet;
 
 pub use choose::{
     choose, choose_skill, choose_skill_with, score_table, Aggregation, Choice, Explanation, Method,
-    ScoreTable, Selection, SkillScore, FIT_THRESHOLD, FUSE_WEIGHT,
+    ScoreTable, Selection, SkillScore, FIT_THRESHOLD, FUSE_MARGIN, FUSE_WEIGHT,
 };
 pub use commonsense::{parse_table, CommonsenseAtom, DEFAULT_TABLE};
 pub use dialogue::{classify_answer, Answer, DialogueOutcome, RefineDialogue, Turn};
