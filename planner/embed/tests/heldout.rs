@@ -71,7 +71,8 @@ fn right_of(file: &str, count: usize) -> (usize, usize, usize) {
 
 #[test]
 fn the_embedding_methods_beat_the_seeds_on_requests_nobody_tuned_for() {
-    // The second held-out set, measured once: seed 33/72, embedding 62/72, fused 59/72.
+    // The second held-out set, measured once: seed 33/72, embedding 62/72, fused 59/72; with
+    // the larger commonsense table, written after that run: seed 41/72, fused 61/72.
     let (seed, embedding, fused) = right_of("heldout_requests_v2.yaml", 72);
     assert!(embedding >= 60, "embedding {embedding}/72");
     assert!(fused >= 57, "fused {fused}/72");
