@@ -164,36 +164,80 @@ fn simulate_rejects_bad_options_clearly() {
     assert!(String::from_utf8_lossy(&o.stderr).contains("cannot kill 'robot9'"));
 }
 
+/// `teamtree learn DEMOS --confirm --agents robot1,robot2 --questions N` with `answers` typed.
+fn learn_asking(demos: &str, questions: &str, answers: &str) -> Output {
+    use std::io::Write;
+    let mut child = match Command::new(env!("CARGO_BIN_EXE_teamtree"))
+        .args([
+            "learn",
+            demos,
+            "--confirm",
+            "--agents",
+            "robot1,robot2",
+            "--questions",
+            questions,
+        ])
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .stdin(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+    {
+        Ok(c) => c,
+        Err(e) => panic!("cannot run teamtree: {e}"),
+    };
+    if let Some(mut stdin) = child.stdin.take() {
+        let _ = stdin.write_all(answers.as_bytes());
+    }
+    match child.wait_with_output() {
+        Ok(o) => o,
+        Err(e) => panic!("teamtree did not finish: {e}"),
+    }
+}
+
+#[test]
+fn two_mistaken_demonstrations_are_asked_about_in_turn() {
+    // a THEN b THEN c THEN d THEN e, shown six times, twice with a mistake: each "yes" leaves
+    // one out and the next suspect is asked about; then the chain is what the robot shows.
+    let dir = std::env::temp_dir().join(format!("teamtree-cli-suspects-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let demos = dir.join("demos.yaml");
+    std::fs::write(
+        &demos,
+        "good:\n  - [a, b, c, d, e]\n  - [c, b, a, d, e]\n  - [a, b, c, d, e]\n  - [a, b, c, d, e]\n  - [a, b, e, d, c]\n  - [a, b, c, d, e]\nbad: []\n",
+    )
+    .expect("demos file");
+    let o = learn_asking(&demos.to_string_lossy(), "2", "yes\nyes\nyes\n");
+    let out = stdout(&o);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{out}{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let asked: Vec<&str> = out
+        .lines()
+        .filter_map(|l| l.strip_prefix("robot: Was this demonstration a mistake: "))
+        .collect();
+    assert_eq!(asked.len(), 2, "{out}");
+    let mut asked: Vec<String> = asked
+        .iter()
+        .map(|q| q.replace("? Please answer \"Yes\" or \"No\".", ""))
+        .collect();
+    asked.sort();
+    assert_eq!(asked, ["a, b, e, d, c", "c, b, a, d, e"], "{out}");
+    let chain = "(((((PLACE a)THEN(PLACE b))THEN(PLACE c))THEN(PLACE d))THEN(PLACE e))";
+    assert!(
+        out.contains(&format!("{chain}\nrobot: Is this the task you showed me?")),
+        "{out}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
 #[test]
 fn learn_confirm_then_execute_runs_the_confirmed_tree_or_learns_again() {
-    use std::io::Write;
-    let run_asking = |questions: &str, answers: &str| -> Output {
-        let mut child = match Command::new(env!("CARGO_BIN_EXE_teamtree"))
-            .args([
-                "learn",
-                "examples/fig6_2_demos.yaml",
-                "--confirm",
-                "--agents",
-                "robot1,robot2",
-                "--questions",
-                questions,
-            ])
-            .current_dir(env!("CARGO_MANIFEST_DIR"))
-            .stdin(std::process::Stdio::piped())
-            .stdout(std::process::Stdio::piped())
-            .stderr(std::process::Stdio::piped())
-            .spawn()
-        {
-            Ok(c) => c,
-            Err(e) => panic!("cannot run teamtree: {e}"),
-        };
-        if let Some(mut stdin) = child.stdin.take() {
-            let _ = stdin.write_all(answers.as_bytes());
-        }
-        match child.wait_with_output() {
-            Ok(o) => o,
-            Err(e) => panic!("teamtree did not finish: {e}"),
-        }
+    let run_asking = |questions: &str, answers: &str| {
+        learn_asking("examples/fig6_2_demos.yaml", questions, answers)
     };
     // The seed's plain confirmation first.
     let run_with = |answers: &str| run_asking("0", answers);

@@ -137,10 +137,10 @@ fn learn_and_show(
 }
 
 /// Up to `settings.questions` questions: first whether a good demonstration that looks like a
-/// mistake was one (yes: it is left out), then questions that tell `learned` from another tree
-/// the demonstrations fit as well (each answer joins `demos`, yes: good, no: bad); the tree is
-/// learned again after each. Stops when nothing is left open or an answer is neither yes nor
-/// no.
+/// mistake was one (yes: it is left out, and the next suspect among the rest is asked about;
+/// no: the demonstrations are taken as meant), then questions that tell `learned` from another tree the demonstrations fit
+/// as well (each answer joins `demos`, yes: good, no: bad); the tree is learned again after
+/// each. Stops when nothing is left open or an answer is neither yes nor no.
 fn separate(
     demos: &mut Demos,
     mut learned: Learned,
@@ -149,18 +149,20 @@ fn separate(
     say: &mut dyn FnMut(&str, &str),
 ) -> Result<Learned, DemoError> {
     let mut budget = settings.questions;
-    if budget > 0 {
-        if let Some(s) = ambiguity::suspect(demos) {
-            budget -= 1;
-            let text = format!(
-                "Was this demonstration a mistake: {}? Please answer \"Yes\" or \"No\".",
-                names(demos, &demos.good[s.index])
-            );
-            if yes_or_no(&learned, &text, ask, say)? == Answer::Yes {
-                demos.good.remove(s.index);
-                learned = learn_and_show(demos, Method::Infer, settings, settings.seed, say)?;
-            }
+    while budget > 0 {
+        let Some(s) = ambiguity::suspect(demos) else {
+            break;
+        };
+        budget -= 1;
+        let text = format!(
+            "Was this demonstration a mistake: {}? Please answer \"Yes\" or \"No\".",
+            names(demos, &demos.good[s.index])
+        );
+        if yes_or_no(&learned, &text, ask, say)? != Answer::Yes {
+            break;
         }
+        demos.good.remove(s.index);
+        learned = learn_and_show(demos, Method::Infer, settings, settings.seed, say)?;
     }
     for _ in 0..budget {
         let Some(q) = ambiguity::question(&learned.expr, demos) else {

@@ -63,6 +63,7 @@ fn random_truths(quick: bool) -> Result<(), Box<dyn std::error::Error>> {
         ("more demonstrations", case(6, 10, 5, 0)),
         ("as many bad as good", case(6, 5, 5, 0)),
         ("one good with a mistake", case(6, 5, 2, 1)),
+        ("two good with mistakes", case(6, 7, 2, 2)),
         ("10 objects", case(10, 10, 5, 0)),
         ("15 objects", case(15, 10, 5, 0)),
         ("20 objects", case(20, 30, 15, 0)),

@@ -149,6 +149,8 @@ pub const SUSPECT_RATIO: f64 = 2.0;
 
 /// The good demonstration whose removal narrows the learned tree most, at least
 /// [`SUSPECT_RATIO`] times, with the rest still telling something (three good ones or more).
+/// Asked again once a suspect is left out, it finds the next mistake when there was more than
+/// one.
 pub fn suspect(demos: &Demos) -> Option<Suspect> {
     if demos.good.len() < 3 {
         return None;
@@ -241,6 +243,37 @@ mod tests {
         assert!(suspect(&agree).is_none());
         let once = demos(&[&["a", "b"], &["b", "a"], &["a", "b"]], &[]);
         assert_eq!(suspect(&once).map(|s| s.index), Some(1));
+    }
+
+    #[test]
+    fn two_mistakes_are_found_one_after_the_other() {
+        // a THEN b THEN c THEN d THEN e, shown six times: once with a and c swapped, once with
+        // c and e swapped.
+        let chain: &[&str] = &["a", "b", "c", "d", "e"];
+        let d = demos(
+            &[
+                chain,
+                &["c", "b", "a", "d", "e"],
+                chain,
+                chain,
+                &["a", "b", "e", "d", "c"],
+                chain,
+            ],
+            &[],
+        );
+        let mut left = d.clone();
+        let mut found = Vec::new();
+        while let Some(s) = suspect(&left) {
+            found.push(left.good.remove(s.index));
+        }
+        let names = |s: &[u8]| -> Vec<&str> { s.iter().map(|o| d.alphabet.name(*o)).collect() };
+        let mut found: Vec<Vec<&str>> = found.iter().map(|s| names(s)).collect();
+        found.sort();
+        assert_eq!(
+            found,
+            [vec!["a", "b", "e", "d", "c"], vec!["c", "b", "a", "d", "e"]]
+        );
+        assert_eq!(infer(&left).count(), 1);
     }
 
     #[test]

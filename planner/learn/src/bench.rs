@@ -209,12 +209,12 @@ fn bench_learning(
         let mut a = demos.alphabet.clone();
         let truth_here = Expr::from_node(&truth.to_node(&alphabet), &mut a)?;
         let start = Instant::now();
-        if ask_suspects {
-            if let Some(s) = crate::ambiguity::suspect(&demos) {
-                if !truth_here.accepts(&demos.good[s.index]) {
-                    demos.good.remove(s.index);
-                }
+        // Each suspect asked about in turn, answered truthfully; a "no" ends the questions.
+        while let Some(s) = crate::ambiguity::suspect(&demos).filter(|_| ask_suspects) {
+            if truth_here.accepts(&demos.good[s.index]) {
+                break;
             }
+            demos.good.remove(s.index);
         }
         let learned = learn(
             &demos,
