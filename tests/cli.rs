@@ -875,6 +875,38 @@ fn bad_input_exits_2_and_a_runtime_failure_3() {
         "{}",
         String::from_utf8_lossy(&o.stderr)
     );
+    // A frames file without the frame a calibration hangs from is the input's mistake.
+    let dir = std::env::temp_dir().join(format!("teamtree-cli-codes-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let frames = dir.join("frames.yaml");
+    let frames = frames.to_string_lossy();
+    let table_only = teamtree(&[
+        "calibrate",
+        "table",
+        "examples/calibration/table.yaml",
+        "--frames",
+        &frames,
+    ]);
+    assert_eq!(
+        table_only.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&table_only.stderr)
+    );
+    let o = teamtree(&[
+        "calibrate",
+        "camera",
+        "examples/calibration/camera_on_arm.yaml",
+        "--frames",
+        &frames,
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("has no frame 'left_hand' to hang 'camera' from"),
+        "{err}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
     // A file that cannot be written is the machine's failure in the other commands too.
     let nowhere = "/nonexistent-teamtree-dir/out";
     let table = "examples/calibration/table.yaml";

@@ -250,7 +250,7 @@ fn finish(rig: &mut Rig, r: &LiveResult, live: &LiveArgs, source: &str) -> Resul
         if let Some(p) = &live.keep_observations {
             live::keep_observations(p, &r.observations_yaml).map_err(CliError::runtime)?;
         }
-        let path = live::write(rig, &r.calibration, source).map_err(CliError::runtime)?;
+        let path = live::write(rig, &r.calibration, source)?;
         let mut doc = calibration_json(&r.calibration, &path);
         doc["measured"] = serde_json::json!(r.lines);
         doc["error_mm"] = serde_json::json!(r.error.map(|(m, _)| m * 1e3));
@@ -277,7 +277,7 @@ fn finish(rig: &mut Rig, r: &LiveResult, live: &LiveArgs, source: &str) -> Resul
         live::keep_observations(p, &r.observations_yaml).map_err(CliError::runtime)?;
         println!("kept the observations in {}", p.display());
     }
-    let path = live::write(rig, &r.calibration, source).map_err(CliError::runtime)?;
+    let path = live::write(rig, &r.calibration, source)?;
     println!(
         "wrote frame '{}' to {}",
         r.calibration.frame,
@@ -467,8 +467,7 @@ fn from_file(
         None,
         &calibration,
         &observations.display().to_string(),
-    )
-    .map_err(CliError::runtime)?;
+    )?;
     if json {
         return super::bench::print_json(&calibration_json(&calibration, frames));
     }
