@@ -635,6 +635,15 @@ fn benches_speak_json() {
     let team_s = row["team"]["time_s"].as_f64().expect("team");
     let efficiency = row["efficiency"].as_f64().expect("efficiency");
     assert!((efficiency - best / team_s).abs() < 1e-9, "{row}");
+    // The speed-ups: the fastest run alone over the team, and over the best schedule.
+    let alone = ["robots_alone", "people_alone"]
+        .map(|k| row[k]["time_s"].as_f64().unwrap_or(f64::INFINITY))
+        .into_iter()
+        .fold(f64::INFINITY, f64::min);
+    let speedup = row["speedup"].as_f64().expect("speedup");
+    let best_speedup = row["best_speedup"].as_f64().expect("best_speedup");
+    assert!((speedup - alone / team_s).abs() < 1e-9, "{row}");
+    assert!((best_speedup - alone / best).abs() < 1e-9, "{row}");
     assert!(row["idle_s"]["left"].as_f64().is_some(), "{row}");
 }
 

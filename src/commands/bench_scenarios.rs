@@ -3,7 +3,9 @@
 //! idle time per agent, collisions per sub-task, and the twin's speed (simulated seconds per
 //! wall second) per backend and camera mode; beside them the yardstick: the best makespan the
 //! same agents could reach (exact search over assignments and orders, `~` where only a bound
-//! was proven) and the team's efficiency (best / team).
+//! was proven) and the team's efficiency (best / team). The speed-up is the fastest of robots
+//! alone and people alone over the team; the best speed-up the same over the yardstick: the
+//! most that any allocation could gain with these agents' durations.
 
 use super::CliError;
 use std::path::PathBuf;
@@ -34,7 +36,8 @@ pub struct BenchScenariosArgs {
     pub allocation: String,
     /// One JSON document on standard output: `rows`, one per scenario, backend and camera,
     /// with scenario, backend, camera, team (and robots_alone, people_alone: `null` when
-    /// there is no such run) as {completed, time_s}, best_s, best_exact, efficiency, idle_s
+    /// there is no such run) as {completed, time_s}, best_s, best_exact, speedup and
+    /// best_speedup (the fastest alone over the team, over the best), efficiency, idle_s
     /// (per agent), collisions, collisions_per_subtask, faults, twin_speed.
     #[arg(long)]
     pub json: bool,
@@ -50,6 +53,13 @@ fn examples() -> Result<Vec<PathBuf>, CliError> {
         .collect();
     v.sort();
     Ok(v)
+}
+
+/// The shorter of the completed runs alone (robots alone, people alone), seconds.
+fn fastest_alone(runs: &[&Option<RunReport>]) -> Option<f64> {
+    runs.iter()
+        .filter_map(|r| r.as_ref().filter(|r| r.completed).map(|r| r.time_s))
+        .reduce(f64::min)
 }
 
 fn timed(s: &Scenario, seed: Option<u64>) -> Result<(RunReport, f64), CliError> {
@@ -131,6 +141,14 @@ pub fn bench_scenarios(a: &BenchScenariosArgs) -> Result<ExitCode, CliError> {
                     ),
                     None => ("—".into(), "—".into()),
                 };
+                let alone = fastest_alone(&[&robots_alone, &people_alone]);
+                let speedup = alone
+                    .filter(|_| team.completed)
+                    .map(|a| a / team.time_s.max(1e-9));
+                let best_speedup = alone
+                    .zip(best.as_ref())
+                    .map(|(a, b)| a / b.makespan.max(1e-9));
+                let times = |x: Option<f64>| x.map_or("—".into(), |v| format!("{v:.2}×"));
                 let name = f
                     .file_name()
                     .map(|n| {
@@ -148,6 +166,8 @@ pub fn bench_scenarios(a: &BenchScenariosArgs) -> Result<ExitCode, CliError> {
                     "people_alone": people_alone.as_ref().map(run_json),
                     "best_s": best.as_ref().map(|b| b.makespan),
                     "best_exact": best.as_ref().map(|b| b.exact),
+                    "speedup": speedup,
+                    "best_speedup": best_speedup,
                     "efficiency": best.as_ref().map(|b| if team.completed { b.makespan / team.time_s.max(1e-9) } else { 0.0 }),
                     "idle_s": team.agents.iter().map(|g| (g.name.clone(), g.idle_s)).collect::<std::collections::BTreeMap<_, _>>(),
                     "collisions": team.collisions.len(),
@@ -156,10 +176,12 @@ pub fn bench_scenarios(a: &BenchScenariosArgs) -> Result<ExitCode, CliError> {
                     "twin_speed": team.time_s / wall.max(1e-9),
                 }));
                 rows.push(format!(
-                    "| {name} | {backend} | {camera} | {} | {} | {} | {best_cell} | {efficiency} | {idle} | {} ({:.2}) | {} | {:.1}× |",
+                    "| {name} | {backend} | {camera} | {} | {} | {} | {best_cell} | {efficiency} | {} | {} | {idle} | {} ({:.2}) | {} | {:.1}× |",
                     time_of(&team),
                     cell(&robots_alone),
                     cell(&people_alone),
+                    times(speedup),
+                    times(best_speedup),
                     team.collisions.len(),
                     team.collisions.len() as f64 / subtasks as f64,
                     team.faults.len(),
@@ -174,8 +196,8 @@ pub fn bench_scenarios(a: &BenchScenariosArgs) -> Result<ExitCode, CliError> {
         super::bench::print_json(&serde_json::json!({ "rows": json_rows }))?;
         return Ok(ExitCode::SUCCESS);
     }
-    println!("| Scenario | Backend | Camera | Team | Robots alone | People alone | Best | Efficiency | Idle per agent (s) | Collisions (per sub-task) | Faults | Twin speed (sim s / wall s) |");
-    println!("|---|---|---|---|---|---|---|---|---|---|---|---|");
+    println!("| Scenario | Backend | Camera | Team | Robots alone | People alone | Best | Efficiency | Speed-up | Best speed-up | Idle per agent (s) | Collisions (per sub-task) | Faults | Twin speed (sim s / wall s) |");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
     for r in rows {
         println!("{r}");
     }

@@ -73,6 +73,9 @@ fn every_example_scenario_completes_with_its_objects_placed() {
         "tabletop.scenario.yaml",
         "thirsty.scenario.yaml",
         "tea_pour.scenario.yaml",
+        "clear_table.scenario.yaml",
+        "clear_table_pair.scenario.yaml",
+        "clear_table_slow.scenario.yaml",
     ] {
         let s = example(name);
         let r = run(&s, None);
