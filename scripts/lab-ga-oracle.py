@@ -19,11 +19,15 @@ stored under (-1 if not). planner/learn/tests/lab_ga.rs replays the same genes t
 `rates` runs the unmodified program under its own random numbers (`np.random.seed(s)`,
 `random.seed(s)` for s in FIRST..LAST) and prints, per seed, the tree and whether its language
 is Fig. 6.2's truth (about 45 s per seed here; 34 of seeds 0..40 on 2026-12-18).
+`teamtree learn --method seed-ga --lab-random` makes the same draws (planner/learn/src/mt19937.rs)
+and must end each seed with the same tree (planner/learn/tests/lab_ga.rs).
 
 `runs` runs the lab's `hierarchicalGA.main_algo` on Fig. 6.2 (its ROS, speech and display
 imports stubbed) with numpy's and Python's random draws replaced by teamtree's generator
 (xoshiro256** seeded by SplitMix64; `below` by rejection, `unit` from 53 bits), so a seed means
 the same draws in both programs; it writes the number of rules stored and the tree per seed.
+`runs FIRST LAST` does the same at the lab's defaults (population 1 000, 20 generations) for
+seeds FIRST..LAST and adds whether the tree's language is the truth's.
 """
 import os
 import sys
@@ -208,7 +212,7 @@ def rates(first, last):
     print(f"# {correct} of {last - first} learned the truth's language")
 
 
-def runs():
+def runs(cases=None):
     import contextlib
     import io
     import random
@@ -221,20 +225,32 @@ def runs():
     np.random.random = lambda: rng.unit()
     random.random = lambda: rng.unit()
     random.randint = lambda a, b: a + rng.below(b - a + 1)
+    truth, correct = language(TRUTH), 0
     print("# Whole runs of the lab's hierarchicalGA.main_algo on Fig. 6.2 under teamtree's Rng")
-    print("# (scripts/lab-ga-oracle.py runs): seed population generations rules tree")
-    for seed, population, generations in RUNS:
+    print("# (scripts/lab-ga-oracle.py runs): seed population generations rules tree"
+          + ("" if cases is None else " truth"))
+    for seed, population, generations in cases or RUNS:
         hga.pop_size, hga.NUM_ITERS = population, generations
         reset(task_ops)
         rng = Rng(seed)
         with contextlib.redirect_stdout(io.StringIO()):
             hga.main_algo()
-        print(seed, population, generations, len(task_ops.rule_dict), hga.str_tree.strip())
+        tree = hga.str_tree.strip()
+        if cases is None:
+            print(seed, population, generations, len(task_ops.rule_dict), tree)
+            continue
+        ok = language(tree) == truth
+        correct += ok
+        print(seed, population, generations, len(task_ops.rule_dict), tree, ok, flush=True)
+    if cases is not None:
+        print(f"# {correct} of {len(cases)} learned the truth's language")
 
 
 if __name__ == "__main__":
     if sys.argv[2:] == ["runs"]:
         runs()
+    elif sys.argv[2:3] == ["runs"]:
+        runs([(seed, 1000, 20) for seed in range(int(sys.argv[3]), int(sys.argv[4]))])
     elif sys.argv[2:3] == ["rates"]:
         rates(int(sys.argv[3]), int(sys.argv[4]))
     else:

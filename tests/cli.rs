@@ -1179,6 +1179,37 @@ fn learn_speaks_json() {
     assert_eq!(correct + wrong, 3, "{v}");
 }
 
+#[test]
+fn learn_with_the_labs_random_numbers_repeats_the_labs_twenty_seeds() {
+    // The lab's unmodified program learned Fig. 6.2's truth in 17 of seeds 0..20 on this
+    // machine (issue 17); under its own generators the port makes the same runs.
+    let o = teamtree(&[
+        "learn",
+        "examples/fig6_2_demos.yaml",
+        "--method",
+        "seed-ga",
+        "--lab-random",
+        "--truth",
+        "examples/fig6_2_truth.tree",
+        "--runs",
+        "20",
+        "--json",
+    ]);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let v = json(&o);
+    assert_eq!(v["correct"], 17, "{v}");
+    let wrong: Vec<u64> = v["wrong"]
+        .as_array()
+        .map(|w| w.iter().filter_map(|r| r["seed"].as_u64()).collect())
+        .unwrap_or_default();
+    assert_eq!(wrong, [8, 9, 11], "{v}");
+}
+
 /// Demonstrations captured on the twin become a new skill (`learn --as-skill`); asked for in
 /// words nobody wrote into it, `ask` chooses it, and a scenario whose request says the same
 /// runs it to the end.

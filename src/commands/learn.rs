@@ -47,6 +47,11 @@ pub struct LearnArgs {
     /// thesis-ga: score 0 for chromosomes that miss a good demonstration (not in the seed).
     #[arg(long)]
     pub all_good: bool,
+    /// seed-ga: draw as the lab's program does (numpy's and Python's Mersenne Twisters,
+    /// `np.random.seed(s)` and `random.seed(s)` for each run's seed s): a run is then the
+    /// unmodified program's own run of that seed, tree for tree.
+    #[arg(long)]
+    pub lab_random: bool,
     /// Ground-truth tree file (notation or YAML; `#` lines are comments) to compare with.
     #[arg(long)]
     pub truth: Option<PathBuf>,
@@ -296,6 +301,7 @@ pub fn run(args: &LearnArgs) -> Result<ExitCode, CliError> {
         generations: args.generations.unwrap_or(defaults.generations),
         population: args.population.unwrap_or(defaults.population),
         all_good_required: args.all_good,
+        lab_random: args.lab_random,
         ..defaults
     };
     config.check().map_err(CliError::input)?;

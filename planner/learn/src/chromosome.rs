@@ -61,6 +61,10 @@ pub struct GaConfig {
     /// as written lets a deep THEN chain that fits one good demonstration outscore a tree that
     /// fits all of them (the multiplier grows fourfold per THEN level); `false` keeps eq. 6.1.
     pub all_good_required: bool,
+    /// seed-ga only: draw as the lab's program does, from numpy's and Python's Mersenne
+    /// Twisters seeded with the run's seed ([`crate::seed_ga::run_lab_random`]; seeds below
+    /// 2^32), instead of the crate's generator. A run is then the lab's own run of that seed.
+    pub lab_random: bool,
 }
 
 impl Default for GaConfig {
@@ -78,6 +82,7 @@ impl Default for GaConfig {
             mutation_weights: [0.66, 0.33, 0.33],
             new_weights: [1.0, 1.0, 1.0],
             all_good_required: false,
+            lab_random: false,
         }
     }
 }

@@ -29,6 +29,7 @@ mod demos;
 mod error;
 pub mod infer;
 pub mod language;
+pub mod mt19937;
 pub mod seed_ga;
 pub mod thesis_ga;
 
@@ -109,6 +110,14 @@ pub fn learn(
                 best_fitness: tree_fitness(&e, demos, config),
             });
             e
+        }
+        Method::SeedGa if config.lab_random => {
+            let seed = u32::try_from(seed).map_err(|_| LearnError::Config {
+                name: "seed",
+                value: seed.to_string(),
+                why: "the lab's generators (--lab-random) take seeds below 2^32",
+            })?;
+            seed_ga::run_lab_random(demos, config, seed, progress)?.tree
         }
         Method::SeedGa => seed_ga::run(demos, config, seed, progress)?.tree,
         Method::ThesisGa => thesis_ga::run(demos, config, seed, progress)?.tree,

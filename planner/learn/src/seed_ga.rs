@@ -39,19 +39,63 @@
 //!
 //! Parameters come from [`GaConfig`]: `population`, `generations`, `keep_fraction` (the
 //! Python's `bestholdover`), `crossover_prob`, `mutation_prob`, `weights`, `leaf_multiplier`.
-//! The lab's values are [`GaConfig::default`]'s. Random numbers come from the crate's [`Rng`],
-//! not numpy's Mersenne Twister, so a seed here is not a seed there; rates are compared, not
-//! trees.
+//! The lab's values are [`GaConfig::default`]'s. Random numbers: [`run`] takes them from the
+//! crate's [`Rng`] (a seed there is a seed here only for a harness that hands the lab's program
+//! the same draws, scripts/lab-ga-oracle.py `runs`); [`run_lab_random`] from numpy's and
+//! Python's Mersenne Twisters seeded as the lab's program seeds them ([`crate::mt19937`]), so
+//! a seed means the unmodified program's own run.
 
 use std::collections::HashMap;
 
 use teamtree_tree::Goal;
 
-use crate::chromosome::{cross_pairs, Chromosome, GaConfig};
+use crate::chromosome::{Chromosome, GaConfig};
 use crate::demos::Demos;
 use crate::language::Expr;
+use crate::mt19937::LabRandom;
 use crate::Rng;
 use crate::{LearnError, Progress};
+
+/// The kinds of draw the lab's program makes: numpy's `randint` and `random` (genes,
+/// mutations, the crossover and mutation coin flips) and Python's `randrange` and `random`
+/// (DEAP's crossover point and roulette).
+trait Draws {
+    fn numpy_below(&mut self, n: usize) -> usize;
+    fn numpy_unit(&mut self) -> f64;
+    fn python_below(&mut self, n: usize) -> usize;
+    fn python_unit(&mut self) -> f64;
+}
+
+/// One stream for all four, as scripts/lab-ga-oracle.py `runs` hands them to the Python.
+impl Draws for Rng {
+    fn numpy_below(&mut self, n: usize) -> usize {
+        self.below(n)
+    }
+    fn numpy_unit(&mut self) -> f64 {
+        self.f64()
+    }
+    fn python_below(&mut self, n: usize) -> usize {
+        self.below(n)
+    }
+    fn python_unit(&mut self) -> f64 {
+        self.f64()
+    }
+}
+
+impl Draws for LabRandom {
+    fn numpy_below(&mut self, n: usize) -> usize {
+        self.numpy.numpy_below(n)
+    }
+    fn numpy_unit(&mut self) -> f64 {
+        self.numpy.unit()
+    }
+    fn python_below(&mut self, n: usize) -> usize {
+        self.python.python_below(n)
+    }
+    fn python_unit(&mut self) -> f64 {
+        self.python.unit()
+    }
+}
 
 /// What a rule makes of one demonstration: the Python's `(ok, lo, hi)`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -295,8 +339,8 @@ pub struct SeedGaOutcome {
 }
 
 /// `genConstraint`: `randint(4)`, 0 and 1 THEN, 2 AND, 3 OR.
-fn constraint(rng: &mut Rng) -> Goal {
-    match rng.below(4) {
+fn constraint(rng: &mut impl Draws) -> Goal {
+    match rng.numpy_below(4) {
         0 | 1 => Goal::Then,
         2 => Goal::And,
         _ => Goal::Or,
@@ -304,10 +348,10 @@ fn constraint(rng: &mut Rng) -> Goal {
 }
 
 /// `individual` (numbers below `bound`, left and right drawn independently).
-fn gene(rng: &mut Rng, bound: usize) -> Chromosome {
-    let left = rng.below(bound) as u32;
+fn gene(rng: &mut impl Draws, bound: usize) -> Chromosome {
+    let left = rng.numpy_below(bound) as u32;
     let constraint = constraint(rng);
-    let right = rng.below(bound) as u32;
+    let right = rng.numpy_below(bound) as u32;
     Chromosome {
         left,
         constraint,
@@ -317,11 +361,11 @@ fn gene(rng: &mut Rng, bound: usize) -> Chromosome {
 
 /// `mutString`. A number is redrawn until it differs from both; with no such number below
 /// `bound` (two or three objects) the gene is left as it is, where the Python would loop.
-fn mutate(c: &mut Chromosome, rng: &mut Rng, bound: usize) {
-    let pos = rng.below(4);
+fn mutate<D: Draws>(c: &mut Chromosome, rng: &mut D, bound: usize) {
+    let pos = rng.numpy_below(4);
     let distinct = if c.left == c.right { 1 } else { 2 };
-    let fresh = |rng: &mut Rng| loop {
-        let v = rng.below(bound) as u32;
+    let fresh = |rng: &mut D| loop {
+        let v = rng.numpy_below(bound) as u32;
         if v != c.left && v != c.right {
             return v;
         }
@@ -336,7 +380,7 @@ fn mutate(c: &mut Chromosome, rng: &mut Rng, bound: usize) {
 
 /// DEAP's `selRoulette`: `k` draws from the individuals sorted by fitness (highest first,
 /// stable), each the first whose running sum exceeds `u * total`; none when the total is 0.
-fn roulette(pop: &[Chromosome], fit: &[f64], k: usize, rng: &mut Rng) -> Vec<Chromosome> {
+fn roulette(pop: &[Chromosome], fit: &[f64], k: usize, rng: &mut impl Draws) -> Vec<Chromosome> {
     let total: f64 = fit.iter().sum();
     let mut order: Vec<usize> = (0..pop.len()).collect();
     order.sort_by(|&a, &b| fit[b].total_cmp(&fit[a]));
@@ -348,13 +392,29 @@ fn roulette(pop: &[Chromosome], fit: &[f64], k: usize, rng: &mut Rng) -> Vec<Chr
     }
     let mut chosen = Vec::with_capacity(k);
     for _ in 0..k {
-        let u = rng.f64() * total;
+        let u = rng.python_unit() * total;
         let at = running.partition_point(|&s| s <= u);
         if let Some(&i) = order.get(at) {
             chosen.push(pop[i]);
         }
     }
     chosen
+}
+
+/// The Python's crossover loop: consecutive pairs `(0, 1), (2, 3), ...`, each crossed when
+/// numpy's coin says so, by DEAP's `cxOnePoint` on three genes (point 1 or 2: the constraint
+/// and the right part, or the right part only, change places).
+fn cross_pairs(pop: &mut [Chromosome], p: f64, rng: &mut impl Draws) {
+    for i in (1..pop.len()).step_by(2) {
+        if rng.numpy_unit() < p {
+            let (a, b) = pop.split_at_mut(i);
+            let (a, b) = (&mut a[i - 1], &mut b[0]);
+            if rng.python_below(2) == 0 {
+                std::mem::swap(&mut a.constraint, &mut b.constraint);
+            }
+            std::mem::swap(&mut a.right, &mut b.right);
+        }
+    }
 }
 
 fn score_all(book: &mut RuleBook, pop: &[Chromosome]) -> Result<Vec<f64>, LearnError> {
@@ -367,7 +427,7 @@ fn next_generation(
     fit: &[f64],
     book: &RuleBook,
     config: &GaConfig,
-    rng: &mut Rng,
+    rng: &mut impl Draws,
 ) -> Vec<Chromosome> {
     let keep = (pop.len() as f64 * config.keep_fraction).floor() as usize;
     let fresh = (config.population as f64 * (1.0 - config.keep_fraction / 2.0)).ceil() as usize;
@@ -377,18 +437,38 @@ fn next_generation(
     offspring.extend((0..fresh).map(|_| gene(rng, book.objects)));
     cross_pairs(&mut offspring, config.crossover_prob, rng);
     for c in offspring.iter_mut() {
-        if rng.f64() < config.mutation_prob {
+        if rng.numpy_unit() < config.mutation_prob {
             mutate(c, rng, bound);
         }
     }
     offspring
 }
 
-/// Run the lab's GA on `demos`.
+/// Run the lab's GA on `demos`, its draws from the crate's [`Rng`] under `seed`.
 pub fn run(
     demos: &Demos,
     config: &GaConfig,
     seed: u64,
+    progress: &mut dyn FnMut(Progress),
+) -> Result<SeedGaOutcome, LearnError> {
+    run_with(demos, config, &mut Rng::new(seed), progress)
+}
+
+/// Run the lab's GA on `demos` with the lab's own random numbers: what its unmodified program
+/// does after `np.random.seed(seed)` and `random.seed(seed)`.
+pub fn run_lab_random(
+    demos: &Demos,
+    config: &GaConfig,
+    seed: u32,
+    progress: &mut dyn FnMut(Progress),
+) -> Result<SeedGaOutcome, LearnError> {
+    run_with(demos, config, &mut LabRandom::new(seed), progress)
+}
+
+fn run_with(
+    demos: &Demos,
+    config: &GaConfig,
+    rng: &mut impl Draws,
     progress: &mut dyn FnMut(Progress),
 ) -> Result<SeedGaOutcome, LearnError> {
     config.check()?;
@@ -402,15 +482,12 @@ pub fn run(
             population: 0,
         });
     }
-    let mut rng = Rng::new(seed);
     let mut book = RuleBook::new(demos, config);
     let bound = book.last_rule_number();
-    let mut pop: Vec<Chromosome> = (0..config.population)
-        .map(|_| gene(&mut rng, bound))
-        .collect();
+    let mut pop: Vec<Chromosome> = (0..config.population).map(|_| gene(rng, bound)).collect();
     let mut fit = score_all(&mut book, &pop)?;
     for generation in 0..config.generations {
-        pop = next_generation(&pop, &fit, &book, config, &mut rng);
+        pop = next_generation(&pop, &fit, &book, config, rng);
         fit = score_all(&mut book, &pop)?;
         progress(Progress {
             step: generation + 1,

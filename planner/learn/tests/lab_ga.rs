@@ -194,13 +194,13 @@ fn lab_notation(e: &teamtree_learn::Expr, demos: &Demos) -> String {
     }
 }
 
-#[test]
-fn whole_runs_store_the_same_rules_and_end_with_the_same_tree_as_the_labs_program() {
-    // tests/data/lab_ga_runs.txt: the lab's hierarchicalGA.main_algo on Fig. 6.2, its random
-    // draws taken from teamtree's Rng under each seed (scripts/lab-ga-oracle.py runs).
+/// Replay whole runs of the lab's program made under teamtree's Rng (scripts/lab-ga-oracle.py
+/// `runs`): each seed must store as many rules and end with the same tree. The number of runs
+/// checked, and how many learned the truth (lines that say).
+fn replay_runs(data: &str) -> (usize, usize) {
     let demos = fig6_2();
-    let mut checked = 0;
-    for line in include_str!("data/lab_ga_runs.txt").lines() {
+    let (mut checked, mut correct) = (0, 0);
+    for line in data.lines() {
         if line.starts_with('#') || line.trim().is_empty() {
             continue;
         }
@@ -211,6 +211,11 @@ fn whole_runs_store_the_same_rules_and_end_with_the_same_tree_as_the_labs_progra
             field(&words, 2, checked + 1),
             field(&words, 3, checked + 1),
         );
+        // The tree, then (in runs FIRST LAST output) whether it is the truth's language.
+        let (tree, truth) = match words.get(4).and_then(|w| w.rsplit_once(' ')) {
+            Some((t, ok @ ("True" | "False"))) => (t, Some(ok == "True")),
+            _ => (words.get(4).copied().unwrap_or(""), None),
+        };
         let config = GaConfig {
             population,
             generations,
@@ -221,12 +226,80 @@ fn whole_runs_store_the_same_rules_and_end_with_the_same_tree_as_the_labs_progra
             Err(e) => panic!("seed {seed}: {e}"),
         };
         assert_eq!(run.rules, rules, "seed {seed}: rules stored");
-        assert_eq!(
-            lab_notation(&run.tree, &demos),
-            words[4],
-            "seed {seed}: tree"
-        );
+        assert_eq!(lab_notation(&run.tree, &demos), tree, "seed {seed}: tree");
+        correct += usize::from(truth == Some(true));
         checked += 1;
     }
-    assert_eq!(checked, 10);
+    (checked, correct)
+}
+
+#[test]
+fn whole_runs_store_the_same_rules_and_end_with_the_same_tree_as_the_labs_program() {
+    // tests/data/lab_ga_runs.txt: the lab's hierarchicalGA.main_algo on Fig. 6.2, its random
+    // draws taken from teamtree's Rng under each seed (scripts/lab-ga-oracle.py runs).
+    assert_eq!(replay_runs(include_str!("data/lab_ga_runs.txt")).0, 10);
+    // tests/data/lab_ga_runs_1000.txt: 34 seeds at the lab's defaults (runs 0 100).
+    assert_eq!(
+        replay_runs(include_str!("data/lab_ga_runs_1000.txt")),
+        (34, 25)
+    );
+}
+
+#[test]
+fn under_the_labs_own_random_numbers_each_seed_ends_with_the_labs_own_tree() {
+    // tests/data/lab_ga_rates_40_100.txt: the unmodified program under np.random.seed(s) and
+    // random.seed(s) (scripts/lab-ga-oracle.py rates 40 100). `--lab-random` draws from the
+    // same two Mersenne Twisters, so each seed must end with the program's tree.
+    let demos = fig6_2();
+    let config = GaConfig {
+        lab_random: true,
+        ..GaConfig::default()
+    };
+    let (mut checked, mut correct) = (0, 0);
+    for line in include_str!("data/lab_ga_rates_40_100.txt").lines() {
+        if line.starts_with('#') || line.trim().is_empty() {
+            continue;
+        }
+        let words: Vec<&str> = line.splitn(3, ' ').collect();
+        let seed: u64 = field(&words, 0, checked + 1);
+        let learned = match teamtree_learn::learn(
+            &demos,
+            teamtree_learn::Method::SeedGa,
+            &config,
+            seed,
+            &mut |_| {},
+        ) {
+            Ok(l) => l,
+            Err(e) => panic!("seed {seed}: {e}"),
+        };
+        assert_eq!(
+            lab_notation(&learned.expr, &demos),
+            words[2],
+            "seed {seed}: tree"
+        );
+        correct += usize::from(words[1] == "True");
+        checked += 1;
+    }
+    assert_eq!((checked, correct), (60, 48));
+}
+
+#[test]
+fn the_labs_generators_take_seeds_below_2_to_the_32() {
+    let config = GaConfig {
+        lab_random: true,
+        ..GaConfig::default()
+    };
+    let err = teamtree_learn::learn(
+        &fig6_2(),
+        teamtree_learn::Method::SeedGa,
+        &config,
+        1 << 32,
+        &mut |_| {},
+    )
+    .err()
+    .map(|e| e.to_string());
+    assert!(
+        err.as_deref().is_some_and(|e| e.contains("below 2^32")),
+        "{err:?}"
+    );
 }
