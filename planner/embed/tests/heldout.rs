@@ -71,8 +71,14 @@ fn right_of(file: &str, count: usize) -> (usize, usize, usize) {
 
 #[test]
 fn the_embedding_methods_beat_the_seeds_on_requests_nobody_tuned_for() {
-    // The second held-out set, measured once: seed 33/72, embedding 62/72, fused 59/72; with
-    // the larger commonsense table, written after that run: seed 41/72, fused 61/72.
+    // The third held-out set, measured once (margin 0.02): seed 40/72, embedding 68/72, fused
+    // 68/72.
+    let (seed, embedding, fused) = right_of("heldout_requests_v3.yaml", 72);
+    assert!(embedding >= 65, "embedding {embedding}/72");
+    assert!(fused >= 65, "fused {fused}/72");
+    assert!(seed < fused, "seed {seed}, fused {fused}");
+    // The second, measured once: seed 33/72, embedding 62/72, fused 59/72; now tuned on (the
+    // larger commonsense table, the margin): seed 41/72, fused 63/72.
     let (seed, embedding, fused) = right_of("heldout_requests_v2.yaml", 72);
     assert!(embedding >= 60, "embedding {embedding}/72");
     assert!(fused >= 57, "fused {fused}/72");

@@ -26,9 +26,10 @@
 //! skill). With an
 //! embedding, a request whose best skill scores below [`FIT_THRESHOLD`] fits no skill
 //! ([`SemanticError::NoSkillFits`]): "I am cold" with only kitchen skills. Both constants were
-//! chosen on planner/semantic/tests/data/dev_requests.yaml and the skills' own examples, the
-//! margin on those and the first held-out set (measured once before, tuned on after); the second
-//! held-out set (heldout_requests_v2.yaml) was measured once after that.
+//! chosen on planner/semantic/tests/data/dev_requests.yaml and the skills' own examples; the
+//! margin (0.02) on those and the first two held-out sets together (159 requests, each set
+//! measured once before it was tuned on); the third held-out set (heldout_requests_v3.yaml)
+//! was measured once after that.
 
 use teamtree_tree::Node;
 
@@ -59,7 +60,7 @@ pub const FIT_THRESHOLD: f32 = 0.4;
 
 /// The seed's score breaks near-ties of the embedding only: it counts for the skills whose
 /// embedding score is within this of the best skill's.
-pub const FUSE_MARGIN: f32 = 0.05;
+pub const FUSE_MARGIN: f32 = 0.02;
 
 /// Which score ranks the skills.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
