@@ -315,6 +315,7 @@ fn learn_says_which_trees_the_demonstrations_cannot_tell_apart() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let v: serde_json::Value = serde_json::from_str(&stdout(&o)).expect("json");
     assert_eq!(v["alternatives"], 2, "{v}");
+    assert_eq!(v["alternatives_within_two_changes"], 2, "{v}");
     let q = v["question"].as_array().expect("a question");
     assert_eq!(q.len(), 5, "{v}");
     // The first demonstration is the only one with the yellow bar first: without it the

@@ -268,17 +268,32 @@ fn add_as_skill(
     Ok((name.to_string(), args.skills_file.display().to_string()))
 }
 
-/// How many trees one change away fit `demos` as well as `tree`, and the order of objects that
-/// tells `tree` from the nearest of them (`teamtree_learn::ambiguity`).
-fn left_open(demos: &Demos, tree: &teamtree_learn::Expr) -> (usize, Option<Vec<String>>) {
-    let alternatives = teamtree_learn::ambiguity::alternatives(tree, demos);
-    let q = teamtree_learn::ambiguity::question_among(tree, &alternatives).map(|q| {
+/// What the demonstrations leave open (`teamtree_learn::ambiguity`).
+struct LeftOpen {
+    /// Trees one change away that fit `demos` as well as the learned one.
+    one_change: usize,
+    /// The same within [`OPEN_CHANGES`] changes (the one-change ones included).
+    within: usize,
+    /// The order of objects that tells the learned tree from the nearest of them.
+    question: Option<Vec<String>>,
+}
+
+/// How far from the learned tree other fitting trees are looked for.
+const OPEN_CHANGES: usize = 2;
+
+fn left_open(demos: &Demos, tree: &teamtree_learn::Expr) -> LeftOpen {
+    let alternatives = teamtree_learn::ambiguity::alternatives_within(tree, demos, OPEN_CHANGES);
+    let question = teamtree_learn::ambiguity::question_among(tree, &alternatives).map(|q| {
         q.sequence
             .iter()
             .map(|o| demos.alphabet.name(*o).to_string())
             .collect()
     });
-    (alternatives.len(), q)
+    LeftOpen {
+        one_change: alternatives.iter().filter(|a| a.changes == 1).count(),
+        within: alternatives.len(),
+        question,
+    }
 }
 
 /// The good demonstration that looks like a mistake, for --json: index (from 0), narrower,
@@ -344,8 +359,9 @@ pub fn run(args: &LearnArgs) -> Result<ExitCode, CliError> {
                     "language_size": learned.language_size,
                     "fitness": learned.fitness,
                     "tree": learned.tree.to_string(),
-                    "alternatives": open.0,
-                    "question": open.1,
+                    "alternatives": open.one_change,
+                    "alternatives_within_two_changes": open.within,
+                    "question": open.question,
                     "suspect": suspect_json(&demos),
                 });
                 println!("{v}");
@@ -371,11 +387,12 @@ pub fn run(args: &LearnArgs) -> Result<ExitCode, CliError> {
                     s.narrower
                 );
             }
-            if open.0 > 0 {
+            if open.within > 0 {
                 println!(
-                    "{} other tree(s) one change away fit the demonstrations as well; to tell them apart, show or ask whether this order is right: {}",
-                    open.0,
-                    open.1.as_ref().map(|q| q.join(", ")).unwrap_or_default()
+                    "{} other tree(s) one change away fit the demonstrations as well ({} within {OPEN_CHANGES} changes); to tell them apart, show or ask whether this order is right: {}",
+                    open.one_change,
+                    open.within,
+                    open.question.as_ref().map(|q| q.join(", ")).unwrap_or_default()
                 );
             }
             println!("{}", learned.tree);

@@ -8,7 +8,9 @@
 //! demonstration and a "no" a bad one, and learning again rules out one of the two trees (the
 //! seed's confirm step, made informative).
 //!
-//! Only trees one change away are counted: trees further off that also fit are not.
+//! [`alternatives`] counts the trees one change away; [`alternatives_within`] those up to a
+//! number of changes (two changes of a tree of n objects are some (3n)^2 trees, so a few
+//! changes is what can be searched; trees further off that also fit are not counted).
 //!
 //! A good demonstration can also be a mistake (a person swaps two steps): [`suspect`] finds
 //! the one without which the others fit a much narrower tree that rejects it, so the robot can
@@ -27,12 +29,17 @@ const SAMPLES: usize = 4000;
 /// Largest language listed in full.
 const LIST_LIMIT: u128 = 100_000;
 
+/// Most trees [`alternatives_within`] looks at (beyond it, the nearest changes are kept).
+pub const SEARCH_LIMIT: usize = 50_000;
+
 /// A tree that fits the demonstrations as well as the learned one.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Alternative {
     pub tree: Expr,
     /// Its complete sequences.
     pub sequences: u128,
+    /// How many changes from the learned tree (1 = one operator changed or one swap).
+    pub changes: usize,
 }
 
 /// A sequence that tells the learned tree from an alternative.
@@ -81,20 +88,49 @@ fn neighbours(t: &Expr) -> Vec<Expr> {
 /// The trees one change away from `learned` that fit `demos` with another language, nearest
 /// (fewest sequences apart) first; one per language.
 pub fn alternatives(learned: &Expr, demos: &Demos) -> Vec<Alternative> {
+    alternatives_within(learned, demos, 1)
+}
+
+/// The trees up to `changes` changes from `learned` that fit `demos` with another language
+/// (and with none of the nearer ones'): fewest changes first, then fewest sequences apart.
+/// Breadth first over [`neighbours`], each tree once, at most [`SEARCH_LIMIT`] trees.
+pub fn alternatives_within(learned: &Expr, demos: &Demos, changes: usize) -> Vec<Alternative> {
     let base = learned.count();
-    let mut seen = BTreeSet::new();
+    let mut seen: BTreeSet<Expr> = BTreeSet::from([learned.canonical()]);
+    let mut level = vec![learned.clone()];
     let mut out: Vec<Alternative> = Vec::new();
-    for n in neighbours(learned) {
-        if !fits(&n, demos) || !seen.insert(n.canonical()) || same_language_expr(&n, learned) {
-            continue;
+    for step in 1..=changes {
+        let mut next = Vec::new();
+        for t in &level {
+            for n in neighbours(t) {
+                if seen.len() >= SEARCH_LIMIT || !seen.insert(n.canonical()) {
+                    continue;
+                }
+                next.push(n);
+            }
         }
-        if out.iter().any(|a| same_language_expr(&a.tree, &n)) {
-            continue;
+        let mut found: Vec<Alternative> = Vec::new();
+        for n in &next {
+            if !fits(n, demos) || same_language_expr(n, learned) {
+                continue;
+            }
+            let sequences = n.count();
+            let known = out
+                .iter()
+                .chain(&found)
+                .any(|a| a.sequences == sequences && same_language_expr(&a.tree, n));
+            if !known {
+                found.push(Alternative {
+                    tree: n.clone(),
+                    sequences,
+                    changes: step,
+                });
+            }
         }
-        let sequences = n.count();
-        out.push(Alternative { tree: n, sequences });
+        found.sort_by_key(|a| (a.sequences.abs_diff(base), a.tree.clone()));
+        out.extend(found);
+        level = next;
     }
-    out.sort_by_key(|a| (a.sequences.abs_diff(base), a.tree.clone()));
     out
 }
 
@@ -108,9 +144,16 @@ fn one_not_in(a: &Expr, b: &Expr) -> Option<Vec<u8>> {
     candidates.into_iter().find(|s| !b.accepts(s))
 }
 
-/// The question that separates `learned` from its nearest alternative, if any fits.
+/// How far [`question`] looks for a tree to tell the learned one from.
+pub const QUESTION_CHANGES: usize = 2;
+
+/// The question that separates `learned` from its nearest alternative (within
+/// [`QUESTION_CHANGES`] changes, the fewest changes first), if any fits.
 pub fn question(learned: &Expr, demos: &Demos) -> Option<Question> {
-    question_among(learned, &alternatives(learned, demos))
+    question_among(
+        learned,
+        &alternatives_within(learned, demos, QUESTION_CHANGES),
+    )
 }
 
 /// [`question`] for alternatives already found.
@@ -274,6 +317,33 @@ mod tests {
             [vec!["a", "b", "e", "d", "c"], vec!["c", "b", "a", "d", "e"]]
         );
         assert_eq!(infer(&left).count(), 1);
+    }
+
+    #[test]
+    fn trees_two_changes_away_are_counted_after_the_nearer_ones() {
+        // a THEN b THEN c, seen once: one change away the THENs become ANDs or ORs (an OR no
+        // longer takes all three, so it does not fit) or neighbours swap; two changes away
+        // both THENs become ANDs, a language no single change reaches.
+        let d = demos(&[&["a", "b", "c"]], &[]);
+        let learned = infer(&d);
+        assert_eq!(learned.count(), 1);
+        let one = alternatives(&learned, &d);
+        assert!(!one.is_empty() && one.iter().all(|a| a.changes == 1));
+        let two = alternatives_within(&learned, &d, 2);
+        assert_eq!(&two[..one.len()], &one[..]);
+        let further: Vec<&Alternative> = two.iter().filter(|a| a.changes == 2).collect();
+        assert!(!further.is_empty());
+        // Every tree found fits, and no two share a language.
+        for (i, a) in two.iter().enumerate() {
+            assert!(fits(&a.tree, &d));
+            assert!(!same_language_expr(&a.tree, &learned));
+            for b in &two[..i] {
+                assert!(!same_language_expr(&a.tree, &b.tree));
+            }
+        }
+        // The three objects in any order (6 sequences) is two changes away.
+        assert!(further.iter().any(|a| a.sequences == 6), "{further:?}");
+        assert!(one.iter().all(|a| a.sequences < 6));
     }
 
     #[test]
