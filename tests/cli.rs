@@ -2,6 +2,18 @@
 
 use std::process::{Command, Output};
 
+/// Run `teamtree` and require exit 0 (its standard error in the failure message).
+fn succeeded(args: &[&str]) -> Output {
+    let o = teamtree(args);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    o
+}
+
 fn teamtree(args: &[&str]) -> Output {
     match Command::new(env!("CARGO_BIN_EXE_teamtree"))
         .args(args)
@@ -33,13 +45,7 @@ fn check_prints_the_canonical_form_and_a_summary() {
 
 #[test]
 fn check_reads_yaml_files_and_draws() {
-    let o = teamtree(&["check", "examples/tabletop.yaml", "--draw"]);
-    assert_eq!(
-        o.status.code(),
-        Some(0),
-        "{}",
-        String::from_utf8_lossy(&o.stderr)
-    );
+    let o = succeeded(&["check", "examples/tabletop.yaml", "--draw"]);
     let out = stdout(&o);
     assert!(out.starts_with("(((PLACE blue_leg)AND(PLACE green_leg))THEN((PLACE yellow_bar)AND(PLACE pink_bar))THEN((PLACE orange_top)OR(PLACE purple_top)))\n"), "{out}");
     assert!(out.contains("└── OR\n"), "{out}");
@@ -59,7 +65,7 @@ fn check_rejects_bad_trees_with_the_position_and_exit_2() {
 
 #[test]
 fn simulate_json_reports_every_behavior_once_in_order() {
-    let o = teamtree(&[
+    let o = succeeded(&[
         "simulate",
         "examples/tea_table.tree",
         "--agents",
@@ -68,12 +74,6 @@ fn simulate_json_reports_every_behavior_once_in_order() {
         "--seed",
         "3",
     ]);
-    assert_eq!(
-        o.status.code(),
-        Some(0),
-        "{}",
-        String::from_utf8_lossy(&o.stderr)
-    );
     let v = json(&o);
     assert_eq!(v["completed"], true);
     assert_eq!(v["violations"].as_array().map(Vec::len), Some(0));
@@ -1041,7 +1041,7 @@ fn check_and_bag_info_speak_json() {
     std::fs::create_dir_all(&dir).expect("dir");
     let bag = dir.join("run.mcap");
     let bag_arg = bag.to_string_lossy().to_string();
-    let o = teamtree(&[
+    let o = succeeded(&[
         "run",
         "examples/tea_table.scenario.yaml",
         "--backend",
@@ -1050,12 +1050,6 @@ fn check_and_bag_info_speak_json() {
         "--record",
         &bag_arg,
     ]);
-    assert_eq!(
-        o.status.code(),
-        Some(0),
-        "{}",
-        String::from_utf8_lossy(&o.stderr)
-    );
     let o = teamtree(&["bag", "info", &bag_arg, "--json"]);
     assert_eq!(o.status.code(), Some(0), "{}", stdout(&o));
     let v = json(&o);
@@ -1077,13 +1071,7 @@ fn check_and_bag_info_speak_json() {
 /// request with no known word is bad input (exit 2, said on stderr).
 #[test]
 fn ask_speaks_json_and_refuses_unknown_words_with_2() {
-    let o = teamtree(&["ask", "I am thirsty", "--answers", "yes,no", "--json"]);
-    assert_eq!(
-        o.status.code(),
-        Some(0),
-        "{}",
-        String::from_utf8_lossy(&o.stderr)
-    );
+    let o = succeeded(&["ask", "I am thirsty", "--answers", "yes,no", "--json"]);
     let v = json(&o);
     assert_eq!(v["chosen"]["skill"], "tea making", "{v}");
     assert!(v["ranking"].as_array().is_some_and(|r| r.len() >= 2), "{v}");
@@ -1145,20 +1133,14 @@ fn ask_says_when_no_skill_fits() {
 /// `learn --json`, once and against a truth: the documented fields, parsed.
 #[test]
 fn learn_speaks_json() {
-    let o = teamtree(&["learn", "examples/fig6_2_demos.yaml", "--json"]);
-    assert_eq!(
-        o.status.code(),
-        Some(0),
-        "{}",
-        String::from_utf8_lossy(&o.stderr)
-    );
+    let o = succeeded(&["learn", "examples/fig6_2_demos.yaml", "--json"]);
     let v = json(&o);
     assert_eq!(v["good_accepted"], v["good"], "{v}");
     assert!(
         v["tree"].as_str().is_some_and(|t| t.starts_with('(')),
         "{v}"
     );
-    let o = teamtree(&[
+    let o = succeeded(&[
         "learn",
         "examples/fig6_2_demos.yaml",
         "--truth",
@@ -1167,12 +1149,6 @@ fn learn_speaks_json() {
         "3",
         "--json",
     ]);
-    assert_eq!(
-        o.status.code(),
-        Some(0),
-        "{}",
-        String::from_utf8_lossy(&o.stderr)
-    );
     let v = json(&o);
     assert_eq!(v["runs"], 3);
     let correct = v["correct"].as_u64().expect("correct");
@@ -1184,7 +1160,7 @@ fn learn_speaks_json() {
 fn learn_with_the_labs_random_numbers_repeats_the_labs_twenty_seeds() {
     // The lab's unmodified program learned Fig. 6.2's truth in 17 of seeds 0..20 on this
     // machine (issue 17); under its own generators the port makes the same runs.
-    let o = teamtree(&[
+    let o = succeeded(&[
         "learn",
         "examples/fig6_2_demos.yaml",
         "--method",
@@ -1196,12 +1172,6 @@ fn learn_with_the_labs_random_numbers_repeats_the_labs_twenty_seeds() {
         "20",
         "--json",
     ]);
-    assert_eq!(
-        o.status.code(),
-        Some(0),
-        "{}",
-        String::from_utf8_lossy(&o.stderr)
-    );
     let v = json(&o);
     assert_eq!(v["correct"], 17, "{v}");
     let wrong: Vec<u64> = v["wrong"]
