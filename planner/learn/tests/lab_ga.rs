@@ -245,18 +245,17 @@ fn whole_runs_store_the_same_rules_and_end_with_the_same_tree_as_the_labs_progra
     );
 }
 
-#[test]
-fn under_the_labs_own_random_numbers_each_seed_ends_with_the_labs_own_tree() {
-    // tests/data/lab_ga_rates_40_100.txt: the unmodified program under np.random.seed(s) and
-    // random.seed(s) (scripts/lab-ga-oracle.py rates 40 100). `--lab-random` draws from the
-    // same two Mersenne Twisters, so each seed must end with the program's tree.
+/// Run `seed-ga --lab-random` on each seed of a `rates` file of the unmodified program
+/// (scripts/lab-ga-oracle.py `rates`): each must end with the program's tree. The seeds
+/// checked and how many learned the truth.
+fn replay_rates(data: &str) -> (usize, usize) {
     let demos = fig6_2();
     let config = GaConfig {
         lab_random: true,
         ..GaConfig::default()
     };
     let (mut checked, mut correct) = (0, 0);
-    for line in include_str!("data/lab_ga_rates_40_100.txt").lines() {
+    for line in data.lines() {
         if line.starts_with('#') || line.trim().is_empty() {
             continue;
         }
@@ -280,7 +279,21 @@ fn under_the_labs_own_random_numbers_each_seed_ends_with_the_labs_own_tree() {
         correct += usize::from(words[1] == "True");
         checked += 1;
     }
-    assert_eq!((checked, correct), (60, 48));
+    (checked, correct)
+}
+
+#[test]
+fn under_the_labs_own_random_numbers_each_seed_ends_with_the_labs_own_tree() {
+    // tests/data/lab_ga_rates_*.txt: the unmodified program under np.random.seed(s) and
+    // random.seed(s). `--lab-random` draws from the same two Mersenne Twisters.
+    assert_eq!(
+        replay_rates(include_str!("data/lab_ga_rates_0_40.txt")),
+        (40, 34)
+    );
+    assert_eq!(
+        replay_rates(include_str!("data/lab_ga_rates_40_100.txt")),
+        (60, 48)
+    );
 }
 
 #[test]
