@@ -622,8 +622,12 @@ fn benches_speak_json() {
     let row = &rows[0];
     assert_eq!(row["scenario"], "tea_table");
     assert_eq!(
-        (row["backend"].as_str(), row["camera"].as_str()),
-        (Some("kinematic"), Some("oracle"))
+        (
+            row["backend"].as_str(),
+            row["camera"].as_str(),
+            row["policy"].as_str()
+        ),
+        (Some("kinematic"), Some("oracle"), Some("scenario"))
     );
     for k in ["team", "robots_alone", "people_alone"] {
         assert_eq!(row[k]["completed"], true, "{k}: {row}");
@@ -1041,7 +1045,7 @@ fn check_and_bag_info_speak_json() {
     std::fs::create_dir_all(&dir).expect("dir");
     let bag = dir.join("run.mcap");
     let bag_arg = bag.to_string_lossy().to_string();
-    let o = succeeded(&[
+    succeeded(&[
         "run",
         "examples/tea_table.scenario.yaml",
         "--backend",

@@ -12,11 +12,13 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Instant;
 
-use teamtree::run::{run_scenario, yardstick, AllocationMode, Backend, Quiet, RunReport, Scenario};
+use teamtree::run::{
+    run_scenario, yardstick, AllocationMode, Backend, Policy, Quiet, RunReport, Scenario,
+};
 
 #[derive(clap::Args)]
 #[command(
-    after_help = "Example:\n  teamtree bench scenarios --backend kinematic,mujoco\n  teamtree bench scenarios --allocation seed   # the seed's rule, for comparison"
+    after_help = "Example:\n  teamtree bench scenarios --backend kinematic,mujoco\n  teamtree bench scenarios --allocation seed   # the seed's rule, for comparison\n  teamtree bench scenarios --policy greedy,slow,stubborn   # every person as each of the seed's policies"
 )]
 pub struct BenchScenariosArgs {
     /// Scenario files (default: every examples/*.scenario.yaml).
@@ -34,8 +36,12 @@ pub struct BenchScenariosArgs {
     /// times) or `seed` (the seed's rule) for every scenario.
     #[arg(long, default_value = "scenario", value_parser = ["scenario", "time", "seed"])]
     pub allocation: String,
-    /// One JSON document on standard output: `rows`, one per scenario, backend and camera,
-    /// with scenario, backend, camera, team (and robots_alone, people_alone: `null` when
+    /// The people's policies to measure: as each scenario says, or every person of every
+    /// scenario greedy, slow or stubborn (the seed's three), a row each.
+    #[arg(long, value_delimiter = ',', default_value = "scenario", value_parser = ["scenario", "greedy", "slow", "stubborn"])]
+    pub policy: Vec<String>,
+    /// One JSON document on standard output: `rows`, one per scenario, backend, camera and
+    /// policy, with scenario, backend, camera, policy, team (and robots_alone, people_alone: `null` when
     /// there is no such run) as {completed, time_s}, best_s, best_exact, speedup and
     /// best_speedup (the fastest alone over the team, over the best), efficiency, idle_s
     /// (per agent), collisions, collisions_per_subtask, faults, twin_speed.
@@ -86,108 +92,26 @@ pub fn bench_scenarios(a: &BenchScenariosArgs) -> Result<ExitCode, CliError> {
     } else {
         a.scenarios.clone()
     };
-    let runs = files.len() * a.backend.len() * a.camera.len();
+    let runs = files.len() * a.backend.len() * a.camera.len() * a.policy.len();
     let bar = super::progress::bar(runs as u64, "scenarios");
     let mut rows = Vec::new();
     let mut json_rows = Vec::new();
     for f in &files {
         let base = Scenario::load(f)?;
-
         for backend in &a.backend {
             for camera in &a.camera {
-                bar.set_message(format!("{} {backend} {camera}", f.display()));
-                let mut s = base.clone();
-                match a.allocation.as_str() {
-                    "time" => s.file.allocation = AllocationMode::Time,
-                    "seed" => s.file.allocation = AllocationMode::Seed,
-                    _ => {}
+                for policy in &a.policy {
+                    bar.set_message(format!("{} {backend} {camera} {policy}", f.display()));
+                    let v = Variant {
+                        backend,
+                        camera,
+                        policy,
+                    };
+                    let (json, row) = measure(f, &v.of(&base, &a.allocation), &v, a.seed)?;
+                    json_rows.push(json);
+                    rows.push(row);
+                    bar.inc(1);
                 }
-                s.file.backend = match backend.as_str() {
-                    "mujoco" => Backend::Mujoco,
-                    _ => Backend::Kinematic,
-                };
-                s.file.camera.mode = match camera.as_str() {
-                    "target" => teamtree::run::CameraMode::Target,
-                    _ => teamtree::run::CameraMode::Oracle,
-                };
-                let best = yardstick(&s).ok().map(|y| y.schedule);
-                let (team, wall) = timed(&s, a.seed)?;
-                let robots = s.file.agents.robot_names();
-                let humans = s.file.agents.human_names();
-                let alone = |keep: &[String]| -> Result<Option<RunReport>, CliError> {
-                    if keep.is_empty() || s.file.request.is_some() {
-                        return Ok(None);
-                    }
-                    let only = s.with_only(keep)?;
-                    Ok(Some(timed(&only, a.seed)?.0))
-                };
-                let (robots_alone, people_alone) = (alone(&robots)?, alone(&humans)?);
-                let cell = |r: &Option<RunReport>| r.as_ref().map_or("—".into(), time_of);
-                let idle = team
-                    .agents
-                    .iter()
-                    .map(|g| format!("{} {:.1}", g.name, g.idle_s))
-                    .collect::<Vec<_>>()
-                    .join(", ");
-                let subtasks = s.tree.behaviors.len().max(1);
-                let (best_cell, efficiency) = match &best {
-                    Some(b) => (
-                        format!("{}{:.2} s", if b.exact { "" } else { "~" }, b.makespan),
-                        if team.completed {
-                            format!("{:.2}", b.makespan / team.time_s.max(1e-9))
-                        } else {
-                            "0".into()
-                        },
-                    ),
-                    None => ("—".into(), "—".into()),
-                };
-                let alone = fastest_alone(&[&robots_alone, &people_alone]);
-                let speedup = alone
-                    .filter(|_| team.completed)
-                    .map(|a| a / team.time_s.max(1e-9));
-                let best_speedup = alone
-                    .zip(best.as_ref())
-                    .map(|(a, b)| a / b.makespan.max(1e-9));
-                let times = |x: Option<f64>| x.map_or("—".into(), |v| format!("{v:.2}×"));
-                let name = f
-                    .file_name()
-                    .map(|n| {
-                        n.to_string_lossy()
-                            .trim_end_matches(".scenario.yaml")
-                            .to_string()
-                    })
-                    .unwrap_or_else(|| team.name.clone());
-                json_rows.push(serde_json::json!({
-                    "scenario": name,
-                    "backend": backend,
-                    "camera": camera,
-                    "team": run_json(&team),
-                    "robots_alone": robots_alone.as_ref().map(run_json),
-                    "people_alone": people_alone.as_ref().map(run_json),
-                    "best_s": best.as_ref().map(|b| b.makespan),
-                    "best_exact": best.as_ref().map(|b| b.exact),
-                    "speedup": speedup,
-                    "best_speedup": best_speedup,
-                    "efficiency": best.as_ref().map(|b| if team.completed { b.makespan / team.time_s.max(1e-9) } else { 0.0 }),
-                    "idle_s": team.agents.iter().map(|g| (g.name.clone(), g.idle_s)).collect::<std::collections::BTreeMap<_, _>>(),
-                    "collisions": team.collisions.len(),
-                    "collisions_per_subtask": team.collisions.len() as f64 / subtasks as f64,
-                    "faults": team.faults.len(),
-                    "twin_speed": team.time_s / wall.max(1e-9),
-                }));
-                rows.push(format!(
-                    "| {name} | {backend} | {camera} | {} | {} | {} | {best_cell} | {efficiency} | {} | {} | {idle} | {} ({:.2}) | {} | {:.1}× |",
-                    time_of(&team),
-                    cell(&robots_alone),
-                    cell(&people_alone),
-                    times(speedup),
-                    times(best_speedup),
-                    team.collisions.len(),
-                    team.collisions.len() as f64 / subtasks as f64,
-                    team.faults.len(),
-                    team.time_s / wall.max(1e-9),
-                ));
-                bar.inc(1);
             }
         }
     }
@@ -196,10 +120,137 @@ pub fn bench_scenarios(a: &BenchScenariosArgs) -> Result<ExitCode, CliError> {
         super::bench::print_json(&serde_json::json!({ "rows": json_rows }))?;
         return Ok(ExitCode::SUCCESS);
     }
-    println!("| Scenario | Backend | Camera | Team | Robots alone | People alone | Best | Efficiency | Speed-up | Best speed-up | Idle per agent (s) | Collisions (per sub-task) | Faults | Twin speed (sim s / wall s) |");
-    println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
+    println!("| Scenario | Backend | Camera | Policy | Team | Robots alone | People alone | Best | Efficiency | Speed-up | Best speed-up | Idle per agent (s) | Collisions (per sub-task) | Faults | Twin speed (sim s / wall s) |");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
     for r in rows {
         println!("{r}");
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// One measured setting of a scenario: backend, camera mode and the people's policy.
+struct Variant<'a> {
+    backend: &'a str,
+    camera: &'a str,
+    policy: &'a str,
+}
+
+impl Variant<'_> {
+    /// `base` on this setting, with `allocation` (`scenario`: as it says).
+    fn of(&self, base: &Scenario, allocation: &str) -> Scenario {
+        let mut s = base.clone();
+        match allocation {
+            "time" => s.file.allocation = AllocationMode::Time,
+            "seed" => s.file.allocation = AllocationMode::Seed,
+            _ => {}
+        }
+        s.file.backend = match self.backend {
+            "mujoco" => Backend::Mujoco,
+            _ => Backend::Kinematic,
+        };
+        s.file.camera.mode = match self.camera {
+            "target" => teamtree::run::CameraMode::Target,
+            _ => teamtree::run::CameraMode::Oracle,
+        };
+        let policy = match self.policy {
+            "greedy" => Some(Policy::Greedy),
+            "slow" => Some(Policy::Slow),
+            "stubborn" => Some(Policy::Stubborn),
+            _ => None,
+        };
+        for h in s.file.agents.humans.iter_mut() {
+            h.policy = policy.unwrap_or(h.policy);
+        }
+        s
+    }
+}
+
+/// The team, robots alone, people alone and the yardstick of `s`: its JSON row and table row.
+fn measure(
+    f: &std::path::Path,
+    s: &Scenario,
+    v: &Variant,
+    seed: Option<u64>,
+) -> Result<(serde_json::Value, String), CliError> {
+    let best = yardstick(s).ok().map(|y| y.schedule);
+    let (team, wall) = timed(s, seed)?;
+    let alone = |keep: &[String]| -> Result<Option<RunReport>, CliError> {
+        if keep.is_empty() || s.file.request.is_some() {
+            return Ok(None);
+        }
+        let only = s.with_only(keep)?;
+        Ok(Some(timed(&only, seed)?.0))
+    };
+    let robots_alone = alone(&s.file.agents.robot_names())?;
+    let people_alone = alone(&s.file.agents.human_names())?;
+    let cell = |r: &Option<RunReport>| r.as_ref().map_or("—".into(), time_of);
+    let idle = team
+        .agents
+        .iter()
+        .map(|g| format!("{} {:.1}", g.name, g.idle_s))
+        .collect::<Vec<_>>()
+        .join(", ");
+    let subtasks = s.tree.behaviors.len().max(1);
+    let efficiency = best.as_ref().map(|b| {
+        if team.completed {
+            b.makespan / team.time_s.max(1e-9)
+        } else {
+            0.0
+        }
+    });
+    let best_cell = best.as_ref().map_or("—".into(), |b| {
+        format!("{}{:.2} s", if b.exact { "" } else { "~" }, b.makespan)
+    });
+    let alone_s = fastest_alone(&[&robots_alone, &people_alone]);
+    let speedup = alone_s
+        .filter(|_| team.completed)
+        .map(|x| x / team.time_s.max(1e-9));
+    let best_speedup = alone_s
+        .zip(best.as_ref())
+        .map(|(x, b)| x / b.makespan.max(1e-9));
+    let times = |x: Option<f64>| x.map_or("—".into(), |v| format!("{v:.2}×"));
+    let name = f
+        .file_name()
+        .map(|n| {
+            n.to_string_lossy()
+                .trim_end_matches(".scenario.yaml")
+                .to_string()
+        })
+        .unwrap_or_else(|| team.name.clone());
+    let json = serde_json::json!({
+        "scenario": name,
+        "backend": v.backend,
+        "camera": v.camera,
+        "policy": v.policy,
+        "team": run_json(&team),
+        "robots_alone": robots_alone.as_ref().map(run_json),
+        "people_alone": people_alone.as_ref().map(run_json),
+        "best_s": best.as_ref().map(|b| b.makespan),
+        "best_exact": best.as_ref().map(|b| b.exact),
+        "speedup": speedup,
+        "best_speedup": best_speedup,
+        "efficiency": efficiency,
+        "idle_s": team.agents.iter().map(|g| (g.name.clone(), g.idle_s)).collect::<std::collections::BTreeMap<_, _>>(),
+        "collisions": team.collisions.len(),
+        "collisions_per_subtask": team.collisions.len() as f64 / subtasks as f64,
+        "faults": team.faults.len(),
+        "twin_speed": team.time_s / wall.max(1e-9),
+    });
+    let row = format!(
+        "| {name} | {} | {} | {} | {} | {} | {} | {best_cell} | {} | {} | {} | {idle} | {} ({:.2}) | {} | {:.1}× |",
+        v.backend,
+        v.camera,
+        v.policy,
+        time_of(&team),
+        cell(&robots_alone),
+        cell(&people_alone),
+        efficiency.map_or("—".into(), |e| format!("{e:.2}")),
+        times(speedup),
+        times(best_speedup),
+        team.collisions.len(),
+        team.collisions.len() as f64 / subtasks as f64,
+        team.faults.len(),
+        team.time_s / wall.max(1e-9),
+    );
+    Ok((json, row))
 }

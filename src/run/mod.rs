@@ -36,7 +36,7 @@ pub use error::{RequestError, RunError};
 pub use report::Line;
 pub use report::{ExecOutcome, RunReport, Sighting, Turn};
 pub use scenario::{
-    AllocationMode, AnswerFailure, Answerer, Backend, CameraMode, Scenario, SpeechFile,
+    AllocationMode, AnswerFailure, Answerer, Backend, CameraMode, Policy, Scenario, SpeechFile,
 };
 pub use teamtree_executor::PLACED_WITHIN;
 pub use yardstick::{yardstick, Yardstick};
