@@ -409,11 +409,16 @@ impl<'a> RunLoop<'a> {
         Ok(Pass::Again)
     }
 
-    /// robot_retry: the pause is over, the robot may take the behavior again.
+    /// robot_retry: the pause is over, and nobody is still putting the object back (a slow
+    /// person may take longer than the pause): the robot may take the behavior again.
     fn end_retry_pauses(&mut self) {
         let (t, seats, base) = (self.t, &mut self.seats, &self.base_potential);
         self.faults.retries.retain(|(when, mi, node)| {
-            if *when > t {
+            let returning = seats
+                .iter()
+                .filter_map(Seat::person)
+                .any(|p| p.putting_back(*node));
+            if *when > t || returning {
                 return true;
             }
             if let Some(p) = base.get(&(*mi, *node)) {

@@ -195,6 +195,14 @@ impl Person {
         self.errand.is_some() || !self.errands.is_empty()
     }
 
+    /// Whether this person is still to put `node`'s object back, or is putting it back.
+    pub fn putting_back(&self, node: NodeId) -> bool {
+        self.errands
+            .iter()
+            .chain(self.errand.as_ref().map(|(e, _)| e))
+            .any(|e| e.kind == ErrandKind::PutBack && e.node == node)
+    }
+
     /// The intent system's beliefs that changed since the last call (for the bag and ROS 2).
     pub fn take_statuses(&mut self) -> Vec<ObjectStatus> {
         std::mem::take(&mut self.statuses)

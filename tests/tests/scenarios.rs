@@ -314,6 +314,44 @@ fn a_dropped_object_is_put_back_and_retried() {
 }
 
 #[test]
+fn the_arm_retries_only_once_the_person_has_put_the_object_back() {
+    // A slow person needs longer than the retry pause to put the dropped cup back: the arm
+    // waits for it (it used to reach for the cup still in the person's hand and miss).
+    let s = inline(
+        r#"
+tree: "(PLACE cup)"
+allocation: seed
+agents:
+  robots: [{ name: left, arm: left }]
+  humans: [{ name: human1, policy: slow, speed: 0.1, start_after: 60.0 }]
+objects:
+  - { name: cup, pose: [0.0, 0.10, 0.04], target: [-0.15, 0.0, 0.04] }
+faults:
+  - { at: 6.0, agent: left, kind: drop }
+max_time: 90
+"#,
+    );
+    let r = run(&s, None);
+    assert_all_placed(&r);
+    assert_eq!(r.faults.len(), 2, "{}", transcript(&r));
+    let back = r
+        .lines
+        .iter()
+        .find(|l| l.text.contains("has put the cup back"))
+        .unwrap_or_else(|| panic!("not put back\n{}", transcript(&r)));
+    let dropped_at = r.faults.iter().map(|f| f.at).fold(0.0, f64::max);
+    // Longer than the retry pause (3 s): the case this is about.
+    assert!(back.at > dropped_at + 3.0, "{}", transcript(&r));
+    let retry = r
+        .executions
+        .iter()
+        .filter(|e| e.agent == "left")
+        .nth(1)
+        .unwrap_or_else(|| panic!("no retry\n{}", transcript(&r)));
+    assert!(retry.start >= back.at, "{}", transcript(&r));
+}
+
+#[test]
 fn a_drop_due_before_the_arm_holds_anything_waits_for_the_grasp() {
     // Due at 0.5 s, while the arm is still on its way: it lets go once the cup is in the
     // gripper (at the grasp, so the cup stays where it was and nobody needs to put it back).
