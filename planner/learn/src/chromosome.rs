@@ -174,24 +174,51 @@ pub struct Chromosome {
 }
 
 impl Chromosome {
-    /// One-point crossover of two 3-gene chromosomes (DEAP's `cxOnePoint`): cut after the
-    /// first gene (constraint and right swap) or the second (right swaps), each half the time.
-    pub fn crossover(a: &mut Chromosome, b: &mut Chromosome, rng: &mut Rng) {
-        if rng.below(2) == 0 {
+    /// One-point crossover of two 3-gene chromosomes (DEAP's `cxOnePoint`, its point from
+    /// Python's `randrange`): cut after the first gene (constraint and right swap) or the
+    /// second (right swaps), each half the time.
+    pub fn crossover(a: &mut Chromosome, b: &mut Chromosome, rng: &mut impl Draws) {
+        if rng.python_below(2) == 0 {
             std::mem::swap(&mut a.constraint, &mut b.constraint);
         }
         std::mem::swap(&mut a.right, &mut b.right);
     }
 }
 
-/// DEAP's `varAnd` crossover step: consecutive pairs `(0, 1), (2, 3), ...` are crossed, each
-/// with probability `p`.
-pub fn cross_pairs(pop: &mut [Chromosome], p: f64, rng: &mut Rng) {
+/// DEAP's `varAnd` crossover step, as the lab's loop runs it: consecutive pairs `(0, 1), (2,
+/// 3), ...` are crossed, each when numpy's coin falls below `p`.
+pub fn cross_pairs(pop: &mut [Chromosome], p: f64, rng: &mut impl Draws) {
     for i in (1..pop.len()).step_by(2) {
-        if rng.f64() < p {
+        if rng.numpy_unit() < p {
             let (a, b) = pop.split_at_mut(i);
             Chromosome::crossover(&mut a[i - 1], &mut b[0], rng);
         }
+    }
+}
+
+/// The kinds of draw the lab's program makes: numpy's `randint` and `random` (genes,
+/// mutations, the crossover and mutation coin flips) and Python's `randrange` and `random`
+/// (DEAP's crossover point and roulette). The crate's [`Rng`] serves all four from one
+/// stream; [`crate::mt19937::LabRandom`] as the lab's program draws them.
+pub trait Draws {
+    fn numpy_below(&mut self, n: usize) -> usize;
+    fn numpy_unit(&mut self) -> f64;
+    fn python_below(&mut self, n: usize) -> usize;
+    fn python_unit(&mut self) -> f64;
+}
+
+impl Draws for Rng {
+    fn numpy_below(&mut self, n: usize) -> usize {
+        self.below(n)
+    }
+    fn numpy_unit(&mut self) -> f64 {
+        self.f64()
+    }
+    fn python_below(&mut self, n: usize) -> usize {
+        self.below(n)
+    }
+    fn python_unit(&mut self) -> f64 {
+        self.f64()
     }
 }
 

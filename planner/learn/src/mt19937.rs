@@ -132,7 +132,8 @@ impl Mt19937 {
     }
 }
 
-/// The two generators of the lab's program under one seed.
+/// The two generators of the lab's program under one seed
+/// ([`crate::chromosome::Draws`] from each as the program draws).
 #[derive(Clone)]
 pub struct LabRandom {
     /// `np.random.seed(seed)`: genes, mutations, the crossover and mutation coin flips.

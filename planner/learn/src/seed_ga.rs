@@ -49,39 +49,14 @@ use std::collections::HashMap;
 
 use teamtree_tree::Goal;
 
-use crate::chromosome::{Chromosome, GaConfig};
+use crate::chromosome::{cross_pairs, Chromosome, Draws, GaConfig};
 use crate::demos::Demos;
 use crate::language::Expr;
 use crate::mt19937::LabRandom;
 use crate::Rng;
 use crate::{LearnError, Progress};
 
-/// The kinds of draw the lab's program makes: numpy's `randint` and `random` (genes,
-/// mutations, the crossover and mutation coin flips) and Python's `randrange` and `random`
-/// (DEAP's crossover point and roulette).
-trait Draws {
-    fn numpy_below(&mut self, n: usize) -> usize;
-    fn numpy_unit(&mut self) -> f64;
-    fn python_below(&mut self, n: usize) -> usize;
-    fn python_unit(&mut self) -> f64;
-}
-
-/// One stream for all four, as scripts/lab-ga-oracle.py `runs` hands them to the Python.
-impl Draws for Rng {
-    fn numpy_below(&mut self, n: usize) -> usize {
-        self.below(n)
-    }
-    fn numpy_unit(&mut self) -> f64 {
-        self.f64()
-    }
-    fn python_below(&mut self, n: usize) -> usize {
-        self.below(n)
-    }
-    fn python_unit(&mut self) -> f64 {
-        self.f64()
-    }
-}
-
+/// numpy's draws from numpy's generator, Python's from Python's.
 impl Draws for LabRandom {
     fn numpy_below(&mut self, n: usize) -> usize {
         self.numpy.numpy_below(n)
@@ -399,22 +374,6 @@ fn roulette(pop: &[Chromosome], fit: &[f64], k: usize, rng: &mut impl Draws) -> 
         }
     }
     chosen
-}
-
-/// The Python's crossover loop: consecutive pairs `(0, 1), (2, 3), ...`, each crossed when
-/// numpy's coin says so, by DEAP's `cxOnePoint` on three genes (point 1 or 2: the constraint
-/// and the right part, or the right part only, change places).
-fn cross_pairs(pop: &mut [Chromosome], p: f64, rng: &mut impl Draws) {
-    for i in (1..pop.len()).step_by(2) {
-        if rng.numpy_unit() < p {
-            let (a, b) = pop.split_at_mut(i);
-            let (a, b) = (&mut a[i - 1], &mut b[0]);
-            if rng.python_below(2) == 0 {
-                std::mem::swap(&mut a.constraint, &mut b.constraint);
-            }
-            std::mem::swap(&mut a.right, &mut b.right);
-        }
-    }
 }
 
 fn score_all(book: &mut RuleBook, pop: &[Chromosome]) -> Result<Vec<f64>, LearnError> {
