@@ -317,22 +317,10 @@ fn a_dropped_object_is_put_back_and_retried() {
 fn the_arm_retries_only_once_the_person_has_put_the_object_back() {
     // A slow person needs longer than the retry pause to put the dropped cup back: the arm
     // waits for it (it used to reach for the cup still in the person's hand and miss).
-    let s = inline(
-        r#"
-tree: "(PLACE cup)"
-allocation: seed
-agents:
-  robots: [{ name: left, arm: left }]
-  humans: [{ name: human1, policy: slow, speed: 0.1, start_after: 60.0 }]
-objects:
-  - { name: cup, pose: [0.0, 0.10, 0.04], target: [-0.15, 0.0, 0.04] }
-faults:
-  - { at: 6.0, agent: left, kind: drop }
-max_time: 90
-"#,
+    let r = dropped_and_retried_by(
+        "6.0",
+        "{ name: human1, policy: slow, speed: 0.1, start_after: 60.0 }",
     );
-    let r = run(&s, None);
-    assert_all_placed(&r);
     assert_eq!(r.faults.len(), 2, "{}", transcript(&r));
     let back = r
         .lines
@@ -372,18 +360,23 @@ fn a_drop_due_before_the_arm_holds_anything_waits_for_the_grasp() {
 }
 
 fn dropped_and_retried(at: &str) -> RunReport {
+    dropped_and_retried_by(at, "{ name: human1, start_after: 60.0 }")
+}
+
+/// The left arm drops the cup at `at` (injected) with `person` (a YAML flow mapping) at hand.
+fn dropped_and_retried_by(at: &str, person: &str) -> RunReport {
     let s = inline(&format!(
         r#"
 tree: "(PLACE cup)"
 allocation: seed
 agents:
   robots: [{{ name: left, arm: left }}]
-  humans: [{{ name: human1, start_after: 60.0 }}]
+  humans: [{person}]
 objects:
   - {{ name: cup, pose: [0.0, 0.10, 0.04], target: [-0.15, 0.0, 0.04] }}
 faults:
   - {{ at: {at}, agent: left, kind: drop }}
-max_time: 60
+max_time: 90
 "#
     ));
     let r = run(&s, None);
