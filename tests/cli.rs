@@ -2,6 +2,15 @@
 
 use std::process::{Command, Output};
 
+/// A fresh folder for one test's files: the system's temporary folder, `tag`, this process.
+fn scratch_dir(tag: &str) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("{tag}-{}", std::process::id()));
+    if let Err(e) = std::fs::create_dir_all(&dir) {
+        panic!("cannot make {}: {e}", dir.display());
+    }
+    dir
+}
+
 /// Run `teamtree` and require exit 0 (its standard error in the failure message).
 fn succeeded(args: &[&str]) -> Output {
     let o = teamtree(args);
@@ -116,8 +125,7 @@ fn simulate_json_reports_every_behavior_once_in_order() {
 
 #[test]
 fn simulate_with_a_person_and_a_timing_diagram() {
-    let dir = std::env::temp_dir().join(format!("teamtree-cli-{}", std::process::id()));
-    let _ = std::fs::create_dir_all(&dir);
+    let dir = scratch_dir("teamtree-cli");
     let svg = dir.join("timeline.svg");
     let svg_s = svg.to_string_lossy().to_string();
     let o = teamtree(&[
@@ -199,8 +207,7 @@ fn learn_asking(demos: &str, questions: &str, answers: &str) -> Output {
 fn two_mistaken_demonstrations_are_asked_about_in_turn() {
     // a THEN b THEN c THEN d THEN e, shown six times, twice with a mistake: each "yes" leaves
     // one out and the next suspect is asked about; then the chain is what the robot shows.
-    let dir = std::env::temp_dir().join(format!("teamtree-cli-suspects-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).expect("temp dir");
+    let dir = scratch_dir("teamtree-cli-suspects");
     let demos = dir.join("demos.yaml");
     std::fs::write(
         &demos,
@@ -335,8 +342,7 @@ fn learn_says_which_trees_the_demonstrations_cannot_tell_apart() {
 
 #[test]
 fn run_records_dialogue_turns_and_object_status_in_the_bag() {
-    let dir = std::env::temp_dir().join(format!("teamtree-cli-bag-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).expect("temp dir");
+    let dir = scratch_dir("teamtree-cli-bag");
     let bag = dir.join("tea_table.mcap");
     let bag_s = bag.to_string_lossy().to_string();
     let o = teamtree(&[
@@ -494,8 +500,7 @@ print(tf, "left_gripper" in frames, "right_gripper" in frames, "cup" in frames, 
 
 #[test]
 fn demo_captures_the_fig_6_2_demonstrations_on_the_twin() {
-    let dir = std::env::temp_dir().join(format!("teamtree-cli-demo-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).expect("temp dir");
+    let dir = scratch_dir("teamtree-cli-demo");
     let out = dir.join("demos.yaml");
     let out_s = out.to_string_lossy().to_string();
     let o = teamtree(&[
@@ -723,8 +728,7 @@ fn output_into_a_closed_pipe_ends_quietly() {
 /// refusal names what is missing (exit 2).
 #[test]
 fn a_watched_person_is_refused_until_the_lab_can_watch_them() {
-    let dir = std::env::temp_dir().join(format!("teamtree-human-cli-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).expect("temp dir");
+    let dir = scratch_dir("teamtree-human-cli");
     let frames = dir.join("frames.yaml");
     std::fs::write(
         &frames,
@@ -776,8 +780,7 @@ fn a_watched_person_is_refused_until_the_lab_can_watch_them() {
 
 #[test]
 fn calibrate_solves_files_prints_the_board_and_refuses_half_given_live_runs() {
-    let dir = std::env::temp_dir().join(format!("teamtree-cli-calibrate-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).expect("temp dir");
+    let dir = scratch_dir("teamtree-cli-calibrate");
     let frames = dir.join("frames.yaml");
     let table = concat!(
         env!("CARGO_MANIFEST_DIR"),
@@ -890,8 +893,7 @@ fn bad_input_exits_2_and_a_runtime_failure_3() {
         String::from_utf8_lossy(&o.stderr)
     );
     // A frames file without the frame a calibration hangs from is the input's mistake.
-    let dir = std::env::temp_dir().join(format!("teamtree-cli-codes-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).expect("temp dir");
+    let dir = scratch_dir("teamtree-cli-codes");
     let frames = dir.join("frames.yaml");
     let frames = frames.to_string_lossy();
     let table_only = teamtree(&[
@@ -1041,8 +1043,7 @@ fn check_and_bag_info_speak_json() {
     assert_eq!(v["goals"], serde_json::json!({"AND": 1, "THEN": 1}));
     assert_eq!(v["depth"], 3);
     assert_eq!(v["hash"].as_str().map(str::len), Some(16));
-    let dir = std::env::temp_dir().join(format!("teamtree-cli-json-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).expect("dir");
+    let dir = scratch_dir("teamtree-cli-json");
     let bag = dir.join("run.mcap");
     let bag_arg = bag.to_string_lossy().to_string();
     succeeded(&[
@@ -1190,8 +1191,7 @@ fn learn_with_the_labs_random_numbers_repeats_the_labs_twenty_seeds() {
 /// runs it to the end.
 #[test]
 fn demonstrations_become_a_skill_that_is_asked_for_and_runs() {
-    let dir = std::env::temp_dir().join(format!("teamtree-cli-as-skill-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).expect("temp dir");
+    let dir = scratch_dir("teamtree-cli-as-skill");
     let path = |name: &str| dir.join(name).to_string_lossy().to_string();
     let o = teamtree(&[
         "demo",
