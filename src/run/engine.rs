@@ -31,7 +31,7 @@ use super::report::{
 use super::scenario::{AllocationMode, Backend, CameraMode, FaultKind, Scenario, SpeechFile};
 use super::seat::{member_error, Body, Seat};
 use super::settle::{settle_raised, FaultBook, FaultCx};
-use super::timing::{person_prior, person_priors, robot_durations};
+use super::timing::{person_models, person_prior, person_priors, robot_durations};
 use super::voice::Voice;
 
 /// Why an observer could not take what it was given (a recording that cannot be written, a
@@ -284,9 +284,20 @@ impl<'a> RunLoop<'a> {
         let starts: BTreeMap<String, Point> = twin.objects();
         let mut seats = Vec::new();
         let mut base_potential = BTreeMap::new();
+        let mut execs = Vec::new();
         for (name, side) in &s.sides {
-            let exec = arm_executor(name, *side, twin, world.clone(), s)?;
-            let agent = robot_agent(s, twin, &tree, &team, name, &exec, |b, p| {
+            execs.push((name, arm_executor(name, *side, twin, world.clone(), s)?));
+        }
+        // What each arm plans for each behavior, told to the other arms.
+        let plans: BTreeMap<AgentId, BTreeMap<NodeId, Option<f64>>> = execs
+            .iter()
+            .map(|(name, exec)| {
+                let plan = robot_durations(&tree, exec).into_iter().collect();
+                (AgentId::new(name.as_str()), plan)
+            })
+            .collect();
+        for (name, exec) in execs {
+            let agent = robot_agent(s, twin, &tree, &team, name, &exec, &plans, |b, p| {
                 base_potential.insert((seats.len(), b), p);
             });
             let link = net.endpoint(agent.id());
@@ -1130,8 +1141,10 @@ enum Record {
     Keep,
 }
 
-/// A robot's agent: on the team, its planned durations for the time-aware allocation, and the
-/// nearer arm's higher activation potential for each object (`base(behavior, potential)`).
+/// A robot's agent: on the team, its planned durations (and, from `plans`, the other arms')
+/// for the time-aware allocation, and the nearer arm's higher activation potential for each
+/// object (`base(behavior, potential)`).
+#[allow(clippy::too_many_arguments)]
 fn robot_agent(
     s: &Scenario,
     twin: &dyn Twin,
@@ -1139,6 +1152,7 @@ fn robot_agent(
     team: &BTreeSet<AgentId>,
     name: &str,
     exec: &ArmExecutor,
+    plans: &BTreeMap<AgentId, BTreeMap<NodeId, Option<f64>>>,
     mut base: impl FnMut(NodeId, f64),
 ) -> Agent {
     let mut agent = Agent::new(
@@ -1154,6 +1168,15 @@ fn robot_agent(
             priors: person_priors(s)
                 .into_iter()
                 .map(|(name, d)| (AgentId::new(&name), d))
+                .collect(),
+            models: person_models(s)
+                .into_iter()
+                .map(|(name, m)| (AgentId::new(&name), m))
+                .collect(),
+            peers: plans
+                .iter()
+                .filter(|(id, _)| id.as_str() != name)
+                .map(|(id, plan)| (id.clone(), plan.clone()))
                 .collect(),
             requesters: s.file.request.iter().map(|r| AgentId::new(&r.by)).collect(),
             ..AllocationConfig::default()

@@ -4,6 +4,7 @@
 //! yardstick (the best makespan) is computed on them.
 
 use teamtree_executor::ArmExecutor;
+use teamtree_runtime::PersonModel;
 use teamtree_sim::Point;
 use teamtree_tree::{FlatTree, NodeId};
 
@@ -55,16 +56,42 @@ pub fn person_duration_of(
     node: NodeId,
     after: Option<NodeId>,
 ) -> Option<f64> {
+    person_step(s, h, node, after).map(|(secs, _)| secs)
+}
+
+/// Where a person's hand is when they choose again after letting go at `from`: on its way
+/// back to rest, as far as it went during the pause (a person does not wait to be back).
+fn hand_after_pause(h: &HumanFile, from: Point) -> Point {
+    let (speed, think) = pace(h);
+    let left = dist(from, h.rest);
+    let k = if left > 1e-9 {
+        (speed * think / left).min(1.0)
+    } else {
+        0.0
+    };
+    std::array::from_fn(|i| from[i] + (h.rest[i] - from[i]) * k)
+}
+
+/// A person's seconds for `node` after `after` (see [`person_duration_of`]) and how far their
+/// hand is from its object when they choose it (a person takes the nearest thing they may).
+pub fn person_step(
+    s: &Scenario,
+    h: &HumanFile,
+    node: NodeId,
+    after: Option<NodeId>,
+) -> Option<(f64, f64)> {
     let object = |n: NodeId| {
         let name = &s.tree.node(n).behavior()?.object;
         s.file.objects.iter().find(|o| &o.name == name)
     };
     let o = object(node)?;
     let lift = carry_lift(s);
-    Some(match after.and_then(object) {
-        Some(prev) => person_duration(h, prev.target, (o.pose, o.target), true, lift),
-        None => person_duration(h, h.rest, (o.pose, o.target), false, lift),
-    })
+    let (hand, paused) = match after.and_then(object) {
+        Some(prev) => (hand_after_pause(h, prev.target), true),
+        None => (h.rest, false),
+    };
+    let secs = person_duration(h, hand, (o.pose, o.target), paused, lift);
+    Some((secs, dist(hand, o.pose)))
 }
 
 /// What robots expect of a person before seeing any reach: the mean of the people's
@@ -92,6 +119,34 @@ pub fn person_priors(s: &Scenario) -> Vec<(String, f64)> {
 
 fn mean(v: &[f64]) -> Option<f64> {
     (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64)
+}
+
+/// What the robots are told of each person's pace per step (where each object lies and goes,
+/// the person's speed and pause): the same durations the yardstick uses, which their
+/// allocation scales by the reaches it sees.
+pub fn person_models(s: &Scenario) -> Vec<(String, PersonModel)> {
+    let steps = &s.tree.behaviors;
+    s.file
+        .agents
+        .humans
+        .iter()
+        .map(|h| {
+            let durations = steps
+                .iter()
+                .flat_map(|n| {
+                    std::iter::once(None)
+                        .chain(steps.iter().filter(move |a| *a != n).map(|a| Some(*a)))
+                        .filter_map(move |after| Some(((*n, after), person_step(s, h, *n, after)?)))
+                })
+                .collect::<Vec<_>>();
+            let model = PersonModel {
+                durations: durations.iter().map(|(k, (secs, _))| (*k, *secs)).collect(),
+                reach: durations.iter().map(|(k, (_, m))| (*k, *m)).collect(),
+                pause: pace(h).1,
+            };
+            (h.name.clone(), model)
+        })
+        .collect()
 }
 
 /// `h`'s duration of each behavior of the scenario from rest, with the pause.

@@ -11,12 +11,21 @@
 //!    gripper's waits, [`crate::Agent::set_duration`]); each person's duration, estimated
 //!    online from the reaches it has seen (seen Started to seen done, a mean with the prior
 //!    weighed as [`AllocationConfig::prior_weight`] behaviors); what everyone is on now and
-//!    since when. Other robots are assumed to take what it takes (it cannot know their plans).
+//!    since when. Other robots take what they were told of each other's plans
+//!    ([`AllocationConfig::peers`]), else what this robot takes.
+//!    Where the robots were told more of a person ([`AllocationConfig::models`]: where each
+//!    object lies and goes, and the person's pace), a step's duration depends on the step
+//!    before it (the hand reaches from where it last let go: a person going from one object to
+//!    the next is quicker than from rest), and the seen reaches scale that model (seen over
+//!    modelled, with the model weighed as `prior_weight` reaches) instead of replacing it.
 //! 2. **What it weighs.** For each of its best few eligible behaviors (by potential), "take it
 //!    now", and "leave everything for now" (it is free again [`AllocationConfig::replan`]
 //!    later). Each option is rolled out: the rest of the tree is list-scheduled over the whole
 //!    team (each step the ready behavior and teammate that would finish earliest,
-//!    [`crate::schedule::greedy`]), and the option with the earliest expected end of the task
+//!    [`crate::schedule::greedy_choosing`]; a person with a model is not given steps but goes
+//!    about it their own way: when free, the nearest step they may start, as the seed's
+//!    people do, and as a person told nothing would), and the option with the earliest
+//!    expected end of the task
 //!    wins; a tie goes to taking, so that work is never left for nothing. Work is only ever
 //!    left to *people*: an idle robot is rolled out as deciding a moment later, as this one
 //!    does (robots share out work by the claim protocol, as before).
@@ -47,7 +56,7 @@ use teamtree_hal::Time;
 use teamtree_tree::{FlatTree, NodeId};
 
 use crate::message::AgentId;
-use crate::schedule::{greedy, Problem, WorkerStart};
+use crate::schedule::{greedy_choosing, Problem, WorkerStart};
 
 /// Rollouts within this fraction (or [`TIE_SECONDS`]) of the shortest count as a tie.
 const TIE_FRACTION: f64 = 0.01;
@@ -64,8 +73,15 @@ pub struct AllocationConfig {
     /// The same for named people (what the robots were told of them), in place of
     /// `person_prior`.
     pub priors: BTreeMap<AgentId, f64>,
-    /// How many seen behaviors the prior counts as.
+    /// How many seen behaviors the prior (or a person's model) counts as.
     pub prior_weight: f64,
+    /// What the robots were told of each named person's pace per step, in place of the
+    /// single prior (see [`PersonModel`]).
+    pub models: BTreeMap<AgentId, PersonModel>,
+    /// What the robots were told of each other's plans: per robot, its duration of each
+    /// behavior (`None`: it cannot do it). A robot not told of is assumed to take what this
+    /// one takes.
+    pub peers: BTreeMap<AgentId, BTreeMap<NodeId, Option<f64>>>,
     /// How long a free person who is counted on may stay idle before robots stop counting on
     /// them (from the last change of the team's state).
     pub person_wait: Duration,
@@ -91,6 +107,8 @@ impl Default for AllocationConfig {
             person_prior: 3.0,
             priors: BTreeMap::new(),
             prior_weight: 1.0,
+            models: BTreeMap::new(),
+            peers: BTreeMap::new(),
             person_wait: Duration::from_millis(3500),
             person_wait_again: Duration::from_millis(500),
             replan: Duration::from_millis(500),
@@ -100,6 +118,34 @@ impl Default for AllocationConfig {
         }
     }
 }
+
+/// A person's expected duration of each step after each other one: the hand reaches from
+/// where the previous step's object went, after a pause to choose (for the first step, from
+/// rest, without one). Built from where the objects lie and go and the person's pace; seen
+/// reaches scale it (a person quicker or slower than told).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct PersonModel {
+    /// (step, the person's previous step; `None`: from rest) -> seconds, the pause included.
+    pub durations: BTreeMap<(NodeId, Option<NodeId>), f64>,
+    /// The same keys -> how far the hand is from the step's object when the person chooses:
+    /// of what they may start, a person takes the nearest.
+    pub reach: BTreeMap<(NodeId, Option<NodeId>), f64>,
+    /// The pause before each step after the first, seconds (a seen reach, from Started to
+    /// done, does not include it).
+    pub pause: f64,
+}
+
+impl PersonModel {
+    /// The modelled seconds of `node` after `after`, and of its motion alone (no pause).
+    fn step(&self, node: NodeId, after: Option<NodeId>) -> Option<(f64, f64)> {
+        let total = *self.durations.get(&(node, after))?;
+        let pause = if after.is_some() { self.pause } else { 0.0 };
+        Some((total, (total - pause).max(0.05)))
+    }
+}
+
+/// A seen step scales a person's model by at most this factor either way.
+const MODEL_SCALE: (f64, f64) = (0.25, 4.0);
 
 /// What a robot decided.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -117,6 +163,12 @@ struct Seen {
     /// Seen durations of its finished behaviors (people only): sum, count.
     sum: f64,
     count: u32,
+    /// Seen over modelled motion of the finished behaviors that the person's model covers:
+    /// sum of the ratios, count.
+    ratio_sum: f64,
+    ratio_count: u32,
+    /// Its last finished behavior (where its hand last let go).
+    last: Option<NodeId>,
     /// When it last stopped working (or was first seen idle).
     idle_since: Time,
     /// Passed on a step since it was last seen working.
@@ -191,6 +243,9 @@ impl Allocation {
             on: None,
             sum: 0.0,
             count: 0,
+            ratio_sum: 0.0,
+            ratio_count: 0,
+            last: None,
             idle_since: now,
             passed_since_work: false,
             worked: false,
@@ -204,8 +259,14 @@ impl Allocation {
         }
         if let (Some((n, since)), true) = (s.on, human) {
             if done(n) {
-                s.sum += now.saturating_sub(since).as_secs_f64();
+                let seen = now.saturating_sub(since).as_secs_f64();
+                s.sum += seen;
                 s.count += 1;
+                if let Some((_, motion)) = self.cfg.models.get(id).and_then(|m| m.step(n, s.last)) {
+                    s.ratio_sum += seen / motion;
+                    s.ratio_count += 1;
+                }
+                s.last = Some(n);
             }
         }
         if s.on.is_some() && on.is_none() {
@@ -230,6 +291,45 @@ impl Allocation {
         (prior * w + sum) / (w + count as f64)
     }
 
+    /// How much slower (above 1) or quicker than their model a person has been seen to be.
+    fn model_scale(&self, id: &AgentId) -> f64 {
+        let (sum, count) = self
+            .seen
+            .get(id)
+            .map_or((0.0, 0), |s| (s.ratio_sum, s.ratio_count));
+        let w = self.cfg.prior_weight.max(0.0);
+        if count == 0 {
+            return 1.0;
+        }
+        ((w + sum) / (w + count as f64)).clamp(MODEL_SCALE.0, MODEL_SCALE.1)
+    }
+
+    /// A person's expected seconds for `node` after `after` (their previous step), by their
+    /// model where they have one, else the single estimate.
+    fn person_step(&self, id: &AgentId, node: NodeId, after: Option<NodeId>) -> f64 {
+        self.cfg
+            .models
+            .get(id)
+            .and_then(|m| m.step(node, after))
+            .map_or_else(
+                || self.person_estimate(id),
+                |(total, _)| total * self.model_scale(id),
+            )
+    }
+
+    /// A person's expected seconds from seen Started to done of `node`, which they are on.
+    fn person_motion(&self, id: &AgentId, node: NodeId) -> f64 {
+        let last = self.seen.get(id).and_then(|s| s.last);
+        self.cfg
+            .models
+            .get(id)
+            .and_then(|m| m.step(node, last))
+            .map_or_else(
+                || self.person_estimate(id),
+                |(_, motion)| motion * self.model_scale(id),
+            )
+    }
+
     /// A person who asked for the task and has not been seen working.
     fn served(&self, id: &AgentId) -> bool {
         self.cfg.requesters.contains(id) && !self.seen.get(id).is_some_and(|s| s.worked)
@@ -239,9 +339,13 @@ impl Allocation {
         self.own.get(&n).copied().flatten()
     }
 
-    /// What a peer robot is assumed to take: this robot's duration, or its typical one where
-    /// this robot cannot do the behavior (another arm may reach what this one does not).
-    fn peer_duration(&self, n: NodeId) -> Option<f64> {
+    /// What a peer robot is assumed to take: its plan where the robots were told it, else this
+    /// robot's duration, or its typical one where this robot cannot do the behavior (another
+    /// arm may reach what this one does not).
+    fn peer_duration(&self, id: &AgentId, n: NodeId) -> Option<f64> {
+        if let Some(plan) = self.cfg.peers.get(id) {
+            return plan.get(&n).copied().flatten();
+        }
         self.own_duration(n).or_else(|| {
             let known: Vec<f64> = self.own.values().flatten().copied().collect();
             (!known.is_empty()).then(|| known.iter().sum::<f64>() / known.len() as f64)
@@ -325,9 +429,9 @@ impl Allocation {
                     .filter(|(x, _)| *x == n)
                     .map_or(now, |(_, s)| s);
                 let total = if m.human {
-                    self.person_estimate(m.id)
+                    self.person_motion(m.id, n)
                 } else {
-                    self.peer_duration(n).unwrap_or(self.cfg.person_prior)
+                    self.peer_duration(m.id, n).unwrap_or(self.cfg.person_prior)
                 };
                 let left = (total - now.saturating_sub(since).as_secs_f64()).max(0.1);
                 under_way.push((n, w, left));
@@ -337,26 +441,31 @@ impl Allocation {
                 // An idle robot decides for itself, as this one does: it is not left work
                 // (two robots leaving a step to each other would both wait for ever).
                 start.free_at = self.cfg.replan.as_secs_f64();
+            } else {
+                // An idle person's hand is where it last let go.
+                start.after = self.seen.get(m.id).and_then(|s| s.last);
             }
             workers.push(start);
         }
         let humans: Vec<Option<&AgentId>> = std::iter::once(None)
             .chain(t.mates.iter().map(|m| m.human.then_some(m.id)))
             .collect();
-        let estimates: Vec<f64> = std::iter::once(0.0)
-            .chain(t.mates.iter().map(|m| self.person_estimate(m.id)))
-            .collect();
-        let durations = |w: usize, n: NodeId, _after: Option<NodeId>| -> Option<f64> {
+        let durations = |w: usize, n: NodeId, after: Option<NodeId>| -> Option<f64> {
             if w == 0 {
                 self.own_duration(n)
             } else if let Some(id) = humans[w] {
                 // Not a step this person passed on, nor one for a requester who has not
                 // joined in.
                 (!self.passed.contains(&(id.clone(), n)) && !self.served(id))
-                    .then_some(estimates[w])
+                    .then(|| self.person_step(id, n, after))
             } else {
-                self.peer_duration(n)
+                self.peer_duration(t.mates[w - 1].id, n)
             }
+        };
+        // People choose for themselves: the nearest of what they may start.
+        let prefer = |w: usize, n: NodeId, after: Option<NodeId>| -> Option<f64> {
+            let model = self.cfg.models.get(humans[w]?)?;
+            model.reach.get(&(n, after)).copied()
         };
         let mut inside: BTreeSet<NodeId> = t
             .tree
@@ -384,15 +493,15 @@ impl Allocation {
                 };
                 end = d;
             }
-            let s = greedy(&Problem {
+            let p = Problem {
                 tree: t.tree,
                 done: &done,
                 choice: t.choice,
                 workers: ws,
                 under_way: uw,
                 durations: &durations,
-            })
-            .ok()?;
+            };
+            let s = greedy_choosing(&p, &prefer).ok()?;
             let first = s.slots.iter().find(|x| x.worker == 0).map(|x| x.node);
             Some((s.makespan.max(end), first))
         };
@@ -686,6 +795,70 @@ mod tests {
             first.is_some_and(|f| f >= wait - 0.1 && f <= wait + 1.0),
             "{first:?}"
         );
+    }
+
+    /// A model of `tree`'s steps in which every step takes `secs`, from rest or after any other.
+    fn flat_model(tree: &str, secs: f64) -> PersonModel {
+        let tree = FlatTree::new(&parse(tree).expect("tree"));
+        let mut m = PersonModel {
+            pause: 0.0,
+            ..PersonModel::default()
+        };
+        for n in &tree.behaviors {
+            for after in std::iter::once(None).chain(tree.behaviors.iter().map(|a| Some(*a))) {
+                m.durations.insert((*n, after), secs);
+                m.reach.insert((*n, after), 0.1);
+            }
+        }
+        m
+    }
+
+    #[test]
+    fn a_robot_told_that_a_person_goes_quickly_from_step_to_step_leaves_the_steps_to_them() {
+        // The person does a, b, c at 1 s each; the robot takes 5 s a step. The single prior
+        // (4 s a step, as from rest) makes the robot take one; the person's model does not.
+        let tree = "((PLACE a)AND(PLACE b)AND(PLACE c))";
+        let mut person = |h: &mut Agent, t: Time| {
+            let at = |s: f64| t == Time::from_secs_f64(s);
+            for (k, n) in [NodeId(1), NodeId(2), NodeId(3)].into_iter().enumerate() {
+                let from = 0.2 + k as f64;
+                if at(from) {
+                    h.start_observed(n, t);
+                }
+                if at(from + 1.0) {
+                    h.finish(n, t);
+                }
+            }
+        };
+        let prior_only = run(tree, &|_| 5.0, cfg(4.0), 6.0, &mut person);
+        assert!(
+            !prior_only.is_empty(),
+            "the contrast is lost: {prior_only:?}"
+        );
+        let told = AllocationConfig {
+            models: [(AgentId::new("human"), flat_model(tree, 1.0))].into(),
+            ..cfg(4.0)
+        };
+        let s = run(tree, &|_| 5.0, told, 6.0, &mut person);
+        assert!(s.is_empty(), "the robot took the person's steps: {s:?}");
+    }
+
+    #[test]
+    fn seen_reaches_scale_a_persons_model() {
+        let tree = "((PLACE a)THEN(PLACE b))";
+        let p = AgentId::new("human");
+        let mut a = Allocation::new(AllocationConfig {
+            models: [(p.clone(), flat_model(tree, 2.0))].into(),
+            ..cfg(9.0)
+        });
+        let (x, y) = (NodeId(1), NodeId(2));
+        assert!((a.person_step(&p, y, Some(x)) - 2.0).abs() < 1e-9);
+        // Seen taking twice the model: (1 + 2) / (1 + 1) = 1.5 times it from then on.
+        a.observe(&p, true, Some(x), &|_| false, Time::from_secs_f64(1.0));
+        a.observe(&p, true, None, &|_| true, Time::from_secs_f64(5.0));
+        assert!((a.person_step(&p, y, Some(x)) - 3.0).abs() < 1e-9);
+        // The single estimate (the prior and the seen 4 s) stays what it was.
+        assert!((a.person_estimate(&p) - 6.5).abs() < 1e-9);
     }
 
     #[test]

@@ -28,7 +28,7 @@ pub mod svg;
 mod transport;
 
 pub use agent::{Agent, AgentConfig, AgentEvent, Decision, Status};
-pub use allocation::{AllocationConfig, Choice};
+pub use allocation::{AllocationConfig, Choice, PersonModel};
 pub use error::RuntimeError;
 pub use hooks::{Collision, CollisionHook, CollisionResolution, RobotYields};
 pub use member::{

@@ -119,6 +119,8 @@ struct Instance {
     last: Vec<usize>,
     /// Jobs fixed in advance (under way): (job, worker, end).
     fixed: Vec<(usize, usize, u64)>,
+    /// Per worker, its previous behavior at the start (`WorkerStart::after`).
+    after: Vec<Option<NodeId>>,
 }
 
 impl Instance {
@@ -185,11 +187,17 @@ impl Instance {
             ready,
             last,
             fixed,
+            after: p.workers.iter().map(|w| w.after).collect(),
         })
     }
 
     fn duration(&self, w: usize, j: usize, after: usize) -> Option<u64> {
         self.dur[w][j][after]
+    }
+
+    /// The behavior worker `w` did before, given the job index it did last.
+    fn previous(&self, w: usize, last: usize) -> Option<NodeId> {
+        self.nodes.get(last).copied().or(self.after[w])
     }
 }
 
@@ -484,13 +492,20 @@ fn load_bound(ready: &[u64], from: u64, need: u64) -> u64 {
     best
 }
 
-/// The list schedule: each step the ready behavior and worker that would finish earliest.
-fn list_schedule(inst: &Instance) -> Partial {
+/// A worker's own order of preference (lower first) of `node` after its previous behavior,
+/// or `None` for a worker who is given its steps (see [`greedy_choosing`]).
+pub type Preference<'a> = dyn Fn(usize, NodeId, Option<NodeId>) -> Option<f64> + 'a;
+
+/// The list schedule: each step the ready behavior and worker that would finish earliest,
+/// where a worker with a preference is only ever given the step it would pick itself.
+fn list_schedule(inst: &Instance, prefer: &Preference) -> Partial {
     let mut s = Partial::new(inst);
     while s.left > 0 {
-        let Some(o) = s
-            .options(inst, false)
+        let options = s.options(inst, false);
+        let picks = own_picks(inst, &s, &options, prefer);
+        let Some(o) = options
             .into_iter()
+            .filter(|(j, w, _, _)| picks.get(w).is_none_or(|p| p == j))
             .min_by_key(|(j, w, start, end)| (*end, *start, *j, *w))
         else {
             break;
@@ -498,6 +513,33 @@ fn list_schedule(inst: &Instance) -> Partial {
         s.place(o);
     }
     s
+}
+
+/// The step each worker with a preference takes when it is next free: the first it can start
+/// (what is ready when it is free), the one it prefers of those, then the first in the tree.
+fn own_picks(
+    inst: &Instance,
+    s: &Partial,
+    options: &[(usize, usize, u64, u64)],
+    prefer: &Preference,
+) -> BTreeMap<usize, usize> {
+    let mut picks: BTreeMap<usize, (u64, f64, usize)> = BTreeMap::new();
+    for &(j, w, start, _) in options {
+        let Some(p) = prefer(w, inst.nodes[j], inst.previous(w, s.last[w])) else {
+            continue;
+        };
+        let better = picks.get(&w).is_none_or(|&(s0, p0, j0)| {
+            start
+                .cmp(&s0)
+                .then(p.total_cmp(&p0))
+                .then(j.cmp(&j0))
+                .is_lt()
+        });
+        if better {
+            picks.insert(w, (start, p, j));
+        }
+    }
+    picks.into_iter().map(|(w, (_, _, j))| (w, j)).collect()
 }
 
 struct Search<'i> {
@@ -551,8 +593,17 @@ fn to_schedule(inst: &Instance, s: &Partial, exact: bool, lower_bound: u64) -> S
 
 /// The list schedule of what is left (one selection: the chosen branches, else the least work).
 pub fn greedy(p: &Problem) -> Result<Schedule, RuntimeError> {
+    greedy_choosing(p, &|_, _, _| None)
+}
+
+/// The list schedule of what is left, where the workers with a preference (`prefer` gives
+/// `Some`) go about it their own way instead of being given what suits the schedule: when
+/// free, each takes what it can start first, the one it prefers of those. That is how a
+/// person is modelled (nobody tells them what to do; they take the nearest thing they may),
+/// while the others (robots) are given the step that finishes earliest.
+pub fn greedy_choosing(p: &Problem, prefer: &Preference) -> Result<Schedule, RuntimeError> {
     let inst = Instance::new(p, least_work(p, p.tree.root())?)?;
-    let s = list_schedule(&inst);
+    let s = list_schedule(&inst, prefer);
     let lb = Partial::new(&inst).bound(&inst);
     Ok(to_schedule(&inst, &s, s.makespan == lb, lb))
 }
@@ -573,7 +624,7 @@ pub fn best(p: &Problem) -> Result<Schedule, RuntimeError> {
         let inst = Instance::new(p, set)?;
         let root = Partial::new(&inst);
         let lb = root.bound(&inst);
-        let greedy = list_schedule(&inst);
+        let greedy = list_schedule(&inst, &|_, _, _| None);
         let mut search = Search {
             inst: &inst,
             best: greedy,
@@ -729,6 +780,45 @@ mod tests {
         // b ends at 0.5 on worker 1, then c takes 2 s on whoever.
         assert_eq!(s.makespan, 2.5);
         assert_eq!(s.slots.len(), 1);
+    }
+
+    #[test]
+    fn a_worker_with_a_preference_takes_its_own_pick_not_what_suits_the_schedule() {
+        // Worker 1 (a person) is quick at b and slower at a; worker 0 (a robot) is a little
+        // slower at a and slow at b. Given steps, the person gets b and the robot a (3.5 s).
+        // A person who goes for the nearer a first leaves b for after (4 s).
+        let t = tree("((PLACE a)AND(PLACE b))");
+        let (a, b) = (NodeId(1), NodeId(2));
+        let d = |w: usize, n: NodeId, _: Option<NodeId>| {
+            Some(match (w, n == a) {
+                (0, true) => 3.5,
+                (0, false) => 10.0,
+                (_, true) => 3.0,
+                (_, false) => 1.0,
+            })
+        };
+        let p = Problem {
+            tree: &t,
+            done: &|_| false,
+            choice: &|_| None,
+            workers: vec![WorkerStart::NOW; 2],
+            under_way: vec![],
+            durations: &d,
+        };
+        let given = greedy(&p).expect("schedule");
+        assert_eq!(given.makespan, 3.5);
+        let near = |w: usize, n: NodeId, _: Option<NodeId>| {
+            (w == 1).then_some(if n == a { 0.1 } else { 0.5 })
+        };
+        let own = greedy_choosing(&p, &near).expect("schedule");
+        assert_eq!(own.makespan, 4.0);
+        let person: Vec<NodeId> = own
+            .slots
+            .iter()
+            .filter(|x| x.worker == 1)
+            .map(|x| x.node)
+            .collect();
+        assert_eq!(person, vec![a, b]);
     }
 
     #[test]

@@ -12,11 +12,11 @@ use std::sync::Arc;
 use std::time::Duration;
 
 use proptest::prelude::*;
-use std::collections::BTreeSet;
+use std::collections::{BTreeMap, BTreeSet};
 
 use teamtree_runtime::{
     simulate, AgentId, AgentKind, AllocationConfig, Cut, DialoguePolicy, LinkConfig, Outcome,
-    Restart, SimConfig, SimReport,
+    PersonModel, Restart, Rng, SimConfig, SimReport,
 };
 use teamtree_tree::{validate, Action, FlatTree, Goal, Node, NodeKind};
 
@@ -191,6 +191,34 @@ fn robots(n: usize) -> Vec<(AgentId, AgentKind)> {
         .collect()
 }
 
+/// Random step-by-step models of `humans` people: each step after each other (and from rest)
+/// takes a duration drawn from `range`, with a random nearness.
+fn person_models(
+    tree: &FlatTree,
+    humans: usize,
+    range: (f64, f64),
+    seed: u64,
+) -> BTreeMap<AgentId, PersonModel> {
+    let mut rng = Rng::new(seed);
+    let steps = &tree.behaviors;
+    (1..=humans)
+        .map(|i| {
+            let mut m = PersonModel {
+                pause: rng.range_f64(0.0, 1.0),
+                ..PersonModel::default()
+            };
+            for n in steps {
+                for after in std::iter::once(None).chain(steps.iter().map(|a| Some(*a))) {
+                    m.durations
+                        .insert((*n, after), rng.range_f64(range.0, range.1));
+                    m.reach.insert((*n, after), rng.range_f64(0.0, 1.0));
+                }
+            }
+            (AgentId(format!("human{i}")), m)
+        })
+        .collect()
+}
+
 proptest! {
     #![proptest_config(ProptestConfig { cases: cases(), ..ProptestConfig::default() })]
 
@@ -298,7 +326,7 @@ proptest! {
         // robot that finishes before the person's state reaches it (delays, loss) both do the
         // step whatever the allocation (seen with 0.6 s robots).
         dmin in 2.0f64..4.0, dspread in 0.0f64..8.0, notices in 0.0f64..1.0, yes in 0.0f64..1.0,
-        prior in 0.5f64..6.0,
+        prior in 0.5f64..6.0, modelled in any::<bool>(),
     ) {
         prop_assume!(validate(&t).is_ok());
         let has_hold = t.behaviors().iter().any(|b| b.action == Action::Hold);
@@ -309,7 +337,13 @@ proptest! {
         let cfg = SimConfig {
             seed, link, duration: (dmin, dmin + dspread), human_notices: notices,
             dialogue: DialoguePolicy::Random(yes),
-            time_aware: Some(AllocationConfig { person_prior: prior, ..AllocationConfig::default() }),
+            time_aware: Some(AllocationConfig {
+                person_prior: prior,
+                // People told of step by step (durations and nearness that need not match
+                // what they do): the rollouts let them choose their own steps.
+                models: if modelled { person_models(&tree, humans, (dmin, dmin + dspread), seed) } else { Default::default() },
+                ..AllocationConfig::default()
+            }),
             ..SimConfig::default()
         };
         let r = simulate(&tree, &agents, &cfg).map_err(|e| TestCaseError::fail(e.to_string()))?;
