@@ -72,6 +72,19 @@ fn hand_after_pause(h: &HumanFile, from: Point) -> Point {
     std::array::from_fn(|i| from[i] + (h.rest[i] - from[i]) * k)
 }
 
+/// Seconds after letting go by which a person's hand is back at rest: the pause, then the
+/// way back from the scenario's targets (their mean) at the person's speed.
+pub fn person_home(s: &Scenario, h: &HumanFile) -> f64 {
+    let (speed, think) = pace(h);
+    let back: Vec<f64> = s
+        .file
+        .objects
+        .iter()
+        .map(|o| dist(o.target, h.rest) / speed.max(1e-3))
+        .collect();
+    think + mean(&back).unwrap_or(0.0)
+}
+
 /// A person's seconds for `node` after `after` (see [`person_duration_of`]) and how far their
 /// hand is from its object when they choose it (a person takes the nearest thing they may).
 pub fn person_step(
@@ -143,6 +156,8 @@ pub fn person_models(s: &Scenario) -> Vec<(String, PersonModel)> {
                 durations: durations.iter().map(|(k, (secs, _))| (*k, *secs)).collect(),
                 reach: durations.iter().map(|(k, (_, m))| (*k, *m)).collect(),
                 pause: pace(h).1,
+                start: h.start_after,
+                home: person_home(s, h),
             };
             (h.name.clone(), model)
         })

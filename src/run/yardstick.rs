@@ -2,7 +2,8 @@
 //! (`teamtree_runtime::schedule::best` on the durations of `timing.rs`), to measure the team
 //! against. Robots' durations are planned from where the arms start (later plans in a run start
 //! from the last retreat, often shorter: for robots it is a close, not a strict, bound);
-//! people's follow their policy's pace, reaching from where their last object went, with the
+//! people's follow their policy's pace, reaching from where the hand is when they choose (on
+//! its way back to rest from their last object, as far as it went during the pause), with the
 //! MuJoCo hand's carry lift on that backend.
 
 use std::collections::BTreeMap;
@@ -15,7 +16,7 @@ use teamtree_tree::NodeId;
 use super::backend::{arm_executor, kinematic_twin};
 use super::error::RunError;
 use super::scenario::Scenario;
-use super::timing::{person_duration_of, robot_durations};
+use super::timing::{person_duration_of, person_home, robot_durations};
 
 /// The best schedule and who its workers are (robots first, then people, as in the scenario).
 pub struct Yardstick {
@@ -49,12 +50,13 @@ pub fn yardstick(s: &Scenario) -> Result<Yardstick, RunError> {
         done: &|_| false,
         choice: &|_| None,
         workers: (0..workers.len())
-            .map(|w| WorkerStart {
-                free_at: w
-                    .checked_sub(robots.len())
-                    .and_then(|h| humans.get(h))
-                    .map_or(0.0, |h| h.start_after),
-                after: None,
+            .map(|w| {
+                let person = w.checked_sub(robots.len()).and_then(|h| humans.get(h));
+                WorkerStart {
+                    free_at: person.map_or(0.0, |h| h.start_after),
+                    after: None,
+                    home_after: person.map(|h| person_home(s, h)),
+                }
             })
             .collect(),
         under_way: Vec::new(),

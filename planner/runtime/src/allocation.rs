@@ -15,9 +15,10 @@
 //!    ([`AllocationConfig::peers`]), else what this robot takes.
 //!    Where the robots were told more of a person ([`AllocationConfig::models`]: where each
 //!    object lies and goes, and the person's pace), a step's duration depends on the step
-//!    before it (the hand reaches from where it last let go: a person going from one object to
-//!    the next is quicker than from rest), and the seen reaches scale that model (seen over
-//!    modelled, with the model weighed as `prior_weight` reaches) instead of replacing it.
+//!    before it (the hand reaches from near where it last let go: a person going from one
+//!    object to the next is quicker than from rest, and one idle a while is back at rest),
+//!    and the seen reaches scale that model (seen over modelled, with the model weighed as
+//!    `prior_weight` reaches) instead of replacing it.
 //! 2. **What it weighs.** For each of its best few eligible behaviors (by potential), "take it
 //!    now", and "leave everything for now" (it is free again [`AllocationConfig::replan`]
 //!    later). Each option is rolled out: the rest of the tree is list-scheduled over the whole
@@ -133,6 +134,11 @@ pub struct PersonModel {
     /// The pause before each step after the first, seconds (a seen reach, from Started to
     /// done, does not include it).
     pub pause: f64,
+    /// When the person starts, seconds from the start of the task.
+    pub start: f64,
+    /// Seconds after letting go by which the hand is back at rest: a person idle that long
+    /// takes their next step from rest (`durations` with no previous step).
+    pub home: f64,
 }
 
 impl PersonModel {
@@ -437,13 +443,28 @@ impl Allocation {
                 under_way.push((n, w, left));
                 start.free_at = left;
                 start.after = Some(n);
+                if m.human {
+                    start.home_after = self.cfg.models.get(m.id).map(|p| p.home);
+                }
             } else if !m.human {
                 // An idle robot decides for itself, as this one does: it is not left work
                 // (two robots leaving a step to each other would both wait for ever).
                 start.free_at = self.cfg.replan.as_secs_f64();
             } else {
-                // An idle person's hand is where it last let go.
-                start.after = self.seen.get(m.id).and_then(|s| s.last);
+                // An idle person's hand is near where it last let go, back at rest once they
+                // have been idle a while; one who has not started yet starts when they were
+                // said to.
+                let seen = self.seen.get(m.id);
+                let model = self.cfg.models.get(m.id);
+                let idle = seen.map_or(0.0, |s| now.saturating_sub(s.idle_since).as_secs_f64());
+                let home = model.map(|p| p.home);
+                start.after = seen
+                    .and_then(|s| s.last)
+                    .filter(|_| home.is_none_or(|h| idle < h));
+                start.home_after = home.map(|h| (h - idle).max(0.0));
+                if !seen.is_some_and(|s| s.worked) {
+                    start.free_at = (model.map_or(0.0, |p| p.start) - now.as_secs_f64()).max(0.0);
+                }
             }
             workers.push(start);
         }
@@ -490,6 +511,7 @@ impl Allocation {
                 ws[0] = WorkerStart {
                     free_at: d,
                     after: Some(n),
+                    home_after: None,
                 };
                 end = d;
             }
@@ -509,6 +531,7 @@ impl Allocation {
             WorkerStart {
                 free_at: self.cfg.replan.as_secs_f64(),
                 after: None,
+                home_after: None,
             },
             None,
         );

@@ -54,12 +54,17 @@ pub struct Problem<'a> {
 pub struct WorkerStart {
     pub free_at: f64,
     pub after: Option<NodeId>,
+    /// A worker idle this long before a step is back where it starts from (a person's hand
+    /// back at rest): the step takes its duration with no previous behavior. `None`: it stays
+    /// where it is.
+    pub home_after: Option<f64>,
 }
 
 impl WorkerStart {
     pub const NOW: WorkerStart = WorkerStart {
         free_at: 0.0,
         after: None,
+        home_after: None,
     };
 }
 
@@ -109,7 +114,8 @@ struct Instance {
     nodes: Vec<NodeId>,
     /// Jobs that must end before each job starts (indices into `nodes`, all smaller).
     preds: Vec<Vec<usize>>,
-    /// dur[w][j][p]: worker w on job j after job p (p = nodes.len(): its start `after`).
+    /// dur[w][j][p]: worker w on job j after job p (p = nodes.len(): its start `after`;
+    /// nodes.len() + 1: from where it starts, no previous behavior).
     dur: Vec<Vec<Vec<Option<u64>>>>,
     min_dur: Vec<u64>,
     /// min_dur of the job plus the longest chain of min_dur after it.
@@ -121,6 +127,8 @@ struct Instance {
     fixed: Vec<(usize, usize, u64)>,
     /// Per worker, its previous behavior at the start (`WorkerStart::after`).
     after: Vec<Option<NodeId>>,
+    /// Per worker, `WorkerStart::home_after` in ms.
+    home: Vec<Option<u64>>,
 }
 
 impl Instance {
@@ -138,6 +146,7 @@ impl Instance {
                     .map(|&prev| (p.durations)(w, b, Some(prev)).map(ms))
                     .collect();
                 row.push((p.durations)(w, b, start.after).map(ms));
+                row.push((p.durations)(w, b, None).map(ms));
                 per_job.push(row);
             }
             dur.push(per_job);
@@ -188,15 +197,22 @@ impl Instance {
             last,
             fixed,
             after: p.workers.iter().map(|w| w.after).collect(),
+            home: p.workers.iter().map(|w| w.home_after.map(ms)).collect(),
         })
     }
 
-    fn duration(&self, w: usize, j: usize, after: usize) -> Option<u64> {
-        self.dur[w][j][after]
+    /// Worker `w` on job `j` after job index `after`, having been idle `idle` ms before it.
+    fn duration(&self, w: usize, j: usize, after: usize, idle: u64) -> Option<u64> {
+        let home = self.home[w].is_some_and(|h| idle >= h);
+        self.dur[w][j][if home { self.nodes.len() + 1 } else { after }]
     }
 
-    /// The behavior worker `w` did before, given the job index it did last.
-    fn previous(&self, w: usize, last: usize) -> Option<NodeId> {
+    /// The behavior worker `w` did before, given the job index it did last and how long it
+    /// has been idle (`None` once it is back where it starts from).
+    fn previous(&self, w: usize, last: usize, idle: u64) -> Option<NodeId> {
+        if self.home[w].is_some_and(|h| idle >= h) {
+            return None;
+        }
         self.nodes.get(last).copied().or(self.after[w])
     }
 }
@@ -237,6 +253,25 @@ fn precedences(tree: &FlatTree, nodes: &[NodeId]) -> Vec<Vec<usize>> {
     preds
 }
 
+/// The child of an OR or SKILL that is already chosen: the branch `choice` gives, else the one
+/// with a behavior under way (whoever started it chose that branch).
+fn chosen_child(p: &Problem, id: NodeId) -> Option<NodeId> {
+    let children = &p.tree.node(id).children;
+    if let Some(c) = (p.choice)(id).and_then(|k| children.get(k)) {
+        return Some(*c);
+    }
+    if p.under_way.is_empty() {
+        return None;
+    }
+    let end = subtree_ends(p.tree);
+    children.iter().copied().find(|c| {
+        let inside = c.index()..end[c.index()];
+        p.under_way
+            .iter()
+            .any(|(b, _, _)| inside.contains(&b.index()))
+    })
+}
+
 /// One past the last node of each node's subtree (pre-order).
 fn subtree_ends(tree: &FlatTree) -> Vec<usize> {
     let n = tree.len();
@@ -272,8 +307,8 @@ fn selections(
             if *g == Goal::Or && node.children.iter().any(|c| all_done(p, *c)) {
                 return Ok(Some(vec![vec![]]));
             }
-            if let Some(c) = (p.choice)(id).and_then(|k| node.children.get(k)) {
-                return selections(p, *c, cap);
+            if let Some(c) = chosen_child(p, id) {
+                return selections(p, c, cap);
             }
             let mut out = Vec::new();
             for c in &node.children {
@@ -335,8 +370,8 @@ fn least_work(p: &Problem, id: NodeId) -> Result<Vec<NodeId>, RuntimeError> {
             if *g == Goal::Or && node.children.iter().any(|c| all_done(p, *c)) {
                 return Ok(vec![]);
             }
-            if let Some(c) = (p.choice)(id).and_then(|k| node.children.get(k)) {
-                return least_work(p, *c);
+            if let Some(c) = chosen_child(p, id) {
+                return least_work(p, c);
             }
             let mut best: Option<(f64, Vec<NodeId>)> = None;
             for c in &node.children {
@@ -428,10 +463,10 @@ impl Partial {
                 continue;
             };
             for w in 0..inst.ready.len() {
-                let Some(d) = inst.duration(w, j, self.last[w]) else {
+                let start = r.max(self.ready[w]);
+                let Some(d) = inst.duration(w, j, self.last[w], start - self.ready[w]) else {
                     continue;
                 };
-                let start = r.max(self.ready[w]);
                 if ordered && (start, Some(j)) <= (self.last_start, self.last_job) {
                     continue;
                 }
@@ -525,7 +560,8 @@ fn own_picks(
 ) -> BTreeMap<usize, usize> {
     let mut picks: BTreeMap<usize, (u64, f64, usize)> = BTreeMap::new();
     for &(j, w, start, _) in options {
-        let Some(p) = prefer(w, inst.nodes[j], inst.previous(w, s.last[w])) else {
+        let after = inst.previous(w, s.last[w], start - s.ready[w]);
+        let Some(p) = prefer(w, inst.nodes[j], after) else {
             continue;
         };
         let better = picks.get(&w).is_none_or(|&(s0, p0, j0)| {
@@ -822,6 +858,70 @@ mod tests {
     }
 
     #[test]
+    fn work_under_way_under_an_or_chooses_its_branch() {
+        // The cheaper branch is a; b is under way, so the rest of b's branch follows it (what
+        // is under way is not a slot).
+        let t = tree("((PLACE a)OR((PLACE b)THEN(PLACE c)))");
+        let (a, b, c) = (NodeId(1), NodeId(3), NodeId(4));
+        let d = |_: usize, n: NodeId, _: Option<NodeId>| Some(if n == a { 1.0 } else { 5.0 });
+        let s = greedy(&Problem {
+            tree: &t,
+            done: &|_| false,
+            choice: &|_| None,
+            workers: vec![WorkerStart::NOW],
+            under_way: vec![(b, 0, 2.0)],
+            durations: &d,
+        })
+        .expect("schedule");
+        let nodes: Vec<NodeId> = s.slots.iter().map(|x| x.node).collect();
+        assert_eq!(nodes, vec![c]);
+        assert_eq!(s.makespan, 7.0);
+    }
+
+    #[test]
+    fn a_worker_idle_long_enough_starts_from_home() {
+        // b takes 1 s right after a, 4 s from home; worker 0 is back home after 2 s idle.
+        let t = tree("((PLACE a)THEN(PLACE b))");
+        let a = NodeId(1);
+        let d = |w: usize, n: NodeId, after: Option<NodeId>| {
+            Some(match (w, n == a) {
+                (0, true) => 10.0,
+                (0, false) => {
+                    if after == Some(a) {
+                        1.0
+                    } else {
+                        4.0
+                    }
+                }
+                (_, true) => 3.0,
+                (_, false) => 10.0,
+            })
+        };
+        let home = |h: Option<f64>| {
+            greedy(&Problem {
+                tree: &t,
+                done: &|_| false,
+                choice: &|_| None,
+                workers: vec![
+                    WorkerStart {
+                        free_at: 0.0,
+                        after: Some(a),
+                        home_after: h,
+                    },
+                    WorkerStart::NOW,
+                ],
+                under_way: vec![],
+                durations: &d,
+            })
+            .expect("schedule")
+            .makespan
+        };
+        // Worker 1 does a (3 s); worker 0, idle meanwhile, does b: from home after 2 s.
+        assert_eq!(home(None), 4.0);
+        assert_eq!(home(Some(2.0)), 7.0);
+    }
+
+    #[test]
     fn two_teammates_on_one_behavior_end_it_when_the_first_does() {
         let t = tree("((PLACE a)THEN(PLACE b))");
         let a = NodeId(1);
@@ -916,11 +1016,11 @@ mod tests {
                         ok = false;
                         break;
                     };
-                    let Some(dd) = inst.duration(w, j, s.last[w]) else {
+                    let start = r.max(s.ready[w]);
+                    let Some(dd) = inst.duration(w, j, s.last[w], start - s.ready[w]) else {
                         ok = false;
                         break;
                     };
-                    let start = r.max(s.ready[w]);
                     s.place((j, w, start, start + dd));
                 }
                 if ok {

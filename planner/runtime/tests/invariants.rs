@@ -205,6 +205,8 @@ fn person_models(
         .map(|i| {
             let mut m = PersonModel {
                 pause: rng.range_f64(0.0, 1.0),
+                start: rng.range_f64(0.0, 2.0),
+                home: rng.range_f64(0.5, 5.0),
                 ..PersonModel::default()
             };
             for n in steps {
