@@ -1,7 +1,9 @@
 //! `teamtree run` scenarios end to end on the kinematic twin: Baxter's arms and simulated
 //! people as agents over the in-process network, real IK-planned motions, the seed's dialogue.
 //!
-use teamtree::run::{run_scenario, Backend, ExecOutcome, RunReport, Scenario, PLACED_WITHIN};
+use teamtree::run::{
+    run_scenario, Backend, ExecOutcome, Policy, RunReport, Scenario, PLACED_WITHIN,
+};
 
 mod common;
 use common::{example, transcript, Quiet};
@@ -80,6 +82,24 @@ fn every_example_scenario_completes_with_its_objects_placed() {
         let s = example(name);
         let r = run(&s, None);
         assert_placed_or_untouched(&r);
+    }
+}
+
+#[test]
+fn two_people_quicker_at_every_step_are_left_the_whole_table() {
+    // clear_table_pair with both people greedy: each goes from one thing to the next in about
+    // 1.5 s, an arm's PLACE takes 7.5 s. Priced from rest (2.2 s a step) the arms took two
+    // plates at once and held up two cups; priced step by step they leave it all.
+    let mut s = example("clear_table_pair.scenario.yaml");
+    for h in &mut s.file.agents.humans {
+        h.policy = Policy::Greedy;
+    }
+    let r = run(&s, None);
+    assert_all_placed(&r);
+    for (agent, done) in done_by(&r) {
+        if agent == "left" || agent == "right" {
+            assert!(done.is_empty(), "{agent} took {done:?}\n{}", transcript(&r));
+        }
     }
 }
 
