@@ -313,27 +313,23 @@ impl Allocation {
     /// A person's expected seconds for `node` after `after` (their previous step), by their
     /// model where they have one, else the single estimate.
     fn person_step(&self, id: &AgentId, node: NodeId, after: Option<NodeId>) -> f64 {
-        self.cfg
-            .models
-            .get(id)
-            .and_then(|m| m.step(node, after))
-            .map_or_else(
-                || self.person_estimate(id),
-                |(total, _)| total * self.model_scale(id),
-            )
+        self.modelled(id, node, after)
+            .map_or_else(|| self.person_estimate(id), |(total, _)| total)
     }
 
     /// A person's expected seconds from seen Started to done of `node`, which they are on.
     fn person_motion(&self, id: &AgentId, node: NodeId) -> f64 {
         let last = self.seen.get(id).and_then(|s| s.last);
-        self.cfg
-            .models
-            .get(id)
-            .and_then(|m| m.step(node, last))
-            .map_or_else(
-                || self.person_estimate(id),
-                |(_, motion)| motion * self.model_scale(id),
-            )
+        self.modelled(id, node, last)
+            .map_or_else(|| self.person_estimate(id), |(_, motion)| motion)
+    }
+
+    /// A person's model of `node` after `after`, scaled by what was seen of them: the
+    /// seconds of the step and of its motion alone.
+    fn modelled(&self, id: &AgentId, node: NodeId, after: Option<NodeId>) -> Option<(f64, f64)> {
+        let k = self.model_scale(id);
+        let (total, motion) = self.cfg.models.get(id)?.step(node, after)?;
+        Some((total * k, motion * k))
     }
 
     /// A person who asked for the task and has not been seen working.
