@@ -5,9 +5,10 @@
 //!   branch and bound over every OR/SKILL choice, assignment and order (exact up to
 //!   [`EXACT_JOBS`] behaviors within a search budget; beyond, the best schedule found and a
 //!   lower bound). A benchmark, not a scheduler the team obeys.
-//! - **the robots' rollouts** ([`greedy`]): a list schedule (each step, the ready behavior and
-//!   worker that finish earliest) of what is left, which a robot's time-aware allocation runs
-//!   once per option it weighs (see `allocation.rs`).
+//! - **the robots' rollouts** ([`greedy_choosing`]; [`greedy`] without preferences): a list
+//!   schedule (each step, the ready behavior and worker that finish earliest, where a worker
+//!   with a preference, a person, takes its own pick when free) of what is left, which a
+//!   robot's time-aware allocation runs once per option it weighs (see `allocation.rs`).
 //!
 //! The model: each behavior is done once by one worker, a worker does one behavior at a time,
 //! the children of a THEN in order (every behavior under child k before any under child k+1),
