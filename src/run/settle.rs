@@ -171,6 +171,11 @@ fn settle_one(
         _ => None,
     };
     let said_yes = said_yes(&settled, &spec.name);
+    // "I will try picking it up later", or the person brings it within reach: the robot
+    // finishes it, and the person is not waited for.
+    if res == FaultResolution::RobotRetry || handover.is_some() {
+        seats[ri].member.agent.keep_for_self(node);
+    }
     let Some(p) = seats[pi].person_mut() else {
         return Ok(report);
     };

@@ -151,6 +151,7 @@ impl SpokenFaults {
         self.note(now, format!("fault settled: {}", res.as_str()));
         match res {
             FaultResolution::RobotRetry | FaultResolution::RobotFinish => {
+                agent.keep_for_self(node);
                 self.retries.push((now + RETRY_AFTER, node, potential));
             }
             FaultResolution::HumanFinish | FaultResolution::CollabFinish => {

@@ -359,6 +359,15 @@ impl Agent {
             .set_duration(behavior, secs);
     }
 
+    /// This robot told the team it will finish `behavior` itself (a fault dialogue's "I will
+    /// try picking it up later", or a person bringing the object within reach): the
+    /// time-aware allocation no longer waits for a person to take it.
+    pub fn keep_for_self(&mut self, behavior: NodeId) {
+        if let Some(a) = self.alloc.as_mut() {
+            a.keep(behavior);
+        }
+    }
+
     /// What the allocation expects a person to take for one behavior (seconds), if it is on.
     pub fn person_estimate(&self, person: &AgentId) -> Option<f64> {
         self.alloc.as_ref().map(|a| a.person_estimate(person))

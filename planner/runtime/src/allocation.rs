@@ -210,8 +210,12 @@ pub(crate) struct Allocation {
     seen: BTreeMap<AgentId, Seen>,
     /// Since when each step eligible for this robot has been free.
     free_since: BTreeMap<NodeId, Time>,
+    /// When `free_since` was last brought up to date.
+    noted_at: Option<Time>,
     /// (person, step): the person stayed idle through the bounded wait while it was free.
     passed: BTreeSet<(AgentId, NodeId)>,
+    /// Steps this robot said it will do itself: no person takes them.
+    kept: BTreeSet<NodeId>,
     cached: Option<(u64, Time, Choice)>,
     /// Whether the schedule model covers the tree (no WHILE), once looked at.
     modelled: Option<bool>,
@@ -224,10 +228,18 @@ impl Allocation {
             own: BTreeMap::new(),
             seen: BTreeMap::new(),
             free_since: BTreeMap::new(),
+            noted_at: None,
             passed: BTreeSet::new(),
+            kept: BTreeSet::new(),
             cached: None,
             modelled: None,
         }
+    }
+
+    /// This robot said it will do `node` itself (see [`crate::Agent::keep_for_self`]).
+    pub fn keep(&mut self, node: NodeId) {
+        self.kept.insert(node);
+        self.cached = None;
     }
 
     pub fn set_duration(&mut self, node: NodeId, secs: Option<f64>) {
@@ -383,6 +395,16 @@ impl Allocation {
 
     /// The bounded wait: steps free for `person_wait` while an idle person could have come.
     fn note_passes(&mut self, t: &Now, now: Time) {
+        // Not asked for a while: this robot was busy (working, or pausing a retried step), so
+        // what it saw free before says nothing about how long a step has been free now (a
+        // step it took and gave back after a drop is free from now, not from before it took it).
+        if self
+            .noted_at
+            .is_none_or(|at| now.saturating_sub(at) > self.cfg.replan)
+        {
+            self.free_since.clear();
+        }
+        self.noted_at = Some(now);
         self.free_since.retain(|n, _| t.candidates.contains(n));
         for n in t.candidates {
             self.free_since.entry(*n).or_insert(now);
@@ -471,10 +493,12 @@ impl Allocation {
             if w == 0 {
                 self.own_duration(n)
             } else if let Some(id) = humans[w] {
-                // Not a step this person passed on, nor one for a requester who has not
-                // joined in.
-                (!self.passed.contains(&(id.clone(), n)) && !self.served(id))
-                    .then(|| self.person_step(id, n, after))
+                // Not a step this person passed on or this robot kept for itself, nor one
+                // for a requester who has not joined in.
+                (!self.passed.contains(&(id.clone(), n))
+                    && !self.kept.contains(&n)
+                    && !self.served(id))
+                .then(|| self.person_step(id, n, after))
             } else {
                 self.peer_duration(t.mates[w - 1].id, n)
             }
@@ -602,6 +626,29 @@ mod tests {
         until: f64,
         person: &mut dyn FnMut(&mut Agent, Time),
     ) -> Vec<(f64, String)> {
+        let mut done_at_once = |r: &mut Agent, n: NodeId, t: Time| r.finish(n, t);
+        run_with(
+            tree,
+            robot_secs,
+            cfg,
+            until,
+            person,
+            &mut |_, _| {},
+            &mut done_at_once,
+        )
+    }
+
+    /// As [`run`], with `robot` acting on the robot's agent at each tick and `started` on each
+    /// step it starts (in `run`, it finishes it at once).
+    fn run_with(
+        tree: &str,
+        robot_secs: &dyn Fn(&str) -> f64,
+        cfg: AllocationConfig,
+        until: f64,
+        person: &mut dyn FnMut(&mut Agent, Time),
+        robot_hook: &mut dyn FnMut(&mut Agent, Time),
+        started_hook: &mut dyn FnMut(&mut Agent, NodeId, Time),
+    ) -> Vec<(f64, String)> {
         let tree = Arc::new(FlatTree::new(&parse(tree).expect("tree")));
         let team: BTreeSet<AgentId> = [AgentId::new("robot"), AgentId::new("human")].into();
         let mut robot = Agent::new(
@@ -631,6 +678,7 @@ mod tests {
         let mut t = Time::ZERO;
         while t.as_secs_f64() <= until && !robot.task_done() {
             person(&mut human, t);
+            robot_hook(&mut robot, t);
             human.tick(t, &mut RobotYields);
             if let Some(m) = human.take_outbox() {
                 robot.receive(m, t);
@@ -638,7 +686,7 @@ mod tests {
             for d in robot.tick(t, &mut RobotYields) {
                 if let Decision::Start(n) = d {
                     started.push((t.as_secs_f64(), tree.label(n)));
-                    robot.finish(n, t);
+                    started_hook(&mut robot, n, t);
                 }
             }
             if let Some(m) = robot.take_outbox() {
@@ -860,6 +908,77 @@ mod tests {
         };
         let s = run(tree, &|_| 5.0, told, 6.0, &mut person);
         assert!(s.is_empty(), "the robot took the person's steps: {s:?}");
+    }
+
+    #[test]
+    fn a_step_the_robot_kept_for_itself_is_not_left_to_a_person() {
+        // As above, the person would be faster and the robot would wait for them; but the
+        // robot said it will do the cup itself (a fault dialogue's "I will try it later").
+        let mut keep = |r: &mut Agent, t: Time| {
+            if t == Time::ZERO {
+                r.keep_for_self(NodeId(0));
+            }
+        };
+        let mut finish = |r: &mut Agent, n: NodeId, t: Time| r.finish(n, t);
+        let s = run_with(
+            "(PLACE cup)",
+            &|_| 8.0,
+            cfg(2.0),
+            10.0,
+            &mut |_, _| {},
+            &mut keep,
+            &mut finish,
+        );
+        assert!(s.first().is_some_and(|(t, _)| *t < 1.0), "{s:?}");
+    }
+
+    #[test]
+    fn a_step_given_back_is_free_from_when_it_comes_back() {
+        // The person starts at 10 s, so the robot (8 s) takes the cup at once; it gives it up
+        // (a fault) and pauses it until 12 s. By then the idle person would be faster: the
+        // robot waits the bounded wait from 12 s, not from when it first saw the cup free.
+        let tree = "(PLACE cup)";
+        let told = AllocationConfig {
+            models: [(
+                AgentId::new("human"),
+                PersonModel {
+                    start: 10.0,
+                    ..flat_model(tree, 2.0)
+                },
+            )]
+            .into(),
+            ..cfg(2.0)
+        };
+        let cup = NodeId(0);
+        let mut pause = |r: &mut Agent, t: Time| {
+            if t == Time::from_secs_f64(12.0) {
+                r.set_potential(cup, 1.0);
+            }
+        };
+        let mut give_up = |r: &mut Agent, n: NodeId, t: Time| {
+            if t < Time::from_secs_f64(12.0) {
+                r.fail(n, "dropped", t);
+                r.set_potential(n, 0.0);
+            } else {
+                r.finish(n, t);
+            }
+        };
+        let s = run_with(
+            tree,
+            &|_| 8.0,
+            told,
+            20.0,
+            &mut |_, _| {},
+            &mut pause,
+            &mut give_up,
+        );
+        assert!(s.first().is_some_and(|(t, _)| *t < 1.0), "{s:?}");
+        let wait = AllocationConfig::default().person_wait.as_secs_f64();
+        let again = s.get(1).map(|x| x.0);
+        assert!(
+            again.is_some_and(|t| t >= 12.0 + wait - 0.1),
+            "took the cup again at {again:?} s, before the wait: {s:?}"
+        );
     }
 
     #[test]
