@@ -104,6 +104,20 @@ fn two_people_quicker_at_every_step_are_left_the_whole_table() {
 }
 
 #[test]
+fn two_arms_free_at_once_do_not_both_hold_up_the_people() {
+    // clear_table_pair as written (a greedy and a slow person): each arm alone would do well to
+    // take a plate at t = 0, both at once hold up two cups (both took one, 11.1 s). Deciding in
+    // turn, the left arm sees that the right arm's plate4 is worth more and leaves its own.
+    let r = run(&example("clear_table_pair.scenario.yaml"), None);
+    assert_all_placed(&r);
+    let arms: Vec<(String, Vec<String>)> = done_by(&r)
+        .into_iter()
+        .filter(|(a, done)| (a == "left" || a == "right") && !done.is_empty())
+        .collect();
+    assert_eq!(arms.len(), 1, "{arms:?}\n{}", transcript(&r));
+}
+
+#[test]
 fn the_same_seed_gives_the_same_run() {
     let s = example("tabletop.scenario.yaml");
     let a = run(&s, Some(5));

@@ -1670,6 +1670,7 @@ impl Agent {
             })
             .collect();
         let view = Now {
+            me: &self.cfg.id,
             tree,
             done: &done,
             choice: &choice,

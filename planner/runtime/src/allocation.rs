@@ -28,8 +28,11 @@
 //!    people do, and as a person told nothing would), and the option with the earliest
 //!    expected end of the task
 //!    wins; a tie goes to taking, so that work is never left for nothing. Work is only ever
-//!    left to *people*: an idle robot is rolled out as deciding a moment later, as this one
-//!    does (robots share out work by the claim protocol, as before).
+//!    left to *people*: robots idle at the same moment decide in turn, by id (a leader and
+//!    followers, `allocation/rollouts.rs`): each replays the choices of the robots before
+//!    it, and weighs each of its options with the robots after it answering in turn with
+//!    their best; a robot that leaves is rolled out as deciding again a moment later (robots
+//!    share out work by the claim protocol, as before).
 //!    A robot thus leaves a critical-path step to a free, faster person, and takes a step the
 //!    person would only reach later (work off that path).
 //! 3. **A bounded wait.** A step that stays free for [`AllocationConfig::person_wait`] while
@@ -57,7 +60,9 @@ use teamtree_hal::Time;
 use teamtree_tree::{FlatTree, NodeId};
 
 use crate::message::AgentId;
-use crate::schedule::{greedy_choosing, Problem, WorkerStart};
+use crate::schedule::WorkerStart;
+
+mod rollouts;
 
 /// Rollouts within this fraction (or [`TIE_SECONDS`]) of the shortest count as a tie.
 const TIE_FRACTION: f64 = 0.01;
@@ -193,6 +198,8 @@ pub(crate) struct Mate<'a> {
 
 /// The inputs of one decision, borrowed from the agent.
 pub(crate) struct Now<'a> {
+    /// The deciding robot.
+    pub me: &'a AgentId,
     pub tree: &'a FlatTree,
     pub done: &'a dyn Fn(NodeId) -> bool,
     pub choice: &'a dyn Fn(NodeId) -> Option<usize>,
@@ -439,171 +446,58 @@ impl Allocation {
     }
 
     fn roll_out(&self, t: &Now, now: Time) -> Option<Choice> {
-        // Workers: 0 is this robot, then the live teammates in order.
-        let mut workers = vec![WorkerStart::NOW];
-        let mut under_way = Vec::new();
-        for (i, m) in t.mates.iter().enumerate() {
-            let w = i + 1;
-            let mut start = WorkerStart::NOW;
-            if let Some(n) = m.on {
-                let since = self
-                    .seen
-                    .get(m.id)
-                    .and_then(|s| s.on)
-                    .filter(|(x, _)| *x == n)
-                    .map_or(now, |(_, s)| s);
-                let total = if m.human {
-                    self.person_motion(m.id, n)
-                } else {
-                    self.peer_duration(m.id, n).unwrap_or(self.cfg.person_prior)
-                };
-                let left = (total - now.saturating_sub(since).as_secs_f64()).max(0.1);
-                under_way.push((n, w, left));
-                start.free_at = left;
-                start.after = Some(n);
-                if m.human {
-                    start.home_after = self.cfg.models.get(m.id).map(|p| p.home);
-                }
-            } else if !m.human {
-                // An idle robot decides for itself, as this one does: it is not left work
-                // (two robots leaving a step to each other would both wait for ever).
-                start.free_at = self.cfg.replan.as_secs_f64();
-            } else {
-                // An idle person's hand is near where it last let go, back at rest once they
-                // have been idle a while; one who has not started yet starts when they were
-                // said to.
-                let seen = self.seen.get(m.id);
-                let model = self.cfg.models.get(m.id);
-                let idle = seen.map_or(0.0, |s| now.saturating_sub(s.idle_since).as_secs_f64());
-                let home = model.map(|p| p.home);
-                start.after = seen
-                    .and_then(|s| s.last)
-                    .filter(|_| home.is_none_or(|h| idle < h));
-                start.home_after = home.map(|h| (h - idle).max(0.0));
-                if !seen.is_some_and(|s| s.worked) {
-                    start.free_at = (model.map_or(0.0, |p| p.start) - now.as_secs_f64()).max(0.0);
-                }
-            }
-            workers.push(start);
+        rollouts::Rollouts::new(self, t, now).choose(now)
+    }
+
+    /// A teammate on `n` since it was seen starting it: when it is free (with `n` as its last
+    /// step) and the seconds `n` has left.
+    fn busy_start(&self, id: &AgentId, human: bool, n: NodeId, now: Time) -> (WorkerStart, f64) {
+        let since = self
+            .seen
+            .get(id)
+            .and_then(|s| s.on)
+            .filter(|(x, _)| *x == n)
+            .map_or(now, |(_, s)| s);
+        let total = if human {
+            self.person_motion(id, n)
+        } else {
+            self.peer_duration(id, n).unwrap_or(self.cfg.person_prior)
+        };
+        let left = (total - now.saturating_sub(since).as_secs_f64()).max(0.1);
+        let start = WorkerStart {
+            free_at: left,
+            after: Some(n),
+            home_after: human
+                .then(|| self.cfg.models.get(id).map(|p| p.home))
+                .flatten(),
+        };
+        (start, left)
+    }
+
+    /// An idle person's hand is near where it last let go, back at rest once they have been
+    /// idle a while; one who has not started yet starts when they were said to.
+    fn idle_person_start(&self, id: &AgentId, now: Time) -> WorkerStart {
+        let seen = self.seen.get(id);
+        let model = self.cfg.models.get(id);
+        let idle = seen.map_or(0.0, |s| now.saturating_sub(s.idle_since).as_secs_f64());
+        let home = model.map(|p| p.home);
+        let mut start = WorkerStart {
+            after: seen
+                .and_then(|s| s.last)
+                .filter(|_| home.is_none_or(|h| idle < h)),
+            home_after: home.map(|h| (h - idle).max(0.0)),
+            ..WorkerStart::NOW
+        };
+        if !seen.is_some_and(|s| s.worked) {
+            start.free_at = (model.map_or(0.0, |p| p.start) - now.as_secs_f64()).max(0.0);
         }
-        let humans: Vec<Option<&AgentId>> = std::iter::once(None)
-            .chain(t.mates.iter().map(|m| m.human.then_some(m.id)))
-            .collect();
-        let durations = |w: usize, n: NodeId, after: Option<NodeId>| -> Option<f64> {
-            if w == 0 {
-                self.own_duration(n)
-            } else if let Some(id) = humans[w] {
-                // Not a step this person passed on or this robot kept for itself, nor one
-                // for a requester who has not joined in.
-                (!self.passed.contains(&(id.clone(), n))
-                    && !self.kept.contains(&n)
-                    && !self.served(id))
-                .then(|| self.person_step(id, n, after))
-            } else {
-                self.peer_duration(t.mates[w - 1].id, n)
-            }
-        };
-        // People choose for themselves: the nearest of what they may start.
-        let prefer = |w: usize, n: NodeId, after: Option<NodeId>| -> Option<f64> {
-            let model = self.cfg.models.get(humans[w]?)?;
-            model.reach.get(&(n, after)).copied()
-        };
-        let mut inside: BTreeSet<NodeId> = t
-            .tree
-            .behaviors
-            .iter()
-            .copied()
-            .filter(|b| !(t.done)(*b))
-            .take(self.cfg.horizon.max(1))
-            .collect();
-        inside.extend(t.candidates.iter().copied());
-        inside.extend(under_way.iter().map(|(n, _, _)| *n));
-        let done = |n: NodeId| (t.done)(n) || !inside.contains(&n);
-        // The rollout's makespan, and the first step it gives this robot.
-        let makespan = |me: WorkerStart, mine: Option<NodeId>| -> Option<(f64, Option<NodeId>)> {
-            let mut ws = workers.clone();
-            ws[0] = me;
-            let mut uw = under_way.clone();
-            let mut end = 0.0;
-            if let Some(n) = mine {
-                let d = self.own_duration(n)?;
-                uw.push((n, 0, d));
-                ws[0] = WorkerStart {
-                    free_at: d,
-                    after: Some(n),
-                    home_after: None,
-                };
-                end = d;
-            }
-            let p = Problem {
-                tree: t.tree,
-                done: &done,
-                choice: t.choice,
-                workers: ws,
-                under_way: uw,
-                durations: &durations,
-            };
-            let s = greedy_choosing(&p, &prefer).ok()?;
-            let first = s.slots.iter().find(|x| x.worker == 0).map(|x| x.node);
-            Some((s.makespan.max(end), first))
-        };
-        let leave = makespan(
-            WorkerStart {
-                free_at: self.cfg.replan.as_secs_f64(),
-                after: None,
-                home_after: None,
-            },
-            None,
-        );
-        // The best few by potential, and the step the "leave" rollout itself gives this robot
-        // first (taking it now is leaving without the wait; without it a robot whose best
-        // step lies below the few would leave for ever).
-        let mut weighed: Vec<NodeId> = t
-            .candidates
-            .iter()
-            .take(self.cfg.candidates.max(1))
-            .copied()
-            .collect();
-        if let Some((_, Some(first))) = leave {
-            if t.candidates.contains(&first) && !weighed.contains(&first) {
-                weighed.push(first);
-            }
-        }
-        let leave = leave.map(|(m, _)| m);
-        let options: Vec<(f64, NodeId)> = weighed
-            .iter()
-            .filter_map(|&c| Some((makespan(WorkerStart::NOW, Some(c))?.0, c)))
-            .collect();
-        let Some(shortest) = options.iter().map(|o| o.0).reduce(f64::min) else {
-            // Nothing this robot can plan: leave it to the team, and go the seed's way (try,
-            // and let the executor's Unreachable fault ask for help) once it has waited the
-            // bounded wait with nobody in the team able to do it, or four times that (another
-            // robot, assumed able, may not be).
-            let stuck = if leave.is_none() {
-                self.cfg.person_wait
-            } else {
-                self.cfg.person_wait * STUCK_WAITS
-            };
-            let waited = t.candidates.iter().any(|c| {
-                self.free_since
-                    .get(c)
-                    .is_some_and(|since| now.saturating_sub(*since) >= stuck)
-            });
-            return (!waited).then_some(Choice::Leave);
-        };
-        if leave.is_some_and(|l| shortest > l) {
-            return Some(Choice::Leave);
-        }
-        // Among the options the rollouts cannot tell apart, the seed's choice (candidates come
-        // best potential first): robots then spread over the work as the seed's rule spreads
-        // them, instead of all weighing their way to the same step.
-        let tie = (shortest * TIE_FRACTION).max(TIE_SECONDS);
-        Some(
-            options
-                .iter()
-                .find(|(m, _)| *m <= shortest + tie)
-                .map_or(Choice::Leave, |(_, c)| Choice::Take(*c)),
-        )
+        start
+    }
+
+    /// Whether a step may be left to person `id`: not one they passed on or this robot kept
+    /// for itself, nor one for a requester who has not joined in.
+    fn leaves_to(&self, id: &AgentId, n: NodeId) -> bool {
+        !self.passed.contains(&(id.clone(), n)) && !self.kept.contains(&n) && !self.served(id)
     }
 }
 
@@ -979,6 +873,114 @@ mod tests {
             again.is_some_and(|t| t >= 12.0 + wait - 0.1),
             "took the cup again at {again:?} s, before the wait: {s:?}"
         );
+    }
+
+    const CHAINS: &str = "(((PLACE a)THEN(PLACE c))AND((PLACE b)THEN(PLACE d)))";
+
+    /// Two arms and a person at t = 0 on two chains, a then c and b then d, the person taking
+    /// `person` s a step and each arm its plan's (seconds for a, b, c, d). `me` decides;
+    /// `left_on`: the left arm's claim, as the right arm sees it once it comes.
+    fn two_arms_at_once(
+        me: &str,
+        left_on: Option<NodeId>,
+        plans: [[f64; 4]; 2],
+        person: f64,
+    ) -> Option<Choice> {
+        let tree = FlatTree::new(&parse(CHAINS).expect("tree"));
+        let node = |o: &str| tree.find_object(o).expect("object");
+        let plan = |secs: [f64; 4]| -> BTreeMap<NodeId, Option<f64>> {
+            ["a", "b", "c", "d"]
+                .into_iter()
+                .zip(secs)
+                .map(|(o, d)| (node(o), Some(d)))
+                .collect()
+        };
+        let (left, right) = (AgentId::new("left"), AgentId::new("right"));
+        let (mine, other, other_plan) = if me == "left" {
+            (plan(plans[0]), &right, plan(plans[1]))
+        } else {
+            (plan(plans[1]), &left, plan(plans[0]))
+        };
+        let human = AgentId::new("human");
+        let mut a = Allocation::new(AllocationConfig {
+            models: [(human.clone(), flat_model(CHAINS, person))].into(),
+            peers: [(other.clone(), other_plan)].into(),
+            ..AllocationConfig::default()
+        });
+        for (n, d) in &mine {
+            a.set_duration(*n, *d);
+        }
+        let candidates: Vec<NodeId> = [node("a"), node("b")]
+            .into_iter()
+            .filter(|n| Some(*n) != left_on)
+            .collect();
+        let me = AgentId::new(me);
+        let now = Now {
+            me: &me,
+            tree: &tree,
+            done: &|_| false,
+            choice: &|_| None,
+            candidates: &candidates,
+            mates: vec![
+                Mate {
+                    id: other,
+                    human: false,
+                    on: left_on,
+                },
+                Mate {
+                    id: &human,
+                    human: true,
+                    on: None,
+                },
+            ],
+            done_count: 0,
+        };
+        a.choose(&now, Time::ZERO)
+    }
+
+    #[test]
+    fn arms_deciding_at_once_decide_in_turn_and_do_not_both_take_a_first_step() {
+        // The left arm is quick at a, the right arm at b (4 s; 6 s for anything else), the
+        // person takes 2 s a step. Each arm alone is right to take its quick first step (the
+        // person does the other chain meanwhile: 6 s against 8 s); both at once leave the
+        // person waiting for both (8 s). The left arm decides first and takes a; the right
+        // arm replays that and leaves b to the person, as it does once it sees the claim.
+        let plans = [[4.0, 6.0, 6.0, 6.0], [6.0, 4.0, 6.0, 6.0]];
+        let a = FlatTree::new(&parse(CHAINS).expect("tree"))
+            .find_object("a")
+            .expect("a");
+        assert_eq!(
+            two_arms_at_once("left", None, plans, 2.0),
+            Some(Choice::Take(a))
+        );
+        assert_eq!(
+            two_arms_at_once("right", None, plans, 2.0),
+            Some(Choice::Leave)
+        );
+        assert_eq!(
+            two_arms_at_once("right", Some(a), plans, 2.0),
+            Some(Choice::Leave)
+        );
+    }
+
+    proptest::proptest! {
+        /// Whatever the plans and the person's pace, the right arm deciding at the same moment
+        /// as the left one decides what it decides once it sees the left arm's claim: the
+        /// replayed leader is the leader.
+        #[test]
+        fn a_follower_decides_at_once_what_it_decides_after_the_leaders_claim(
+            left in proptest::array::uniform4(1.0f64..10.0),
+            right in proptest::array::uniform4(1.0f64..10.0),
+            person in 0.5f64..6.0,
+        ) {
+            let plans = [left, right];
+            if let Some(Choice::Take(n)) = two_arms_at_once("left", None, plans, person) {
+                proptest::prop_assert_eq!(
+                    two_arms_at_once("right", None, plans, person),
+                    two_arms_at_once("right", Some(n), plans, person)
+                );
+            }
+        }
     }
 
     #[test]
