@@ -277,14 +277,24 @@ impl IntentTracker {
         }
     }
 
-    /// The person finished this object: it is Done and leaves the competition; the next hand
-    /// sample starts a new reach.
+    /// The object is Done: it leaves the competition. When it was the person's (or nothing else
+    /// is Started) the next hand sample starts a new reach; while the person is seen going for
+    /// another object, it was someone else's, and their reach goes on (a teammate placing a cup
+    /// used to restart the reach of a person carrying another one, mid-carry, and the new
+    /// reach from there named the wrong object).
     pub fn set_done(&mut self, object: &str) -> Result<(), IntentError> {
         let i = self.index(object)?;
+        let elsewhere = self
+            .objects
+            .iter()
+            .enumerate()
+            .any(|(j, o)| j != i && o.started && !o.done);
         let t = &mut self.objects[i];
         t.done = true;
         t.started = false;
-        self.origin = None;
+        if !elsewhere {
+            self.origin = None;
+        }
         Ok(())
     }
 
@@ -483,6 +493,28 @@ mod tests {
         }
         assert_eq!(t.started(), Some("teapot"));
         assert_eq!(status(&t.statuses(), "cup").chance, 0);
+    }
+
+    #[test]
+    fn an_object_someone_else_finishes_does_not_restart_the_reach() {
+        let mut t = IntentTracker::new(&objs(), IntentConfig::default()).expect("valid");
+        // Halfway to the teapot in ten steps.
+        let towards = |k: usize| [0.05 * k as f64, -0.03 * k as f64, 0.3 - 0.03 * k as f64];
+        t.update(towards(0));
+        for k in 1..=6 {
+            t.update(towards(k));
+        }
+        assert_eq!(t.started(), Some("teapot"));
+        let chance = status(&t.statuses(), "teapot").chance;
+        t.set_done("cup").expect("known");
+        // The hand carries on: still going for the teapot, its Chance kept and growing.
+        let s = t.update(towards(7));
+        assert_eq!(t.started(), Some("teapot"));
+        assert_eq!(status(&s, "teapot").chance, chance + 1);
+        // The teapot's own Done ends the reach: the next sample starts a new one.
+        t.set_done("teapot").expect("known");
+        let s = t.update(towards(8));
+        assert!(s.iter().all(|x| x.chance == 0 || x.done), "{s:?}");
     }
 
     #[test]
