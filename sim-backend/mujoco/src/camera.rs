@@ -5,6 +5,7 @@
 
 use std::sync::mpsc::{channel, Receiver, Sender};
 use std::sync::Mutex;
+use std::thread::JoinHandle;
 use std::time::Duration;
 
 use mujoco_rs::prelude::MjvCamera;
@@ -68,9 +69,24 @@ impl RenderTiming {
 
 type Rendered = Result<(Time, Vec<u8>, Vec<f32>, f64, RenderTiming), String>;
 
+/// The thread that owns a camera's offscreen renderer (an EGL context is current on one
+/// thread only).
 struct RenderThread {
-    request: Sender<()>,
+    request: Option<Sender<()>>,
     reply: Receiver<Rendered>,
+    handle: Option<JoinHandle<()>>,
+}
+
+impl Drop for RenderThread {
+    /// Stop the thread and wait until its renderer is gone: a thread still tearing down its
+    /// EGL context while the process exits races Mesa's own exit handlers (seen as heap
+    /// corruption, SIGABRT, after every test of a binary had passed).
+    fn drop(&mut self) {
+        drop(self.request.take());
+        if let Some(h) = self.handle.take() {
+            let _ = h.join();
+        }
+    }
 }
 
 pub struct MjCamera {
@@ -193,7 +209,7 @@ impl MjCamera {
         let world = self.world.clone();
         let clock = self.clock.clone();
         let (width, height, cam) = (self.spec.width, self.spec.height, self.cam_id);
-        std::thread::spawn(move || {
+        let handle = std::thread::spawn(move || {
             let built = {
                 let w = lock(&world);
                 MjRenderer::builder()
@@ -247,8 +263,9 @@ impl MjCamera {
             }
         });
         RenderThread {
-            request: req_tx,
+            request: Some(req_tx),
             reply: rep_rx,
+            handle: Some(handle),
         }
     }
 
@@ -271,8 +288,9 @@ impl MjCamera {
         let mut t = self.thread.lock().unwrap_or_else(|p| p.into_inner());
         let th = t.get_or_insert_with(|| self.spawn());
         th.request
-            .send(())
-            .map_err(|_| bad("the render thread has stopped".into()))?;
+            .as_ref()
+            .and_then(|r| r.send(()).ok())
+            .ok_or_else(|| bad("the render thread has stopped".into()))?;
         let (stamp, rgb, depth, far, mut timing) = th
             .reply
             .recv()
