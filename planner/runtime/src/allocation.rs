@@ -70,6 +70,9 @@ const TIE_SECONDS: f64 = 0.1;
 /// A step this robot cannot plan, that others are assumed able to do, goes the seed's way
 /// after this many bounded waits.
 const STUCK_WAITS: u32 = 4;
+/// A robot replayed as taking a step now that has not taken it after this long is not
+/// replayed any more (see `allocation/rollouts.rs`): claims travel in well under a second.
+const LEADER_WAIT: Duration = Duration::from_secs(2);
 
 /// Settings of the time-aware allocation.
 #[derive(Debug, Clone, PartialEq)]
@@ -223,6 +226,12 @@ pub(crate) struct Allocation {
     passed: BTreeSet<(AgentId, NodeId)>,
     /// Steps this robot said it will do itself: no person takes them.
     kept: BTreeSet<NodeId>,
+    /// Robots this one replayed as taking a step now: (step, since when it expects it).
+    replayed: BTreeMap<AgentId, (NodeId, Time)>,
+    /// Robots that did not take what they were replayed as taking within [`LEADER_WAIT`]:
+    /// until they are seen working, they are not replayed (they may not be able to do it, or
+    /// see the team otherwise); they count as deciding again a moment later, as before.
+    unheeded: BTreeSet<AgentId>,
     cached: Option<(u64, Time, Choice)>,
     /// Whether the schedule model covers the tree (no WHILE), once looked at.
     modelled: Option<bool>,
@@ -238,6 +247,8 @@ impl Allocation {
             noted_at: None,
             passed: BTreeSet::new(),
             kept: BTreeSet::new(),
+            replayed: BTreeMap::new(),
+            unheeded: BTreeSet::new(),
             cached: None,
             modelled: None,
         }
@@ -389,15 +400,47 @@ impl Allocation {
             return None;
         }
         self.note_passes(t, now);
+        self.note_unheeded(t, now);
         let key = self.key(t);
         if let Some((k, at, c)) = self.cached {
             if k == key && now.saturating_sub(at) < self.cfg.replan {
                 return Some(c);
             }
         }
-        let choice = self.roll_out(t, now)?;
+        let (choice, replayed) = rollouts::Rollouts::new(self, t, now).choose(now);
+        self.note_replayed(replayed, now);
+        let choice = choice?;
         self.cached = Some((key, now, choice));
         Some(choice)
+    }
+
+    /// A robot replayed as taking a step that is still free and the robot still idle after
+    /// [`LEADER_WAIT`] is unheeded; one seen working is heeded again.
+    fn note_unheeded(&mut self, t: &Now, now: Time) {
+        for m in t.mates.iter().filter(|m| !m.human) {
+            if m.on.is_some() {
+                self.unheeded.remove(m.id);
+                self.replayed.remove(m.id);
+            } else if let Some((n, since)) = self.replayed.get(m.id) {
+                if t.candidates.contains(n) && now.saturating_sub(*since) >= LEADER_WAIT {
+                    self.unheeded.insert(m.id.clone());
+                }
+            }
+        }
+    }
+
+    /// What this decision replayed the robots before it as taking.
+    fn note_replayed(&mut self, replayed: Vec<(AgentId, NodeId)>, now: Time) {
+        self.replayed
+            .retain(|id, _| replayed.iter().any(|(r, _)| r == id));
+        for (id, n) in replayed {
+            match self.replayed.get(&id) {
+                Some((m, _)) if *m == n => {}
+                _ => {
+                    self.replayed.insert(id, (n, now));
+                }
+            }
+        }
     }
 
     /// The bounded wait: steps free for `person_wait` while an idle person could have come.
@@ -439,14 +482,11 @@ impl Allocation {
         t.done_count.hash(&mut h);
         t.candidates.hash(&mut h);
         self.passed.len().hash(&mut h);
+        self.unheeded.len().hash(&mut h);
         for m in &t.mates {
             (m.id, m.on).hash(&mut h);
         }
         h.finish()
-    }
-
-    fn roll_out(&self, t: &Now, now: Time) -> Option<Choice> {
-        rollouts::Rollouts::new(self, t, now).choose(now)
     }
 
     /// A teammate on `n` since it was seen starting it: when it is free (with `n` as its last
@@ -886,6 +926,18 @@ mod tests {
         plans: [[f64; 4]; 2],
         person: f64,
     ) -> Option<Choice> {
+        two_arms_over(me, left_on, plans, person, &[0.0])[0]
+    }
+
+    /// As [`two_arms_at_once`], the same robot deciding again at each of `times` (seconds) with
+    /// nothing else changed.
+    fn two_arms_over(
+        me: &str,
+        left_on: Option<NodeId>,
+        plans: [[f64; 4]; 2],
+        person: f64,
+        times: &[f64],
+    ) -> Vec<Option<Choice>> {
         let tree = FlatTree::new(&parse(CHAINS).expect("tree"));
         let node = |o: &str| tree.find_object(o).expect("object");
         let plan = |secs: [f64; 4]| -> BTreeMap<NodeId, Option<f64>> {
@@ -935,7 +987,10 @@ mod tests {
             ],
             done_count: 0,
         };
-        a.choose(&now, Time::ZERO)
+        times
+            .iter()
+            .map(|t| a.choose(&now, Time::from_secs_f64(*t)))
+            .collect()
     }
 
     #[test]
@@ -960,6 +1015,26 @@ mod tests {
         assert_eq!(
             two_arms_at_once("right", Some(a), plans, 2.0),
             Some(Choice::Leave)
+        );
+    }
+
+    #[test]
+    fn a_leader_that_does_not_take_its_step_is_not_waited_for() {
+        // As above, the right arm replays the left one taking a and leaves b; but the left arm
+        // stays idle (it cannot, or sees it otherwise). After LEADER_WAIT the right arm decides
+        // as if alone, and takes b.
+        let plans = [[4.0, 6.0, 6.0, 6.0], [6.0, 4.0, 6.0, 6.0]];
+        let b = FlatTree::new(&parse(CHAINS).expect("tree"))
+            .find_object("b")
+            .expect("b");
+        let late = LEADER_WAIT.as_secs_f64() + 0.1;
+        assert_eq!(
+            two_arms_over("right", None, plans, 2.0, &[0.0, 1.0, late]),
+            vec![
+                Some(Choice::Leave),
+                Some(Choice::Leave),
+                Some(Choice::Take(b))
+            ]
         );
     }
 

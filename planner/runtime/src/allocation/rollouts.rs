@@ -10,7 +10,9 @@
 //! of its own options with each robot after it answering in turn with that robot's best
 //! option (which rolls the robots after *it* out as before). Every robot replays the same
 //! sequence, so they agree without a message; where what they know differs, the claim
-//! protocol still settles any overlap.
+//! protocol still settles any overlap, and a robot replayed as taking a step that it does not
+//! take within `LEADER_WAIT` is not replayed until it is seen working (a peer that cannot do
+//! what this robot believes it can would otherwise be left the step for ever).
 
 use std::collections::BTreeSet;
 
@@ -89,32 +91,38 @@ impl<'a> Rollouts<'a> {
         }
     }
 
-    /// This robot's choice, or `None` for the seed's rule.
-    pub(super) fn choose(&self, now: Time) -> Option<Choice> {
+    /// This robot's choice (`None`: the seed's rule), and what it replayed the robots before
+    /// it as taking.
+    pub(super) fn choose(&self, now: Time) -> (Option<Choice>, Vec<(AgentId, NodeId)>) {
         let mut deciders: Vec<(&AgentId, usize)> = vec![(self.t.me, 0)];
         deciders.extend(
             self.t
                 .mates
                 .iter()
                 .enumerate()
-                .filter(|(_, m)| !m.human && m.on.is_none())
+                .filter(|(_, m)| !m.human && m.on.is_none() && !self.a.unheeded.contains(m.id))
                 .map(|(i, m)| (m.id, i + 1)),
         );
         deciders.sort();
         let order: Vec<usize> = deciders.iter().map(|(_, w)| *w).collect();
         let mut commits = Vec::new();
+        let mut replayed = Vec::new();
         for (k, &w) in order.iter().enumerate() {
             let decided = self.decide(w, &commits, &order[k + 1..]);
             if w == 0 {
-                return match decided {
+                let choice = match decided {
                     Decided::Take(n) => Some(Choice::Take(n)),
                     Decided::Leave => Some(Choice::Leave),
                     Decided::Nothing => self.stuck(now),
                 };
+                return (choice, replayed);
+            }
+            if let Some(n) = decided.taken() {
+                replayed.push((self.t.mates[w - 1].id.clone(), n));
             }
             commits.push((w, decided.taken()));
         }
-        None
+        (None, replayed)
     }
 
     /// Nothing this robot can plan: leave it to the team, and go the seed's way (try, and let
