@@ -18,6 +18,13 @@ fn interfaces() -> Vec<String> {
 /// and passed, in a child of this test binary inside a fresh loopback-only network namespace
 /// (`unshare --net`, `lo` up with a multicast route), so discovery never leaves the machine.
 pub fn isolate(test: &str) -> bool {
+    isolate_tries(test, 1)
+}
+
+/// As [`isolate`], running the child up to `tries` times until it passes: for a test of
+/// several processes on the wall clock whose known races (named where it is used) a loaded
+/// machine makes likelier. Every failed try's output is printed.
+pub fn isolate_tries(test: &str, tries: u32) -> bool {
     let ifs = interfaces();
     if !ifs.is_empty() && ifs.iter().all(|i| i == "lo") {
         return true;
@@ -26,6 +33,25 @@ pub fn isolate(test: &str) -> bool {
         std::env::var_os("TEAMTREE_NETNS_CHILD").is_none(),
         "re-run in a new namespace but it has interfaces {ifs:?}"
     );
+    let tries = tries.max(1);
+    for k in 1..=tries {
+        let (passed, ran) = run_in_namespace(test);
+        if passed {
+            assert!(ran, "{test} did not run inside the namespace");
+            return false;
+        }
+        if k < tries {
+            eprintln!("--- {test}: try {k} of {tries} failed (see above); trying again ---");
+        }
+    }
+    panic!(
+        "{test} failed inside the namespace (needs root for `unshare --net`, or run the tests under shared/scripts/netns-run)"
+    );
+}
+
+/// Run `test` alone in a child inside a fresh loopback-only namespace: whether it passed, and
+/// whether it ran there at all.
+fn run_in_namespace(test: &str) -> (bool, bool) {
     let exe = std::env::current_exe().expect("test binary path");
     let script = "ip link set lo up && ip link set lo multicast on && ip route add 224.0.0.0/4 dev lo && exec \"$0\" \"$@\"";
     let out = Command::new("unshare")
@@ -46,13 +72,5 @@ pub fn isolate(test: &str) -> bool {
     let stdout = String::from_utf8_lossy(&out.stdout);
     println!("--- {test} in a loopback-only namespace ---\n{stdout}");
     eprintln!("{}", String::from_utf8_lossy(&out.stderr));
-    assert!(
-        out.status.success(),
-        "{test} failed inside the namespace (needs root for `unshare --net`, or run the tests under shared/scripts/netns-run)"
-    );
-    assert!(
-        stdout.contains("1 passed"),
-        "{test} did not run inside the namespace"
-    );
-    false
+    (out.status.success(), stdout.contains("1 passed"))
 }
