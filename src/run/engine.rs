@@ -289,15 +289,18 @@ impl<'a> RunLoop<'a> {
             execs.push((name, arm_executor(name, *side, twin, world.clone(), s)?));
         }
         // What each arm plans for each behavior, told to the other arms.
-        let plans: BTreeMap<AgentId, BTreeMap<NodeId, Option<f64>>> = execs
+        let plans: Plans = execs
             .iter()
             .map(|(name, exec)| {
                 let plan = robot_durations(&tree, exec).into_iter().collect();
                 (AgentId::new(name.as_str()), plan)
             })
             .collect();
+        // What every arm is told of the people (the same for all), once.
+        let told = (s.file.allocation == AllocationMode::Time).then(|| told_of_people(s));
         for (name, exec) in execs {
-            let agent = robot_agent(s, twin, &tree, &team, name, &exec, &plans, |b, p| {
+            let allocation = told.as_ref().map(|t| (t, &plans));
+            let agent = robot_agent(twin, &tree, &team, name, &exec, allocation, |b, p| {
                 base_potential.insert((seats.len(), b), p);
             });
             let link = net.endpoint(agent.id());
@@ -1141,18 +1144,38 @@ enum Record {
     Keep,
 }
 
-/// A robot's agent: on the team, its planned durations (and, from `plans`, the other arms')
-/// for the time-aware allocation, and the nearer arm's higher activation potential for each
-/// object (`base(behavior, potential)`).
-#[allow(clippy::too_many_arguments)]
+/// What the robots of a time-aware run are told of the people: their prior, each one's
+/// model, who asked for the task (the arms' plans are added per arm).
+fn told_of_people(s: &Scenario) -> AllocationConfig {
+    AllocationConfig {
+        person_prior: person_prior(s).unwrap_or(AllocationConfig::default().person_prior),
+        priors: person_priors(s)
+            .into_iter()
+            .map(|(name, d)| (AgentId::new(&name), d))
+            .collect(),
+        models: person_models(s)
+            .into_iter()
+            .map(|(name, m)| (AgentId::new(&name), m))
+            .collect(),
+        requesters: s.file.request.iter().map(|r| AgentId::new(&r.by)).collect(),
+        ..AllocationConfig::default()
+    }
+}
+
+/// Every arm's planned duration per behavior.
+type Plans = BTreeMap<AgentId, BTreeMap<NodeId, Option<f64>>>;
+
+/// A robot's agent: on the team; with `allocation` (what it is told of the people, and every
+/// arm's plan) time-aware, its own plan as its durations and the other arms' as its peers';
+/// and the nearer arm's higher activation potential for each object (`base(behavior,
+/// potential)`).
 fn robot_agent(
-    s: &Scenario,
     twin: &dyn Twin,
     tree: &Arc<FlatTree>,
     team: &BTreeSet<AgentId>,
     name: &str,
     exec: &ArmExecutor,
-    plans: &BTreeMap<AgentId, BTreeMap<NodeId, Option<f64>>>,
+    allocation: Option<(&AllocationConfig, &Plans)>,
     mut base: impl FnMut(NodeId, f64),
 ) -> Agent {
     let mut agent = Agent::new(
@@ -1162,26 +1185,16 @@ fn robot_agent(
         },
         tree.clone(),
     );
-    if s.file.allocation == AllocationMode::Time {
+    if let Some((told, plans)) = allocation {
+        let (own, peers): (Plans, Plans) = plans
+            .iter()
+            .map(|(id, plan)| (id.clone(), plan.clone()))
+            .partition(|(id, _)| id.as_str() == name);
         agent.use_time(AllocationConfig {
-            person_prior: person_prior(s).unwrap_or(AllocationConfig::default().person_prior),
-            priors: person_priors(s)
-                .into_iter()
-                .map(|(name, d)| (AgentId::new(&name), d))
-                .collect(),
-            models: person_models(s)
-                .into_iter()
-                .map(|(name, m)| (AgentId::new(&name), m))
-                .collect(),
-            peers: plans
-                .iter()
-                .filter(|(id, _)| id.as_str() != name)
-                .map(|(id, plan)| (id.clone(), plan.clone()))
-                .collect(),
-            requesters: s.file.request.iter().map(|r| AgentId::new(&r.by)).collect(),
-            ..AllocationConfig::default()
+            peers,
+            ..told.clone()
         });
-        for (b, d) in robot_durations(tree, exec) {
+        for (b, d) in own.into_values().flatten() {
             agent.set_duration(b, d);
         }
     }

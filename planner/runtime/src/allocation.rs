@@ -916,6 +916,14 @@ mod tests {
     }
 
     const CHAINS: &str = "(((PLACE a)THEN(PLACE c))AND((PLACE b)THEN(PLACE d)))";
+    /// The left arm quick at a, the right arm at b (4 s; 6 s for anything else).
+    const QUICK_AT_OWN: [[f64; 4]; 2] = [[4.0, 6.0, 6.0, 6.0], [6.0, 4.0, 6.0, 6.0]];
+
+    fn chain_step(object: &str) -> NodeId {
+        FlatTree::new(&parse(CHAINS).expect("tree"))
+            .find_object(object)
+            .expect("object")
+    }
 
     /// Two arms and a person at t = 0 on two chains, a then c and b then d, the person taking
     /// `person` s a step and each arm its plan's (seconds for a, b, c, d). `me` decides;
@@ -1000,10 +1008,7 @@ mod tests {
         // person does the other chain meanwhile: 6 s against 8 s); both at once leave the
         // person waiting for both (8 s). The left arm decides first and takes a; the right
         // arm replays that and leaves b to the person, as it does once it sees the claim.
-        let plans = [[4.0, 6.0, 6.0, 6.0], [6.0, 4.0, 6.0, 6.0]];
-        let a = FlatTree::new(&parse(CHAINS).expect("tree"))
-            .find_object("a")
-            .expect("a");
+        let (plans, a) = (QUICK_AT_OWN, chain_step("a"));
         assert_eq!(
             two_arms_at_once("left", None, plans, 2.0),
             Some(Choice::Take(a))
@@ -1023,10 +1028,7 @@ mod tests {
         // As above, the right arm replays the left one taking a and leaves b; but the left arm
         // stays idle (it cannot, or sees it otherwise). After LEADER_WAIT the right arm decides
         // as if alone, and takes b.
-        let plans = [[4.0, 6.0, 6.0, 6.0], [6.0, 4.0, 6.0, 6.0]];
-        let b = FlatTree::new(&parse(CHAINS).expect("tree"))
-            .find_object("b")
-            .expect("b");
+        let (plans, b) = (QUICK_AT_OWN, chain_step("b"));
         let late = LEADER_WAIT.as_secs_f64() + 0.1;
         assert_eq!(
             two_arms_over("right", None, plans, 2.0, &[0.0, 1.0, late]),
