@@ -508,11 +508,11 @@ fn person_team_outcome(
 #[test]
 fn two_arms_and_a_person_seen_through_the_camera_do_the_tea_table_over_ros2() {
     let _one = one_twin();
-    // Two known races on the wall clock fail this now and then when the machine is loaded
-    // (a second try, not a weaker check): the robots' own camera can confirm the person's
-    // placement before the person's watcher does (then nobody finished it), and a person who
-    // gives up during the collision question can be seen gone before the answer is heard (then
-    // the overlap has no collision record). Both are in the session-19 note.
+    // The twin keeps to the wall clock only roughly on a loaded machine: a second try, not a
+    // weaker check (the failed try's output is printed). The two races that failed it in
+    // session 19 are fixed in the runtime (planner/runtime/tests/people.rs): a robot's camera
+    // leaves a placement to the watcher of the person on it, and a collision question outlives
+    // the overlap it was asked about.
     if !isolate_tries(
         "two_arms_and_a_person_seen_through_the_camera_do_the_tea_table_over_ros2",
         2,

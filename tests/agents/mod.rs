@@ -327,7 +327,7 @@ pub fn violations_with_people(
 }
 
 /// The collisions the robots report, `<robot> collision with <person> on <label>
-/// (<resolution>)`, on the time line of [`executions`].
+/// (<resolution>; found at <t>)`, on the time line of [`executions`], at when they were found.
 pub fn collisions(
     team: &Team,
     tree: &FlatTree,
@@ -357,9 +357,14 @@ pub fn collisions(
             let Some((label, how)) = tail.split_once(" (") else {
                 continue;
             };
+            // "<resolution>; found at <t>": the dialogue is about the overlap it was found in.
+            let (how, found) = match how.trim_end_matches(')').split_once("; found at ") {
+                Some((how, found)) => (how, found.parse().unwrap_or(t)),
+                None => (how.trim_end_matches(')'), t),
+            };
             let (Some(node), resolution) = (
                 by_label.get(label).copied(),
-                match how.trim_end_matches(')') {
+                match how {
                     "RobotContinues" => CollisionResolution::RobotContinues,
                     "HumanContinues" => CollisionResolution::HumanContinues,
                     _ => continue,
@@ -369,7 +374,7 @@ pub fn collisions(
             };
             out.push((
                 Collision {
-                    at: Time::from_secs_f64((epoch + t - t0).max(0.0)),
+                    at: Time::from_secs_f64((epoch + found - t0).max(0.0)),
                     robot: AgentId::new(name),
                     robot_node: node,
                     human: AgentId::new(human),

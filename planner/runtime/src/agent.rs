@@ -227,8 +227,9 @@ pub struct Agent {
     doubt: BTreeMap<NodeId, (AgentId, Time)>,
     /// Episodes whose outcome was logged.
     collisions_seen: BTreeSet<u64>,
-    /// Overlaps with people going on now: (person, my node, their node) -> episode.
-    episodes: BTreeMap<(AgentId, NodeId, NodeId), u64>,
+    /// Overlaps with people going on now, or whose dialogue still waits for the answer:
+    /// (person, my node, their node) -> (episode, when it was found).
+    episodes: BTreeMap<(AgentId, NodeId, NodeId), (u64, Time)>,
     next_episode: u64,
     /// The behavior in hand that waits, still, for a dialogue's answer.
     paused: Option<NodeId>,
@@ -579,7 +580,9 @@ impl Agent {
     /// did it. A behavior counts as done once the world has shown it so for
     /// [`crate::SETTLE`] without a break (the rule is in [`crate::Sightings`]); until then
     /// nobody here claims it, and a pass that no longer shows it withdraws it. The behavior
-    /// this agent is working on is left to its executor.
+    /// this agent is working on is left to its executor, and one a person in the team is
+    /// working on to that person's watcher (who sees the placement whole and finishes it as
+    /// theirs); the world confirms it once they stop.
     pub fn observe_world(&mut self, seen: &[NodeId], now: Time) -> crate::Settled {
         // The behavior in hand is its executor's to end (an object set down at its target is
         // not placed until the fingers have let go and the arm is away).
@@ -591,7 +594,7 @@ impl Agent {
             .iter()
             .copied()
             .filter(|n| n.index() < self.tree.len() && !self.state[n.index()].done)
-            .filter(|n| Some(*n) != mine)
+            .filter(|n| Some(*n) != mine && !self.person_working_on(*n))
             .collect();
         let known: Vec<NodeId> = self
             .sightings
@@ -606,6 +609,13 @@ impl Agent {
             self.observe_done(*n);
         }
         settled
+    }
+
+    /// Whether a live person of the team says they are working on `node`.
+    fn person_working_on(&self, node: NodeId) -> bool {
+        self.peers
+            .values()
+            .any(|p| p.live && p.latest.kind == AgentKind::Human && p.latest.working == Some(node))
     }
 
     /// `node` is done, whoever did it (the simulation's world, which is never wrong; a camera's
@@ -1054,43 +1064,26 @@ impl Agent {
             .filter_map(|(id, p)| p.latest.working.map(|w| (id.clone(), w, p.latest.kind)))
             .filter(|(_, w, _)| w.index() < self.tree.len() && self.conflicts(node, *w))
             .collect();
-        // An overlap that is over ends its episode; the next one is a new dialogue.
-        self.episodes
-            .retain(|(p, n, w), _| *n == node && others.iter().any(|(q, x, _)| q == p && x == w));
-        for (peer, w, kind) in others {
+        // An overlap that is over ends its episode (the next one is a new dialogue), unless
+        // its question is still out: a person who says "yes" and moves on is seen gone before
+        // the answer is heard, and the answer belongs to that question.
+        let seen = &self.collisions_seen;
+        self.episodes.retain(|(p, n, w), (e, _)| {
+            *n == node && (!seen.contains(e) || others.iter().any(|(q, x, _)| q == p && x == w))
+        });
+        let asked: Vec<(AgentId, NodeId)> = self
+            .episodes
+            .keys()
+            .filter(|(p, _, w)| !others.iter().any(|(q, x, _)| q == p && x == w))
+            .map(|(p, _, w)| (p.clone(), *w))
+            .collect();
+        let people = asked.into_iter().map(|(p, w)| (p, w, AgentKind::Human));
+        for (peer, w, kind) in others.clone().into_iter().chain(people) {
             match kind {
                 AgentKind::Human => {
-                    let episode = match self.episodes.get(&(peer.clone(), node, w)) {
-                        Some(e) => *e,
-                        None => {
-                            let e = self.next_episode;
-                            self.next_episode += 1;
-                            self.episodes.insert((peer.clone(), node, w), e);
-                            e
-                        }
-                    };
-                    let collision = Collision {
-                        at: now,
-                        robot: self.cfg.id.clone(),
-                        robot_node: node,
-                        human: peer.clone(),
-                        human_node: w,
-                        episode,
-                    };
-                    let resolution = hook.on_collision(&collision);
+                    let resolution = self.settle_collision(&peer, node, w, now, hook);
                     if resolution == CollisionResolution::Pending {
                         asking = Some(peer.clone());
-                    }
-                    if resolution != CollisionResolution::Pending
-                        && self.collisions_seen.insert(episode)
-                    {
-                        self.note((
-                            now,
-                            AgentEvent::Collision {
-                                collision,
-                                resolution,
-                            },
-                        ));
                     }
                     if resolution == CollisionResolution::HumanContinues {
                         self.yielded.insert(node);
@@ -1119,6 +1112,52 @@ impl Agent {
             }
         }
         self.hold_for_dialogue(node, asking, now, decisions);
+    }
+
+    /// One turn of the dialogue about this robot on `node` and `person` on `theirs`: the
+    /// episode is numbered when first found, and its collision is logged once it settles, as
+    /// found (its time is when the robot found it).
+    fn settle_collision(
+        &mut self,
+        person: &AgentId,
+        node: NodeId,
+        theirs: NodeId,
+        now: Time,
+        hook: &mut dyn CollisionHook,
+    ) -> CollisionResolution {
+        let key = (person.clone(), node, theirs);
+        let (episode, found) = match self.episodes.get(&key) {
+            Some(e) => *e,
+            None => {
+                let e = (self.next_episode, now);
+                self.next_episode += 1;
+                self.episodes.insert(key, e);
+                e
+            }
+        };
+        let collision = Collision {
+            at: now,
+            robot: self.cfg.id.clone(),
+            robot_node: node,
+            human: person.clone(),
+            human_node: theirs,
+            episode,
+        };
+        let resolution = hook.on_collision(&collision);
+        if resolution != CollisionResolution::Pending && self.collisions_seen.insert(episode) {
+            let collision = Collision {
+                at: found,
+                ..collision
+            };
+            self.note((
+                now,
+                AgentEvent::Collision {
+                    collision,
+                    resolution,
+                },
+            ));
+        }
+        resolution
     }
 
     /// The seed's collision dialogue asks before anyone goes on: while the person's answer is

@@ -133,7 +133,8 @@ pub fn check_run(
     // Mutual exclusion on one behavior, and on two alternatives of one OR.
     let kind = |e: &Execution| kinds.get(&e.agent).copied().unwrap_or(AgentKind::Robot);
     // A dialogue excuses the overlap it was about: this robot and this person, on these two
-    // behaviors, settled while both were on them.
+    // behaviors, found while both were on them (`Collision::at`; it may settle later: a person
+    // who answers and moves on is seen gone before the answer is heard).
     let resolved = |a: &Execution, b: &Execution| {
         let (robot, human) = if kind(a) == AgentKind::Human {
             (b, a)

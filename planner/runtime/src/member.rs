@@ -797,9 +797,10 @@ pub fn describe(tree: &FlatTree, e: &AgentEvent) -> String {
             resolution,
         } => {
             format!(
-                "collision with {} on {} ({resolution:?})",
+                "collision with {} on {} ({resolution:?}; found at {:.3})",
                 collision.human,
-                l(&collision.human_node)
+                l(&collision.human_node),
+                collision.at.as_secs_f64()
             )
         }
         AgentEvent::PeerExpired { peer } => format!("peer {peer} expired"),
