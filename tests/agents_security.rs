@@ -181,6 +181,7 @@ mod secure {
             skills: Vec::new(),
             incarnation: 1,
             grants: Vec::new(),
+            plan: Vec::new(),
         }
     }
 

@@ -696,4 +696,31 @@ fn time_aware_arms_leave_the_persons_steps_to_them_over_ros2() {
             team.lines_of(arm).collect::<Vec<_>>()
         );
     }
+    // Each arm heard the other's plan over ROS 2 (PeerState.plan): what it said it expects
+    // to take, to the tenth of a second.
+    for (arm, other) in [(1, 2), (2, 1)] {
+        // Its own line lists what it cannot plan too; the plan it tells holds the rest.
+        let expects = |i: usize| {
+            team.lines_of(i)
+                .filter(|l| !l.contains(" peer "))
+                .find_map(|l| {
+                    l.split_once(" expects to take: ")
+                        .map(|(_, p)| p.to_string())
+                })
+                .map(|p| {
+                    p.split(", ")
+                        .filter(|s| !s.ends_with("(cannot plan)"))
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                })
+        };
+        let own = expects(other).expect("the arm says what it expects to take");
+        let heard = format!("peer {} expects to take: {own}", team.names[other]);
+        assert!(
+            team.lines_of(arm).any(|l| l.ends_with(&heard)),
+            "{} did not hear '{heard}': {:?}",
+            team.names[arm],
+            team.lines_of(arm).collect::<Vec<_>>()
+        );
+    }
 }

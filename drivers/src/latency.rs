@@ -15,7 +15,7 @@ use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 use serde::{Deserialize, Serialize};
 
 use crate::dds::{DdsConfig, DdsTransport};
-use crate::types::{Ack, ClaimMsg, GrantMsg, PeerState};
+use crate::types::{Ack, ClaimMsg, GrantMsg, PeerState, PlannedDuration};
 use crate::DriverError;
 
 /// The publisher's agent name on the wire (the receiver takes only its samples).
@@ -150,6 +150,10 @@ fn sample(seq: u64, stamp: u64) -> PeerState {
                 seq: seq.saturating_sub(1),
             },
         ],
+        // A time-aware robot tells its plan: one duration per behavior it can do.
+        plan: (0..6)
+            .map(|node| PlannedDuration { node, seconds: 7.5 })
+            .collect(),
     }
 }
 

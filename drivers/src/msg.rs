@@ -322,6 +322,10 @@ const BUILTIN: &[(&str, &str)] = &[
         include_str!("../msg/teamtree_msgs/msg/Grant.msg"),
     ),
     (
+        "teamtree_msgs/PlannedDuration",
+        include_str!("../msg/teamtree_msgs/msg/PlannedDuration.msg"),
+    ),
+    (
         "teamtree_msgs/PeerState",
         include_str!("../msg/teamtree_msgs/msg/PeerState.msg"),
     ),

@@ -308,6 +308,13 @@ pub struct SkillChoice {
     pub child: u32,
 }
 
+/// teamtree_msgs/PlannedDuration.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct PlannedDuration {
+    pub node: u32,
+    pub seconds: f64,
+}
+
 /// teamtree_msgs/PeerState: [`PeerMessage`] on the wire.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct PeerState {
@@ -325,6 +332,7 @@ pub struct PeerState {
     pub skills: Vec<SkillChoice>,
     pub incarnation: u64,
     pub grants: Vec<GrantMsg>,
+    pub plan: Vec<PlannedDuration>,
 }
 
 impl PeerState {
@@ -384,6 +392,14 @@ impl From<&PeerMessage> for PeerState {
                     seq: g.seq,
                 })
                 .collect(),
+            plan: m
+                .plan
+                .iter()
+                .map(|(n, s)| PlannedDuration {
+                    node: n.0,
+                    seconds: *s,
+                })
+                .collect(),
         }
     }
 }
@@ -424,6 +440,17 @@ impl TryFrom<&PeerState> for PeerMessage {
                 format!("{} is not finite", c.potential),
             ));
         }
+        if let Some((i, d)) = p
+            .plan
+            .iter()
+            .enumerate()
+            .find(|(_, d)| !(d.seconds.is_finite() && d.seconds >= 0.0))
+        {
+            return Err(bad(
+                &format!("plan[{i}].seconds"),
+                format!("{} is not a duration", d.seconds),
+            ));
+        }
         Ok(PeerMessage {
             from: AgentId(p.from.clone()),
             kind,
@@ -458,6 +485,7 @@ impl TryFrom<&PeerState> for PeerMessage {
                     seq: g.seq,
                 })
                 .collect(),
+            plan: p.plan.iter().map(|d| (NodeId(d.node), d.seconds)).collect(),
         })
     }
 }

@@ -60,6 +60,7 @@ fn peer(i: u64) -> PeerMessage {
         skills: vec![],
         incarnation: 1,
         grants: vec![],
+        plan: Vec::new(),
     }
 }
 

@@ -7,8 +7,8 @@ use proptest::prelude::*;
 use teamtree_drivers::cdr::{self, Value, CDR_LE_HEADER};
 use teamtree_drivers::msg::MsgRegistry;
 use teamtree_drivers::types::{
-    Ack, ClaimMsg, GrantMsg, Header, JointCommand, JointState, PeerState, RosMessage, SkillChoice,
-    Time,
+    Ack, ClaimMsg, GrantMsg, Header, JointCommand, JointState, PeerState, PlannedDuration,
+    RosMessage, SkillChoice, Time,
 };
 use teamtree_drivers::DriverError;
 
@@ -23,7 +23,7 @@ const ROSBAGS: &[(&str, &str)] = &[
     ("Time", "0001000000f15365f4010000"),
     ("JointState", "00010000010000000200000005000000626173650000000002000000020000006100000003000000626300000100000000000000000000000000f83f000000000100000000000000000000c0"),
     ("JointCommand", "000100000100000002000000000000000000e03f000000000000d0bf02000000080000006c6566745f733000080000006c6566745f733100"),
-    ("PeerState", "00010000030000007231000008070605040302010300000000000000e80300000000000001000000030000007232000000000000050000000000000002000000000000000100000004000000000000000000e03f03000000000000000000000001000000050000000000000001000000010000000200000000000000020000000000000001000000030000007231000000000000020000000000000004000000000000000300000000000000"),
+    ("PeerState", "00010000030000007231000008070605040302010300000000000000e80300000000000001000000030000007232000000000000050000000000000002000000000000000100000004000000000000000000e03f0300000000000000000000000100000005000000000000000100000001000000020000000000000002000000000000000100000003000000723100000000000002000000000000000400000000000000030000000000000001000000040000000000000000001e40"),
 ];
 
 fn rosbags(name: &str) -> Vec<u8> {
@@ -165,6 +165,10 @@ fn peer_state() -> PeerState {
             node: 4,
             seq: 3,
         }],
+        plan: vec![PlannedDuration {
+            node: 4,
+            seconds: 7.5,
+        }],
     }
 }
 
@@ -199,6 +203,9 @@ const PEER_STATE_BODY: &[u8] = &[
     4, 0, 0, 0,                         // 152 grants[0].node
     0, 0, 0, 0,                         // 156 pad to 8
     3, 0, 0, 0, 0, 0, 0, 0,             // 160 grants[0].seq
+    1, 0, 0, 0,                         // 168 plan: 1
+    4, 0, 0, 0,                         // 172 plan[0].node
+    0, 0, 0, 0, 0, 0, 0x1e, 0x40,       // 176 plan[0].seconds 7.5
 ];
 
 #[test]
@@ -286,9 +293,12 @@ fn arb_peer_state() -> impl Strategy<Value = PeerState> {
         prop::collection::vec(any::<u64>(), 0..4),
         prop::collection::vec((any::<u32>(), any::<u32>()), 0..3),
         any::<u64>(),
-        prop::collection::vec(
-            ("[a-z0-9]{0,8}", any::<u64>(), any::<u32>(), any::<u64>()),
-            0..3,
+        (
+            prop::collection::vec(
+                ("[a-z0-9]{0,8}", any::<u64>(), any::<u32>(), any::<u64>()),
+                0..3,
+            ),
+            prop::collection::vec((any::<u32>(), 0.0f64..1e4), 0..4),
         ),
     )
         .prop_map(
@@ -304,7 +314,7 @@ fn arb_peer_state() -> impl Strategy<Value = PeerState> {
                 done,
                 skills,
                 incarnation,
-                grants,
+                (grants, plan),
             )| PeerState {
                 from,
                 kind,
@@ -342,6 +352,10 @@ fn arb_peer_state() -> impl Strategy<Value = PeerState> {
                         node,
                         seq,
                     })
+                    .collect(),
+                plan: plan
+                    .into_iter()
+                    .map(|(node, seconds)| PlannedDuration { node, seconds })
                     .collect(),
             },
         )
@@ -423,6 +437,9 @@ fn team_state(behaviors: usize) -> PeerState {
                 seq: 1 << 40,
             })
             .collect(),
+        // The plan is told once every half lease, not on every heartbeat
+        // (teamtree_runtime's `PLAN_EVERY`): not in this budget.
+        plan: Vec::new(),
     }
 }
 

@@ -56,6 +56,7 @@ fn msg(from: &str, seq: u64) -> PeerMessage {
             node: NodeId(3),
             seq,
         }],
+        plan: vec![(NodeId(3), 7.5), (NodeId(4), 0.25)],
     }
 }
 

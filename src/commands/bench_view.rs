@@ -173,6 +173,7 @@ fn measure_all(a: &BenchViewArgs) -> Result<ExitCode, CliError> {
             done: done[i].clone(),
             skills: Vec::new(),
             grants: Vec::new(),
+            plan: Vec::new(),
         };
         sent.push(Instant::now());
         // The update's number rides in the state's time (ms) for the client to match it.

@@ -659,6 +659,7 @@ mod tests {
             done: bits,
             skills: Vec::new(),
             grants: Vec::new(),
+            plan: Vec::new(),
         }
     }
 

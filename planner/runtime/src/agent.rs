@@ -160,6 +160,12 @@ pub enum AgentEvent {
     PeerReturned {
         peer: AgentId,
     },
+    /// A peer robot told a plan other than the one this robot knew of it (the first one, or
+    /// a new one): (behavior, seconds) for what it can do.
+    PeerPlan {
+        peer: AgentId,
+        plan: Vec<(NodeId, f64)>,
+    },
     /// The worker lost the majority's grants: it stopped (`node`) or starts nothing (`None`).
     /// `votes` and `needed` are vote weights (two per vote, three for the primary).
     Fenced {
@@ -190,6 +196,9 @@ struct PeerView {
     heard_at: Time,
     live: bool,
 }
+
+/// A robot tells its plan ([`PeerMessage::plan`]) this many times per lease.
+pub const PLAN_EVERY: f64 = 2.0;
 
 /// One agent: a tree copy, node states, a table of peers, and a status.
 pub struct Agent {
@@ -241,6 +250,8 @@ pub struct Agent {
     changes: Vec<(Time, NodeId, Timeline)>,
     outbox: Option<PeerMessage>,
     messages_sent: u64,
+    /// When this robot last told its plan (`None`: not since it changed).
+    plan_told: Option<Time>,
     started: Option<Time>,
     /// Time-aware allocation, once durations are known (robots; `None`: the seed's rule).
     alloc: Option<Allocation>,
@@ -292,6 +303,7 @@ impl Agent {
             changes: Vec::new(),
             outbox: None,
             messages_sent: 0,
+            plan_told: None,
             started: None,
             alloc: None,
             tree,
@@ -358,6 +370,26 @@ impl Agent {
         self.alloc
             .get_or_insert_with(|| Allocation::new(AllocationConfig::default()))
             .set_duration(behavior, secs);
+        self.plan_told = None;
+    }
+
+    /// This robot's plan for its next message: in the first after it changed and then
+    /// [`PLAN_EVERY`] times per lease (empty in the others), so that a heartbeat stays one
+    /// datagram however large the tree, and a teammate who joins late or lost one hears it
+    /// within half a lease.
+    fn plan_to_tell(&mut self, now: Time) -> Vec<(NodeId, f64)> {
+        let Some(a) = self.alloc.as_ref() else {
+            return Vec::new();
+        };
+        let every = self.cfg.lease.div_f64(PLAN_EVERY);
+        if self
+            .plan_told
+            .is_some_and(|t| now.saturating_sub(t) < every)
+        {
+            return Vec::new();
+        }
+        self.plan_told = Some(now);
+        a.plan()
     }
 
     /// This robot told the team it will finish `behavior` itself (a fault dialogue's "I will
@@ -494,6 +526,7 @@ impl Agent {
                 );
             }
         }
+        self.hear_plan(&from, now);
         self.observe_for_allocation(&from, now);
     }
 
@@ -508,6 +541,13 @@ impl Agent {
         }
         if let Some(w) = msg.working.filter(|w| not_behavior(*w)) {
             return Some(format!("working on node {}, not a behavior", w.0));
+        }
+        if let Some((n, s)) = msg
+            .plan
+            .iter()
+            .find(|(n, s)| not_behavior(*n) || !(s.is_finite() && *s >= 0.0))
+        {
+            return Some(format!("plan of {s} s for node {}", n.0));
         }
         let nb = self.tree.behaviors.len();
         let extra = msg.done.iter().enumerate().any(|(i, w)| {
@@ -532,6 +572,26 @@ impl Agent {
             }
         }
         None
+    }
+
+    /// A peer robot's plan, where its latest message tells one: the allocation weighs it
+    /// from now on (noted when it is news).
+    fn hear_plan(&mut self, from: &AgentId, now: Time) {
+        let (Some(a), Some(p)) = (self.alloc.as_mut(), self.peers.get(from)) else {
+            return;
+        };
+        let m = &p.latest;
+        if m.kind != AgentKind::Robot || m.plan.is_empty() || !a.heard_plan(from, &m.plan) {
+            return;
+        }
+        let plan = m.plan.clone();
+        self.note((
+            now,
+            AgentEvent::PeerPlan {
+                peer: from.clone(),
+                plan,
+            },
+        ));
     }
 
     /// Tell the allocation what a peer is on now (work, or a robot's claim).
@@ -795,6 +855,7 @@ impl Agent {
                     done: Vec::new(),
                     skills: Vec::new(),
                     grants: Vec::new(),
+                    plan: Vec::new(),
                 },
                 heard_at: now,
                 live: true,
@@ -1805,6 +1866,7 @@ impl Agent {
             done: self.done.words().to_vec(),
             skills: self.skills.iter().map(|(s, c)| (*s, *c)).collect(),
             grants: self.grants.clone(),
+            plan: self.plan_to_tell(now),
         });
         self.messages_sent += 1;
         self.last_sent = Some(now);

@@ -11,8 +11,9 @@
 //!    gripper's waits, [`crate::Agent::set_duration`]); each person's duration, estimated
 //!    online from the reaches it has seen (seen Started to seen done, a mean with the prior
 //!    weighed as [`AllocationConfig::prior_weight`] behaviors); what everyone is on now and
-//!    since when. Other robots take what they were told of each other's plans
-//!    ([`AllocationConfig::peers`]), else what this robot takes.
+//!    since when. Other robots take what they tell of their plans in their messages
+//!    ([`crate::PeerMessage::plan`], twice a lease) or what the robots were told of each
+//!    other's ([`AllocationConfig::peers`]), else what this robot takes.
 //!    Where the robots were told more of a person ([`AllocationConfig::models`]: where each
 //!    object lies and goes, and the person's pace), a step's duration depends on the step
 //!    before it (the hand reaches from near where it last let go: a person going from one
@@ -88,8 +89,9 @@ pub struct AllocationConfig {
     /// single prior (see [`PersonModel`]).
     pub models: BTreeMap<AgentId, PersonModel>,
     /// What the robots were told of each other's plans: per robot, its duration of each
-    /// behavior (`None`: it cannot do it). A robot not told of is assumed to take what this
-    /// one takes.
+    /// behavior (`None`: it cannot do it). A plan a robot tells itself
+    /// ([`crate::PeerMessage::plan`], `teamtree agent` on a lab network) replaces it. A robot
+    /// neither told of nor heard is assumed to take what this one takes.
     pub peers: BTreeMap<AgentId, BTreeMap<NodeId, Option<f64>>>,
     /// How long a free person who is counted on may stay idle before robots stop counting on
     /// them (from the last change of the team's state).
@@ -264,6 +266,32 @@ impl Allocation {
         self.own
             .insert(node, secs.filter(|s| s.is_finite() && *s >= 0.0));
         self.cached = None;
+    }
+
+    /// This robot's durations of the behaviors it can do, to tell its teammates.
+    pub fn plan(&self) -> Vec<(NodeId, f64)> {
+        self.own
+            .iter()
+            .filter_map(|(n, d)| d.map(|d| (*n, d)))
+            .collect()
+    }
+
+    /// A peer robot's plan as it told it ([`crate::PeerMessage::plan`]): it replaces what
+    /// this robot was told of that peer, or assumed. Whether that changed anything.
+    pub fn heard_plan(&mut self, id: &AgentId, plan: &[(NodeId, f64)]) -> bool {
+        let told: BTreeMap<NodeId, Option<f64>> =
+            plan.iter().map(|(n, d)| (*n, Some(*d))).collect();
+        let known = self.cfg.peers.get(id).map(|p| {
+            p.iter()
+                .filter_map(|(n, d)| d.map(|d| (*n, Some(d))))
+                .collect::<BTreeMap<_, _>>()
+        });
+        if known.as_ref() == Some(&told) {
+            return false;
+        }
+        self.cfg.peers.insert(id.clone(), told);
+        self.cached = None;
+        true
     }
 
     /// A teammate's latest state: starts, stops and (people) seen durations.

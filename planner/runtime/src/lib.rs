@@ -27,7 +27,7 @@ mod state;
 pub mod svg;
 mod transport;
 
-pub use agent::{Agent, AgentConfig, AgentEvent, Decision, Status};
+pub use agent::{Agent, AgentConfig, AgentEvent, Decision, Status, PLAN_EVERY};
 pub use allocation::{AllocationConfig, Choice, PersonModel};
 pub use error::RuntimeError;
 pub use hooks::{Collision, CollisionHook, CollisionResolution, RobotYields};

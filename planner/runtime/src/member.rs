@@ -805,6 +805,13 @@ pub fn describe(tree: &FlatTree, e: &AgentEvent) -> String {
         }
         AgentEvent::PeerExpired { peer } => format!("peer {peer} expired"),
         AgentEvent::PeerReturned { peer } => format!("peer {peer} returned"),
+        AgentEvent::PeerPlan { peer, plan } => {
+            let steps: Vec<String> = plan
+                .iter()
+                .map(|(n, s)| format!("{} {s:.1} s", l(n)))
+                .collect();
+            format!("peer {peer} expects to take: {}", steps.join(", "))
+        }
         AgentEvent::Refused { from, reason } => format!("refused {from} ({reason})"),
         AgentEvent::Fenced {
             node,

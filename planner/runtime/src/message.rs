@@ -100,6 +100,10 @@ pub struct PeerMessage {
     pub skills: Vec<(NodeId, u32)>,
     /// The claims this agent grants as a voter (robots and witnesses; people grant nothing).
     pub grants: Vec<Grant>,
+    /// What this robot expects each behavior it can do to take it, seconds (its plan, for
+    /// teammates choosing by expected finish times); a behavior missing from a non-empty
+    /// plan is one it cannot do. Empty: nothing told.
+    pub plan: Vec<(NodeId, f64)>,
 }
 
 impl PeerMessage {

@@ -623,6 +623,9 @@ pub fn simulate(
                         format!("lost contact with {peer}: its claims expire")
                     }
                     AgentEvent::PeerReturned { peer } => format!("hears {peer} again"),
+                    AgentEvent::PeerPlan { peer, plan } => {
+                        format!("hears {peer}'s plan ({} behaviors)", plan.len())
+                    }
                     AgentEvent::Refused { from, reason } => {
                         format!("refuses state from {from}: {reason}")
                     }

@@ -223,6 +223,7 @@ mod tests {
             done: vec![],
             skills: vec![],
             grants: vec![],
+            plan: Vec::new(),
         }
     }
 

@@ -1,6 +1,6 @@
 //! A garbled or hostile peer state with the right tree hash changes nothing: a claim or work
-//! on a goal or on a node out of range, done bits past the tree, a seq from the future, a
-//! stranger, another tree. Each is refused with a reason, and the agent decides as before.
+//! on a goal or on a node out of range, done bits past the tree, a plan for a goal or of no
+//! duration, a seq from the future, a stranger, another tree. Each is refused with a reason, and the agent decides as before.
 
 use std::collections::BTreeSet;
 use std::sync::Arc;
@@ -43,6 +43,7 @@ fn state(tree: &FlatTree, seq: u64) -> PeerMessage {
         done: vec![0],
         skills: vec![],
         grants: vec![],
+        plan: Vec::new(),
     }
 }
 
@@ -128,6 +129,20 @@ fn garbled_states_are_refused_and_change_nothing() {
             PeerMessage {
                 tree_hash: tree.hash ^ 1,
                 done: vec![u64::MAX],
+                ..state(&tree, 100)
+            },
+        ),
+        (
+            "a plan for a goal",
+            PeerMessage {
+                plan: vec![(tree.behaviors[0], 1.0), (goal, 1.0)],
+                ..state(&tree, 100)
+            },
+        ),
+        (
+            "a plan of no duration",
+            PeerMessage {
+                plan: vec![(tree.behaviors[0], f64::NAN)],
                 ..state(&tree, 100)
             },
         ),

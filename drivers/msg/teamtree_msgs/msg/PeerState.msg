@@ -31,3 +31,7 @@ teamtree_msgs/SkillChoice[] skills
 uint64 incarnation
 # The claims the sender grants as a voter (robots and witnesses; people grant nothing).
 teamtree_msgs/Grant[] grants
+# What this robot expects each behavior it can do to take it (its plan); a behavior missing
+# from a non-empty plan is one it cannot do. Empty: nothing told (people, witnesses, a robot
+# choosing by the seed's rule).
+teamtree_msgs/PlannedDuration[] plan
