@@ -288,18 +288,12 @@ impl<'a> RunLoop<'a> {
         for (name, side) in &s.sides {
             execs.push((name, arm_executor(name, *side, twin, world.clone(), s)?));
         }
-        // What each arm plans for each behavior, told to the other arms.
-        let plans: Plans = execs
-            .iter()
-            .map(|(name, exec)| {
-                let plan = robot_durations(&tree, exec).into_iter().collect();
-                (AgentId::new(name.as_str()), plan)
-            })
-            .collect();
         // What every arm is told of the people (the same for all), once.
         let told = (s.file.allocation == AllocationMode::Time).then(|| told_of_people(s));
         for (name, exec) in execs {
-            let allocation = told.as_ref().map(|t| (t, &plans));
+            // What the arm plans for each behavior (it tells the other arms in its messages).
+            let plan: Plan = robot_durations(&tree, &exec).into_iter().collect();
+            let allocation = told.as_ref().map(|t| (t, &plan));
             let agent = robot_agent(twin, &tree, &team, name, &exec, allocation, |b, p| {
                 base_potential.insert((seats.len(), b), p);
             });
@@ -1145,7 +1139,7 @@ enum Record {
 }
 
 /// What the robots of a time-aware run are told of the people: their prior, each one's
-/// model, who asked for the task (the arms' plans are added per arm).
+/// model, who asked for the task (each arm's own plan is added per arm).
 fn told_of_people(s: &Scenario) -> AllocationConfig {
     AllocationConfig {
         person_prior: person_prior(s).unwrap_or(AllocationConfig::default().person_prior),
@@ -1162,20 +1156,20 @@ fn told_of_people(s: &Scenario) -> AllocationConfig {
     }
 }
 
-/// Every arm's planned duration per behavior.
-type Plans = BTreeMap<AgentId, BTreeMap<NodeId, Option<f64>>>;
+/// An arm's planned duration per behavior (`None`: it cannot do it).
+type Plan = BTreeMap<NodeId, Option<f64>>;
 
-/// A robot's agent: on the team; with `allocation` (what it is told of the people, and every
-/// arm's plan) time-aware, its own plan as its durations and the other arms' as its peers';
-/// and the nearer arm's higher activation potential for each object (`base(behavior,
-/// potential)`).
+/// A robot's agent: on the team; with `allocation` (what it is told of the people, and its
+/// plan) time-aware, its plan as its durations (the other arms hear it in its messages, as
+/// on a lab network); and the nearer arm's higher activation potential for each object
+/// (`base(behavior, potential)`).
 fn robot_agent(
     twin: &dyn Twin,
     tree: &Arc<FlatTree>,
     team: &BTreeSet<AgentId>,
     name: &str,
     exec: &ArmExecutor,
-    allocation: Option<(&AllocationConfig, &Plans)>,
+    allocation: Option<(&AllocationConfig, &Plan)>,
     mut base: impl FnMut(NodeId, f64),
 ) -> Agent {
     let mut agent = Agent::new(
@@ -1185,17 +1179,10 @@ fn robot_agent(
         },
         tree.clone(),
     );
-    if let Some((told, plans)) = allocation {
-        let (own, peers): (Plans, Plans) = plans
-            .iter()
-            .map(|(id, plan)| (id.clone(), plan.clone()))
-            .partition(|(id, _)| id.as_str() == name);
-        agent.use_time(AllocationConfig {
-            peers,
-            ..told.clone()
-        });
-        for (b, d) in own.into_values().flatten() {
-            agent.set_duration(b, d);
+    if let Some((told, plan)) = allocation {
+        agent.use_time(told.clone());
+        for (b, d) in plan {
+            agent.set_duration(*b, *d);
         }
     }
     for b in &tree.behaviors {
