@@ -1,6 +1,7 @@
 //! A garbled or hostile peer state with the right tree hash changes nothing: a claim or work
 //! on a goal or on a node out of range, done bits past the tree, a plan for a goal or of no
-//! duration, a seq from the future, a stranger, another tree. Each is refused with a reason, and the agent decides as before.
+//! duration, a seq from the future, a stranger, another tree. Each is refused with a reason,
+//! and the agent decides as before.
 
 use std::collections::BTreeSet;
 use std::sync::Arc;
