@@ -197,6 +197,9 @@ struct PeerView {
     live: bool,
 }
 
+/// A meeting of this robot with a person: (person, this robot's node, their node).
+type EpisodeKey = (AgentId, NodeId, NodeId);
+
 /// A robot tells its plan ([`PeerMessage::plan`]) this many times per lease.
 pub const PLAN_EVERY: f64 = 2.0;
 
@@ -238,7 +241,7 @@ pub struct Agent {
     collisions_seen: BTreeSet<u64>,
     /// Overlaps with people going on now, or whose dialogue still waits for the answer:
     /// (person, my node, their node) -> (episode, when it was found).
-    episodes: BTreeMap<(AgentId, NodeId, NodeId), (u64, Time)>,
+    episodes: BTreeMap<EpisodeKey, (u64, Time)>,
     next_episode: u64,
     /// The behavior in hand that waits, still, for a dialogue's answer.
     paused: Option<NodeId>,
@@ -1116,7 +1119,14 @@ impl Agent {
         let mut asking = None;
         // Done by anyone else (a peer's message, a person seen finishing, the world): stop.
         if self.state[node.index()].done {
+            self.settle_unanswered(node, now);
             return self.abort(node, now, "someone else has done it", decisions);
+        }
+        // Another alternative of its OR done (a person who finished theirs while the robot
+        // held still for the collision question): no longer needed.
+        if self.alternative_done(node) {
+            self.settle_unanswered(node, now);
+            return self.abort(node, now, "another alternative is done", decisions);
         }
         let others: Vec<(AgentId, NodeId, AgentKind)> = self
             .peers
@@ -1219,6 +1229,36 @@ impl Agent {
             ));
         }
         resolution
+    }
+
+    /// The questions about `node` still out when a person finished what they were about
+    /// (the robot held still meanwhile): each settles as the person continuing, logged as
+    /// found.
+    fn settle_unanswered(&mut self, node: NodeId, now: Time) {
+        let open: Vec<(EpisodeKey, (u64, Time))> = self
+            .episodes
+            .iter()
+            .filter(|((_, n, _), (e, _))| *n == node && !self.collisions_seen.contains(e))
+            .map(|(k, v)| (k.clone(), *v))
+            .collect();
+        for ((person, _, theirs), (episode, found)) in open {
+            self.collisions_seen.insert(episode);
+            let collision = Collision {
+                at: found,
+                robot: self.cfg.id.clone(),
+                robot_node: node,
+                human: person,
+                human_node: theirs,
+                episode,
+            };
+            self.note((
+                now,
+                AgentEvent::Collision {
+                    collision,
+                    resolution: CollisionResolution::HumanContinues,
+                },
+            ));
+        }
     }
 
     /// The seed's collision dialogue asks before anyone goes on: while the person's answer is
@@ -1632,9 +1672,14 @@ impl Agent {
     /// A behavior this voter will not grant a claim on: done, in doubt (or conflicting with a
     /// behavior in doubt), or an alternative of an OR one of whose other children has work done.
     fn ruled_out(&self, node: NodeId) -> bool {
-        if self.state[node.index()].done || self.doubt.keys().any(|d| self.conflicts(*d, node)) {
-            return true;
-        }
+        self.state[node.index()].done
+            || self.doubt.keys().any(|d| self.conflicts(*d, node))
+            || self.alternative_done(node)
+    }
+
+    /// Whether `node` is under an alternative of an OR (or a SKILL) one of whose other
+    /// children has work done: it is no longer needed.
+    fn alternative_done(&self, node: NodeId) -> bool {
         let mut cur = node;
         while let Some(p) = self.tree.node(cur).parent {
             if matches!(self.tree.node(p).goal(), Some(Goal::Or | Goal::Skill))

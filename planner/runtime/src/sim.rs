@@ -89,6 +89,9 @@ pub struct SimConfig {
     /// Seconds a person takes to decide on the next behavior.
     pub human_think: f64,
     pub dialogue: DialoguePolicy,
+    /// How long a person takes to answer a collision question (the robot holds still
+    /// meanwhile, and the person may move on before answering).
+    pub answer_delay: Duration,
     /// SKILL node -> chosen child, as the semantic module would say; others pick child 0.
     pub skills: Vec<(NodeId, usize)>,
     /// Robots choose by expected finish times (the time-aware allocation), knowing their own
@@ -114,6 +117,7 @@ impl Default for SimConfig {
             human_notices: 0.7,
             human_think: 1.0,
             dialogue: DialoguePolicy::Random(0.5),
+            answer_delay: Duration::ZERO,
             skills: Vec::new(),
             time_aware: None,
         }
@@ -185,6 +189,12 @@ pub struct SimReport {
 struct SimDialogue {
     policy: DialoguePolicy,
     rng: Rng,
+    delay: Duration,
+    /// When each person was first asked about each of their nodes.
+    asked: BTreeMap<(AgentId, NodeId), Time>,
+    /// What each person finished: one asked after finishing says they did it (a slow
+    /// answer comes after the placement).
+    finished: BTreeSet<(AgentId, NodeId)>,
     answers: BTreeMap<(AgentId, NodeId), CollisionResolution>,
     /// Humans told to move on: (human, node they were on).
     told_to_move_on: Vec<(AgentId, NodeId)>,
@@ -196,11 +206,16 @@ impl CollisionHook for SimDialogue {
         if let Some(r) = self.answers.get(&key) {
             return *r;
         }
-        let yes = match self.policy {
-            DialoguePolicy::LetRobot => true,
-            DialoguePolicy::KeepIt => false,
-            DialoguePolicy::Random(p) => self.rng.chance(p),
-        };
+        let asked = *self.asked.entry(key.clone()).or_insert(c.at);
+        if c.at.saturating_sub(asked) < self.delay {
+            return CollisionResolution::Pending;
+        }
+        let yes = !self.finished.contains(&key)
+            && match self.policy {
+                DialoguePolicy::LetRobot => true,
+                DialoguePolicy::KeepIt => false,
+                DialoguePolicy::Random(p) => self.rng.chance(p),
+            };
         let r = if yes {
             CollisionResolution::RobotContinues
         } else {
@@ -283,6 +298,9 @@ pub fn simulate(
     let mut dialogue = SimDialogue {
         policy: cfg.dialogue,
         rng: root_rng.fork("dialogue"),
+        delay: cfg.answer_delay,
+        asked: BTreeMap::new(),
+        finished: BTreeSet::new(),
         answers: BTreeMap::new(),
         told_to_move_on: Vec::new(),
     };
@@ -404,27 +422,6 @@ pub fn simulate(
                         executions[e].outcome = Outcome::Killed;
                     }
                     say(&mut log, t, victim, "is killed".into());
-                }
-            }
-        }
-        // Humans told to move on by a dialogue stop what they were doing.
-        for (human, node) in std::mem::take(&mut dialogue.told_to_move_on) {
-            if let Some(m) = members
-                .iter_mut()
-                .find(|m| *m.member.agent.id() == human && m.alive)
-            {
-                m.avoided.insert(node);
-                if let (Status::Working { node: w, .. }, Some(e)) =
-                    (m.member.agent.status(), m.current)
-                {
-                    if w == node {
-                        m.member.agent.stop_observed(t, "the robot takes it");
-                        executions[e].end = t;
-                        executions[e].outcome = Outcome::Aborted;
-                        m.current = None;
-                        ends[e] = None;
-                        m.next_think = t + Duration::from_secs_f64(cfg.human_think);
-                    }
                 }
             }
         }
@@ -653,6 +650,28 @@ pub fn simulate(
             }
             timelines[mi].extend(m.member.agent.take_changes());
         }
+        // Humans told to move on by a dialogue stop what they were doing, at once: an answer
+        // given in this tick comes before what ends in it.
+        for (human, node) in std::mem::take(&mut dialogue.told_to_move_on) {
+            if let Some(m) = members
+                .iter_mut()
+                .find(|m| *m.member.agent.id() == human && m.alive)
+            {
+                m.avoided.insert(node);
+                if let (Status::Working { node: w, .. }, Some(e)) =
+                    (m.member.agent.status(), m.current)
+                {
+                    if w == node {
+                        m.member.agent.stop_observed(t, "the robot takes it");
+                        executions[e].end = t;
+                        executions[e].outcome = Outcome::Aborted;
+                        m.current = None;
+                        ends[e] = None;
+                        m.next_think = t + Duration::from_secs_f64(cfg.human_think);
+                    }
+                }
+            }
+        }
         // Behaviors that end now: a robot's executor says so, a person's time is up.
         for m in members.iter_mut().filter(|m| m.alive) {
             if m.member.agent.kind() == AgentKind::Robot {
@@ -673,6 +692,9 @@ pub fn simulate(
                     m.member.agent.finish(node, t);
                     world_done.push((t, node));
                     m.current = None;
+                    dialogue
+                        .finished
+                        .insert((m.member.agent.id().clone(), node));
                     if m.member.agent.kind() == AgentKind::Human {
                         m.next_think = t + Duration::from_secs_f64(cfg.human_think);
                     }

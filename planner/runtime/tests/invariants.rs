@@ -356,12 +356,16 @@ proptest! {
     #[test]
     fn people_and_robots_keep_every_invariant(
         t in arb_tree(false), robots_n in 1usize..=3, humans in 1usize..=2, link in link(), seed in any::<u64>(),
-        notices in 0.0f64..1.0, yes in 0.0f64..1.0,
+        notices in 0.0f64..1.0, yes in 0.0f64..1.0, answer_ms in prop_oneof![Just(0u64), 0u64..3000],
     ) {
         let tree = Arc::new(FlatTree::new(&t));
         let mut agents = robots(robots_n);
         agents.extend((1..=humans).map(|i| (AgentId(format!("human{i}")), AgentKind::Human)));
-        let cfg = SimConfig { seed, link, human_notices: notices, dialogue: DialoguePolicy::Random(yes), ..SimConfig::default() };
+        // A person slow to answer may move on first: the question outlives the overlap.
+        let cfg = SimConfig {
+            seed, link, human_notices: notices, dialogue: DialoguePolicy::Random(yes),
+            answer_delay: Duration::from_millis(answer_ms), ..SimConfig::default()
+        };
         let r = simulate(&tree, &agents, &cfg).map_err(|e| TestCaseError::fail(e.to_string()))?;
         prop_assert!(r.completed, "{} did not finish", tree.canonical);
         prop_assert!(r.violations.is_empty(), "{}: {:?}", tree.canonical, r.violations);
