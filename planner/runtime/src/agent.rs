@@ -1149,7 +1149,7 @@ impl Agent {
             .map(|(p, _, w)| (p.clone(), *w))
             .collect();
         let people = asked.into_iter().map(|(p, w)| (p, w, AgentKind::Human));
-        for (peer, w, kind) in others.clone().into_iter().chain(people) {
+        for (peer, w, kind) in others.into_iter().chain(people) {
             match kind {
                 AgentKind::Human => {
                     let resolution = self.settle_collision(&peer, node, w, now, hook);
@@ -1215,20 +1215,34 @@ impl Agent {
             episode,
         };
         let resolution = hook.on_collision(&collision);
-        if resolution != CollisionResolution::Pending && self.collisions_seen.insert(episode) {
-            let collision = Collision {
-                at: found,
-                ..collision
-            };
-            self.note((
-                now,
-                AgentEvent::Collision {
-                    collision,
-                    resolution,
-                },
-            ));
+        if resolution != CollisionResolution::Pending {
+            self.log_collision(collision, found, resolution, now);
         }
         resolution
+    }
+
+    /// A settled collision into the events, once per episode, at when it was found.
+    fn log_collision(
+        &mut self,
+        collision: Collision,
+        found: Time,
+        resolution: CollisionResolution,
+        now: Time,
+    ) {
+        if !self.collisions_seen.insert(collision.episode) {
+            return;
+        }
+        let collision = Collision {
+            at: found,
+            ..collision
+        };
+        self.note((
+            now,
+            AgentEvent::Collision {
+                collision,
+                resolution,
+            },
+        ));
     }
 
     /// The questions about `node` still out when a person finished what they were about
@@ -1242,7 +1256,6 @@ impl Agent {
             .map(|(k, v)| (k.clone(), *v))
             .collect();
         for ((person, _, theirs), (episode, found)) in open {
-            self.collisions_seen.insert(episode);
             let collision = Collision {
                 at: found,
                 robot: self.cfg.id.clone(),
@@ -1251,13 +1264,7 @@ impl Agent {
                 human_node: theirs,
                 episode,
             };
-            self.note((
-                now,
-                AgentEvent::Collision {
-                    collision,
-                    resolution: CollisionResolution::HumanContinues,
-                },
-            ));
+            self.log_collision(collision, found, CollisionResolution::HumanContinues, now);
         }
     }
 
